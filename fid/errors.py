@@ -1,0 +1,102 @@
+"""Errors raised by fid, and the exit codes the command line maps them to.
+
+Every error fid raises on purpose is a :class:`FidError`. Its message is one line that names the
+quantity, what was expected and what was found. The CLI (``fid.cli``) is the one place that turns
+these into a line on stderr and an exit code; the library never prints or exits.
+
+Exit codes (documented in the README):
+
+====  =====================================================================
+code  meaning
+====  =====================================================================
+0     success
+1     internal error (a bug in fid: please report it)
+2     usage error (unknown option, malformed command line)
+3     :class:`SpecError` — an invalid model, structure or setting
+4     :class:`DataError` — input data that cannot be used as given
+5     :class:`OutputError` — an output exists (no ``--force``) or cannot be written
+6     :class:`IdentifiabilityError` — the data cannot determine the model
+====  =====================================================================
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "FidError",
+    "SpecError",
+    "UnstableError",
+    "DataError",
+    "OutputError",
+    "IdentifiabilityError",
+]
+
+
+class FidError(Exception):
+    """Base class of every error fid raises deliberately."""
+
+    exit_code: int = 1
+
+    def __init__(self, message: str) -> None:
+        super().__init__(message)
+        self.message = message
+
+    def __str__(self) -> str:  # one line, always
+        return " ".join(self.message.split())
+
+
+class SpecError(FidError, ValueError):
+    """An invalid model, structure, filter or setting (exit code 3)."""
+
+    exit_code = 3
+
+
+class UnstableError(SpecError):
+    """A polynomial in s^α violates Matignon's stability criterion.
+
+    Parameters
+    ----------
+    what
+        What the polynomial is ("denominator", "F(p^α)", "observer polynomial").
+    root
+        The offending root λ of the polynomial in s^α.
+    alpha
+        The commensurate order.
+    """
+
+    def __init__(self, what: str, root: complex, alpha: float) -> None:
+        import cmath
+        import math
+
+        self.what, self.root, self.alpha = what, complex(root), float(alpha)
+        arg = abs(cmath.phase(self.root))
+        bound = self.alpha * math.pi / 2
+        self.margin = arg - bound
+        super().__init__(
+            f"{what} is not stable (Matignon): root λ={_fmt_complex(self.root)} has "
+            f"|arg λ|={arg:.4g} ≤ απ/2={bound:.4g} (margin {self.margin:.3g} rad)"
+        )
+
+
+class DataError(FidError, ValueError):
+    """Input data that cannot be used as given (exit code 4)."""
+
+    exit_code = 4
+
+
+class OutputError(FidError, OSError):
+    """An output that exists (and ``--force`` was not given) or cannot be written (exit 5)."""
+
+    exit_code = 5
+
+
+class IdentifiabilityError(FidError):
+    """The data cannot determine the model (rank-deficient regression, too few samples; exit 6)."""
+
+    exit_code = 6
+
+
+def _fmt_complex(z: complex) -> str:
+    if z.imag == 0:
+        return f"{z.real:.4g}"
+    sign = "+" if z.imag >= 0 else "-"
+    return f"{z.real:.4g}{sign}{abs(z.imag):.4g}j"

@@ -1,0 +1,75 @@
+"""Deterministic excitation signals for ``fid simulate`` (pure numerics, no I/O).
+
+Every generator takes the time grid and the plant's bandwidth ω_b (rad/s, from
+:meth:`CommensurateTF.bandwidth`) and returns u on the grid. Given the seed, the output is
+bit-for-bit reproducible.
+
+Defaults (documented in the README):
+
+- ``step``: u = 1 for t ≥ 0.
+- ``multisine``: 12 tones, log-spaced over [ω_b/10, 10·ω_b] (clipped to
+  [2·2π/T, ω_Nyquist/5] so each tone has at least two periods in the record and ten samples per
+  period), each of amplitude 1 (RMS √6 ≈ 2.45), Schroeder phases (low crest factor).
+- ``prbs``: a ±1 random binary sequence whose level is held for a random number of samples,
+  with mean hold time 1/(2·ω_b) s (a flat spectrum up to about the bandwidth), at least one
+  sample.
+- ``chirp``: a logarithmic sweep from ω_b/10 to 10·ω_b (clipped as the multisine), amplitude 1.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+__all__ = ["KINDS", "excitation", "multisine_frequencies"]
+
+KINDS = ("step", "multisine", "prbs", "chirp")
+_N_TONES = 12
+
+
+def _band(omega_b: float, duration: float, dt: float) -> tuple[float, float]:
+    lo, hi = omega_b / 10.0, omega_b * 10.0
+    w_min = 2.0 * 2.0 * math.pi / duration if duration > 0 else lo
+    w_max = (math.pi / dt) / 5.0
+    lo = min(max(lo, w_min), w_max)
+    hi = max(min(hi, w_max), lo)
+    return lo, hi
+
+
+def multisine_frequencies(omega_b: float, duration: float, dt: float) -> np.ndarray:
+    """The multisine's tone frequencies (rad/s) for a record of ``duration`` s at ``dt``."""
+    lo, hi = _band(omega_b, duration, dt)
+    return np.geomspace(lo, hi, _N_TONES)
+
+
+def excitation(kind: str, t: np.ndarray, omega_b: float, *, seed: int = 0) -> np.ndarray:
+    """Input signal of the given kind on grid ``t`` (uniform, starting at 0)."""
+    t = np.asarray(t, dtype=float)
+    dt = float(t[1] - t[0])
+    duration = float(t[-1] - t[0])
+    if kind == "step":
+        return np.ones_like(t)
+    if kind == "multisine":
+        w = multisine_frequencies(omega_b, duration, dt)
+        k = np.arange(1, w.size + 1)
+        phase = -math.pi * k * (k - 1) / w.size  # Schroeder
+        return np.sin(np.outer(t, w) + phase).sum(axis=1)
+    if kind == "prbs":
+        rng = np.random.default_rng(seed)
+        mean_hold = max(1.0, 1.0 / (2.0 * omega_b) / dt)
+        u = np.empty_like(t)
+        i, level = 0, 1.0
+        while i < t.size:
+            hold = int(rng.geometric(1.0 / mean_hold))  # ≥ 1 sample
+            u[i : i + hold] = level
+            i += hold
+            level = -level
+        return u
+    if kind == "chirp":
+        from scipy.signal import chirp
+
+        lo, hi = _band(omega_b, duration, dt)
+        return chirp(t, f0=lo / (2 * math.pi), t1=duration, f1=hi / (2 * math.pi),
+                     method="logarithmic", phi=-90.0)
+    raise ValueError(f"input kind must be one of {', '.join(KINDS)} or a CSV file, got {kind!r}")

@@ -1,0 +1,46 @@
+"""Fractional-order numerics: Mittag-Leffler functions, commensurate transfer functions,
+stability, pseudo-state realisations and exact simulation. Pure numerics, no I/O."""
+
+from ._grunwald import gl_simulate, gl_weights
+from ._kernels import PoleSet, poles_of, rational_response, residues
+from ._mittag_leffler import mittag_leffler, ml_derivative, prabhakar
+from ._realization import (
+    PseudoStateSpace,
+    canonical_state_numerators,
+    observable_canonical,
+    ss_to_tf,
+)
+from ._simulate import (
+    INTERSAMPLE,
+    TimeResponse,
+    causal_convolve,
+    check_grid,
+    interpolated_response,
+    simulate,
+)
+from ._tf import CommensurateTF, check_alpha, check_stable_poly, stability_margin
+
+__all__ = [
+    "INTERSAMPLE",
+    "CommensurateTF",
+    "PoleSet",
+    "PseudoStateSpace",
+    "TimeResponse",
+    "canonical_state_numerators",
+    "causal_convolve",
+    "check_alpha",
+    "check_grid",
+    "check_stable_poly",
+    "gl_simulate",
+    "gl_weights",
+    "interpolated_response",
+    "mittag_leffler",
+    "ml_derivative",
+    "observable_canonical",
+    "poles_of",
+    "prabhakar",
+    "rational_response",
+    "residues",
+    "simulate",
+    "stability_margin",
+]

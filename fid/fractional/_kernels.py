@@ -1,0 +1,198 @@
+"""Exact responses of rational functions of s^α, by partial fractions and Mittag-Leffler functions.
+
+For R(λ) = P(λ)/Π(λ-λ_i)^{m_i} (strictly proper) and λ = s^α,
+
+    L^{-1}[ s^{-q} / (s^α - λ_i)^j ] = t^{αj+q-1} E^j_{α,αj+q}(λ_i t^α),
+
+so the response of R(s^α) to t^{q-1}/Γ(q) (q = 1: unit step, q = 2: unit ramp) and the Caputo
+free response (q = 1 - α) are finite sums of these basis functions. This is exact: the only
+error is that of the Mittag-Leffler evaluations (~1e-15).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._mittag_leffler import mittag_leffler, ml_derivative
+
+__all__ = ["PoleSet", "poles_of", "residues", "rational_response"]
+
+# Roots of a polynomial with a root of multiplicity m come back from np.roots spread by
+# ~eps^{1/m}·|λ|. Roots closer than this (relative) are merged into one multiple root: the error
+# of merging two roots δ apart is O(δ²), that of keeping them apart O(eps/δ); 1e-5 keeps both
+# below 1e-10.
+_MERGE_RTOL = 1e-5
+
+
+@dataclass(frozen=True)
+class PoleSet:
+    """Distinct roots λ_i (complex) with multiplicities m_i.
+
+    Only one root of each complex-conjugate pair is kept (Im λ > 0), with ``paired`` set: its
+    contribution is doubled in real part, which halves the work for real-coefficient models.
+    """
+
+    roots: tuple[complex, ...]
+    mult: tuple[int, ...]
+    paired: tuple[bool, ...]
+
+    @property
+    def degree(self) -> int:
+        return sum(m * (2 if p else 1) for m, p in zip(self.mult, self.paired, strict=True))
+
+    def all_roots(self) -> list[tuple[complex, int]]:
+        out = []
+        for r, m, p in zip(self.roots, self.mult, self.paired, strict=True):
+            out.append((r, m))
+            if p:
+                out.append((r.conjugate(), m))
+        return out
+
+    @classmethod
+    def from_roots(cls, roots_with_mult) -> PoleSet:
+        """Build from [(λ, m), …] containing both members of each conjugate pair."""
+        keep_r, keep_m, keep_p = [], [], []
+        for r, m in roots_with_mult:
+            r = complex(r)
+            if r.imag < 0:
+                continue
+            keep_r.append(r)
+            keep_m.append(int(m))
+            keep_p.append(r.imag > 0)
+        ps = cls(tuple(keep_r), tuple(keep_m), tuple(keep_p))
+        if ps.degree != sum(int(m) for _, m in roots_with_mult):
+            raise ValueError("complex roots must come in conjugate pairs")
+        return ps
+
+
+def poles_of(poly) -> PoleSet:
+    """Roots of a real polynomial (highest power first), merged into multiple roots, paired."""
+    poly = np.asarray(poly, dtype=float)
+    roots = list(np.roots(poly))
+    clusters: list[list[complex]] = []
+    for r in roots:
+        for c in clusters:
+            ref = np.mean(c)
+            if abs(r - ref) <= _MERGE_RTOL * max(1.0, abs(ref)):
+                c.append(r)
+                break
+        else:
+            clusters.append([r])
+    merged = []
+    for c in clusters:
+        z = complex(np.mean(c))
+        if abs(z.imag) <= _MERGE_RTOL * max(1.0, abs(z)):
+            z = complex(z.real, 0.0)
+        merged.append((z, len(c)))
+    # enforce exact conjugate symmetry: pair each upper root with a lower one
+    upper = [(z, m) for z, m in merged if z.imag > 0]
+    real = [(z, m) for z, m in merged if z.imag == 0]
+    return PoleSet(
+        tuple(z for z, _ in real) + tuple(z for z, _ in upper),
+        tuple(m for _, m in real) + tuple(m for _, m in upper),
+        (False,) * len(real) + (True,) * len(upper),
+    )
+
+
+def _taylor_poly(p: np.ndarray, c: complex, order: int) -> np.ndarray:
+    """Coefficients g_k of p(c + h) = Σ g_k h^k for k ≤ order (p highest power first)."""
+    coeffs = np.asarray(p, dtype=complex)
+    out = np.zeros(order + 1, dtype=complex)
+    for k in range(order + 1):
+        if coeffs.size == 0:
+            break
+        # synthetic division by (λ - c): remainder is the value, quotient the next derivative/k!
+        q = np.zeros(max(coeffs.size - 1, 0), dtype=complex)
+        acc = 0j
+        for i, a in enumerate(coeffs):
+            acc = acc * c + a
+            if i < coeffs.size - 1:
+                q[i] = acc
+        out[k] = acc
+        coeffs = q
+    return out
+
+
+def _series_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return np.convolve(a, b)[: a.size]
+
+
+def residues(num, poles: PoleSet) -> list[np.ndarray]:
+    """Partial-fraction coefficients of num(λ)/Π(λ-λ_i)^{m_i} (monic denominator).
+
+    Returns, for each root kept in ``poles``, the array r with r[j-1] the coefficient of
+    1/(λ - λ_i)^j, j = 1…m_i.
+    """
+    num = np.asarray(num, dtype=float)
+    everything = poles.all_roots()
+    out = []
+    for lam, m in zip(poles.roots, poles.mult, strict=True):
+        order = m - 1
+        g = _taylor_poly(num, lam, order)
+        for other, mo in everything:
+            if other == lam:
+                continue
+            d = lam - other
+            # 1/(h + d)^{mo} as a series in h, to `order`
+            inv = np.array([(-1.0 / d) ** k / d for k in range(order + 1)], dtype=complex)
+            for _ in range(mo):
+                g = _series_mul(g, inv)
+        # coefficient of 1/(λ-λ_i)^j is g_{m-j}
+        out.append(np.array([g[m - j] for j in range(1, m + 1)], dtype=complex))
+    return out
+
+
+def rational_response(nums, poles: PoleSet, alpha: float, q: float, t: np.ndarray) -> np.ndarray:
+    """Σ_i Σ_j r_ij t^{αj+q-1} E^j_{α,αj+q}(λ_i t^α) for each numerator in ``nums``.
+
+    Parameters
+    ----------
+    nums : array_like, shape (k, L) or (L,)
+        Numerator coefficients (highest power first) over the monic denominator Π(λ-λ_i)^{m_i};
+        each must be of lower degree than the denominator.
+    poles : PoleSet
+    alpha : float
+    q : float
+        1: step response; 2: ramp response; 1-α: Caputo free response; 0: impulse response.
+    t : ndarray, shape (N,)
+        Times ≥ 0.
+
+    Returns
+    -------
+    ndarray, shape (N, k) (or (N,) for a single numerator), real.
+    """
+    nums = np.asarray(nums, dtype=float)
+    single = nums.ndim == 1
+    nums = np.atleast_2d(nums)
+    t = np.asarray(t, dtype=float)
+    res = [residues(p, poles) for p in nums]
+    out = np.zeros((t.size, nums.shape[0]))
+    ta = t**alpha
+    for i, (lam, m, paired) in enumerate(zip(poles.roots, poles.mult, poles.paired, strict=True)):
+        z = lam * ta if paired else (lam.real * ta)
+        cache: dict[float, np.ndarray] = {}
+
+        def ml(zz, a, b, _cache=cache, _n=z.shape):
+            # always called with this root's full grid: share E_{α,β}(z) across j
+            assert zz.shape == _n
+            if b not in _cache:
+                _cache[b] = mittag_leffler(zz, a, b)
+            return _cache[b]
+
+        for j in range(1, m + 1):
+            # E^j_{α,αj+q} = E^{(j-1)}_{α,α+q} / (j-1)!
+            e = ml_derivative(z, alpha, alpha + q, j - 1, _ml=ml) / math.factorial(j - 1)
+            power = alpha * j + q - 1
+            with np.errstate(divide="ignore", invalid="ignore"):
+                tp = np.where(t > 0, t**power, 1.0 if power == 0 else (0.0 if power > 0 else np.inf))
+            basis = tp * e
+            for k in range(nums.shape[0]):
+                r = res[k][i][j - 1]
+                if paired:
+                    out[:, k] += 2.0 * (r * basis).real
+                else:
+                    out[:, k] += (r.real * basis).real if np.iscomplexobj(basis) else r.real * basis
+    return out[:, 0] if single else out

@@ -1,0 +1,149 @@
+"""Mittag-Leffler functions.
+
+The two-parameter function comes from ``pymittagleffler`` (Garrappa's inverse-Laplace algorithm,
+compiled); this module only wraps it (real in, real out) and builds on it the pieces fid needs for
+repeated roots: derivatives in z and the three-parameter (Prabhakar) function for integer γ.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+__all__ = ["mittag_leffler", "ml_derivative", "prabhakar"]
+
+# Below this |z| the derivative is summed as a power series: the closed form in terms of
+# E_{α,β-j} divides by z^k and cancels there. At |z| = 1 both are accurate to ~1e-15 (tested
+# against mpmath in tests/reference/test_mittag_leffler.py).
+_SERIES_RADIUS = 1.0
+
+
+def _check_alpha(alpha: float) -> float:
+    alpha = float(alpha)
+    if not (alpha > 0 and math.isfinite(alpha)):
+        raise ValueError(f"alpha must be a positive finite number, got {alpha!r}")
+    return alpha
+
+
+def mittag_leffler(z, alpha: float, beta: float = 1.0) -> np.ndarray:
+    """Two-parameter Mittag-Leffler function E_{α,β}(z) = Σ_k z^k / Γ(αk + β).
+
+    Parameters
+    ----------
+    z : array_like, real or complex
+        Arguments. Real input gives a real result.
+    alpha : float
+        α > 0.
+    beta : float
+        Any real β (β ≤ 0 is handled through E_{α,β}(z) = 1/Γ(β) + z E_{α,α+β}(z)).
+
+    Returns
+    -------
+    ndarray
+        Same shape as ``z``; float64 for real z, complex128 otherwise.
+
+    References
+    ----------
+    R. Garrappa, "Numerical evaluation of two and three parameter Mittag-Leffler functions",
+    SIAM J. Numer. Anal. 53(3), 2015 (as implemented by ``pymittagleffler``).
+    """
+    from pymittagleffler import mittag_leffler as _ml
+
+    alpha = _check_alpha(alpha)
+    beta = float(beta)
+    z = np.asarray(z)
+    real = not np.iscomplexobj(z)
+    zc = np.ascontiguousarray(z, dtype=np.complex128)
+    if beta <= 0:
+        # Shift β up: the compiled algorithm is exercised (and tested) for β > 0.
+        from scipy.special import rgamma
+
+        out = rgamma(beta) + zc * mittag_leffler(zc, alpha, beta + alpha)
+    else:
+        out = np.asarray(_ml(zc.ravel(), alpha, beta)).reshape(zc.shape)
+        # The compiled special cases lose accuracy near 0 (α=1, β=2 is (e^z-1)/z: NaN at 0,
+        # 8e-8 relative error at 1e-10), so small arguments are summed as a series.
+        small = np.abs(zc) <= _SERIES_RADIUS
+        if small.any():
+            out[small] = _series(zc[small], alpha, beta, 1)
+    return out.real.copy() if real else out
+
+
+def _series(z: np.ndarray, alpha: float, beta: float, gamma: int) -> np.ndarray:
+    """Σ_j (γ)_j z^j / (j! Γ(αj + β)) for |z| ≤ _SERIES_RADIUS, summed to double precision."""
+    from scipy.special import gammaln, rgamma
+
+    out = np.zeros_like(z)
+    # log of (γ)_j / j! and of |1/Γ(αj+β)| recursively; stop when terms are below 1e-18 relative.
+    coef = 1.0  # (γ)_j / j!
+    zp = np.ones_like(z)
+    for j in range(2000):
+        term_scale = coef * rgamma(alpha * j + beta)
+        out = out + term_scale * zp
+        if j > 5:
+            # bound of the next term relative to 1 (|z| ≤ 1)
+            nxt = math.exp(
+                math.log(coef * (gamma + j) / (j + 1)) - gammaln(alpha * (j + 1) + beta)
+            ) if alpha * (j + 1) + beta > 0 else 1.0
+            if nxt < 1e-18:
+                break
+        coef *= (gamma + j) / (j + 1)
+        zp = zp * z
+    return out
+
+
+def ml_derivative(z, alpha: float, beta: float, k: int, *, _ml=None) -> np.ndarray:
+    """k-th derivative in z of E_{α,β}(z).
+
+    For |z| > 1 it is the closed form α^k z^k E^{(k)}_{α,β}(z) = Σ_j c_{k,j} E_{α,β-j}(z) with
+    c_{k+1,j} = c_{k,j}(j + 1 - β - kα) + c_{k,j-1}, c_{0,0} = 1 (repeated use of
+    d/dz E_{α,β} = (E_{α,β-1} - (β-1)E_{α,β})/(αz)); for |z| ≤ 1, where that form cancels, the
+    power series E^{(k)}_{α,β}(z) = k! Σ_j (k+1)_j z^j / (j! Γ(αj + αk + β)).
+
+    ``_ml`` (internal) replaces :func:`mittag_leffler` for the closed form; it is always called
+    with the full array ``z``, so a caller may memoise E_{α,β-j}(z) across several k.
+    """
+    alpha = _check_alpha(alpha)
+    if k < 0 or int(k) != k:
+        raise ValueError(f"derivative order k must be a non-negative integer, got {k!r}")
+    k = int(k)
+    ml = mittag_leffler if _ml is None else _ml
+    z = np.asarray(z)
+    if k == 0:
+        return ml(z, alpha, beta)
+    real = not np.iscomplexobj(z)
+    small = np.abs(z) <= _SERIES_RADIUS
+    out = np.zeros(z.shape, dtype=np.float64 if real else np.complex128)
+    if not small.all():
+        c = np.array([1.0])
+        for kk in range(k):
+            nc = np.zeros(kk + 2)
+            j = np.arange(kk + 1)
+            nc[: kk + 1] += c * (j + 1 - beta - kk * alpha)
+            nc[1:] += c
+            c = nc
+        acc = np.zeros_like(out)
+        for j, cj in enumerate(c):
+            if cj != 0.0:
+                acc = acc + cj * ml(z, alpha, beta - j)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            out = acc / (alpha * z) ** k
+    if small.any():
+        zs = z[small].astype(np.complex128)
+        val = math.factorial(k) * _series(zs, alpha, beta + alpha * k, k + 1)
+        out[small] = val.real if real else val
+    return out
+
+
+def prabhakar(z, alpha: float, beta: float, gamma: int) -> np.ndarray:
+    """Three-parameter (Prabhakar) Mittag-Leffler function E^γ_{α,β}(z) for integer γ ≥ 1.
+
+    E^γ_{α,β}(z) = Σ_j (γ)_j z^j / (j! Γ(αj + β)); for integer γ = k + 1 it equals
+    E^{(k)}_{α,β-αk}(z) / k!, which is how it is computed. Its Laplace pair is
+    L[t^{β-1} E^γ_{α,β}(λ t^α)] = s^{αγ-β} / (s^α - λ)^γ.
+    """
+    if gamma < 1 or int(gamma) != gamma:
+        raise ValueError(f"gamma must be a positive integer, got {gamma!r}")
+    k = int(gamma) - 1
+    return ml_derivative(z, alpha, beta - alpha * k, k) / math.factorial(k)

@@ -1,0 +1,98 @@
+"""Pseudo-state realisations: the observable canonical form of eq. (9), and back."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import SpecError
+from ._tf import CommensurateTF, check_alpha
+
+__all__ = ["PseudoStateSpace", "observable_canonical", "ss_to_tf", "canonical_state_numerators"]
+
+
+@dataclass(frozen=True, eq=False)
+class PseudoStateSpace:
+    """Caputo pseudo-state system D^α x = A x + B u, y = C x (6).
+
+    Shapes: A (n, n), B (n,), C (n,). Arrays are read-only.
+    """
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    alpha: float
+
+    def __post_init__(self) -> None:
+        A = np.array(self.A, dtype=float, ndmin=2)
+        n = A.shape[0]
+        if A.shape != (n, n) or n == 0:
+            raise SpecError(f"A must be a square matrix, got shape {A.shape}")
+        B = np.array(self.B, dtype=float).reshape(-1)
+        C = np.array(self.C, dtype=float).reshape(-1)
+        if B.size != n or C.size != n:
+            raise SpecError(f"B and C must have {n} entries, got {B.size} and {C.size}")
+        for name, arr in (("A", A), ("B", B), ("C", C)):
+            if not np.all(np.isfinite(arr)):
+                raise SpecError(f"{name} must be finite, got {arr.tolist()}")
+            arr.setflags(write=False)
+        object.__setattr__(self, "A", A)
+        object.__setattr__(self, "B", B)
+        object.__setattr__(self, "C", C)
+        object.__setattr__(self, "alpha", check_alpha(self.alpha))
+
+    @property
+    def n(self) -> int:
+        return self.A.shape[0]
+
+
+def observable_canonical(G: CommensurateTF) -> PseudoStateSpace:
+    """Observable canonical form (9): A = [-a_p | [I; 0]], B = [0; b_p], C = [1, 0, …, 0]."""
+    n, m = G.n, G.m
+    A = np.zeros((n, n))
+    A[:, 0] = -G.a
+    A[: n - 1, 1:] = np.eye(n - 1)
+    B = np.zeros(n)
+    B[n - m :] = G.b
+    C = np.zeros(n)
+    C[0] = 1.0
+    return PseudoStateSpace(A, B, C, G.alpha)
+
+
+def ss_to_tf(ss: PseudoStateSpace) -> CommensurateTF:
+    """Transfer function C (λI - A)^{-1} B in λ = s^α of any pseudo-state realisation."""
+    from scipy.signal import ss2tf
+
+    num, den = ss2tf(ss.A, ss.B[:, None], ss.C[None, :], np.zeros((1, 1)))
+    num = np.atleast_1d(num[0])
+    # ss2tf returns num with the same length as den, leading coefficient (D term) zero;
+    # round-off can leave a tiny one, which would make the model improper.
+    scale = max(np.max(np.abs(num)), 1e-300)
+    num = np.where(np.abs(num) < 1e-14 * scale, 0.0, num)
+    return CommensurateTF(num[1:] if num[0] == 0 else num, den, ss.alpha)
+
+
+def canonical_state_numerators(den: np.ndarray, drive: np.ndarray) -> np.ndarray:
+    """Numerators of X_i(λ) = N_i(λ)/D(λ) for the observable canonical form driven by ``drive``.
+
+    With y = x1, the rows of (9) give X_1 = N_1/D and X_{i+1} = λX_i + a_i X_1 - d_i, so
+    N_1 = Σ_i d_i λ^{n-i} and N_{i+1} = λN_i + a_i N_1 - d_i D. ``drive`` is B (forced
+    response) or x(0) (Caputo free response, with the extra factor s^{α-1}).
+
+    Returns
+    -------
+    ndarray, shape (n, n)
+        Row i holds the coefficients of N_{i+1}, highest power first (degree n-1).
+    """
+    den = np.asarray(den, dtype=float)
+    n = den.size - 1
+    d = np.asarray(drive, dtype=float).reshape(-1)
+    out = np.zeros((n, n))
+    out[0] = d
+    for i in range(n - 1):
+        nxt = np.concatenate([out[i], [0.0]]) + den[i + 1] * np.concatenate([[0.0], out[0]])
+        nxt = nxt - d[i] * den
+        # the λ^n coefficient cancels exactly (N_i has leading coefficient d_1·… by construction)
+        out[i + 1] = nxt[1:]
+    return out

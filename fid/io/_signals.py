@@ -1,0 +1,101 @@
+"""From a table file to validated :class:`~fid.types.Signals`."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import DataError
+from ..types import Signals, Source
+from ._tables import check_input_file, file_sha256, read_columns, TABLE_READERS
+
+__all__ = ["load", "load_input", "uniform_dt"]
+
+# Relative spread of the sample intervals below which a grid counts as uniform.
+UNIFORM_RTOL = 1e-6
+
+
+def uniform_dt(t: np.ndarray) -> float | None:
+    """The sample interval when t is uniform to ``UNIFORM_RTOL``, else None."""
+    d = np.diff(t)
+    if d.size == 0:
+        return None
+    # spacing from the end points: exact for t = t0 + k·dt, robust to per-sample rounding
+    dt = float((t[-1] - t[0]) / (t.size - 1))
+    if np.max(np.abs(d - dt)) <= UNIFORM_RTOL * dt:
+        return dt
+    return None
+
+
+def _check_time(t: np.ndarray, name: str, path: Path) -> None:
+    d = np.diff(t)
+    bad = np.flatnonzero(d <= 0)
+    if bad.size:
+        i = int(bad[0])
+        what = "repeated" if d[i] == 0 else "decreasing"
+        raise DataError(
+            f"time column {name!r} in {path.name} must be strictly increasing; "
+            f"{what} at row {i + 2} ({t[i]!r} then {t[i + 1]!r})"
+        )
+
+
+def _finite(cols: dict[str, np.ndarray], path: Path, drop: bool) -> tuple[dict, int]:
+    ok = np.ones(next(iter(cols.values())).size, dtype=bool)
+    for v in cols.values():
+        ok &= np.isfinite(v)
+    n_bad = int(ok.size - ok.sum())
+    if n_bad and not drop:
+        i = int(np.flatnonzero(~ok)[0])
+        name = next(k for k, v in cols.items() if not np.isfinite(v[i]))
+        raise DataError(
+            f"column {name!r} in {path.name} holds {cols[name][i]!r} at row {i + 1} "
+            f"({n_bad} non-finite rows in all); pass --drop-nonfinite to skip them"
+        )
+    if n_bad:
+        cols = {k: v[ok] for k, v in cols.items()}
+    return cols, n_bad
+
+
+def load(
+    path,
+    *,
+    t_col: str = "t",
+    u_col: str = "u",
+    y_col: str | None = "y",
+    drop_nonfinite: bool = False,
+    min_samples: int = 2,
+) -> Signals:
+    """Load t, u (and y) from a CSV or Parquet file.
+
+    Time must be strictly increasing. Non-finite rows are an error unless ``drop_nonfinite``.
+    """
+    path = Path(path)
+    fmt = check_input_file(path, TABLE_READERS)
+    names = [t_col, u_col] + ([y_col] if y_col else [])
+    if len(set(names)) != len(names):
+        raise DataError(f"t, u and y must be different columns, got {', '.join(names)}")
+    cols, _ = read_columns(path, names)
+    cols, n_bad = _finite(cols, path, drop_nonfinite)
+    t = cols[t_col]
+    if t.size < min_samples:
+        raise DataError(f"{path.name} has {t.size} usable samples; need at least {min_samples}")
+    _check_time(t, t_col, path)
+    notes = (f"dropped {n_bad} non-finite rows",) if n_bad else ()
+    t0 = float(t[0])
+    rel = t - t0
+    return Signals(
+        t=rel,
+        u=cols[u_col],
+        y=cols[y_col] if y_col else None,
+        names={"t": t_col, "u": u_col, "y": y_col},
+        source=Source(str(path), file_sha256(path), fmt),
+        dt=uniform_dt(rel),
+        t0=t0,
+        notes=notes,
+    )
+
+
+def load_input(path) -> Signals:
+    """An input signal t, u from a CSV/Parquet file (for ``fid simulate --input FILE``)."""
+    return load(path, t_col="t", u_col="u", y_col=None)

@@ -1,0 +1,92 @@
+"""CSV and Parquet readers."""
+
+from __future__ import annotations
+
+import hashlib
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import DataError
+
+__all__ = ["file_sha256", "read_columns", "TABLE_READERS"]
+
+TABLE_READERS = {".csv": "csv", ".parquet": "parquet", ".pq": "parquet"}
+
+
+def file_sha256(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def check_input_file(path: Path, allowed: dict[str, str]) -> str:
+    path = Path(path)
+    if not path.exists():
+        raise DataError(f"input {str(path)!r} does not exist")
+    if not path.is_file():
+        raise DataError(f"input {str(path)!r} is not a file")
+    fmt = allowed.get(path.suffix.lower())
+    if fmt is None:
+        raise DataError(
+            f"input {str(path)!r} must be one of {', '.join(sorted(allowed))}, "
+            f"got {path.suffix or 'no extension'!r}"
+        )
+    return fmt
+
+
+def read_columns(path: Path, wanted: list[str]) -> tuple[dict[str, np.ndarray], list[str]]:
+    """Read the named columns of a CSV/Parquet file as float64 arrays.
+
+    Returns the columns and the list of all column names found. Raises :class:`DataError` for a
+    missing file, an unreadable file, a missing column or a non-numeric one (naming the first
+    value that is not a number).
+    """
+    path = Path(path)
+    fmt = check_input_file(path, TABLE_READERS)
+    try:
+        if fmt == "csv":
+            import pyarrow.csv as pacsv
+
+            table = pacsv.read_csv(path)
+        else:
+            import pyarrow.parquet as pq
+
+            table = pq.read_table(path)
+    except Exception as exc:  # pyarrow raises several types; all mean "not readable as fmt"
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise DataError(f"cannot read {str(path)!r} as {fmt.upper()}: {first}") from None
+    found = list(table.column_names)
+    out = {}
+    for name in wanted:
+        if name not in found:
+            raise DataError(f"column {name!r} not in {path.name}; found: {', '.join(found)}")
+        out[name] = _numeric(table.column(name), name, path)
+    return out, found
+
+
+def _numeric(col, name: str, path: Path) -> np.ndarray:
+    import pyarrow as pa
+    import pyarrow.compute as pc
+
+    typ = col.type
+    if pa.types.is_floating(typ) or pa.types.is_integer(typ) or pa.types.is_boolean(typ):
+        arr = col.to_numpy(zero_copy_only=False)
+        arr = np.asarray(arr, dtype=float)
+        return arr
+    if pa.types.is_null(typ):
+        raise DataError(f"column {name!r} in {path.name} is empty (no values)")
+    # strings: find the first value that is not a number
+    as_str = pc.cast(col, pa.string())
+    values = as_str.to_pylist()
+    out = np.empty(len(values))
+    for i, v in enumerate(values):
+        try:
+            out[i] = float(v) if v is not None else np.nan
+        except ValueError:
+            raise DataError(
+                f"column {name!r} in {path.name} is not numeric: row {i + 1} holds {v!r}"
+            ) from None
+    return out
