@@ -14,7 +14,12 @@ from .errors import FidError, SpecError
 
 app = typer.Typer(
     name="fid",
-    help="Identify commensurate fractional-order systems from logged input/output data.",
+    help=(
+        "Identify commensurate fractional-order systems from logged input/output data.\n\n"
+        "Exit codes: 0 ok, 1 internal error, 2 usage, 3 invalid model or setting, "
+        "4 unusable input data, 5 output exists or cannot be written, "
+        "6 data cannot determine the model."
+    ),
     add_completion=False,
     no_args_is_help=True,
     pretty_exceptions_enable=False,
@@ -50,11 +55,7 @@ def _root(
         typer.Option("--version", callback=_version, is_eager=True, help="Print the version."),
     ] = False,
 ) -> None:
-    """Identify commensurate fractional-order systems from logged input/output data.
-
-    Exit codes: 0 ok, 1 internal error, 2 usage, 3 invalid model or setting, 4 unusable input
-    data, 5 output exists or cannot be written, 6 data cannot determine the model.
-    """
+    """Identify commensurate fractional-order systems from logged input/output data."""
 
 
 @app.command()

@@ -1,0 +1,109 @@
+"""fid benchmarks: `make bench` prints one table per section.
+
+Every time is the median of repeated runs in this process; baselines are measured in the same
+run, so ratios are meaningful on any machine. Nothing here is asserted — tests check correctness,
+this measures speed.
+
+    python benchmarks/run.py [--only SECTION ...] [--quick]
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+SECTIONS = {}
+
+
+def section(name):
+    def deco(fn):
+        SECTIONS[name] = fn
+        return fn
+
+    return deco
+
+
+def median_time(fn, repeats):
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times)
+
+
+def table(title, header, rows):
+    widths = [max(len(str(h)), *(len(str(r[i])) for r in rows)) for i, h in enumerate(header)]
+    print(f"\n{title}")
+    print("  ".join(str(h).rjust(w) for h, w in zip(header, widths, strict=True)))
+    print("  ".join("-" * w for w in widths))
+    for r in rows:
+        print("  ".join(str(c).rjust(w) for c, w in zip(r, widths, strict=True)))
+
+
+def fmt_s(x):
+    return f"{x:.3g} s" if x >= 0.01 else f"{x * 1e3:.3g} ms"
+
+
+@section("simulate")
+def bench_simulate(quick):
+    """Exact simulation (ML kernels + FFT) vs full-memory Grünwald–Letnikov, the paper's plant."""
+    from fid.fractional import CommensurateTF, gl_simulate, simulate
+
+    G = CommensurateTF([1, 2], [1, 5, 10], 0.6)
+    sizes = [10**4, 10**5] if quick else [10**4, 10**5, 10**6]
+    rows, prev, gl_times = [], None, {}
+    for N in sizes:
+        u = np.random.default_rng(0).standard_normal(N)
+        reps = 5 if N <= 10**5 else 3
+        tf = median_time(lambda u=u: simulate(G, u, 0.01, x0=[0.01, 0.01]), reps)
+        if N <= 10**5:
+            gl = median_time(lambda u=u: gl_simulate(G, u, 0.01), 3 if N <= 10**4 else 1)
+            gl_times[N] = gl
+            gl_txt, ratio = fmt_s(gl), f"{gl / tf:.0f}x"
+        else:
+            big = max(gl_times)
+            est = gl_times[big] * (N / big) ** 2
+            gl_txt, ratio = f"~{est:.0f} s (N² from {big:.0e})", f"~{est / tf:.0f}x"
+        growth = f"{tf / prev:.1f}" if prev else "-"
+        rows.append([f"{N:.0e}", fmt_s(tf), growth, gl_txt, ratio])
+        prev = tf
+    table("simulate: paper plant (s^0.6+2)/(s^1.2+5s^0.6+10), x0 != 0, ZOH input",
+          ["N", "fid (median)", "x per decade", "Grünwald–Letnikov", "GL / fid"], rows)
+
+
+@section("cli")
+def bench_cli(quick):
+    """Start-up: `fid --help` (must stay under 0.5 s; heavy modules are imported lazily)."""
+    fid = ROOT / ".venv" / "bin" / "fid"
+    cmd = [str(fid)] if fid.exists() else [sys.executable, "-m", "fid"]
+    t = median_time(lambda: subprocess.run([*cmd, "--help"], capture_output=True, check=True),
+                    7)
+    base = median_time(lambda: subprocess.run([sys.executable, "-c", "pass"], check=True), 7)
+    table("start-up", ["command", "median", "bare python"], [["fid --help", fmt_s(t), fmt_s(base)]])
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__)
+    p.add_argument("--only", nargs="*", choices=sorted(SECTIONS))
+    p.add_argument("--quick", action="store_true", help="smaller sizes (a smoke run)")
+    a = p.parse_args()
+    import os
+
+    print(f"fid benchmarks — {os.cpu_count()} cores, numpy {np.__version__}, python "
+          f"{sys.version.split()[0]}")
+    for name in a.only or SECTIONS:
+        SECTIONS[name](a.quick)
+
+
+if __name__ == "__main__":
+    main()

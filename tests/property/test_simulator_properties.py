@@ -1,0 +1,75 @@
+"""Invariants of the exact simulator (hypothesis).
+
+Tolerances: the simulator is linear and shift-invariant by construction up to floating point; the
+FFT convolution's round-off is ~1e-15·Σ|Δu|·max|S|, so we allow 1e-10 relative to the output's
+scale. α = 1 against scipy's ZOH discretisation: 1e-9 of scale (scipy's matrix exponential and our
+Mittag-Leffler sums differ by round-off only).
+"""
+
+import numpy as np
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from scipy import signal
+
+from fid.fractional import simulate
+from tests.property.strategies import stable_models
+
+SETTINGS = settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+DT = 0.01
+
+
+def _signal(seed, n):
+    rng = np.random.default_rng(seed)
+    return np.repeat(rng.standard_normal(n // 10 + 1), 10)[:n] + np.sin(0.05 * np.arange(n))
+
+
+@SETTINGS
+@given(stable_models(), st.integers(0, 2**32 - 1), st.floats(-3, 3), st.floats(-3, 3),
+       st.sampled_from(["zoh", "foh"]))
+def test_linearity(G, seed, a, b, intersample):
+    n = 1500
+    u1, u2 = _signal(seed, n), _signal(seed + 1, n)
+    y1 = simulate(G, u1, DT, intersample=intersample).y
+    y2 = simulate(G, u2, DT, intersample=intersample).y
+    y12 = simulate(G, a * u1 + b * u2, DT, intersample=intersample).y
+    scale = max(1.0, np.max(np.abs(y1)), np.max(np.abs(y2))) * (abs(a) + abs(b) + 1)
+    assert np.max(np.abs(y12 - (a * y1 + b * y2))) <= 1e-10 * scale
+
+
+@SETTINGS
+@given(stable_models(), st.integers(0, 2**32 - 1), st.integers(1, 400))
+def test_time_invariance(G, seed, delay):
+    n = 1200
+    u = _signal(seed, n)
+    y = simulate(G, u, DT).y
+    yd = simulate(G, np.concatenate([np.zeros(delay), u]), DT).y
+    scale = max(1.0, np.max(np.abs(y)))
+    assert np.max(np.abs(yd[:delay])) <= 1e-12 * scale  # FFT round-off only
+    assert np.max(np.abs(yd[delay:] - y)) <= 1e-10 * scale
+
+
+@SETTINGS
+@given(stable_models(alpha=1.0), st.integers(0, 2**32 - 1))
+def test_alpha_one_equals_scipy_zoh(G, seed):
+    n = 1000
+    u = _signal(seed, n)
+    y = simulate(G, u, DT).y
+    _, yd = signal.dlsim(signal.cont2discrete((G.num, G.den), DT, method="zoh"), u)
+    scale = max(1.0, np.max(np.abs(yd)))
+    assert np.max(np.abs(y - yd[:, 0])) <= 1e-9 * scale
+
+
+@SETTINGS
+@given(stable_models(), st.lists(st.floats(-1, 1), min_size=3, max_size=3))
+def test_free_response_of_a_stable_system_decays(G, x0):
+    x0 = np.array(x0[: G.n])
+    if np.max(np.abs(x0)) < 1e-3:
+        x0[0] = 1.0
+    n = 20001  # 200 s
+    r = simulate(G, np.zeros(n), DT, x0=x0)
+    norm = np.linalg.norm(r.x, axis=1)
+    early = np.max(norm[: n // 20])
+    late = np.max(norm[n // 2 :])
+    last = np.max(norm[-n // 10 :])
+    # Mittag-Leffler decay is algebraic (~t^-α): slow but strict, and never a growth
+    assert late < early and last <= late + 1e-15

@@ -1,0 +1,113 @@
+"""mpmath high-precision oracles (in the spirit of scipy's tests/mpsig.py).
+
+The series E^γ_{α,β}(z) = Σ_k (γ)_k z^k / (k! Γ(αk + β)) is summed in a working precision that
+exceeds the size of its largest term (~e^{|z|^{1/α}}, i.e. |z|^{1/α}/ln 10 digits) by 30 digits,
+with α·k + β formed in that precision — a float α·k would lose everything for |z| ≳ 10.
+"""
+
+from __future__ import annotations
+
+import math
+
+import mpmath as mp
+
+
+def ml(z, alpha, beta, gamma=1, digits=30):
+    """E^γ_{α,β}(z) to about ``digits`` significant digits (absolute on max(1, |E|))."""
+    z = complex(z)
+    mag = abs(z)
+    extra = int(mag ** (1.0 / alpha) / math.log(10)) + 10 if mag > 0 else 10
+    with mp.workdps(digits + extra):
+        a = mp.mpf(alpha) if not isinstance(alpha, str) else mp.mpf(alpha)
+        b = mp.mpf(beta)
+        zz = mp.mpc(z)
+        s = mp.mpf(0)
+        coef = mp.mpf(1)
+        zk = mp.mpf(1)
+        tol = mp.mpf(10) ** (-(digits + 5))
+        k = 0
+        small_run = 0
+        while True:
+            term = coef * zk * mp.rgamma(a * k + b)
+            s += term
+            if abs(term) < tol * max(1, abs(s)):
+                small_run += 1
+                if small_run > 3 and k > 2 * mag ** (1.0 / alpha):
+                    break
+            else:
+                small_run = 0
+            coef = coef * (gamma + k) / (k + 1)
+            zk = zk * zz
+            k += 1
+        return complex(s)
+
+
+def _roots_residues(num, den):
+    key = (tuple(num), tuple(den))
+    if key not in _PF:
+        with mp.workdps(40):
+            asc_den = [mp.mpf(c) for c in reversed(den)]
+            roots = mp.polyroots(asc_den, maxsteps=200, extraprec=100, asc=True)
+            n = len(den) - 1
+            dden = [mp.mpf(c) * k for k, c in enumerate(reversed(den))][1:]
+            asc_num = [mp.mpf(c) for c in reversed(num)]
+            pf = []
+            for r in roots:
+                if mp.im(r) < 0:
+                    continue  # conjugate of a kept root: counted twice below
+                res = mp.polyval(asc_num, r, asc=True) / mp.polyval(dden, r, asc=True)
+                pf.append((complex(r), complex(res), 2.0 if mp.im(r) > 0 else 1.0))
+            assert sum(w for *_, w in pf) == n
+        _PF[key] = pf
+    return _PF[key]
+
+
+_PF: dict = {}
+
+
+def step_response(num, den, alpha, t, digits=20):
+    """Step response of N(s^α)/D(s^α) at time t (distinct roots), Σ r_i t^α E_{α,α+1}(λ_i t^α).
+
+    Roots and residues in 40-digit arithmetic; conjugate pairs evaluated once and doubled.
+    """
+    if t == 0:
+        return 0.0
+    total = 0.0
+    for lam, res, weight in _roots_residues(num, den):
+        z = lam * t**alpha
+        total += weight * (res * t**alpha * ml(z, alpha, alpha + 1, digits=digits)).real
+    return total
+
+
+def has_principal_sheet_poles(den, alpha) -> bool:
+    """True if some root λ of D has |arg λ| < απ, i.e. a pole s = λ^{1/α} on the principal sheet."""
+    import numpy as np
+
+    return bool(np.any(np.abs(np.angle(np.roots(den))) < alpha * math.pi))
+
+
+def step_response_talbot(num, den, alpha, t, dps=30):
+    """Step response by Talbot inversion of G(s)/s in mpmath — independent of partial fractions.
+
+    Valid when G has no poles on the principal sheet (see :func:`has_principal_sheet_poles`):
+    Talbot's contour then only has to wrap the branch cut of s^α on the negative real axis.
+    """
+    if t == 0:
+        return 0.0
+    with mp.workdps(dps):
+        a = mp.mpf(alpha)
+
+        def F(s):
+            lam = s**a
+            n_asc = [mp.mpf(c) for c in reversed(num)]
+            d_asc = [mp.mpf(c) for c in reversed(den)]
+            return mp.polyval(n_asc, lam, asc=True) / (mp.polyval(d_asc, lam, asc=True) * s)
+
+        return float(mp.invertlaplace(F, t, method="talbot"))
+
+
+def step_oracle(num, den, alpha, t):
+    """Talbot where it applies, the partial-fraction series otherwise."""
+    if has_principal_sheet_poles(den, alpha):
+        return step_response(num, den, alpha, t)
+    return step_response_talbot(num, den, alpha, t)
