@@ -83,7 +83,7 @@ def simulate(
 ) -> None:
     """Simulate a commensurate fractional system exactly; write t, u, y, y_clean, x1..xn."""
     from .pipeline import simulate_run
-    from .report import table_format, write_table, check_writable_target
+    from .report import check_writable_target, table_format, write_table
 
     table_format(out)
     check_writable_target(out, force=force)

@@ -64,3 +64,201 @@ class Signals:
     @property
     def n_samples(self) -> int:
         return int(self.t.size)
+
+
+@dataclass(frozen=True)
+class ModelStructure:
+    """Commensurate order α and degrees: n denominator coefficients, m numerator (eq. (1))."""
+
+    alpha: float
+    n: int
+    m: int
+
+    def __post_init__(self) -> None:
+        from .errors import SpecError
+        from .fractional import check_alpha
+
+        object.__setattr__(self, "alpha", check_alpha(self.alpha))
+        for name in ("n", "m"):
+            v = getattr(self, name)
+            if int(v) != v or v < 1:
+                raise SpecError(f"{name} must be a positive integer, got {v}")
+            object.__setattr__(self, name, int(v))
+        if self.m > self.n:
+            raise SpecError(
+                f"m must be ≤ n (numerator degree m-1 below n), got m={self.m} > n={self.n}"
+            )
+
+    @property
+    def n_params(self) -> int:
+        return self.n + self.m
+
+    def param_names(self, noise: bool = False) -> list[str]:
+        names = [f"a{i}" for i in range(1, self.n + 1)] + [f"b{j}" for j in range(1, self.m + 1)]
+        if noise:
+            names += [f"c{i}" for i in range(1, self.n + 1)]
+        return names
+
+
+@dataclass(frozen=True)
+class FilterSpec:
+    """A prefilter: method 1 ``svf`` (F(p^α), monic, degree n) or method 2 ``gpmf``
+    (1/H = (p^α + ω)^{-κ}).
+
+    ``coefficients`` are f1…fn of F = p^{nα} + f1 p^{(n-1)α} + … + fn; ``omega`` alone means a
+    single root of multiplicity n (svf) or κ (gpmf).
+    """
+
+    kind: str
+    coefficients: tuple[float, ...] | None = None
+    omega: float | None = None
+    kappa: int | None = None
+
+    def denominator(self, n: int) -> np.ndarray:
+        """Coefficients of F (degree n) or H (degree κ), monic, highest power first."""
+        if self.coefficients is not None:
+            return np.concatenate([[1.0], np.asarray(self.coefficients, dtype=float)])
+        order = n if self.kind == "svf" else int(self.kappa)
+        return np.real(np.poly(np.full(order, -float(self.omega))))
+
+    def roots(self, n: int) -> list[tuple[complex, int]] | None:
+        """Exact roots with multiplicity when the filter is given by ω (else None: use np.roots)."""
+        if self.coefficients is not None:
+            return None
+        order = n if self.kind == "svf" else int(self.kappa)
+        return [(complex(-float(self.omega)), order)]
+
+    def describe(self) -> str:
+        if self.kind == "svf":
+            if self.coefficients is not None:
+                return "svf:" + ",".join(f"{c:g}" for c in self.coefficients)
+            return f"svf:omega={self.omega:g}"
+        return f"gpmf:omega={self.omega:g},kappa={self.kappa}"
+
+    def to_dict(self) -> dict:
+        return {
+            "kind": self.kind,
+            "spec": self.describe(),
+            "coefficients": None if self.coefficients is None else list(self.coefficients),
+            "omega": self.omega,
+            "kappa": self.kappa,
+        }
+
+
+@dataclass(frozen=True)
+class Filtered:
+    """Prefiltered regression data, eq. (16) (svf) or (19) (gpmf), on a uniform grid.
+
+    Attributes
+    ----------
+    spec, structure, dt, intersample (of u; y is linear)
+    target : (N,) y for svf, ȳ = p^{nα}y/H for gpmf
+    y_cols : (N, n) p^{kα}y/F (svf) or -p^{kα}y/H (gpmf), k = n-1 … 0
+    u_cols : (N, m) p^{kα}u/F or p^{kα}u/H, k = m-1 … 0
+    noise_hat : (N, n) hat responses of p^{kα}/F (or /H), k = n-1 … 0: the exact kernels with
+        which a noise estimate v̂ (linear between samples) is filtered, Σ_{j≤k} v̂_j H(t_k - t_j)
+    filter_den : coefficients of F or H
+    """
+
+    spec: FilterSpec
+    structure: ModelStructure
+    dt: float
+    intersample: str
+    target: np.ndarray
+    y_cols: np.ndarray
+    u_cols: np.ndarray
+    noise_hat: np.ndarray
+    filter_den: np.ndarray
+
+    def __post_init__(self) -> None:
+        for name in ("target", "y_cols", "u_cols", "noise_hat", "filter_den"):
+            object.__setattr__(self, name, readonly(getattr(self, name)))
+
+    @property
+    def regressors(self) -> np.ndarray:
+        """Φ = [y_cols, u_cols], shape (N, n + m)."""
+        return np.hstack([self.y_cols, self.u_cols])
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """A parameter estimate with its uncertainty.
+
+    θ is in the regression's own parameterisation (method 1: [f - a_p; b_p; c_p], (26); method 2:
+    [a_p; b_p; c_p], (27)); a, b (and c when noise columns were used) are the physical ones.
+    ``cov`` is σ̂²(Φ̂ᵀΦ̂)⁻¹ for θ; ``cov_ab`` the covariance of [a; b].
+    """
+
+    method: str
+    kind: str
+    structure: ModelStructure
+    theta: np.ndarray
+    theta_names: tuple[str, ...]
+    cov: np.ndarray
+    sigma2: float
+    residuals: np.ndarray
+    cond: float
+    a: np.ndarray
+    b: np.ndarray
+    c: np.ndarray | None
+    cov_ab: np.ndarray
+    n_iter: int = 1
+    converged: bool = True
+    notes: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        for name in ("theta", "cov", "residuals", "a", "b", "cov_ab"):
+            object.__setattr__(self, name, readonly(getattr(self, name)))
+        if self.c is not None:
+            object.__setattr__(self, "c", readonly(self.c))
+
+    @property
+    def std_a(self) -> np.ndarray:
+        return np.sqrt(np.maximum(np.diag(self.cov_ab)[: self.structure.n], 0))
+
+    @property
+    def std_b(self) -> np.ndarray:
+        return np.sqrt(np.maximum(np.diag(self.cov_ab)[self.structure.n :], 0))
+
+    @property
+    def std_c(self) -> np.ndarray | None:
+        if self.c is None:
+            return None
+        k = self.structure.n + self.structure.m
+        return np.sqrt(np.maximum(np.diag(self.cov)[k : k + self.structure.n], 0))
+
+    def tf(self):
+        """The transfer function N(s^α)/D(s^α) this estimate implies."""
+        from .fractional import CommensurateTF
+
+        return CommensurateTF(self.b, np.concatenate([[1.0], self.a]), self.structure.alpha)
+
+
+@dataclass(frozen=True)
+class RecursiveEstimate(Estimate):
+    """An RLS run (25): the whole trajectory as well as the final estimate.
+
+    ``trajectory_ab`` (N, n+m) holds [a(t_k); b(t_k)], ``trajectory`` (N, p) θ̂(t_k),
+    ``p_diag`` (N, p) diag P(t_k); ``v_hat`` the noise estimate and ``noise_cols`` the filtered
+    v̂ columns the recursion used (N, n).
+    """
+
+    trajectory: np.ndarray = None
+    trajectory_ab: np.ndarray = None
+    trajectory_c: np.ndarray | None = None
+    p_diag: np.ndarray = None
+    v_hat: np.ndarray = None
+    noise_cols: np.ndarray | None = None
+    forgetting: float = 1.0
+
+
+@dataclass(frozen=True)
+class ObserverResult:
+    """The adaptive observer (8)+(10): x̂(t), ŷ = C x̂, innovation y - ŷ and the gains used."""
+
+    x_hat: np.ndarray
+    y_hat: np.ndarray
+    innovation: np.ndarray
+    ao: np.ndarray
+    gains: np.ndarray  # (N, n) L(t_k) = a_o - â_p(t_k)
+    adaptive: bool

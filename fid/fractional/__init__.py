@@ -12,16 +12,17 @@ from ._realization import (
 )
 from ._simulate import (
     INTERSAMPLE,
+    FilterBank,
     TimeResponse,
     causal_convolve,
     check_grid,
-    interpolated_response,
     simulate,
 )
 from ._tf import CommensurateTF, check_alpha, check_stable_poly, stability_margin
 
 __all__ = [
     "INTERSAMPLE",
+    "FilterBank",
     "CommensurateTF",
     "PoleSet",
     "PseudoStateSpace",
@@ -33,7 +34,6 @@ __all__ = [
     "check_stable_poly",
     "gl_simulate",
     "gl_weights",
-    "interpolated_response",
     "mittag_leffler",
     "ml_derivative",
     "observable_canonical",
@@ -42,5 +42,6 @@ __all__ = [
     "rational_response",
     "residues",
     "simulate",
+    "ss_to_tf",
     "stability_margin",
 ]

@@ -187,7 +187,8 @@ def rational_response(nums, poles: PoleSet, alpha: float, q: float, t: np.ndarra
             e = ml_derivative(z, alpha, alpha + q, j - 1, _ml=ml) / math.factorial(j - 1)
             power = alpha * j + q - 1
             with np.errstate(divide="ignore", invalid="ignore"):
-                tp = np.where(t > 0, t**power, 1.0 if power == 0 else (0.0 if power > 0 else np.inf))
+                at0 = 1.0 if power == 0 else (0.0 if power > 0 else np.inf)
+                tp = np.where(t > 0, t**power, at0)
             basis = tp * e
             for k in range(nums.shape[0]):
                 r = res[k][i][j - 1]

@@ -26,10 +26,10 @@ from ._tf import CommensurateTF
 
 __all__ = [
     "INTERSAMPLE",
+    "FilterBank",
     "TimeResponse",
     "causal_convolve",
     "check_grid",
-    "interpolated_response",
     "simulate",
 ]
 
@@ -83,31 +83,98 @@ def causal_convolve(x: np.ndarray, kernels: np.ndarray) -> np.ndarray:
     return out[:, 0] if single else out
 
 
-def interpolated_response(
-    nums, poles: PoleSet, alpha: float, u: np.ndarray, dt: float, intersample: str = "zoh"
-) -> np.ndarray:
-    """Exact sampled response of N_k(s^α)/Π(s^α - λ_i)^{m_i} to u interpolated between samples.
+class FilterBank:
+    """Numerators N_k(λ) over one monic denominator Q(λ), on a uniform grid of N samples.
 
-    Zero initial conditions, u(t) = 0 for t < 0 (so a ZOH input with u_0 ≠ 0 is a step at t=0).
-
-    Returns
-    -------
-    ndarray, shape (N, k) (or (N,) for one numerator).
+    ``apply`` filters a signal held (ZOH: increments convolved with the step response) or linear
+    (FOH: samples convolved with the hat response) between samples, exactly at the samples. The
+    Mittag-Leffler kernels are computed once, lazily, and shared by every signal filtered.
     """
-    if intersample not in INTERSAMPLE:
-        raise SpecError(f"intersample must be one of {', '.join(INTERSAMPLE)}, got {intersample!r}")
-    u = np.asarray(u, dtype=float)
-    t = dt * np.arange(u.size)
-    if intersample == "zoh":
-        S = rational_response(nums, poles, alpha, 1.0, t)
-        return causal_convolve(np.diff(u, prepend=0.0), S)
-    S = rational_response(nums, poles, alpha, 1.0, t)
-    R = rational_response(nums, poles, alpha, 2.0, t)
-    slope = np.zeros_like(u)
-    slope[:-1] = np.diff(u) / dt
-    # the slope on the last interval does not reach any sample
-    out = causal_convolve(np.diff(slope, prepend=0.0), R)
-    return out + (u[0] * S if S.ndim == 1 else u[0] * S)
+
+    def __init__(self, nums, den, alpha: float, dt: float, n_samples: int,
+                 roots: list[tuple[complex, int]] | None = None) -> None:
+        den = np.asarray(den, dtype=float)
+        self.den = den / den[0]
+        q = self.den.size - 1
+        nums = np.atleast_2d(np.asarray(nums, dtype=float)) / den[0]
+        # pad to degree q, split off the direct term of biproper numerators
+        padded = np.zeros((nums.shape[0], q + 1))
+        padded[:, q + 1 - nums.shape[1] :] = nums
+        self.direct = padded[:, 0].copy()
+        self.nums = padded[:, 1:] - self.direct[:, None] * self.den[None, 1:]
+        self.alpha, self.dt, self.N = float(alpha), float(dt), int(n_samples)
+        self.poles: PoleSet = PoleSet.from_roots(roots) if roots is not None else poles_of(den)
+        self._step = None
+        self._hat = None
+        self._tooth = None
+
+    @property
+    def t(self) -> np.ndarray:
+        return self.dt * np.arange(self.N)
+
+    @property
+    def step(self) -> np.ndarray:
+        """(N, k) step responses of the strictly proper parts."""
+        if self._step is None:
+            self._step = np.atleast_2d(
+                rational_response(self.nums, self.poles, self.alpha, 1.0, self.t).T).T
+        return self._step
+
+    @property
+    def hat(self) -> np.ndarray:
+        """(N, k) responses to a unit hat (triangle on [t_j - h, t_j + h]) centred at t = 0.
+
+        With x linear between samples, x(t) = Σ_j x_j hat_j(t), so the filtered samples are the
+        causal convolution Σ_{j≤k} x_j H(t_k - t_j). H(τ) = [R(τ+h) - 2R(τ) + R(τ-h)]/h from the
+        ramp response R; unlike R (which grows like t), H decays like the impulse response, so
+        the convolution is well conditioned on long records.
+        """
+        if self._hat is None:
+            t = self.dt * np.arange(self.N + 1)
+            R = np.atleast_2d(rational_response(self.nums, self.poles, self.alpha, 2.0, t).T).T
+            H = np.empty((self.N, R.shape[1]))
+            H[0] = R[1]
+            H[1:] = R[2:] - 2.0 * R[1:-1] + R[:-2]
+            self._hat = H / self.dt
+        return self._hat
+
+    @property
+    def tooth(self) -> np.ndarray:
+        """(N, k) responses to a unit tooth: (t - t_0)/h on [t_0, t_0 + h), zero elsewhere.
+
+        W(τ) = [R(τ) - R(τ-h)]/h - S(τ-h). With the step response S this filters any signal
+        that is linear within each sample interval but may jump at the samples (an input
+        multiplied by a parameter held between samples, as in the adaptive observer).
+        """
+        if self._tooth is None:
+            t = self.dt * np.arange(self.N)
+            R = np.atleast_2d(rational_response(self.nums, self.poles, self.alpha, 2.0, t).T).T
+            W = np.zeros_like(R)
+            W[1:] = (R[1:] - R[:-1]) / self.dt - self.step[:-1]
+            self._tooth = W
+        return self._tooth
+
+    def apply_piecewise_linear(self, c: np.ndarray, d: np.ndarray) -> np.ndarray:
+        """Exact response to x(t) = c_k + d_k (t - t_k) on [t_k, t_{k+1}) (jumps allowed).
+
+        = Σ_k (c_k - c_{k-1}) S(t - t_k) + Σ_k h d_k W(t - t_k); the sawtooth part needs no
+        continuity, so the value may jump at every sample.
+        """
+        c = np.asarray(c, dtype=float)
+        d = np.asarray(d, dtype=float)
+        out = causal_convolve(np.diff(c, prepend=0.0), self.step)
+        if np.any(d):
+            out = out + causal_convolve(self.dt * d, self.tooth)
+        return out + c[:, None] * self.direct[None, :]
+
+    def apply(self, x: np.ndarray, intersample: str) -> np.ndarray:
+        """Filter x (N,) through every numerator: (N, k), exact for the stated interpolation."""
+        x = np.asarray(x, dtype=float)
+        if intersample == "zoh":
+            out = causal_convolve(np.diff(x, prepend=0.0), self.step)
+        else:
+            out = causal_convolve(x, self.hat)
+        return out + x[:, None] * self.direct[None, :]
 
 
 def simulate(
@@ -148,9 +215,10 @@ def simulate(
     n = G.n
     B = np.zeros(n)
     B[n - G.m :] = G.b
-    poles = poles_of(G.den)
-    x = interpolated_response(canonical_state_numerators(G.den, B), poles, G.alpha, u, dt,
-                              intersample)
+    if intersample not in INTERSAMPLE:
+        raise SpecError(f"intersample must be one of {', '.join(INTERSAMPLE)}, got {intersample!r}")
+    bank = FilterBank(canonical_state_numerators(G.den, B), G.den, G.alpha, dt, u.size)
+    x = bank.apply(u, intersample)
     t = dt * np.arange(u.size)
     if x0 is not None:
         x0 = np.asarray(x0, dtype=float).reshape(-1)
@@ -159,6 +227,6 @@ def simulate(
         if not np.all(np.isfinite(x0)):
             raise SpecError(f"x0 must be finite, got {x0.tolist()}")
         if np.any(x0 != 0):
-            x = x + rational_response(canonical_state_numerators(G.den, x0), poles, G.alpha,
-                                      1.0 - G.alpha, t)
+            x = x + rational_response(canonical_state_numerators(G.den, x0), bank.poles,
+                                      G.alpha, 1.0 - G.alpha, t)
     return TimeResponse(t, u, x[:, 0].copy(), x)

@@ -8,7 +8,7 @@ import numpy as np
 
 from ..errors import DataError
 from ..types import Signals, Source
-from ._tables import check_input_file, file_sha256, read_columns, TABLE_READERS
+from ._tables import TABLE_READERS, check_input_file, file_sha256, read_columns
 
 __all__ = ["load", "load_input", "uniform_dt"]
 

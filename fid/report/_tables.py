@@ -18,7 +18,8 @@ def table_format(path: Path, allowed=TABLE_FORMATS) -> str:
     ext = Path(path).suffix.lower()
     if ext not in allowed:
         raise SpecError(
-            f"output {str(path)!r} must end in {' or '.join(allowed)}, got {ext or 'no extension'!r}"
+            f"output {str(path)!r} must end in {' or '.join(allowed)}, "
+            f"got {ext or 'no extension'!r}"
         )
     return allowed[ext]
 
@@ -46,9 +47,8 @@ def write_table(
         if fmt == "csv":
             import pyarrow.csv as pacsv
 
-            pacsv.write_csv(
-                table, tmp, write_options=pacsv.WriteOptions(quoting_style="none", quoting_header="none")
-            )
+            opts = pacsv.WriteOptions(quoting_style="none", quoting_header="none")
+            pacsv.write_csv(table, tmp, write_options=opts)
         else:
             import pyarrow.parquet as pq
 

@@ -1,0 +1,76 @@
+"""Batch estimators: least squares (21) and noise-compensated least squares (22)-(24)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..types import Estimate, Filtered
+from ._common import filter_noise, solve_ls, theta_names, to_physical
+
+__all__ = ["least_squares", "noise_compensated_ls"]
+
+
+def _estimate(f: Filtered, method, theta, resid, sigma2, cov, cond, noise, **kw) -> Estimate:
+    a, b, c = to_physical(f, theta)
+    k = f.structure.n + f.structure.m
+    return Estimate(
+        method=method,
+        kind=f.spec.kind,
+        structure=f.structure,
+        theta=theta,
+        theta_names=theta_names(f, noise),
+        cov=cov,
+        sigma2=sigma2,
+        residuals=resid,
+        cond=cond,
+        a=a,
+        b=b,
+        c=c,
+        cov_ab=cov[:k, :k],
+        **kw,
+    )
+
+
+def least_squares(f: Filtered) -> Estimate:
+    """Batch least squares (21) on the regression (16) or (19).
+
+    Biased under output noise (φ is correlated with v); see :func:`noise_compensated_ls`.
+
+    Raises
+    ------
+    IdentifiabilityError
+        Fewer samples than parameters, or a rank-deficient regression.
+    """
+    phi = f.regressors
+    theta, resid, sigma2, cov, cond = solve_ls(phi, np.asarray(f.target), "ls")
+    return _estimate(f, "ls", theta, resid, sigma2, cov, cond, False)
+
+
+def noise_compensated_ls(f: Filtered, *, tol: float = 1e-8, max_iter: int = 50) -> Estimate:
+    """Noise-compensated least squares (22)-(24) in batch form.
+
+    Start from LS; then repeat: v̂ = z - Φ̂θ̂ (the residual of the current model, (23) at the same
+    sample), filter v̂ with the exact filter into p^{kα}v̂/F, re-estimate θ = [·; b; c] from
+    [Φ, V̂] (24); stop when ‖Δθ‖ ≤ tol·‖θ‖ or after ``max_iter`` iterations (``converged`` says
+    which). This is the fractional, continuous-time analogue of extended least squares.
+    """
+    phi = f.regressors
+    z = np.asarray(f.target)
+    theta, resid, *_ = solve_ls(phi, z, "nc-ls")
+    n = f.structure.n
+    prev = np.concatenate([theta, np.zeros(n)])
+    converged, it = False, 0
+    for it in range(1, max_iter + 1):
+        vcols = filter_noise(f, resid)
+        full = np.hstack([phi, vcols])
+        theta, resid, sigma2, cov, cond = solve_ls(full, z, "nc-ls")
+        step = np.linalg.norm(theta - prev)
+        prev = theta
+        if step <= tol * np.linalg.norm(theta):
+            converged = True
+            break
+    notes = () if converged else (
+        f"nc-ls did not converge in {max_iter} iterations (last relative step "
+        f"{step / np.linalg.norm(theta):.2g}); the estimate is the last iterate",)
+    return _estimate(f, "nc-ls", theta, resid, sigma2, cov, cond, True, n_iter=it,
+                     converged=converged, notes=notes)

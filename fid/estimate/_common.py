@@ -1,0 +1,72 @@
+"""Shared pieces of the estimators: parameter maps, least squares with diagnostics, v̂ filtering."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import IdentifiabilityError
+from ..fractional import causal_convolve
+from ..types import Filtered
+
+__all__ = ["COND_LIMIT", "filter_noise", "solve_ls", "to_physical", "theta_names"]
+
+# Above this condition number of the column-equilibrated normal matrix the regression is
+# treated as rank-deficient (the input does not excite the model): 1e12 leaves ~4 significant
+# digits in double precision.
+COND_LIMIT = 1e12
+
+
+def theta_names(f: Filtered, noise: bool) -> tuple[str, ...]:
+    n, m = f.structure.n, f.structure.m
+    first = [f"f{i}-a{i}" for i in range(1, n + 1)] if f.spec.kind == "svf" else [
+        f"a{i}" for i in range(1, n + 1)]
+    names = first + [f"b{j}" for j in range(1, m + 1)]
+    if noise:
+        names += [f"c{i}" for i in range(1, n + 1)]
+    return tuple(names)
+
+
+def to_physical(f: Filtered, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """θ (…, p) → a, b, c by (26) (svf: a = f - θ_1) or (27) (gpmf)."""
+    n, m = f.structure.n, f.structure.m
+    theta = np.asarray(theta)
+    first = theta[..., :n]
+    a = (f.filter_den[1:] - first) if f.spec.kind == "svf" else first
+    b = theta[..., n : n + m]
+    c = theta[..., n + m : n + m + n] if theta.shape[-1] > n + m else None
+    return a, b, c
+
+
+def equilibrated_cond(phi: np.ndarray) -> float:
+    norms = np.linalg.norm(phi, axis=0)
+    norms[norms == 0] = 1.0
+    s = np.linalg.svd(phi / norms, compute_uv=False)
+    return float(np.inf if s[-1] == 0 else (s[0] / s[-1]) ** 2)
+
+
+def solve_ls(phi: np.ndarray, z: np.ndarray, what: str):
+    """θ, residuals, σ̂², cov = σ̂²(ΦᵀΦ)⁻¹ and cond(ΦᵀΦ) (columns equilibrated), or raise."""
+    N, p = phi.shape
+    if N <= p:
+        raise IdentifiabilityError(
+            f"{what} needs more samples than parameters: {N} samples for {p} parameters"
+        )
+    cond = equilibrated_cond(phi)
+    if not cond < COND_LIMIT:
+        raise IdentifiabilityError(
+            f"the input does not excite the model: the {what} regression is rank-deficient "
+            f"(condition number of ΦᵀΦ {cond:.3g} ≥ {COND_LIMIT:.0e}); "
+            "use a richer input or lower n/m"
+        )
+    norms = np.linalg.norm(phi, axis=0)
+    theta_s, *_ = np.linalg.lstsq(phi / norms, z, rcond=None)
+    theta = theta_s / norms
+    resid = z - phi @ theta
+    sigma2 = float(resid @ resid / (N - p))
+    cov = sigma2 * np.linalg.inv(phi.T @ phi)
+    return theta, resid, sigma2, cov, cond
+
+
+def filter_noise(f: Filtered, v: np.ndarray) -> np.ndarray:
+    """p^{kα}v/F (k = n-1 … 0) for v linear between samples, with the exact kernels of ``f``."""
+    return causal_convolve(np.asarray(v, dtype=float), np.asarray(f.noise_hat))

@@ -1,0 +1,110 @@
+"""The adaptive Luenberger observer (8) with (10) in observable canonical form.
+
+Since Â(t) - L(t)C = A_o exactly when L(t) = a_o - â_p(t), the observer is the LTI system
+
+    D^α x̂ = A_o x̂ + B̂(t) u + (a_o - â_p(t)) y,       ŷ = C x̂,
+
+driven by known signals. With θ̂ held between samples (28), u held or linear and y linear, each
+input channel is linear within every sample interval and jumps at the samples; its exact
+response is a step-plus-tooth convolution (``FilterBank.apply_piecewise_linear``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..fractional import FilterBank, canonical_state_numerators, check_stable_poly
+from ..fractional import poles_of, rational_response
+from ..types import ObserverResult
+
+__all__ = ["default_ao", "run_observer"]
+
+
+def default_ao(a_hat: np.ndarray) -> tuple[np.ndarray, float]:
+    """a_o placing every observer root at -ω_o, ω_o = the largest |λ| of D̂(λ) = λ^n + â_1λ^{n-1}…
+
+    This makes the observer about as fast as the fastest estimated mode (the paper's
+    a_o = [6, 8], roots -2 and -4, against |λ| = 3.16 for its plant). Returns (a_o, ω_o).
+    """
+    a_hat = np.asarray(a_hat, dtype=float)
+    lam = np.roots(np.concatenate([[1.0], a_hat]))
+    w = float(np.max(np.abs(lam))) if lam.size else 1.0
+    w = w if np.isfinite(w) and w > 0 else 1.0
+    n = a_hat.size
+    return np.real(np.poly(np.full(n, -w)))[1:], w
+
+
+def run_observer(
+    t: np.ndarray,
+    u: np.ndarray,
+    y: np.ndarray,
+    *,
+    alpha: float,
+    ao: np.ndarray,
+    a_traj: np.ndarray,
+    b_traj: np.ndarray,
+    intersample: str = "zoh",
+    x0=None,
+    adaptive: bool = True,
+) -> ObserverResult:
+    """Run the observer with â_p(t_k), b̂_p(t_k) (N, n) and (N, m), held between samples.
+
+    Parameters
+    ----------
+    t, u, y : (N,) uniform grid, input, measured output
+    alpha : commensurate order
+    ao : (n,) observer polynomial λ^n + a_o1 λ^{n-1} + … (must be stable)
+    a_traj, b_traj : parameter estimates at each sample (constant rows for a fixed estimate)
+    intersample : how u moves between samples ("zoh" or "foh"); y is linear
+    x0 : x̂(0), default 0
+
+    Raises
+    ------
+    UnstableError
+        If the observer polynomial violates (5).
+    """
+    t, u, y = (np.asarray(v, dtype=float) for v in (t, u, y))
+    N = t.size
+    dt = float(t[1] - t[0])
+    ao = np.asarray(ao, dtype=float)
+    n = ao.size
+    a_traj = np.broadcast_to(np.asarray(a_traj, dtype=float), (N, n))
+    b_traj = np.asarray(b_traj, dtype=float)
+    m = b_traj.shape[-1]
+    b_traj = np.broadcast_to(b_traj, (N, m))
+    den_o = np.concatenate([[1.0], ao])
+    check_stable_poly(den_o, alpha, "observer polynomial (a_o)")
+    # x̂_i responds to the input of equation j through (λI - A_o)^{-1} e_j: n×n numerators
+    eye = np.eye(n)
+    nums = np.vstack([canonical_state_numerators(den_o, eye[j]) for j in range(n)])
+    bank = FilterBank(nums, den_o, alpha, dt, N)
+    L = ao[None, :] - a_traj  # (N, n) gains L(t_k) = a_o - â_p(t_k)
+    B = np.zeros((N, n))
+    B[:, n - m :] = b_traj
+    dy = np.zeros(N)
+    dy[:-1] = np.diff(y) / dt
+    du = np.zeros(N)
+    if intersample == "foh":
+        du[:-1] = np.diff(u) / dt
+    x_hat = np.zeros((N, n))
+    for j in range(n):
+        c = L[:, j] * y + B[:, j] * u
+        d = L[:, j] * dy + B[:, j] * du
+        resp = _apply(bank, c, d, slice(j * n, (j + 1) * n))
+        x_hat += resp
+    if x0 is not None and np.any(np.asarray(x0) != 0):
+        free = canonical_state_numerators(den_o, np.asarray(x0, dtype=float))
+        x_hat += rational_response(free, poles_of(den_o), alpha, 1.0 - alpha, t)
+    y_hat = x_hat[:, 0].copy()
+    return ObserverResult(x_hat=x_hat, y_hat=y_hat, innovation=y - y_hat, ao=ao, gains=L.copy(),
+                          adaptive=adaptive)
+
+
+def _apply(bank: FilterBank, c, d, cols: slice) -> np.ndarray:
+    """Response of the numerators ``cols`` of the bank (kernels shared across calls)."""
+    from ..fractional import causal_convolve
+
+    out = causal_convolve(np.diff(c, prepend=0.0), bank.step[:, cols])
+    if np.any(d):
+        out = out + causal_convolve(bank.dt * d, bank.tooth[:, cols])
+    return out

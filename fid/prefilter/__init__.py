@@ -1,0 +1,6 @@
+"""Prefilters: Signals + FilterSpec -> Filtered (state-variable filter F(p^α); Poisson moments)."""
+
+from ._filters import prefilter, resolve_filter
+from ._spec import check_filter, default_omega, parse_filter
+
+__all__ = ["check_filter", "default_omega", "parse_filter", "prefilter", "resolve_filter"]

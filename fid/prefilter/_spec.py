@@ -1,0 +1,98 @@
+"""Parsing and checking prefilter specifications (``svf:4,4``, ``gpmf:omega=2,kappa=2``)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..errors import SpecError
+from ..fractional import check_stable_poly
+from ..types import FilterSpec
+
+__all__ = ["parse_filter", "check_filter", "default_omega"]
+
+_FORMS = "svf:F1,..,Fn | svf:omega=W | gpmf:omega=W,kappa=K | auto | svf | gpmf"
+
+
+def parse_filter(text: str) -> FilterSpec | str:
+    """Parse a prefilter string; returns ``"auto"``, ``"svf"`` or ``"gpmf"`` unresolved
+    (ω chosen from the data, see :func:`default_omega`) or a :class:`FilterSpec`."""
+    text = str(text).strip()
+    if text in ("auto", "svf", "gpmf"):
+        return text
+    kind, sep, rest = text.partition(":")
+    if kind not in ("svf", "gpmf") or not sep or not rest:
+        raise SpecError(f"prefilter must be {_FORMS}, got {text!r}")
+    if "=" not in rest:
+        if kind != "svf":
+            raise SpecError(f"gpmf takes omega=W,kappa=K, got {text!r}")
+        try:
+            coeffs = tuple(float(c) for c in rest.split(","))
+        except ValueError:
+            raise SpecError(f"svf coefficients must be numbers, got {rest!r}") from None
+        if not all(math.isfinite(c) for c in coeffs):
+            raise SpecError(f"svf coefficients must be finite, got {rest!r}")
+        return FilterSpec("svf", coefficients=coeffs)
+    fields = {}
+    for part in rest.split(","):
+        key, eq, val = part.partition("=")
+        key = key.strip()
+        if not eq or key not in ("omega", "kappa"):
+            raise SpecError(f"prefilter field must be omega=… or kappa=…, got {part!r} in {text!r}")
+        fields[key] = val.strip()
+    if "omega" not in fields:
+        raise SpecError(f"prefilter {text!r} needs omega=W")
+    try:
+        omega = float(fields["omega"])
+    except ValueError:
+        raise SpecError(f"prefilter omega must be a number, got {fields['omega']!r}") from None
+    if not (math.isfinite(omega) and omega > 0):
+        raise SpecError(f"prefilter omega must be > 0 (root -omega), got {omega:g}")
+    kappa = None
+    if "kappa" in fields:
+        if kind == "svf":
+            raise SpecError("kappa applies to gpmf only (svf:omega=W has order n)")
+        try:
+            kappa = int(fields["kappa"])
+        except ValueError:
+            raise SpecError(f"kappa must be an integer, got {fields['kappa']!r}") from None
+    elif kind == "gpmf":
+        kappa = -1  # κ = n, filled in by check_filter
+    return FilterSpec(kind, omega=omega, kappa=kappa)
+
+
+def check_filter(spec: FilterSpec, n: int, alpha: float) -> FilterSpec:
+    """Fill κ = n when omitted; check the degree (svf: n; gpmf: κ ≥ n) and stability."""
+    if spec.kind == "gpmf":
+        kappa = n if spec.kappa in (None, -1) else spec.kappa
+        if kappa < n:
+            raise SpecError(f"gpmf needs kappa ≥ n={n}, got kappa={kappa}")
+        spec = FilterSpec("gpmf", omega=spec.omega, kappa=kappa)
+    elif spec.coefficients is not None and len(spec.coefficients) != n:
+        raise SpecError(
+            f"svf filter F(p^α) must have degree n={n} (n coefficients f1..fn), "
+            f"got {len(spec.coefficients)}"
+        )
+    what = "prefilter F(p^α)" if spec.kind == "svf" else "prefilter H(p^α)"
+    check_stable_poly(spec.denominator(n), alpha, what)
+    return spec
+
+
+def default_omega(y: np.ndarray, dt: float, alpha: float) -> tuple[float, float]:
+    """The default filter root ω from the data's bandwidth.
+
+    ω_y is the frequency below which 90 % of the power of (y - mean y) lies (Welch periodogram);
+    the filter's corner |s^α| = ω is put there: ω = ω_y^α. Returns (ω, ω_y in rad/s).
+    """
+    from scipy.signal import welch
+
+    y = np.asarray(y, dtype=float)
+    nper = int(min(y.size, max(256, 2 ** int(np.log2(max(y.size // 8, 1))))))
+    f, p = welch(y - y.mean(), fs=1.0 / dt, nperseg=nper)
+    c = np.cumsum(p)
+    if c[-1] <= 0:
+        raise SpecError("output y is constant: nothing to identify (cannot choose a prefilter)")
+    k = int(np.searchsorted(c, 0.9 * c[-1]))
+    w_y = float(2 * math.pi * max(f[min(k, f.size - 1)], f[1]))
+    return w_y**alpha, w_y
