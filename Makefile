@@ -10,7 +10,7 @@ OUT ?= demo_out
 .PHONY: help venv demo test bench lint sample-data clean
 
 help:
-	@echo "make demo         set up .venv, regenerate and summarise the sample data"
+	@echo "make demo         set up .venv, fit the sample data with both paper pipelines"
 	@echo "make test         set up .venv, run the test suite"
 	@echo "make bench        speed benchmarks (prints a table)"
 	@echo "make lint         ruff check"
@@ -31,7 +31,12 @@ $(STAMP): pyproject.toml
 demo: $(STAMP)
 	@mkdir -p $(OUT)
 	$(FID) simulate -o $(OUT)/paper_example.csv $(PAPER_SIM) --force
-	$(PY) -m fid.demo $(OUT)/paper_example.csv sample_data/paper_example.csv
+	$(FID) fit sample_data/paper_example.csv -o $(OUT)/paper-example-1 \
+		--pipeline pipelines/paper-example-1.toml --force --quiet
+	$(FID) fit sample_data/paper_example.csv -o $(OUT)/paper-example-2 \
+		--pipeline pipelines/paper-example-2.toml --force --quiet
+	$(PY) -m fid.demo sample_data/paper_example.csv $(OUT)/paper_example.csv \
+		$(OUT)/paper-example-1 $(OUT)/paper-example-2
 
 test: $(STAMP)
 	$(PY) -m pytest -q

@@ -106,6 +106,115 @@ def simulate(
     print(f"wrote {out} ({n} samples, model {run.model})", file=sys.stderr)
 
 
+class _Progress:
+    """A stage progress bar on stderr (rich) when stderr is a terminal; silent with --quiet.
+
+    Transient: it is cleared when the run ends, so an error is the only line left.
+    """
+
+    def __init__(self, total: int, quiet: bool) -> None:
+        self.quiet, self.total, self._bar, self._task, self._n = quiet, total, None, None, 0
+
+    def __enter__(self):
+        if not self.quiet and sys.stderr.isatty():
+            from rich.console import Console
+            from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+            self._bar = Progress(TextColumn("{task.description:<22}"), BarColumn(),
+                                 TextColumn("{task.completed}/{task.total}"),
+                                 TimeElapsedColumn(), console=Console(stderr=True),
+                                 transient=True)
+            self._bar.__enter__()
+            self._task = self._bar.add_task("fit", total=self.total)
+        return self
+
+    def __call__(self, stage: str) -> None:
+        if self._bar is not None:
+            if self._n:
+                self._bar.advance(self._task)
+            self._n += 1
+            self._bar.update(self._task, description=stage)
+
+    def done(self, stage: str = "done") -> None:
+        if self._bar is not None:
+            self._bar.update(self._task, completed=self.total, description=stage)
+
+    def __exit__(self, *exc):
+        if self._bar is not None:
+            self._bar.__exit__(*exc)
+        return False
+
+
+@app.command()
+def fit(
+    data: Annotated[Path, typer.Argument(help="Log to fit: .csv or .parquet with t, u, y.")],
+    out: Annotated[Path, typer.Option("-o", "--out", help="Run directory to write.")],
+    alpha: Annotated[float | None, typer.Option(help="Commensurate order α in (0, 1].")] = None,
+    n: Annotated[int | None, typer.Option("--n", help="Denominator degree n (in s^α).")] = None,
+    m: Annotated[int | None, typer.Option("--m", help="Numerator coefficients m ≤ n.")] = None,
+    prefilter: Annotated[str | None, typer.Option(
+        help="svf:F1,..,Fn | svf:omega=W | gpmf:omega=W,kappa=K | auto (svf, ω from the data) "
+             "[default: auto].")] = None,
+    method: Annotated[str | None, typer.Option(
+        "--method", help="Estimators, comma-separated: ls,nc-ls,rls [default: all].")] = None,
+    intersample: Annotated[str | None, typer.Option(
+        help="How u moves between samples: zoh (held) or foh (linear) [default: zoh]; y is "
+             "always linear.")] = None,
+    ao: Annotated[str | None, typer.Option(
+        help="Observer polynomial a_o1,..,a_on [default: every root at -max|λ̂|].")] = None,
+    theta0: Annotated[str | None, typer.Option(help="RLS θ̂(t1): one value or p values "
+                                                    "[default: 0.1].")] = None,
+    p0: Annotated[float | None, typer.Option(help="RLS P(t1) = p0·I [default: 1e4].")] = None,
+    v0: Annotated[float | None, typer.Option(help="RLS v̂(t1) [default: 0].")] = None,
+    forgetting: Annotated[float | None, typer.Option(
+        help="RLS forgetting factor λ in (0, 1] [default: 1].")] = None,
+    t_col: Annotated[str | None, typer.Option(help="Time column [default: t].")] = None,
+    u_col: Annotated[str | None, typer.Option(help="Input column [default: u].")] = None,
+    y_col: Annotated[str | None, typer.Option(help="Output column [default: y].")] = None,
+    pipeline: Annotated[Path | None, typer.Option(
+        help="pipelines/NAME.toml with any of these settings; flags override it.")] = None,
+    drop_nonfinite: Annotated[bool, typer.Option(
+        "--drop-nonfinite", help="Skip rows holding NaN/inf instead of refusing them.")] = False,
+    force: Annotated[bool, typer.Option("--force", help="Replace an existing RUN_DIR.")] = False,
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar.")] = False,
+    json_out: Annotated[bool, typer.Option("--json", help="Print fit.json to stdout.")] = False,
+) -> None:
+    """Identify the model from a log: prefilter, estimate (ls, nc-ls, rls), adaptive observer.
+
+    Writes RUN_DIR/fit.json and RUN_DIR/signals.parquet (schemas in the README).
+    """
+    import json
+
+    from . import __version__
+    from .io import load
+    from .pipeline import fit_run
+    from .report import check_writable_target, write_run
+    from .spec import build_spec
+
+    spec = build_spec(
+        pipeline, alpha=alpha, n=n, m=m, prefilter=prefilter, methods=method,
+        intersample=intersample, ao=_floats(ao, "--ao"), theta0=_floats(theta0, "--theta0"),
+        p0=p0, v0=v0, forgetting=forgetting, t_col=t_col, u_col=u_col, y_col=y_col,
+        drop_nonfinite=drop_nonfinite or None,
+    )
+    check_writable_target(out, force=force, kind="run directory")
+    signals = load(data, t_col=spec.t_col, u_col=spec.u_col, y_col=spec.y_col,
+                   drop_nonfinite=spec.drop_nonfinite)
+    total = 1 + 2 * len(spec.methods) + 2
+    with _Progress(total, quiet) as bar:
+        record = fit_run(signals, spec, progress=bar)
+        bar("write")
+        doc = write_run(out, record, force=force, version=__version__)
+        bar.done()
+    if json_out:
+        print(json.dumps(doc, indent=2))
+    elif not quiet:
+        sel = doc["selected"]
+        fp = doc["metrics"]["fit_percent"]
+        print(f"wrote {out}/fit.json and signals.parquet; selected {sel}"
+              + (f" (fit {fp:.2f} %)" if fp is not None else ""), file=sys.stderr)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the CLI; every FidError becomes one line on stderr and its exit code."""
     try:

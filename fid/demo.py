@@ -1,6 +1,6 @@
-"""``make demo``: summarise a freshly simulated record against the shipped sample data.
+"""``make demo``: summarise the demo runs against the sample data's known truth.
 
-Usage: python -m fid.demo NEW.csv SHIPPED.csv
+Usage: python -m fid.demo SHIPPED.csv REGENERATED.csv RUN_DIR [RUN_DIR ...]
 """
 
 from __future__ import annotations
@@ -9,40 +9,47 @@ import sys
 
 import numpy as np
 
-
-def summary(path: str) -> dict:
-    from .io import read_columns
-
-    cols, names = read_columns(path, ["t", "u", "y", "y_clean"])
-    t, u, y, yc = cols["t"], cols["u"], cols["y"], cols["y_clean"]
-    noise = y - yc
-    snr = 20 * np.log10(np.std(yc) / np.std(noise)) if np.std(noise) > 0 else np.inf
-    return {
-        "columns": names,
-        "n": t.size,
-        "dt": float(t[1] - t[0]),
-        "T": float(t[-1]),
-        "u": (float(u.min()), float(u.max()), float(np.std(u))),
-        "y": (float(y.min()), float(y.max()), float(np.std(y))),
-        "noise_std": float(np.std(noise)),
-        "snr_db": float(snr),
-        "cols": cols,
-    }
+TRUTH = {"a1": 5.0, "a2": 10.0, "b1": 1.0, "b2": 2.0}
 
 
 def main(argv: list[str]) -> int:
-    new, shipped = argv
-    a, b = summary(new), summary(shipped)
-    same = all(np.array_equal(a["cols"][k], b["cols"][k]) for k in a["cols"])
-    print(f"sample data: {shipped}")
-    print(f"  columns      {', '.join(b['columns'])}")
-    print(f"  samples      {b['n']} at dt = {b['dt']:g} s ({b['T']:g} s)")
-    print("  model        G(s) = (s^0.6 + 2)/(s^1.2 + 5 s^0.6 + 10), x(0) = [0.01, 0.01]")
-    print(f"  u            min {b['u'][0]:+.3f}  max {b['u'][1]:+.3f}  std {b['u'][2]:.3f}")
-    print(f"  y            min {b['y'][0]:+.4f}  max {b['y'][1]:+.4f}  std {b['y'][2]:.4f}")
-    print(f"  noise        std {b['noise_std']:.4f} (σ_v² = {b['noise_std'] ** 2:.2e}),"
-          f" SNR {b['snr_db']:.1f} dB")
-    print(f"  regenerated  {new}: {'identical' if same else 'DIFFERENT'} to the shipped data")
+    from .io import read_columns, read_run
+
+    shipped, regenerated, *runs = argv
+    names = ["t", "u", "y", "y_clean", "x1", "x2"]
+    a, _ = read_columns(shipped, names)
+    b, _ = read_columns(regenerated, names)
+    same = all(np.array_equal(a[k], b[k]) for k in names)
+    noise = a["y"] - a["y_clean"]
+    snr = 20 * np.log10(np.std(a["y_clean"]) / np.std(noise))
+    print(f"sample data {shipped}: {a['t'].size} samples, dt {a['t'][1] - a['t'][0]:g} s, "
+          f"σ_v {np.std(noise):.4f}, SNR {snr:.1f} dB; regenerated: "
+          f"{'bit-identical' if same else 'DIFFERENT'}")
+    print("truth: G(s) = (s^0.6 + 2)/(s^1.2 + 5 s^0.6 + 10), a = [5, 10], b = [1, 2]\n")
+    header = f"{'run':<18} {'method':<6} " + " ".join(f"{k:>8}" for k in TRUTH) + \
+        f" {'max err':>8} {'fit %':>7} {'x̂1 err':>9}"
+    print(header)
+    print("-" * len(header))
+    half = slice(a["t"].size // 2, None)
+    for run in runs:
+        doc, cols = read_run(run)
+        label = run.rstrip("/").split("/")[-1]
+        for method, est in doc["estimates"].items():
+            vals = dict(zip(TRUTH, est["a"] + est["b"], strict=True))
+            err = max(abs(vals[k] - v) / v for k, v in TRUTH.items())
+            fp = est["fit_percent"]
+            obs = ""
+            if method == "rls" and "x_hat1" in cols:
+                e = cols["x_hat1"][half] - a["x1"][half]
+                obs = f"{np.sqrt(np.mean(e**2)):.2e}"
+            mark = "*" if method == doc["selected"] else " "
+            print(f"{label:<18} {method + mark:<6} " +
+                  " ".join(f"{vals[k]:8.4f}" for k in TRUTH) +
+                  f" {100 * err:7.2f}% {fp if fp is None else f'{fp:7.2f}':>7} {obs:>9}")
+        for w in doc["warnings"]:
+            print(f"{'':<18} warning: {w}")
+    print("\n* selected (highest fit %); x̂1 err: RMS of the adaptive observer's x̂1 - x1 over "
+          "the second half of the record")
     return 0 if same else 1
 
 

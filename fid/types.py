@@ -157,6 +157,7 @@ class Filtered:
     u_cols : (N, m) p^{kα}u/F or p^{kα}u/H, k = m-1 … 0
     noise_hat : (N, n) hat responses of p^{kα}/F (or /H), k = n-1 … 0: the exact kernels with
         which a noise estimate v̂ (linear between samples) is filtered, Σ_{j≤k} v̂_j H(t_k - t_j)
+        plus v̂_0 times ``noise_hat_first`` (the first sample's half hat)
     filter_den : coefficients of F or H
     """
 
@@ -168,10 +169,11 @@ class Filtered:
     y_cols: np.ndarray
     u_cols: np.ndarray
     noise_hat: np.ndarray
+    noise_hat_first: np.ndarray
     filter_den: np.ndarray
 
     def __post_init__(self) -> None:
-        for name in ("target", "y_cols", "u_cols", "noise_hat", "filter_den"):
+        for name in ("target", "y_cols", "u_cols", "noise_hat", "noise_hat_first", "filter_den"):
             object.__setattr__(self, name, readonly(getattr(self, name)))
 
     @property
@@ -262,3 +264,33 @@ class ObserverResult:
     ao: np.ndarray
     gains: np.ndarray  # (N, n) L(t_k) = a_o - â_p(t_k)
     adaptive: bool
+
+
+@dataclass(frozen=True)
+class MethodResult:
+    """One estimator's outcome within a run: the estimate and how its model reproduces y."""
+
+    estimate: Estimate
+    y_hat: np.ndarray | None  # simulated from u alone (None when the model is unstable)
+    fit_percent: float | None
+    residual_rms: float | None
+    stability_margin: float
+
+
+@dataclass(frozen=True)
+class RunRecord:
+    """Everything a ``fid fit`` run produced, for the report writers."""
+
+    spec: object  # PipelineSpec
+    signals: Signals
+    structure: ModelStructure
+    filter_spec: FilterSpec
+    filter_note: str | None
+    results: dict  # method -> MethodResult
+    selected: str | None
+    selection_rule: str
+    observer: ObserverResult | None
+    observer_fixed: ObserverResult | None
+    observer_note: str
+    warnings: tuple[str, ...]
+    timings: dict

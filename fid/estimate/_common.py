@@ -8,12 +8,14 @@ from ..errors import IdentifiabilityError
 from ..fractional import causal_convolve
 from ..types import Filtered
 
-__all__ = ["COND_LIMIT", "filter_noise", "solve_ls", "to_physical", "theta_names"]
+__all__ = ["COND_LIMIT", "COND_WARN", "filter_noise", "solve_ls", "to_physical", "theta_names"]
 
 # Above this condition number of the column-equilibrated normal matrix the regression is
 # treated as rank-deficient (the input does not excite the model): 1e12 leaves ~4 significant
 # digits in double precision.
 COND_LIMIT = 1e12
+# Above this the estimate is reported with a warning: poorly excited, trust the std errors only.
+COND_WARN = 1e8
 
 
 def theta_names(f: Filtered, noise: bool) -> tuple[str, ...]:
@@ -69,4 +71,5 @@ def solve_ls(phi: np.ndarray, z: np.ndarray, what: str):
 
 def filter_noise(f: Filtered, v: np.ndarray) -> np.ndarray:
     """p^{kα}v/F (k = n-1 … 0) for v linear between samples, with the exact kernels of ``f``."""
-    return causal_convolve(np.asarray(v, dtype=float), np.asarray(f.noise_hat))
+    v = np.asarray(v, dtype=float)
+    return causal_convolve(v, np.asarray(f.noise_hat)) + v[0] * np.asarray(f.noise_hat_first)

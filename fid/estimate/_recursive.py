@@ -115,6 +115,8 @@ def recursive_ls(
     P = np.eye(p) * float(p0)
     hat = np.ascontiguousarray(f.noise_hat)
     conv = OnlineConvolver(hat)
+    if noise:
+        conv.far += float(v0) * np.asarray(f.noise_hat_first)  # v̂(t_1) is known from the start
     vhat = np.zeros(N)
     vhat[0] = v0
     traj = np.empty((N, p))

@@ -106,6 +106,7 @@ class FilterBank:
         self.poles: PoleSet = PoleSet.from_roots(roots) if roots is not None else poles_of(den)
         self._step = None
         self._hat = None
+        self._hat_first = None
         self._tooth = None
 
     @property
@@ -130,13 +131,28 @@ class FilterBank:
         the convolution is well conditioned on long records.
         """
         if self._hat is None:
-            t = self.dt * np.arange(self.N + 1)
-            R = np.atleast_2d(rational_response(self.nums, self.poles, self.alpha, 2.0, t).T).T
-            H = np.empty((self.N, R.shape[1]))
-            H[0] = R[1]
-            H[1:] = R[2:] - 2.0 * R[1:-1] + R[:-2]
-            self._hat = H / self.dt
+            self._hats()
         return self._hat
+
+    @property
+    def hat_first(self) -> np.ndarray:
+        """(N, k) correction for the first sample: the signal is zero before t_0, so sample 0
+        carries a half hat (jump to 1 at t_0, linear to 0 at t_1) instead of a full one;
+        add x_0 · hat_first to Σ_j x_j H(t_k - t_j)."""
+        if self._hat_first is None:
+            self._hats()
+        return self._hat_first
+
+    def _hats(self) -> None:
+        t = self.dt * np.arange(self.N + 1)
+        R = np.atleast_2d(rational_response(self.nums, self.poles, self.alpha, 2.0, t).T).T
+        H = np.empty((self.N, R.shape[1]))
+        H[0] = R[1]
+        H[1:] = R[2:] - 2.0 * R[1:-1] + R[:-2]
+        self._hat = H / self.dt
+        Q = np.zeros((self.N, R.shape[1]))  # R(τ) - R(τ - h)
+        Q[1:] = R[1:-1] - R[:-2]
+        self._hat_first = self.step - Q / self.dt - self._hat
 
     @property
     def tooth(self) -> np.ndarray:
@@ -173,7 +189,7 @@ class FilterBank:
         if intersample == "zoh":
             out = causal_convolve(np.diff(x, prepend=0.0), self.step)
         else:
-            out = causal_convolve(x, self.hat)
+            out = causal_convolve(x, self.hat) + x[0] * self.hat_first
         return out + x[:, None] * self.direct[None, :]
 
 

@@ -12,19 +12,32 @@ from ._spec import check_filter, default_omega
 __all__ = ["prefilter", "resolve_filter"]
 
 
+def require_uniform(signals: Signals) -> float:
+    """The sample interval, or DataError: the exact convolutions need a uniform grid."""
+    if signals.dt is None:
+        d = np.diff(signals.t)
+        raise DataError(
+            f"sampling is not uniform (intervals from {d.min():.6g} to {d.max():.6g} s"
+            + (", after dropping non-finite rows" if signals.notes else "")
+            + "); fid's exact prefilters need a uniform grid — resample the log first"
+        )
+    return signals.dt
+
+
 def resolve_filter(spec: FilterSpec | str, signals: Signals, structure: ModelStructure):
     """Turn ``auto``/``svf``/``gpmf`` into a concrete :class:`FilterSpec` and check it.
 
     Returns the spec and a note saying how ω was chosen (None when it was given).
     """
     note = None
+    require_uniform(signals)
     if isinstance(spec, str):
         omega, w_y = default_omega(np.asarray(signals.y), signals.dt, structure.alpha)
         kind = "svf" if spec in ("auto", "svf") else "gpmf"
         spec = FilterSpec(kind, omega=float(f"{omega:.4g}"),
                           kappa=structure.n if kind == "gpmf" else None)
-        note = (f"prefilter {spec.describe()} chosen from the data: 90% of the power of y lies "
-                f"below {w_y:.3g} rad/s, ω = that^α")
+        note = (f"prefilter {spec.describe()} chosen from the data: 25% of the power of y lies "
+                f"below {w_y:.3g} rad/s, ω = ({w_y:.3g})^α")
     return check_filter(spec, structure.n, structure.alpha), note
 
 
@@ -52,13 +65,7 @@ def prefilter(
     """
     if intersample not in INTERSAMPLE:
         raise DataError(f"intersample must be one of {', '.join(INTERSAMPLE)}, got {intersample!r}")
-    if signals.dt is None:
-        d = np.diff(signals.t)
-        raise DataError(
-            "sampling is not uniform (intervals from "
-            f"{d.min():.6g} to {d.max():.6g} s); fid's exact prefilters need a uniform grid — "
-            "resample the log first"
-        )
+    require_uniform(signals)
     n, m, alpha = structure.n, structure.m, structure.alpha
     y, u = np.asarray(signals.y), np.asarray(signals.u)
     den = spec.denominator(n)
@@ -83,5 +90,6 @@ def prefilter(
         y_cols=y_cols,
         u_cols=u_cols,
         noise_hat=bank.hat[:, rows],
+        noise_hat_first=bank.hat_first[:, rows],
         filter_den=den,
     )

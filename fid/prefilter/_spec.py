@@ -82,8 +82,11 @@ def check_filter(spec: FilterSpec, n: int, alpha: float) -> FilterSpec:
 def default_omega(y: np.ndarray, dt: float, alpha: float) -> tuple[float, float]:
     """The default filter root ω from the data's bandwidth.
 
-    ω_y is the frequency below which 90 % of the power of (y - mean y) lies (Welch periodogram);
-    the filter's corner |s^α| = ω is put there: ω = ω_y^α. Returns (ω, ω_y in rad/s).
+    ω_y is the frequency below which 25 % of the power of (y - mean y) lies (Welch periodogram);
+    the filter's corner |s^α| = ω is put there: ω = ω_y^α. A low corner keeps the noise that
+    enters the regressors — the source of LS bias — small: on the sample data LS is off by 2 %
+    with this rule, 4.4 % with the paper's ω = 2 and 24 % with ω = 4 (README). Returns
+    (ω, ω_y in rad/s).
     """
     from scipy.signal import welch
 
@@ -91,8 +94,8 @@ def default_omega(y: np.ndarray, dt: float, alpha: float) -> tuple[float, float]
     nper = int(min(y.size, max(256, 2 ** int(np.log2(max(y.size // 8, 1))))))
     f, p = welch(y - y.mean(), fs=1.0 / dt, nperseg=nper)
     c = np.cumsum(p)
-    if c[-1] <= 0:
+    if not c[-1] > 0:
         raise SpecError("output y is constant: nothing to identify (cannot choose a prefilter)")
-    k = int(np.searchsorted(c, 0.9 * c[-1]))
+    k = int(np.searchsorted(c, 0.25 * c[-1]))
     w_y = float(2 * math.pi * max(f[min(k, f.size - 1)], f[1]))
     return w_y**alpha, w_y

@@ -1,0 +1,151 @@
+"""The run directory: fit.json (schema in the README) and signals.parquet, written atomically."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from ._atomic import atomic_dir
+
+__all__ = ["SCHEMA", "column_name", "fit_json", "signals_columns", "write_run"]
+
+SCHEMA = "fid.fit/1"
+
+
+def column_name(method: str) -> str:
+    """Column-safe method name: nc-ls -> nc_ls."""
+    return method.replace("-", "_")
+
+
+def _num(x):
+    if x is None:
+        return None
+    if isinstance(x, (np.ndarray, list, tuple)):
+        return [_num(v) for v in np.asarray(x).tolist()]
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
+def _estimate_dict(res, spec) -> dict:
+    e = res.estimate
+    d = {
+        "a": _num(e.a),
+        "b": _num(e.b),
+        "std_a": _num(e.std_a),
+        "std_b": _num(e.std_b),
+        "c": _num(e.c),
+        "std_c": _num(e.std_c),
+        "sigma2": _num(e.sigma2),
+        "cond": _num(e.cond),
+        "theta": _num(e.theta),
+        "theta_names": list(e.theta_names),
+        "iterations": e.n_iter,
+        "converged": bool(e.converged),
+        "stable": res.fit_percent is not None,
+        "stability_margin": _num(res.stability_margin),
+        "fit_percent": _num(res.fit_percent),
+        "residual_rms": _num(res.residual_rms),
+        "notes": list(e.notes),
+    }
+    if e.method == "rls":
+        d.update({"forgetting": e.forgetting, "theta0": _num(spec.theta0), "p0": spec.p0,
+                  "v0": spec.v0})
+    return d
+
+
+def fit_json(rec, *, version: str) -> dict:
+    """The machine-readable record of a run (schema ``fid.fit/1``, documented in the README)."""
+    s = rec.signals
+    st = rec.structure
+    sel = rec.results.get(rec.selected) if rec.selected else None
+    model = None
+    if sel is not None:
+        G = sel.estimate.tf()
+        model = {"alpha": st.alpha, "num": _num(G.num), "den": _num(G.den)}
+    obs = rec.observer or rec.observer_fixed
+    out = {
+        "schema": SCHEMA,
+        "fid_version": version,
+        "input": {
+            "path": s.source.path,
+            "sha256": s.source.sha256,
+            "format": s.source.format,
+            "n_samples": s.n_samples,
+            "dt": s.dt,
+            "t0": s.t0,
+            "columns": dict(s.names),
+            "notes": list(s.notes),
+        },
+        "structure": {"alpha": st.alpha, "n": st.n, "m": st.m},
+        "prefilter": {**rec.filter_spec.to_dict(), "chosen": "auto" if rec.filter_note else
+                      "given", "note": rec.filter_note},
+        "intersample": {"u": rec.spec.intersample, "y": "foh"},
+        "estimates": {m: _estimate_dict(r, rec.spec) for m, r in rec.results.items()},
+        "selected": rec.selected,
+        "selection_rule": rec.selection_rule,
+        "model": model,
+        "metrics": {
+            "fit_percent": _num(sel.fit_percent) if sel else None,
+            "residual_rms": _num(sel.residual_rms) if sel else None,
+        },
+        "observer": None if obs is None else {
+            "mode": "adaptive" if obs.adaptive else "fixed",
+            "parameters_from": "rls" if obs.adaptive else next(
+                m for m in ("ls", "nc-ls") if m in rec.results),
+            "ao": _num(obs.ao),
+            "roots": [[r.real, r.imag] for r in np.roots(np.concatenate([[1.0], obs.ao]))],
+            "note": rec.observer_note,
+            "innovation_rms": _num(np.sqrt(np.mean(obs.innovation**2))),
+        },
+        "pipeline": {k: v for k, v in rec.spec.to_dict().items()},
+        "warnings": list(rec.warnings),
+        "timings_s": rec.timings,
+    }
+    return out
+
+
+def signals_columns(rec) -> dict:
+    """The columns of signals.parquet (documented in the README)."""
+    s = rec.signals
+    cols = {"t": np.asarray(s.t), "u": np.asarray(s.u), "y": np.asarray(s.y)}
+    for m, r in rec.results.items():
+        if r.y_hat is not None:
+            cols[f"y_hat_{column_name(m)}"] = r.y_hat
+    rls = rec.results.get("rls")
+    if rls is not None:
+        e = rls.estimate
+        names = rec.structure.param_names()
+        for i, name in enumerate(names):
+            cols[f"theta_{name}"] = e.trajectory_ab[:, i]
+        if e.trajectory_c is not None:
+            for i in range(rec.structure.n):
+                cols[f"theta_c{i + 1}"] = e.trajectory_c[:, i]
+        cols["v_hat"] = e.v_hat
+    obs = rec.observer or rec.observer_fixed
+    if obs is not None:
+        for i in range(obs.x_hat.shape[1]):
+            cols[f"x_hat{i + 1}"] = obs.x_hat[:, i]
+        cols["y_hat_observer"] = obs.y_hat
+        cols["innovation"] = obs.innovation
+    if rec.observer is not None and rec.observer_fixed is not None:
+        for i in range(rec.observer_fixed.x_hat.shape[1]):
+            cols[f"x_hat_fixed{i + 1}"] = rec.observer_fixed.x_hat[:, i]
+        cols["innovation_fixed"] = rec.observer_fixed.innovation
+    return cols
+
+
+def write_run(run_dir: Path, rec, *, force: bool, version: str) -> dict:
+    """Write RUN_DIR/fit.json and RUN_DIR/signals.parquet atomically; return the fit.json dict."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    doc = fit_json(rec, version=version)
+    with atomic_dir(Path(run_dir), force=force) as tmp:
+        (tmp / "fit.json").write_text(json.dumps(doc, indent=2, allow_nan=False) + "\n")
+        table = pa.table(signals_columns(rec))
+        table = table.replace_schema_metadata({"fid": json.dumps({"schema": SCHEMA})})
+        pq.write_table(table, tmp / "signals.parquet", compression="zstd")
+    return doc

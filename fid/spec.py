@@ -1,0 +1,131 @@
+"""Pipeline specifications: ``pipelines/*.toml`` and command-line flags -> a validated PipelineSpec.
+
+A pipeline file is flat TOML whose keys are the ``fid fit`` options (``alpha``, ``n``, ``m``,
+``prefilter``, ``methods``, …). Flags override the file; unknown keys are errors.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field, fields
+from pathlib import Path
+
+from .errors import SpecError
+
+__all__ = ["PipelineSpec", "load_pipeline", "build_spec", "METHODS"]
+
+METHODS = ("ls", "nc-ls", "rls")
+
+
+@dataclass(frozen=True)
+class PipelineSpec:
+    """Everything ``fid fit`` needs besides the data (see README, "Pipeline files")."""
+
+    alpha: float
+    n: int
+    m: int
+    prefilter: str = "auto"
+    methods: tuple[str, ...] = METHODS
+    intersample: str = "zoh"
+    ao: tuple[float, ...] | None = None
+    theta0: float | tuple[float, ...] = 0.1
+    p0: float = 1e4
+    v0: float = 0.0
+    forgetting: float = 1.0
+    nc_tol: float = 1e-8
+    nc_max_iter: int = 50
+    t_col: str = "t"
+    u_col: str = "u"
+    y_col: str = "y"
+    drop_nonfinite: bool = False
+    description: str = ""
+    source: str | None = field(default=None, compare=False)
+
+    def __post_init__(self) -> None:
+        from .types import ModelStructure
+
+        ModelStructure(self.alpha, self.n, self.m)  # validates α, n, m
+        bad = [m for m in self.methods if m not in METHODS]
+        if bad or not self.methods:
+            raise SpecError(f"method must be among {', '.join(METHODS)}, got "
+                            f"{', '.join(self.methods) or 'none'}")
+        if len(set(self.methods)) != len(self.methods):
+            raise SpecError(f"methods are listed twice: {', '.join(self.methods)}")
+        if self.intersample not in ("zoh", "foh"):
+            raise SpecError(f"intersample must be zoh or foh, got {self.intersample!r}")
+        if self.ao is not None and len(self.ao) != self.n:
+            raise SpecError(f"ao must have n={self.n} coefficients, got {len(self.ao)}")
+        for name in ("p0", "nc_tol"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise SpecError(f"{name} must be a positive number, got {v!r}")
+        if not (0 < self.forgetting <= 1):
+            raise SpecError(f"forgetting factor must be in (0, 1], got {self.forgetting}")
+        if int(self.nc_max_iter) != self.nc_max_iter or self.nc_max_iter < 1:
+            raise SpecError(f"nc_max_iter must be a positive integer, got {self.nc_max_iter}")
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d["methods"] = list(self.methods)
+        if self.ao is not None:
+            d["ao"] = list(self.ao)
+        if isinstance(self.theta0, tuple):
+            d["theta0"] = list(self.theta0)
+        return d
+
+
+KEYS = tuple(f.name for f in fields(PipelineSpec) if f.name != "source")
+
+
+def load_pipeline(path) -> dict:
+    """Read a pipeline TOML file into a dict of known keys (unknown keys are an error)."""
+    import tomllib
+
+    path = Path(path)
+    if not path.is_file():
+        raise SpecError(f"pipeline file {str(path)!r} does not exist")
+    try:
+        data = tomllib.loads(path.read_text())
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise SpecError(f"pipeline file {path.name} is not valid TOML: {exc}") from None
+    unknown = sorted(set(data) - set(KEYS))
+    if unknown:
+        raise SpecError(f"unknown key {unknown[0]!r} in {path.name}; allowed: {', '.join(KEYS)}")
+    return data
+
+
+def _as_tuple(value, name, conv=float):
+    if value is None:
+        return None
+    if isinstance(value, str):
+        items = [v.strip() for v in value.split(",") if v.strip()]
+    elif isinstance(value, (list, tuple)):
+        items = list(value)
+    else:
+        items = [value]
+    try:
+        return tuple(conv(v) for v in items)
+    except (TypeError, ValueError):
+        raise SpecError(f"{name} must be a list of numbers, got {value!r}") from None
+
+
+def build_spec(pipeline: str | Path | None = None, **flags) -> PipelineSpec:
+    """Merge a pipeline file (if any) with flags (flags win; None means "not given")."""
+    values: dict = {}
+    if pipeline is not None:
+        values.update(load_pipeline(pipeline))
+    values.update({k: v for k, v in flags.items() if v is not None})
+    for req in ("alpha", "n", "m"):
+        if req not in values:
+            raise SpecError(f"--{req} is required (on the command line or in a pipeline file)")
+    if "methods" in values:
+        values["methods"] = _as_tuple(values["methods"], "methods", str)
+    if "ao" in values:
+        values["ao"] = _as_tuple(values["ao"], "ao")
+    if "theta0" in values and not isinstance(values["theta0"], (int, float)):
+        th = _as_tuple(values["theta0"], "theta0")
+        values["theta0"] = th[0] if len(th) == 1 else th
+    try:
+        return PipelineSpec(**values, source=None if pipeline is None else str(pipeline))
+    except TypeError as exc:  # wrong value types from TOML
+        raise SpecError(f"invalid pipeline settings: {exc}") from None
