@@ -77,8 +77,56 @@ def bench_simulate(quick):
         growth = f"{tf / prev:.1f}" if prev else "-"
         rows.append([f"{N:.0e}", fmt_s(tf), growth, gl_txt, ratio])
         prev = tf
-    table("simulate: paper plant (s^0.6+2)/(s^1.2+5s^0.6+10), x0 != 0, ZOH input",
-          ["N", "fid (median)", "x per decade", "Grünwald–Letnikov", "GL / fid"], rows)
+    table(
+        "simulate: paper plant (s^0.6+2)/(s^1.2+5s^0.6+10), x0 != 0, ZOH input",
+        ["N", "fid (median)", "x per decade", "Grünwald–Letnikov", "GL / fid"],
+        rows,
+    )
+
+
+@section("fit")
+def bench_fit(quick):
+    """`fid fit` pipeline (prefilter, ls, nc-ls, rls, observers, simulations), paper example 1."""
+    from fid.pipeline import fit_run, simulate_run
+    from fid.spec import build_spec
+    from fid.types import Signals, Source
+
+    spec = build_spec(ROOT / "pipelines" / "paper-example-1.toml")
+    sizes = [10**4, 10**5] if quick else [10**4, 10**5, 10**6]
+    rows, prev = [], None
+    stage_rows = []
+    for N in sizes:
+        run = simulate_run(
+            num=[1, 2],
+            den=[1, 5, 10],
+            alpha=0.6,
+            x0=[0.01, 0.01],
+            duration=(N - 1) * 0.01,
+            noise_std=0.01,
+        )
+        c = run.columns
+        sig = Signals(
+            t=c["t"],
+            u=c["u"],
+            y=c["y"],
+            names={"t": "t", "u": "u", "y": "y"},
+            source=Source("bench", "", "memory"),
+            dt=0.01,
+        )
+        reps = 3 if N <= 10**5 else 1
+        records = []
+        t = median_time(lambda sig=sig, rec=records: rec.append(fit_run(sig, spec)), reps)
+        growth = f"{t / prev:.1f}" if prev else "-"
+        rows.append([f"{N:.0e}", fmt_s(t), growth, f"{t / N * 1e6:.2f} µs"])
+        prev = t
+        stage_rows.append([f"{N:.0e}"] + [fmt_s(v) for v in records[-1].timings.values()])
+        names = list(records[-1].timings)
+    table(
+        "fid fit, all methods + both observers (paper example 1, σ = 0.01)",
+        ["N", "median", "x per decade", "per sample"],
+        rows,
+    )
+    table("  by stage (last run)", ["N", *names], stage_rows)
 
 
 @section("cli")
@@ -86,8 +134,7 @@ def bench_cli(quick):
     """Start-up: `fid --help` (must stay under 0.5 s; heavy modules are imported lazily)."""
     fid = ROOT / ".venv" / "bin" / "fid"
     cmd = [str(fid)] if fid.exists() else [sys.executable, "-m", "fid"]
-    t = median_time(lambda: subprocess.run([*cmd, "--help"], capture_output=True, check=True),
-                    7)
+    t = median_time(lambda: subprocess.run([*cmd, "--help"], capture_output=True, check=True), 7)
     base = median_time(lambda: subprocess.run([sys.executable, "-c", "pass"], check=True), 7)
     table("start-up", ["command", "median", "bare python"], [["fid --help", fmt_s(t), fmt_s(base)]])
 
@@ -99,8 +146,10 @@ def main():
     a = p.parse_args()
     import os
 
-    print(f"fid benchmarks — {os.cpu_count()} cores, numpy {np.__version__}, python "
-          f"{sys.version.split()[0]}")
+    print(
+        f"fid benchmarks — {os.cpu_count()} cores, numpy {np.__version__}, python "
+        f"{sys.version.split()[0]}"
+    )
     for name in a.only or SECTIONS:
         SECTIONS[name](a.quick)
 

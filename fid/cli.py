@@ -120,10 +120,14 @@ class _Progress:
             from rich.console import Console
             from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
-            self._bar = Progress(TextColumn("{task.description:<22}"), BarColumn(),
-                                 TextColumn("{task.completed}/{task.total}"),
-                                 TimeElapsedColumn(), console=Console(stderr=True),
-                                 transient=True)
+            self._bar = Progress(
+                TextColumn("{task.description:<22}"),
+                BarColumn(),
+                TextColumn("{task.completed}/{task.total}"),
+                TimeElapsedColumn(),
+                console=Console(stderr=True),
+                transient=True,
+            )
             self._bar.__enter__()
             self._task = self._bar.add_task("fit", total=self.total)
         return self
@@ -152,29 +156,49 @@ def fit(
     alpha: Annotated[float | None, typer.Option(help="Commensurate order α in (0, 1].")] = None,
     n: Annotated[int | None, typer.Option("--n", help="Denominator degree n (in s^α).")] = None,
     m: Annotated[int | None, typer.Option("--m", help="Numerator coefficients m ≤ n.")] = None,
-    prefilter: Annotated[str | None, typer.Option(
-        help="svf:F1,..,Fn | svf:omega=W | gpmf:omega=W,kappa=K | auto (svf, ω from the data) "
-             "[default: auto].")] = None,
-    method: Annotated[str | None, typer.Option(
-        "--method", help="Estimators, comma-separated: ls,nc-ls,rls [default: all].")] = None,
-    intersample: Annotated[str | None, typer.Option(
-        help="How u moves between samples: zoh (held) or foh (linear) [default: zoh]; y is "
-             "always linear.")] = None,
-    ao: Annotated[str | None, typer.Option(
-        help="Observer polynomial a_o1,..,a_on [default: every root at -max|λ̂|].")] = None,
-    theta0: Annotated[str | None, typer.Option(help="RLS θ̂(t1): one value or p values "
-                                                    "[default: 0.1].")] = None,
+    prefilter: Annotated[
+        str | None,
+        typer.Option(
+            help="svf:F1,..,Fn | svf:omega=W | gpmf:omega=W,kappa=K | auto (svf, ω from the data) "
+            "[default: auto]."
+        ),
+    ] = None,
+    method: Annotated[
+        str | None,
+        typer.Option("--method", help="Estimators, comma-separated: ls,nc-ls,rls [default: all]."),
+    ] = None,
+    intersample: Annotated[
+        str | None,
+        typer.Option(
+            help="How u moves between samples: zoh (held) or foh (linear) [default: zoh]; y is "
+            "always linear."
+        ),
+    ] = None,
+    ao: Annotated[
+        str | None,
+        typer.Option(help="Observer polynomial a_o1,..,a_on [default: every root at -max|λ̂|]."),
+    ] = None,
+    theta0: Annotated[
+        str | None, typer.Option(help="RLS θ̂(t1): one value or p values [default: 0.1].")
+    ] = None,
     p0: Annotated[float | None, typer.Option(help="RLS P(t1) = p0·I [default: 1e4].")] = None,
     v0: Annotated[float | None, typer.Option(help="RLS v̂(t1) [default: 0].")] = None,
-    forgetting: Annotated[float | None, typer.Option(
-        help="RLS forgetting factor λ in (0, 1] [default: 1].")] = None,
+    forgetting: Annotated[
+        float | None, typer.Option(help="RLS forgetting factor λ in (0, 1] [default: 1].")
+    ] = None,
     t_col: Annotated[str | None, typer.Option(help="Time column [default: t].")] = None,
     u_col: Annotated[str | None, typer.Option(help="Input column [default: u].")] = None,
     y_col: Annotated[str | None, typer.Option(help="Output column [default: y].")] = None,
-    pipeline: Annotated[Path | None, typer.Option(
-        help="pipelines/NAME.toml with any of these settings; flags override it.")] = None,
-    drop_nonfinite: Annotated[bool, typer.Option(
-        "--drop-nonfinite", help="Skip rows holding NaN/inf instead of refusing them.")] = False,
+    pipeline: Annotated[
+        Path | None,
+        typer.Option(help="pipelines/NAME.toml with any of these settings; flags override it."),
+    ] = None,
+    drop_nonfinite: Annotated[
+        bool,
+        typer.Option(
+            "--drop-nonfinite", help="Skip rows holding NaN/inf instead of refusing them."
+        ),
+    ] = False,
     force: Annotated[bool, typer.Option("--force", help="Replace an existing RUN_DIR.")] = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar.")] = False,
     json_out: Annotated[bool, typer.Option("--json", help="Print fit.json to stdout.")] = False,
@@ -192,14 +216,31 @@ def fit(
     from .spec import build_spec
 
     spec = build_spec(
-        pipeline, alpha=alpha, n=n, m=m, prefilter=prefilter, methods=method,
-        intersample=intersample, ao=_floats(ao, "--ao"), theta0=_floats(theta0, "--theta0"),
-        p0=p0, v0=v0, forgetting=forgetting, t_col=t_col, u_col=u_col, y_col=y_col,
+        pipeline,
+        alpha=alpha,
+        n=n,
+        m=m,
+        prefilter=prefilter,
+        methods=method,
+        intersample=intersample,
+        ao=_floats(ao, "--ao"),
+        theta0=_floats(theta0, "--theta0"),
+        p0=p0,
+        v0=v0,
+        forgetting=forgetting,
+        t_col=t_col,
+        u_col=u_col,
+        y_col=y_col,
         drop_nonfinite=drop_nonfinite or None,
     )
     check_writable_target(out, force=force, kind="run directory")
-    signals = load(data, t_col=spec.t_col, u_col=spec.u_col, y_col=spec.y_col,
-                   drop_nonfinite=spec.drop_nonfinite)
+    signals = load(
+        data,
+        t_col=spec.t_col,
+        u_col=spec.u_col,
+        y_col=spec.y_col,
+        drop_nonfinite=spec.drop_nonfinite,
+    )
     total = 1 + 2 * len(spec.methods) + 2
     with _Progress(total, quiet) as bar:
         record = fit_run(signals, spec, progress=bar)
@@ -211,8 +252,11 @@ def fit(
     elif not quiet:
         sel = doc["selected"]
         fp = doc["metrics"]["fit_percent"]
-        print(f"wrote {out}/fit.json and signals.parquet; selected {sel}"
-              + (f" (fit {fp:.2f} %)" if fp is not None else ""), file=sys.stderr)
+        print(
+            f"wrote {out}/fit.json and signals.parquet; selected {sel}"
+            + (f" (fit {fp:.2f} %)" if fp is not None else ""),
+            file=sys.stderr,
+        )
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -22,12 +22,17 @@ def main(argv: list[str]) -> int:
     same = all(np.array_equal(a[k], b[k]) for k in names)
     noise = a["y"] - a["y_clean"]
     snr = 20 * np.log10(np.std(a["y_clean"]) / np.std(noise))
-    print(f"sample data {shipped}: {a['t'].size} samples, dt {a['t'][1] - a['t'][0]:g} s, "
-          f"σ_v {np.std(noise):.4f}, SNR {snr:.1f} dB; regenerated: "
-          f"{'bit-identical' if same else 'DIFFERENT'}")
+    print(
+        f"sample data {shipped}: {a['t'].size} samples, dt {a['t'][1] - a['t'][0]:g} s, "
+        f"σ_v {np.std(noise):.4f}, SNR {snr:.1f} dB; regenerated: "
+        f"{'bit-identical' if same else 'DIFFERENT'}"
+    )
     print("truth: G(s) = (s^0.6 + 2)/(s^1.2 + 5 s^0.6 + 10), a = [5, 10], b = [1, 2]\n")
-    header = f"{'run':<18} {'method':<6} " + " ".join(f"{k:>8}" for k in TRUTH) + \
-        f" {'max err':>8} {'fit %':>7} {'x̂1 err':>9}"
+    header = (
+        f"{'run':<18} {'method':<6} "
+        + " ".join(f"{k:>8}" for k in TRUTH)
+        + f" {'max err':>8} {'fit %':>7} {'x̂1 err':>9}"
+    )
     print(header)
     print("-" * len(header))
     half = slice(a["t"].size // 2, None)
@@ -43,13 +48,17 @@ def main(argv: list[str]) -> int:
                 e = cols["x_hat1"][half] - a["x1"][half]
                 obs = f"{np.sqrt(np.mean(e**2)):.2e}"
             mark = "*" if method == doc["selected"] else " "
-            print(f"{label:<18} {method + mark:<6} " +
-                  " ".join(f"{vals[k]:8.4f}" for k in TRUTH) +
-                  f" {100 * err:7.2f}% {fp if fp is None else f'{fp:7.2f}':>7} {obs:>9}")
+            print(
+                f"{label:<18} {method + mark:<6} "
+                + " ".join(f"{vals[k]:8.4f}" for k in TRUTH)
+                + f" {100 * err:7.2f}% {fp if fp is None else f'{fp:7.2f}':>7} {obs:>9}"
+            )
         for w in doc["warnings"]:
             print(f"{'':<18} warning: {w}")
-    print("\n* selected (highest fit %); x̂1 err: RMS of the adaptive observer's x̂1 - x1 over "
-          "the second half of the record")
+    print(
+        "\n* selected (highest fit %); x̂1 err: RMS of the adaptive observer's x̂1 - x1 over "
+        "the second half of the record"
+    )
     return 0 if same else 1
 
 

@@ -70,6 +70,12 @@ def excitation(kind: str, t: np.ndarray, omega_b: float, *, seed: int = 0) -> np
         from scipy.signal import chirp
 
         lo, hi = _band(omega_b, duration, dt)
-        return chirp(t, f0=lo / (2 * math.pi), t1=duration, f1=hi / (2 * math.pi),
-                     method="logarithmic", phi=-90.0)
+        return chirp(
+            t,
+            f0=lo / (2 * math.pi),
+            t1=duration,
+            f1=hi / (2 * math.pi),
+            method="logarithmic",
+            phi=-90.0,
+        )
     raise ValueError(f"input kind must be one of {', '.join(KINDS)} or a CSV file, got {kind!r}")

@@ -77,8 +77,10 @@ def simulate_run(
         from .io import load_input
 
         if dt is not None or duration is not None:
-            raise SpecError("--dt and --duration cannot be combined with an input file: "
-                            "the file's t sets the grid")
+            raise SpecError(
+                "--dt and --duration cannot be combined with an input file: "
+                "the file's t sets the grid"
+            )
         sig = load_input(input)
         if sig.dt is None:
             raise SpecError(f"input file {input!r} must be uniformly sampled (t = k·dt)")
@@ -126,7 +128,7 @@ def fit_run(signals, spec, *, progress=None):
     from .errors import IdentifiabilityError
     from .estimate import COND_WARN, least_squares, noise_compensated_ls, recursive_ls
     from .fractional import simulate
-    from .observe import default_ao, run_observer
+    from .observe import default_ao, observer_bank, run_observer
     from .prefilter import parse_filter, prefilter, resolve_filter
     from .types import MethodResult, ModelStructure, RunRecord
 
@@ -142,24 +144,26 @@ def fit_run(signals, spec, *, progress=None):
         return out
 
     structure = ModelStructure(spec.alpha, spec.n, spec.m)
-    n_par = structure.n_params + (structure.n if ("nc-ls" in spec.methods
-                                                  or "rls" in spec.methods) else 0)
+    n_par = structure.n_params + (
+        structure.n if ("nc-ls" in spec.methods or "rls" in spec.methods) else 0
+    )
     if signals.n_samples <= n_par:
         raise IdentifiabilityError(
-            f"need more samples than parameters: {signals.n_samples} samples for {n_par} "
-            "parameters"
+            f"need more samples than parameters: {signals.n_samples} samples for {n_par} parameters"
         )
     if np.ptp(np.asarray(signals.u)) == 0:
-        raise IdentifiabilityError(f"input {signals.names.get('u')!r} is constant: it does not "
-                                   "excite the model")
+        raise IdentifiabilityError(
+            f"input {signals.names.get('u')!r} is constant: it does not excite the model"
+        )
     fspec, note = resolve_filter(parse_filter(spec.prefilter), signals, structure)
     filt = timed("prefilter", prefilter, signals, structure, fspec, intersample=spec.intersample)
 
     estimators = {
         "ls": lambda: least_squares(filt),
         "nc-ls": lambda: noise_compensated_ls(filt, tol=spec.nc_tol, max_iter=spec.nc_max_iter),
-        "rls": lambda: recursive_ls(filt, theta0=spec.theta0, p0=spec.p0, v0=spec.v0,
-                                    forgetting=spec.forgetting),
+        "rls": lambda: recursive_ls(
+            filt, theta0=spec.theta0, p0=spec.p0, v0=spec.v0, forgetting=spec.forgetting
+        ),
     }
     u, y, t = np.asarray(signals.u), np.asarray(signals.y), np.asarray(signals.t)
     results = {}
@@ -170,22 +174,30 @@ def fit_run(signals, spec, *, progress=None):
             warnings.append(
                 f"{method}: the input barely excites the model (condition number of ΦᵀΦ "
                 f"{est.cond:.2g} ≥ {COND_WARN:.0e}); the estimates are poorly determined — "
-                "see their standard errors, or use a richer input")
+                "see their standard errors, or use a richer input"
+            )
         G = est.tf()
         margin = G.stability_margin()
         if margin > 0:
-            y_hat = timed(f"simulate {method}", lambda G=G: simulate(
-                G, u, signals.dt, intersample=spec.intersample).y)
+            y_hat = timed(
+                f"simulate {method}",
+                lambda G=G: simulate(G, u, signals.dt, intersample=spec.intersample).y,
+            )
             fp = fit_percent(y, y_hat)
             rms = float(np.sqrt(np.mean((y - y_hat) ** 2)))
         else:
             y_hat, fp, rms = None, None, None
-            warnings.append(f"{method}: the estimated model is unstable (Matignon margin "
-                            f"{margin:.3g} rad); it is not simulated")
+            warnings.append(
+                f"{method}: the estimated model is unstable (Matignon margin "
+                f"{margin:.3g} rad); it is not simulated"
+            )
         results[method] = MethodResult(est, y_hat, fp, rms, float(margin))
 
-    stable = [m for m in spec.methods if results[m].fit_percent is not None
-              and np.isfinite(results[m].fit_percent)]
+    stable = [
+        m
+        for m in spec.methods
+        if results[m].fit_percent is not None and np.isfinite(results[m].fit_percent)
+    ]
     selected = max(stable, key=lambda m: results[m].fit_percent) if stable else None
     if selected is None:
         warnings.append("no method gave a stable model; nothing is selected")
@@ -196,23 +208,51 @@ def fit_run(signals, spec, *, progress=None):
         ao, obs_note = np.asarray(spec.ao, dtype=float), "a_o given"
     else:
         ao, w = default_ao(ref.a)
-        obs_note = (f"a_o places every observer root at -{w:.4g} (largest |λ| of the "
-                    f"{ref.method} estimate's denominator)")
-    fixed_src = selected if selected in ("ls", "nc-ls") else (
-        next((m for m in ("ls", "nc-ls") if m in results), None))
+        obs_note = (
+            f"a_o places every observer root at -{w:.4g} (largest |λ| of the "
+            f"{ref.method} estimate's denominator)"
+        )
+    bank = observer_bank(ao, structure.alpha, signals.dt, signals.n_samples)
+    fixed_src = (
+        selected
+        if selected in ("ls", "nc-ls")
+        else (next((m for m in ("ls", "nc-ls") if m in results), None))
+    )
     observer_fixed = None
     if fixed_src is not None:
         e = results[fixed_src].estimate
-        observer_fixed = timed("observer (fixed)", run_observer, t, u, y, alpha=structure.alpha,
-                               ao=ao, a_traj=e.a, b_traj=e.b, intersample=spec.intersample,
-                               adaptive=False)
+        observer_fixed = timed(
+            "observer (fixed)",
+            run_observer,
+            t,
+            u,
+            y,
+            alpha=structure.alpha,
+            ao=ao,
+            a_traj=e.a,
+            b_traj=e.b,
+            intersample=spec.intersample,
+            adaptive=False,
+            bank=bank,
+        )
     observer = None
     if "rls" in results:
         r = results["rls"].estimate
         n = structure.n
-        observer = timed("observer (adaptive)", run_observer, t, u, y, alpha=structure.alpha,
-                         ao=ao, a_traj=r.trajectory_ab[:, :n], b_traj=r.trajectory_ab[:, n:],
-                         intersample=spec.intersample, adaptive=True)
+        observer = timed(
+            "observer (adaptive)",
+            run_observer,
+            t,
+            u,
+            y,
+            alpha=structure.alpha,
+            ao=ao,
+            a_traj=r.trajectory_ab[:, :n],
+            b_traj=r.trajectory_ab[:, n:],
+            intersample=spec.intersample,
+            adaptive=True,
+            bank=bank,
+        )
     return RunRecord(
         spec=spec,
         signals=signals,

@@ -14,6 +14,7 @@ from .errors import SpecError
 
 __all__ = ["PipelineSpec", "load_pipeline", "build_spec", "METHODS"]
 
+# the estimators fid fit can run, in the order they run (and fid.estimate.METHODS)
 METHODS = ("ls", "nc-ls", "rls")
 
 
@@ -33,7 +34,7 @@ class PipelineSpec:
     v0: float = 0.0
     forgetting: float = 1.0
     nc_tol: float = 1e-8
-    nc_max_iter: int = 50
+    nc_max_iter: int = 20
     t_col: str = "t"
     u_col: str = "u"
     y_col: str = "y"
@@ -47,8 +48,10 @@ class PipelineSpec:
         ModelStructure(self.alpha, self.n, self.m)  # validates α, n, m
         bad = [m for m in self.methods if m not in METHODS]
         if bad or not self.methods:
-            raise SpecError(f"method must be among {', '.join(METHODS)}, got "
-                            f"{', '.join(self.methods) or 'none'}")
+            raise SpecError(
+                f"method must be among {', '.join(METHODS)}, got "
+                f"{', '.join(self.methods) or 'none'}"
+            )
         if len(set(self.methods)) != len(self.methods):
             raise SpecError(f"methods are listed twice: {', '.join(self.methods)}")
         if self.intersample not in ("zoh", "foh"):

@@ -31,8 +31,15 @@ def fid():
     def run(*args, cwd=None, input=None):
         env = dict(os.environ, PYTHONPATH=str(ROOT))
         env.pop("FID_DEBUG", None)
-        p = subprocess.run([sys.executable, "-m", "fid", *map(str, args)], capture_output=True,
-                           text=True, cwd=cwd, env=env, input=input, timeout=600)
+        p = subprocess.run(
+            [sys.executable, "-m", "fid", *map(str, args)],
+            capture_output=True,
+            text=True,
+            cwd=cwd,
+            env=env,
+            input=input,
+            timeout=600,
+        )
         return Result(p)
 
     return run

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..types import Estimate, Filtered
-from ._common import filter_noise, solve_ls, theta_names, to_physical
+from ._common import noise_convolver, solve_ls, theta_names, to_physical
 
 __all__ = ["least_squares", "noise_compensated_ls"]
 
@@ -46,7 +46,7 @@ def least_squares(f: Filtered) -> Estimate:
     return _estimate(f, "ls", theta, resid, sigma2, cov, cond, False)
 
 
-def noise_compensated_ls(f: Filtered, *, tol: float = 1e-8, max_iter: int = 50) -> Estimate:
+def noise_compensated_ls(f: Filtered, *, tol: float = 1e-8, max_iter: int = 20) -> Estimate:
     """Noise-compensated least squares (22)-(24) in batch form.
 
     Start from LS; then repeat: v̂ = z - Φ̂θ̂ (the residual of the current model, (23) at the same
@@ -58,19 +58,49 @@ def noise_compensated_ls(f: Filtered, *, tol: float = 1e-8, max_iter: int = 50) 
     z = np.asarray(f.target)
     theta, resid, *_ = solve_ls(phi, z, "nc-ls")
     n = f.structure.n
+    k0 = phi.shape[1]
+    conv = noise_convolver(f)
+    # The iterations solve equilibrated normal equations (ΦᵀΦ is fixed, only the v̂ blocks
+    # change); the final estimate, its residuals and covariance come from an exact lstsq.
+    G00 = phi.T @ phi
+    b0 = phi.T @ z
     prev = np.concatenate([theta, np.zeros(n)])
-    converged, it = False, 0
-    for it in range(1, max_iter + 1):
-        vcols = filter_noise(f, resid)
-        full = np.hstack([phi, vcols])
-        theta, resid, sigma2, cov, cond = solve_ls(full, z, "nc-ls")
+    converged, n_iter, step = False, 0, np.inf
+    for n_iter in range(1, max_iter + 1):  # noqa: B007 (n_iter is reported after the loop)
+        vcols = conv(resid)
+        G = np.empty((k0 + n, k0 + n))
+        G[:k0, :k0] = G00
+        G[:k0, k0:] = phi.T @ vcols
+        G[k0:, :k0] = G[:k0, k0:].T
+        G[k0:, k0:] = vcols.T @ vcols
+        rhs = np.concatenate([b0, vcols.T @ z])
+        d = 1.0 / np.sqrt(np.diag(G))
+        theta = d * np.linalg.solve(G * d[:, None] * d[None, :], rhs * d)
+        resid = z - phi @ theta[:k0] - vcols @ theta[k0:]
         step = np.linalg.norm(theta - prev)
         prev = theta
         if step <= tol * np.linalg.norm(theta):
             converged = True
             break
-    notes = () if converged else (
-        f"nc-ls did not converge in {max_iter} iterations (last relative step "
-        f"{step / np.linalg.norm(theta):.2g}); the estimate is the last iterate",)
-    return _estimate(f, "nc-ls", theta, resid, sigma2, cov, cond, True, n_iter=it,
-                     converged=converged, notes=notes)
+    theta, resid, sigma2, cov, cond = solve_ls(np.hstack([phi, vcols]), z, "nc-ls")
+    notes = (
+        ()
+        if converged
+        else (
+            f"nc-ls did not converge in {max_iter} iterations (last relative step "
+            f"{step / np.linalg.norm(theta):.2g}); the estimate is the last iterate",
+        )
+    )
+    return _estimate(
+        f,
+        "nc-ls",
+        theta,
+        resid,
+        sigma2,
+        cov,
+        cond,
+        True,
+        n_iter=n_iter,
+        converged=converged,
+        notes=notes,
+    )

@@ -5,10 +5,18 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import IdentifiabilityError
-from ..fractional import causal_convolve
+from ..fractional import Convolver
 from ..types import Filtered
 
-__all__ = ["COND_LIMIT", "COND_WARN", "filter_noise", "solve_ls", "to_physical", "theta_names"]
+__all__ = [
+    "COND_LIMIT",
+    "COND_WARN",
+    "filter_noise",
+    "noise_convolver",
+    "solve_ls",
+    "to_physical",
+    "theta_names",
+]
 
 # Above this condition number of the column-equilibrated normal matrix the regression is
 # treated as rank-deficient (the input does not excite the model): 1e12 leaves ~4 significant
@@ -20,8 +28,11 @@ COND_WARN = 1e8
 
 def theta_names(f: Filtered, noise: bool) -> tuple[str, ...]:
     n, m = f.structure.n, f.structure.m
-    first = [f"f{i}-a{i}" for i in range(1, n + 1)] if f.spec.kind == "svf" else [
-        f"a{i}" for i in range(1, n + 1)]
+    first = (
+        [f"f{i}-a{i}" for i in range(1, n + 1)]
+        if f.spec.kind == "svf"
+        else [f"a{i}" for i in range(1, n + 1)]
+    )
     names = first + [f"b{j}" for j in range(1, m + 1)]
     if noise:
         names += [f"c{i}" for i in range(1, n + 1)]
@@ -69,7 +80,18 @@ def solve_ls(phi: np.ndarray, z: np.ndarray, what: str):
     return theta, resid, sigma2, cov, cond
 
 
+def noise_convolver(f: Filtered):
+    """v ↦ p^{kα}v/F (k = n-1 … 0) for v linear between samples, kernel FFTs computed once."""
+    conv = Convolver(np.asarray(f.noise_hat))
+    first = np.asarray(f.noise_hat_first)
+
+    def apply(v: np.ndarray) -> np.ndarray:
+        v = np.asarray(v, dtype=float)
+        return conv(v) + v[0] * first
+
+    return apply
+
+
 def filter_noise(f: Filtered, v: np.ndarray) -> np.ndarray:
     """p^{kα}v/F (k = n-1 … 0) for v linear between samples, with the exact kernels of ``f``."""
-    v = np.asarray(v, dtype=float)
-    return causal_convolve(v, np.asarray(f.noise_hat)) + v[0] * np.asarray(f.noise_hat_first)
+    return noise_convolver(f)(v)

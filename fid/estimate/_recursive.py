@@ -110,8 +110,9 @@ def recursive_ls(
     p = k0 + (n if noise else 0)
     th = np.full(p, float(theta0)) if np.ndim(theta0) == 0 else np.array(theta0, dtype=float)
     if th.size != p:
-        raise SpecError(f"theta0 must have {p} entries (θ of {', '.join(theta_names(f, noise))}),"
-                        f" got {th.size}")
+        raise SpecError(
+            f"theta0 must have {p} entries (θ of {', '.join(theta_names(f, noise))}), got {th.size}"
+        )
     P = np.eye(p) * float(p0)
     hat = np.ascontiguousarray(f.noise_hat)
     conv = OnlineConvolver(hat)
@@ -124,12 +125,14 @@ def recursive_ls(
     vcols = np.zeros((N, n))
     if _RLS is None:
         _RLS = _kernel()
-    head = np.ascontiguousarray(hat[:LEAF]) if N >= LEAF else np.vstack(
-        [hat, np.zeros((LEAF - N, n))])
+    head = (
+        np.ascontiguousarray(hat[:LEAF]) if N >= LEAF else np.vstack([hat, np.zeros((LEAF - N, n))])
+    )
     for a in range(0, N, LEAF):
         b = min(a + LEAF, N)
-        _RLS(a, b, z, phi, head, conv.far, vhat, th, P, float(forgetting), traj, pdiag, vcols,
-             noise)
+        _RLS(
+            a, b, z, phi, head, conv.far, vhat, th, P, float(forgetting), traj, pdiag, vcols, noise
+        )
         if noise:
             conv.advance(vhat, b)
     full = np.hstack([phi, vcols]) if noise else phi

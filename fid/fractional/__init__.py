@@ -12,6 +12,7 @@ from ._realization import (
 )
 from ._simulate import (
     INTERSAMPLE,
+    Convolver,
     FilterBank,
     TimeResponse,
     causal_convolve,
@@ -22,6 +23,7 @@ from ._tf import CommensurateTF, check_alpha, check_stable_poly, stability_margi
 
 __all__ = [
     "INTERSAMPLE",
+    "Convolver",
     "FilterBank",
     "CommensurateTF",
     "PoleSet",

@@ -145,7 +145,9 @@ def residues(num, poles: PoleSet) -> list[np.ndarray]:
     return out
 
 
-def rational_response(nums, poles: PoleSet, alpha: float, q: float, t: np.ndarray) -> np.ndarray:
+def rational_response(
+    nums, poles: PoleSet, alpha: float, q: float, t: np.ndarray, *, cache: dict | None = None
+) -> np.ndarray:
     """Σ_i Σ_j r_ij t^{αj+q-1} E^j_{α,αj+q}(λ_i t^α) for each numerator in ``nums``.
 
     Parameters
@@ -159,6 +161,9 @@ def rational_response(nums, poles: PoleSet, alpha: float, q: float, t: np.ndarra
         1: step response; 2: ramp response; 1-α: Caputo free response; 0: impulse response.
     t : ndarray, shape (N,)
         Times ≥ 0.
+    cache : dict, optional
+        Memo of E_{α,β}(λ_i t^α) across calls on the same grid ``t`` (e.g. step and ramp
+        responses share E_{α,α+1}).
 
     Returns
     -------
@@ -173,14 +178,15 @@ def rational_response(nums, poles: PoleSet, alpha: float, q: float, t: np.ndarra
     ta = t**alpha
     for i, (lam, m, paired) in enumerate(zip(poles.roots, poles.mult, poles.paired, strict=True)):
         z = lam * ta if paired else (lam.real * ta)
-        cache: dict[float, np.ndarray] = {}
+        memo = cache if cache is not None else {}
 
-        def ml(zz, a, b, _cache=cache, _n=z.shape):
-            # always called with this root's full grid: share E_{α,β}(z) across j
+        def ml(zz, a, b, _memo=memo, _n=z.shape, _lam=lam):
+            # always called with this root's full grid: share E_{α,β}(z) across j (and calls)
             assert zz.shape == _n
-            if b not in _cache:
-                _cache[b] = mittag_leffler(zz, a, b)
-            return _cache[b]
+            key = (_lam, float(b), _n)
+            if key not in _memo:
+                _memo[key] = mittag_leffler(zz, a, b)
+            return _memo[key]
 
         for j in range(1, m + 1):
             # E^j_{α,αj+q} = E^{(j-1)}_{α,α+q} / (j-1)!

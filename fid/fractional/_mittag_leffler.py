@@ -61,13 +61,90 @@ def mittag_leffler(z, alpha: float, beta: float = 1.0) -> np.ndarray:
 
         out = rgamma(beta) + zc * mittag_leffler(zc, alpha, beta + alpha)
     else:
-        out = np.asarray(_ml(zc.ravel(), alpha, beta)).reshape(zc.shape)
+        flat = zc.ravel()
+        out = np.empty_like(flat)
+        mag = np.abs(flat)
+        todo = np.ones(flat.size, dtype=bool)
         # The compiled special cases lose accuracy near 0 (α=1, β=2 is (e^z-1)/z: NaN at 0,
         # 8e-8 relative error at 1e-10), so small arguments are summed as a series.
-        small = np.abs(zc) <= _SERIES_RADIUS
+        small = mag <= _SERIES_RADIUS
         if small.any():
-            out[small] = _series(zc[small], alpha, beta, 1)
+            out[small] = _series(flat[small], alpha, beta, 1)
+            todo &= ~small
+        big = np.flatnonzero(mag >= _ASYMPTOTIC_RADIUS)
+        if big.size:
+            val, ok = _asymptotic(flat[big], alpha, beta)
+            out[big[ok]] = val[ok]
+            todo[big[ok]] = False
+        if todo.any():
+            out[todo] = np.asarray(_ml(flat[todo], alpha, beta))
+        out = out.reshape(zc.shape)
     return out.real.copy() if real else out
+
+
+# Beyond this |z| the asymptotic expansion is tried first; each point is accepted only where its
+# smallest term is below 1e-17 of the sum (else Garrappa's algorithm evaluates it).
+_ASYMPTOTIC_RADIUS = 25.0
+_ASYMPTOTIC_TERMS = 60
+
+
+def _asymptotic(z: np.ndarray, alpha: float, beta: float):
+    """E_{α,β}(z) for large |z| (0 < α ≤ 1):
+
+        -Σ_{k≥1} z^{-k}/Γ(β - αk)  +  [|arg z| < απ]  (1/α) z^{(1-β)/α} exp(z^{1/α}),
+
+    the series summed until its terms fall below 1e-17 of the sum (optimal truncation of an
+    asymptotic series: its error is below the smallest term). Returns (values, accepted mask).
+
+    References: I. Podlubny, Fractional Differential Equations (1999), Theorems 1.3-1.4;
+    R. Gorenflo et al., Mittag-Leffler Functions, Related Topics and Applications (2014), §4.7.
+    """
+    from scipy.special import rgamma
+
+    n = z.size
+    total = np.zeros(n, dtype=np.complex128)
+    ok = np.zeros(n, dtype=bool)
+    # work on compressed arrays of the points still being summed
+    idx = np.arange(n)
+    zinv = 1.0 / z
+    zi = zinv
+    power = zinv.copy()
+    acc = np.zeros(n, dtype=np.complex128)
+    prev = np.full(n, np.inf)
+    small_before = np.zeros(n, dtype=bool)
+    for k in range(1, _ASYMPTOTIC_TERMS + 1):
+        x = beta - alpha * k
+        if x <= 0 and abs(x - round(x)) < 1e-9:
+            # β - αk at a pole of Γ (up to the rounding of α·k): the term vanishes exactly
+            power = power * zi
+            continue
+        term = power * (-rgamma(x))
+        acc += term
+        size = np.abs(term)
+        small = size <= 1e-17 * np.abs(acc)
+        done = small & small_before  # two consecutive negligible terms
+        grow = size > prev  # past the optimal truncation: give up on these points
+        if done.any():
+            total[idx[done]] = acc[done]
+            ok[idx[done]] = True
+        keep = ~(done | grow)
+        if not keep.all():
+            if not keep.any():
+                break
+            idx, acc, zi, power = idx[keep], acc[keep], zi[keep], power[keep]
+            size, small = size[keep], small[keep]
+        prev, small_before = size, small
+        power = power * zi
+    # the exponential part, where it is not below double-precision underflow
+    arg = np.abs(np.angle(z))
+    mag = np.abs(z)
+    expo = mag ** (1.0 / alpha) * np.cos(np.minimum(arg / alpha, np.pi))
+    sel = np.flatnonzero((arg < alpha * np.pi) & (expo > -745.0))
+    if sel.size:
+        logz = np.log(z[sel])
+        with np.errstate(over="ignore", invalid="ignore"):  # growing E (unstable) is inf
+            total[sel] += np.exp(logz * ((1.0 - beta) / alpha) + np.exp(logz / alpha)) / alpha
+    return total, ok
 
 
 def _series(z: np.ndarray, alpha: float, beta: float, gamma: int) -> np.ndarray:
@@ -83,9 +160,11 @@ def _series(z: np.ndarray, alpha: float, beta: float, gamma: int) -> np.ndarray:
         out = out + term_scale * zp
         if j > 5:
             # bound of the next term relative to 1 (|z| ≤ 1)
-            nxt = math.exp(
-                math.log(coef * (gamma + j) / (j + 1)) - gammaln(alpha * (j + 1) + beta)
-            ) if alpha * (j + 1) + beta > 0 else 1.0
+            nxt = (
+                math.exp(math.log(coef * (gamma + j) / (j + 1)) - gammaln(alpha * (j + 1) + beta))
+                if alpha * (j + 1) + beta > 0
+                else 1.0
+            )
             if nxt < 1e-18:
                 break
         coef *= (gamma + j) / (j + 1)

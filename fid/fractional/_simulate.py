@@ -26,6 +26,7 @@ from ._tf import CommensurateTF
 
 __all__ = [
     "INTERSAMPLE",
+    "Convolver",
     "FilterBank",
     "TimeResponse",
     "causal_convolve",
@@ -68,19 +69,33 @@ def check_grid(dt: float, n_samples: int) -> float:
     return dt
 
 
+class Convolver:
+    """Causal convolution with fixed kernels (N, k), their FFT computed once.
+
+    ``conv(x)`` returns the first N terms of x * kernel for each column: (N, k).
+    """
+
+    def __init__(self, kernels: np.ndarray) -> None:
+        from scipy import fft
+
+        K = np.asarray(kernels, dtype=float)
+        self.single = K.ndim == 1
+        K = K[:, None] if self.single else K
+        self.N = K.shape[0]
+        self.nfft = fft.next_fast_len(2 * self.N - 1, real=True)
+        self._K = fft.rfft(K, self.nfft, axis=0, workers=-1)
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        from scipy import fft
+
+        X = fft.rfft(np.asarray(x, dtype=float), self.nfft, workers=-1)
+        out = fft.irfft(self._K * X[:, None], self.nfft, axis=0, workers=-1)[: self.N]
+        return out[:, 0] if self.single else out
+
+
 def causal_convolve(x: np.ndarray, kernels: np.ndarray) -> np.ndarray:
     """First N terms of the convolution of x (N,) with each column of kernels (N, k) by FFT."""
-    from scipy import fft
-
-    x = np.asarray(x, dtype=float)
-    kernels = np.asarray(kernels, dtype=float)
-    single = kernels.ndim == 1
-    K = kernels[:, None] if single else kernels
-    n = x.size
-    nfft = fft.next_fast_len(2 * n - 1, real=True)
-    X = fft.rfft(x, nfft)
-    out = fft.irfft(fft.rfft(K, nfft, axis=0) * X[:, None], nfft, axis=0)[:n]
-    return out[:, 0] if single else out
+    return Convolver(kernels)(x)
 
 
 class FilterBank:
@@ -91,8 +106,15 @@ class FilterBank:
     Mittag-Leffler kernels are computed once, lazily, and shared by every signal filtered.
     """
 
-    def __init__(self, nums, den, alpha: float, dt: float, n_samples: int,
-                 roots: list[tuple[complex, int]] | None = None) -> None:
+    def __init__(
+        self,
+        nums,
+        den,
+        alpha: float,
+        dt: float,
+        n_samples: int,
+        roots: list[tuple[complex, int]] | None = None,
+    ) -> None:
         den = np.asarray(den, dtype=float)
         self.den = den / den[0]
         q = self.den.size - 1
@@ -105,21 +127,35 @@ class FilterBank:
         self.alpha, self.dt, self.N = float(alpha), float(dt), int(n_samples)
         self.poles: PoleSet = PoleSet.from_roots(roots) if roots is not None else poles_of(den)
         self._step = None
+        self._ramp = None
         self._hat = None
         self._hat_first = None
         self._tooth = None
+        self._ml_cache: dict = {}  # E_{α,β}(λ_i t^α) shared by the step and ramp kernels
 
     @property
     def t(self) -> np.ndarray:
         return self.dt * np.arange(self.N)
 
+    def _response(self, q: float) -> np.ndarray:
+        """(N+1, k) response of the strictly proper parts to t^{q-1}/Γ(q), on t_0 … t_N."""
+        t = self.dt * np.arange(self.N + 1)
+        r = rational_response(self.nums, self.poles, self.alpha, q, t, cache=self._ml_cache)
+        return np.atleast_2d(r.T).T
+
     @property
     def step(self) -> np.ndarray:
         """(N, k) step responses of the strictly proper parts."""
         if self._step is None:
-            self._step = np.atleast_2d(
-                rational_response(self.nums, self.poles, self.alpha, 1.0, self.t).T).T
+            self._step = self._response(1.0)[: self.N]
         return self._step
+
+    @property
+    def ramp(self) -> np.ndarray:
+        """(N+1, k) unit-ramp responses (one sample beyond the grid, for the hat kernel)."""
+        if self._ramp is None:
+            self._ramp = self._response(2.0)
+        return self._ramp
 
     @property
     def hat(self) -> np.ndarray:
@@ -144,8 +180,7 @@ class FilterBank:
         return self._hat_first
 
     def _hats(self) -> None:
-        t = self.dt * np.arange(self.N + 1)
-        R = np.atleast_2d(rational_response(self.nums, self.poles, self.alpha, 2.0, t).T).T
+        R = self.ramp
         H = np.empty((self.N, R.shape[1]))
         H[0] = R[1]
         H[1:] = R[2:] - 2.0 * R[1:-1] + R[:-2]
@@ -163,8 +198,7 @@ class FilterBank:
         multiplied by a parameter held between samples, as in the adaptive observer).
         """
         if self._tooth is None:
-            t = self.dt * np.arange(self.N)
-            R = np.atleast_2d(rational_response(self.nums, self.poles, self.alpha, 2.0, t).T).T
+            R = self.ramp[: self.N]
             W = np.zeros_like(R)
             W[1:] = (R[1:] - R[:-1]) / self.dt - self.step[:-1]
             self._tooth = W
@@ -243,6 +277,7 @@ def simulate(
         if not np.all(np.isfinite(x0)):
             raise SpecError(f"x0 must be finite, got {x0.tolist()}")
         if np.any(x0 != 0):
-            x = x + rational_response(canonical_state_numerators(G.den, x0), bank.poles,
-                                      G.alpha, 1.0 - G.alpha, t)
+            x = x + rational_response(
+                canonical_state_numerators(G.den, x0), bank.poles, G.alpha, 1.0 - G.alpha, t
+            )
     return TimeResponse(t, u, x[:, 0].copy(), x)

@@ -218,4 +218,3 @@ def _poly_str(c: np.ndarray, alpha: float) -> str:
         coef = f"{ci:g}" if (mono == "" or ci != 1) else ""
         parts.append((coef + ("·" if coef and mono else "") + mono) or "1")
     return " + ".join(parts).replace("+ -", "- ") or "0"
-

@@ -13,11 +13,27 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..fractional import FilterBank, canonical_state_numerators, check_stable_poly
-from ..fractional import poles_of, rational_response
+from ..fractional import (
+    FilterBank,
+    canonical_state_numerators,
+    check_stable_poly,
+    poles_of,
+    rational_response,
+)
 from ..types import ObserverResult
 
-__all__ = ["default_ao", "run_observer"]
+__all__ = ["default_ao", "observer_bank", "run_observer"]
+
+
+def observer_bank(ao, alpha: float, dt: float, n_samples: int) -> FilterBank:
+    """The kernels of (λI - A_o)^{-1} e_j for every equation j (n² numerators), shareable by
+    several observer runs with the same a_o on the same grid."""
+    ao = np.asarray(ao, dtype=float)
+    den_o = np.concatenate([[1.0], ao])
+    check_stable_poly(den_o, alpha, "observer polynomial (a_o)")
+    eye = np.eye(ao.size)
+    nums = np.vstack([canonical_state_numerators(den_o, eye[j]) for j in range(ao.size)])
+    return FilterBank(nums, den_o, alpha, dt, n_samples)
 
 
 def default_ao(a_hat: np.ndarray) -> tuple[np.ndarray, float]:
@@ -46,6 +62,7 @@ def run_observer(
     intersample: str = "zoh",
     x0=None,
     adaptive: bool = True,
+    bank: FilterBank | None = None,
 ) -> ObserverResult:
     """Run the observer with â_p(t_k), b̂_p(t_k) (N, n) and (N, m), held between samples.
 
@@ -57,6 +74,7 @@ def run_observer(
     a_traj, b_traj : parameter estimates at each sample (constant rows for a fixed estimate)
     intersample : how u moves between samples ("zoh" or "foh"); y is linear
     x0 : x̂(0), default 0
+    bank : kernels from :func:`observer_bank` (built here when not given)
 
     Raises
     ------
@@ -73,11 +91,9 @@ def run_observer(
     m = b_traj.shape[-1]
     b_traj = np.broadcast_to(b_traj, (N, m))
     den_o = np.concatenate([[1.0], ao])
-    check_stable_poly(den_o, alpha, "observer polynomial (a_o)")
     # x̂_i responds to the input of equation j through (λI - A_o)^{-1} e_j: n×n numerators
-    eye = np.eye(n)
-    nums = np.vstack([canonical_state_numerators(den_o, eye[j]) for j in range(n)])
-    bank = FilterBank(nums, den_o, alpha, dt, N)
+    if bank is None:
+        bank = observer_bank(ao, alpha, dt, N)
     L = ao[None, :] - a_traj  # (N, n) gains L(t_k) = a_o - â_p(t_k)
     B = np.zeros((N, n))
     B[:, n - m :] = b_traj
@@ -96,8 +112,9 @@ def run_observer(
         free = canonical_state_numerators(den_o, np.asarray(x0, dtype=float))
         x_hat += rational_response(free, poles_of(den_o), alpha, 1.0 - alpha, t)
     y_hat = x_hat[:, 0].copy()
-    return ObserverResult(x_hat=x_hat, y_hat=y_hat, innovation=y - y_hat, ao=ao, gains=L.copy(),
-                          adaptive=adaptive)
+    return ObserverResult(
+        x_hat=x_hat, y_hat=y_hat, innovation=y - y_hat, ao=ao, gains=L.copy(), adaptive=adaptive
+    )
 
 
 def _apply(bank: FilterBank, c, d, cols: slice) -> np.ndarray:

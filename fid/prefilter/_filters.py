@@ -34,10 +34,13 @@ def resolve_filter(spec: FilterSpec | str, signals: Signals, structure: ModelStr
     if isinstance(spec, str):
         omega, w_y = default_omega(np.asarray(signals.y), signals.dt, structure.alpha)
         kind = "svf" if spec in ("auto", "svf") else "gpmf"
-        spec = FilterSpec(kind, omega=float(f"{omega:.4g}"),
-                          kappa=structure.n if kind == "gpmf" else None)
-        note = (f"prefilter {spec.describe()} chosen from the data: 25% of the power of y lies "
-                f"below {w_y:.3g} rad/s, ω = ({w_y:.3g})^α")
+        spec = FilterSpec(
+            kind, omega=float(f"{omega:.4g}"), kappa=structure.n if kind == "gpmf" else None
+        )
+        note = (
+            f"prefilter {spec.describe()} chosen from the data: 25% of the power of y lies "
+            f"below {w_y:.3g} rad/s, ω = ({w_y:.3g})^α"
+        )
     return check_filter(spec, structure.n, structure.alpha), note
 
 

@@ -51,8 +51,9 @@ def _estimate_dict(res, spec) -> dict:
         "notes": list(e.notes),
     }
     if e.method == "rls":
-        d.update({"forgetting": e.forgetting, "theta0": _num(spec.theta0), "p0": spec.p0,
-                  "v0": spec.v0})
+        d.update(
+            {"forgetting": e.forgetting, "theta0": _num(spec.theta0), "p0": spec.p0, "v0": spec.v0}
+        )
     return d
 
 
@@ -80,8 +81,11 @@ def fit_json(rec, *, version: str) -> dict:
             "notes": list(s.notes),
         },
         "structure": {"alpha": st.alpha, "n": st.n, "m": st.m},
-        "prefilter": {**rec.filter_spec.to_dict(), "chosen": "auto" if rec.filter_note else
-                      "given", "note": rec.filter_note},
+        "prefilter": {
+            **rec.filter_spec.to_dict(),
+            "chosen": "auto" if rec.filter_note else "given",
+            "note": rec.filter_note,
+        },
         "intersample": {"u": rec.spec.intersample, "y": "foh"},
         "estimates": {m: _estimate_dict(r, rec.spec) for m, r in rec.results.items()},
         "selected": rec.selected,
@@ -91,10 +95,13 @@ def fit_json(rec, *, version: str) -> dict:
             "fit_percent": _num(sel.fit_percent) if sel else None,
             "residual_rms": _num(sel.residual_rms) if sel else None,
         },
-        "observer": None if obs is None else {
+        "observer": None
+        if obs is None
+        else {
             "mode": "adaptive" if obs.adaptive else "fixed",
-            "parameters_from": "rls" if obs.adaptive else next(
-                m for m in ("ls", "nc-ls") if m in rec.results),
+            "parameters_from": "rls"
+            if obs.adaptive
+            else next(m for m in ("ls", "nc-ls") if m in rec.results),
             "ao": _num(obs.ao),
             "roots": [[r.real, r.imag] for r in np.roots(np.concatenate([[1.0], obs.ao]))],
             "note": rec.observer_note,

@@ -16,14 +16,30 @@ STRUCT = ["--alpha", "0.6", "--n", "2", "--m", "2"]
 
 @pytest.fixture(scope="module")
 def run1(tmp_path_factory):
-    from tests.conftest import Result  # noqa: F401  (fixture below builds on the same runner)
     import subprocess
     import sys
 
+    from tests.conftest import Result  # noqa: F401  (fixture below builds on the same runner)
+
     out = tmp_path_factory.mktemp("r") / "run"
-    p = subprocess.run([sys.executable, "-m", "fid", "fit", str(SAMPLE), "-o", str(out),
-                        "--pipeline", str(P1), "--json", "--quiet"], capture_output=True,
-                       text=True, cwd=ROOT)
+    p = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "fid",
+            "fit",
+            str(SAMPLE),
+            "-o",
+            str(out),
+            "--pipeline",
+            str(P1),
+            "--json",
+            "--quiet",
+        ],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+    )
     assert p.returncode == 0, p.stderr
     return out, json.loads(p.stdout)
 
@@ -32,8 +48,20 @@ def test_fit_json_schema(run1):
     out, printed = run1
     doc = json.loads((out / "fit.json").read_text())
     assert printed == doc  # --json prints fit.json
-    for key in ("schema", "fid_version", "input", "structure", "prefilter", "estimates",
-                "selected", "selection_rule", "model", "metrics", "observer", "warnings"):
+    for key in (
+        "schema",
+        "fid_version",
+        "input",
+        "structure",
+        "prefilter",
+        "estimates",
+        "selected",
+        "selection_rule",
+        "model",
+        "metrics",
+        "observer",
+        "warnings",
+    ):
         assert key in doc, key
     assert doc["schema"] == "fid.fit/1"
     assert doc["input"]["n_samples"] == 10001 and doc["input"]["dt"] == pytest.approx(0.01)
@@ -55,8 +83,22 @@ def test_fit_json_schema(run1):
 def test_signals_parquet_columns(run1):
     out, doc = run1
     s = pd.read_parquet(out / "signals.parquet")
-    for c in ("t", "u", "y", "y_hat_ls", "y_hat_nc_ls", "y_hat_rls", "theta_a1", "theta_a2",
-              "theta_b1", "theta_b2", "theta_c1", "x_hat1", "x_hat2", "innovation"):
+    for c in (
+        "t",
+        "u",
+        "y",
+        "y_hat_ls",
+        "y_hat_nc_ls",
+        "y_hat_rls",
+        "theta_a1",
+        "theta_a2",
+        "theta_b1",
+        "theta_b2",
+        "theta_c1",
+        "x_hat1",
+        "x_hat2",
+        "innovation",
+    ):
         assert c in s.columns, c
     assert len(s) == 10001
     # the RLS trajectory ends at the reported estimate
@@ -67,8 +109,7 @@ def test_signals_parquet_columns(run1):
 
 
 def test_flags_override_pipeline_and_method_two(fid, tmp_path):
-    r = fid("fit", SAMPLE, "-o", tmp_path / "r", "--pipeline", P2, "--method", "ls",
-            "--quiet")
+    r = fid("fit", SAMPLE, "-o", tmp_path / "r", "--pipeline", P2, "--method", "ls", "--quiet")
     assert r.rc == 0, r.err
     doc = json.loads((tmp_path / "r" / "fit.json").read_text())
     assert list(doc["estimates"]) == ["ls"] and doc["prefilter"]["kind"] == "gpmf"
@@ -108,8 +149,9 @@ def good():
 def test_bad_data(fid, tmp_path, good):
     t, u, y = good["t"].to_numpy(), good["u"].to_numpy(), good["y"].to_numpy()
     cases = []
-    cases.append((_csv(tmp_path / "nocol.csv", t=t, u=u), [], 4, "column 'y' not in nocol.csv; "
-                  "found: t, u"))
+    cases.append(
+        (_csv(tmp_path / "nocol.csv", t=t, u=u), [], 4, "column 'y' not in nocol.csv; found: t, u")
+    )
     bad = y.astype(object)
     bad[5] = "oops"
     cases.append((_csv(tmp_path / "text.csv", t=t, u=u, y=bad), [], 4, "row 6 holds 'oops'"))
@@ -122,15 +164,22 @@ def test_bad_data(fid, tmp_path, good):
     td = t.copy()
     td[10] = td[8]
     cases.append((_csv(tmp_path / "dec.csv", t=td, u=u, y=y), [], 4, "decreasing"))
-    cases.append((_csv(tmp_path / "few.csv", t=t[:5], u=u[:5], y=y[:5]), [], 6,
-                  "5 samples for 6 parameters"))
+    cases.append(
+        (_csv(tmp_path / "few.csv", t=t[:5], u=u[:5], y=y[:5]), [], 6, "5 samples for 6 parameters")
+    )
     tn = t.copy()
     tn[100:] += 0.003
     cases.append((_csv(tmp_path / "nonuni.csv", t=tn, u=u, y=y), [], 4, "not uniform"))
     cases.append((_csv(tmp_path / "const.csv", t=t, u=np.ones_like(t), y=y), [], 6, "constant"))
     # y = u with both linear between samples: the y and u columns coincide exactly
-    cases.append((_csv(tmp_path / "same.csv", t=t, u=u, y=u), ["--intersample", "foh"], 6,
-                  "does not excite the model"))
+    cases.append(
+        (
+            _csv(tmp_path / "same.csv", t=t, u=u, y=u),
+            ["--intersample", "foh"],
+            6,
+            "does not excite the model",
+        )
+    )
     cases.append((tmp_path / "missing.csv", [], 4, "does not exist"))
     (tmp_path / "x.txt").write_text("t,u,y\n")
     cases.append((tmp_path / "x.txt", [], 4, "must be one of"))
@@ -140,8 +189,17 @@ def test_bad_data(fid, tmp_path, good):
         r = fid("fit", path, "-o", tmp_path / "out", *STRUCT, "--method", "ls,rls", *extra)
         r.assert_clean_error(code, needle)
         assert not (tmp_path / "out").exists(), path
-    r = fid("fit", tmp_path / "nan.csv", "-o", tmp_path / "out", *STRUCT, "--method", "ls",
-            "--drop-nonfinite", "-q")
+    r = fid(
+        "fit",
+        tmp_path / "nan.csv",
+        "-o",
+        tmp_path / "out",
+        *STRUCT,
+        "--method",
+        "ls",
+        "--drop-nonfinite",
+        "-q",
+    )
     assert r.rc == 0, r.err
     doc = json.loads((tmp_path / "out" / "fit.json").read_text())
     assert doc["input"]["n_samples"] == 1999 and "dropped 1 non-finite rows" in doc["warnings"]
@@ -151,8 +209,11 @@ BAD_SPEC = [
     (["--alpha", "0.6", "--n", "2", "--m", "3"], 3, "m must be ≤ n"),
     ([*STRUCT, "--prefilter", "svf:-4,4"], 3, "root λ=2 has |arg λ|=0"),
     (["--n", "2", "--m", "2"], 3, "--alpha is required"),
-    ([*STRUCT, "--prefilter", "svf:-0.5,4", "--alpha", "0.99"], 3,
-     "prefilter F(p^α) is not stable"),
+    (
+        [*STRUCT, "--prefilter", "svf:-0.5,4", "--alpha", "0.99"],
+        3,
+        "prefilter F(p^α) is not stable",
+    ),
     ([*STRUCT, "--prefilter", "svf:4"], 3, "degree n=2"),
     ([*STRUCT, "--prefilter", "gpmf:omega=2,kappa=1"], 3, "kappa ≥ n=2"),
     ([*STRUCT, "--prefilter", "bogus"], 3, "prefilter must be"),
@@ -174,7 +235,9 @@ def test_unknown_pipeline_key(fid, tmp_path):
     p = tmp_path / "p.toml"
     p.write_text('alpha = 0.6\nn = 2\nm = 2\nfilter = "svf:4,4"\n')
     fid("fit", SAMPLE, "-o", tmp_path / "out", "--pipeline", p).assert_clean_error(
-        3, "unknown key 'filter'")
+        3, "unknown key 'filter'"
+    )
     p.write_text("alpha = [\n")
     fid("fit", SAMPLE, "-o", tmp_path / "out", "--pipeline", p).assert_clean_error(
-        3, "not valid TOML")
+        3, "not valid TOML"
+    )

@@ -14,8 +14,20 @@ PAPER = ["--num", "1,2", "--den", "1,5,10", "--alpha", "0.6"]
 
 def test_writes_the_documented_columns_csv_and_parquet_identically(fid, tmp_path):
     for ext in ("csv", "parquet"):
-        r = fid("simulate", "-o", tmp_path / f"s.{ext}", *PAPER, "--x0", "0.01,0.01",
-                "--duration", "5", "--noise-std", "0.01", "--seed", "3")
+        r = fid(
+            "simulate",
+            "-o",
+            tmp_path / f"s.{ext}",
+            *PAPER,
+            "--x0",
+            "0.01,0.01",
+            "--duration",
+            "5",
+            "--noise-std",
+            "0.01",
+            "--seed",
+            "3",
+        )
         assert r.rc == 0, r.err
     a = pd.read_csv(tmp_path / "s.csv")
     b = pd.read_parquet(tmp_path / "s.parquet")
@@ -29,8 +41,23 @@ def test_writes_the_documented_columns_csv_and_parquet_identically(fid, tmp_path
 
 def test_deterministic_given_seed_and_different_across_seeds(fid, tmp_path):
     for name, seed in (("a", 1), ("b", 1), ("c", 2)):
-        assert fid("simulate", "-o", tmp_path / f"{name}.csv", *PAPER, "--input", "prbs",
-                   "--duration", "5", "--noise-std", "0.1", "--seed", seed).rc == 0
+        assert (
+            fid(
+                "simulate",
+                "-o",
+                tmp_path / f"{name}.csv",
+                *PAPER,
+                "--input",
+                "prbs",
+                "--duration",
+                "5",
+                "--noise-std",
+                "0.1",
+                "--seed",
+                seed,
+            ).rc
+            == 0
+        )
     a, b, c = (pd.read_csv(tmp_path / f"{n}.csv") for n in "abc")
     assert (tmp_path / "a.csv").read_bytes() == (tmp_path / "b.csv").read_bytes()
     assert not np.array_equal(a["u"], c["u"]) and not np.array_equal(a["y"], c["y"])
@@ -52,16 +79,16 @@ def test_input_from_csv_file_sets_the_grid(fid, tmp_path):
     s = pd.read_csv(tmp_path / "s.csv")
     np.testing.assert_array_equal(s["t"], t)
     np.testing.assert_array_equal(s["u"], np.sin(t))
-    r = fid("simulate", "-o", tmp_path / "s2.csv", *PAPER, "--input", tmp_path / "in.csv",
-            "--dt", "0.1")
+    r = fid(
+        "simulate", "-o", tmp_path / "s2.csv", *PAPER, "--input", tmp_path / "in.csv", "--dt", "0.1"
+    )
     r.assert_clean_error(3, "--dt")
 
 
 def test_existing_output_refused_without_force_and_replaced_with_it(fid, tmp_path):
     out = tmp_path / "s.csv"
     out.write_text("keep me")
-    fid("simulate", "-o", out, *PAPER, "--duration", "1").assert_clean_error(5, "exists",
-                                                                             "--force")
+    fid("simulate", "-o", out, *PAPER, "--duration", "1").assert_clean_error(5, "exists", "--force")
     assert out.read_text() == "keep me"
     assert fid("simulate", "-o", out, *PAPER, "--duration", "1", "--force").rc == 0
     assert out.read_text().startswith("t,u,y,y_clean,x1,x2")
@@ -90,8 +117,9 @@ BAD = [
 
 
 @pytest.mark.parametrize("args,code,needle", BAD)
-def test_bad_input_is_one_line_with_exit_code_and_nothing_written(fid, tmp_path, args, code,
-                                                                  needle):
+def test_bad_input_is_one_line_with_exit_code_and_nothing_written(
+    fid, tmp_path, args, code, needle
+):
     r = fid("simulate", "-o", tmp_path / "out.csv", *args)
     r.assert_clean_error(code, needle)
     assert list(tmp_path.iterdir()) == []
@@ -112,11 +140,14 @@ def test_bad_output_paths(fid, tmp_path):
 
 
 def test_help_lists_commands_and_cli_import_is_light():
-    out = subprocess.run([sys.executable, "-m", "fid", "--help"], capture_output=True, text=True,
-                         cwd=ROOT).stdout
+    out = subprocess.run(
+        [sys.executable, "-m", "fid", "--help"], capture_output=True, text=True, cwd=ROOT
+    ).stdout
     assert "simulate" in out and "Exit codes" in out
     # `fid --help` must not pay for numerics: importing the CLI loads no numpy/scipy/pandas.
-    code = ("import sys, fid.cli; bad=[m for m in ('numpy','scipy','pandas','pyarrow','rerun') "
-            "if m in sys.modules]; print(bad)")
+    code = (
+        "import sys, fid.cli; bad=[m for m in ('numpy','scipy','pandas','pyarrow','rerun') "
+        "if m in sys.modules]; print(bad)"
+    )
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT)
     assert res.stdout.strip() == "[]", res.stdout + res.stderr

@@ -2,8 +2,9 @@
 
 Tolerances: the simulator is linear and shift-invariant by construction up to floating point; the
 FFT convolution's round-off is ~1e-15·Σ|Δu|·max|S|, so we allow 1e-10 relative to the output's
-scale. α = 1 against scipy's ZOH discretisation: 1e-9 of scale (scipy's matrix exponential and our
-Mittag-Leffler sums differ by round-off only).
+scale. α = 1 against scipy's ZOH discretisation of the observable canonical state space: 1e-11 of
+scale (round-off only; measured ≤ 1e-13). scipy's transfer-function route (tf2ss) is avoided: it
+warns of badly conditioned coefficients and is itself off by ~1e-9 on some of these models.
 """
 
 import numpy as np
@@ -11,7 +12,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from scipy import signal
 
-from fid.fractional import simulate
+from fid.fractional import observable_canonical, simulate
 from tests.property.strategies import stable_models
 
 SETTINGS = settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -24,8 +25,13 @@ def _signal(seed, n):
 
 
 @SETTINGS
-@given(stable_models(), st.integers(0, 2**32 - 1), st.floats(-3, 3), st.floats(-3, 3),
-       st.sampled_from(["zoh", "foh"]))
+@given(
+    stable_models(),
+    st.integers(0, 2**32 - 1),
+    st.floats(-3, 3),
+    st.floats(-3, 3),
+    st.sampled_from(["zoh", "foh"]),
+)
 def test_linearity(G, seed, a, b, intersample):
     n = 1500
     u1, u2 = _signal(seed, n), _signal(seed + 1, n)
@@ -53,10 +59,12 @@ def test_time_invariance(G, seed, delay):
 def test_alpha_one_equals_scipy_zoh(G, seed):
     n = 1000
     u = _signal(seed, n)
-    y = simulate(G, u, DT).y
-    _, yd = signal.dlsim(signal.cont2discrete((G.num, G.den), DT, method="zoh"), u)
-    scale = max(1.0, np.max(np.abs(yd)))
-    assert np.max(np.abs(y - yd[:, 0])) <= 1e-9 * scale
+    r = simulate(G, u, DT)
+    ss = observable_canonical(G)
+    d = signal.cont2discrete((ss.A, ss.B[:, None], ss.C[None, :], np.zeros((1, 1))), DT, "zoh")
+    _, yd, xd = signal.dlsim(d, u)
+    scale = max(1.0, np.max(np.abs(xd)))
+    assert np.max(np.abs(r.x - xd)) <= 1e-11 * scale
 
 
 @SETTINGS

@@ -61,7 +61,8 @@ def test_every_estimator_recovers_theta_on_noise_free_data():
 @pytest.fixture(scope="module")
 def sample():
     return load(ROOT / "sample_data" / "paper_example.csv"), pd.read_csv(
-        ROOT / "sample_data" / "paper_example.csv")
+        ROOT / "sample_data" / "paper_example.csv"
+    )
 
 
 def test_sample_data_accuracy_and_observer(sample):
@@ -74,8 +75,15 @@ def test_sample_data_accuracy_and_observer(sample):
     assert rel_err(noise_compensated_ls(f)) <= 0.05
     r = recursive_ls(f, theta0=0.1, p0=1e4, v0=0.01)
     assert rel_err(r) <= 0.08
-    obs = run_observer(sig.t, sig.u, sig.y, alpha=0.6, ao=np.array([6.0, 8.0]),
-                       a_traj=r.trajectory_ab[:, :2], b_traj=r.trajectory_ab[:, 2:])
+    obs = run_observer(
+        sig.t,
+        sig.u,
+        sig.y,
+        alpha=0.6,
+        ao=np.array([6.0, 8.0]),
+        a_traj=r.trajectory_ab[:, :2],
+        b_traj=r.trajectory_ab[:, 2:],
+    )
     half = slice(sig.n_samples // 2, None)
     err = obs.x_hat[half, 0] - df["x1"].to_numpy()[half]
     assert np.sqrt(np.mean(err**2)) <= 3e-3
@@ -132,16 +140,23 @@ def test_observer_with_zero_gain_is_the_plant_simulation():
     dt, t = 0.01, 0.01 * np.arange(3000)
     u = smooth_multisine(t)
     sim = simulate(PAPER, u, dt, intersample="foh")
-    obs = run_observer(t, u, sim.y, alpha=0.6, ao=np.array([5.0, 10.0]),
-                       a_traj=np.array([5.0, 10.0]), b_traj=np.array([1.0, 2.0]),
-                       intersample="foh")
+    obs = run_observer(
+        t,
+        u,
+        sim.y,
+        alpha=0.6,
+        ao=np.array([5.0, 10.0]),
+        a_traj=np.array([5.0, 10.0]),
+        b_traj=np.array([1.0, 2.0]),
+        intersample="foh",
+    )
     assert np.max(np.abs(obs.x_hat - sim.x)) <= 1e-12
 
 
 def test_observer_alpha_one_against_scipy():
     # α = 1, fixed gains: the observer is an ordinary LTI system with inputs u and y, both
     # linear between samples — scipy's lsim(interp=True) is exact for that.
-    dt, t = 0.01, 0.01 * np.arange(2000)
+    t = 0.01 * np.arange(2000)
     u = smooth_multisine(t)
     y = np.sin(0.9 * t) + 0.3 * np.cos(4.1 * t)
     ao, a, b = np.array([6.0, 8.0]), np.array([5.0, 10.0]), np.array([1.0, 2.0])

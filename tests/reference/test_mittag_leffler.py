@@ -40,8 +40,9 @@ def test_real_in_real_out_and_shape():
 def test_near_zero_is_accurate_where_the_compiled_special_case_is_not():
     # pymittagleffler's α=1, β=2 path is (e^z-1)/z: NaN at 0 and 8e-8 off at 1e-10.
     z = np.array([0.0, 1e-300, 1e-20, 1e-10, -1e-8, 0.5])
-    np.testing.assert_allclose(mittag_leffler(z, 1.0, 2.0), np.expm1(z) / np.where(z, z, 1) +
-                               (z == 0), rtol=1e-15)
+    np.testing.assert_allclose(
+        mittag_leffler(z, 1.0, 2.0), np.expm1(z) / np.where(z, z, 1) + (z == 0), rtol=1e-15
+    )
 
 
 def test_nonpositive_beta_via_shift_identity():

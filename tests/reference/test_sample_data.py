@@ -1,4 +1,5 @@
-"""The shipped sample data is what `make sample-data` makes, bit for bit, and what its README says."""
+"""The shipped sample data is what `make sample-data` makes, bit for bit, and what its README
+says."""
 
 import subprocess
 import sys
@@ -21,8 +22,12 @@ def _paper_sim_args():
 def test_regenerated_sample_data_is_bit_identical(tmp_path):
     for ext in ("csv", "parquet"):
         out = tmp_path / f"p.{ext}"
-        subprocess.run([sys.executable, "-m", "fid", "simulate", "-o", str(out),
-                        *_paper_sim_args()], check=True, cwd=ROOT, capture_output=True)
+        subprocess.run(
+            [sys.executable, "-m", "fid", "simulate", "-o", str(out), *_paper_sim_args()],
+            check=True,
+            cwd=ROOT,
+            capture_output=True,
+        )
         new = pd.read_csv(out) if ext == "csv" else pd.read_parquet(out)
         old = (pd.read_csv if ext == "csv" else pd.read_parquet)(SAMPLE / f"paper_example.{ext}")
         assert list(new.columns) == list(old.columns)
@@ -35,8 +40,7 @@ def test_sample_data_matches_its_stated_truth():
     from fid.fractional import CommensurateTF, simulate
 
     d = pd.read_csv(SAMPLE / "paper_example.csv")
-    r = simulate(CommensurateTF([1, 2], [1, 5, 10], 0.6), d["u"].to_numpy(), 0.01,
-                 x0=[0.01, 0.01])
+    r = simulate(CommensurateTF([1, 2], [1, 5, 10], 0.6), d["u"].to_numpy(), 0.01, x0=[0.01, 0.01])
     np.testing.assert_allclose(d["y_clean"], r.y, rtol=0, atol=1e-14)
     noise = d["y"] - d["y_clean"]
     assert abs(np.var(noise) / 1e-4 - 1) < 0.05  # σ_v² = 1e-4 within sampling error (N = 1e4)

@@ -46,8 +46,10 @@ def test_double_root_step_against_prabhakar_oracle():
     # 1/(s^α + 2)^2: step response t^{2α} E^2_{α,2α+1}(-2 t^α) — exercises the repeated-root path.
     alpha = 0.6
     y = simulate(CommensurateTF([1], [1, 4, 4], alpha), np.ones(N), DT).y
-    ref = [mpml.ml(-2 * t[k] ** alpha, alpha, 2 * alpha + 1, 2).real * t[k] ** (2 * alpha)
-           for k in SAMPLES]
+    ref = [
+        mpml.ml(-2 * t[k] ** alpha, alpha, 2 * alpha + 1, 2).real * t[k] ** (2 * alpha)
+        for k in SAMPLES
+    ]
     assert np.max(np.abs(y[SAMPLES] - ref)) <= 1e-8 * 0.25
 
 

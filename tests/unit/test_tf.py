@@ -40,8 +40,10 @@ def test_convention_and_monic_normalisation():
     ],
 )
 def test_invalid_models(num, den, alpha, msg):
-    with pytest.raises(SpecError, match=msg.replace("(", r"\(").replace(")", r"\)")
-                       .replace("[", r"\[").replace("]", r"\]")):
+    with pytest.raises(
+        SpecError,
+        match=msg.replace("(", r"\(").replace(")", r"\)").replace("[", r"\[").replace("]", r"\]"),
+    ):
         CommensurateTF(num, den, alpha)
 
 
@@ -69,8 +71,9 @@ def test_observable_canonical_form_of_the_paper():
     np.testing.assert_array_equal(ss.C, [1, 0])
 
 
-@pytest.mark.parametrize("num,den", [([1, 2], [1, 5, 10]), ([3], [1, 2, 3, 4]),
-                                     ([1, 0, -2], [1, 1.5, 2, 0.5])])
+@pytest.mark.parametrize(
+    "num,den", [([1, 2], [1, 5, 10]), ([3], [1, 2, 3, 4]), ([1, 0, -2], [1, 1.5, 2, 0.5])]
+)
 def test_realisation_round_trip(num, den):
     G = CommensurateTF(num, den, 0.7)
     back = ss_to_tf(observable_canonical(G))
