@@ -111,3 +111,15 @@ def step_oracle(num, den, alpha, t):
     if has_principal_sheet_poles(den, alpha):
         return step_response(num, den, alpha, t)
     return step_response_talbot(num, den, alpha, t)
+
+
+def ml_laplace(z, alpha, beta, dps=40):
+    """E_{α,β}(-x) for real x > 0 by Talbot inversion of L[t^{β-1}E_{α,β}(-t^α)] = s^{α-β}/(s^α+1)
+    at t = x^{1/α} — an oracle for large |z| where the series would need thousands of digits."""
+    x = -float(z)
+    assert x > 0
+    with mp.workdps(dps):
+        a, b = mp.mpf(alpha), mp.mpf(beta)
+        T = mp.mpf(x) ** (1 / a)
+        v = mp.invertlaplace(lambda s: s ** (a - b) / (s**a + 1), T, method="talbot")
+        return float(v / T ** (b - 1))

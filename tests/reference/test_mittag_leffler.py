@@ -14,7 +14,7 @@ from tests.reference import mpml
 
 
 def test_e11_is_exp_real_and_complex():
-    z = np.concatenate([np.linspace(-30, 5, 301), [0.0]])
+    z = np.concatenate([np.linspace(-30, 5, 301), [0.0], -np.geomspace(25, 700, 40)])
     np.testing.assert_allclose(mittag_leffler(z, 1.0, 1.0), np.exp(z), rtol=1e-13, atol=1e-300)
     zc = np.linspace(-5, 2, 50) + 1j * np.linspace(-3, 3, 50)
     np.testing.assert_allclose(mittag_leffler(zc, 1.0, 1.0), np.exp(zc), rtol=1e-13)
@@ -82,3 +82,42 @@ def test_invalid_arguments_are_rejected():
         mittag_leffler([1.0], 0.0)
     with pytest.raises(ValueError, match="gamma"):
         prabhakar([1.0], 0.5, 1.0, 0)
+
+
+# Large |z|: fid sums the asymptotic expansion (accepting a point only when two consecutive terms
+# are below 1e-17 of the sum). Oracle: Talbot inversion of the Laplace transform in mpmath at 40
+# digits, independent of both the series and Garrappa's algorithm. Tolerance 1e-13 relative: the
+# expansion itself is good to ~1e-16; the rest is the float argument.
+# E_{1,1} = e^z has no algebraic tail and underflows the oracle: it is checked in closed form.
+LARGE = sorted({(a, b) for a in (0.3, 0.5, 0.6, 0.9, 1.0)
+                for b in (a, a + 1, a + 2, 1.0, 2 * a + 1)} - {(1.0, 1.0)})
+
+
+@pytest.mark.parametrize("alpha,beta", LARGE)
+def test_asymptotic_region_against_talbot(alpha, beta):
+    for x in (25.0, 30.0, 80.0, 700.0, 5000.0):
+        ref = mpml.ml_laplace(-x, alpha, beta)
+        val = mittag_leffler(np.array([-x]), alpha, beta)[0]
+        assert abs(val - ref) <= 1e-13 * abs(ref), (alpha, beta, x, val, ref)
+
+
+def test_asymptotic_region_complex_against_garrappa():
+    # off the real axis (the arguments λ t^α of complex roots), including the sector
+    # απ/2 < |arg z| < απ where the exponential term matters; pymittagleffler agrees to 1e-10
+    # there (it is the less accurate of the two for tiny values, see the real-axis test).
+    from pymittagleffler import mittag_leffler as garrappa
+
+    for alpha in (0.5, 0.6, 0.9):
+        for beta in (alpha, alpha + 1, 1.0):
+            for ang in (2.48, 2.0, 0.55 * alpha * np.pi + 0.4):
+                z = np.geomspace(25, 3000, 50) * np.exp(1j * ang)
+                ref = np.asarray(garrappa(z, alpha, beta))
+                val = mittag_leffler(z, alpha, beta)
+                assert np.max(np.abs(val - ref) / np.abs(ref)) <= 1e-10
+
+
+def test_terms_at_poles_of_gamma_do_not_stop_the_sum_early():
+    # β - αk = 0.6 - 0.6·6 rounds to -3.0000000000000004: a tiny, non-zero term that once made
+    # the sum stop at k = 5 (6e-7 relative error at z = -30).
+    ref = mpml.ml_laplace(-30.0, 0.6, 0.6)
+    assert abs(mittag_leffler(np.array([-30.0]), 0.6, 0.6)[0] - ref) <= 1e-13 * abs(ref)
