@@ -5,9 +5,13 @@ VENV := .venv
 PY := $(VENV)/bin/python
 FID := $(VENV)/bin/fid
 STAMP := $(VENV)/.fid-installed
-OUT ?= demo_out
+DEMO_OUT ?= demo_out
+# make batch LOGS=dir/ OUT=runs/ PIPELINE=pipelines/x.toml
+LOGS ?= sample_data
+OUT ?= runs
+PIPELINE ?= pipelines/paper-example-1.toml
 
-.PHONY: help venv demo test bench lint sample-data clean
+.PHONY: help venv demo test bench lint sample-data clean batch
 
 help:
 	@echo "make demo         set up .venv, fit the sample data with both paper pipelines"
@@ -15,6 +19,7 @@ help:
 	@echo "make bench        speed benchmarks (prints a table)"
 	@echo "make lint         ruff check"
 	@echo "make sample-data  regenerate sample_data/ bit for bit"
+	@echo "make batch LOGS=dir/ OUT=runs/ PIPELINE=pipelines/x.toml   fit + report every log"
 
 venv: $(STAMP)
 
@@ -26,17 +31,18 @@ $(STAMP): pyproject.toml
 	else \
 		$(PY) -m pip install -q --upgrade pip && $(PY) -m pip install -q -e '.[dev]'; \
 	fi
+	@$(VENV)/bin/rerun analytics disable >/dev/null 2>&1 || true
 	@touch $(STAMP)
 
 demo: $(STAMP)
-	@mkdir -p $(OUT)
-	$(FID) simulate -o $(OUT)/paper_example.csv $(PAPER_SIM) --force
-	$(FID) fit sample_data/paper_example.csv -o $(OUT)/paper-example-1 \
+	@mkdir -p $(DEMO_OUT)
+	$(FID) simulate -o $(DEMO_OUT)/paper_example.csv $(PAPER_SIM) --force
+	$(FID) fit sample_data/paper_example.csv -o $(DEMO_OUT)/paper-example-1 \
 		--pipeline pipelines/paper-example-1.toml --force --quiet
-	$(FID) fit sample_data/paper_example.csv -o $(OUT)/paper-example-2 \
+	$(FID) fit sample_data/paper_example.csv -o $(DEMO_OUT)/paper-example-2 \
 		--pipeline pipelines/paper-example-2.toml --force --quiet
-	$(PY) -m fid.demo sample_data/paper_example.csv $(OUT)/paper_example.csv \
-		$(OUT)/paper-example-1 $(OUT)/paper-example-2
+	$(PY) -m fid.demo sample_data/paper_example.csv $(DEMO_OUT)/paper_example.csv \
+		$(DEMO_OUT)/paper-example-1 $(DEMO_OUT)/paper-example-2
 
 test: $(STAMP)
 	$(PY) -m pytest -q
@@ -57,4 +63,38 @@ sample-data: $(STAMP)
 	$(FID) simulate -o sample_data/paper_example.parquet $(PAPER_SIM) --force
 
 clean:
-	rm -rf $(VENV) $(OUT) .pytest_cache .ruff_cache .hypothesis
+	rm -rf $(VENV) $(DEMO_OUT) .pytest_cache .ruff_cache .hypothesis
+
+# --- batch: every *.mcap, *.csv, *.parquet in LOGS -> OUT/<name>/ (make -j runs them in
+# parallel; a log is redone only when it or the pipeline changed). A log that fails leaves its
+# error line in OUT/<name>/status and does not stop the others; OUT/summary.csv lists all.
+BATCH_LOGS := $(wildcard $(LOGS)/*.mcap $(LOGS)/*.csv $(LOGS)/*.parquet)
+BATCH_NAMES := $(basename $(notdir $(BATCH_LOGS)))
+BATCH_DUPES := $(strip $(foreach n,$(sort $(BATCH_NAMES)),$(if $(word 2,$(filter $(n),$(BATCH_NAMES))),$(n))))
+BATCH_RUNS := $(addprefix $(OUT)/,$(addsuffix /status,$(sort $(BATCH_NAMES))))
+
+batch: $(STAMP) $(BATCH_RUNS)
+	@$(FID) summary $(OUT) -o $(OUT)/summary.csv --force
+	@echo "batch: $(words $(BATCH_RUNS)) logs -> $(OUT)/summary.csv"
+
+ifneq ($(BATCH_DUPES),)
+$(error batch: logs in $(LOGS) share a name without extension: $(BATCH_DUPES); their run folders would collide)
+endif
+
+define fit_one
+	@mkdir -p $(OUT)
+	@if $(FID) fit $(1) -o $(2) --pipeline $(PIPELINE) --force --quiet 2> $(2).err \
+		&& $(FID) report $(2) --quiet 2>> $(2).err; then \
+		echo ok > $(2)/status; echo "batch: $(1) ok"; \
+	else \
+		mkdir -p $(2) && grep 'fid: ' $(2).err | tail -n 1 > $(2)/status; \
+		echo "batch: $(1) FAILED: $$(cat $(2)/status)"; \
+	fi; rm -f $(2).err
+endef
+
+$(OUT)/%/status: $(LOGS)/%.mcap $(PIPELINE) | $(STAMP)
+	$(call fit_one,$<,$(OUT)/$*)
+$(OUT)/%/status: $(LOGS)/%.csv $(PIPELINE) | $(STAMP)
+	$(call fit_one,$<,$(OUT)/$*)
+$(OUT)/%/status: $(LOGS)/%.parquet $(PIPELINE) | $(STAMP)
+	$(call fit_one,$<,$(OUT)/$*)

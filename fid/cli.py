@@ -259,6 +259,74 @@ def fit(
         )
 
 
+@app.command()
+def report(
+    run_dir: Annotated[Path, typer.Argument(help="Run directory written by fid fit.")],
+    rrd: Annotated[Path | None, typer.Option(
+        help="Rerun recording to write [default: RUN_DIR/report.rrd].")] = None,
+    mcap: Annotated[Path | None, typer.Option(
+        help="MCAP report to write [default: RUN_DIR/report.mcap].")] = None,
+    html: Annotated[Path | None, typer.Option(
+        help="Static HTML report [default: RUN_DIR/report.html].")] = None,
+    only: Annotated[str | None, typer.Option(
+        help="Write only these, comma-separated: rrd,mcap,html [default: all].")] = None,
+    open_viewer: Annotated[bool, typer.Option(
+        "--open", help="Open the recording in the Rerun viewer (needs a display).")] = False,
+    force: Annotated[bool, typer.Option(
+        "--force", help="Replace existing reports written outside RUN_DIR.")] = False,
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No summary table.")] = False,
+) -> None:
+    """Write a run's reports (Rerun .rrd, MCAP, HTML) and print its summary table."""
+    from .io import read_run
+    from .report import default_report_paths, print_summary, write_reports
+
+    kinds = ("rrd", "mcap", "html")
+    wanted = kinds if only is None else tuple(k.strip() for k in only.split(",") if k.strip())
+    bad = [k for k in wanted if k not in kinds]
+    if bad or not wanted:
+        raise SpecError(f"--only takes rrd, mcap, html, got {only!r}")
+    doc, cols = read_run(run_dir)
+    paths = default_report_paths(run_dir)
+    given = {"rrd": rrd, "mcap": mcap, "html": html}
+    targets = {k: (given[k] or paths[k]) if k in wanted else None for k in kinds}
+    written = write_reports(run_dir, doc, cols, force=force, **targets)
+    if not quiet:
+        print_summary(doc)
+    for kind, path in written.items():
+        print(f"wrote {path}", file=sys.stderr)
+    if open_viewer and "rrd" in written:
+        _open_viewer(written["rrd"])
+
+
+@app.command()
+def summary(
+    out_dir: Annotated[Path, typer.Argument(help="Folder of run directories (make batch's OUT).")],
+    out: Annotated[Path, typer.Option("-o", "--out", help="Summary table: .csv or .parquet.")],
+    force: Annotated[bool, typer.Option("--force", help="Replace an existing table.")] = False,
+) -> None:
+    """Tabulate a batch of runs: one row per log (selected method, parameters, fit %, warnings,
+    or the error of a log that failed)."""
+    from .io import collect_runs
+    from .report import write_summary
+
+    runs = collect_runs(out_dir)
+    write_summary(out, runs, force=force)
+    failed = sum(1 for r in runs if r["error"])
+    print(f"wrote {out}: {len(runs)} logs, {failed} failed", file=sys.stderr)
+
+
+def _open_viewer(path: Path) -> None:
+    import shutil
+    import subprocess
+
+    if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        print(f"no display here: open the recording with `rerun {path}` on a machine with one "
+              "(pip install rerun-sdk)", file=sys.stderr)
+        return
+    exe = shutil.which("rerun") or str(Path(sys.executable).with_name("rerun"))
+    subprocess.Popen([exe, str(path)], start_new_session=True)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the CLI; every FidError becomes one line on stderr and its exit code."""
     try:

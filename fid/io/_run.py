@@ -9,7 +9,7 @@ import numpy as np
 
 from ..errors import DataError
 
-__all__ = ["read_run"]
+__all__ = ["collect_runs", "read_run"]
 
 
 def read_run(run_dir) -> tuple[dict, dict[str, np.ndarray]]:
@@ -27,3 +27,27 @@ def read_run(run_dir) -> tuple[dict, dict[str, np.ndarray]]:
         raise DataError(f"{fj} is not valid JSON: {exc}") from None
     table = pq.read_table(sp)
     return doc, {name: table.column(name).to_numpy() for name in table.column_names}
+
+
+def collect_runs(out_dir) -> list[dict]:
+    """One record per sub-folder of a batch output: its fit.json, or the error it recorded.
+
+    A folder counts when it holds fit.json or a ``status`` file (written by ``make batch``).
+    """
+    out_dir = Path(out_dir)
+    if not out_dir.is_dir():
+        raise DataError(f"batch output {str(out_dir)!r} is not a folder")
+    rows = []
+    for sub in sorted(p for p in out_dir.iterdir() if p.is_dir() and not p.name.startswith(".")):
+        status = sub / "status"
+        text = status.read_text().strip() if status.is_file() else ""
+        doc = None
+        if (sub / "fit.json").is_file() and (not text or text == "ok"):
+            try:
+                doc = json.loads((sub / "fit.json").read_text())
+            except json.JSONDecodeError as exc:
+                text = f"fit.json is not valid JSON: {exc}"
+        if doc is None and not text:
+            continue
+        rows.append({"log": sub.name, "doc": doc, "error": None if doc else text})
+    return rows

@@ -8,7 +8,7 @@ import numpy as np
 
 from ..errors import DataError
 from ..types import Signals, Source
-from ._tables import TABLE_READERS, check_input_file, file_sha256, read_columns
+from ._tables import TABLE_READERS, check_input_file, file_sha256, read_columns, read_metadata
 
 __all__ = ["load", "load_input", "uniform_dt"]
 
@@ -89,11 +89,16 @@ def load(
         u=cols[u_col],
         y=cols[y_col] if y_col else None,
         names={"t": t_col, "u": u_col, "y": y_col},
-        source=Source(str(path), file_sha256(path), fmt),
+        source=Source(str(path), file_sha256(path), fmt, _selection(path)),
         dt=uniform_dt(rel),
         t0=t0,
         notes=notes,
     )
+
+
+def _selection(path: Path) -> dict:
+    meta = read_metadata(path)
+    return {"simulated_model": meta["model"]} if "model" in meta else {}
 
 
 def load_input(path) -> Signals:

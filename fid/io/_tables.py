@@ -9,7 +9,7 @@ import numpy as np
 
 from ..errors import DataError
 
-__all__ = ["file_sha256", "read_columns", "TABLE_READERS"]
+__all__ = ["file_sha256", "read_columns", "read_metadata", "TABLE_READERS"]
 
 TABLE_READERS = {".csv": "csv", ".parquet": "parquet", ".pq": "parquet"}
 
@@ -35,6 +35,21 @@ def check_input_file(path: Path, allowed: dict[str, str]) -> str:
             f"got {path.suffix or 'no extension'!r}"
         )
     return fmt
+
+
+def read_metadata(path: Path) -> dict:
+    """fid's own metadata of a Parquet file written by ``fid simulate`` (else {})."""
+    import json
+
+    if Path(path).suffix.lower() not in (".parquet", ".pq"):
+        return {}
+    try:
+        import pyarrow.parquet as pq
+
+        meta = pq.read_schema(path).metadata or {}
+        return json.loads(meta.get(b"fid", b"{}"))
+    except Exception:  # metadata is optional: a file without it (or unreadable) has none
+        return {}
 
 
 def read_columns(path: Path, wanted: list[str]) -> tuple[dict[str, np.ndarray], list[str]]:

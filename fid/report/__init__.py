@@ -1,11 +1,19 @@
 """The only writers: tables, run directories and reports. Every output is written atomically."""
 
 from ._atomic import atomic_dir, atomic_file, check_writable_target
+from ._batch import write_summary
+from ._reports import default_report_paths, write_reports
 from ._run import SCHEMA, fit_json, signals_columns, write_run
+from ._summary import print_summary, summary_markdown
 from ._tables import TABLE_FORMATS, table_format, write_table
 
 __all__ = [
     "SCHEMA",
+    "default_report_paths",
+    "print_summary",
+    "summary_markdown",
+    "write_reports",
+    "write_summary",
     "TABLE_FORMATS",
     "fit_json",
     "signals_columns",

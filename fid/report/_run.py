@@ -108,10 +108,27 @@ def fit_json(rec, *, version: str) -> dict:
             "note": rec.observer_note,
             "innovation_rms": _num(np.sqrt(np.mean(obs.innovation**2))),
         },
+        "truth": _truth(rec),
         "pipeline": {k: v for k, v in rec.spec.to_dict().items()},
         "warnings": list(rec.warnings),
         "timings_s": rec.timings,
     }
+    return out
+
+
+def _truth(rec) -> dict | None:
+    """a_i, b_j of the model that simulated the input, when the log says so (fid simulate's
+    Parquet metadata) and it has the fitted structure; else None."""
+    model = rec.signals.source.selection.get("simulated_model")
+    st = rec.structure
+    if not model or abs(model["alpha"] - st.alpha) > 1e-12:
+        return None
+    den, num = model["den"], model["num"]
+    if len(den) != st.n + 1 or len(num) > st.m:
+        return None
+    num = [0.0] * (st.m - len(num)) + list(num)
+    out = {f"a{i + 1}": float(v) for i, v in enumerate(den[1:])}
+    out.update({f"b{j + 1}": float(v) for j, v in enumerate(num)})
     return out
 
 

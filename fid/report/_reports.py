@@ -1,0 +1,43 @@
+"""``fid report``: the Rerun recording, the MCAP report and the HTML page of a run directory."""
+
+from __future__ import annotations
+
+import hashlib
+from pathlib import Path
+
+__all__ = ["default_report_paths", "write_reports"]
+
+
+def default_report_paths(run_dir: Path) -> dict[str, Path]:
+    run_dir = Path(run_dir)
+    return {"rrd": run_dir / "report.rrd", "mcap": run_dir / "report.mcap",
+            "html": run_dir / "report.html"}
+
+
+def write_reports(run_dir: Path, doc: dict, cols: dict, *, rrd: Path | None, mcap: Path | None,
+                  html: Path | None, force: bool, progress=None) -> dict[str, Path]:
+    """Write the requested reports (each atomically) and return their paths.
+
+    Reports inside RUN_DIR are derived from it and are regenerated in place; a report written
+    elsewhere replaces an existing file only with ``force``.
+    """
+    from ._html import write_html
+    from ._mcap_report import write_report_mcap
+    from ._rerun import write_rrd
+
+    step = progress or (lambda stage: None)
+    run_dir = Path(run_dir).resolve()
+    written = {}
+    # a stable recording id per run: the same run directory content gives the same id
+    rid = "fid-" + hashlib.sha256(
+        (doc["input"]["sha256"] + repr(doc["pipeline"])).encode()).hexdigest()[:16]
+    for kind, path, writer in (("rrd", rrd, write_rrd), ("mcap", mcap, write_report_mcap),
+                               ("html", html, write_html)):
+        if path is None:
+            continue
+        path = Path(path)
+        inside = path.resolve().parent == run_dir
+        step(f"write {kind}")
+        kw = {"recording_id": rid} if kind == "rrd" else {}
+        written[kind] = writer(path, doc, cols, force=force or inside, **kw)
+    return written
