@@ -37,12 +37,15 @@ $(STAMP): pyproject.toml
 demo: $(STAMP)
 	@mkdir -p $(DEMO_OUT)
 	$(FID) simulate -o $(DEMO_OUT)/paper_example.csv $(PAPER_SIM) --force
-	$(FID) fit sample_data/paper_example.csv -o $(DEMO_OUT)/paper-example-1 \
+	$(FID) fit sample_data/paper_example.parquet -o $(DEMO_OUT)/paper-example-1 \
 		--pipeline pipelines/paper-example-1.toml --force --quiet
-	$(FID) fit sample_data/paper_example.csv -o $(DEMO_OUT)/paper-example-2 \
+	$(FID) fit sample_data/paper_example.parquet -o $(DEMO_OUT)/paper-example-2 \
 		--pipeline pipelines/paper-example-2.toml --force --quiet
+	$(FID) report $(DEMO_OUT)/paper-example-1 --quiet
+	$(FID) report $(DEMO_OUT)/paper-example-2 --quiet
 	$(PY) -m fid.demo sample_data/paper_example.csv $(DEMO_OUT)/paper_example.csv \
 		$(DEMO_OUT)/paper-example-1 $(DEMO_OUT)/paper-example-2
+	@echo "reports: $(DEMO_OUT)/paper-example-*/report.{html,rrd,mcap} (open the .rrd with: rerun FILE)"
 
 test: $(STAMP)
 	$(PY) -m pytest -q
@@ -73,13 +76,14 @@ BATCH_NAMES := $(basename $(notdir $(BATCH_LOGS)))
 BATCH_DUPES := $(strip $(foreach n,$(sort $(BATCH_NAMES)),$(if $(word 2,$(filter $(n),$(BATCH_NAMES))),$(n))))
 BATCH_RUNS := $(addprefix $(OUT)/,$(addsuffix /status,$(sort $(BATCH_NAMES))))
 
-batch: $(STAMP) $(BATCH_RUNS)
+batch: batch-check $(STAMP) $(BATCH_RUNS)
 	@$(FID) summary $(OUT) -o $(OUT)/summary.csv --force
 	@echo "batch: $(words $(BATCH_RUNS)) logs -> $(OUT)/summary.csv"
 
-ifneq ($(BATCH_DUPES),)
-$(error batch: logs in $(LOGS) share a name without extension: $(BATCH_DUPES); their run folders would collide)
-endif
+.PHONY: batch-check
+batch-check:
+	@if [ -n "$(BATCH_DUPES)" ]; then echo "batch: logs in $(LOGS) share a name without \
+	extension: $(BATCH_DUPES); their run folders would collide" >&2; exit 2; fi
 
 define fit_one
 	@mkdir -p $(OUT)

@@ -262,18 +262,26 @@ def fit(
 @app.command()
 def report(
     run_dir: Annotated[Path, typer.Argument(help="Run directory written by fid fit.")],
-    rrd: Annotated[Path | None, typer.Option(
-        help="Rerun recording to write [default: RUN_DIR/report.rrd].")] = None,
-    mcap: Annotated[Path | None, typer.Option(
-        help="MCAP report to write [default: RUN_DIR/report.mcap].")] = None,
-    html: Annotated[Path | None, typer.Option(
-        help="Static HTML report [default: RUN_DIR/report.html].")] = None,
-    only: Annotated[str | None, typer.Option(
-        help="Write only these, comma-separated: rrd,mcap,html [default: all].")] = None,
-    open_viewer: Annotated[bool, typer.Option(
-        "--open", help="Open the recording in the Rerun viewer (needs a display).")] = False,
-    force: Annotated[bool, typer.Option(
-        "--force", help="Replace existing reports written outside RUN_DIR.")] = False,
+    rrd: Annotated[
+        Path | None, typer.Option(help="Rerun recording to write [default: RUN_DIR/report.rrd].")
+    ] = None,
+    mcap: Annotated[
+        Path | None, typer.Option(help="MCAP report to write [default: RUN_DIR/report.mcap].")
+    ] = None,
+    html: Annotated[
+        Path | None, typer.Option(help="Static HTML report [default: RUN_DIR/report.html].")
+    ] = None,
+    only: Annotated[
+        str | None,
+        typer.Option(help="Write only these, comma-separated: rrd,mcap,html [default: all]."),
+    ] = None,
+    open_viewer: Annotated[
+        bool,
+        typer.Option("--open", help="Open the recording in the Rerun viewer (needs a display)."),
+    ] = False,
+    force: Annotated[
+        bool, typer.Option("--force", help="Replace existing reports written outside RUN_DIR.")
+    ] = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No summary table.")] = False,
 ) -> None:
     """Write a run's reports (Rerun .rrd, MCAP, HTML) and print its summary table."""
@@ -320,8 +328,11 @@ def _open_viewer(path: Path) -> None:
     import subprocess
 
     if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
-        print(f"no display here: open the recording with `rerun {path}` on a machine with one "
-              "(pip install rerun-sdk)", file=sys.stderr)
+        print(
+            f"no display here: open the recording with `rerun {path}` on a machine with one "
+            "(pip install rerun-sdk)",
+            file=sys.stderr,
+        )
         return
     exe = shutil.which("rerun") or str(Path(sys.executable).with_name("rerun"))
     subprocess.Popen([exe, str(path)], start_new_session=True)

@@ -105,8 +105,9 @@ def simulate_run(
 
 
 SELECTION_RULE = (
-    "the stable estimate with the highest fit_percent (output of the model simulated from u "
-    "alone); ties keep the order ls, nc-ls, rls"
+    "among stable estimates whose iteration converged (all of them if none did), the one with "
+    "the highest fit_percent (output of the model simulated from u alone); ties keep the order "
+    "ls, nc-ls, rls"
 )
 
 

@@ -18,8 +18,7 @@ def write_summary(path: Path, runs: list[dict], *, force: bool) -> Path:
         d = r["doc"]
         if d:
             st = d["structure"]
-            for nm in [f"a{i + 1}" for i in range(st["n"])] + [f"b{j + 1}"
-                                                               for j in range(st["m"])]:
+            for nm in [f"a{i + 1}" for i in range(st["n"])] + [f"b{j + 1}" for j in range(st["m"])]:
                 if nm not in names:
                     names.append(nm)
     cols: dict[str, list] = {k: [] for k in ("log", "status", "input", "method", "alpha")}
@@ -35,10 +34,18 @@ def write_summary(path: Path, runs: list[dict], *, force: bool) -> Path:
         est = d["estimates"].get(sel) if d and sel else None
         cols["method"].append(sel or "")
         cols["alpha"].append(d["structure"]["alpha"] if d else np.nan)
-        values = dict(zip([f"a{i + 1}" for i in range(len(est["a"]))] +
-                          [f"b{j + 1}" for j in range(len(est["b"]))],
-                          zip(est["a"] + est["b"], est["std_a"] + est["std_b"], strict=True),
-                          strict=True)) if est else {}
+        values = (
+            dict(
+                zip(
+                    [f"a{i + 1}" for i in range(len(est["a"]))]
+                    + [f"b{j + 1}" for j in range(len(est["b"]))],
+                    zip(est["a"] + est["b"], est["std_a"] + est["std_b"], strict=True),
+                    strict=True,
+                )
+            )
+            if est
+            else {}
+        )
         for nm in names:
             v, s = values.get(nm, (np.nan, np.nan))
             cols[nm].append(v)
@@ -47,7 +54,13 @@ def write_summary(path: Path, runs: list[dict], *, force: bool) -> Path:
         cols["fit_percent"].append(np.nan if fp is None else fp)
         cols["warnings"].append(" | ".join(d["warnings"]) if d else "")
         cols["error"].append(r["error"] or "")
-    arrays = {k: np.asarray(v, dtype=object if k in ("log", "status", "input", "method",
-                                                     "warnings", "error") else float)
-              for k, v in cols.items()}
+    arrays = {
+        k: np.asarray(
+            v,
+            dtype=object
+            if k in ("log", "status", "input", "method", "warnings", "error")
+            else float,
+        )
+        for k, v in cols.items()
+    }
     return write_table(Path(path), arrays, force=force)

@@ -10,12 +10,24 @@ __all__ = ["default_report_paths", "write_reports"]
 
 def default_report_paths(run_dir: Path) -> dict[str, Path]:
     run_dir = Path(run_dir)
-    return {"rrd": run_dir / "report.rrd", "mcap": run_dir / "report.mcap",
-            "html": run_dir / "report.html"}
+    return {
+        "rrd": run_dir / "report.rrd",
+        "mcap": run_dir / "report.mcap",
+        "html": run_dir / "report.html",
+    }
 
 
-def write_reports(run_dir: Path, doc: dict, cols: dict, *, rrd: Path | None, mcap: Path | None,
-                  html: Path | None, force: bool, progress=None) -> dict[str, Path]:
+def write_reports(
+    run_dir: Path,
+    doc: dict,
+    cols: dict,
+    *,
+    rrd: Path | None,
+    mcap: Path | None,
+    html: Path | None,
+    force: bool,
+    progress=None,
+) -> dict[str, Path]:
     """Write the requested reports (each atomically) and return their paths.
 
     Reports inside RUN_DIR are derived from it and are regenerated in place; a report written
@@ -29,10 +41,15 @@ def write_reports(run_dir: Path, doc: dict, cols: dict, *, rrd: Path | None, mca
     run_dir = Path(run_dir).resolve()
     written = {}
     # a stable recording id per run: the same run directory content gives the same id
-    rid = "fid-" + hashlib.sha256(
-        (doc["input"]["sha256"] + repr(doc["pipeline"])).encode()).hexdigest()[:16]
-    for kind, path, writer in (("rrd", rrd, write_rrd), ("mcap", mcap, write_report_mcap),
-                               ("html", html, write_html)):
+    rid = (
+        "fid-"
+        + hashlib.sha256((doc["input"]["sha256"] + repr(doc["pipeline"])).encode()).hexdigest()[:16]
+    )
+    for kind, path, writer in (
+        ("rrd", rrd, write_rrd),
+        ("mcap", mcap, write_report_mcap),
+        ("html", html, write_html),
+    ):
         if path is None:
             continue
         path = Path(path)

@@ -103,8 +103,10 @@ def fit_json(rec, *, version: str) -> dict:
             if obs.adaptive
             else next(m for m in ("ls", "nc-ls") if m in rec.results),
             "ao": _num(obs.ao),
-            "roots": [[float(r.real), float(r.imag) if abs(r.imag) > 1e-6 * abs(r) else 0.0]
-                      for r in np.roots(np.concatenate([[1.0], obs.ao]))],
+            "roots": [
+                [float(r.real), float(r.imag) if abs(r.imag) > 1e-6 * abs(r) else 0.0]
+                for r in np.roots(np.concatenate([[1.0], obs.ao]))
+            ],
             "note": rec.observer_note,
             "innovation_rms": _num(np.sqrt(np.mean(obs.innovation**2))),
         },

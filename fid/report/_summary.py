@@ -23,8 +23,9 @@ def param_rows(doc: dict) -> list[dict]:
         vals = est["a"] + est["b"]
         stds = (est["std_a"] or [None] * st["n"]) + (est["std_b"] or [None] * st["m"])
         for name, v, s in zip(names, vals, stds, strict=True):
-            rows.append({"method": method, "name": name, "value": v, "std": s,
-                         "truth": truth.get(name)})
+            rows.append(
+                {"method": method, "name": name, "value": v, "std": s, "truth": truth.get(name)}
+            )
     return rows
 
 
@@ -43,8 +44,11 @@ def summary_markdown(doc: dict) -> str:
     ]
     if doc.get("model"):
         m = doc["model"]
-        lines += [f"**Model** ({doc['selected']}): num = {[round(v, 5) for v in m['num']]}, "
-                  f"den = {[round(v, 5) for v in m['den']]}", ""]
+        lines += [
+            f"**Model** ({doc['selected']}): num = {[round(v, 5) for v in m['num']]}, "
+            f"den = {[round(v, 5) for v in m['den']]}",
+            "",
+        ]
     rows = param_rows(doc)
     names = sorted({r["name"] for r in rows}, key=lambda s: (s[0], int(s[1:])))
     truth = doc.get("truth") or {}
@@ -58,12 +62,18 @@ def summary_markdown(doc: dict) -> str:
             if r["method"] == method:
                 cells.append(f"{_fmt(r['value'])} ± {_fmt(r['std'], 2)}")
         mark = " (selected)" if method == doc["selected"] else ""
-        lines.append(f"| {method}{mark} | " + " | ".join(cells)
-                     + f" | {_fmt(est['fit_percent'])} | {'yes' if est['converged'] else 'no'} |")
+        lines.append(
+            f"| {method}{mark} | "
+            + " | ".join(cells)
+            + f" | {_fmt(est['fit_percent'])} | {'yes' if est['converged'] else 'no'} |"
+        )
     obs = doc.get("observer")
     if obs:
-        lines += ["", f"**Observer** {obs['mode']}, a_o = {[round(v, 4) for v in obs['ao']]}, "
-                      f"innovation RMS {_fmt(obs['innovation_rms'])}"]
+        lines += [
+            "",
+            f"**Observer** {obs['mode']}, a_o = {[round(v, 4) for v in obs['ao']]}, "
+            f"innovation RMS {_fmt(obs['innovation_rms'])}",
+        ]
     if doc["warnings"]:
         lines += ["", "**Warnings**", ""] + [f"- {w}" for w in doc["warnings"]]
     return "\n".join(lines) + "\n"
@@ -77,8 +87,10 @@ def print_summary(doc: dict, file=None) -> None:
     console = Console(file=file)
     rows = param_rows(doc)
     names = sorted({r["name"] for r in rows}, key=lambda s: (s[0], int(s[1:])))
-    table = Table(title=f"fid — {doc['input']['path']} (α = {doc['structure']['alpha']:g}, "
-                        f"prefilter {doc['prefilter']['spec']})")
+    table = Table(
+        title=f"fid — {doc['input']['path']} (α = {doc['structure']['alpha']:g}, "
+        f"prefilter {doc['prefilter']['spec']})"
+    )
     table.add_column("method")
     for n in names:
         table.add_column(n, justify="right")
@@ -87,8 +99,7 @@ def print_summary(doc: dict, file=None) -> None:
     if truth:
         table.add_row("truth", *[_fmt(truth.get(n)) for n in names], "")
     for method, est in doc["estimates"].items():
-        cells = [f"{_fmt(r['value'])} ± {_fmt(r['std'], 2)}" for r in rows
-                 if r["method"] == method]
+        cells = [f"{_fmt(r['value'])} ± {_fmt(r['std'], 2)}" for r in rows if r["method"] == method]
         label = method + (" *" if method == doc["selected"] else "")
         table.add_row(label, *cells, _fmt(est["fit_percent"]))
     console.print(table)

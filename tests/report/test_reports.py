@@ -12,13 +12,26 @@ import pytest
 
 from tests.conftest import ROOT
 
-SIM = ["--num", "1,2", "--den", "1,5,10", "--alpha", "0.6", "--x0", "0.01,0.01",
-       "--duration", "20", "--noise-std", "0.01"]
+SIM = [
+    "--num",
+    "1,2",
+    "--den",
+    "1,5,10",
+    "--alpha",
+    "0.6",
+    "--x0",
+    "0.01,0.01",
+    "--duration",
+    "20",
+    "--noise-std",
+    "0.01",
+]
 
 
 def _run(*args, cwd=ROOT):
-    p = subprocess.run([sys.executable, "-m", "fid", *map(str, args)], capture_output=True,
-                       text=True, cwd=cwd)
+    p = subprocess.run(
+        [sys.executable, "-m", "fid", *map(str, args)], capture_output=True, text=True, cwd=cwd
+    )
     assert p.returncode == 0, p.stderr
     return p
 
@@ -27,8 +40,15 @@ def _run(*args, cwd=ROOT):
 def run_dir(tmp_path_factory):
     d = tmp_path_factory.mktemp("rep")
     _run("simulate", "-o", d / "log.parquet", *SIM)
-    _run("fit", d / "log.parquet", "-o", d / "run", "--pipeline",
-         ROOT / "pipelines" / "paper-example-1.toml", "-q")
+    _run(
+        "fit",
+        d / "log.parquet",
+        "-o",
+        d / "run",
+        "--pipeline",
+        ROOT / "pipelines" / "paper-example-1.toml",
+        "-q",
+    )
     p = _run("report", d / "run")
     assert "truth" in p.stdout and "a1" in p.stdout  # the summary table
     return d / "run"
@@ -68,13 +88,21 @@ def test_rrd_content_through_rerun_reader(run_dir):
     assert truth == pytest.approx([2.0, 2.0])
     _, x2 = scalars("/observer/x_hat/2")
     np.testing.assert_array_equal(x2, sig["x_hat2"].to_numpy())
-    for e in ("/fit/ls/y_hat", "/fit/rls/residual", "/observer/innovation", "/summary",
-              "/estimates/ls"):
+    for e in (
+        "/fit/ls/y_hat",
+        "/fit/rls/residual",
+        "/observer/innovation",
+        "/summary",
+        "/estimates/ls",
+    ):
         assert e in chunks, e
     text = chunks["/summary"][0].column("TextDocument:text").to_pylist()[0]
     assert "fit %" in str(text) and "truth" in str(text)
-    verify = subprocess.run([str(ROOT / ".venv" / "bin" / "rerun"), "rrd", "verify",
-                             str(run_dir / "report.rrd")], capture_output=True, text=True)
+    verify = subprocess.run(
+        [str(ROOT / ".venv" / "bin" / "rerun"), "rrd", "verify", str(run_dir / "report.rrd")],
+        capture_output=True,
+        text=True,
+    )
     if verify.returncode == 127:
         pytest.skip("rerun CLI not installed")
     assert verify.returncode == 0, verify.stderr
@@ -88,8 +116,15 @@ def test_mcap_report_content(run_dir):
         r = make_reader(f)
         summary = r.get_summary()
         topics = {c.topic: c for c in summary.channels.values()}
-        assert {"/fid/y_hat", "/fid/theta", "/fid/x_hat", "/fid/innovation", "/fid/summary",
-                "/fid/u", "/fid/y"} <= set(topics)
+        assert {
+            "/fid/y_hat",
+            "/fid/theta",
+            "/fid/x_hat",
+            "/fid/innovation",
+            "/fid/summary",
+            "/fid/u",
+            "/fid/y",
+        } <= set(topics)
         for c in topics.values():
             assert c.message_encoding == "json"
             assert summary.schemas[c.schema_id].encoding == "jsonschema"
@@ -101,16 +136,24 @@ def test_mcap_report_content(run_dir):
     np.testing.assert_array_equal([m["t"] for m in theta], sig["t"].to_numpy())
     exe = ROOT / ".venv" / "bin" / "rerun"
     if exe.exists():
-        chk = subprocess.run([str(exe), "mcap", "check", str(run_dir / "report.mcap")],
-                             capture_output=True, text=True)
+        chk = subprocess.run(
+            [str(exe), "mcap", "check", str(run_dir / "report.mcap")],
+            capture_output=True,
+            text=True,
+        )
         assert chk.returncode == 0, chk.stdout + chk.stderr
 
 
 def test_html_is_self_contained_with_panels(run_dir):
     page = (run_dir / "report.html").read_text()
     assert page.count("data:image/png;base64,") == 5
-    for title in ("Input", "Output and model fits", "Parameter convergence",
-                  "Reconstructed pseudo-state", "Residuals and innovation"):
+    for title in (
+        "Input",
+        "Output and model fits",
+        "Parameter convergence",
+        "Reconstructed pseudo-state",
+        "Residuals and innovation",
+    ):
         assert title in page
     assert "<td><i>truth</i></td>" in page and "src='http" not in page and "<script" not in page
 
@@ -144,8 +187,12 @@ def test_batch_with_a_failing_log(tmp_path):
     _run("simulate", "-o", logs / "good.csv", *SIM)
     (logs / "bad.csv").write_text("t,u,y\n0,1,2\n")
     out = tmp_path / "runs"
-    p = subprocess.run(["make", "-s", "batch", f"LOGS={logs}", f"OUT={out}", "-j2"], cwd=ROOT,
-                       capture_output=True, text=True)
+    p = subprocess.run(
+        ["make", "-s", "batch", f"LOGS={logs}", f"OUT={out}", "-j2"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+    )
     assert p.returncode == 0, p.stdout + p.stderr
     s = pd.read_csv(out / "summary.csv")
     assert list(s["log"]) == ["bad", "good"] and list(s["status"]) == ["failed", "ok"]
@@ -153,6 +200,10 @@ def test_batch_with_a_failing_log(tmp_path):
     assert abs(s.loc[1, "a1"] - 5) < 0.5 and (out / "good" / "report.rrd").exists()
     # a re-run redoes nothing but the summary
     before = (out / "good" / "fit.json").stat().st_mtime_ns
-    subprocess.run(["make", "-s", "batch", f"LOGS={logs}", f"OUT={out}"], cwd=ROOT, check=True,
-                   capture_output=True)
+    subprocess.run(
+        ["make", "-s", "batch", f"LOGS={logs}", f"OUT={out}"],
+        cwd=ROOT,
+        check=True,
+        capture_output=True,
+    )
     assert (out / "good" / "fit.json").stat().st_mtime_ns == before
