@@ -300,7 +300,7 @@ def report(
     written = write_reports(run_dir, doc, cols, force=force, **targets)
     if not quiet:
         print_summary(doc)
-    for kind, path in written.items():
+    for path in written.values():
         print(f"wrote {path}", file=sys.stderr)
     if open_viewer and "rrd" in written:
         _open_viewer(written["rrd"])

@@ -4,10 +4,11 @@ The recursion needs, at sample k, y_k = Σ_{j≤k} h_{k-j} x_j for a stream x wh
 becomes known just before y_k is needed. A direct sum is O(N²). This module uses the
 divide-and-conquer ("relaxed") scheme: pairs (j, k) inside the same leaf block of B samples
 are summed directly, as the samples arrive; every other pair is covered exactly once by the
-node of the binary tree over the blocks at which j and k part: when the stream reaches that node's middle i, the contribution of
-x[i-L, i) to y[i, i+L) (L = B·2^s, s the number of trailing zeros of i/B) is added by one FFT
-convolution. Total cost O(N log² N), and the result equals the offline convolution up to FFT
-round-off (tested to 1e-9 relative against filtering the final sequence offline).
+node of the binary tree over the blocks at which j and k part: when the stream reaches that
+node's middle i, the contribution of x[i-L, i) to y[i, i+L) (L = B·2^s, s the number of
+trailing zeros of i/B) is added by one FFT convolution. Total cost O(N log² N), and the result
+equals the offline convolution up to FFT round-off (tested to 1e-9 relative against filtering
+the final sequence offline).
 """
 
 from __future__ import annotations
