@@ -5,30 +5,9 @@ from __future__ import annotations
 import numpy as np
 
 from ..types import Estimate, Filtered
-from ._common import noise_convolver, solve_ls, theta_names, to_physical
+from ._common import make_estimate, noise_convolver, solve_ls
 
 __all__ = ["least_squares", "noise_compensated_ls"]
-
-
-def _estimate(f: Filtered, method, theta, resid, sigma2, cov, cond, noise, **kw) -> Estimate:
-    a, b, c = to_physical(f, theta)
-    k = f.structure.n + f.structure.m
-    return Estimate(
-        method=method,
-        kind=f.spec.kind,
-        structure=f.structure,
-        theta=theta,
-        theta_names=theta_names(f, noise),
-        cov=cov,
-        sigma2=sigma2,
-        residuals=resid,
-        cond=cond,
-        a=a,
-        b=b,
-        c=c,
-        cov_ab=cov[:k, :k],
-        **kw,
-    )
 
 
 def least_squares(f: Filtered) -> Estimate:
@@ -43,7 +22,7 @@ def least_squares(f: Filtered) -> Estimate:
     """
     phi = f.regressors
     theta, resid, sigma2, cov, cond = solve_ls(phi, np.asarray(f.target), "ls")
-    return _estimate(f, "ls", theta, resid, sigma2, cov, cond, False)
+    return make_estimate(f, "ls", theta, resid, sigma2, cov, cond, False)
 
 
 def noise_compensated_ls(f: Filtered, *, tol: float = 1e-8, max_iter: int = 20) -> Estimate:
@@ -91,7 +70,7 @@ def noise_compensated_ls(f: Filtered, *, tol: float = 1e-8, max_iter: int = 20) 
             f"{step / np.linalg.norm(theta):.2g}); the estimate is the last iterate",
         )
     )
-    return _estimate(
+    return make_estimate(
         f,
         "nc-ls",
         theta,

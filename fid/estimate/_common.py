@@ -6,9 +6,10 @@ import numpy as np
 
 from ..errors import IdentifiabilityError
 from ..fractional import Convolver
-from ..types import Filtered
+from ..types import Estimate, Filtered
 
 __all__ = [
+    "make_estimate",
     "COND_LIMIT",
     "COND_WARN",
     "filter_noise",
@@ -95,3 +96,27 @@ def noise_convolver(f: Filtered):
 def filter_noise(f: Filtered, v: np.ndarray) -> np.ndarray:
     """p^{kα}v/F (k = n-1 … 0) for v linear between samples, with the exact kernels of ``f``."""
     return noise_convolver(f)(v)
+
+
+def make_estimate(
+    f: Filtered, method, theta, resid, sigma2, cov, cond, noise, *, cls=Estimate, **extra
+) -> Estimate:
+    """An Estimate (or ``cls``, e.g. RecursiveEstimate) from a solved regression on ``f``."""
+    a, b, c = to_physical(f, theta)
+    k = f.structure.n + f.structure.m
+    return cls(
+        method=method,
+        kind=f.spec.kind,
+        structure=f.structure,
+        theta=theta,
+        theta_names=theta_names(f, noise),
+        cov=cov,
+        sigma2=sigma2,
+        residuals=resid,
+        cond=cond,
+        a=a,
+        b=b,
+        c=c,
+        cov_ab=cov[:k, :k],
+        **extra,
+    )

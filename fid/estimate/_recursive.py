@@ -6,7 +6,7 @@ import numpy as np
 
 from ..errors import SpecError
 from ..types import Filtered, RecursiveEstimate
-from ._common import equilibrated_cond, theta_names, to_physical
+from ._common import equilibrated_cond, make_estimate, theta_names, to_physical
 from ._online import LEAF, OnlineConvolver
 
 __all__ = ["recursive_ls"]
@@ -139,23 +139,17 @@ def recursive_ls(
     resid = z - full @ th
     sigma2 = float(resid @ resid / max(N - p, 1))
     cov = sigma2 * P
-    a_, b_, c_ = to_physical(f, th)
     ta, tb, tc = to_physical(f, traj)
-    k = n + f.structure.m
-    return RecursiveEstimate(
-        method="rls",
-        kind=f.spec.kind,
-        structure=f.structure,
-        theta=th,
-        theta_names=theta_names(f, noise),
-        cov=cov,
-        sigma2=sigma2,
-        residuals=resid,
-        cond=equilibrated_cond(full),
-        a=a_,
-        b=b_,
-        c=c_,
-        cov_ab=cov[:k, :k],
+    return make_estimate(
+        f,
+        "rls",
+        th,
+        resid,
+        sigma2,
+        cov,
+        equilibrated_cond(full),
+        noise,
+        cls=RecursiveEstimate,
         trajectory=traj,
         trajectory_ab=np.hstack([ta, tb]),
         trajectory_c=tc,
