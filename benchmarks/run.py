@@ -129,6 +129,51 @@ def bench_fit(quick):
     table("  by stage (last run)", ["N", *names], stage_rows)
 
 
+@section("report")
+def bench_report(quick):
+    """`fid report`: the three writers on a run of 1e4 / 1e5 samples."""
+    import tempfile
+
+    from fid.io import read_run
+    from fid.pipeline import fit_run, simulate_run
+    from fid.report import write_reports, write_run
+    from fid.spec import build_spec
+    from fid.types import Signals, Source
+
+    spec = build_spec(ROOT / "pipelines" / "paper-example-1.toml")
+    rows = []
+    for N in [10**4] if quick else [10**4, 10**5]:
+        c = simulate_run(
+            num=[1, 2], den=[1, 5, 10], alpha=0.6, duration=(N - 1) * 0.01, noise_std=0.01
+        ).columns
+        sig = Signals(
+            t=c["t"],
+            u=c["u"],
+            y=c["y"],
+            names={"t": "t", "u": "u", "y": "y"},
+            source=Source("bench", "0" * 64, "memory"),
+            dt=0.01,
+        )
+        with tempfile.TemporaryDirectory() as d:
+            run = f"{d}/run"
+            write_run(run, fit_run(sig, spec), force=True, version="bench")
+            doc, cols = read_run(run)
+            times = []
+            for kind in ("rrd", "mcap", "html"):
+                kw = {k: None for k in ("rrd", "mcap", "html")}
+                kw[kind] = f"{run}/report.{kind}"
+                times.append(
+                    median_time(
+                        lambda kw=kw, run=run, doc=doc, cols=cols: write_reports(
+                            run, doc, cols, force=True, **kw
+                        ),
+                        1,
+                    )
+                )
+        rows.append([f"{N:.0e}", *[fmt_s(t) for t in times]])
+    table("fid report (one run each)", ["N", ".rrd", ".mcap", ".html"], rows)
+
+
 @section("cli")
 def bench_cli(quick):
     """Start-up: `fid --help` (must stay under 0.5 s; heavy modules are imported lazily)."""
