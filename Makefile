@@ -41,10 +41,15 @@ demo: $(STAMP)
 		--pipeline pipelines/paper-example-1.toml --force --quiet
 	$(FID) fit sample_data/paper_example.parquet -o $(DEMO_OUT)/paper-example-2 \
 		--pipeline pipelines/paper-example-2.toml --force --quiet
+	$(FID) inspect sample_data/paper_example_ros2.mcap
+	$(FID) fit sample_data/paper_example_ros2.mcap -o $(DEMO_OUT)/paper-example-1-mcap \
+		--u /u_stamped --y /y_stamped --time header \
+		--pipeline pipelines/paper-example-1.toml --force --quiet
 	$(FID) report $(DEMO_OUT)/paper-example-1 --quiet
 	$(FID) report $(DEMO_OUT)/paper-example-2 --quiet
+	$(FID) report $(DEMO_OUT)/paper-example-1-mcap --quiet
 	$(PY) -m fid.demo sample_data/paper_example.csv $(DEMO_OUT)/paper_example.csv \
-		$(DEMO_OUT)/paper-example-1 $(DEMO_OUT)/paper-example-2
+		$(DEMO_OUT)/paper-example-1 $(DEMO_OUT)/paper-example-2 $(DEMO_OUT)/paper-example-1-mcap
 	@echo "reports: $(DEMO_OUT)/paper-example-*/report.{html,rrd,mcap} (open the .rrd with: rerun FILE)"
 
 test: $(STAMP)
@@ -64,6 +69,8 @@ PAPER_SIM := --num 1,2 --den 1,5,10 --alpha 0.6 --x0 0.01,0.01 --input multisine
 sample-data: $(STAMP)
 	$(FID) simulate -o sample_data/paper_example.csv $(PAPER_SIM) --force
 	$(FID) simulate -o sample_data/paper_example.parquet $(PAPER_SIM) --force
+	$(FID) simulate -o sample_data/paper_example.mcap $(PAPER_SIM) --force
+	$(FID) simulate -o sample_data/paper_example_ros2.mcap $(PAPER_SIM) --encoding ros2 --force
 
 clean:
 	rm -rf $(VENV) $(DEMO_OUT) .pytest_cache .ruff_cache .hypothesis

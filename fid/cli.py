@@ -60,7 +60,7 @@ def _root(
 
 @app.command()
 def simulate(
-    out: Annotated[Path, typer.Option("-o", "--out", help="Output file: .csv or .parquet.")],
+    out: Annotated[Path, typer.Option("-o", "--out", help="Output file: .csv, .parquet or .mcap.")],
     num: Annotated[str, typer.Option(help="Numerator b1,…,bm in powers of s^α, highest first.")],
     den: Annotated[str, typer.Option(help="Denominator 1,a1,…,an (normalised to monic).")],
     alpha: Annotated[float, typer.Option(help="Commensurate order α in (0, 1].")],
@@ -80,12 +80,18 @@ def simulate(
         str, typer.Option(help="How u moves between samples: zoh (held) or foh (linear).")
     ] = "zoh",
     force: Annotated[bool, typer.Option("--force", help="Replace an existing output.")] = False,
+    encoding: Annotated[
+        str | None,
+        typer.Option(help="MCAP message encoding: json or ros2 (CDR) [default: json]."),
+    ] = None,
 ) -> None:
     """Simulate a commensurate fractional system exactly; write t, u, y, y_clean, x1..xn."""
     from .pipeline import simulate_run
-    from .report import check_writable_target, table_format, write_table
+    from .report import TABLE_FORMATS, check_writable_target, table_format, write_table
 
-    table_format(out)
+    mcap = table_format(out, {**TABLE_FORMATS, ".mcap": "mcap"}) == "mcap"
+    if encoding is not None and not mcap:
+        raise SpecError(f"--encoding applies to .mcap outputs, got {str(out)!r}")
     check_writable_target(out, force=force)
     run = simulate_run(
         num=_floats(num, "--num"),
@@ -101,9 +107,38 @@ def simulate(
     )
     import json
 
-    write_table(out, run.columns, force=force, metadata={"fid": json.dumps(run.meta)})
+    meta = {"fid": json.dumps(run.meta)}
+    if mcap:
+        from .report import write_signals_mcap
+
+        write_signals_mcap(
+            out, run.columns, encoding=encoding or "json", force=force, metadata=meta
+        )
+    else:
+        write_table(out, run.columns, force=force, metadata=meta)
     n = run.meta["n_samples"]
     print(f"wrote {out} ({n} samples, model {run.model})", file=sys.stderr)
+
+
+@app.command("inspect")
+def inspect_cmd(
+    log: Annotated[Path, typer.Argument(help="MCAP log to describe.")],
+    json_out: Annotated[bool, typer.Option("--json", help="Print it as JSON.")] = False,
+    recover: Annotated[
+        bool,
+        typer.Option("--recover", help="Describe what can be read of a truncated/corrupt file."),
+    ] = False,
+) -> None:
+    """List an MCAP log's channels: schema, encoding, count, time range, rate, numeric fields."""
+    from .io import format_inspect, inspect_mcap
+
+    doc = inspect_mcap(log, recover=recover)
+    if json_out:
+        import json
+
+        print(json.dumps(doc, indent=2))
+    else:
+        print(format_inspect(doc))
 
 
 class _Progress:
@@ -151,7 +186,9 @@ class _Progress:
 
 @app.command()
 def fit(
-    data: Annotated[Path, typer.Argument(help="Log to fit: .csv or .parquet with t, u, y.")],
+    data: Annotated[
+        Path, typer.Argument(help="Log to fit: .csv/.parquet with t, u, y, or .mcap (--u, --y).")
+    ],
     out: Annotated[Path, typer.Option("-o", "--out", help="Run directory to write.")],
     alpha: Annotated[float | None, typer.Option(help="Commensurate order α in (0, 1].")] = None,
     n: Annotated[int | None, typer.Option("--n", help="Denominator degree n (in s^α).")] = None,
@@ -202,6 +239,27 @@ def fit(
     force: Annotated[bool, typer.Option("--force", help="Replace an existing RUN_DIR.")] = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar.")] = False,
     json_out: Annotated[bool, typer.Option("--json", help="Print fit.json to stdout.")] = False,
+    mcap_u: Annotated[
+        str | None, typer.Option("--u", help="MCAP input signal TOPIC[:FIELD].")
+    ] = None,
+    mcap_y: Annotated[
+        str | None, typer.Option("--y", help="MCAP output signal TOPIC[:FIELD].")
+    ] = None,
+    time_source: Annotated[
+        str | None,
+        typer.Option("--time", help="MCAP time stamps: log | publish | header [default: log]."),
+    ] = None,
+    align: Annotated[
+        str | None,
+        typer.Option(help="MCAP: u at y's stamps by zoh (last u) or linear [default: zoh]."),
+    ] = None,
+    resample: Annotated[
+        float | None,
+        typer.Option(help="MCAP: interpolate u and y linearly onto a uniform grid of DT s."),
+    ] = None,
+    recover: Annotated[
+        bool, typer.Option("--recover", help="MCAP: use what can be read of a damaged file.")
+    ] = False,
 ) -> None:
     """Identify the model from a log: prefilter, estimate (ls, nc-ls, rls), adaptive observer.
 
@@ -232,15 +290,48 @@ def fit(
         u_col=u_col,
         y_col=y_col,
         drop_nonfinite=drop_nonfinite or None,
+        u=mcap_u,
+        y=mcap_y,
+        time=time_source,
+        align=align,
+        resample=resample,
+        recover=recover or None,
     )
     check_writable_target(out, force=force, kind="run directory")
-    signals = load(
-        data,
-        t_col=spec.t_col,
-        u_col=spec.u_col,
-        y_col=spec.y_col,
-        drop_nonfinite=spec.drop_nonfinite,
-    )
+    if data.suffix.lower() == ".mcap":
+        from .io import load_mcap
+
+        _mcap_only_checks(spec.u, spec.y, t_col, u_col, y_col)
+        signals = load_mcap(
+            data,
+            u=spec.u,
+            y=spec.y,
+            time=spec.time,
+            align=spec.align,
+            resample=spec.resample,
+            recover=spec.recover,
+            drop_nonfinite=spec.drop_nonfinite,
+        )
+    else:
+        # MCAP settings from a pipeline file are ignored for tables; given as flags, refused
+        mcap_opts = {
+            "--u": mcap_u,
+            "--y": mcap_y,
+            "--time": time_source,
+            "--align": align,
+            "--resample": resample,
+            "--recover": recover or None,
+        }
+        given = [k for k, v in mcap_opts.items() if v is not None]
+        if given:
+            raise SpecError(f"{', '.join(given)} apply to .mcap logs, got {str(data)!r}")
+        signals = load(
+            data,
+            t_col=spec.t_col,
+            u_col=spec.u_col,
+            y_col=spec.y_col,
+            drop_nonfinite=spec.drop_nonfinite,
+        )
     total = 1 + 2 * len(spec.methods) + 2
     with _Progress(total, quiet) as bar:
         record = fit_run(signals, spec, progress=bar)
@@ -336,6 +427,18 @@ def _open_viewer(path: Path) -> None:
         return
     exe = shutil.which("rerun") or str(Path(sys.executable).with_name("rerun"))
     subprocess.Popen([exe, str(path)], start_new_session=True)
+
+
+def _mcap_only_checks(u, y, t_col, u_col, y_col) -> None:
+    missing = [k for k, v in (("--u", u), ("--y", y)) if v is None]
+    if missing:
+        raise SpecError(
+            f"{' and '.join(missing)} TOPIC[:FIELD] must be given for an MCAP log "
+            "(as flags or u/y in the pipeline file)"
+        )
+    cols = [k for k, v in (("--t-col", t_col), ("--u-col", u_col), ("--y-col", y_col)) if v]
+    if cols:
+        raise SpecError(f"{', '.join(cols)} name table columns; for an MCAP log use --u and --y")
 
 
 def main(argv: list[str] | None = None) -> int:

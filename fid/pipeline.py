@@ -135,7 +135,8 @@ def fit_run(signals, spec, *, progress=None):
 
     step = progress or (lambda stage: None)
     timings: dict[str, float] = {}
-    warnings: list[str] = list(signals.notes)
+    # what loading did (rows dropped, alignment, rates) is in fit.json's input.notes
+    warnings: list[str] = []
 
     def timed(name, fn, *a, **k):
         step(name)
@@ -199,7 +200,8 @@ def fit_run(signals, spec, *, progress=None):
         for m in spec.methods
         if results[m].fit_percent is not None and np.isfinite(results[m].fit_percent)
     ]
-    selected = max(stable, key=lambda m: results[m].fit_percent) if stable else None
+    pool = [m for m in stable if results[m].estimate.converged] or stable
+    selected = max(pool, key=lambda m: results[m].fit_percent) if pool else None
     if selected is None:
         warnings.append("no method gave a stable model; nothing is selected")
 

@@ -39,6 +39,13 @@ class PipelineSpec:
     u_col: str = "u"
     y_col: str = "y"
     drop_nonfinite: bool = False
+    # MCAP logs: the signals as TOPIC[:FIELD], the time stamps, how u meets y's stamps
+    u: str | None = None
+    y: str | None = None
+    time: str = "log"
+    align: str = "zoh"
+    resample: float | None = None
+    recover: bool = False
     description: str = ""
     source: str | None = field(default=None, compare=False)
 
@@ -64,6 +71,10 @@ class PipelineSpec:
                 raise SpecError(f"{name} must be a positive number, got {v!r}")
         if not (0 < self.forgetting <= 1):
             raise SpecError(f"forgetting factor must be in (0, 1], got {self.forgetting}")
+        if self.time not in ("log", "publish", "header"):
+            raise SpecError(f"time source must be one of log, publish, header, got {self.time!r}")
+        if self.align not in ("zoh", "linear"):
+            raise SpecError(f"alignment must be one of zoh, linear, got {self.align!r}")
         if int(self.nc_max_iter) != self.nc_max_iter or self.nc_max_iter < 1:
             raise SpecError(f"nc_max_iter must be a positive integer, got {self.nc_max_iter}")
 

@@ -1,7 +1,19 @@
 """The only readers: files in, :class:`~fid.types.Signals` out."""
 
+from ._mcap import load_mcap
+from ._mcap_inspect import format_inspect, inspect_mcap
 from ._run import collect_runs, read_run
 from ._signals import load, load_input
 from ._tables import file_sha256, read_columns
 
-__all__ = ["file_sha256", "load", "load_input", "read_columns", "read_run", "collect_runs"]
+__all__ = [
+    "collect_runs",
+    "file_sha256",
+    "format_inspect",
+    "inspect_mcap",
+    "load",
+    "load_input",
+    "load_mcap",
+    "read_columns",
+    "read_run",
+]

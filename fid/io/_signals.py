@@ -71,6 +71,11 @@ def load(
     Time must be strictly increasing. Non-finite rows are an error unless ``drop_nonfinite``.
     """
     path = Path(path)
+    if path.suffix.lower() == ".mcap":
+        raise DataError(
+            f"{path.name} is an MCAP log, not a table: read it with fid.io.load_mcap "
+            "(fid fit LOG.mcap --u TOPIC[:FIELD] --y TOPIC[:FIELD])"
+        )
     fmt = check_input_file(path, TABLE_READERS)
     names = [t_col, u_col] + ([y_col] if y_col else [])
     if len(set(names)) != len(names):

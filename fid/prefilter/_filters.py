@@ -16,10 +16,17 @@ def require_uniform(signals: Signals) -> float:
     """The sample interval, or DataError: the exact convolutions need a uniform grid."""
     if signals.dt is None:
         d = np.diff(signals.t)
+        mcap = signals.source.format == "mcap"  # time stamps of a log: offer --resample
         raise DataError(
             f"sampling is not uniform (intervals from {d.min():.6g} to {d.max():.6g} s"
-            + (", after dropping non-finite rows" if signals.notes else "")
-            + "); fid's exact prefilters need a uniform grid — resample the log first"
+            + (", after dropping non-finite rows" if signals.notes and not mcap else "")
+            + "); fid's exact prefilters need a uniform grid — "
+            + (
+                f"pass --resample DT to interpolate u and y onto one (e.g. --resample "
+                f"{float(np.median(d)):.3g}, the median interval)"
+                if mcap
+                else "resample the log first"
+            )
         )
     return signals.dt
 

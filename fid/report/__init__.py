@@ -2,6 +2,7 @@
 
 from ._atomic import atomic_dir, atomic_file, check_writable_target
 from ._batch import write_summary
+from ._mcap_signals import write_signals_mcap as write_signals_mcap
 from ._reports import default_report_paths, write_reports
 from ._run import SCHEMA, fit_json, signals_columns, write_run
 from ._summary import print_summary, summary_markdown

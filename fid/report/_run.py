@@ -78,6 +78,7 @@ def fit_json(rec, *, version: str) -> dict:
             "dt": s.dt,
             "t0": s.t0,
             "columns": dict(s.names),
+            "selection": {k: v for k, v in s.source.selection.items() if k != "simulated_model"},
             "notes": list(s.notes),
         },
         "structure": {"alpha": st.alpha, "n": st.n, "m": st.m},

@@ -202,7 +202,9 @@ def test_bad_data(fid, tmp_path, good):
     )
     assert r.rc == 0, r.err
     doc = json.loads((tmp_path / "out" / "fit.json").read_text())
-    assert doc["input"]["n_samples"] == 1999 and "dropped 1 non-finite rows" in doc["warnings"]
+    assert (
+        doc["input"]["n_samples"] == 1999 and "dropped 1 non-finite rows" in doc["input"]["notes"]
+    )
 
 
 BAD_SPEC = [

@@ -89,8 +89,10 @@ def test_invalid_arguments_are_rejected():
 # digits, independent of both the series and Garrappa's algorithm. Tolerance 1e-13 relative: the
 # expansion itself is good to ~1e-16; the rest is the float argument.
 # E_{1,1} = e^z has no algebraic tail and underflows the oracle: it is checked in closed form.
-LARGE = sorted({(a, b) for a in (0.3, 0.5, 0.6, 0.9, 1.0)
-                for b in (a, a + 1, a + 2, 1.0, 2 * a + 1)} - {(1.0, 1.0)})
+LARGE = sorted(
+    {(a, b) for a in (0.3, 0.5, 0.6, 0.9, 1.0) for b in (a, a + 1, a + 2, 1.0, 2 * a + 1)}
+    - {(1.0, 1.0)}
+)
 
 
 @pytest.mark.parametrize("alpha,beta", LARGE)
