@@ -174,6 +174,63 @@ def bench_report(quick):
     table("fid report (one run each)", ["N", ".rrd", ".mcap", ".html"], rows)
 
 
+@section("mcap")
+def bench_mcap(quick):
+    """MCAP loading: the pure-Python reader (reference) against rerun's Rust reader, same file,
+    same arrays (checked here), JSON and ROS 2 logs written by fid simulate."""
+    import os
+    import tempfile
+
+    from fid.io import load_mcap
+    from fid.pipeline import simulate_run
+    from fid.report import write_signals_mcap
+
+    N = 10**5 if quick else 5 * 10**5
+    cols = simulate_run(
+        num=[1, 2], den=[1, 5, 10], alpha=0.6, duration=(N - 1) * 0.01, noise_std=0.01
+    ).columns
+    rows = []
+    with tempfile.TemporaryDirectory() as d:
+        for enc in ("json", "ros2"):
+            path = os.path.join(d, f"log_{enc}.mcap")
+            write_signals_mcap(path, cols, encoding=enc, force=True)
+            out = {}
+            times = {}
+            for reader in ("python", "rerun"):
+                load_mcap(path, u="/u", y="/y", reader=reader)  # warm (imports, JIT caches)
+                times[reader] = median_time(
+                    lambda r=reader, p=path, out=out: out.__setitem__(
+                        r, load_mcap(p, u="/u", y="/y", reader=r)
+                    ),
+                    3,
+                )
+            same = all(
+                np.array_equal(
+                    np.asarray(getattr(out["python"], k)), np.asarray(getattr(out["rerun"], k))
+                )
+                for k in "tuy"
+            )
+            decoded = 2 * N  # the two selected topics
+            rows.append(
+                [
+                    enc,
+                    f"{N:.0e}",
+                    f"{os.path.getsize(path) / 1e6:.1f} MB",
+                    fmt_s(times["python"]),
+                    f"{decoded / times['python']:.3g}/s",
+                    fmt_s(times["rerun"]),
+                    f"{decoded / times['rerun']:.3g}/s",
+                    f"{times['python'] / times['rerun']:.1f}x",
+                    "identical" if same else "DIFFERENT",
+                ]
+            )
+    table(
+        "MCAP load (u and y on two topics, N samples each)",
+        ["encoding", "N", "file", "python", "msg/s", "rerun", "msg/s", "speed-up", "arrays"],
+        rows,
+    )
+
+
 @section("cli")
 def bench_cli(quick):
     """Start-up: `fid --help` (must stay under 0.5 s; heavy modules are imported lazily)."""
