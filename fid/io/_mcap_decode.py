@@ -210,13 +210,16 @@ def _matches(requested: list, listed: list) -> bool:
     return True
 
 
-def describe_fields(fields: list[str]) -> str:
-    """The fields as a comma-separated list, shortened after :data:`MAX_NAMED`."""
+def describe_fields(
+    fields: list[str], *, limit: int = MAX_NAMED, more: str = "", none: str = "none"
+) -> str:
+    """The fields as a comma-separated list, shortened after ``limit`` (``more`` is appended to
+    the count of those left out)."""
     if not fields:
-        return "none"
-    shown = ", ".join(fields[:MAX_NAMED])
-    if len(fields) > MAX_NAMED:
-        shown += f", … ({len(fields) - MAX_NAMED} more)"
+        return none
+    shown = ", ".join(fields[:limit])
+    if len(fields) > limit:
+        shown += f", … ({len(fields) - limit} more{more})"
     return shown
 
 

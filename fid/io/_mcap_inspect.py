@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ._mcap_decode import Unsupported, make_decoder, numeric_fields
+from ._mcap_decode import Unsupported, describe_fields, make_decoder, numeric_fields
 from ._mcap_scan import Scan
 
 __all__ = ["inspect_mcap", "format_inspect"]
@@ -110,12 +110,7 @@ def _secs(ns) -> str:
 
 
 def _short(fields: list[str], shown: int = 12) -> str:
-    if not fields:
-        return "(none)"
-    text = ", ".join(fields[:shown])
-    if len(fields) > shown:
-        text += f", … ({len(fields) - shown} more; --json lists them all)"
-    return text
+    return describe_fields(fields, limit=shown, more="; --json lists them all", none="(none)")
 
 
 def format_inspect(doc: dict) -> str:

@@ -10,8 +10,9 @@ README = (ROOT / "README.md").read_text()
 
 
 def _help(*args):
-    return subprocess.run([sys.executable, "-m", "fid", *args, "--help"], capture_output=True,
-                          text=True, cwd=ROOT).stdout
+    return subprocess.run(
+        [sys.executable, "-m", "fid", *args, "--help"], capture_output=True, text=True, cwd=ROOT
+    ).stdout
 
 
 def _commands():
@@ -35,7 +36,11 @@ def test_every_command_and_option_is_in_the_readme():
 
 
 def test_exit_codes_in_help_match_the_readme():
-    for code, word in ((3, "invalid model"), (4, "unusable input"), (5, "output exists"),
-                       (6, "data cannot determine")):
+    for code, word in (
+        (3, "invalid model"),
+        (4, "unusable input"),
+        (5, "output exists"),
+        (6, "data cannot determine"),
+    ):
         assert f"{code} {word}" in " ".join(_help().split())
         assert re.search(rf"\| {code} \|", README), code

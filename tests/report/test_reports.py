@@ -10,6 +10,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from fid.report._mcap_report import REPORT_TOPICS
 from tests.conftest import ROOT
 
 SIM = [
@@ -116,15 +117,7 @@ def test_mcap_report_content(run_dir):
         r = make_reader(f)
         summary = r.get_summary()
         topics = {c.topic: c for c in summary.channels.values()}
-        assert {
-            "/fid/y_hat",
-            "/fid/theta",
-            "/fid/x_hat",
-            "/fid/innovation",
-            "/fid/summary",
-            "/fid/u",
-            "/fid/y",
-        } <= set(topics)
+        assert set(REPORT_TOPICS) <= set(topics)
         for c in topics.values():
             assert c.message_encoding == "json"
             assert summary.schemas[c.schema_id].encoding == "jsonschema"
