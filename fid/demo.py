@@ -29,7 +29,7 @@ def main(argv: list[str]) -> int:
     )
     print("truth: G(s) = (s^0.6 + 2)/(s^1.2 + 5 s^0.6 + 10), a = [5, 10], b = [1, 2]\n")
     header = (
-        f"{'run':<18} {'method':<6} "
+        f"{'run':<22} {'method':<6} "
         + " ".join(f"{k:>8}" for k in TRUTH)
         + f" {'max err':>8} {'fit %':>7} {'x̂1 err':>9}"
     )
@@ -49,15 +49,15 @@ def main(argv: list[str]) -> int:
                 obs = f"{np.sqrt(np.mean(e**2)):.2e}"
             mark = "*" if method == doc["selected"] else " "
             print(
-                f"{label:<18} {method + mark:<6} "
+                f"{label:<22} {method + mark:<6} "
                 + " ".join(f"{vals[k]:8.4f}" for k in TRUTH)
                 + f" {100 * err:7.2f}% {fp if fp is None else f'{fp:7.2f}':>7} {obs:>9}"
             )
         for w in doc["warnings"]:
-            print(f"{'':<18} warning: {w}")
+            print(f"{'':<22} warning: {w}")
     print(
-        "\n* selected (highest fit %); x̂1 err: RMS of the adaptive observer's x̂1 - x1 over "
-        "the second half of the record"
+        "\n* selected (highest fit % among converged estimates); x̂1 err: RMS of the adaptive "
+        "observer's x̂1 - x1 over the second half of the record"
     )
     return 0 if same else 1
 
