@@ -204,18 +204,21 @@ class FilterBank:
             self._tooth = W
         return self._tooth
 
-    def apply_piecewise_linear(self, c: np.ndarray, d: np.ndarray) -> np.ndarray:
-        """Exact response to x(t) = c_k + d_k (t - t_k) on [t_k, t_{k+1}) (jumps allowed).
+    def apply_piecewise_linear(
+        self, c: np.ndarray, d: np.ndarray, cols: slice = slice(None)
+    ) -> np.ndarray:
+        """Exact response to x(t) = c_k + d_k (t - t_k) on [t_k, t_{k+1}) (jumps allowed),
+        through the numerators ``cols`` (default all).
 
         = Σ_k (c_k - c_{k-1}) S(t - t_k) + Σ_k h d_k W(t - t_k); the sawtooth part needs no
         continuity, so the value may jump at every sample.
         """
         c = np.asarray(c, dtype=float)
         d = np.asarray(d, dtype=float)
-        out = causal_convolve(np.diff(c, prepend=0.0), self.step)
+        out = causal_convolve(np.diff(c, prepend=0.0), self.step[:, cols])
         if np.any(d):
-            out = out + causal_convolve(self.dt * d, self.tooth)
-        return out + c[:, None] * self.direct[None, :]
+            out = out + causal_convolve(self.dt * d, self.tooth[:, cols])
+        return out + c[:, None] * self.direct[None, cols]
 
     def apply(self, x: np.ndarray, intersample: str) -> np.ndarray:
         """Filter x (N,) through every numerator: (N, k), exact for the stated interpolation."""

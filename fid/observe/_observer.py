@@ -106,7 +106,7 @@ def run_observer(
     for j in range(n):
         c = L[:, j] * y + B[:, j] * u
         d = L[:, j] * dy + B[:, j] * du
-        resp = _apply(bank, c, d, slice(j * n, (j + 1) * n))
+        resp = bank.apply_piecewise_linear(c, d, slice(j * n, (j + 1) * n))
         x_hat += resp
     if x0 is not None and np.any(np.asarray(x0) != 0):
         free = canonical_state_numerators(den_o, np.asarray(x0, dtype=float))
@@ -115,13 +115,3 @@ def run_observer(
     return ObserverResult(
         x_hat=x_hat, y_hat=y_hat, innovation=y - y_hat, ao=ao, gains=L.copy(), adaptive=adaptive
     )
-
-
-def _apply(bank: FilterBank, c, d, cols: slice) -> np.ndarray:
-    """Response of the numerators ``cols`` of the bank (kernels shared across calls)."""
-    from ..fractional import causal_convolve
-
-    out = causal_convolve(np.diff(c, prepend=0.0), bank.step[:, cols])
-    if np.any(d):
-        out = out + causal_convolve(bank.dt * d, bank.tooth[:, cols])
-    return out

@@ -12,21 +12,9 @@ import numpy as np
 from ._atomic import atomic_file
 from ._summary import param_rows, summary_markdown
 
-__all__ = ["write_rrd", "ENTITIES"]
+__all__ = ["write_rrd"]
 
 TIMELINE = "time"
-ENTITIES = (
-    "signals/u",
-    "signals/y",
-    "fit/<method>/y_hat",
-    "fit/<method>/residual",
-    "params/<name>/<method>",
-    "params/<name>/truth",
-    "observer/x_hat/<i>",
-    "observer/innovation",
-    "summary",
-    "estimates/<method>",
-)
 
 
 def _time_ns(t: np.ndarray) -> np.ndarray:
