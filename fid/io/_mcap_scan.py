@@ -91,9 +91,10 @@ class Scan:
                 except Exception as exc:  # mcap raises EndOfFile, struct.error, McapError …
                     self.error = _describe(exc, self.n_messages)
                     break
+                batch = (rec,)
                 if isinstance(rec, Chunk):
                     try:
-                        inner = breakup_chunk(rec, validate_crc=True)
+                        batch = breakup_chunk(rec, validate_crc=True)
                     except Exception as exc:
                         self.n_bad_chunks += 1
                         if self.error is None:
@@ -101,35 +102,29 @@ class Scan:
                         if self.recover:
                             continue
                         break
-                    for r in inner:
-                        if isinstance(r, Message):
-                            self.n_messages += 1
-                            yield r
-                        elif isinstance(r, Channel):
-                            self.channels.setdefault(r.id, r)
-                        elif isinstance(r, Schema):
-                            self.schemas.setdefault(r.id, r)
-                elif isinstance(rec, Message):
-                    self.n_messages += 1
-                    yield rec
-                elif isinstance(rec, Channel):
-                    self.channels.setdefault(rec.id, rec)
-                elif isinstance(rec, Schema):
-                    self.schemas.setdefault(rec.id, rec)
-                elif isinstance(rec, Header):
-                    self.header = rec
-                elif isinstance(rec, Attachment):
-                    self.n_attachments += 1
-                elif isinstance(rec, Metadata):
-                    self.n_metadata += 1
-                elif isinstance(rec, Statistics):
-                    self.statistics = rec
-                    self.has_summary = True
-                elif isinstance(rec, ChunkIndex):
-                    self.has_summary = True
-                elif isinstance(rec, Footer):
-                    saw_footer = True
-                    self.has_summary = self.has_summary or rec.summary_start != 0
+                # records inside a chunk and at the top level go through the same dispatch
+                for r in batch:
+                    if isinstance(r, Message):
+                        self.n_messages += 1
+                        yield r
+                    elif isinstance(r, Channel):
+                        self.channels.setdefault(r.id, r)
+                    elif isinstance(r, Schema):
+                        self.schemas.setdefault(r.id, r)
+                    elif isinstance(r, Header):
+                        self.header = r
+                    elif isinstance(r, Attachment):
+                        self.n_attachments += 1
+                    elif isinstance(r, Metadata):
+                        self.n_metadata += 1
+                    elif isinstance(r, Statistics):
+                        self.statistics = r
+                        self.has_summary = True
+                    elif isinstance(r, ChunkIndex):
+                        self.has_summary = True
+                    elif isinstance(r, Footer):
+                        saw_footer = True
+                        self.has_summary = self.has_summary or r.summary_start != 0
         if not self.complete and self.error is None:
             self.error = "it ends without a footer (truncated)"
 

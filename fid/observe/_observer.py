@@ -17,7 +17,6 @@ from ..fractional import (
     FilterBank,
     canonical_state_numerators,
     check_stable_poly,
-    poles_of,
     rational_response,
 )
 from ..types import ObserverResult
@@ -110,7 +109,7 @@ def run_observer(
         x_hat += resp
     if x0 is not None and np.any(np.asarray(x0) != 0):
         free = canonical_state_numerators(den_o, np.asarray(x0, dtype=float))
-        x_hat += rational_response(free, poles_of(den_o), alpha, 1.0 - alpha, t)
+        x_hat += rational_response(free, bank.poles, alpha, 1.0 - alpha, t)
     y_hat = x_hat[:, 0].copy()
     return ObserverResult(
         x_hat=x_hat, y_hat=y_hat, innovation=y - y_hat, ao=ao, gains=L.copy(), adaptive=adaptive

@@ -73,9 +73,7 @@ def _panels(doc: dict, cols: dict) -> list[tuple[str, str]]:
     rows = param_rows(doc)
     names = sorted({r["name"] for r in rows}, key=lambda s: (s[0], int(s[1:])))
     if any(f"theta_{n}" in cols for n in names):
-        import matplotlib.pyplot as plt2
-
-        fig, axes = plt2.subplots(1, len(names), figsize=(10, 2.8), squeeze=False)
+        fig, axes = plt.subplots(1, len(names), figsize=(10, 2.8), squeeze=False)
         for ax, name in zip(axes[0], names, strict=True):
             if f"theta_{name}" in cols:
                 ax.plot(*_decimate(t, cols[f"theta_{name}"]), lw=1, label="rls")
@@ -104,7 +102,7 @@ def _panels(doc: dict, cols: dict) -> list[tuple[str, str]]:
         axes[0][0].legend(fontsize=7)
         fig.tight_layout()
         out.append(("Parameter convergence", _png(fig)))
-        plt2.close(fig)
+        plt.close(fig)
     states = [(f"x̂{i}", cols[f"x_hat{i}"], "-") for i in range(1, 10) if f"x_hat{i}" in cols]
     if states:
         panel("Reconstructed pseudo-state (adaptive observer)", states, "x̂")

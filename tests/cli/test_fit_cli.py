@@ -19,8 +19,6 @@ def run1(tmp_path_factory):
     import subprocess
     import sys
 
-    from tests.conftest import Result  # noqa: F401  (fixture below builds on the same runner)
-
     out = tmp_path_factory.mktemp("r") / "run"
     p = subprocess.run(
         [

@@ -68,7 +68,8 @@ def test_every_input_kind(fid, tmp_path, kind):
     r = fid("simulate", "-o", tmp_path / "s.csv", *PAPER, "--input", kind, "--duration", "3")
     assert r.rc == 0, r.err
     u = pd.read_csv(tmp_path / "s.csv")["u"].to_numpy()
-    assert np.all(np.isfinite(u)) and np.std(u) > 0 or kind == "step"
+    assert np.all(np.isfinite(u))
+    assert kind == "step" or np.std(u) > 0
 
 
 def test_input_from_csv_file_sets_the_grid(fid, tmp_path):

@@ -18,7 +18,7 @@ def ml(z, alpha, beta, gamma=1, digits=30):
     mag = abs(z)
     extra = int(mag ** (1.0 / alpha) / math.log(10)) + 10 if mag > 0 else 10
     with mp.workdps(digits + extra):
-        a = mp.mpf(alpha) if not isinstance(alpha, str) else mp.mpf(alpha)
+        a = mp.mpf(alpha)
         b = mp.mpf(beta)
         zz = mp.mpc(z)
         s = mp.mpf(0)

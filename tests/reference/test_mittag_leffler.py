@@ -69,7 +69,7 @@ def test_prabhakar_against_mpmath_series(alpha, z, gamma):
         assert abs(val - ref) <= 1e-12 * max(1.0, abs(ref)), (alpha, beta, gamma, z, val, ref)
 
 
-def test_derivative_against_finite_difference_of_the_series_region_boundary():
+def test_derivative_is_continuous_across_the_series_boundary():
     # The derivative switches from series (|z| ≤ 1) to the closed form (|z| > 1): it must be
     # continuous there to the oracle's accuracy.
     z = np.array([-1.0 + 1e-12, -1.0 - 1e-12])
