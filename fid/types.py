@@ -7,6 +7,7 @@ types is read-only.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -146,6 +147,64 @@ class FilterSpec:
 
 
 @dataclass(frozen=True)
+class Grid:
+    """u and y on the uniform grid the exact filters run on, and where the samples sit on it.
+
+    For a uniformly sampled log the grid is the samples (``rows`` None). For a non-uniform one
+    it is a finer grid of step ``dt`` onto which each sample time is rounded (at most
+    ``max_shift`` s): u held (or linear) and y linear between the original samples, exactly;
+    ``rows`` are the grid indices of the samples, the only places regressions and fits are
+    formed.
+    """
+
+    dt: float
+    u: np.ndarray
+    y: np.ndarray
+    intersample: str
+    rows: np.ndarray | None = None
+    max_shift: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("u", "y"):
+            object.__setattr__(self, name, readonly(getattr(self, name)))
+        if self.rows is not None:
+            r = np.array(self.rows, dtype=np.int64)
+            r.setflags(write=False)
+            object.__setattr__(self, "rows", r)
+
+    @property
+    def n_grid(self) -> int:
+        return int(self.u.size)
+
+    @property
+    def n_samples(self) -> int:
+        return self.n_grid if self.rows is None else int(self.rows.size)
+
+    def at_samples(self, x: np.ndarray) -> np.ndarray:
+        """Rows of a grid array (N_grid, …) at the original samples."""
+        return x if self.rows is None else x[self.rows]
+
+    @property
+    def y_samples(self) -> np.ndarray:
+        return self.at_samples(self.y)
+
+    def head(self, n_samples: int) -> Grid:
+        """The grid up to and including the sample ``n_samples - 1`` (an estimation part)."""
+        if self.rows is None:
+            k = int(n_samples)
+            return Grid(self.dt, self.u[:k], self.y[:k], self.intersample, None, 0.0)
+        end = int(self.rows[n_samples - 1]) + 1
+        return Grid(
+            self.dt,
+            self.u[:end],
+            self.y[:end],
+            self.intersample,
+            self.rows[:n_samples],
+            self.max_shift,
+        )
+
+
+@dataclass(frozen=True)
 class Filtered:
     """Prefiltered regression data, eq. (16) (svf) or (19) (gpmf), on a uniform grid.
 
@@ -159,6 +218,10 @@ class Filtered:
         which a noise estimate v̂ (linear between samples) is filtered, Σ_{j≤k} v̂_j H(t_k - t_j)
         plus v̂_0 times ``noise_hat_first`` (the first sample's half hat)
     filter_den : coefficients of F or H
+    ic_cols : (N, n) or None: p^{kα}/F·s^{α-1} (k = n-1 … 0), the regressors of an unknown
+        initial pseudo-state x(0) (observable canonical form: D y = N u + Σ x0_i p^{(n-i)α}
+        s^{α-1})
+    rows : grid indices of the samples the regression uses (None: all)
     """
 
     spec: FilterSpec
@@ -171,15 +234,31 @@ class Filtered:
     noise_hat: np.ndarray
     noise_hat_first: np.ndarray
     filter_den: np.ndarray
+    ic_cols: np.ndarray | None = None
+    rows: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         for name in ("target", "y_cols", "u_cols", "noise_hat", "noise_hat_first", "filter_den"):
             object.__setattr__(self, name, readonly(getattr(self, name)))
+        if self.ic_cols is not None:
+            object.__setattr__(self, "ic_cols", readonly(self.ic_cols))
 
     @property
     def regressors(self) -> np.ndarray:
         """Φ = [y_cols, u_cols], shape (N, n + m)."""
         return np.hstack([self.y_cols, self.u_cols])
+
+    def design(self, ic: bool = False) -> tuple[np.ndarray, np.ndarray]:
+        """(Φ, z) at the regression's samples, with the x(0) columns appended when ``ic``."""
+        phi = self.regressors
+        if ic:
+            if self.ic_cols is None:
+                raise ValueError("prefilter was run without ic=True")
+            phi = np.hstack([phi, self.ic_cols])
+        z = np.asarray(self.target)
+        if self.rows is not None:
+            phi, z = phi[self.rows], z[self.rows]
+        return phi, z
 
 
 @dataclass(frozen=True)
@@ -207,12 +286,43 @@ class Estimate:
     n_iter: int = 1
     converged: bool = True
     notes: tuple[str, ...] = ()
+    x0: np.ndarray | None = None  # estimated initial pseudo-state (observable canonical form)
 
     def __post_init__(self) -> None:
         for name in ("theta", "cov", "residuals", "a", "b", "cov_ab"):
             object.__setattr__(self, name, readonly(getattr(self, name)))
-        if self.c is not None:
-            object.__setattr__(self, "c", readonly(self.c))
+        for name in ("c", "x0"):
+            if getattr(self, name) is not None:
+                object.__setattr__(self, name, readonly(getattr(self, name)))
+
+    def _std_of(self, names) -> np.ndarray | None:
+        idx = [self.theta_names.index(k) for k in names if k in self.theta_names]
+        if len(idx) != len(names):
+            return None
+        return np.sqrt(np.maximum(np.diag(self.cov)[idx], 0))
+
+    @property
+    def std_x0(self) -> np.ndarray | None:
+        if self.x0 is None:
+            return None
+        return self._std_of([f"x0_{i}" for i in range(1, self.structure.n + 1)])
+
+    @property
+    def alpha_estimated(self) -> bool:
+        return "alpha" in self.theta_names
+
+    @property
+    def std_alpha(self) -> float | None:
+        s = self._std_of(["alpha"])
+        return None if s is None else float(s[0])
+
+    def correlation(self, p: str, q: str) -> float | None:
+        """Correlation of two parameters (by θ name) from ``cov``."""
+        if p not in self.theta_names or q not in self.theta_names:
+            return None
+        i, j = self.theta_names.index(p), self.theta_names.index(q)
+        d = math.sqrt(max(self.cov[i, i], 0) * max(self.cov[j, j], 0))
+        return float(self.cov[i, j] / d) if d > 0 else None
 
     @property
     def std_a(self) -> np.ndarray:

@@ -5,11 +5,18 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import DataError
-from ..fractional import INTERSAMPLE, FilterBank
-from ..types import Filtered, FilterSpec, ModelStructure, Signals
+from ..fractional import INTERSAMPLE, FilterBank, rational_response
+from ..types import Filtered, FilterSpec, Grid, ModelStructure, Signals
 from ._spec import check_filter, default_omega
 
-__all__ = ["prefilter", "resolve_filter"]
+__all__ = [
+    "describe_grid",
+    "free_response_columns",
+    "make_grid",
+    "powers",
+    "prefilter",
+    "resolve_filter",
+]
 
 
 def require_uniform(signals: Signals) -> float:
@@ -31,13 +38,14 @@ def require_uniform(signals: Signals) -> float:
     return signals.dt
 
 
-def resolve_filter(spec: FilterSpec | str, signals: Signals, structure: ModelStructure):
+def resolve_filter(spec: FilterSpec | str, signals: Signals | Grid, structure: ModelStructure):
     """Turn ``auto``/``svf``/``gpmf`` into a concrete :class:`FilterSpec` and check it.
 
     Returns the spec and a note saying how ω was chosen (None when it was given).
     """
     note = None
-    require_uniform(signals)
+    if isinstance(signals, Signals):
+        require_uniform(signals)
     if isinstance(spec, str):
         omega, w_y = default_omega(np.asarray(signals.y), signals.dt, structure.alpha)
         kind = "svf" if spec in ("auto", "svf") else "gpmf"
@@ -51,7 +59,7 @@ def resolve_filter(spec: FilterSpec | str, signals: Signals, structure: ModelStr
     return check_filter(spec, structure.n, structure.alpha), note
 
 
-def _powers(top: int, width: int) -> np.ndarray:
+def powers(top: int, width: int) -> np.ndarray:
     """Rows λ^k for k = top … 0 as coefficient arrays of length ``width`` (highest first)."""
     rows = np.zeros((top + 1, width))
     for i, k in enumerate(range(top, -1, -1)):
@@ -60,28 +68,40 @@ def _powers(top: int, width: int) -> np.ndarray:
 
 
 def prefilter(
-    signals: Signals, structure: ModelStructure, spec: FilterSpec, *, intersample: str = "zoh"
+    signals: Signals | Grid,
+    structure: ModelStructure,
+    spec: FilterSpec,
+    *,
+    intersample: str = "zoh",
+    ic: bool = False,
 ) -> Filtered:
     """Filter u and y into the regression of method 1 (svf) or method 2 (gpmf).
 
     u is taken held (``zoh``) or linear (``foh``) between samples, y linear; every column is
     the exact response of its filter to the interpolated signal (Mittag-Leffler kernels, FFT).
-    The filters start at rest at t_0 (signals are zero before the first sample).
+    The filters start at rest at t_0 (signals are zero before the first sample). With ``ic``
+    the x(0) regressors p^{kα}/F·s^{α-1} are computed too. A :class:`Grid` (from
+    :func:`make_grid`, e.g. of a non-uniform log) is filtered on its grid, the regression
+    formed at its ``rows``.
 
     Raises
     ------
     DataError
-        Non-uniform sampling (the exact convolution needs a uniform grid).
+        Non-uniform sampling passed as Signals (make a Grid first).
     """
     if intersample not in INTERSAMPLE:
         raise DataError(f"intersample must be one of {', '.join(INTERSAMPLE)}, got {intersample!r}")
-    require_uniform(signals)
+    if isinstance(signals, Signals):
+        require_uniform(signals)
+        dt, rows = signals.dt, None
+    else:
+        dt, rows = signals.dt, signals.rows
     n, m, alpha = structure.n, structure.m, structure.alpha
     y, u = np.asarray(signals.y), np.asarray(signals.u)
     den = spec.denominator(n)
     q = den.size - 1
     top = n - 1 if spec.kind == "svf" else n  # gpmf needs p^{nα}y/H as the target
-    bank = FilterBank(_powers(top, q + 1), den, alpha, signals.dt, y.size, roots=spec.roots(n))
+    bank = FilterBank(powers(top, q + 1), den, alpha, dt, y.size, roots=spec.roots(n))
     fy = bank.apply(y, "foh")
     fu = bank.apply(u, intersample)
     first = 0 if spec.kind == "svf" else 1  # row of λ^{n-1}
@@ -91,10 +111,11 @@ def prefilter(
     else:
         target, y_cols = fy[:, 0], -fy[:, rows]
     u_cols = fu[:, first + n - m : first + n]
+    ic_cols = free_response_columns(bank.poles, alpha, dt, y.size, n) if ic else None
     return Filtered(
         spec=spec,
         structure=structure,
-        dt=signals.dt,
+        dt=dt,
         intersample=intersample,
         target=target,
         y_cols=y_cols,
@@ -102,4 +123,83 @@ def prefilter(
         noise_hat=bank.hat[:, rows],
         noise_hat_first=bank.hat_first[:, rows],
         filter_den=den,
+        ic_cols=ic_cols,
+        rows=rows,
+    )
+
+
+def free_response_columns(poles, alpha: float, dt: float, N: int, n: int) -> np.ndarray:
+    """(N, n) responses of p^{kα}/Q(p^α) (k = n-1 … 0) to s^{α-1}, Q the denominator with
+    ``poles``: the regressors of x(0) in the observable canonical form (Caputo: the Laplace
+    transform of the free response is C(λ - A)^{-1} x(0) s^{α-1}, whose numerator is
+    Σ x0_i λ^{n-i})."""
+    t = dt * np.arange(N)
+    cols = rational_response(powers(n - 1, n), poles, alpha, 1.0 - alpha, t)
+    return np.atleast_2d(cols.T).T
+
+
+# Oversampling of the median interval for the grid of a non-uniform log: sample times move by
+# at most half a grid step, median/20.
+GRID_OVERSAMPLE = 10
+# A non-uniform log whose fine grid would exceed this many points per sample has long gaps.
+GRID_MAX_RATIO = 50
+
+
+def make_grid(signals: Signals, intersample: str = "zoh") -> Grid:
+    """The grid the exact filters run on (see :class:`~fid.types.Grid`).
+
+    Uniform sampling: the samples themselves. Non-uniform: step h = median interval /
+    ``GRID_OVERSAMPLE``; each t_k is rounded to the nearest grid point (shift ≤ h/2, reported);
+    u is held (or linear) and y linear between the original samples — the same assumption as
+    on a uniform log, evaluated exactly on the grid. Nothing is resampled: regressions and fits
+    use only the original samples (``Grid.rows``).
+
+    Raises
+    ------
+    DataError
+        The log has gaps so long that the grid would be unreasonably large, or two samples
+        closer than h/2 (they would share a grid point).
+    """
+    u, y = np.asarray(signals.u), np.asarray(signals.y)
+    if signals.dt is not None:
+        return Grid(signals.dt, u, y, intersample)
+    t = np.asarray(signals.t) - signals.t[0]
+    d = np.diff(t)
+    h = float(np.median(d)) / GRID_OVERSAMPLE
+    rows = np.floor(t / h + 0.5).astype(np.int64)
+    K = int(rows[-1]) + 1
+    if K > GRID_MAX_RATIO * t.size:
+        raise DataError(
+            f"sampling is too uneven for an exact fit: the longest gap is {d.max():.6g} s against "
+            f"a median interval of {np.median(d):.6g} s, so the filter grid would need {K} points "
+            f"for {t.size} samples; split the log at the gap or pass --resample DT"
+        )
+    if np.any(np.diff(rows) == 0):
+        k = int(np.flatnonzero(np.diff(rows) == 0)[0])
+        raise DataError(
+            f"samples {k} and {k + 1} are {d[k]:.3g} s apart, below half the filter grid step "
+            f"{h:.3g} s (median interval / {GRID_OVERSAMPLE}); drop one of them or pass "
+            "--resample DT"
+        )
+    g = np.arange(K)
+    if intersample == "zoh":
+        ug = u[np.searchsorted(rows, g, side="right") - 1]
+    else:
+        ug = np.interp(g, rows, u)
+    yg = np.interp(g, rows, y)
+    shift = float(np.max(np.abs(rows * h - t)))
+    return Grid(h, ug, yg, intersample, rows, shift)
+
+
+def describe_grid(signals: Signals, grid: Grid) -> str | None:
+    """What was done for a non-uniform log, in one sentence (None for a uniform one)."""
+    if grid.rows is None:
+        return None
+    d = np.diff(np.asarray(signals.t))
+    return (
+        f"non-uniform sampling (intervals {d.min():.6g} to {d.max():.6g} s): filtered exactly on "
+        f"a uniform grid of {grid.dt:.6g} s ({grid.n_grid} points; u "
+        f"{'held' if grid.intersample == 'zoh' else 'linear'} and y linear between the "
+        f"{grid.n_samples} samples, each time rounded to the grid by at most "
+        f"{grid.max_shift:.3g} s); estimates, fits and residuals use only the original samples"
     )

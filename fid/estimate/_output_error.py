@@ -1,0 +1,257 @@
+"""Output-error refinement: least squares on y - ŷ(θ), ŷ simulated exactly, analytic sensitivities.
+
+ŷ = N(p^α)/D(p^α) u (+ Σ x0_i p^{(n-i)α}/D s^{α-1}); its sensitivities are filters too:
+∂ŷ/∂b_j = p^{(m-j)α}/D u, ∂ŷ/∂x0_i = p^{(n-i)α}/D s^{α-1}, and ∂ŷ/∂a_i = -p^{(n-i)α}/D ŷ,
+computed exactly over D² (double roots: Prabhakar kernels). ∂ŷ/∂α (when α is estimated) is a
+second-order difference in α of the exact simulation. The optimiser is scipy's trust-region
+reflective least squares (α bounded to (0, 1]).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import IdentifiabilityError
+from ..fractional import FilterBank, PoleSet, rational_response, stability_margin
+from ..types import Estimate, Grid, ModelStructure
+from ._refined import model_names
+
+__all__ = ["ALPHA_MIN", "OutputErrorModel", "output_error"]
+
+# lower bound of α in the joint refinement and the α search
+ALPHA_MIN = 0.05
+_DALPHA = 1e-5  # step of the α difference: truncation ~δ² and round-off ~1e-16/δ both ≲ 1e-10
+
+
+def _powers(top: int, width: int) -> np.ndarray:
+    rows = np.zeros((top + 1, width))
+    for i, k in enumerate(range(top, -1, -1)):
+        rows[i, width - 1 - k] = 1.0
+    return rows
+
+
+class OutputErrorModel:
+    """ŷ(θ) and ∂ŷ/∂θ on a grid for one structure; θ = [a; b; (x0); (α)]."""
+
+    def __init__(self, grid: Grid, structure: ModelStructure, *, ic: bool, alpha_free: bool):
+        self.grid, self.st, self.ic, self.alpha_free = grid, structure, ic, alpha_free
+        self.names = model_names(structure, ic) + (("alpha",) if alpha_free else ())
+        self.t = grid.dt * np.arange(grid.n_grid)
+
+    def split(self, x):
+        n, m = self.st.n, self.st.m
+        a, b = x[:n], x[n : n + m]
+        x0 = x[n + m : 2 * n + m] if self.ic else None
+        alpha = float(x[-1]) if self.alpha_free else self.st.alpha
+        return a, b, x0, alpha
+
+    def stable(self, x) -> bool:
+        a, _, _, alpha = self.split(x)
+        return stability_margin(np.concatenate([[1.0], a]), alpha)[0] > 0
+
+    def _simulate(self, a, b, x0, alpha, with_columns=False):
+        n, m = self.st.n, self.st.m
+        den = np.concatenate([[1.0], a])
+        bank = FilterBank(_powers(m - 1, n), den, alpha, self.grid.dt, self.grid.n_grid)
+        cols_u = bank.apply(self.grid.u, self.grid.intersample)  # p^{kα}/D u, k = m-1 … 0
+        y = cols_u @ b
+        cols_x = None
+        if x0 is not None:
+            cols_x = rational_response(_powers(n - 1, n), bank.poles, alpha, 1 - alpha, self.t)
+            cols_x = np.atleast_2d(cols_x.T).T
+            y = y + cols_x @ x0
+        return (y, cols_u, cols_x, bank.poles) if with_columns else y
+
+    def output(self, x) -> np.ndarray:
+        """ŷ on the grid."""
+        return self._simulate(*self.split(x))
+
+    def jacobian(self, x) -> tuple[np.ndarray, np.ndarray]:
+        """ŷ and ∂ŷ/∂θ on the grid, (N_grid,) and (N_grid, p)."""
+        a, b, x0, alpha = self.split(x)
+        n = self.st.n
+        y, cols_u, cols_x, poles = self._simulate(a, b, x0, alpha, with_columns=True)
+        # ∂ŷ/∂a_i = -λ^{n-i} N / D² u - λ^{n-i} Q / D² s^{α-1}
+        den = np.concatenate([[1.0], a])
+        p2 = PoleSet(poles.roots, tuple(2 * k for k in poles.mult), poles.paired)
+        width = 2 * n
+
+        def shifted(c):  # rows λ^{n-i} c(λ), i = 1 … n, padded to degree 2n-1
+            out = np.zeros((n, width))
+            for i in range(1, n + 1):
+                row = np.concatenate([np.asarray(c, dtype=float), np.zeros(n - i)])
+                out[i - 1, width - row.size :] = row
+            return out
+
+        den2 = np.polymul(den, den)
+        bank2 = FilterBank(
+            shifted(b), den2, alpha, self.grid.dt, self.grid.n_grid, roots=p2.all_roots()
+        )
+        da = -bank2.apply(self.grid.u, self.grid.intersample)
+        if x0 is not None:
+            fx = rational_response(shifted(x0), p2, alpha, 1 - alpha, self.t)
+            da = da - np.atleast_2d(fx.T).T
+        J = [da, cols_u]
+        if x0 is not None:
+            J.append(cols_x)
+        if self.alpha_free:
+            d = _DALPHA
+            if alpha + d <= 1.0:
+                yp = self._simulate(a, b, x0, alpha + d)
+                ym = self._simulate(a, b, x0, alpha - d)
+                J.append(((yp - ym) / (2 * d))[:, None])
+            else:  # at α = 1: one-sided, second order
+                y1 = self._simulate(a, b, x0, alpha - d)
+                y2 = self._simulate(a, b, x0, alpha - 2 * d)
+                J.append(((3 * y - 4 * y1 + y2) / (2 * d))[:, None])
+        return y, np.hstack(J)
+
+
+def output_error(
+    grid: Grid,
+    structure: ModelStructure,
+    a0,
+    b0,
+    *,
+    x00=None,
+    ic: bool = False,
+    alpha_free: bool = False,
+    max_nfev: int = 60,
+    method: str = "oe",
+) -> Estimate:
+    """Output-error estimate from the start (a0, b0[, x00]), typically the ``srivc`` one.
+
+    With ``alpha_free`` α is refined jointly (start: ``structure.alpha``) within
+    [``ALPHA_MIN``, 1]. The covariance is the Gauss–Newton one, σ̂²(JᵀJ)⁻¹, σ̂² = ‖y - ŷ‖²/(N - p).
+
+    Raises
+    ------
+    IdentifiabilityError
+        Fewer samples than parameters, an unstable start, or a singular Jacobian.
+    """
+    from scipy.optimize import least_squares
+
+    model = OutputErrorModel(grid, structure, ic=ic, alpha_free=alpha_free)
+    n = structure.n
+    x0_start = np.zeros(n) if (x00 is None or not ic) else np.asarray(x00, dtype=float)
+    x = np.concatenate(
+        [
+            np.asarray(a0, float),
+            np.asarray(b0, float),
+            x0_start if ic else [],
+            [structure.alpha] if alpha_free else [],
+        ]
+    )
+    p = x.size
+    N = grid.n_samples
+    if N <= p:
+        raise IdentifiabilityError(
+            f"{method} needs more samples than parameters: {N} samples for {p} parameters"
+        )
+    if not model.stable(x):
+        raise IdentifiabilityError(
+            f"{method} cannot start: its starting model is unstable; run srivc first"
+        )
+    y = grid.y_samples
+    penalty = 1e3 * (np.abs(y) + np.std(y) + 1.0)
+    cache: dict = {}
+
+    def fun(x):
+        if not model.stable(x):
+            return penalty
+        key = x.tobytes()
+        if key not in cache:
+            cache.clear()
+            cache[key] = y - grid.at_samples(model.output(x))
+        return cache[key]
+
+    def jac(x):
+        _, J = model.jacobian(x)
+        return -grid.at_samples(J)
+
+    lo = np.full(p, -np.inf)
+    hi = np.full(p, np.inf)
+    if alpha_free:
+        lo[-1], hi[-1] = ALPHA_MIN, 1.0
+        x[-1] = min(max(x[-1], ALPHA_MIN), 1.0)
+    res = least_squares(
+        fun,
+        x,
+        jac=jac,
+        bounds=(lo, hi),
+        method="trf",
+        x_scale="jac",
+        ftol=1e-12,
+        xtol=1e-12,
+        gtol=1e-12,
+        max_nfev=max_nfev,
+    )
+    x = res.x
+    notes: list[str] = []
+    if not model.stable(x):  # pragma: no cover - the penalty keeps iterates stable
+        raise IdentifiabilityError(f"{method} ended at an unstable model")
+    r = fun(x)
+    J = jac(x)
+    norms = np.linalg.norm(J, axis=0)
+    norms[norms == 0] = 1.0
+    s = np.linalg.svd(J / norms, compute_uv=False)
+    cond = float(np.inf if s[-1] == 0 else (s[0] / s[-1]) ** 2)
+    if not np.isfinite(cond) or cond > 1e14:
+        raise IdentifiabilityError(
+            f"the {method} Jacobian is singular (condition number {cond:.3g}): the data do not "
+            "determine the parameters; use a richer input or lower n/m"
+        )
+    sigma2 = float(r @ r / (N - p))
+    Jn = J / norms
+    cov = sigma2 * np.linalg.inv(Jn.T @ Jn) / np.outer(norms, norms)
+    converged = res.status > 0
+    if not converged:
+        notes.append(
+            f"{method} did not converge in {res.nfev} evaluations; the estimate is the last "
+            "iterate — try a better start (srivc), a richer input or lower n/m"
+        )
+    alpha = float(x[-1]) if alpha_free else structure.alpha
+    if alpha_free and (alpha >= 1.0 - 1e-9 or alpha <= ALPHA_MIN + 1e-9):
+        notes.append(
+            f"{method}: α reached the bound {alpha:g} of [{ALPHA_MIN}, 1]; its standard error "
+            "is not meaningful there"
+        )
+    st = ModelStructure(alpha, structure.n, structure.m)
+    k = st.n + st.m
+    return Estimate(
+        method=method,
+        kind="oe",
+        structure=st,
+        theta=x,
+        theta_names=model.names,
+        cov=cov,
+        sigma2=sigma2,
+        residuals=r,
+        cond=cond,
+        a=x[:n],
+        b=x[n:k],
+        c=None,
+        cov_ab=cov[:k, :k],
+        n_iter=int(res.nfev),
+        converged=converged,
+        notes=tuple(notes),
+        x0=x[k : k + n] if ic else None,
+    )
+
+
+def gauss_newton_covariance(
+    grid: Grid, structure: ModelStructure, a, b, *, x0=None, alpha_free: bool = True
+):
+    """(names, cov, σ̂²) of the output-error problem at a given estimate (e.g. srivc's): the
+    uncertainty of α jointly with θ without running the refinement."""
+    ic = x0 is not None
+    model = OutputErrorModel(grid, structure, ic=ic, alpha_free=alpha_free)
+    x = np.concatenate([a, b, x0 if ic else [], [structure.alpha] if alpha_free else []])
+    y_hat, J = model.jacobian(x)
+    r = grid.y_samples - grid.at_samples(y_hat)
+    J = grid.at_samples(J)
+    sigma2 = float(r @ r / (r.size - x.size))
+    norms = np.linalg.norm(J, axis=0)
+    norms[norms == 0] = 1.0
+    Jn = J / norms
+    return model.names, sigma2 * np.linalg.pinv(Jn.T @ Jn) / np.outer(norms, norms), sigma2

@@ -1,0 +1,187 @@
+"""Simplified refined instrumental variables (SRIVC) for commensurate fractional models.
+
+Young & Jakeman's SRIVC, extended to fractional models by Victor, Malti, Garnier & Oustaloup
+(Automatica 49(4), 2013): with the current estimate Â, N̂ prefilter u and y by 1/Â(p^α),
+
+    p^{nα}y/Â = -Σ a_i p^{(n-i)α}y/Â + Σ b_j p^{(m-j)α}u/Â (+ Σ x0_i p^{(n-i)α}s^{α-1}/Â) + e,
+
+take as instruments the same columns built from the noise-free model output x̂ = N̂/Â u
+(+ its free response) instead of y, solve, repeat. At convergence the equation error is the
+output error, so the estimate is consistent under white output noise and needs no noise model.
+The filters are the exact Mittag-Leffler ones used everywhere else (u held or linear, y linear).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import IdentifiabilityError
+from ..fractional import FilterBank, stability_margin
+from ..types import Estimate, Grid, ModelStructure
+from ._common import COND_LIMIT
+
+__all__ = ["model_names", "srivc", "stabilise"]
+
+
+def model_names(structure: ModelStructure, ic: bool) -> tuple[str, ...]:
+    names = structure.param_names()
+    if ic:
+        names += [f"x0_{i}" for i in range(1, structure.n + 1)]
+    return tuple(names)
+
+
+def stabilise(a: np.ndarray, alpha: float) -> tuple[np.ndarray, bool]:
+    """Mirror unstable roots λ of 1 + a1 λ^{n-1} + … across the imaginary axis (λ → -λ̄).
+
+    A root with |arg λ| ≤ απ/2 lands at |arg| ≥ π/2 > απ/2 (Matignon-stable); returns the new
+    coefficients and whether anything moved.
+    """
+    den = np.concatenate([[1.0], np.asarray(a, dtype=float)])
+    margin, _ = stability_margin(den, alpha)
+    if margin > 0:
+        return np.asarray(a, dtype=float), False
+    r = np.roots(den)
+    bad = np.abs(np.angle(r)) <= alpha * np.pi / 2 + 1e-9
+    r = np.where(bad, -np.conj(r), r)
+    r = np.where(np.abs(r) == 0, -1e-6, r)  # a root at 0 has no mirror image
+    return np.real(np.poly(r))[1:], True
+
+
+def _bank_rows(n: int, b: np.ndarray) -> np.ndarray:
+    """Numerators λ^n … λ^0 and N̂(λ) over Â, degree n."""
+    rows = np.zeros((n + 2, n + 1))
+    for i, k in enumerate(range(n, -1, -1)):
+        rows[i, n - k] = 1.0
+    rows[n + 1, n + 1 - b.size :] = b
+    return rows
+
+
+def _iv_solve(Phi, Z, z, what):
+    """θ with Zᵀ(z - Φθ) = 0, columns equilibrated; cond of the equilibrated ZᵀΦ."""
+    norms = np.linalg.norm(Phi, axis=0)
+    znorm = np.linalg.norm(Z, axis=0)
+    norms[norms == 0] = 1.0
+    znorm[znorm == 0] = 1.0
+    M = (Z / znorm).T @ (Phi / norms)
+    s = np.linalg.svd(M, compute_uv=False)
+    cond = float(np.inf if s[-1] == 0 else s[0] / s[-1])
+    if not cond**2 < COND_LIMIT:
+        raise IdentifiabilityError(
+            f"the {what} instrument matrix is singular (condition number {cond:.3g}): the input "
+            "does not excite the model, or n/m are too high; use a richer input or lower n/m"
+        )
+    theta = np.linalg.solve(M, (Z / znorm).T @ z) / norms
+    return theta, cond**2
+
+
+def srivc(
+    grid: Grid,
+    structure: ModelStructure,
+    a0,
+    b0,
+    *,
+    x00=None,
+    ic: bool = False,
+    tol: float = 1e-9,
+    max_iter: int = 30,
+    method: str = "srivc",
+) -> Estimate:
+    """SRIVC from the start (a0, b0[, x00]), typically the ``ls`` estimate.
+
+    Iterates until the relative change of θ is below ``tol`` or ``max_iter`` iterations
+    (``converged`` says which). An unstable start or iterate has its unstable roots mirrored
+    (noted). The covariance is the asymptotic IV one, σ̂²(ZᵀZ)⁻¹ with Z the instruments and σ̂²
+    the variance of the output error.
+
+    Raises
+    ------
+    IdentifiabilityError
+        Fewer samples than parameters, or a singular instrument matrix.
+    """
+    from ..prefilter import free_response_columns
+
+    n, m, alpha = structure.n, structure.m, structure.alpha
+    N = grid.n_samples
+    names = model_names(structure, ic)
+    p = len(names)
+    if N <= p:
+        raise IdentifiabilityError(
+            f"{method} needs more samples than parameters: {N} samples for {p} parameters"
+        )
+    u, y = np.asarray(grid.u), np.asarray(grid.y)
+    a = np.asarray(a0, dtype=float)
+    b = np.asarray(b0, dtype=float)
+    x0 = np.zeros(n) if x00 is None or not ic else np.asarray(x00, dtype=float)
+    notes: list[str] = []
+    a, moved = stabilise(a, alpha)
+    if moved:
+        notes.append(
+            f"{method}: the starting estimate was unstable; its unstable roots were mirrored"
+        )
+    theta_prev = np.concatenate([a, b, x0 if ic else []])
+    converged, step = False, np.inf
+    for it in range(1, max_iter + 1):
+        den = np.concatenate([[1.0], a])
+        bank = FilterBank(_bank_rows(n, b), den, alpha, grid.dt, grid.n_grid)
+        fy = bank.apply(y, "foh")
+        fu = bank.apply(u, grid.intersample)
+        x_hat = fu[:, n + 1]
+        cols_ic = None
+        if ic:
+            cols_ic = free_response_columns(bank.poles, alpha, grid.dt, grid.n_grid, n)
+            x_hat = x_hat + cols_ic @ x0
+        fx = bank.apply(x_hat, "foh")
+        z = fy[:, 0]
+        Phi = [-fy[:, 1 : n + 1], fu[:, n + 1 - m : n + 1]]
+        Z = [-fx[:, 1 : n + 1], fu[:, n + 1 - m : n + 1]]
+        if ic:
+            Phi.append(cols_ic)
+            Z.append(cols_ic)
+        Phi, Z = np.hstack(Phi), np.hstack(Z)
+        if grid.rows is not None:
+            Phi, Z, z = Phi[grid.rows], Z[grid.rows], z[grid.rows]
+        theta, cond = _iv_solve(Phi, Z, z, method)
+        resid = z - Phi @ theta
+        step = float(np.linalg.norm(theta - theta_prev) / max(np.linalg.norm(theta), 1e-300))
+        theta_prev = theta
+        a_new = theta[:n]
+        b, x0 = theta[n : n + m], (theta[n + m :] if ic else x0)
+        a, moved = stabilise(a_new, alpha)
+        if moved:
+            notes.append(
+                f"{method}: iteration {it} gave an unstable denominator; its unstable roots were "
+                "mirrored for the next prefilter"
+            )
+        if step <= tol:
+            converged = not moved
+            break
+    sigma2 = float(resid @ resid / (N - p))
+    norms = np.linalg.norm(Z, axis=0)
+    norms[norms == 0] = 1.0
+    cov = sigma2 * np.linalg.inv((Z / norms).T @ (Z / norms)) / np.outer(norms, norms)
+    if not converged:
+        notes.append(
+            f"{method} did not converge in {it} iterations (last relative step {step:.2g}); "
+            "the estimate is the last iterate — try a richer input, a longer record or lower n/m"
+        )
+    a_out = theta[:n]
+    k = n + m
+    return Estimate(
+        method=method,
+        kind="srivc",
+        structure=structure,
+        theta=theta,
+        theta_names=names,
+        cov=cov,
+        sigma2=sigma2,
+        residuals=resid,
+        cond=cond,
+        a=a_out,
+        b=theta[n:k],
+        c=None,
+        cov_ab=cov[:k, :k],
+        n_iter=it,
+        converged=converged,
+        notes=tuple(dict.fromkeys(notes)),
+        x0=theta[k:] if ic else None,
+    )
