@@ -190,9 +190,32 @@ def fit(
         Path, typer.Argument(help="Log to fit: .csv/.parquet with t, u, y, or .mcap (--u, --y).")
     ],
     out: Annotated[Path, typer.Option("-o", "--out", help="Run directory to write.")],
-    alpha: Annotated[float | None, typer.Option(help="Commensurate order α in (0, 1].")] = None,
-    n: Annotated[int | None, typer.Option("--n", help="Denominator degree n (in s^α).")] = None,
-    m: Annotated[int | None, typer.Option("--m", help="Numerator coefficients m ≤ n.")] = None,
+    alpha: Annotated[
+        str | None,
+        typer.Option(help="Commensurate order α in (0, 1], or auto (estimated with θ)."),
+    ] = None,
+    n: Annotated[
+        str | None,
+        typer.Option("--n", help="Denominator degree n (in s^α), or auto (order search)."),
+    ] = None,
+    m: Annotated[
+        str | None, typer.Option("--m", help="Numerator coefficients m ≤ n, or auto.")
+    ] = None,
+    max_order: Annotated[
+        int | None, typer.Option(help="Largest n tried by --n/--m auto [default: 3].")
+    ] = None,
+    ic: Annotated[
+        bool,
+        typer.Option("--ic", help="Estimate the initial pseudo-state x(0) too (ls, srivc, oe)."),
+    ] = False,
+    validate: Annotated[
+        float | None,
+        typer.Option(help="Hold out this fraction at the end of the log for validation."),
+    ] = None,
+    validate_data: Annotated[
+        Path | None,
+        typer.Option(help="Validate on this log instead (same columns or topics)."),
+    ] = None,
     prefilter: Annotated[
         str | None,
         typer.Option(
@@ -202,7 +225,10 @@ def fit(
     ] = None,
     method: Annotated[
         str | None,
-        typer.Option("--method", help="Estimators, comma-separated: ls,nc-ls,rls [default: all]."),
+        typer.Option(
+            "--method",
+            help="Estimators, comma-separated: ls,nc-ls,rls,srivc,oe [default: all].",
+        ),
     ] = None,
     intersample: Annotated[
         str | None,
@@ -261,14 +287,14 @@ def fit(
         bool, typer.Option("--recover", help="MCAP: use what can be read of a damaged file.")
     ] = False,
 ) -> None:
-    """Identify the model from a log: prefilter, estimate (ls, nc-ls, rls), adaptive observer.
+    """Identify the model from a log: prefilter, estimate (ls, nc-ls, rls, srivc, oe), validate,
+    adaptive observer.
 
     Writes RUN_DIR/fit.json and RUN_DIR/signals.parquet (schemas in the README).
     """
     import json
 
     from . import __version__
-    from .io import load
     from .pipeline import fit_run
     from .report import check_writable_target, write_run
     from .spec import build_spec
@@ -296,13 +322,62 @@ def fit(
         align=align,
         resample=resample,
         recover=recover or None,
+        max_order=max_order,
+        ic=ic or None,
+        validate=validate,
+        validate_data=None if validate_data is None else str(validate_data),
     )
     check_writable_target(out, force=force, kind="run directory")
+    mcap_flags = {
+        "--u": mcap_u,
+        "--y": mcap_y,
+        "--time": time_source,
+        "--align": align,
+        "--resample": resample,
+        "--recover": recover or None,
+    }
+    signals = _load_signals(data, spec, mcap_flags, (t_col, u_col, y_col))
+    validation = None
+    if spec.validate_data is not None:
+        validation = _load_signals(
+            Path(spec.validate_data), spec, mcap_flags, (t_col, u_col, y_col)
+        )
+    total = 1 + 2 * len(spec.methods) + 2
+    total += 20 if spec.alpha == "auto" else 0
+    total += 6 * (20 if spec.alpha == "auto" else 1) if "auto" in (spec.n, spec.m) else 0
+    with _Progress(total, quiet) as bar:
+        record = fit_run(signals, spec, validation=validation, progress=bar)
+        bar("write")
+        doc = write_run(out, record, force=force, version=__version__)
+        bar.done()
+    if record.order_search is not None and not quiet:
+        print(record.order_search.format(), file=sys.stderr)
+    if json_out:
+        print(json.dumps(doc, indent=2))
+    elif not quiet:
+        sel = doc["selected"]
+        mt = doc["metrics"]
+        fp, vfp = mt["fit_percent"], mt["validation_fit_percent"]
+        rt = mt["residual_test"]
+        print(
+            f"wrote {out}/fit.json and signals.parquet; selected {sel}"
+            + (f" (fit {fp:.2f} %" if fp is not None else "")
+            + (f", validation {vfp:.2f} %" if vfp is not None else "")
+            + (")" if fp is not None else "")
+            + (f"; {rt['summary']}" if rt else ""),
+            file=sys.stderr,
+        )
+
+
+def _load_signals(data: Path, spec, mcap_flags: dict, table_cols: tuple):
+    """The log's Signals by the spec's selection (MCAP topics or table columns)."""
+    from .io import load
+
     if data.suffix.lower() == ".mcap":
         from .io import load_mcap
 
-        _mcap_only_checks(spec.u, spec.y, t_col, u_col, y_col)
-        signals = load_mcap(
+        _mcap_only_checks(spec.u, spec.y, *table_cols)
+        return load_mcap(
             data,
             u=spec.u,
             y=spec.y,
@@ -312,42 +387,17 @@ def fit(
             recover=spec.recover,
             drop_nonfinite=spec.drop_nonfinite,
         )
-    else:
-        # MCAP settings from a pipeline file are ignored for tables; given as flags, refused
-        mcap_opts = {
-            "--u": mcap_u,
-            "--y": mcap_y,
-            "--time": time_source,
-            "--align": align,
-            "--resample": resample,
-            "--recover": recover or None,
-        }
-        given = [k for k, v in mcap_opts.items() if v is not None]
-        if given:
-            raise SpecError(f"{', '.join(given)} apply to .mcap logs, got {str(data)!r}")
-        signals = load(
-            data,
-            t_col=spec.t_col,
-            u_col=spec.u_col,
-            y_col=spec.y_col,
-            drop_nonfinite=spec.drop_nonfinite,
-        )
-    total = 1 + 2 * len(spec.methods) + 2
-    with _Progress(total, quiet) as bar:
-        record = fit_run(signals, spec, progress=bar)
-        bar("write")
-        doc = write_run(out, record, force=force, version=__version__)
-        bar.done()
-    if json_out:
-        print(json.dumps(doc, indent=2))
-    elif not quiet:
-        sel = doc["selected"]
-        fp = doc["metrics"]["fit_percent"]
-        print(
-            f"wrote {out}/fit.json and signals.parquet; selected {sel}"
-            + (f" (fit {fp:.2f} %)" if fp is not None else ""),
-            file=sys.stderr,
-        )
+    # MCAP settings from a pipeline file are ignored for tables; given as flags, refused
+    given = [k for k, v in mcap_flags.items() if v is not None]
+    if given:
+        raise SpecError(f"{', '.join(given)} apply to .mcap logs, got {str(data)!r}")
+    return load(
+        data,
+        t_col=spec.t_col,
+        u_col=spec.u_col,
+        y_col=spec.y_col,
+        drop_nonfinite=spec.drop_nonfinite,
+    )
 
 
 @app.command()

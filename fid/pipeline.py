@@ -7,11 +7,12 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .errors import SpecError
+from .errors import FidError, SpecError
+from .estimate import COND_WARN, predict
 
 __all__ = ["SimulationRun", "simulate_run"]
 
@@ -105,9 +106,10 @@ def simulate_run(
 
 
 SELECTION_RULE = (
-    "among stable estimates whose iteration converged (all of them if none did), the one with "
-    "the highest fit_percent (output of the model simulated from u alone); ties keep the order "
-    "ls, nc-ls, rls"
+    "among stable estimates whose iteration converged (all stable ones if none did), the one "
+    "with the highest validation fit_percent (the model simulated from u alone on the held-out "
+    "data) when the run is validated, else the highest fit_percent on the estimation data; "
+    "ties keep the order ls, nc-ls, rls, srivc, oe"
 )
 
 
@@ -119,23 +121,26 @@ def fit_percent(y: np.ndarray, y_hat: np.ndarray) -> float:
     return float(100.0 * (1.0 - np.linalg.norm(y - y_hat) / den))
 
 
-def fit_run(signals, spec, *, progress=None):
+# the smallest held-out part worth a fit percentage and a residual test
+MIN_VALIDATION = 60
+
+
+def fit_run(signals, spec, *, validation=None, progress=None):
     """io → prefilter → estimate → observe for one record; returns a :class:`RunRecord`.
 
-    ``progress(stage)`` (optional) is called as each stage starts — the CLI draws a bar from it.
+    ``validation`` (Signals, optional) is a separate record to validate on (``--validate-data``);
+    ``spec.validate`` holds out the end of ``signals`` instead. ``progress(stage)`` (optional)
+    is called as each stage starts — the CLI draws a bar from it.
     """
     import time
 
-    from .errors import IdentifiabilityError
-    from .estimate import COND_WARN, least_squares, noise_compensated_ls, recursive_ls
-    from .fractional import simulate
-    from .observe import default_ao, observer_bank, run_observer
-    from .prefilter import parse_filter, prefilter, resolve_filter
-    from .types import MethodResult, ModelStructure, RunRecord
+    from .errors import IdentifiabilityError, SpecError
+    from .prefilter import describe_grid, make_grid, parse_filter, resolve_filter
+    from .prefilter import prefilter as run_prefilter
+    from .types import ModelStructure, RunRecord
 
     step = progress or (lambda stage: None)
     timings: dict[str, float] = {}
-    # what loading did (rows dropped, alignment, rates) is in fit.json's input.notes
     warnings: list[str] = []
 
     def timed(name, fn, *a, **k):
@@ -145,117 +150,192 @@ def fit_run(signals, spec, *, progress=None):
         timings[name] = round(time.perf_counter() - t0, 4)
         return out
 
-    structure = ModelStructure(spec.alpha, spec.n, spec.m)
-    n_par = structure.n_params + (
-        structure.n if ("nc-ls" in spec.methods or "rls" in spec.methods) else 0
-    )
-    if signals.n_samples <= n_par:
-        raise IdentifiabilityError(
-            f"need more samples than parameters: {signals.n_samples} samples for {n_par} parameters"
-        )
     if np.ptp(np.asarray(signals.u)) == 0:
         raise IdentifiabilityError(
             f"input {signals.names.get('u')!r} is constant: it does not excite the model"
         )
-    fspec, note = resolve_filter(parse_filter(spec.prefilter), signals, structure)
-    filt = timed("prefilter", prefilter, signals, structure, fspec, intersample=spec.intersample)
-
-    estimators = {
-        "ls": lambda: least_squares(filt),
-        "nc-ls": lambda: noise_compensated_ls(filt, tol=spec.nc_tol, max_iter=spec.nc_max_iter),
-        "rls": lambda: recursive_ls(
-            filt, theta0=spec.theta0, p0=spec.p0, v0=spec.v0, forgetting=spec.forgetting
-        ),
-    }
-    u, y, t = np.asarray(signals.u), np.asarray(signals.y), np.asarray(signals.t)
-    results = {}
-    for method in spec.methods:
-        est = timed(method, estimators[method])
-        warnings.extend(f"{method}: {w}" for w in est.notes)
-        if est.cond >= COND_WARN:
+    methods = list(spec.methods)
+    grid = make_grid(signals, spec.intersample)
+    grid_note = describe_grid(signals, grid)
+    if grid.rows is not None:
+        skipped = [m for m in methods if m in ("nc-ls", "rls")]
+        if skipped and len(skipped) == len(methods):
+            raise SpecError(
+                f"{', '.join(skipped)} need uniform sampling (v̂ is filtered sample by sample); "
+                "this log is non-uniform: use ls, srivc or oe, or pass --resample DT"
+            )
+        for m in skipped:
+            methods.remove(m)
             warnings.append(
-                f"{method}: the input barely excites the model (condition number of ΦᵀΦ "
+                f"{m}: skipped — it needs uniform sampling and this log is non-uniform "
+                "(ls, srivc and oe fit it exactly; --resample DT would allow all methods)"
+            )
+    N = signals.n_samples
+    k_est, val_info = N, None
+    if spec.validate is not None:
+        k_est = int(round(N * (1 - spec.validate)))
+        if N - k_est < MIN_VALIDATION or k_est < MIN_VALIDATION:
+            raise SpecError(
+                f"--validate {spec.validate:g} leaves {k_est} estimation and {N - k_est} "
+                f"validation samples; each part needs at least {MIN_VALIDATION}"
+            )
+        val_info = {
+            "kind": "fraction",
+            "fraction": spec.validate,
+            "n_estimation": k_est,
+            "n_validation": N - k_est,
+            "t_start": float(signals.t[k_est]),
+        }
+    est_grid = grid.head(k_est) if k_est < N else grid
+    val_grid = None
+    if validation is not None:
+        val_grid = make_grid(validation, spec.intersample)
+        if validation.n_samples < MIN_VALIDATION:
+            raise SpecError(
+                f"validation data has {validation.n_samples} samples; it needs at least "
+                f"{MIN_VALIDATION}"
+            )
+        val_info = {
+            "kind": "data",
+            "path": validation.source.path,
+            "sha256": validation.source.sha256,
+            "n_estimation": N,
+            "n_validation": validation.n_samples,
+            "note": "simulated from rest (x(0) = 0): the file's initial state is unknown",
+        }
+    ic = bool(spec.ic)
+    if ic:
+        no_ic = [m for m in methods if m not in ("ls", "srivc", "oe")]
+        if no_ic:
+            warnings.append(
+                f"{', '.join(no_ic)}: x(0) is not estimated by "
+                f"{'these methods' if len(no_ic) > 1 else 'this method'} (--ic applies to ls, "
+                "srivc and oe)"
+            )
+
+    def score(est):
+        """fit % on the estimation part, on the validation part (or None) and σ̂² (est. part)."""
+        y_hat = predict(est, grid)
+        ys = grid.at_samples(y_hat)
+        y = np.asarray(signals.y)
+        fp = fit_percent(y[:k_est], ys[:k_est])
+        s2 = float(np.mean((y[:k_est] - ys[:k_est]) ** 2))
+        vfp = None
+        if val_info is not None and val_info["kind"] == "fraction":
+            vfp = fit_percent(y[k_est:], ys[k_est:])
+        elif val_grid is not None:
+            yv = predict(replace(est, x0=None), val_grid)
+            vfp = fit_percent(np.asarray(validation.y), val_grid.at_samples(yv))
+        return fp, vfp, s2
+
+    from .search import search_alpha, search_order
+
+    order_search = alpha_search = None
+    n, m, alpha = spec.n, spec.m, spec.alpha
+    if "auto" in (n, m):
+        n_values = range(1, spec.max_order + 1) if n == "auto" else [n]
+        m_values = range(1, spec.max_order + 1) if m == "auto" else [m]
+        order_search = timed(
+            "order search",
+            search_order,
+            est_grid,
+            alpha=alpha,
+            n_values=n_values,
+            m_values=m_values,
+            ic=ic,
+            prefilter=spec.prefilter,
+            score=score,
+            progress=step,
+        )
+        n, m = order_search.chosen
+        alpha_search = order_search.alpha_searches.get((n, m))
+    if alpha == "auto" and alpha_search is None:
+        alpha_search = timed(
+            "alpha search",
+            search_alpha,
+            est_grid,
+            n,
+            m,
+            ic=ic,
+            prefilter=spec.prefilter,
+            progress=step,
+        )
+    if alpha_search is not None:
+        alpha = alpha_search.alpha
+        if alpha_search.hit_bound:
+            warnings.append(f"alpha: {alpha_search.note.split('; ')[-1]}")
+    structure = ModelStructure(alpha, n, m)
+    n_par = structure.n_params + (structure.n if ("nc-ls" in methods or "rls" in methods) else 0)
+    if k_est <= n_par:
+        raise IdentifiabilityError(
+            f"need more samples than parameters: {k_est} samples for {n_par} parameters"
+        )
+    if spec.ao is not None and len(spec.ao) != structure.n:
+        raise SpecError(f"ao must have n={structure.n} coefficients, got {len(spec.ao)}")
+    fspec, note = resolve_filter(parse_filter(spec.prefilter), est_grid, structure)
+    need_ic = ic and any(mm in methods for mm in ("ls", "srivc", "oe"))
+    filt = timed(
+        "prefilter",
+        run_prefilter,
+        est_grid,
+        structure,
+        fspec,
+        intersample=spec.intersample,
+        ic=need_ic,
+    )
+    results: dict = {}
+    failures: dict = {}
+    estimates: dict = {}
+    for method in methods:
+        try:
+            est = timed(
+                method,
+                _estimate,
+                method,
+                filt,
+                est_grid,
+                structure,
+                spec,
+                estimates,
+                ic=ic,
+                alpha_search=alpha_search,
+            )
+        except IdentifiabilityError as exc:
+            if len(methods) == 1:
+                raise
+            failures[method] = str(exc)
+            warnings.append(f"{method}: failed — {exc}")
+            continue
+        estimates[method] = est
+        warnings.extend(w if w.startswith(method) else f"{method}: {w}" for w in est.notes)
+        if est.cond >= COND_WARN and method not in ("oe",):
+            warnings.append(
+                f"{method}: the input barely excites the model (condition number "
                 f"{est.cond:.2g} ≥ {COND_WARN:.0e}); the estimates are poorly determined — "
                 "see their standard errors, or use a richer input"
             )
-        G = est.tf()
-        margin = G.stability_margin()
-        if margin > 0:
-            y_hat = timed(
-                f"simulate {method}",
-                lambda G=G: simulate(G, u, signals.dt, intersample=spec.intersample).y,
-            )
-            fp = fit_percent(y, y_hat)
-            rms = float(np.sqrt(np.mean((y - y_hat) ** 2)))
-        else:
-            y_hat, fp, rms = None, None, None
-            warnings.append(
-                f"{method}: the estimated model is unstable (Matignon margin "
-                f"{margin:.3g} rad); it is not simulated"
-            )
-        results[method] = MethodResult(est, y_hat, fp, rms, float(margin))
-
-    stable = [
-        m
-        for m in spec.methods
-        if results[m].fit_percent is not None and np.isfinite(results[m].fit_percent)
-    ]
-    pool = [m for m in stable if results[m].estimate.converged] or stable
-    selected = max(pool, key=lambda m: results[m].fit_percent) if pool else None
+        results[method] = timed(
+            f"simulate {method}",
+            _method_result,
+            est,
+            grid,
+            signals,
+            k_est,
+            score,
+            val_grid,
+            validation,
+            warnings,
+        )
+    if not results:
+        raise IdentifiabilityError(
+            "every method failed: " + "; ".join(f"{k}: {v}" for k, v in failures.items())
+        )
+    selected, reason = _select(results, methods, validated=val_info is not None)
     if selected is None:
         warnings.append("no method gave a stable model; nothing is selected")
-
-    # observer: a_o given, or every root at -ω_o from the selected (else first) estimate
-    ref = results[selected or spec.methods[0]].estimate
-    if spec.ao is not None:
-        ao, obs_note = np.asarray(spec.ao, dtype=float), "a_o given"
-    else:
-        ao, w = default_ao(ref.a)
-        obs_note = (
-            f"a_o places every observer root at -{w:.4g} (largest |λ| of the "
-            f"{ref.method} estimate's denominator)"
-        )
-    bank = observer_bank(ao, structure.alpha, signals.dt, signals.n_samples)
-    fixed_src = (
-        selected
-        if selected in ("ls", "nc-ls")
-        else (next((m for m in ("ls", "nc-ls") if m in results), None))
+    observer, observer_fixed, obs_note = _observers(
+        results, selected, grid, structure, spec, k_est, timed
     )
-    observer_fixed = None
-    if fixed_src is not None:
-        e = results[fixed_src].estimate
-        observer_fixed = timed(
-            "observer (fixed)",
-            run_observer,
-            t,
-            u,
-            y,
-            alpha=structure.alpha,
-            ao=ao,
-            a_traj=e.a,
-            b_traj=e.b,
-            intersample=spec.intersample,
-            adaptive=False,
-            bank=bank,
-        )
-    observer = None
-    if "rls" in results:
-        r = results["rls"].estimate
-        n = structure.n
-        observer = timed(
-            "observer (adaptive)",
-            run_observer,
-            t,
-            u,
-            y,
-            alpha=structure.alpha,
-            ao=ao,
-            a_traj=r.trajectory_ab[:, :n],
-            b_traj=r.trajectory_ab[:, n:],
-            intersample=spec.intersample,
-            adaptive=True,
-            bank=bank,
-        )
     return RunRecord(
         spec=spec,
         signals=signals,
@@ -270,4 +350,200 @@ def fit_run(signals, spec, *, progress=None):
         observer_note=obs_note,
         warnings=tuple(warnings),
         timings=timings,
+        selection_reason=reason,
+        n_estimation=k_est,
+        validation=val_info,
+        grid_note=grid_note,
+        alpha_search=alpha_search,
+        order_search=order_search,
     )
+
+
+def _estimate(method, filt, grid, structure, spec, done, *, ic, alpha_search):
+    """One estimator; srivc starts from ls (run here if not requested), oe from srivc."""
+    from .estimate import (
+        least_squares,
+        noise_compensated_ls,
+        output_error,
+        recursive_ls,
+        srivc,
+    )
+
+    if method == "ls":
+        return least_squares(filt, ic=ic)
+    if method == "nc-ls":
+        return noise_compensated_ls(filt, tol=spec.nc_tol, max_iter=spec.nc_max_iter)
+    if method == "rls":
+        return recursive_ls(
+            filt, theta0=spec.theta0, p0=spec.p0, v0=spec.v0, forgetting=spec.forgetting
+        )
+    if method == "srivc":
+        if alpha_search is not None and alpha_search.estimate.structure == structure:
+            e = alpha_search.estimate  # srivc at α̂, already converged in the α search
+            if e.converged:
+                return e
+        start = done.get("ls") or least_squares(filt, ic=ic)
+        return srivc(
+            grid,
+            structure,
+            start.a,
+            start.b,
+            x00=start.x0,
+            ic=ic,
+            tol=spec.srivc_tol,
+            max_iter=spec.srivc_max_iter,
+        )
+    if method == "oe":
+        start = done.get("srivc") or _estimate(
+            "srivc", filt, grid, structure, spec, done, ic=ic, alpha_search=alpha_search
+        )
+        return output_error(
+            grid,
+            structure,
+            start.a,
+            start.b,
+            x00=start.x0,
+            ic=ic,
+            alpha_free=alpha_search is not None,
+        )
+    raise ValueError(method)  # pragma: no cover - methods are validated by PipelineSpec
+
+
+def _method_result(est, grid, signals, k_est, score, val_grid, validation, warnings):
+    from .types import MethodResult
+    from .validation import residual_test
+
+    margin = est.tf().stability_margin()
+    if not margin > 0:
+        warnings.append(
+            f"{est.method}: the estimated model is unstable (Matignon margin {margin:.3g} rad); "
+            "it is not simulated"
+        )
+        return MethodResult(est, None, None, None, float(margin))
+    ys = grid.at_samples(predict(est, grid))
+    y = np.asarray(signals.y)
+    fp, vfp, _ = score(est)
+    rms = float(np.sqrt(np.mean((y[:k_est] - ys[:k_est]) ** 2)))
+    # residual analysis on the held-out data when there is some, else on the estimation data
+    if val_grid is not None:
+        yv = val_grid.at_samples(predict(replace(est, x0=None), val_grid))
+        e, u = np.asarray(validation.y) - yv, np.asarray(validation.u)
+    elif k_est < y.size:
+        e, u = y[k_est:] - ys[k_est:], np.asarray(signals.u)[k_est:]
+    else:
+        e, u = y - ys, np.asarray(signals.u)
+    try:
+        rt = residual_test(e, u)
+    except FidError as exc:
+        rt = None
+        warnings.append(f"{est.method}: no residual test — {exc}")
+    return MethodResult(est, ys, fp, rms, float(margin), vfp, rt)
+
+
+def _select(results, methods, *, validated):
+    stable = [
+        m
+        for m in methods
+        if m in results
+        and results[m].fit_percent is not None
+        and np.isfinite(results[m].fit_percent)
+    ]
+    pool = [m for m in stable if results[m].estimate.converged] or stable
+    if not pool:
+        return None, "no method gave a stable model"
+
+    def key(m):
+        r = results[m]
+        v = r.validation_fit_percent if validated else r.fit_percent
+        return v if v is not None and np.isfinite(v) else -np.inf
+
+    sel = max(pool, key=key)
+    what = "validation fit" if validated else "fit on the estimation data"
+    others = ", ".join(f"{m} {key(m):.2f} %" for m in pool if m != sel)
+    reason = f"{sel}: highest {what} ({key(sel):.2f} %)" + (f"; {others}" if others else "")
+    left = [m for m in stable if m not in pool]
+    if left:
+        reason += f"; not converged: {', '.join(left)}"
+    return sel, reason
+
+
+def _observers(results, selected, grid, structure, spec, k_est, timed):
+    """The fixed observer (selected batch estimate) and the adaptive one (rls trajectory, held
+    after the estimation part), on the grid, returned at the samples."""
+    from dataclasses import replace as dc_replace
+
+    from .observe import default_ao, observer_bank, run_observer
+
+    batch = ("ls", "nc-ls", "srivc", "oe")
+    ref = results[selected].estimate if selected else next(iter(results.values())).estimate
+    if spec.ao is not None:
+        ao, obs_note = np.asarray(spec.ao, dtype=float), "a_o given"
+    else:
+        ao, w = default_ao(ref.a)
+        obs_note = (
+            f"a_o places every observer root at -{w:.4g} (largest |λ| of the "
+            f"{ref.method} estimate's denominator)"
+        )
+    tg = grid.dt * np.arange(grid.n_grid)
+    fixed_src = selected if selected in batch else next((m for m in batch if m in results), None)
+    observer_fixed = observer = None
+    banks: dict = {}
+
+    def bank_for(alpha):
+        if alpha not in banks:
+            banks[alpha] = observer_bank(ao, alpha, grid.dt, grid.n_grid)
+        return banks[alpha]
+
+    def at_samples(o):
+        if grid.rows is None:
+            return o
+        r = grid.rows
+        return dc_replace(
+            o, x_hat=o.x_hat[r], y_hat=o.y_hat[r], innovation=o.innovation[r], gains=o.gains[r]
+        )
+
+    if fixed_src is not None:
+        e = results[fixed_src].estimate
+        observer_fixed = at_samples(
+            timed(
+                "observer (fixed)",
+                run_observer,
+                tg,
+                grid.u,
+                grid.y,
+                alpha=e.structure.alpha,
+                ao=ao,
+                a_traj=e.a,
+                b_traj=e.b,
+                intersample=spec.intersample,
+                adaptive=False,
+                bank=bank_for(e.structure.alpha),
+            )
+        )
+    if "rls" in results:
+        r = results["rls"].estimate
+        n = structure.n
+        traj = r.trajectory_ab
+        if traj.shape[0] < grid.n_grid:  # held after the estimation part
+            traj = np.vstack([traj, np.repeat(traj[-1:], grid.n_grid - traj.shape[0], axis=0)])
+        observer = at_samples(
+            timed(
+                "observer (adaptive)",
+                run_observer,
+                tg,
+                grid.u,
+                grid.y,
+                alpha=structure.alpha,
+                ao=ao,
+                a_traj=traj[:, :n],
+                b_traj=traj[:, n:],
+                intersample=spec.intersample,
+                adaptive=True,
+                bank=bank_for(structure.alpha),
+            )
+        )
+        if k_est < grid.n_grid:
+            obs_note += (
+                "; the adaptive observer holds the last rls estimate after the estimation part"
+            )
+    return observer, observer_fixed, obs_note

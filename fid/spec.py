@@ -15,16 +15,18 @@ from .errors import SpecError
 __all__ = ["PipelineSpec", "load_pipeline", "build_spec", "METHODS"]
 
 # the estimators fid fit can run, in the order they run (and fid.estimate.METHODS)
-METHODS = ("ls", "nc-ls", "rls")
+METHODS = ("ls", "nc-ls", "rls", "srivc", "oe")
+# estimators that can also estimate the initial pseudo-state x(0) (--ic)
+IC_METHODS = ("ls", "srivc", "oe")
 
 
 @dataclass(frozen=True)
 class PipelineSpec:
     """Everything ``fid fit`` needs besides the data (see README, "Pipeline files")."""
 
-    alpha: float
-    n: int
-    m: int
+    alpha: float | str  # or "auto"
+    n: int | str  # or "auto"
+    m: int | str  # or "auto"
     prefilter: str = "auto"
     methods: tuple[str, ...] = METHODS
     intersample: str = "zoh"
@@ -46,13 +48,47 @@ class PipelineSpec:
     align: str = "zoh"
     resample: float | None = None
     recover: bool = False
+    # beyond the paper: x(0), validation, structure search
+    ic: bool = False
+    validate: float | None = None
+    validate_data: str | None = None
+    max_order: int = 3
+    srivc_tol: float = 1e-9
+    srivc_max_iter: int = 30
     description: str = ""
     source: str | None = field(default=None, compare=False)
 
     def __post_init__(self) -> None:
         from .types import ModelStructure
 
-        ModelStructure(self.alpha, self.n, self.m)  # validates α, n, m
+        if int(self.max_order) != self.max_order or not 1 <= self.max_order <= 6:
+            raise SpecError(f"max-order must be an integer from 1 to 6, got {self.max_order}")
+        for name in ("alpha", "n", "m"):
+            v = getattr(self, name)
+            if isinstance(v, str) and v != "auto":
+                try:
+                    object.__setattr__(self, name, (float if name == "alpha" else int)(v))
+                except ValueError:
+                    raise SpecError(f"{name} must be a number or 'auto', got {v!r}") from None
+        # validates α, n, m where they are given ("auto" stands in as 0.5 / max-order)
+        ModelStructure(
+            0.5 if self.alpha == "auto" else self.alpha,
+            self.max_order if self.n == "auto" else self.n,
+            (1 if self.n == "auto" else self.n) if self.m == "auto" else self.m,
+        )
+        if self.n == "auto" and self.m != "auto" and self.m > self.max_order:
+            raise SpecError(f"m={self.m} exceeds --max-order {self.max_order}")
+        if self.validate is not None and not (0 < self.validate < 1):
+            raise SpecError(
+                f"validate must be the fraction of the record held out, in (0, 1), got "
+                f"{self.validate}"
+            )
+        if self.validate is not None and self.validate_data is not None:
+            raise SpecError("give --validate FRACTION or --validate-data FILE, not both")
+        if not (isinstance(self.srivc_tol, (int, float)) and 0 < self.srivc_tol < 1):
+            raise SpecError(f"srivc_tol must be in (0, 1), got {self.srivc_tol!r}")
+        if int(self.srivc_max_iter) != self.srivc_max_iter or self.srivc_max_iter < 1:
+            raise SpecError(f"srivc_max_iter must be a positive integer, got {self.srivc_max_iter}")
         bad = [m for m in self.methods if m not in METHODS]
         if bad or not self.methods:
             raise SpecError(
@@ -63,7 +99,7 @@ class PipelineSpec:
             raise SpecError(f"methods are listed twice: {', '.join(self.methods)}")
         if self.intersample not in ("zoh", "foh"):
             raise SpecError(f"intersample must be zoh or foh, got {self.intersample!r}")
-        if self.ao is not None and len(self.ao) != self.n:
+        if self.ao is not None and self.n != "auto" and len(self.ao) != self.n:
             raise SpecError(f"ao must have n={self.n} coefficients, got {len(self.ao)}")
         for name in ("p0", "nc_tol"):
             v = getattr(self, name)

@@ -382,9 +382,11 @@ class MethodResult:
 
     estimate: Estimate
     y_hat: np.ndarray | None  # simulated from u alone (None when the model is unstable)
-    fit_percent: float | None
+    fit_percent: float | None  # on the estimation data
     residual_rms: float | None
     stability_margin: float
+    validation_fit_percent: float | None = None
+    residual_test: object | None = None  # fid.validation.ResidualTest
 
 
 @dataclass(frozen=True)
@@ -404,3 +406,9 @@ class RunRecord:
     observer_note: str
     warnings: tuple[str, ...]
     timings: dict
+    selection_reason: str = ""
+    n_estimation: int | None = None  # samples used for estimation (the rest validate)
+    validation: dict | None = None  # how the model was validated (fraction or file)
+    grid_note: str | None = None  # what was done for non-uniform sampling
+    alpha_search: object | None = None  # fid.search.AlphaSearch
+    order_search: object | None = None  # fid.search.OrderSearch

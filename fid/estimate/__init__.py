@@ -3,7 +3,7 @@ paper: refined instrumental variables (srivc) and output-error refinement (oe) -
 
 from ..spec import METHODS
 from ._batch import least_squares, noise_compensated_ls
-from ._common import COND_LIMIT, COND_WARN, filter_noise, to_physical
+from ._common import COND_LIMIT, COND_WARN, filter_noise, predict, to_physical
 from ._output_error import ALPHA_MIN, gauss_newton_covariance, output_error
 from ._recursive import recursive_ls
 from ._refined import srivc, stabilise
@@ -18,6 +18,7 @@ __all__ = [
     "least_squares",
     "noise_compensated_ls",
     "output_error",
+    "predict",
     "recursive_ls",
     "srivc",
     "stabilise",

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from ..types import Estimate, Filtered
@@ -10,19 +12,26 @@ from ._common import make_estimate, noise_convolver, solve_ls
 __all__ = ["least_squares", "noise_compensated_ls"]
 
 
-def least_squares(f: Filtered) -> Estimate:
+def least_squares(f: Filtered, *, ic: bool = False) -> Estimate:
     """Batch least squares (21) on the regression (16) or (19).
 
     Biased under output noise (φ is correlated with v); see :func:`noise_compensated_ls`.
+    With ``ic`` the initial pseudo-state x(0) is estimated too (``f`` from ``prefilter(…,
+    ic=True)``).
 
     Raises
     ------
     IdentifiabilityError
         Fewer samples than parameters, or a rank-deficient regression.
     """
-    phi = f.regressors
-    theta, resid, sigma2, cov, cond = solve_ls(phi, np.asarray(f.target), "ls")
-    return make_estimate(f, "ls", theta, resid, sigma2, cov, cond, False)
+    phi, z = f.design(ic)
+    theta, resid, sigma2, cov, cond = solve_ls(phi, z, "ls")
+    if not ic:
+        return make_estimate(f, "ls", theta, resid, sigma2, cov, cond, False)
+    k = f.structure.n_params
+    e = make_estimate(f, "ls", theta[:k], resid, sigma2, cov[:k, :k], cond, False)
+    names = e.theta_names + tuple(f"x0_{i}" for i in range(1, f.structure.n + 1))
+    return replace(e, theta=theta, theta_names=names, cov=cov, x0=theta[k:])
 
 
 def noise_compensated_ls(f: Filtered, *, tol: float = 1e-8, max_iter: int = 20) -> Estimate:

@@ -14,6 +14,7 @@ __all__ = [
     "COND_WARN",
     "filter_noise",
     "noise_convolver",
+    "predict",
     "solve_ls",
     "to_physical",
     "theta_names",
@@ -120,3 +121,14 @@ def make_estimate(
         cov_ab=cov[:k, :k],
         **extra,
     )
+
+
+def predict(est: Estimate, grid) -> np.ndarray | None:
+    """The model's output simulated from u alone (plus its estimated free response) on the
+    grid, or None when the estimated model is unstable."""
+    from ..fractional import simulate
+
+    G = est.tf()
+    if not G.is_stable():
+        return None
+    return simulate(G, grid.u, grid.dt, x0=est.x0, intersample=grid.intersample).y

@@ -93,9 +93,9 @@ def prefilter(
         raise DataError(f"intersample must be one of {', '.join(INTERSAMPLE)}, got {intersample!r}")
     if isinstance(signals, Signals):
         require_uniform(signals)
-        dt, rows = signals.dt, None
+        dt, sample_rows = signals.dt, None
     else:
-        dt, rows = signals.dt, signals.rows
+        dt, sample_rows = signals.dt, signals.rows
     n, m, alpha = structure.n, structure.m, structure.alpha
     y, u = np.asarray(signals.y), np.asarray(signals.u)
     den = spec.denominator(n)
@@ -124,7 +124,7 @@ def prefilter(
         noise_hat_first=bank.hat_first[:, rows],
         filter_den=den,
         ic_cols=ic_cols,
-        rows=rows,
+        rows=sample_rows,
     )
 
 

@@ -48,6 +48,13 @@ def _estimate_dict(res, spec) -> dict:
         "stability_margin": _num(res.stability_margin),
         "fit_percent": _num(res.fit_percent),
         "residual_rms": _num(res.residual_rms),
+        "validation_fit_percent": _num(res.validation_fit_percent),
+        "alpha": e.structure.alpha,
+        "std_alpha": _num(e.std_alpha),
+        "corr_alpha_a1": _num(e.correlation("alpha", "a1")),
+        "x0": _num(e.x0),
+        "std_x0": _num(e.std_x0),
+        "residual_test": None if res.residual_test is None else res.residual_test.to_dict(),
         "notes": list(e.notes),
     }
     if e.method == "rls":
@@ -65,7 +72,12 @@ def fit_json(rec, *, version: str) -> dict:
     model = None
     if sel is not None:
         G = sel.estimate.tf()
-        model = {"alpha": st.alpha, "num": _num(G.num), "den": _num(G.den)}
+        model = {
+            "alpha": sel.estimate.structure.alpha,
+            "num": _num(G.num),
+            "den": _num(G.den),
+            "x0": _num(sel.estimate.x0),
+        }
     obs = rec.observer or rec.observer_fixed
     out = {
         "schema": SCHEMA,
@@ -82,6 +94,15 @@ def fit_json(rec, *, version: str) -> dict:
             "notes": list(s.notes),
         },
         "structure": {"alpha": st.alpha, "n": st.n, "m": st.m},
+        "alpha": rec.alpha_search.to_dict()
+        if rec.alpha_search is not None
+        else {"mode": "given", "estimate": st.alpha},
+        "structure_search": None if rec.order_search is None else rec.order_search.to_dict(),
+        "sampling": {
+            "uniform": rec.grid_note is None,
+            "note": rec.grid_note,
+        },
+        "validation": rec.validation,
         "prefilter": {
             **rec.filter_spec.to_dict(),
             "chosen": "auto" if rec.filter_note else "given",
@@ -91,10 +112,21 @@ def fit_json(rec, *, version: str) -> dict:
         "estimates": {m: _estimate_dict(r, rec.spec) for m, r in rec.results.items()},
         "selected": rec.selected,
         "selection_rule": rec.selection_rule,
+        "selection_reason": rec.selection_reason,
         "model": model,
         "metrics": {
             "fit_percent": _num(sel.fit_percent) if sel else None,
             "residual_rms": _num(sel.residual_rms) if sel else None,
+            "validation_fit_percent": _num(sel.validation_fit_percent) if sel else None,
+            "residual_test": None
+            if sel is None or sel.residual_test is None
+            else {
+                "passed": sel.residual_test.passed,
+                "white": sel.residual_test.white,
+                "independent": sel.residual_test.independent,
+                "on": "validation" if rec.validation else "estimation",
+                "summary": sel.residual_test.summary(),
+            },
         },
         "observer": None
         if obs is None
@@ -102,7 +134,11 @@ def fit_json(rec, *, version: str) -> dict:
             "mode": "adaptive" if obs.adaptive else "fixed",
             "parameters_from": "rls"
             if obs.adaptive
-            else next(m for m in ("ls", "nc-ls") if m in rec.results),
+            else (
+                rec.selected
+                if rec.selected in ("ls", "nc-ls", "srivc", "oe")
+                else next(m for m in ("ls", "nc-ls", "srivc", "oe") if m in rec.results)
+            ),
             "ao": _num(obs.ao),
             "roots": [
                 [float(r.real), float(r.imag) if abs(r.imag) > 1e-6 * abs(r) else 0.0]
@@ -124,13 +160,15 @@ def _truth(rec) -> dict | None:
     Parquet metadata) and it has the fitted structure; else None."""
     model = rec.signals.source.selection.get("simulated_model")
     st = rec.structure
-    if not model or abs(model["alpha"] - st.alpha) > 1e-12:
+    searched = rec.alpha_search is not None
+    if not model or (not searched and abs(model["alpha"] - st.alpha) > 1e-12):
         return None
     den, num = model["den"], model["num"]
     if len(den) != st.n + 1 or len(num) > st.m:
         return None
     num = [0.0] * (st.m - len(num)) + list(num)
-    out = {f"a{i + 1}": float(v) for i, v in enumerate(den[1:])}
+    out = {"alpha": float(model["alpha"])} if searched else {}
+    out.update({f"a{i + 1}": float(v) for i, v in enumerate(den[1:])})
     out.update({f"b{j + 1}": float(v) for j, v in enumerate(num)})
     return out
 
@@ -145,13 +183,19 @@ def signals_columns(rec) -> dict:
     rls = rec.results.get("rls")
     if rls is not None:
         e = rls.estimate
+        N = s.n_samples
+
+        def held(a):  # rls runs on the estimation part; its last value is held after it
+            a = np.asarray(a)
+            return np.concatenate([a, np.repeat(a[-1:], N - a.shape[0], axis=0)])
+
         names = rec.structure.param_names()
         for i, name in enumerate(names):
-            cols[f"theta_{name}"] = e.trajectory_ab[:, i]
+            cols[f"theta_{name}"] = held(e.trajectory_ab[:, i])
         if e.trajectory_c is not None:
             for i in range(rec.structure.n):
-                cols[f"theta_c{i + 1}"] = e.trajectory_c[:, i]
-        cols["v_hat"] = e.v_hat
+                cols[f"theta_c{i + 1}"] = held(e.trajectory_c[:, i])
+        cols["v_hat"] = np.concatenate([e.v_hat, np.zeros(N - e.v_hat.size)])
     obs = rec.observer or rec.observer_fixed
     if obs is not None:
         for i in range(obs.x_hat.shape[1]):

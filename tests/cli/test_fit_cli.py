@@ -166,14 +166,15 @@ def test_bad_data(fid, tmp_path, good):
         (_csv(tmp_path / "few.csv", t=t[:5], u=u[:5], y=y[:5]), [], 6, "5 samples for 6 parameters")
     )
     tn = t.copy()
-    tn[100:] += 0.003
-    cases.append((_csv(tmp_path / "nonuni.csv", t=tn, u=u, y=y), [], 4, "not uniform"))
+    tn[100:] += 1000.0  # a gap of 1000 s in a 0.01 s log: the exact-filter grid would be huge
+    cases.append((_csv(tmp_path / "gap.csv", t=tn, u=u, y=y), [], 4, "too uneven"))
     cases.append((_csv(tmp_path / "const.csv", t=t, u=np.ones_like(t), y=y), [], 6, "constant"))
     # y = u with both linear between samples: the y and u columns coincide exactly
     cases.append(
         (
             _csv(tmp_path / "same.csv", t=t, u=u, y=u),
-            ["--intersample", "foh"],
+            # every method fails (rls has no rank test: it would run, see test_partial_results)
+            ["--intersample", "foh", "--method", "ls,srivc,oe"],
             6,
             "does not excite the model",
         )

@@ -1,0 +1,331 @@
+"""Unknown α and unknown order: searches that run srivc inside and score the output error.
+
+``search_alpha``: a coarse scan of α over 0.1 … 1 then a bounded Brent search in the best
+bracket, each point a srivc fit warm-started from its nearest neighbour, scored by the
+output-error mean square; the uncertainty of α (jointly with θ) is the Gauss–Newton covariance
+at the final estimate. ``search_order``: srivc for every (n, m) up to a maximum, compared by
+BIC (and shown with AIC and the validation fit).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import FidError, IdentifiabilityError
+from .types import Estimate, Grid, ModelStructure
+
+__all__ = ["AlphaSearch", "OrderSearch", "ORDER_RULE", "search_alpha", "search_order"]
+
+COARSE = tuple(round(0.1 * k, 1) for k in range(2, 11))  # 0.1 only when 0.2 is the best
+XATOL = 5e-4
+# srivc inside the search: the cost is the output error of the last iterate, whose error is
+# second order in that of θ, so a looser tolerance and fewer iterations lose nothing
+SEARCH_TOL, SEARCH_MAX_ITER = 1e-7, 12
+COARSE_MAX_ITER = 4  # the scan only has to rank the points
+
+
+@dataclass(frozen=True)
+class AlphaSearch:
+    """The α search: the estimate, its uncertainty and the profile of the output-error cost."""
+
+    alpha: float
+    std: float | None
+    corr_a1: float | None
+    profile: tuple[tuple[float, float], ...]  # (α, mean square output error), sorted by α
+    hit_bound: str | None
+    estimate: Estimate  # srivc at α̂
+    note: str
+
+    def to_dict(self) -> dict:
+        ci = None
+        if self.std is not None and math.isfinite(self.std):
+            ci = [max(self.alpha - 1.96 * self.std, 0.0), min(self.alpha + 1.96 * self.std, 1.0)]
+        return {
+            "mode": "auto",
+            "estimate": self.alpha,
+            "std": self.std,
+            "ci95": ci,
+            "corr_a1": self.corr_a1,
+            "hit_bound": self.hit_bound,
+            "evaluations": len(self.profile),
+            "profile": [[a, c if math.isfinite(c) else None] for a, c in self.profile],
+            "note": self.note,
+        }
+
+
+def _ls_start(grid: Grid, st: ModelStructure, prefilter: str, ic: bool, intersample: str):
+    from .estimate import least_squares
+    from .prefilter import parse_filter, resolve_filter
+    from .prefilter import prefilter as run_prefilter
+
+    try:
+        fspec, _ = resolve_filter(parse_filter(prefilter), grid, st)
+    except FidError:  # a given filter unstable at this α: the data's default
+        fspec, _ = resolve_filter("auto", grid, st)
+    f = run_prefilter(grid, st, fspec, intersample=intersample, ic=ic)
+    return least_squares(f, ic=ic)
+
+
+def srivc_at(
+    grid: Grid,
+    st: ModelStructure,
+    *,
+    ic: bool,
+    prefilter: str,
+    intersample: str,
+    start=None,
+    tol: float = 1e-9,
+    max_iter: int = 30,
+) -> Estimate:
+    """srivc at a fixed structure, started from ``start`` (a, b, x0) when it is stable at this
+    α, else from ``ls`` with ``prefilter``."""
+    from .estimate import srivc
+    from .fractional import stability_margin
+
+    if start is not None and stability_margin(np.concatenate([[1.0], start[0]]), st.alpha)[0] > 0:
+        a0, b0, x00 = start
+    else:
+        e = _ls_start(grid, st, prefilter, ic, intersample)
+        a0, b0, x00 = e.a, e.b, e.x0
+    return srivc(grid, st, a0, b0, x00=x00, ic=ic, tol=tol, max_iter=max_iter)
+
+
+def search_alpha(
+    grid: Grid,
+    n: int,
+    m: int,
+    *,
+    ic: bool = False,
+    prefilter: str = "auto",
+    progress=None,
+) -> AlphaSearch:
+    """Estimate α in [ALPHA_MIN, 1] with the coefficients (see the module docstring).
+
+    Raises
+    ------
+    IdentifiabilityError
+        srivc fails at every α tried.
+    """
+    from scipy.optimize import minimize_scalar
+
+    from .estimate import ALPHA_MIN, gauss_newton_covariance
+
+    fits: dict[float, Estimate | None] = {}
+    costs: dict[float, float] = {}
+    errors: list[str] = []
+
+    def cost(alpha: float, max_iter: int = SEARCH_MAX_ITER) -> float:
+        alpha = float(alpha)
+        if alpha in costs:
+            return costs[alpha]
+        if progress:
+            progress(f"α = {alpha:.4f}")
+        near = sorted((abs(a - alpha), a) for a, e in fits.items() if e is not None)
+        start = None
+        if near:
+            e = fits[near[0][1]]
+            start = (e.a, e.b, e.x0)
+        st = ModelStructure(alpha, n, m)
+        try:
+            e = srivc_at(
+                grid,
+                st,
+                ic=ic,
+                prefilter=prefilter,
+                intersample=grid.intersample,
+                start=start,
+                tol=SEARCH_TOL,
+                max_iter=max_iter,
+            )
+            c = float(np.mean(e.residuals**2)) if e.tf().is_stable() else math.inf
+        except FidError as exc:
+            e, c = None, math.inf
+            errors.append(f"α={alpha:.3g}: {exc}")
+        fits[alpha], costs[alpha] = e, c
+        return c
+
+    grid_pts = list(COARSE)
+    for a in COARSE:
+        cost(a, COARSE_MAX_ITER)
+    if min(COARSE, key=lambda a: costs[a]) == COARSE[0]:
+        grid_pts.insert(0, 0.1)  # the low end is costly (no asymptotic fast path): only on demand
+        cost(0.1, COARSE_MAX_ITER)
+    finite = [a for a in grid_pts if math.isfinite(costs[a])]
+    if not finite:
+        raise IdentifiabilityError(
+            f"α search: srivc found no stable model at any α in {grid_pts[0]}…1 "
+            f"({errors[0] if errors else 'unstable everywhere'}); check n/m and the input"
+        )
+    j = grid_pts.index(min(finite, key=lambda a: costs[a]))
+    lo = grid_pts[j - 1] if j > 0 else ALPHA_MIN
+    hi = grid_pts[j + 1] if j + 1 < len(grid_pts) else 1.0
+    res = minimize_scalar(cost, bounds=(lo, hi), method="bounded", options={"xatol": XATOL})
+    cost(float(res.x))
+    alpha = min((a for a in costs if math.isfinite(costs[a])), key=lambda a: costs[a])
+    # the final estimate at α̂: srivc to full convergence from the search's iterate
+    e = fits[alpha]
+    est = srivc_at(
+        grid,
+        ModelStructure(alpha, n, m),
+        ic=ic,
+        prefilter=prefilter,
+        intersample=grid.intersample,
+        start=(e.a, e.b, e.x0),
+    )
+    hit = None
+    if alpha >= 1.0 - 2 * XATOL:
+        hit = "upper"
+    elif alpha <= ALPHA_MIN + 2 * XATOL:
+        hit = "lower"
+    st = ModelStructure(alpha, n, m)
+    std = corr = None
+    try:
+        names, cov, _ = gauss_newton_covariance(grid, st, est.a, est.b, x0=est.x0)
+        i = names.index("alpha")
+        std = float(math.sqrt(max(cov[i, i], 0.0)))
+        d = math.sqrt(max(cov[0, 0], 0) * max(cov[i, i], 0))
+        corr = float(cov[0, i] / d) if d > 0 else None
+    except (FidError, np.linalg.LinAlgError):
+        pass
+    note = (
+        f"α from a scan of {', '.join(f'{a:g}' for a in grid_pts)} and a bounded Brent search on "
+        f"[{lo:g}, {hi:g}] (tolerance {XATOL:g}), srivc at each α scored by the output-error "
+        "mean square; std and correlation with a1 from the Gauss–Newton covariance of (θ, α)"
+    )
+    if hit == "upper":
+        note += (
+            "; the search hit the upper bound α = 1: the data may be integer-order or need "
+            "a higher n"
+        )
+    elif hit == "lower":
+        note += (
+            f"; the search hit the lower bound α = {ALPHA_MIN}: try a higher n or check the input"
+        )
+    profile = tuple(sorted((a, costs[a]) for a in costs))
+    return AlphaSearch(alpha, std, corr, profile, hit, est, note)
+
+
+ORDER_RULE = (
+    "among structures whose srivc estimate is stable and converged, the lowest BIC = "
+    "N·ln σ̂² + p·ln N (σ̂² the output-error mean square on the estimation data, p the number of "
+    "estimated parameters); the validation fit and AIC are shown for reference"
+)
+
+
+@dataclass(frozen=True)
+class OrderSearch:
+    rows: tuple[dict, ...]
+    chosen: tuple[int, int]
+    alpha: float
+    alpha_searches: dict  # (n, m) -> AlphaSearch when α was searched too
+    rule: str = ORDER_RULE
+
+    def to_dict(self) -> dict:
+        return {
+            "rule": self.rule,
+            "chosen": {"n": self.chosen[0], "m": self.chosen[1]},
+            "table": list(self.rows),
+        }
+
+    def format(self) -> str:
+        head = (
+            f"{'n':>2} {'m':>2} {'α':>7} {'p':>3} {'fit %':>8} {'val fit %':>9} "
+            f"{'AIC':>11} {'BIC':>11}  note"
+        )
+        lines = [head]
+        for r in self.rows:
+            mark = " ←" if (r["n"], r["m"]) == self.chosen else ""
+
+            def f(v, fmt):
+                return format(v, fmt) if isinstance(v, (int, float)) and v is not None else "—"
+
+            lines.append(
+                f"{r['n']:>2} {r['m']:>2} {f(r['alpha'], '7.4f'):>7} {r['p']:>3} "
+                f"{f(r['fit_percent'], '8.2f'):>8} {f(r['validation_fit_percent'], '9.2f'):>9} "
+                f"{f(r['aic'], '11.1f'):>11} {f(r['bic'], '11.1f'):>11}  {r['note']}{mark}"
+            )
+        return "\n".join(lines)
+
+
+def search_order(
+    grid: Grid,
+    *,
+    alpha: float | str,
+    n_values,
+    m_values,
+    ic: bool,
+    prefilter: str,
+    score,
+    progress=None,
+) -> OrderSearch:
+    """srivc for every (n, m) with m ≤ n; ``score(est) -> (ŷ_fit %, val fit % or None, σ̂²)``.
+
+    Raises
+    ------
+    IdentifiabilityError
+        No structure gives a stable, converged model.
+    """
+    rows = []
+    searches: dict = {}
+    N = grid.n_samples
+    for n in n_values:
+        for m in m_values:
+            if m > n:
+                continue
+            if progress:
+                progress(f"order n={n}, m={m}")
+            row = {
+                "n": n,
+                "m": m,
+                "alpha": None,
+                "p": n + m + (n if ic else 0) + (1 if alpha == "auto" else 0),
+                "fit_percent": None,
+                "validation_fit_percent": None,
+                "sigma2": None,
+                "aic": None,
+                "bic": None,
+                "stable": False,
+                "converged": False,
+                "note": "",
+            }
+            try:
+                if alpha == "auto":
+                    searches[(n, m)] = search_alpha(grid, n, m, ic=ic, prefilter=prefilter)
+                    est = searches[(n, m)].estimate
+                else:
+                    st = ModelStructure(alpha, n, m)
+                    est = srivc_at(
+                        grid, st, ic=ic, prefilter=prefilter, intersample=grid.intersample
+                    )
+            except FidError as exc:
+                row["note"] = str(exc).split(";")[0]
+                rows.append(row)
+                continue
+            row["alpha"] = est.structure.alpha
+            row["converged"] = bool(est.converged)
+            row["stable"] = bool(est.tf().is_stable())
+            if row["stable"]:
+                fp, vfp, s2 = score(est)
+                row.update({"fit_percent": fp, "validation_fit_percent": vfp, "sigma2": s2})
+                if s2 > 0:
+                    row["aic"] = N * math.log(s2) + 2 * row["p"]
+                    row["bic"] = N * math.log(s2) + row["p"] * math.log(N)
+            row["note"] = (
+                ""
+                if row["stable"] and row["converged"]
+                else ("unstable" if not row["stable"] else "did not converge")
+            )
+            rows.append(row)
+    ok = [r for r in rows if r["stable"] and r["converged"] and r["bic"] is not None]
+    if not ok:
+        raise IdentifiabilityError(
+            "order search: no structure gave a stable, converged model ("
+            + "; ".join(f"n={r['n']},m={r['m']}: {r['note'] or 'no fit'}" for r in rows)
+            + "); try a richer input, a given α, or another --max-order"
+        )
+    best = min(ok, key=lambda r: r["bic"])
+    alpha_out = best["alpha"]
+    return OrderSearch(tuple(rows), (best["n"], best["m"]), alpha_out, searches)

@@ -1,0 +1,149 @@
+"""Residual whiteness and independence tests for model validation (pure numerics, no I/O).
+
+For the output error e = y - ŷ and the input u (Ljung, *System Identification*, §16.6):
+
+- e is white if its autocorrelation ρ_ee(τ), τ = 1..M, stays inside ±z/√N;
+- e is independent of u if r_ue(τ) = Σ_t e(t+τ) u(t) / (N σ_e σ_u), τ = -M..M, stays inside
+  ±z·√(Σ_k ρ_ee(k) ρ_uu(k) / N). τ > 0 means e lags u: a peak there is dynamics the model misses.
+
+Each of the L lags (M, resp. 2M + 1) is outside w.p. 1 - level; a test fails when more than
+``binom.ppf(level, L, 1 - level)`` are, or one is outside the Bonferroni bound (z_{1-(1-level)/(2L)}
+for z), as the count alone passes one large peak (a missed delay). Correlations by FFT, O(N log N).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+from scipy import fft, stats
+
+from fid.errors import DataError, SpecError
+
+__all__ = ["ResidualTest", "residual_test"]
+
+
+@dataclass(frozen=True)
+class ResidualTest:
+    """The outcome of :func:`residual_test` (see the module docstring); arrays are read-only."""
+
+    lags: int
+    level: float
+    n_samples: int
+    auto_lags: np.ndarray
+    auto: np.ndarray
+    auto_bound: float
+    cross_lags: np.ndarray
+    cross: np.ndarray
+    cross_bound: float
+    auto_outside: int
+    cross_outside: int
+    max_allowed_auto: int
+    max_allowed_cross: int
+    white: bool
+    independent: bool
+    auto_peak_bound: float  # Bonferroni bound on any single lag
+    cross_peak_bound: float
+
+    @property
+    def passed(self) -> bool:
+        """Whether the residuals are both white and independent of the input."""
+        return self.white and self.independent
+
+    def summary(self) -> str:
+        """One line stating both verdicts, with the counts of lags outside the bounds."""
+        a, c = np.abs(self.auto) / self.auto_bound, np.abs(self.cross) / self.cross_bound
+        ka, kc = int(np.argmax(a[1:])) + 1, int(np.argmax(c))  # the largest lags
+        w = f"({self.auto_outside} of {self.lags} lags outside the {100 * self.level:g} % bounds"
+        i = f"({self.cross_outside} of {2 * self.lags + 1}"
+        if self.white:
+            w = f"white {w})"
+        else:
+            w = f"NOT white {w}; lag {ka} at {a[ka]:.1f}× the bound): "
+            w += "the noise is coloured or the model misses dynamics"
+        if self.independent:
+            i = f"independent of u {i})"
+        else:
+            i = f"NOT independent of u {i}; lag {self.cross_lags[kc]:+d} at {c[kc]:.1f}"
+            i += "× the bound): the model misses dynamics — try a higher n/m or another α"
+        sep = " and " if self.passed else " but " if self.white else "; "
+        return f"residuals {w}{sep}{i}"
+
+    def to_dict(self) -> dict:
+        """A JSON-ready dict of plain Python floats, ints, bools and lists."""
+        d = {k: v.tolist() if isinstance(v, np.ndarray) else v for k, v in asdict(self).items()}
+        d.pop("auto_lags")  # implied: 0..lags
+        return d | {"passed": self.passed, "summary": self.summary()}
+
+
+def residual_test(e, u, *, lags: int = 25, level: float = 0.99) -> ResidualTest:
+    """Test output-error residuals for whiteness and for independence of the input.
+
+    Parameters
+    ----------
+    e
+        Residuals y - ŷ, 1-D, length N.
+    u
+        The input, 1-D, length N.
+    lags
+        M, the largest lag tested (auto: 1..M, cross: -M..M); N must exceed 2M.
+    level
+        Confidence level of the per-lag bounds and of the binomial count rule, in (0, 1).
+
+    Returns
+    -------
+    ResidualTest
+
+    Raises
+    ------
+    SpecError
+        If ``lags`` is not a positive int or ``level`` is not in (0, 1).
+    DataError
+        If e and u are not 1-D of equal length N > 2·lags, are not finite, or are constant.
+    """
+    if isinstance(lags, bool) or not isinstance(lags, int | np.integer) or lags < 1:
+        raise SpecError(f"residual test lags must be a positive integer, got {lags!r}")
+    if not isinstance(level, int | float | np.floating) or not 0 < level < 1:
+        raise SpecError(f"residual test level must be in (0, 1), got {level!r}")
+    M, level = int(lags), float(level)
+    e, u = np.asarray(e, dtype=float), np.asarray(u, dtype=float)
+    if e.ndim != 1 or u.ndim != 1:
+        raise DataError(f"residual test needs 1-D e and u, got shapes {e.shape} and {u.shape}")
+    if e.size != u.size:
+        raise DataError(f"residual test needs e and u of equal length, got {e.size} and {u.size}")
+    if (N := e.size) <= 2 * M:
+        raise DataError(f"residual test needs more samples than 2·lags = {2 * M}, got N = {N}")
+    for what, sym, x in (("residuals", "e", e), ("input", "u", u)):
+        if not np.all(np.isfinite(x)):
+            raise DataError(f"residual test needs finite {what}; {sym} contains NaN or inf")
+        if np.all(x == x[0]):
+            raise DataError(f"residual test needs the {what} to vary; {sym} is constant")
+    e, u = e - e.mean(), u - u.mean()
+    n = fft.next_fast_len(2 * N, real=True)  # ≥ 2N - 1: linear, not circular, correlation
+    E, U = fft.rfft(e, n), fft.rfft(u, n)
+    c_ee, c_uu = fft.irfft(E * E.conj(), n), fft.irfft(U * U.conj(), n)
+    c_eu = fft.irfft(E * U.conj(), n)  # c_eu[k] = Σ_t e(t+k) u(t), negative k at n+k
+    rho_ee, rho_uu = c_ee[:N] / c_ee[0], c_uu[:N] / c_uu[0]
+    auto_lags, cross_lags, auto = np.arange(M + 1), np.arange(-M, M + 1), rho_ee[: M + 1].copy()
+    cross = c_eu[cross_lags % n] / math.sqrt(c_ee[0] * c_uu[0])
+    K = min(N - 1, max(M, N // 4))
+    var = max(1.0 + 2.0 * float(np.dot(rho_ee[1 : K + 1], rho_uu[1 : K + 1])), 0.0)
+    ab, apb, ao, aa, white = _count_rule(np.abs(auto[1:]), 1 / math.sqrt(N), M, level)
+    cb, cpb, co, ca, independent = _count_rule(np.abs(cross), math.sqrt(var / N), 2 * M + 1, level)
+    for a in (auto_lags, auto, cross_lags, cross):
+        a.setflags(write=False)
+    return ResidualTest(
+        lags=M, level=level, n_samples=N, auto_lags=auto_lags, auto=auto, auto_bound=ab,
+        cross_lags=cross_lags, cross=cross, cross_bound=cb, auto_outside=ao, cross_outside=co,
+        max_allowed_auto=aa, max_allowed_cross=ca, white=white, independent=independent,
+        auto_peak_bound=apb, cross_peak_bound=cpb,
+    )  # fmt: skip
+
+
+def _count_rule(r: np.ndarray, sd: float, n_lags: int, level: float):
+    """Bound, Bonferroni bound, lags outside, lags allowed and the verdict for |r| of sd ``sd``."""
+    bound = float(stats.norm.ppf((1 + level) / 2)) * sd
+    peak_bound = float(stats.norm.ppf(1 - (1 - level) / (2 * n_lags))) * sd
+    outside, allowed = int(np.sum(r > bound)), int(stats.binom.ppf(level, n_lags, 1 - level))
+    return bound, peak_bound, outside, allowed, outside <= allowed and float(r.max()) <= peak_bound
