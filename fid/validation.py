@@ -127,8 +127,11 @@ def residual_test(e, u, *, lags: int = 25, level: float = 0.99) -> ResidualTest:
     rho_ee, rho_uu = c_ee[:N] / c_ee[0], c_uu[:N] / c_uu[0]
     auto_lags, cross_lags, auto = np.arange(M + 1), np.arange(-M, M + 1), rho_ee[: M + 1].copy()
     cross = c_eu[cross_lags % n] / math.sqrt(c_ee[0] * c_uu[0])
-    K = min(N - 1, max(M, N // 4))
-    var = max(1.0 + 2.0 * float(np.dot(rho_ee[1 : K + 1], rho_uu[1 : K + 1])), 0.0)
+    # Σ over the shown lags only: summed to N/4 the sample ρ_ee (±1/√N each) times a slowly
+    # decaying ρ_uu (multisines) random-walks and can shrink the bound of a white e by 20 %;
+    # never below the white-noise bound 1/N
+    K = min(N - 1, M)
+    var = max(1.0 + 2.0 * float(np.dot(rho_ee[1 : K + 1], rho_uu[1 : K + 1])), 1.0)
     ab, apb, ao, aa, white = _count_rule(np.abs(auto[1:]), 1 / math.sqrt(N), M, level)
     cb, cpb, co, ca, independent = _count_rule(np.abs(cross), math.sqrt(var / N), 2 * M + 1, level)
     for a in (auto_lags, auto, cross_lags, cross):

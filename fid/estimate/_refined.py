@@ -74,6 +74,17 @@ def _iv_solve(Phi, Z, z, what):
     return theta, cond**2
 
 
+def _iv_cov(Z: np.ndarray, sigma2: float) -> np.ndarray:
+    """σ̂²(ZᵀZ)⁻¹, columns equilibrated."""
+    norms = np.linalg.norm(Z, axis=0)
+    norms[norms == 0] = 1.0
+    return sigma2 * np.linalg.inv((Z / norms).T @ (Z / norms)) / np.outer(norms, norms)
+
+
+# converged when every parameter moves by less than this fraction of its standard error
+STD_TOL = 1e-3
+
+
 def srivc(
     grid: Grid,
     structure: ModelStructure,
@@ -88,8 +99,9 @@ def srivc(
 ) -> Estimate:
     """SRIVC from the start (a0, b0[, x00]), typically the ``ls`` estimate.
 
-    Iterates until the relative change of θ is below ``tol`` or ``max_iter`` iterations
-    (``converged`` says which). An unstable start or iterate has its unstable roots mirrored
+    Iterates until the relative change of θ is below ``tol``, or every parameter moves by less
+    than ``STD_TOL`` of its standard error, or ``max_iter`` iterations (``converged`` says
+    which). An unstable start or iterate has its unstable roots mirrored
     (noted). The covariance is the asymptotic IV one, σ̂²(ZᵀZ)⁻¹ with Z the instruments and σ̂²
     the variance of the output error.
 
@@ -143,6 +155,12 @@ def srivc(
         theta, cond = _iv_solve(Phi, Z, z, method)
         resid = z - Phi @ theta
         step = float(np.linalg.norm(theta - theta_prev) / max(np.linalg.norm(theta), 1e-300))
+        # a change far below the standard errors is converged too: on long records the
+        # relative step stalls at the round-off of the long convolutions (~1e-9 at N = 1e6)
+        sigma2 = float(resid @ resid / (N - p))
+        std = np.sqrt(np.maximum(np.diag(_iv_cov(Z, sigma2)), 1e-300))
+        if np.max(np.abs(theta - theta_prev) / std) <= STD_TOL:
+            step = min(step, tol)
         theta_prev = theta
         a_new = theta[:n]
         b, x0 = theta[n : n + m], (theta[n + m :] if ic else x0)
@@ -155,10 +173,7 @@ def srivc(
         if step <= tol:
             converged = not moved
             break
-    sigma2 = float(resid @ resid / (N - p))
-    norms = np.linalg.norm(Z, axis=0)
-    norms[norms == 0] = 1.0
-    cov = sigma2 * np.linalg.inv((Z / norms).T @ (Z / norms)) / np.outer(norms, norms)
+    cov = _iv_cov(Z, sigma2)
     if not converged:
         notes.append(
             f"{method} did not converge in {it} iterations (last relative step {step:.2g}); "

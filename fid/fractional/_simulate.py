@@ -132,6 +132,7 @@ class FilterBank:
         self._hat_first = None
         self._tooth = None
         self._ml_cache: dict = {}  # E_{α,β}(λ_i t^α) shared by the step and ramp kernels
+        self._convs: dict = {}  # kernel FFTs by kind
 
     @property
     def t(self) -> np.ndarray:
@@ -220,13 +221,19 @@ class FilterBank:
             out = out + causal_convolve(self.dt * d, self.tooth[:, cols])
         return out + c[:, None] * self.direct[None, cols]
 
+    def _convolver(self, kind: str) -> Convolver:
+        """The kernel FFTs, computed once per kernel kind and shared by every signal."""
+        if kind not in self._convs:
+            self._convs[kind] = Convolver(self.step if kind == "zoh" else self.hat)
+        return self._convs[kind]
+
     def apply(self, x: np.ndarray, intersample: str) -> np.ndarray:
         """Filter x (N,) through every numerator: (N, k), exact for the stated interpolation."""
         x = np.asarray(x, dtype=float)
         if intersample == "zoh":
-            out = causal_convolve(np.diff(x, prepend=0.0), self.step)
+            out = self._convolver("zoh")(np.diff(x, prepend=0.0))
         else:
-            out = causal_convolve(x, self.hat) + x[0] * self.hat_first
+            out = self._convolver("foh")(x) + x[0] * self.hat_first
         return out + x[:, None] * self.direct[None, :]
 
 
