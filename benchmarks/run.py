@@ -129,6 +129,76 @@ def bench_fit(quick):
     table("  by stage (last run)", ["N", *names], stage_rows)
 
 
+@section("estimators")
+def bench_estimators(quick):
+    """srivc and oe against the ls baseline (prefilter + ls) on the same data, and --alpha auto."""
+    from fid.estimate import least_squares, output_error, srivc
+    from fid.pipeline import simulate_run
+    from fid.prefilter import make_grid, prefilter
+    from fid.search import search_alpha
+    from fid.types import FilterSpec, ModelStructure, Signals, Source
+
+    st = ModelStructure(0.6, 2, 2)
+    spec = FilterSpec("svf", coefficients=(4.0, 4.0))
+    rows, alpha_rows = [], []
+    for N in [10**4, 10**5] if quick else [10**4, 10**5, 10**6]:
+        c = simulate_run(
+            num=[1, 2], den=[1, 5, 10], alpha=0.6, duration=(N - 1) * 0.01, noise_std=0.01
+        ).columns
+        sig = Signals(c["t"], c["u"], c["y"], {}, Source("bench", "", "memory"), 0.01)
+        g = make_grid(sig, "zoh")
+        reps = 3 if N <= 10**5 else 1
+        box = {}
+
+        def run_ls(box=box, g=g):
+            box["ls"] = least_squares(prefilter(g, st, spec))
+
+        def run_srivc(box=box, g=g):
+            box["srivc"] = srivc(g, st, box["ls"].a, box["ls"].b)
+
+        def run_oe(box=box, g=g):
+            box["oe"] = output_error(g, st, box["srivc"].a, box["srivc"].b)
+
+        t_ls = median_time(run_ls, reps)
+        t_iv = median_time(run_srivc, reps)
+        t_oe = median_time(run_oe, reps)
+        rows.append(
+            [
+                f"{N:.0e}",
+                fmt_s(t_ls),
+                fmt_s(t_iv),
+                f"{box['srivc'].n_iter}",
+                f"{t_iv / t_ls:.1f}",
+                fmt_s(t_oe),
+                f"{box['oe'].n_iter}",
+                f"{t_oe / t_ls:.1f}",
+            ]
+        )
+        if N <= 10**5:
+            t_a = median_time(lambda g=g, box=box: box.update(a=search_alpha(g, 2, 2)), 1)
+            a = box["a"]
+            alpha_rows.append(
+                [
+                    f"{N:.0e}",
+                    fmt_s(t_a),
+                    f"{len(a.profile)}",
+                    f"{t_a / t_iv:.1f}",
+                    f"{a.alpha:.4f} ± {a.std:.4f}",
+                    f"{a.corr_a1:.3f}",
+                ]
+            )
+    table(
+        "srivc (from ls) and oe (from srivc), paper example, σ = 0.01; ratios to ls",
+        ["N", "ls", "srivc", "iter", "x ls", "oe", "evals", "x ls"],
+        rows,
+    )
+    table(
+        "--alpha auto (scan + Brent, srivc inside, GN std); ratio to one srivc fit",
+        ["N", "time", "α points", "x srivc", "α̂ ± std", "corr(α,a1)"],
+        alpha_rows,
+    )
+
+
 @section("report")
 def bench_report(quick):
     """`fid report`: the three writers on a run of 1e4 / 1e5 samples."""

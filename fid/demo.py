@@ -29,9 +29,9 @@ def main(argv: list[str]) -> int:
     )
     print("truth: G(s) = (s^0.6 + 2)/(s^1.2 + 5 s^0.6 + 10), a = [5, 10], b = [1, 2]\n")
     header = (
-        f"{'run':<22} {'method':<6} "
+        f"{'run':<22} {'method':<6} {'α':>7} "
         + " ".join(f"{k:>8}" for k in TRUTH)
-        + f" {'max err':>8} {'fit %':>7} {'x̂1 err':>9}"
+        + f" {'max err':>8} {'fit %':>7} {'val %':>7} {'x̂1 err':>9}"
     )
     print(header)
     print("-" * len(header))
@@ -43,21 +43,35 @@ def main(argv: list[str]) -> int:
             vals = dict(zip(TRUTH, est["a"] + est["b"], strict=True))
             err = max(abs(vals[k] - v) / v for k, v in TRUTH.items())
             fp = est["fit_percent"]
+            vfp = est.get("validation_fit_percent")
+            sa = est.get("std_alpha")
+            alpha = f"{est.get('alpha', 0.6):.4f}" + ("±" if sa else " ")
             obs = ""
             if method == "rls" and "x_hat1" in cols:
                 e = cols["x_hat1"][half] - a["x1"][half]
                 obs = f"{np.sqrt(np.mean(e**2)):.2e}"
             mark = "*" if method == doc["selected"] else " "
             print(
-                f"{label:<22} {method + mark:<6} "
+                f"{label:<22} {method + mark:<6} {alpha:>8}"
                 + " ".join(f"{vals[k]:8.4f}" for k in TRUTH)
-                + f" {100 * err:7.2f}% {fp if fp is None else f'{fp:7.2f}':>7} {obs:>9}"
+                + f" {100 * err:7.2f}% {fp if fp is None else f'{fp:7.2f}':>7}"
+                + f" {'-' if vfp is None else f'{vfp:7.2f}':>7} {obs:>9}"
             )
+        a = doc.get("alpha") or {}
+        if a.get("mode") == "auto":
+            print(
+                f"{'':<22} α search: α̂ = {a['estimate']:.4f} ± {a['std']:.4f} "
+                f"(corr with a1 {a['corr_a1']:.3f}, {a['evaluations']} srivc fits)"
+            )
+        rt = (doc.get("metrics") or {}).get("residual_test")
+        if rt:
+            print(f"{'':<22} {doc['selected']}: {rt['summary']}")
         for w in doc["warnings"]:
             print(f"{'':<22} warning: {w}")
     print(
-        "\n* selected (highest fit % among converged estimates); x̂1 err: RMS of the adaptive "
-        "observer's x̂1 - x1 over the second half of the record"
+        "\n* selected by fit.json's selection_rule (validation fit when validated, else fit %, "
+        "among converged stable estimates); α± estimated; val %: fit on the held-out data; "
+        "x̂1 err: RMS of the adaptive observer's x̂1 - x1 over the second half of the record"
     )
     return 0 if same else 1
 
