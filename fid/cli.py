@@ -350,8 +350,11 @@ def fit(
         bar("write")
         doc = write_run(out, record, force=force, version=__version__)
         bar.done()
-    if record.order_search is not None and not quiet:
-        print(record.order_search.format(), file=sys.stderr)
+    if not quiet:
+        if record.order_search is not None:
+            print(record.order_search.format(), file=sys.stderr)
+        for w in record.warnings:  # also in fit.json's warnings
+            print(f"fid: warning: {w}", file=sys.stderr)
     if json_out:
         print(json.dumps(doc, indent=2))
     elif not quiet:

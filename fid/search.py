@@ -23,7 +23,7 @@ COARSE = tuple(round(0.1 * k, 1) for k in range(2, 11))  # 0.1 only when 0.2 is 
 XATOL = 5e-4
 # srivc inside the search: the cost is the output error of the last iterate, whose error is
 # second order in that of θ, so a looser tolerance and fewer iterations lose nothing
-SEARCH_TOL, SEARCH_MAX_ITER = 1e-7, 12
+SEARCH_TOL, SEARCH_MAX_ITER = 1e-6, 12
 COARSE_MAX_ITER = 4  # the scan only has to rank the points
 
 

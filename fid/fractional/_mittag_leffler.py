@@ -71,7 +71,13 @@ def mittag_leffler(z, alpha: float, beta: float = 1.0) -> np.ndarray:
         if small.any():
             out[small] = _series(flat[small], alpha, beta, 1)
             todo &= ~small
-        big = np.flatnonzero(mag >= _ASYMPTOTIC_RADIUS)
+        if alpha == 1.0 and beta == int(beta) and 1 <= beta <= 4 and todo.any():
+            # E_{1,k+1}(z) = (e^z - Σ_{j<k} z^j/j!)/z^k in closed form; for |z| > 1 it does not
+            # cancel (the numerator is ~|z|^{k-1} where e^z is small, e^z where it is large)
+            idx = np.flatnonzero(todo)
+            out[idx] = _exp_closed_form(flat[idx], int(beta) - 1)
+            todo[idx] = False
+        big = np.flatnonzero(todo & (mag >= _ASYMPTOTIC_RADIUS))
         if big.size:
             val, ok = _asymptotic(flat[big], alpha, beta)
             out[big[ok]] = val[ok]
@@ -80,6 +86,16 @@ def mittag_leffler(z, alpha: float, beta: float = 1.0) -> np.ndarray:
             out[todo] = np.asarray(_ml(flat[todo], alpha, beta))
         out = out.reshape(zc.shape)
     return out.real.copy() if real else out
+
+
+def _exp_closed_form(z: np.ndarray, k: int) -> np.ndarray:
+    """E_{1,k+1}(z) = (e^z - Σ_{j<k} z^j/j!) / z^k for |z| > 1."""
+    poly = np.zeros_like(z)
+    term = np.ones_like(z)
+    for j in range(k):
+        poly += term
+        term = term * z / (j + 1)
+    return (np.exp(z) - poly) / z**k
 
 
 # Beyond this |z| the asymptotic expansion is tried first; each point is accepted only where its

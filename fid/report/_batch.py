@@ -8,9 +8,32 @@ from ._tables import write_table
 
 __all__ = ["write_summary"]
 
+_APPENDED = (
+    "validation_fit_percent",
+    "residual_test",
+    "alpha_mode",
+    "std_alpha",
+    "n",
+    "m",
+    "selection_reason",
+)
+_TEXT = (
+    "log",
+    "status",
+    "input",
+    "method",
+    "warnings",
+    "error",
+    "residual_test",
+    "alpha_mode",
+    "selection_reason",
+)
+
 
 def write_summary(path: Path, runs: list[dict], *, force: bool) -> Path:
-    """One row per log: log, status, input, method, α, a…, b…, std…, fit %, warnings, error."""
+    """One row per log: log, status, input, method, α, a…, b…, std…, fit %, warnings, error,
+    then (added later, so appended) validation fit %, the residual test of the selected estimate
+    (pass / fail / empty), the α mode (given / auto) and std, n, m and the selection reason."""
     import numpy as np
 
     names: list[str] = []
@@ -25,6 +48,7 @@ def write_summary(path: Path, runs: list[dict], *, force: bool) -> Path:
     for nm in names:
         cols[nm], cols[f"std_{nm}"] = [], []
     cols.update({"fit_percent": [], "warnings": [], "error": []})
+    cols.update({k: [] for k in _APPENDED})
     for r in runs:
         d = r["doc"]
         cols["log"].append(r["log"])
@@ -54,12 +78,23 @@ def write_summary(path: Path, runs: list[dict], *, force: bool) -> Path:
         cols["fit_percent"].append(np.nan if fp is None else fp)
         cols["warnings"].append(" | ".join(d["warnings"]) if d else "")
         cols["error"].append(r["error"] or "")
+        mt = (d.get("metrics") or {}) if d else {}
+        vfp = mt.get("validation_fit_percent")
+        cols["validation_fit_percent"].append(np.nan if vfp is None else vfp)
+        rt = mt.get("residual_test") or (est or {}).get("residual_test")
+        cols["residual_test"].append("" if not rt else "pass" if rt.get("passed") else "fail")
+        a = (d.get("alpha") or {"mode": "given"}) if d else {}
+        cols["alpha_mode"].append(a.get("mode", ""))
+        s_a = (est or {}).get("std_alpha")
+        s_a = a.get("std") if s_a is None else s_a
+        cols["std_alpha"].append(np.nan if s_a is None else s_a)
+        cols["n"].append(d["structure"]["n"] if d else np.nan)
+        cols["m"].append(d["structure"]["m"] if d else np.nan)
+        cols["selection_reason"].append((d.get("selection_reason") or "") if d else "")
     arrays = {
         k: np.asarray(
             v,
-            dtype=object
-            if k in ("log", "status", "input", "method", "warnings", "error")
-            else float,
+            dtype=object if k in _TEXT else float,
         )
         for k, v in cols.items()
     }

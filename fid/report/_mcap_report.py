@@ -8,9 +8,9 @@ from pathlib import Path
 import numpy as np
 
 from ._atomic import atomic_file
-from ._summary import summary_markdown
+from ._summary import alpha_info, residual_summary, summary_markdown, validation_text
 
-__all__ = ["write_report_mcap", "REPORT_TOPICS"]
+__all__ = ["write_report_mcap", "REPORT_TOPICS", "VALIDATION_TOPICS"]
 
 REPORT_TOPICS = (
     "/fid/y_hat",
@@ -21,6 +21,175 @@ REPORT_TOPICS = (
     "/fid/u",
     "/fid/y",
 )
+# one message per estimate with a residual test; one α-search message when α was searched
+VALIDATION_TOPICS = ("/fid/residual_test", "/fid/alpha_profile")
+
+_NUM = {"type": ["number", "null"]}
+_INT = {"type": ["integer", "null"]}
+_STR = {"type": ["string", "null"]}
+_BOOL = {"type": ["boolean", "null"]}
+_NUMS = {"type": "array", "items": {"type": ["number", "null"]}}
+_INTS = {"type": "array", "items": {"type": "integer"}}
+
+SUMMARY_SCHEMA = {
+    "$schema": "http://json-schema.org/draft-07/schema#",
+    "title": "/fid/summary",
+    "type": "object",
+    "properties": {
+        "markdown": {"type": "string"},
+        "fit": {"type": "object"},
+        "validation": {
+            "type": "object",
+            "properties": {
+                "selected": _STR,
+                "selection_reason": _STR,
+                "fit_percent": _NUM,
+                "validation_fit_percent": _NUM,
+                "validation": {"type": "string"},
+                "residual_test_passed": _BOOL,
+                "residual_test_on": _STR,
+                "residual_test": _STR,
+                "alpha_mode": {"type": "string"},
+                "alpha": _NUM,
+                "std_alpha": _NUM,
+                "n": {"type": "integer"},
+                "m": {"type": "integer"},
+                "order_searched": {"type": "boolean"},
+                "sampling_uniform": {"type": "boolean"},
+            },
+        },
+    },
+    "required": ["markdown", "fit"],
+}
+
+RESIDUAL_TEST_SCHEMA = {
+    "$schema": "http://json-schema.org/draft-07/schema#",
+    "title": "/fid/residual_test",
+    "description": "the residual whiteness and input-independence test of one estimate: "
+    "autocorrelation of e = y - y_hat at auto_lags, cross-correlation of e with u at "
+    "cross_lags (> 0: e lags u), their per-lag and peak (Bonferroni) bounds",
+    "type": "object",
+    "properties": {
+        "method": {"type": "string"},
+        "selected": {"type": "boolean"},
+        "on": {"type": "string", "enum": ["validation", "estimation"]},
+        "passed": {"type": "boolean"},
+        "white": {"type": "boolean"},
+        "independent": {"type": "boolean"},
+        "summary": {"type": "string"},
+        "lags": _INT,
+        "level": _NUM,
+        "n_samples": _INT,
+        "auto_lags": _INTS,
+        "auto": _NUMS,
+        "auto_bound": _NUM,
+        "auto_peak_bound": _NUM,
+        "auto_outside": _INT,
+        "max_allowed_auto": _INT,
+        "cross_lags": _INTS,
+        "cross": _NUMS,
+        "cross_bound": _NUM,
+        "cross_peak_bound": _NUM,
+        "cross_outside": _INT,
+        "max_allowed_cross": _INT,
+    },
+    "required": ["method", "passed", "white", "independent", "auto_lags", "auto", "cross_lags"]
+    + ["cross"],
+}
+
+ALPHA_SCHEMA = {
+    "$schema": "http://json-schema.org/draft-07/schema#",
+    "title": "/fid/alpha_profile",
+    "description": "the alpha search: the output-error mean square at each evaluated alpha "
+    "(sorted), the estimate, its std and 95 % interval, corr(alpha, a1)",
+    "type": "object",
+    "properties": {
+        "alpha": _NUMS,
+        "mean_square_error": _NUMS,
+        "estimate": _NUM,
+        "std": _NUM,
+        "ci95": {"type": ["array", "null"], "items": {"type": "number"}},
+        "corr_a1": _NUM,
+        "hit_bound": _STR,
+        "evaluations": _INT,
+        "note": _STR,
+    },
+    "required": ["alpha", "mean_square_error", "estimate"],
+}
+
+
+def _validation_summary(doc: dict) -> dict:
+    """The validation facts of the run in one flat object (all of fit.json is in ``fit``)."""
+    mt = doc.get("metrics") or {}
+    sel = doc.get("selected")
+    est = (doc["estimates"].get(sel) or {}) if sel else {}
+    rs = residual_summary(doc)
+    a = alpha_info(doc)
+    s_a = est.get("std_alpha")
+    return {
+        "selected": sel,
+        "selection_reason": doc.get("selection_reason"),
+        "fit_percent": mt.get("fit_percent"),
+        "validation_fit_percent": mt.get("validation_fit_percent"),
+        "validation": validation_text(doc),
+        "residual_test_passed": None if not rs else bool(rs[1].get("passed")),
+        "residual_test_on": None if not rs else rs[1].get("on"),
+        "residual_test": None if not rs else rs[1].get("summary"),
+        "alpha_mode": a.get("mode", "given"),
+        "alpha": doc["structure"]["alpha"],
+        "std_alpha": a.get("std") if s_a is None else s_a,
+        "n": doc["structure"]["n"],
+        "m": doc["structure"]["m"],
+        "order_searched": doc.get("structure_search") is not None,
+        "sampling_uniform": bool((doc.get("sampling") or {}).get("uniform", True)),
+    }
+
+
+def _residual_messages(doc: dict) -> list[dict]:
+    on = "validation" if doc.get("validation") else "estimation"
+    out = []
+    for method, est in doc["estimates"].items():
+        rt = est.get("residual_test")
+        if not rt:
+            continue
+        auto, cross = list(rt.get("auto") or []), list(rt.get("cross") or [])
+        m = {
+            "method": method,
+            "selected": method == doc.get("selected"),
+            "on": on,
+            "passed": bool(rt.get("passed")),
+            "white": bool(rt.get("white")),
+            "independent": bool(rt.get("independent")),
+            "summary": str(rt.get("summary", "")),
+            "auto_lags": list(range(len(auto))),
+            "auto": auto,
+            "cross_lags": [int(v) for v in rt.get("cross_lags") or []]
+            or [k - (len(cross) - 1) // 2 for k in range(len(cross))],
+            "cross": cross,
+        }
+        for k in RESIDUAL_TEST_SCHEMA["properties"]:
+            if k not in m and k in rt:
+                m[k] = rt[k]
+        out.append(m)
+    return out
+
+
+def _alpha_message(doc: dict) -> dict | None:
+    a = alpha_info(doc)
+    prof = sorted((p for p in a.get("profile") or [] if p and len(p) == 2), key=lambda p: p[0])
+    if a.get("mode") != "auto":
+        return None
+    return {
+        "alpha": [p[0] for p in prof],
+        "mean_square_error": [p[1] for p in prof],
+        "estimate": a.get("estimate"),
+        "std": a.get("std"),
+        "ci95": a.get("ci95"),
+        "corr_a1": a.get("corr_a1"),
+        "hit_bound": a.get("hit_bound"),
+        "evaluations": a.get("evaluations"),
+        "note": a.get("note"),
+    }
 
 
 def _schema(title: str, fields: list[str]) -> bytes:
@@ -36,7 +205,9 @@ def _schema(title: str, fields: list[str]) -> bytes:
 
 def write_report_mcap(path: Path, doc: dict, cols: dict, *, force: bool) -> Path:
     """Write /fid/y_hat, /fid/theta, /fid/x_hat, /fid/innovation (one message per sample),
-    /fid/summary (one message) and, for logs that were not MCAP, /fid/u and /fid/y.
+    /fid/summary (one message: markdown, the whole fit.json, a flat ``validation`` object),
+    /fid/residual_test (one message per estimate that has a residual test), /fid/alpha_profile
+    (one message, when α was searched) and, for logs that were not MCAP, /fid/u and /fid/y.
 
     Log and publish times are the sample times in integer nanoseconds from the log's t0
     (clamped at 0: MCAP times are unsigned).
@@ -78,26 +249,38 @@ def write_report_mcap(path: Path, doc: dict, cols: dict, *, force: bool) -> Path
                 w.register_channel(topic=topic, message_encoding="json", schema_id=sid),
                 list(fields),
             )
-        sid = w.register_schema(
-            name="fid.summary",
-            encoding="jsonschema",
-            data=json.dumps(
-                {
-                    "title": "/fid/summary",
-                    "type": "object",
-                    "properties": {"markdown": {"type": "string"}, "fit": {"type": "object"}},
-                }
-            ).encode(),
-        )
-        summary_ch = w.register_channel(
-            topic="/fid/summary", message_encoding="json", schema_id=sid
-        )
-        w.add_message(
-            summary_ch,
-            log_time=int(stamps[0]),
-            publish_time=int(stamps[0]),
-            data=json.dumps({"markdown": summary_markdown(doc), "fit": doc}).encode(),
-        )
+        single = [
+            (
+                "/fid/summary",
+                SUMMARY_SCHEMA,
+                [
+                    {
+                        "markdown": summary_markdown(doc),
+                        "fit": doc,
+                        "validation": _validation_summary(doc),
+                    }
+                ],
+            ),
+            ("/fid/residual_test", RESIDUAL_TEST_SCHEMA, _residual_messages(doc)),
+            ("/fid/alpha_profile", ALPHA_SCHEMA, [m for m in [_alpha_message(doc)] if m]),
+        ]
+        for topic, schema, messages in single:
+            if not messages:
+                continue
+            sid = w.register_schema(
+                name=f"fid.{topic.rsplit('/', 1)[-1]}",
+                encoding="jsonschema",
+                data=json.dumps(schema).encode(),
+            )
+            ch = w.register_channel(topic=topic, message_encoding="json", schema_id=sid)
+            for k, m in enumerate(messages):
+                w.add_message(
+                    ch,
+                    log_time=int(stamps[0]),
+                    publish_time=int(stamps[0]),
+                    sequence=k,
+                    data=json.dumps(m).encode(),
+                )
         for topic, (cid, fields) in channels.items():
             arrays = [t] + [np.asarray(groups[topic][f], dtype=float) for f in fields]
             # %r of a float is its shortest round-trip repr, valid JSON for finite values

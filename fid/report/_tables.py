@@ -39,7 +39,8 @@ def write_table(
     """Write columns to ``path`` (.csv or .parquet), atomically.
 
     CSV floats are the shortest strings that round-trip to the same float64, so a CSV read back
-    gives bit-identical arrays. Parquet keeps ``metadata`` in the schema.
+    gives bit-identical arrays; text is quoted only when some text cell needs it. Parquet keeps
+    ``metadata`` in the schema.
     """
     fmt = table_format(path)
     table = _arrow_table(columns, metadata if fmt == "parquet" else None)
@@ -47,7 +48,16 @@ def write_table(
         if fmt == "csv":
             import pyarrow.csv as pacsv
 
-            opts = pacsv.WriteOptions(quoting_style="none", quoting_header="none")
+            # unquoted, unless a text cell holds a comma, quote or line break (a warning, a
+            # selection reason): then every text cell is quoted, RFC 4180 style
+            quote = any(
+                any(ch in str(v) for v in np.asarray(c).ravel() for ch in ',"\r\n')
+                for c in columns.values()
+                if np.asarray(c).dtype.kind in "OUS"
+            )
+            opts = pacsv.WriteOptions(
+                quoting_style="needed" if quote else "none", quoting_header="none"
+            )
             pacsv.write_csv(table, tmp, write_options=opts)
         else:
             import pyarrow.parquet as pq

@@ -82,7 +82,7 @@ def test_fit_mcap_option_errors(fid, tmp_path):
     assert not out.exists()
 
 
-def test_fit_jittered_log_needs_resample(fid, tmp_path):
+def test_fit_jittered_log_directly_or_resampled(fid, tmp_path):
     rng = np.random.default_rng(3)
     n = 1500
     t = np.cumsum(rng.integers(9 * MS, 11 * MS, n))
@@ -96,9 +96,14 @@ def test_fit_jittered_log_needs_resample(fid, tmp_path):
         },
     )
     out = tmp_path / "run"
-    fid("fit", p, "--u", "/u", "--y", "/y", "-o", out, *STRUCT).assert_clean_error(
-        4, "sampling is not uniform", "pass --resample DT"
-    )
+    # as logged: the non-uniform stamps are kept (exact filters on a fine grid, see
+    # tests/cli/test_fit_beyond.py for the methods that need uniform sampling)
+    r = fid("fit", p, "--u", "/u", "--y", "/y", "-o", tmp_path / "direct", *STRUCT)
+    assert r.rc == 0, r.err
+    doc = json.loads((tmp_path / "direct" / "fit.json").read_text())
+    assert doc["sampling"]["uniform"] is False and doc["input"]["dt"] is None
+    assert "rounded to the grid by at most" in doc["sampling"]["note"]
+    assert set(doc["estimates"]) == {"ls"}
     r = fid("fit", p, "--u", "/u", "--y", "/y", "--resample", "0.01", "-o", out, *STRUCT)
     assert r.rc == 0, r.err
     doc = json.loads((out / "fit.json").read_text())

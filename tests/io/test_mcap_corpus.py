@@ -48,13 +48,18 @@ def _pick(doc: dict | None) -> tuple[str, str]:
     return topics[0], (topics[1] if len(topics) > 1 else f"{topics[0]}:data")
 
 
-def _fit_in_process(path, u, y, out, capsys) -> str:
-    """``fid fit`` through the real CLI entry point, in-process: exit 4 and one line."""
+def _fit_in_process(path, u, y, out, capsys, *, may_fit=False) -> str | None:
+    """``fid fit`` through the real CLI entry point, in-process: exit 4 and one line — or,
+    when ``may_fit`` (the signals loaded), possibly a complete run (returns None)."""
     from fid.cli import main
 
     capsys.readouterr()
     rc = main(["fit", str(path), "--u", u, "--y", y, "-o", str(out), *STRUCT, "--quiet"])
     err = capsys.readouterr().err
+    if may_fit and rc == 0:
+        assert "Traceback" not in err
+        assert json.loads((out / "fit.json").read_text())["schema"] == "fid.fit/1"
+        return None
     lines = [ln for ln in err.splitlines() if ln.strip()]
     assert rc == 4 and len(lines) == 1 and lines[0].startswith("fid: error: "), (rc, err)
     return lines[0]
@@ -75,12 +80,17 @@ def _check(path, tmp_path, capsys):
     except DataError as exc:
         _one_line(exc)
     u, y = _pick(doc)
+    loaded = False
     try:
         load_mcap(path, u=u, y=y)  # a log may hold numbers that are no usable signal …
+        loaded = True
     except DataError as exc:
         _one_line(exc)
-    line = _fit_in_process(path, u, y, tmp_path / "run", capsys)  # … fit refuses it
-    assert not (tmp_path / "run").exists()
+    # … fit refuses it, or (non-uniform stamps are fitted as logged) fits whatever numbers
+    # loaded — e.g. talker.mcap's /rosout stamp fields — and writes a complete run
+    line = _fit_in_process(path, u, y, tmp_path / "run", capsys, may_fit=loaded)
+    if line is not None:
+        assert not (tmp_path / "run").exists()
     return got, line
 
 

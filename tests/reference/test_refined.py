@@ -98,47 +98,57 @@ def test_output_error_is_exact_on_noise_free_data_and_refines_alpha():
 SEEDS = range(12)
 
 
-@pytest.fixture(scope="module")
-def monte_carlo():
-    """ls and srivc over 12 seeds at 31 dB (σ = 0.01), N = 1e4, and the first-order maximum-
-    likelihood error (JᵀJ)⁻¹Jᵀv of each seed's noise draw v (J = ∂ŷ/∂θ at the truth)."""
+@pytest.fixture(scope="module", params=[0.01, 0.03], ids=["31dB", "21dB"])
+def monte_carlo(request):
+    """ls, srivc and oe over 12 seeds at 31 dB (σ = 0.01) and 21 dB (σ = 0.03), N = 1e4, and
+    the first-order maximum-likelihood estimate θ + (JᵀJ)⁻¹Jᵀv of each seed's noise draw v
+    (J = ∂ŷ/∂θ at the truth)."""
     from fid.estimate._output_error import OutputErrorModel
 
-    out = {"ls": [], "srivc": [], "std": [], "ml": []}
+    sigma = request.param
+    out = {"ls": [], "srivc": [], "oe": [], "std": [], "std_oe": [], "ml": []}
     J = None
     for seed in SEEDS:
-        sig = paper_run(seed, 0.01)
+        sig = paper_run(seed, sigma)
         g = make_grid(sig, "zoh")
         if J is None:
             _, J = OutputErrorModel(g, ST, ic=False, alpha_free=False).jacobian(TRUTH)
             P = np.linalg.solve(J.T @ J, J.T)
-            crb = np.sqrt(np.diag(1e-4 * np.linalg.inv(J.T @ J)))
+            crb = np.sqrt(np.diag(sigma**2 * np.linalg.inv(J.T @ J)))
         ls = start_ls(g)
         e = srivc(g, ST, ls.a, ls.b)
         assert e.converged
+        o = output_error(g, ST, e.a, e.b)
+        assert o.converged
+        out["oe"].append(o.theta)
+        out["std_oe"].append(np.sqrt(np.diag(o.cov)))
         v = np.asarray(sig.y) - simulate(CommensurateTF([1, 2], [1, 5, 10], 0.6), sig.u, 0.01).y
         out["ls"].append(np.concatenate([ls.a, ls.b]))
         out["srivc"].append(e.theta)
         out["std"].append(np.sqrt(np.diag(e.cov)))
         out["ml"].append(TRUTH + P @ v)
     out = {k: np.array(v) for k, v in out.items()}
-    out["crb"] = crb
+    out["crb"], out["sigma"] = crb, sigma
     return out
 
 
-def test_srivc_is_efficient_and_unbiased(monte_carlo):
-    # Seed by seed, srivc lands where the (first-order) maximum-likelihood estimate of that
-    # noise draw lands: within 0.1 σ_CRB (measured ≤ 0.076 σ). This is sharper than comparing
-    # the mean with the truth: with 12 (or 50) seeds the sample mean of even the ideal
-    # estimator strays by ±0.3…0.6 σ (over seeds 0…39 its a2 mean is +0.2 σ, its spread
-    # 0.74 σ; over 200 seeds 1.05 σ).
-    gap = np.abs(monte_carlo["srivc"] - monte_carlo["ml"]) / monte_carlo["crb"]
-    assert np.max(gap) < 0.1, gap.max(axis=0)
+@pytest.mark.parametrize("method", ["srivc", "oe"])
+def test_refined_estimators_are_efficient_and_unbiased(monte_carlo, method):
+    # Seed by seed, srivc and oe land where the (first-order) maximum-likelihood estimate of
+    # that noise draw lands: within 0.1 σ_CRB at 31 dB (measured ≤ 0.076 σ) and 0.25 σ at
+    # 21 dB (the second-order terms grow with σ). This is sharper than comparing the mean
+    # with the truth: with 12 (or 50) seeds the sample mean of even the ideal estimator strays
+    # by ±0.3…0.6 σ (over seeds 0…39 its a2 mean is +0.2 σ, its spread 0.74 σ; over 200 seeds
+    # 1.05 σ).
+    gap = np.abs(monte_carlo[method] - monte_carlo["ml"]) / monte_carlo["crb"]
+    limit = 0.1 if monte_carlo["sigma"] < 0.02 else 0.25
+    assert np.max(gap) < limit, gap.max(axis=0)
 
 
 def test_ls_is_biased(monte_carlo):
     # the paper's ls on the same draws: a2 off by ≥ 2 σ_CRB on average (measured 3.7 σ,
-    # -0.46), so the previous test can tell a biased estimator from an unbiased one
+    # -0.50, at 31 dB; 11.8 σ, -4.8, at 21 dB — the issue quotes ~-1.3 with its input), so
+    # the previous test can tell a biased estimator from an unbiased one
     bias = (monte_carlo["ls"] - monte_carlo["ml"]).mean(axis=0) / monte_carlo["crb"]
     assert bias[1] < -2, bias
 
@@ -147,8 +157,9 @@ def test_srivc_standard_errors_are_the_cramer_rao_bound(monte_carlo):
     # the reported std against the Cramér-Rao bound σ(JᵀJ)^{-1/2} of white output noise:
     # within 10 % (measured 0.4-6 %; σ̂ is itself estimated). The 95 % intervals then cover
     # the first-order ML errors as often as theory says.
-    ratio = monte_carlo["std"].mean(axis=0) / monte_carlo["crb"]
-    assert np.all(np.abs(ratio - 1) < 0.1), ratio
+    for key in ("std", "std_oe"):
+        ratio = monte_carlo[key].mean(axis=0) / monte_carlo["crb"]
+        assert np.all(np.abs(ratio - 1) < 0.1), (key, ratio)
 
 
 def test_alpha_auto_finds_the_order():

@@ -52,6 +52,8 @@ def run_dir(tmp_path_factory):
     )
     p = _run("report", d / "run")
     assert "truth" in p.stdout and "a1" in p.stdout  # the summary table
+    # ls, nc-ls and rls only: each with its residual test, no α or order search, no split
+    assert "resid." in p.stdout and "residual test" in p.stdout and "α search" not in p.stdout
     return d / "run"
 
 
@@ -99,6 +101,10 @@ def test_rrd_content_through_rerun_reader(run_dir):
         assert e in chunks, e
     text = chunks["/summary"][0].column("TextDocument:text").to_pylist()[0]
     assert "fit %" in str(text) and "truth" in str(text)
+    assert "**Residual test**" in str(text) and "**Selection**" in str(text)
+    for m in ("ls", "nc-ls", "rls"):
+        assert f"/residual_test/{m}/autocorrelation" in chunks, m
+    assert "/alpha/profile" not in chunks
     verify = subprocess.run(
         [str(ROOT / ".venv" / "bin" / "rerun"), "rrd", "verify", str(run_dir / "report.rrd")],
         capture_output=True,
@@ -139,8 +145,10 @@ def test_mcap_report_content(run_dir):
 
 def test_html_is_self_contained_with_panels(run_dir):
     page = (run_dir / "report.html").read_text()
-    assert page.count("data:image/png;base64,") == 5
+    assert page.count("data:image/png;base64,") == 6
     for title in (
+        "Validation",
+        "Residual autocorrelation and cross-correlation with u",
         "Input",
         "Output and model fits",
         "Parameter convergence",
@@ -149,6 +157,7 @@ def test_html_is_self_contained_with_panels(run_dir):
     ):
         assert title in page
     assert "<td><i>truth</i></td>" in page and "src='http" not in page and "<script" not in page
+    assert "α search" not in page and "Order search" not in page and "class='split'" not in page
 
 
 def test_reports_elsewhere_need_force_and_bad_run_dir(fid, run_dir, tmp_path):

@@ -36,9 +36,10 @@ def test_fft_correlations_equal_direct_sums():
     np.testing.assert_array_equal(r.auto_lags, np.arange(M + 1))
     np.testing.assert_array_equal(r.cross_lags, np.arange(-M, M + 1))
     assert r.auto[0] == 1.0
-    # the cross bound: z·sqrt(Σ_{|k|<=K} ρ_ee(k) ρ_uu(k) / N), K = N//4 = 250 here
-    K = N // 4
-    s = sum(_direct(ec, ec, k) * _direct(uc, uc, k) for k in range(-K, K + 1)) / (see * suu)
+    # the cross bound: z·sqrt(max(Σ_{|k|<=M} ρ_ee(k) ρ_uu(k), 1) / N) over the shown lags,
+    # never below the white-noise bound
+    s = sum(_direct(ec, ec, k) * _direct(uc, uc, k) for k in range(-M, M + 1)) / (see * suu)
+    s = max(s, 1.0)
     z = stats.norm.ppf(0.995)
     assert r.auto_bound == pytest.approx(z / math.sqrt(N), rel=1e-12)
     assert r.cross_bound == pytest.approx(z * math.sqrt(s / N), rel=1e-10)
