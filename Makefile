@@ -11,12 +11,13 @@ LOGS ?= sample_data
 OUT ?= runs
 PIPELINE ?= pipelines/paper-example-1.toml
 
-.PHONY: help venv demo test bench lint sample-data clean batch
+.PHONY: help venv demo test bench bench-accuracy lint sample-data clean batch
 
 help:
 	@echo "make demo         set up .venv, fit the sample data with both paper pipelines"
 	@echo "make test         set up .venv, run the test suite"
 	@echo "make bench        speed benchmarks (prints a table)"
+	@echo "make bench-accuracy  Monte Carlo accuracy study, paper example (~20 min; table + JSON)"
 	@echo "make lint         ruff check"
 	@echo "make sample-data  regenerate sample_data/ bit for bit"
 	@echo "make batch LOGS=dir/ OUT=runs/ PIPELINE=pipelines/x.toml   fit + report every log"
@@ -45,18 +46,27 @@ demo: $(STAMP)
 	$(FID) fit sample_data/paper_example_ros2.mcap -o $(DEMO_OUT)/paper-example-1-mcap \
 		--u /u_stamped --y /y_stamped --time header \
 		--pipeline pipelines/paper-example-1.toml --force --quiet
+	$(FID) fit sample_data/paper_example.parquet -o $(DEMO_OUT)/unknown-alpha \
+		--pipeline pipelines/unknown-alpha.toml --force --quiet
+	$(FID) report $(DEMO_OUT)/unknown-alpha --quiet
 	$(FID) report $(DEMO_OUT)/paper-example-1 --quiet
 	$(FID) report $(DEMO_OUT)/paper-example-2 --quiet
 	$(FID) report $(DEMO_OUT)/paper-example-1-mcap --quiet
 	$(PY) -m fid.demo sample_data/paper_example.csv $(DEMO_OUT)/paper_example.csv \
-		$(DEMO_OUT)/paper-example-1 $(DEMO_OUT)/paper-example-2 $(DEMO_OUT)/paper-example-1-mcap
-	@echo "reports: $(DEMO_OUT)/paper-example-*/report.{html,rrd,mcap} (open the .rrd with: rerun FILE)"
+		$(DEMO_OUT)/paper-example-1 $(DEMO_OUT)/paper-example-2 $(DEMO_OUT)/paper-example-1-mcap \
+		$(DEMO_OUT)/unknown-alpha
+	@echo "reports: $(DEMO_OUT)/*/report.{html,rrd,mcap} (open the .rrd with: rerun FILE)"
 
 test: $(STAMP)
 	$(PY) -m pytest -q
 
 bench: $(STAMP)
 	$(PY) benchmarks/run.py
+
+# make bench-accuracy ACCURACY_ARGS="--quick" (or "--seeds 20 --out x.json")
+ACCURACY_ARGS ?=
+bench-accuracy: $(STAMP)
+	$(PY) benchmarks/accuracy.py $(ACCURACY_ARGS)
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check fid tests benchmarks

@@ -367,6 +367,7 @@ def _estimate(method, filt, grid, structure, spec, done, *, ic, alpha_search):
         output_error,
         recursive_ls,
         srivc,
+        stabilise,
     )
 
     if method == "ls":
@@ -397,10 +398,11 @@ def _estimate(method, filt, grid, structure, spec, done, *, ic, alpha_search):
         start = done.get("srivc") or _estimate(
             "srivc", filt, grid, structure, spec, done, ic=ic, alpha_search=alpha_search
         )
+        a0, _ = stabilise(start.a, structure.alpha)  # oe needs a stable start
         return output_error(
             grid,
             structure,
-            start.a,
+            a0,
             start.b,
             x00=start.x0,
             ic=ic,

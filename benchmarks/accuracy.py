@@ -1,0 +1,301 @@
+"""fid accuracy study: `make bench-accuracy` runs Monte Carlo fits of the paper's example.
+
+Plant (Wei et al. 2015, section 4): G(s) = (s^0.6 + 2) / (s^1.2 + 5 s^0.6 + 10), α = 0.6, so
+a = [5, 10], b = [1, 2]. Each seed simulates a multisine record with the exact simulator behind
+`fid simulate` (``fid.pipeline.simulate_run``, dt = 0.01 s, x(0) = 0) plus white output noise σ,
+and fits it with ``fid.pipeline.fit_run`` (n = m = 2, prefilter svf:4,4). SNR = 10·log10(var(
+y_clean)/σ²). For every case × method × parameter the table gives the mean error (estimate −
+truth), its std over seeds, |mean|/std, the mean reported standard error and the coverage of the
+95 % interval ±1.96·(reported std). Targets are checked and printed as PASS/FAIL; a seed that
+raises is counted, not fatal. Seeds are 0..N-1; fits run on 2 worker processes. With α unknown,
+srivc's a, b SE are at fixed α̂ (α's uncertainty is in oe's joint covariance and the α search's).
+Cases 1 and 2 share seeds, so inputs and noise shapes (σ only scales it): their ratios agree.
+They run 4× the seeds (200 by default): the input is the same multisine in every seed, and the
+spread of 50 noise draws is itself uncertain by ±10 % (seeds 0–49 happen to scatter 0.7–0.9× the
+Cramér–Rao bound, seeds 100–199 1.2×), which decides a 90–98 % coverage check. The CRB column is
+σ(JᵀJ)^{-1/2}, J = ∂ŷ/∂θ at the truth for this input: the best any unbiased estimator can do.
+
+    python benchmarks/accuracy.py [--seeds 50] [--quick] [--out bench_out/accuracy.json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import multiprocessing
+import os
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+PLANT = dict(num=[1, 2], den=[1, 5, 10], alpha=0.6, x0=None, input="multisine", dt=0.01)
+TRUTH = {"a1": 5.0, "a2": 10.0, "b1": 1.0, "b2": 2.0, "alpha": 0.6}
+ALL = "ls,nc-ls,rls,srivc,oe"
+# name, σ, N, α given (or "auto"), methods, max seeds (None: all)
+CASES = [
+    ("31 dB", 0.01, 10**4, 0.6, ALL, None),
+    ("21 dB", 0.03, 10**4, 0.6, ALL, None),
+    ("alpha unknown, 31 dB, N=1e4", 0.01, 10**4, "auto", "srivc,oe", None),
+    ("alpha unknown, 31 dB, N=1e5", 0.01, 10**5, "auto", "srivc", 6),
+]
+
+
+def run_one(case: tuple, seed: int) -> dict:
+    """Simulate and fit one seed; returns plain numbers (or the error) for the parent."""
+    from fid.pipeline import fit_run, simulate_run
+    from fid.spec import build_spec
+    from fid.types import Signals, Source
+
+    name, sigma, N, alpha, methods, _ = case
+    try:
+        c = simulate_run(**PLANT, duration=(N - 1) * 0.01, noise_std=sigma, seed=seed).columns
+        src = Source(path="mc", sha256="", format="csv")
+        sig = Signals(c["t"], c["u"], c["y"], names=dict(t="t", u="u", y="y"), source=src, dt=0.01)
+        spec = build_spec(None, alpha=alpha, n=2, m=2, methods=methods, prefilter="svf:4,4")
+        t0 = time.perf_counter()
+        rec = fit_run(sig, spec)
+        fit_s = time.perf_counter() - t0
+    except Exception as exc:  # counted and reported, never fatal
+        return {"case": name, "seed": seed, "error": f"{type(exc).__name__}: {exc}"}
+    snr = float(10 * np.log10(np.var(c["y_clean"]) / sigma**2))
+    out = {"case": name, "seed": seed, "fit_s": fit_s, "snr_db": snr, "methods": {}}
+    for m, res in rec.results.items():
+        e = res.estimate
+        est = dict(zip(("a1", "a2", "b1", "b2"), [*e.a, *e.b], strict=True))
+        se = dict(zip(("a1", "a2", "b1", "b2"), [*e.std_a, *e.std_b], strict=True))
+        r = {"est": est, "se": se, "converged": bool(e.converged), "corr_alpha_a1": None}
+        if alpha == "auto" and m == "srivc" and rec.alpha_search is not None:
+            s = rec.alpha_search
+            est["alpha"], se["alpha"], r["corr_alpha_a1"] = s.alpha, s.std, s.corr_a1
+        elif alpha == "auto" and e.alpha_estimated:
+            est["alpha"], se["alpha"] = e.structure.alpha, e.std_alpha
+            r["corr_alpha_a1"] = e.correlation("alpha", "a1")
+        r["est"] = {k: float(v) for k, v in est.items()}
+        r["se"] = {k: (None if v is None else float(v)) for k, v in se.items()}
+        out["methods"][m] = r
+    return out
+
+
+def outcome(fut, case: str, seed: int) -> dict:
+    """A job's result; a worker that died (e.g. out of memory) counts as a failed seed."""
+    try:
+        return fut.result()
+    except Exception as exc:
+        return {"case": case, "seed": seed, "error": f"{type(exc).__name__}: {exc}"}
+
+
+def fnum(x, spec=".3g"):
+    return "-" if x is None or not np.isfinite(x) else format(x, spec)
+
+
+def stats(runs: list, method: str, p: str) -> dict | None:
+    """Error statistics of parameter p over the seeds where method estimated it."""
+    rows = [r["methods"][method] for r in runs if p in r["methods"].get(method, {}).get("est", {})]
+    if not rows:
+        return None
+    err = np.array([r["est"][p] - TRUTH[p] for r in rows])
+    se = np.array([np.nan if r["se"][p] is None else r["se"][p] for r in rows])
+    mean, std = float(err.mean()), float(err.std(ddof=1)) if len(err) > 1 else float("nan")
+    corr = [r["corr_alpha_a1"] for r in rows if r["corr_alpha_a1"] is not None]
+    return {
+        "n": len(err),
+        "mean_err": mean,
+        "std": std,
+        "ratio": abs(mean) / std,
+        "mean_se": float(np.nanmean(se)) if np.isfinite(se).any() else None,
+        "coverage": float(np.mean(np.abs(err) <= 1.96 * se)),  # NaN SE counts as a miss
+        "mean_abs_err": float(np.abs(err).mean()),
+        "mean_corr_a1": float(np.mean(corr)) if corr and p == "alpha" else None,
+    }
+
+
+def print_table(title: str, header: list, rows: list, left: int = 1) -> None:
+    """Plain aligned text; the first `left` columns left-aligned, the rest right-aligned."""
+    w = [max([len(str(h))] + [len(str(r[i])) for r in rows]) for i, h in enumerate(header)]
+
+    def line(cells):
+        return "  ".join(
+            str(c).ljust(x) if i < left else str(c).rjust(x)
+            for i, (c, x) in enumerate(zip(cells, w, strict=True))
+        )
+
+    print(f"\n{title}\n{line(header)}\n{'  '.join('-' * x for x in w)}")
+    for r in rows:
+        print(line(r))
+
+
+def crb(sigma: float, N: int) -> dict:
+    """Cramér–Rao standard deviations of a1, a2, b1, b2 for white output noise σ on this
+    input (the same multisine in every seed)."""
+    from fid.estimate._output_error import OutputErrorModel
+    from fid.pipeline import simulate_run
+    from fid.prefilter import make_grid
+    from fid.types import ModelStructure, Signals, Source
+
+    c = simulate_run(**PLANT, duration=(N - 1) * 0.01, noise_std=0.0, seed=0).columns
+    sig = Signals(c["t"], c["u"], c["y"], {}, Source("mc", "", "csv"), 0.01)
+    model = OutputErrorModel(
+        make_grid(sig, "zoh"), ModelStructure(0.6, 2, 2), ic=False, alpha_free=False
+    )
+    _, J = model.jacobian(np.array([5.0, 10.0, 1.0, 2.0]))
+    sd = sigma * np.sqrt(np.diag(np.linalg.inv(J.T @ J)))
+    return dict(zip(("a1", "a2", "b1", "b2"), sd.tolist(), strict=True))
+
+
+def summarize(case: tuple, runs: list, tables: dict, checks: list) -> dict:
+    """One case: its rows of the three tables, its target checks and its JSON record."""
+    name, sigma, N, alpha, methods, _ = case
+    bound = crb(sigma, N) if alpha != "auto" else {}
+    ok = [r for r in runs if "error" not in r]
+    failed = {r["seed"]: r["error"] for r in runs if "error" in r}
+    snr = float(np.mean([r["snr_db"] for r in ok])) if ok else float("nan")
+    med = float(np.median([r["fit_s"] for r in ok])) if ok else float("nan")
+    row = [name, sigma, f"{N:.0e}", alpha, len(ok), len(failed), fnum(snr, ".1f"), fnum(med, ".2f")]
+    tables["cases"].append(row)
+    rec = dict(sigma=sigma, N=N, alpha=alpha, n_ok=len(ok), failed=failed, snr_db=snr)
+    rec.update(median_fit_s=med, methods={}, runs=ok)
+
+    def check(what: str, value: str, passed: bool) -> None:
+        checks.append((f"{name} {what}", value, bool(passed)))
+
+    for m in methods.split(","):
+        got = [r["methods"][m] for r in ok if m in r["methods"]]
+        nc = sum(not g["converged"] for g in got)
+        mres = rec["methods"][m] = {"n": len(got), "non_converged": nc}
+        for p in ("a1", "a2", "b1", "b2", "alpha"):
+            st = mres[p] = stats(ok, m, p)
+            if st is None:
+                del mres[p]
+                if (p == "alpha") == (alpha == "auto") and m in ("srivc", "oe"):
+                    check(f"{m} {p}: estimated in some seed", "no estimates", False)
+                continue
+            cover, ratio = f"{100 * st['coverage']:.0f}%", f"{st['ratio']:.3f}"
+            fmt = (("mean_err", "+.3g"), ("std", ".3g"), ("ratio", ".2f"), ("mean_se", ".3g"))
+            cr = bound.get(p)
+            st["crb"] = cr
+            crb_cells = [fnum(cr, ".3g"), "-" if cr is None else f"{st['std'] / cr:.2f}"]
+            row = [
+                name,
+                m,
+                p,
+                *(fnum(st[key], f) for key, f in fmt),
+                *crb_cells,
+                cover,
+                f"{nc}/{len(got)}",
+            ]
+            tables["params"].append(row)
+            if alpha != "auto" and m in ("srivc", "oe"):
+                check(f"{m} {p}: |mean| < 0.3·std", ratio, st["ratio"] < 0.3)
+                check(f"{m} {p}: 95% coverage in 90–98%", cover, 0.90 <= st["coverage"] <= 0.98)
+            if p != "alpha":
+                continue
+            mean_sd = f"{0.6 + st['mean_err']:.4f} ± {st['std']:.4f}"
+            abs_err = f"{st['mean_abs_err']:.4f}"
+            corr = fnum(st["mean_corr_a1"], ".3f")
+            tables["alpha"].append(
+                [name, m, mean_sd, fnum(st["mean_se"], ".4f"), corr, abs_err, cover]
+            )
+            if N == 10**4:
+                check(f"{m} α: std ≤ 0.02", f"{st['std']:.4f}", st["std"] <= 0.02)
+                check(f"{m} α: |mean−0.6| < 0.3·std", ratio, st["ratio"] < 0.3)
+            else:
+                check(f"{m} α: mean |α̂−0.6| < 0.005", abs_err, st["mean_abs_err"] < 0.005)
+    return rec
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    ap.add_argument("--seeds", type=int, default=50, help="seeds per case (default 50)")
+    ap.add_argument("--quick", action="store_true", help="smoke run: 8 seeds (2 for N=1e5)")
+    ap.add_argument("--out", default="bench_out/accuracy.json", help="JSON results path")
+    a = ap.parse_args()
+    k = 8 if a.quick else a.seeds
+    caps = {
+        c[0]: (k if a.quick or c[3] == "auto" else 4 * k)
+        if c[5] is None
+        else min(k, 2 if a.quick else c[5])
+        for c in CASES
+    }
+    jobs = sorted(((c, s) for c in CASES for s in range(caps[c[0]])), key=lambda j: -j[0][2])
+    print(
+        "fid accuracy — Monte Carlo on the paper example G = (s^0.6+2)/(s^1.2+5s^0.6+10), α = 0.6, "
+        f"multisine, dt = 0.01 s, n = m = 2, prefilter svf:4,4\nseeds 0..N-1 per case; "
+        f"SNR = 10·log10(var(y_clean)/σ²); {len(jobs)} fits on 2 worker processes"
+    )
+    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ.setdefault(var, "1")  # one BLAS thread per worker: 2 workers on 2 cores
+    t0 = time.perf_counter()
+    ctx = multiprocessing.get_context("spawn")  # fresh workers that see the variables above
+    with ProcessPoolExecutor(max_workers=2, mp_context=ctx) as pool:  # long N=1e5 fits first
+        futs = {pool.submit(run_one, c, s): (c[0], s) for c, s in jobs}
+        for i, _ in enumerate(as_completed(futs), 1):  # progress on stderr
+            if i % max(len(jobs) // 10, 1) == 0 or i == len(jobs):
+                print(f"  {i}/{len(jobs)} fits, {time.perf_counter() - t0:.0f} s", file=sys.stderr)
+    runs = [outcome(f, *futs[f]) for f in futs]
+    wall = time.perf_counter() - t0
+
+    tables, checks = {"cases": [], "params": [], "alpha": []}, []
+    by_case = {c[0]: [r for r in runs if r["case"] == c[0]] for c in CASES}
+    cases = {c[0]: summarize(c, by_case[c[0]], tables, checks) for c in CASES}
+    result = {"wall_s": wall, "seeds": k, "cases": cases}
+    print_table(
+        "cases (median fit = fid.pipeline.fit_run wall time, simulation excluded)",
+        ["case", "σ", "N", "α", "seeds ok", "failed", "SNR dB", "median fit s"],
+        tables["cases"],
+    )
+    for name, c in result["cases"].items():
+        for seed, err in c["failed"].items():
+            print(f"  {name}: seed {seed} failed: {err}")
+    print_table(
+        "parameters: error = estimate − truth; std over seeds; SE = reported standard error; "
+        "cover95 = share of seeds with |error| ≤ 1.96·SE; nc = fits not converged",
+        [
+            "case",
+            "method",
+            "param",
+            "mean err",
+            "std",
+            "|mean|/std",
+            "mean SE",
+            "CRB",
+            "std/CRB",
+            "cover95",
+            "nc",
+        ],
+        tables["params"],
+        left=3,
+    )
+    print_table(
+        "α estimated (srivc: the α search, fid.search; oe: α as a parameter)",
+        ["case", "method", "α̂ mean ± std", "mean SE", "corr(α,a1)", "mean |α̂−0.6|", "cover95"],
+        tables["alpha"],
+        left=2,
+    )
+    print(
+        f"\ntargets — with K seeds the SE of a mean is std/√K, so |mean| < 0.3·std is a "
+        f"0.3·√K σ test (~{0.3 * np.sqrt(4 * k):.1f}σ at K = {4 * k}, "
+        f"~{0.3 * np.sqrt(k):.1f}σ at K = {k}); a 95%-coverage share has binomial SE "
+        f"≈ {100 * np.sqrt(0.95 * 0.05 / (4 * k)):.1f} points at K = {4 * k}"
+    )
+    w = max((len(c[0]) for c in checks), default=0)
+    for desc, val, passed in checks:
+        print(f"  {'PASS' if passed else 'FAIL'}  {desc.ljust(w)}  {val}")
+    n_failed = sum(len(c["failed"]) for c in result["cases"].values())
+    n_pass = sum(c[2] for c in checks)
+    print(f"{n_pass}/{len(checks)} checks pass; {n_failed} seeds failed; wall {wall:.0f} s")
+    result["checks"] = [{"check": d, "value": v, "pass": bool(p)} for d, v, p in checks]
+    out = Path(a.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(result, indent=1, default=float))
+    print(f"results: {out}")
+
+
+if __name__ == "__main__":
+    main()
