@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import IdentifiabilityError
-from ..fractional import FilterBank, PoleSet, rational_response, stability_margin
+from ..fractional import FilterBank, PoleSet, powers, rational_response, stability_margin
 from ..types import Estimate, Grid, ModelStructure
 from ._refined import model_names
 
@@ -21,13 +21,6 @@ __all__ = ["ALPHA_MIN", "OutputErrorModel", "output_error"]
 # lower bound of α in the joint refinement and the α search
 ALPHA_MIN = 0.05
 _DALPHA = 1e-5  # step of the α difference: truncation ~δ² and round-off ~1e-16/δ both ≲ 1e-10
-
-
-def _powers(top: int, width: int) -> np.ndarray:
-    rows = np.zeros((top + 1, width))
-    for i, k in enumerate(range(top, -1, -1)):
-        rows[i, width - 1 - k] = 1.0
-    return rows
 
 
 class OutputErrorModel:
@@ -52,12 +45,12 @@ class OutputErrorModel:
     def _simulate(self, a, b, x0, alpha, with_columns=False):
         n, m = self.st.n, self.st.m
         den = np.concatenate([[1.0], a])
-        bank = FilterBank(_powers(m - 1, n), den, alpha, self.grid.dt, self.grid.n_grid)
+        bank = FilterBank(powers(m - 1, n), den, alpha, self.grid.dt, self.grid.n_grid)
         cols_u = bank.apply(self.grid.u, self.grid.intersample)  # p^{kα}/D u, k = m-1 … 0
         y = cols_u @ b
         cols_x = None
         if x0 is not None:
-            cols_x = rational_response(_powers(n - 1, n), bank.poles, alpha, 1 - alpha, self.t)
+            cols_x = rational_response(powers(n - 1, n), bank.poles, alpha, 1 - alpha, self.t)
             cols_x = np.atleast_2d(cols_x.T).T
             y = y + cols_x @ x0
         return (y, cols_u, cols_x, bank.poles) if with_columns else y

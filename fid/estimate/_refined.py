@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import IdentifiabilityError
-from ..fractional import FilterBank, stability_margin
+from ..fractional import FilterBank, free_response_columns, stability_margin
 from ..types import Estimate, Grid, ModelStructure
 from ._common import COND_LIMIT
 
@@ -110,8 +110,6 @@ def srivc(
     IdentifiabilityError
         Fewer samples than parameters, or a singular instrument matrix.
     """
-    from ..prefilter import free_response_columns
-
     n, m, alpha = structure.n, structure.m, structure.alpha
     N = grid.n_samples
     names = model_names(structure, ic)

@@ -17,6 +17,8 @@ from ._simulate import (
     TimeResponse,
     causal_convolve,
     check_grid,
+    free_response_columns,
+    powers,
     simulate,
 )
 from ._tf import CommensurateTF, check_alpha, check_stable_poly, stability_margin
@@ -34,12 +36,14 @@ __all__ = [
     "check_alpha",
     "check_grid",
     "check_stable_poly",
+    "free_response_columns",
     "gl_simulate",
     "gl_weights",
     "mittag_leffler",
     "ml_derivative",
     "observable_canonical",
     "poles_of",
+    "powers",
     "prabhakar",
     "rational_response",
     "residues",

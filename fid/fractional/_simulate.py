@@ -31,6 +31,8 @@ __all__ = [
     "TimeResponse",
     "causal_convolve",
     "check_grid",
+    "free_response_columns",
+    "powers",
     "simulate",
 ]
 
@@ -235,6 +237,24 @@ class FilterBank:
         else:
             out = self._convolver("foh")(x) + x[0] * self.hat_first
         return out + x[:, None] * self.direct[None, :]
+
+
+def powers(top: int, width: int) -> np.ndarray:
+    """Rows λ^k for k = top … 0 as coefficient arrays of length ``width`` (highest first)."""
+    rows = np.zeros((top + 1, width))
+    for i, k in enumerate(range(top, -1, -1)):
+        rows[i, width - 1 - k] = 1.0
+    return rows
+
+
+def free_response_columns(poles, alpha: float, dt: float, N: int, n: int) -> np.ndarray:
+    """(N, n) responses of p^{kα}/Q(p^α) (k = n-1 … 0) to s^{α-1}, Q the denominator with
+    ``poles``: the regressors of x(0) in the observable canonical form (Caputo: the Laplace
+    transform of the free response is C(λ - A)^{-1} x(0) s^{α-1}, whose numerator is
+    Σ x0_i λ^{n-i})."""
+    t = dt * np.arange(N)
+    cols = rational_response(powers(n - 1, n), poles, alpha, 1.0 - alpha, t)
+    return np.atleast_2d(cols.T).T
 
 
 def simulate(

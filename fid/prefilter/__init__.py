@@ -1,23 +1,14 @@
 """Prefilters: Signals + FilterSpec -> Filtered (state-variable filter F(p^α); Poisson moments)."""
 
-from ._filters import (
-    describe_grid,
-    free_response_columns,
-    make_grid,
-    powers,
-    prefilter,
-    resolve_filter,
-)
+from ._filters import describe_grid, make_grid, prefilter, resolve_filter
 from ._spec import check_filter, default_omega, parse_filter
 
 __all__ = [
     "check_filter",
     "default_omega",
     "describe_grid",
-    "free_response_columns",
     "make_grid",
     "parse_filter",
-    "powers",
     "prefilter",
     "resolve_filter",
 ]

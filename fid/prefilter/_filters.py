@@ -5,18 +5,11 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import DataError
-from ..fractional import INTERSAMPLE, FilterBank, rational_response
+from ..fractional import INTERSAMPLE, FilterBank, free_response_columns, powers
 from ..types import Filtered, FilterSpec, Grid, ModelStructure, Signals
 from ._spec import check_filter, default_omega
 
-__all__ = [
-    "describe_grid",
-    "free_response_columns",
-    "make_grid",
-    "powers",
-    "prefilter",
-    "resolve_filter",
-]
+__all__ = ["describe_grid", "make_grid", "prefilter", "resolve_filter"]
 
 
 def require_uniform(signals: Signals) -> float:
@@ -57,14 +50,6 @@ def resolve_filter(spec: FilterSpec | str, signals: Signals | Grid, structure: M
             f"below {w_y:.3g} rad/s, ω = ({w_y:.3g})^α"
         )
     return check_filter(spec, structure.n, structure.alpha), note
-
-
-def powers(top: int, width: int) -> np.ndarray:
-    """Rows λ^k for k = top … 0 as coefficient arrays of length ``width`` (highest first)."""
-    rows = np.zeros((top + 1, width))
-    for i, k in enumerate(range(top, -1, -1)):
-        rows[i, width - 1 - k] = 1.0
-    return rows
 
 
 def prefilter(
@@ -126,16 +111,6 @@ def prefilter(
         ic_cols=ic_cols,
         rows=sample_rows,
     )
-
-
-def free_response_columns(poles, alpha: float, dt: float, N: int, n: int) -> np.ndarray:
-    """(N, n) responses of p^{kα}/Q(p^α) (k = n-1 … 0) to s^{α-1}, Q the denominator with
-    ``poles``: the regressors of x(0) in the observable canonical form (Caputo: the Laplace
-    transform of the free response is C(λ - A)^{-1} x(0) s^{α-1}, whose numerator is
-    Σ x0_i λ^{n-i})."""
-    t = dt * np.arange(N)
-    cols = rational_response(powers(n - 1, n), poles, alpha, 1.0 - alpha, t)
-    return np.atleast_2d(cols.T).T
 
 
 # Oversampling of the median interval for the grid of a non-uniform log: sample times move by
