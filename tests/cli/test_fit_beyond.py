@@ -154,3 +154,19 @@ def test_non_uniform_log(fid, tmp_path):
     assert len(sig) == k.size  # results at the original samples only
     r = fid("fit", data, "-o", tmp_path / "r2", *STRUCT, "--method", "rls")
     r.assert_clean_error(3, "need uniform sampling")
+
+
+@pytest.mark.parametrize(
+    "args,needle",
+    [
+        (["--alpha", "0.6", "--n", "auto", "--m", "auto", "--max-order", "2"], "order search: no "),
+        (["--alpha", "auto", "--n", "2", "--m", "2"], "α search: srivc found no stable model"),
+    ],
+)
+def test_searches_where_nothing_fits(fid, tmp_path, good, args, needle):
+    # y = u, both linear: every structure's regression is rank-deficient
+    data = _csv(tmp_path / "same.csv", t=good.t[:3000], u=good.u[:3000], y=good.u[:3000])
+    r = fid("fit", data, "-o", tmp_path / "run", *args, "--intersample", "foh", "--method", "srivc")
+    line = r.assert_clean_error(6, needle)
+    assert "try" in line or "check" in line  # says what to try
+    assert not (tmp_path / "run").exists()
