@@ -10,6 +10,7 @@ from ..types import Estimate, Filtered
 
 __all__ = [
     "make_estimate",
+    "model_estimate",
     "COND_LIMIT",
     "COND_WARN",
     "filter_noise",
@@ -132,3 +133,26 @@ def predict(est: Estimate, grid) -> np.ndarray | None:
     if not G.is_stable():
         return None
     return simulate(G, grid.u, grid.dt, x0=est.x0, intersample=grid.intersample).y
+
+
+def model_estimate(method, structure, theta, names, cov, sigma2, resid, cond, *, ic, **extra):
+    """An Estimate in the physical parameterisation θ = [a; b; (x0); (α)] (srivc, oe)."""
+    n, k = structure.n, structure.n_params
+    theta = np.asarray(theta, dtype=float)
+    return Estimate(
+        method=method,
+        kind=method,
+        structure=structure,
+        theta=theta,
+        theta_names=tuple(names),
+        cov=cov,
+        sigma2=sigma2,
+        residuals=resid,
+        cond=cond,
+        a=theta[:n],
+        b=theta[n:k],
+        c=None,
+        cov_ab=cov[:k, :k],
+        x0=theta[k : k + n] if ic else None,
+        **extra,
+    )

@@ -14,6 +14,7 @@ import numpy as np
 from ..errors import IdentifiabilityError
 from ..fractional import FilterBank, PoleSet, powers, rational_response, stability_margin
 from ..types import Estimate, Grid, ModelStructure
+from ._common import model_estimate
 from ._refined import model_names
 
 __all__ = ["ALPHA_MIN", "OutputErrorModel", "output_error"]
@@ -210,25 +211,19 @@ def output_error(
             "is not meaningful there"
         )
     st = ModelStructure(alpha, structure.n, structure.m)
-    k = st.n + st.m
-    return Estimate(
-        method=method,
-        kind="oe",
-        structure=st,
-        theta=x,
-        theta_names=model.names,
-        cov=cov,
-        sigma2=sigma2,
-        residuals=r,
-        cond=cond,
-        a=x[:n],
-        b=x[n:k],
-        c=None,
-        cov_ab=cov[:k, :k],
+    return model_estimate(
+        method,
+        st,
+        x,
+        model.names,
+        cov,
+        sigma2,
+        r,
+        cond,
+        ic=ic,
         n_iter=int(res.nfev),
         converged=converged,
         notes=tuple(notes),
-        x0=x[k : k + n] if ic else None,
     )
 
 

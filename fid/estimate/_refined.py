@@ -18,7 +18,7 @@ import numpy as np
 from ..errors import IdentifiabilityError
 from ..fractional import FilterBank, free_response_columns, stability_margin
 from ..types import Estimate, Grid, ModelStructure
-from ._common import COND_LIMIT
+from ._common import COND_LIMIT, model_estimate
 
 __all__ = ["model_names", "srivc", "stabilise"]
 
@@ -177,24 +177,17 @@ def srivc(
             f"{method} did not converge in {it} iterations (last relative step {step:.2g}); "
             "the estimate is the last iterate — try a richer input, a longer record or lower n/m"
         )
-    a_out = theta[:n]
-    k = n + m
-    return Estimate(
-        method=method,
-        kind="srivc",
-        structure=structure,
-        theta=theta,
-        theta_names=names,
-        cov=cov,
-        sigma2=sigma2,
-        residuals=resid,
-        cond=cond,
-        a=a_out,
-        b=theta[n:k],
-        c=None,
-        cov_ab=cov[:k, :k],
+    return model_estimate(
+        method,
+        structure,
+        theta,
+        names,
+        cov,
+        sigma2,
+        resid,
+        cond,
+        ic=ic,
         n_iter=it,
         converged=converged,
         notes=tuple(dict.fromkeys(notes)),
-        x0=theta[k:] if ic else None,
     )
