@@ -10,7 +10,7 @@ BIC (and shown with AIC and the validation fit).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -188,6 +188,17 @@ def search_alpha(
         std = float(math.sqrt(max(cov[i, i], 0.0)))
         d = math.sqrt(max(cov[0, 0], 0) * max(cov[i, i], 0))
         corr = float(cov[0, i] / d) if d > 0 else None
+        # the srivc estimate carries the joint covariance: its a, b standard errors include
+        # the uncertainty of α (at fixed α̂ they would cover the truth far too rarely: a1 and
+        # α are correlated at ~0.99)
+        k = st.n_params
+        est = replace(
+            est,
+            theta=np.concatenate([est.theta, [alpha]]),
+            theta_names=tuple(names),
+            cov=cov,
+            cov_ab=cov[:k, :k],
+        )
     except (FidError, np.linalg.LinAlgError):
         pass
     note = (
