@@ -8,7 +8,7 @@ y_clean)/σ²). For every case × method × parameter the table gives the mean e
 truth), its std over seeds, |mean|/std, the mean reported standard error and the coverage of the
 95 % interval ±1.96·(reported std). Targets are checked and printed as PASS/FAIL; a seed that
 raises is counted, not fatal. Seeds are 0..N-1; fits run on 2 worker processes. With α unknown,
-srivc's a, b SE are at fixed α̂ (α's uncertainty is in oe's joint covariance and the α search's).
+srivc's a, b SE come from the α search's joint (θ, α) Gauss–Newton covariance, as oe's do.
 Cases 1 and 2 share seeds, so inputs and noise shapes (σ only scales it): their ratios agree.
 They run 4× the seeds (200 by default): the input is the same multisine in every seed, and the
 spread of 50 noise draws is itself uncertain by ±10 % (seeds 0–49 happen to scatter 0.7–0.9× the
