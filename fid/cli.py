@@ -263,7 +263,9 @@ def fit(
         ),
     ] = False,
     force: Annotated[bool, typer.Option("--force", help="Replace an existing RUN_DIR.")] = False,
-    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar.")] = False,
+    quiet: Annotated[
+        bool, typer.Option("--quiet", "-q", help="No progress bar, warnings or tables on stderr.")
+    ] = False,
     json_out: Annotated[bool, typer.Option("--json", help="Print fit.json to stdout.")] = False,
     mcap_u: Annotated[
         str | None, typer.Option("--u", help="MCAP input signal TOPIC[:FIELD].")
