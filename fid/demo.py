@@ -57,11 +57,11 @@ def main(argv: list[str]) -> int:
                 + f" {100 * err:7.2f}% {fp if fp is None else f'{fp:7.2f}':>7}"
                 + f" {'-' if vfp is None else f'{vfp:7.2f}':>7} {obs:>9}"
             )
-        a = doc.get("alpha") or {}
-        if a.get("mode") == "auto":
+        search = doc.get("alpha") or {}
+        if search.get("mode") == "auto":
             print(
-                f"{'':<22} α search: α̂ = {a['estimate']:.4f} ± {a['std']:.4f} "
-                f"(corr with a1 {a['corr_a1']:.3f}, {a['evaluations']} srivc fits)"
+                f"{'':<22} α search: α̂ = {search['estimate']:.4f} ± {search['std']:.4f} "
+                f"(corr with a1 {search['corr_a1']:.3f}, {search['evaluations']} srivc fits)"
             )
         rt = (doc.get("metrics") or {}).get("residual_test")
         if rt:
