@@ -10,6 +10,7 @@ BIC (and shown with AIC and the validation fit).
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -117,15 +118,15 @@ def search_alpha(
     costs: dict[float, float] = {}
     errors: list[str] = []
 
-    def cost(alpha: float, max_iter: int = SEARCH_MAX_ITER) -> float:
+    def cost(alpha: float, max_iter: int = SEARCH_MAX_ITER, again: bool = False) -> float:
         alpha = float(alpha)
-        if alpha in costs:
+        if alpha in costs and not again:
             return costs[alpha]
         if progress:
             progress(f"α = {alpha:.4f}")
         near = sorted((abs(a - alpha), a) for a, e in fits.items() if e is not None)
         start = None
-        if near:
+        if near:  # warm start: this α's own iterate when refining it, else the nearest α's
             e = fits[near[0][1]]
             start = (e.a, e.b, e.x0)
         st = ModelStructure(alpha, n, m)
@@ -159,10 +160,25 @@ def search_alpha(
             f"α search: srivc found no stable model at any α in {grid_pts[0]}…1 "
             f"({errors[0] if errors else 'unstable everywhere'}); check n/m and the input"
         )
+    # the scan's few iterations rank well where the profile is steep; where it is flat the
+    # three best points are converged before one is chosen (a flat profile: a weak input)
+    for a in sorted(finite, key=lambda a: costs[a])[:3]:
+        cost(a, again=True)
+    finite = [a for a in grid_pts if math.isfinite(costs[a])]
     j = grid_pts.index(min(finite, key=lambda a: costs[a]))
     lo = grid_pts[j - 1] if j > 0 else ALPHA_MIN
     hi = grid_pts[j + 1] if j + 1 < len(grid_pts) else 1.0
-    res = minimize_scalar(cost, bounds=(lo, hi), method="bounded", options={"xatol": XATOL})
+    worst = max(costs[a] for a in finite)
+
+    def bounded_cost(alpha):  # Brent's parabolic steps need finite values
+        c = cost(alpha)
+        return c if math.isfinite(c) else 10.0 * worst + 1.0
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        res = minimize_scalar(
+            bounded_cost, bounds=(lo, hi), method="bounded", options={"xatol": XATOL}
+        )
     cost(float(res.x))
     alpha = min((a for a in costs if math.isfinite(costs[a])), key=lambda a: costs[a])
     # the final estimate at α̂: srivc to full convergence from the search's iterate
