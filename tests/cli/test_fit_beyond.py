@@ -154,6 +154,26 @@ def test_non_uniform_log(fid, tmp_path):
     assert len(sig) == k.size  # results at the original samples only
     r = fid("fit", data, "-o", tmp_path / "r2", *STRUCT, "--method", "rls")
     r.assert_clean_error(3, "need uniform sampling")
+    # three tones hardly pin α down: the search must say so by its std (the profile is flat),
+    # not pick a bound, and nothing but fid's own lines may reach stderr
+    r = fid(
+        "fit",
+        data,
+        "-o",
+        tmp_path / "r3",
+        "--alpha",
+        "auto",
+        "--n",
+        "2",
+        "--m",
+        "2",
+        "--method",
+        "srivc",
+    )
+    assert r.rc == 0, r.err
+    assert all(ln.startswith(("fid: ", "wrote ")) for ln in r.err.splitlines()), r.err
+    a = _doc(tmp_path / "r3")["alpha"]
+    assert a["hit_bound"] is None and a["std"] > 0.05 and abs(a["estimate"] - 0.6) < 2 * a["std"]
 
 
 @pytest.mark.parametrize(
