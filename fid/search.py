@@ -39,6 +39,7 @@ class AlphaSearch:
     hit_bound: str | None
     estimate: Estimate  # srivc at α̂
     note: str
+    profile_converged: tuple[bool, ...] = ()  # per profile point: srivc converged there
 
     def to_dict(self) -> dict:
         ci = None
@@ -53,6 +54,7 @@ class AlphaSearch:
             "hit_bound": self.hit_bound,
             "evaluations": len(self.profile),
             "profile": [[a, c if math.isfinite(c) else None] for a, c in self.profile],
+            "profile_converged": list(self.profile_converged),
             "note": self.note,
         }
 
@@ -232,7 +234,8 @@ def search_alpha(
             f"; the search hit the lower bound α = {ALPHA_MIN}: try a higher n or check the input"
         )
     profile = tuple(sorted((a, costs[a]) for a in costs))
-    return AlphaSearch(alpha, std, corr, profile, hit, est, note)
+    done = tuple(bool(fits[a] is not None and fits[a].converged) for a, _ in profile)
+    return AlphaSearch(alpha, std, corr, profile, hit, est, note, done)
 
 
 ORDER_RULE = (

@@ -300,7 +300,25 @@ def _alpha_panel(doc: dict) -> str | None:
             ax.text(0.5, 0.5, "too few evaluations near α̂ to zoom", ha="center", va="center")
             continue
         ax.plot(al[sub], cost[sub], "-", color="C0", lw=1, alpha=0.6)
-        ax.plot(al[sub], cost[sub], "o", color="C0", ms=4, label="srivc at α (evaluations)")
+        conv = a.get("profile_converged") or []
+        done = (
+            np.asarray(conv, dtype=bool)[order]
+            if len(conv) == len(prof)
+            else np.ones(al.size, dtype=bool)
+        )
+        ax.plot(
+            al[sub & done], cost[sub & done], "o", color="C0", ms=4, label="srivc at α, converged"
+        )
+        if (sub & ~done).any():
+            ax.plot(
+                al[sub & ~done],
+                cost[sub & ~done],
+                "o",
+                mfc="none",
+                color="C0",
+                ms=4,
+                label="scan point (a few iterations: ranks only)",
+            )
         bad = ~ok if k == 0 else np.zeros_like(ok)
         if bad.any():
             top = np.nanmax(cost[ok]) if ok.any() else 1.0
