@@ -8,7 +8,8 @@ from pathlib import Path
 import numpy as np
 
 from ._atomic import atomic_file
-from ._summary import alpha_info, residual_summary, summary_markdown, validation_text
+from ._doc import alpha_info, residual_summary, validation_text
+from ._summary import summary_markdown
 
 __all__ = ["write_report_mcap", "REPORT_TOPICS", "VALIDATION_TOPICS"]
 

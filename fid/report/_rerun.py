@@ -10,7 +10,8 @@ from pathlib import Path
 import numpy as np
 
 from ._atomic import atomic_file
-from ._summary import alpha_info, param_rows, summary_markdown
+from ._doc import alpha_info, param_rows
+from ._summary import summary_markdown
 
 __all__ = ["write_rrd"]
 

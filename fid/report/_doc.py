@@ -1,0 +1,250 @@
+"""What a fit.json dict says, read for the reports: parameter rows, α, validation, residual
+tests, sampling and the order table.
+
+Every reader takes a fit.json dict and reads the keys added after ``fid.fit/1`` first appeared
+(validation, residual tests, the α and order searches, sampling) with defaults, so a run
+directory written by an older fid still reports.
+"""
+
+from __future__ import annotations
+
+import math
+
+__all__ = [
+    "ORDER_COLUMNS",
+    "alpha_estimated",
+    "alpha_info",
+    "alpha_text",
+    "alpha_warning",
+    "has_residual_tests",
+    "is_chosen",
+    "knows_validation",
+    "method_columns",
+    "order_columns",
+    "param_rows",
+    "residual_summary",
+    "residual_verdict",
+    "sampling_note",
+    "validated",
+    "validation_text",
+    "x0_estimated",
+]
+
+
+def _fmt(x, digits=4):
+    if x is None or isinstance(x, bool) or (isinstance(x, float) and not math.isfinite(x)):
+        return "—"
+    return f"{x:.{digits}g}"
+
+
+def _pm(v, s, digits=4):
+    return _fmt(v, digits) if s is None else f"{_fmt(v, digits)} ± {_fmt(s, 2)}"
+
+
+def param_rows(doc: dict) -> list[dict]:
+    """One row per (method, parameter): estimate, std, truth when known."""
+    st = doc["structure"]
+    names = [f"a{i + 1}" for i in range(st["n"])] + [f"b{j + 1}" for j in range(st["m"])]
+    truth = doc.get("truth") or {}
+    rows = []
+    for method, est in doc["estimates"].items():
+        vals = est["a"] + est["b"]
+        stds = (est["std_a"] or [None] * st["n"]) + (est["std_b"] or [None] * st["m"])
+        for name, v, s in zip(names, vals, stds, strict=True):
+            rows.append(
+                {"method": method, "name": name, "value": v, "std": s, "truth": truth.get(name)}
+            )
+    return rows
+
+
+# --- the fields added with validation, residual tests and the searches ---------------------
+
+
+def alpha_info(doc: dict) -> dict:
+    """``doc["alpha"]``, or the given α of an older fit.json."""
+    return doc.get("alpha") or {"mode": "given", "estimate": doc["structure"]["alpha"]}
+
+
+def alpha_estimated(doc: dict) -> bool:
+    """Whether α was estimated (``--alpha auto``, or a method that refines α, like oe)."""
+    return alpha_info(doc).get("mode") == "auto" or any(
+        e.get("std_alpha") is not None for e in doc["estimates"].values()
+    )
+
+
+def x0_estimated(doc: dict) -> bool:
+    return any(e.get("x0") is not None for e in doc["estimates"].values())
+
+
+def validated(doc: dict) -> bool:
+    return bool(doc.get("validation")) or any(
+        e.get("validation_fit_percent") is not None for e in doc["estimates"].values()
+    )
+
+
+def has_residual_tests(doc: dict) -> bool:
+    return any(e.get("residual_test") for e in doc["estimates"].values())
+
+
+def knows_validation(doc: dict) -> bool:
+    """Whether the fit.json records validation at all (older ones do not)."""
+    return "validation" in doc or validated(doc) or has_residual_tests(doc)
+
+
+def residual_verdict(est: dict | None) -> str:
+    """'pass', 'FAIL' (with what failed) or '—' for one estimate's residual test."""
+    rt = (est or {}).get("residual_test")
+    if not rt:
+        return "—"
+    if rt.get("passed"):
+        return "pass"
+    checks = (("white", rt.get("white")), ("independent", rt.get("independent")))
+    failed = [w for w, ok in checks if not ok]
+    return "FAIL" + (f" (not {' nor '.join(failed)})" if failed else "")
+
+
+def _x0_cell(est: dict, compact: bool = False) -> str:
+    x0 = est.get("x0")
+    if x0 is None:
+        return "—"
+    if compact:
+        return ", ".join(_fmt(v, 3) for v in x0)
+    std = est.get("std_x0") or [None] * len(x0)
+    return ", ".join(_pm(v, s, 3) for v, s in zip(x0, std, strict=False))
+
+
+def method_columns(doc: dict, compact: bool = False) -> list[tuple[str, object]]:
+    """The per-method columns that follow the parameters and fit %, as (header, cell(est))
+    pairs, only those that apply to this run: validation fit %, α, x(0), residual test.
+    ``compact`` (the terminal): x(0) without std, the residual verdict without its reason."""
+    cols: list[tuple[str, object]] = []
+    if validated(doc):
+        cols.append(("val. fit %", lambda e: _fmt(e.get("validation_fit_percent"))))
+    if alpha_estimated(doc):
+        cols.append(("α", lambda e: _pm(e.get("alpha"), e.get("std_alpha"))))
+    if x0_estimated(doc):
+        cols.append(("x(0)", lambda e: _x0_cell(e, compact)))
+    if has_residual_tests(doc):
+        cols.append(
+            (
+                "resid." if compact else "residuals",
+                lambda e: residual_verdict(e).split(" ")[0] if compact else residual_verdict(e),
+            )
+        )
+    return cols
+
+
+def alpha_text(doc: dict) -> str | None:
+    """One line on the α search (``--alpha auto``), None when α was given."""
+    a = alpha_info(doc)
+    if a.get("mode") != "auto":
+        return None
+    txt = f"α̂ = {_pm(a.get('estimate'), a.get('std'), 5)}"
+    ci = a.get("ci95")
+    if ci:
+        txt += f" (95 % interval [{ci[0]:.4f}, {ci[1]:.4f}])"
+    if a.get("corr_a1") is not None:
+        txt += f", corr(α, a1) = {a['corr_a1']:.3f}"
+    if a.get("evaluations") is not None:
+        txt += f", {a['evaluations']} evaluations"
+    return txt
+
+
+def alpha_warning(doc: dict) -> str | None:
+    a = alpha_info(doc)
+    if a.get("mode") == "auto" and a.get("hit_bound"):
+        return (
+            f"the α search hit the {a['hit_bound']} bound of its range: α̂ may lie outside "
+            "it, and its std is not meaningful"
+        )
+    return None
+
+
+def validation_text(doc: dict) -> str:
+    """What the validation fit % and the residual test were computed on."""
+    v = doc.get("validation")
+    if not v:
+        return (
+            "no held-out data: fit % and the residual test are on the estimation data "
+            "(fid fit --validate FRACTION or --validate-data LOG to hold data out)"
+        )
+    if v.get("kind") == "fraction":
+        frac = v.get("fraction")
+        t0 = v.get("t_start")
+        return (
+            f"the last {_fmt(100 * frac if frac is not None else None)} % of the record held out: "
+            f"{v.get('n_validation')} samples from t = {_fmt(t0, 6)} s for validation, the "
+            f"first {v.get('n_estimation')} for estimation"
+        )
+    sha = v.get("sha256") or ""
+    txt = (
+        f"a separate log `{v.get('path')}` ({v.get('n_validation')} samples"
+        + (f", sha256 {sha[:12]}…" if sha else "")
+        + f") for validation, all {v.get('n_estimation')} samples of the input for estimation"
+    )
+    if v.get("note"):
+        txt += f"; {v['note']}"
+    return txt
+
+
+def residual_summary(doc: dict) -> tuple[str, dict] | None:
+    """(method, metrics.residual_test) of the selected estimate, or None."""
+    mt = (doc.get("metrics") or {}).get("residual_test")
+    sel = doc.get("selected")
+    if mt:
+        return sel, mt
+    est = doc["estimates"].get(sel) if sel else None
+    rt = (est or {}).get("residual_test")
+    if rt:
+        return sel, {
+            "passed": rt.get("passed"),
+            "white": rt.get("white"),
+            "independent": rt.get("independent"),
+            "on": "validation" if doc.get("validation") else "estimation",
+            "summary": rt.get("summary", ""),
+        }
+    return None
+
+
+def sampling_note(doc: dict) -> str | None:
+    s = doc.get("sampling") or {}
+    if s.get("uniform", True):
+        return None
+    return s.get("note") or "the log is not uniformly sampled"
+
+
+ORDER_COLUMNS = (  # (header, key of structure_search.table rows, number format)
+    ("n", "n", None),
+    ("m", "m", None),
+    ("α", "alpha", ".5g"),
+    ("p", "p", None),
+    ("fit %", "fit_percent", ".3f"),
+    ("val. fit %", "validation_fit_percent", ".3f"),
+    ("σ²", "sigma2", ".4g"),
+    ("AIC", "aic", ".1f"),
+    ("BIC", "bic", ".1f"),
+    ("stable", "stable", None),
+    ("converged", "converged", None),
+    ("note", "note", None),
+)
+
+
+def order_columns(row: dict) -> list[str]:
+    """The cells of one row of the order-search table (headers in ORDER_COLUMNS)."""
+    out = []
+    for _, key, spec in ORDER_COLUMNS:
+        v = row.get(key)
+        if isinstance(v, bool):
+            out.append("yes" if v else "no")
+        elif spec is None:
+            out.append("" if v is None else str(v))
+        elif isinstance(v, int | float) and math.isfinite(v):
+            out.append(format(v, spec))
+        else:
+            out.append("—")
+    return out
+
+
+def is_chosen(doc: dict, row: dict) -> bool:
+    ch = (doc.get("structure_search") or {}).get("chosen") or {}
+    return (row.get("n"), row.get("m")) == (ch.get("n"), ch.get("m"))

@@ -1,0 +1,331 @@
+"""The report's figures (matplotlib, rendered to base64 PNG): time panels, parameter
+convergence, residual correlations and the α profile."""
+
+from __future__ import annotations
+
+import base64
+import io
+
+import numpy as np
+
+from ._doc import alpha_info, param_rows, residual_summary
+
+__all__ = ["alpha_panel", "png", "residual_panel", "split_time", "time_panels"]
+
+
+_MAX_POINTS = 4000  # per line; longer signals are min/max-decimated so peaks survive
+
+
+def _decimate(t, y):
+    n = t.size
+    if n <= _MAX_POINTS:
+        return t, y
+    k = int(np.ceil(n / (_MAX_POINTS // 2)))
+    m = (n // k) * k
+    tt = t[:m].reshape(-1, k)
+    yy = y[:m].reshape(-1, k)
+    lo, hi = yy.argmin(axis=1), yy.argmax(axis=1)
+    rows = np.arange(tt.shape[0])
+    first = np.minimum(lo, hi)
+    second = np.maximum(lo, hi)
+    ti = np.column_stack([tt[rows, first], tt[rows, second]]).ravel()
+    yi = np.column_stack([yy[rows, first], yy[rows, second]]).ravel()
+    return ti, yi
+
+
+def png(fig) -> str:
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
+    return base64.b64encode(buf.getvalue()).decode()
+
+
+def time_panels(doc: dict, cols: dict) -> list[tuple[str, str]]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    t = np.asarray(cols["t"])
+    out = []
+    t_split = split_time(doc)
+
+    def mark_split(ax, label=True):
+        # the estimation / validation split of --validate FRACTION
+        if t_split is None:
+            return
+        ax.axvspan(t_split, t[-1], color="C4", alpha=0.07, lw=0, zorder=0)
+        ax.axvline(t_split, color="C4", lw=1.2, ls="-.", label="validation from here")
+        if label:
+            for text, ha in (("estimation ← ", "right"), (" → validation", "left")):
+                ax.text(
+                    t_split,
+                    0.04,
+                    text,
+                    transform=ax.get_xaxis_transform(),
+                    ha=ha,
+                    va="bottom",
+                    fontsize=8,
+                    color="C4",
+                    bbox={"facecolor": "white", "alpha": 0.7, "lw": 0, "pad": 1},
+                )
+
+    def panel(title, series, ylabel=""):
+        fig, ax = plt.subplots(figsize=(10, 3.2))
+        for label, y, style in series:
+            ax.plot(*_decimate(t, np.asarray(y, dtype=float)), style, label=label, lw=1)
+        mark_split(ax)
+        ax.set_xlabel("t [s]")
+        ax.set_ylabel(ylabel)
+        ax.grid(alpha=0.3)
+        ax.legend(loc="upper right", fontsize=8, ncol=4)
+        ax.set_title(title)
+        out.append((title, png(fig)))
+        plt.close(fig)
+
+    panel("Input", [("u", cols["u"], "-")], "u")
+    fits = [("y (measured)", cols["y"], "-")]
+    fits += [
+        (f"ŷ {m}", cols[f"y_hat_{m.replace('-', '_')}"], "--")
+        for m in doc["estimates"]
+        if f"y_hat_{m.replace('-', '_')}" in cols
+    ]
+    panel("Output and model fits (simulated from u)", fits, "y")
+    rows = param_rows(doc)
+    names = sorted({r["name"] for r in rows}, key=lambda s: (s[0], int(s[1:])))
+    if any(f"theta_{n}" in cols for n in names):
+        fig, axes = plt.subplots(1, len(names), figsize=(10, 2.8), squeeze=False)
+        for ax, name in zip(axes[0], names, strict=True):
+            if f"theta_{name}" in cols:
+                ax.plot(*_decimate(t, cols[f"theta_{name}"]), lw=1, label="rls")
+            for r in rows:
+                if r["name"] == name and r["method"] != "rls":
+                    ax.axhline(
+                        r["value"],
+                        ls="--",
+                        lw=1,
+                        label=r["method"],
+                        color="C1" if r["method"] == "ls" else "C2",
+                    )
+                if (
+                    r["name"] == name
+                    and r["truth"] is not None
+                    and r["method"] == rows[0]["method"]
+                ):
+                    ax.axhline(r["truth"], color="k", lw=1, alpha=0.5, label="truth")
+            mark_split(ax, label=False)
+            ax.set_title(name)
+            ax.grid(alpha=0.3)
+            ax.set_xlabel("t [s]")
+            lo, hi = np.percentile(cols.get(f"theta_{name}", [0.0]), [5, 100])
+            ref = [r["value"] for r in rows if r["name"] == name]
+            span = max(abs(max(ref)), 1e-3)
+            ax.set_ylim(min(lo, min(ref)) - 0.5 * span, max(hi, max(ref)) + 0.5 * span)
+        axes[0][0].legend(fontsize=7)
+        fig.tight_layout()
+        out.append(("Parameter convergence", png(fig)))
+        plt.close(fig)
+    states = [(f"x̂{i}", cols[f"x_hat{i}"], "-") for i in range(1, 10) if f"x_hat{i}" in cols]
+    if states:
+        obs = doc.get("observer") or {}
+        mode = (
+            "adaptive observer, rls trajectory"
+            if obs.get("mode") == "adaptive"
+            else f"observer with the fixed {obs.get('parameters_from', '')} estimate"
+        )
+        panel(f"Reconstructed pseudo-state ({mode})", states, "x̂")
+    res = [
+        (f"y − ŷ {m}", cols["y"] - cols[f"y_hat_{m.replace('-', '_')}"], "-")
+        for m in doc["estimates"]
+        if f"y_hat_{m.replace('-', '_')}" in cols
+    ]
+    if "innovation" in cols:
+        res.append(("innovation y − Cx̂", cols["innovation"], "-"))
+    if res:
+        panel("Residuals and innovation", res, "")
+    return out
+
+
+def split_time(doc: dict) -> float | None:
+    v = doc.get("validation") or {}
+    if v.get("kind") == "fraction" and v.get("t_start") is not None:
+        return float(v["t_start"])
+    return None
+
+
+def residual_panel(doc: dict) -> str | None:
+    """Autocorrelation of the selected estimate's residuals (lags 0..M) and their
+    cross-correlation with u (−M..M), with the per-lag (solid) and peak (dashed) bounds."""
+    rs = residual_summary(doc)
+    sel = doc.get("selected")
+    rt = ((doc["estimates"].get(sel) or {}).get("residual_test")) if sel else None
+    if not rs or not rt or not rt.get("auto") or not rt.get("cross"):
+        return None
+    import matplotlib.pyplot as plt
+
+    on = rs[1].get("on", "estimation")
+    auto = np.asarray([np.nan if v is None else v for v in rt["auto"]], dtype=float)
+    cross = np.asarray([np.nan if v is None else v for v in rt["cross"]], dtype=float)
+    lags = np.arange(auto.size)
+    xl = np.asarray(rt.get("cross_lags") or np.arange(cross.size) - (cross.size - 1) // 2)
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.4), gridspec_kw={"width_ratios": [1, 1.6]})
+    for ax, x, y, bound, peak, ok, title, outside, total, skip0 in (
+        (
+            axes[0],
+            lags,
+            auto,
+            rt.get("auto_bound"),
+            rt.get("auto_peak_bound"),
+            rt.get("white"),
+            "autocorrelation of e = y − ŷ",
+            rt.get("auto_outside"),
+            auto.size - 1,
+            True,
+        ),
+        (
+            axes[1],
+            xl,
+            cross,
+            rt.get("cross_bound"),
+            rt.get("cross_peak_bound"),
+            rt.get("independent"),
+            "cross-correlation of e with u",
+            rt.get("cross_outside"),
+            cross.size,
+            False,
+        ),
+    ):
+        body = y[1:] if skip0 else y
+        out = np.abs(y) > (bound if bound is not None else np.inf)
+        if skip0:
+            out[0] = False
+        colors = np.where(out, "C3", "C0")
+        ax.vlines(x, 0, y, colors=colors, lw=1.5)
+        ax.scatter(x, y, s=12, c=colors, zorder=3)
+        ax.axhline(0, color="k", lw=0.6)
+        if bound is not None:
+            for sgn in (1, -1):
+                ax.axhline(
+                    sgn * bound,
+                    color="C2",
+                    lw=1,
+                    label=f"±{100 * rt.get('level', 0.99):g} % bound" if sgn > 0 else None,
+                )
+        if peak is not None:
+            for sgn in (1, -1):
+                ax.axhline(
+                    sgn * peak,
+                    color="C1",
+                    lw=1,
+                    ls="--",
+                    label="± peak bound (Bonferroni)" if sgn > 0 else None,
+                )
+        lim = max(
+            1.5 * max(v for v in (peak, bound, 1e-12) if v is not None),
+            1.15 * float(np.nanmax(np.abs(body))) if body.size else 0.0,
+        )
+        ax.set_ylim(-lim, lim)
+        if skip0 and lim < 1:
+            ax.annotate(
+                "ρ(0) = 1",
+                (0, lim),
+                xytext=(4, -12),
+                textcoords="offset points",
+                fontsize=8,
+                arrowprops={"arrowstyle": "-"},
+            )
+        verdict = "PASS" if ok else "FAIL"
+        what = "white" if skip0 else "independent of u"
+        ax.set_title(
+            f"{title}\n{what}: {verdict} ({outside} of {total} lags outside)",
+            color="C2" if ok else "C3",
+            fontsize=10,
+        )
+        ax.set_xlabel("lag [samples]" + ("" if skip0 else "  (> 0: e lags u)"))
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, loc="lower right")
+    passed = rs[1].get("passed")
+    fig.suptitle(
+        f"Residual test of {sel} on the {on} data ({rt.get('n_samples', '?')} samples): "
+        + ("PASSED" if passed else "FAILED"),
+        color="C2" if passed else "C3",
+        fontweight="bold",
+    )
+    fig.tight_layout()
+    out = png(fig)
+    plt.close(fig)
+    return out
+
+
+def alpha_panel(doc: dict) -> str | None:
+    """The α search's profile: output-error mean square vs α (log y), α̂ and its 95 % interval;
+    the right panel zooms on α̂."""
+    a = alpha_info(doc)
+    prof = [p for p in a.get("profile") or [] if p and len(p) == 2]
+    if a.get("mode") != "auto" or not prof:
+        return None
+    import matplotlib.pyplot as plt
+
+    al = np.asarray([p[0] for p in prof], dtype=float)
+    cost = np.asarray([np.nan if p[1] is None else p[1] for p in prof], dtype=float)
+    order = np.argsort(al)
+    al, cost = al[order], cost[order]
+    ok = np.isfinite(cost) & (cost > 0)
+    est, std, ci = a.get("estimate"), a.get("std"), a.get("ci95")
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.4))
+    span = None
+    if est is not None:
+        w = max(5 * std if std else 0.0, 0.02)
+        span = (est - w, est + w)
+    for k, ax in enumerate(axes):
+        sub = ok if k == 0 else ok & (al >= span[0]) & (al <= span[1]) if span else ok
+        if k == 1 and (span is None or sub.sum() < 2):
+            ax.set_axis_off()
+            ax.text(0.5, 0.5, "too few evaluations near α̂ to zoom", ha="center", va="center")
+            continue
+        ax.plot(al[sub], cost[sub], "-", color="C0", lw=1, alpha=0.6)
+        conv = a.get("profile_converged") or []
+        done = (
+            np.asarray(conv, dtype=bool)[order]
+            if len(conv) == len(prof)
+            else np.ones(al.size, dtype=bool)
+        )
+        ax.plot(
+            al[sub & done], cost[sub & done], "o", color="C0", ms=4, label="srivc at α, converged"
+        )
+        if (sub & ~done).any():
+            ax.plot(
+                al[sub & ~done],
+                cost[sub & ~done],
+                "o",
+                mfc="none",
+                color="C0",
+                ms=4,
+                label="scan point (a few iterations: ranks only)",
+            )
+        bad = ~ok if k == 0 else np.zeros_like(ok)
+        if bad.any():
+            top = np.nanmax(cost[ok]) if ok.any() else 1.0
+            ax.plot(al[bad], [top] * int(bad.sum()), "x", color="C3", label="failed")
+        if ci:
+            ax.axvspan(ci[0], ci[1], color="C3", alpha=0.12, lw=0, label="95 % interval")
+        if est is not None:
+            ax.axvline(est, color="C3", lw=1.2, label=f"α̂ = {est:.4f}")
+        if k == 0:
+            ax.set_yscale("log")
+            ax.set_title("output-error mean square vs α (log scale)", fontsize=10)
+        else:
+            ax.set_xlim(*span)
+            ax.set_yscale("log")
+            ax.set_title(f"zoom on α̂ ± {span[1] - est:.3g}", fontsize=10)
+        ax.set_xlabel("α")
+        ax.set_ylabel("mean square of y − ŷ")
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(fontsize=7)
+    title = "α profile"
+    if a.get("hit_bound"):
+        title += f" — the search hit the {a['hit_bound']} bound"
+    fig.suptitle(title, color="C3" if a.get("hit_bound") else "k")
+    fig.tight_layout()
+    out = png(fig)
+    plt.close(fig)
+    return out
