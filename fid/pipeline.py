@@ -214,23 +214,25 @@ def fit_run(signals, spec, *, validation=None, progress=None):
             )
 
     def score(est):
-        """fit % on the estimation part, on the validation part (or None) and σ̂² (est. part)."""
-        y_hat = predict(est, grid)
-        ys = grid.at_samples(y_hat)
+        """fit % on the estimation part, on the validation part (or None), σ̂² (estimation
+        part), and the model's output at the samples and on the validation data (or None) —
+        each simulation once. ``est`` must be stable."""
+        ys = grid.at_samples(predict(est, grid))
         y = np.asarray(signals.y)
         fp = fit_percent(y[:k_est], ys[:k_est])
         s2 = float(np.mean((y[:k_est] - ys[:k_est]) ** 2))
-        vfp = None
+        vfp = yv = None
         if val_info is not None and val_info["kind"] == "fraction":
             vfp = fit_percent(y[k_est:], ys[k_est:])
-        elif val_grid is not None:
-            yv = predict(replace(est, x0=None), val_grid)
-            vfp = fit_percent(np.asarray(validation.y), val_grid.at_samples(yv))
-        return fp, vfp, s2
+        elif val_grid is not None:  # another record: its initial state is unknown
+            yv = val_grid.at_samples(predict(replace(est, x0=None), val_grid))
+            vfp = fit_percent(np.asarray(validation.y), yv)
+        return fp, vfp, s2, ys, yv
 
     from .search import search_alpha, search_order
 
     order_search = alpha_search = None
+    prior = None  # a srivc estimate of the chosen structure that a search already made
     n, m, alpha = spec.n, spec.m, spec.alpha
     if "auto" in (n, m):
         n_values = range(1, spec.max_order + 1) if n == "auto" else [n]
@@ -245,10 +247,13 @@ def fit_run(signals, spec, *, validation=None, progress=None):
             ic=ic,
             prefilter=spec.prefilter,
             score=score,
+            tol=spec.srivc_tol,
+            max_iter=spec.srivc_max_iter,
             progress=step,
         )
         n, m = order_search.chosen
         alpha_search = order_search.alpha_searches.get((n, m))
+        prior = order_search.estimates.get((n, m))
     if alpha == "auto" and alpha_search is None:
         alpha_search = timed(
             "alpha search",
@@ -258,10 +263,13 @@ def fit_run(signals, spec, *, validation=None, progress=None):
             m,
             ic=ic,
             prefilter=spec.prefilter,
+            tol=spec.srivc_tol,
+            max_iter=spec.srivc_max_iter,
             progress=step,
         )
     if alpha_search is not None:
         alpha = alpha_search.alpha
+        prior = alpha_search.estimate  # with the joint (θ, α) covariance
         if alpha_search.hit_bound:
             warnings.append(f"alpha: {alpha_search.note.split('; ')[-1]}")
     structure = ModelStructure(alpha, n, m)
@@ -298,7 +306,8 @@ def fit_run(signals, spec, *, validation=None, progress=None):
                 spec,
                 estimates,
                 ic=ic,
-                alpha_search=alpha_search,
+                prior=prior,
+                alpha_free=alpha_search is not None,
             )
         except IdentifiabilityError as exc:
             if len(methods) == 1:
@@ -318,11 +327,9 @@ def fit_run(signals, spec, *, validation=None, progress=None):
             f"simulate {method}",
             _method_result,
             est,
-            grid,
             signals,
             k_est,
             score,
-            val_grid,
             validation,
             warnings,
         )
@@ -359,8 +366,12 @@ def fit_run(signals, spec, *, validation=None, progress=None):
     )
 
 
-def _estimate(method, filt, grid, structure, spec, done, *, ic, alpha_search):
-    """One estimator; srivc starts from ls (run here if not requested), oe from srivc."""
+def _estimate(method, filt, grid, structure, spec, done, *, ic, prior, alpha_free):
+    """One estimator; srivc starts from ls (run here if not requested), oe from srivc.
+
+    ``prior`` is a srivc estimate of this structure a search already made; srivc returns it
+    when it converged rather than fitting again; ``alpha_free``: α was searched, so oe refines
+    it jointly."""
     from .estimate import (
         least_squares,
         noise_compensated_ls,
@@ -379,10 +390,8 @@ def _estimate(method, filt, grid, structure, spec, done, *, ic, alpha_search):
             filt, theta0=spec.theta0, p0=spec.p0, v0=spec.v0, forgetting=spec.forgetting
         )
     if method == "srivc":
-        if alpha_search is not None and alpha_search.estimate.structure == structure:
-            e = alpha_search.estimate  # srivc at α̂, already converged in the α search
-            if e.converged:
-                return e
+        if prior is not None and prior.structure == structure and prior.converged:
+            return prior
         start = done.get("ls") or least_squares(filt, ic=ic)
         return srivc(
             grid,
@@ -396,7 +405,7 @@ def _estimate(method, filt, grid, structure, spec, done, *, ic, alpha_search):
         )
     if method == "oe":
         start = done.get("srivc") or _estimate(
-            "srivc", filt, grid, structure, spec, done, ic=ic, alpha_search=alpha_search
+            "srivc", filt, grid, structure, spec, done, ic=ic, prior=prior, alpha_free=alpha_free
         )
         a0, _ = stabilise(start.a, structure.alpha)  # oe needs a stable start
         return output_error(
@@ -406,12 +415,12 @@ def _estimate(method, filt, grid, structure, spec, done, *, ic, alpha_search):
             start.b,
             x00=start.x0,
             ic=ic,
-            alpha_free=alpha_search is not None,
+            alpha_free=alpha_free,
         )
     raise ValueError(method)  # pragma: no cover - methods are validated by PipelineSpec
 
 
-def _method_result(est, grid, signals, k_est, score, val_grid, validation, warnings):
+def _method_result(est, signals, k_est, score, validation, warnings):
     from .types import MethodResult
     from .validation import residual_test
 
@@ -422,13 +431,11 @@ def _method_result(est, grid, signals, k_est, score, val_grid, validation, warni
             "it is not simulated"
         )
         return MethodResult(est, None, None, None, float(margin))
-    ys = grid.at_samples(predict(est, grid))
     y = np.asarray(signals.y)
-    fp, vfp, _ = score(est)
-    rms = float(np.sqrt(np.mean((y[:k_est] - ys[:k_est]) ** 2)))
+    fp, vfp, s2, ys, yv = score(est)
+    rms = float(np.sqrt(s2))
     # residual analysis on the held-out data when there is some, else on the estimation data
-    if val_grid is not None:
-        yv = val_grid.at_samples(predict(replace(est, x0=None), val_grid))
+    if yv is not None:
         e, u = np.asarray(validation.y) - yv, np.asarray(validation.u)
     elif k_est < y.size:
         e, u = y[k_est:] - ys[k_est:], np.asarray(signals.u)[k_est:]
@@ -472,8 +479,6 @@ def _select(results, methods, *, validated):
 def _observers(results, selected, grid, structure, spec, k_est, timed):
     """The fixed observer (selected batch estimate) and the adaptive one (rls trajectory, held
     after the estimation part), on the grid, returned at the samples."""
-    from dataclasses import replace as dc_replace
-
     from .observe import default_ao, observer_bank, run_observer
 
     batch = ("ls", "nc-ls", "srivc", "oe")
@@ -500,7 +505,7 @@ def _observers(results, selected, grid, structure, spec, k_est, timed):
         if grid.rows is None:
             return o
         r = grid.rows
-        return dc_replace(
+        return replace(
             o, x_hat=o.x_hat[r], y_hat=o.y_hat[r], innovation=o.innovation[r], gains=o.gains[r]
         )
 

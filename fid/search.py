@@ -103,9 +103,12 @@ def search_alpha(
     *,
     ic: bool = False,
     prefilter: str = "auto",
+    tol: float = 1e-9,
+    max_iter: int = 30,
     progress=None,
 ) -> AlphaSearch:
-    """Estimate α in [ALPHA_MIN, 1] with the coefficients (see the module docstring).
+    """Estimate α in [ALPHA_MIN, 1] with the coefficients (see the module docstring); ``tol``
+    and ``max_iter`` are those of the final srivc fit at α̂.
 
     Raises
     ------
@@ -192,6 +195,8 @@ def search_alpha(
         prefilter=prefilter,
         intersample=grid.intersample,
         start=(e.a, e.b, e.x0),
+        tol=tol,
+        max_iter=max_iter,
     )
     hit = None
     if alpha >= 1.0 - 2 * XATOL:
@@ -251,6 +256,7 @@ class OrderSearch:
     chosen: tuple[int, int]
     alpha: float
     alpha_searches: dict  # (n, m) -> AlphaSearch when α was searched too
+    estimates: dict  # (n, m) -> the srivc Estimate of each structure that was fitted
     rule: str = ORDER_RULE
 
     def to_dict(self) -> dict:
@@ -289,9 +295,12 @@ def search_order(
     ic: bool,
     prefilter: str,
     score,
+    tol: float = 1e-9,
+    max_iter: int = 30,
     progress=None,
 ) -> OrderSearch:
-    """srivc for every (n, m) with m ≤ n; ``score(est) -> (ŷ_fit %, val fit % or None, σ̂²)``.
+    """srivc for every (n, m) with m ≤ n; ``score(est)`` returns (fit %, validation fit % or
+    None, σ̂², …) for a stable estimate.
 
     Raises
     ------
@@ -300,6 +309,7 @@ def search_order(
     """
     rows = []
     searches: dict = {}
+    estimates: dict = {}
     N = grid.n_samples
     for n in n_values:
         for m in m_values:
@@ -323,13 +333,22 @@ def search_order(
             }
             try:
                 if alpha == "auto":
-                    searches[(n, m)] = search_alpha(grid, n, m, ic=ic, prefilter=prefilter)
+                    searches[(n, m)] = search_alpha(
+                        grid, n, m, ic=ic, prefilter=prefilter, tol=tol, max_iter=max_iter
+                    )
                     est = searches[(n, m)].estimate
                 else:
                     st = ModelStructure(alpha, n, m)
                     est = srivc_at(
-                        grid, st, ic=ic, prefilter=prefilter, intersample=grid.intersample
+                        grid,
+                        st,
+                        ic=ic,
+                        prefilter=prefilter,
+                        intersample=grid.intersample,
+                        tol=tol,
+                        max_iter=max_iter,
                     )
+                estimates[(n, m)] = est
             except FidError as exc:
                 row["note"] = str(exc).split(";")[0]
                 rows.append(row)
@@ -338,7 +357,7 @@ def search_order(
             row["converged"] = bool(est.converged)
             row["stable"] = bool(est.tf().is_stable())
             if row["stable"]:
-                fp, vfp, s2 = score(est)
+                fp, vfp, s2 = score(est)[:3]
                 row.update({"fit_percent": fp, "validation_fit_percent": vfp, "sigma2": s2})
                 if s2 > 0:
                     row["aic"] = N * math.log(s2) + 2 * row["p"]
@@ -358,4 +377,4 @@ def search_order(
         )
     best = min(ok, key=lambda r: r["bic"])
     alpha_out = best["alpha"]
-    return OrderSearch(tuple(rows), (best["n"], best["m"]), alpha_out, searches)
+    return OrderSearch(tuple(rows), (best["n"], best["m"]), alpha_out, searches, estimates)
