@@ -12,7 +12,14 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import IdentifiabilityError
-from ..fractional import FilterBank, PoleSet, powers, rational_response, stability_margin
+from ..fractional import (
+    FilterBank,
+    PoleSet,
+    free_response_columns,
+    powers,
+    rational_response,
+    stability_margin,
+)
 from ..types import Estimate, Grid, ModelStructure
 from ._common import model_estimate
 from ._refined import model_names
@@ -31,6 +38,7 @@ class OutputErrorModel:
         self.grid, self.st, self.ic, self.alpha_free = grid, structure, ic, alpha_free
         self.names = model_names(structure, ic) + (("alpha",) if alpha_free else ())
         self.t = grid.dt * np.arange(grid.n_grid)
+        self._last: tuple = (None, None)  # the optimiser asks for ŷ, then ∂ŷ/∂θ, at one θ
 
     def split(self, x):
         n, m = self.st.n, self.st.m
@@ -44,17 +52,23 @@ class OutputErrorModel:
         return stability_margin(np.concatenate([[1.0], a]), alpha)[0] > 0
 
     def _simulate(self, a, b, x0, alpha, with_columns=False):
-        n, m = self.st.n, self.st.m
-        den = np.concatenate([[1.0], a])
-        bank = FilterBank(powers(m - 1, n), den, alpha, self.grid.dt, self.grid.n_grid)
-        cols_u = bank.apply(self.grid.u, self.grid.intersample)  # p^{kα}/D u, k = m-1 … 0
-        y = cols_u @ b
-        cols_x = None
-        if x0 is not None:
-            cols_x = rational_response(powers(n - 1, n), bank.poles, alpha, 1 - alpha, self.t)
-            cols_x = np.atleast_2d(cols_x.T).T
-            y = y + cols_x @ x0
-        return (y, cols_u, cols_x, bank.poles) if with_columns else y
+        key = np.concatenate([a, b, [] if x0 is None else x0, [alpha]]).tobytes()
+        if self._last[0] == key:
+            out = self._last[1]
+        else:
+            n, m = self.st.n, self.st.m
+            den = np.concatenate([[1.0], a])
+            bank = FilterBank(powers(m - 1, n), den, alpha, self.grid.dt, self.grid.n_grid)
+            cols_u = bank.apply(self.grid.u, self.grid.intersample)  # p^{kα}/D u, k = m-1 … 0
+            y = cols_u @ b
+            cols_x = None
+            if x0 is not None:
+                g = self.grid
+                cols_x = free_response_columns(bank.poles, alpha, g.dt, g.n_grid, n)
+                y = y + cols_x @ x0
+            out = (y, cols_u, cols_x, bank.poles)
+            self._last = (key, out)
+        return out if with_columns else out[0]
 
     def output(self, x) -> np.ndarray:
         """ŷ on the grid."""
@@ -148,16 +162,9 @@ def output_error(
         )
     y = grid.y_samples
     penalty = 1e3 * (np.abs(y) + np.std(y) + 1.0)
-    cache: dict = {}
 
-    def fun(x):
-        if not model.stable(x):
-            return penalty
-        key = x.tobytes()
-        if key not in cache:
-            cache.clear()
-            cache[key] = y - grid.at_samples(model.output(x))
-        return cache[key]
+    def fun(x):  # the model keeps the last simulation: jac(x) after fun(x) reuses it
+        return y - grid.at_samples(model.output(x)) if model.stable(x) else penalty
 
     def jac(x):
         _, J = model.jacobian(x)
@@ -184,20 +191,13 @@ def output_error(
     notes: list[str] = []
     if not model.stable(x):  # pragma: no cover - the penalty keeps iterates stable
         raise IdentifiabilityError(f"{method} ended at an unstable model")
-    r = fun(x)
-    J = jac(x)
-    norms = np.linalg.norm(J, axis=0)
-    norms[norms == 0] = 1.0
-    s = np.linalg.svd(J / norms, compute_uv=False)
-    cond = float(np.inf if s[-1] == 0 else (s[0] / s[-1]) ** 2)
+    r = res.fun  # and res.jac: both at res.x (loss "linear": the Jacobian is not modified)
+    cov, sigma2, cond = _gauss_newton(res.jac, r)
     if not np.isfinite(cond) or cond > 1e14:
         raise IdentifiabilityError(
             f"the {method} Jacobian is singular (condition number {cond:.3g}): the data do not "
             "determine the parameters; use a richer input or lower n/m"
         )
-    sigma2 = float(r @ r / (N - p))
-    Jn = J / norms
-    cov = sigma2 * np.linalg.inv(Jn.T @ Jn) / np.outer(norms, norms)
     converged = res.status > 0
     if not converged:
         notes.append(
@@ -237,9 +237,17 @@ def gauss_newton_covariance(
     x = np.concatenate([a, b, x0 if ic else [], [structure.alpha] if alpha_free else []])
     y_hat, J = model.jacobian(x)
     r = grid.y_samples - grid.at_samples(y_hat)
-    J = grid.at_samples(J)
-    sigma2 = float(r @ r / (r.size - x.size))
+    cov, sigma2, _ = _gauss_newton(grid.at_samples(J), r)
+    return model.names, cov, sigma2
+
+
+def _gauss_newton(J: np.ndarray, r: np.ndarray):
+    """σ̂²(JᵀJ)⁻¹ (columns equilibrated), σ̂² = ‖r‖²/(N - p), and cond(JᵀJ) equilibrated."""
+    N, p = J.shape
     norms = np.linalg.norm(J, axis=0)
     norms[norms == 0] = 1.0
     Jn = J / norms
-    return model.names, sigma2 * np.linalg.pinv(Jn.T @ Jn) / np.outer(norms, norms), sigma2
+    s = np.linalg.svd(Jn, compute_uv=False)
+    cond = float(np.inf if s[-1] == 0 else (s[0] / s[-1]) ** 2)
+    sigma2 = float(r @ r / (N - p))
+    return sigma2 * np.linalg.pinv(Jn.T @ Jn) / np.outer(norms, norms), sigma2, cond
