@@ -19,7 +19,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 from scipy import fft, stats
 
-from fid.errors import DataError, SpecError
+from .errors import DataError, SpecError
 
 __all__ = ["ResidualTest", "residual_test"]
 

@@ -156,7 +156,8 @@ def srivc(
         # a change far below the standard errors is converged too: on long records the
         # relative step stalls at the round-off of the long convolutions (~1e-9 at N = 1e6)
         sigma2 = float(resid @ resid / (N - p))
-        std = np.sqrt(np.maximum(np.diag(_iv_cov(Z, sigma2)), 1e-300))
+        cov = _iv_cov(Z, sigma2)
+        std = np.sqrt(np.maximum(np.diag(cov), 1e-300))
         if np.max(np.abs(theta - theta_prev) / std) <= STD_TOL:
             step = min(step, tol)
         theta_prev = theta
@@ -171,7 +172,6 @@ def srivc(
         if step <= tol:
             converged = not moved
             break
-    cov = _iv_cov(Z, sigma2)
     if not converged:
         notes.append(
             f"{method} did not converge in {it} iterations (last relative step {step:.2g}); "
