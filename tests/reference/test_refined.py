@@ -135,13 +135,13 @@ def monte_carlo(request):
 @pytest.mark.parametrize("method", ["srivc", "oe"])
 def test_refined_estimators_are_efficient_and_unbiased(monte_carlo, method):
     # Seed by seed, srivc and oe land where the (first-order) maximum-likelihood estimate of
-    # that noise draw lands: within 0.1 σ_CRB at 31 dB (measured ≤ 0.076 σ) and 0.25 σ at
-    # 21 dB (the second-order terms grow with σ). This is sharper than comparing the mean
-    # with the truth: with 12 (or 50) seeds the sample mean of even the ideal estimator strays
-    # by ±0.3…0.6 σ (over seeds 0…39 its a2 mean is +0.2 σ, its spread 0.74 σ; over 200 seeds
-    # 1.05 σ).
+    # that noise draw lands: within 0.1 σ_CRB at 31 dB (measured ≤ 0.076 σ) and 0.15 σ at
+    # 21 dB (measured ≤ 0.08 σ; the second-order terms grow with σ). This is sharper than
+    # comparing the mean with the truth: with 12 (or 50) seeds the sample mean of even the
+    # ideal estimator strays by ±0.3…0.6 σ (over seeds 0…39 its a2 mean is +0.2 σ, its
+    # spread 0.74 σ; over 200 seeds 1.05 σ).
     gap = np.abs(monte_carlo[method] - monte_carlo["ml"]) / monte_carlo["crb"]
-    limit = 0.1 if monte_carlo["sigma"] < 0.02 else 0.25
+    limit = 0.1 if monte_carlo["sigma"] < 0.02 else 0.15
     assert np.max(gap) < limit, gap.max(axis=0)
 
 
@@ -213,19 +213,24 @@ def test_order_search_picks_the_true_structure():
 
 
 def test_residual_test_tells_a_wrong_order_from_the_right_one():
-    # the model at the true α passes; at α = 0.45 (an error of 0.15 in α) the residuals
-    # correlate with u. (Under a true model the rule's false-alarm rate is ~1-5 % with this
-    # strongly coloured multisine: neighbouring cross-correlation lags move together.)
-    sig = paper_run(3, 0.01)
-    g = make_grid(sig, "zoh")
+    # Over seeds 0…5 (not one picked seed): the model at the true α passes in at least 4 of 6
+    # (the rule's false-alarm rate with this strongly coloured multisine is a few %, as
+    # neighbouring cross-correlation lags move together: seed 2 fails, at 4σ), and at α = 0.45
+    # (an error of 0.15) the residuals correlate with u in every seed.
     from fid.estimate import predict
 
-    for alpha, ok in ((0.6, True), (0.45, False)):
-        st = ModelStructure(alpha, 2, 2)
-        ls = least_squares(prefilter(g, st, F1))
-        e = srivc(g, st, ls.a, ls.b)
-        rt = residual_test(np.asarray(sig.y) - predict(e, g), np.asarray(sig.u))
-        assert rt.independent is ok, rt.summary()
+    verdicts = {0.6: [], 0.45: []}
+    for seed in range(6):
+        sig = paper_run(seed, 0.01)
+        g = make_grid(sig, "zoh")
+        for alpha in verdicts:
+            st = ModelStructure(alpha, 2, 2)
+            ls = least_squares(prefilter(g, st, F1))
+            e = srivc(g, st, ls.a, ls.b)
+            rt = residual_test(np.asarray(sig.y) - predict(e, g), np.asarray(sig.u))
+            verdicts[alpha].append(rt.independent)
+    assert sum(verdicts[0.6]) >= 4, verdicts
+    assert not any(verdicts[0.45]), verdicts
 
 
 def test_non_uniform_sampling_is_fitted_exactly_without_resampling():
