@@ -18,7 +18,7 @@ help:
 	@echo "make test         set up .venv, run the test suite"
 	@echo "make bench        speed benchmarks (prints a table)"
 	@echo "make bench-accuracy  Monte Carlo accuracy study, paper example (~20 min; table + JSON)"
-	@echo "make lint         ruff check"
+	@echo "make lint         ruff check and format, mypy on fid/"
 	@echo "make sample-data  regenerate sample_data/ bit for bit"
 	@echo "make batch LOGS=dir/ OUT=runs/ PIPELINE=pipelines/x.toml   fit + report every log"
 
@@ -71,6 +71,7 @@ bench-accuracy: $(STAMP)
 lint: $(STAMP)
 	$(VENV)/bin/ruff check fid tests benchmarks
 	$(VENV)/bin/ruff format --check fid tests benchmarks
+	$(VENV)/bin/mypy
 
 # The paper's example (Wei et al. 2015, section 4): see sample_data/README.md.
 PAPER_SIM := --num 1,2 --den 1,5,10 --alpha 0.6 --x0 0.01,0.01 --input multisine \

@@ -132,10 +132,11 @@ def bench_fit(quick):
 @section("estimators")
 def bench_estimators(quick):
     """srivc and oe against the ls baseline (prefilter + ls) on the same data, and --alpha auto."""
+    from fid.search import search_alpha
+
     from fid.estimate import least_squares, output_error, srivc
     from fid.pipeline import simulate_run
     from fid.prefilter import make_grid, prefilter
-    from fid.search import search_alpha
     from fid.types import FilterSpec, ModelStructure, Signals, Source
 
     st = ModelStructure(0.6, 2, 2)

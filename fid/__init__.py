@@ -1,6 +1,9 @@
 """fid — identification of commensurate fractional-order systems from input/output data.
 
-The public API is re-exported here lazily (so ``fid --help`` does not pay for numpy/scipy).
+The public API is re-exported here lazily (so ``fid --help`` does not pay for numpy/scipy), and
+the subpackages (``fid.io``, ``fid.prefilter``, ``fid.estimate``, ``fid.observe``,
+``fid.fractional``, ``fid.pipeline``, ``fid.report`` …) load on first attribute access, so that
+``import fid; fid.prefilter.prefilter(...)`` works.
 """
 
 from __future__ import annotations
@@ -23,17 +26,32 @@ _EXPORTS = {
     "ModelStructure": "fid.types",
     "FilterSpec": "fid.types",
     "Estimate": "fid.types",
+    "RecursiveEstimate": "fid.types",
+    "MethodResult": "fid.types",
+    "ObserverResult": "fid.types",
+    "RunRecord": "fid.types",
+    "SimulatedTruth": "fid.types",
+    "Filtered": "fid.types",
+    "Validation": "fid.types",
     "load": "fid.io",
+    "load_mcap": "fid.io",
+    "inspect_mcap": "fid.io",
+    "read_run": "fid.io",
     "make_grid": "fid.prefilter",
     "least_squares": "fid.estimate",
     "noise_compensated_ls": "fid.estimate",
     "recursive_ls": "fid.estimate",
     "srivc": "fid.estimate",
     "output_error": "fid.estimate",
-    "search_alpha": "fid.search",
-    "search_order": "fid.search",
+    "run_observer": "fid.observe",
+    "search_alpha": "fid.pipeline",
+    "search_order": "fid.pipeline",
     "residual_test": "fid.validation",
     "fit_run": "fid.pipeline",
+    "simulate_run": "fid.pipeline",
+    "METHODS": "fid.pipeline",
+    "write_run": "fid.report",
+    "write_reports": "fid.report",
     "build_spec": "fid.spec",
     "FidError": "fid.errors",
     "SpecError": "fid.errors",
@@ -43,15 +61,33 @@ _EXPORTS = {
     "UnstableError": "fid.errors",
 }
 
+# subpackages and modules reachable as attributes of a bare ``import fid``
+_SUBMODULES = (
+    "cli",
+    "errors",
+    "estimate",
+    "excitation",
+    "fractional",
+    "io",
+    "observe",
+    "pipeline",
+    "report",
+    "spec",
+    "types",
+    "validation",
+)
+
 __all__ = ["__version__", *sorted(_EXPORTS)]
 
 
 def __getattr__(name: str):
+    import importlib
+
+    if name in _SUBMODULES:
+        return importlib.import_module(f"fid.{name}")
     mod = _EXPORTS.get(name)
     if mod is None:
         raise AttributeError(f"module 'fid' has no attribute {name!r}")
-    import importlib
-
     value = getattr(importlib.import_module(mod), name)
     globals()[name] = value
     return value

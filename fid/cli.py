@@ -86,14 +86,12 @@ def simulate(
     ] = None,
 ) -> None:
     """Simulate a commensurate fractional system exactly; write t, u, y, y_clean, x1..xn."""
-    from .pipeline import simulate_run
-    from .report import TABLE_FORMATS, check_writable_target, table_format, write_table
+    from .pipeline.commands import simulate_to_file
 
-    mcap = table_format(out, {**TABLE_FORMATS, ".mcap": "mcap"}) == "mcap"
-    if encoding is not None and not mcap:
-        raise SpecError(f"--encoding applies to .mcap outputs, got {str(out)!r}")
-    check_writable_target(out, force=force)
-    run = simulate_run(
+    run = simulate_to_file(
+        out,
+        force=force,
+        encoding=encoding,
         num=_floats(num, "--num"),
         den=_floats(den, "--den"),
         alpha=alpha,
@@ -105,17 +103,6 @@ def simulate(
         seed=seed,
         intersample=intersample,
     )
-    import json
-
-    meta = {"fid": json.dumps(run.meta)}
-    if mcap:
-        from .report import write_signals_mcap
-
-        write_signals_mcap(
-            out, run.columns, encoding=encoding or "json", force=force, metadata=meta
-        )
-    else:
-        write_table(out, run.columns, force=force, metadata=meta)
     n = run.meta["n_samples"]
     print(f"wrote {out} ({n} samples, model {run.model})", file=sys.stderr)
 
@@ -144,11 +131,12 @@ def inspect_cmd(
 class _Progress:
     """A stage progress bar on stderr (rich) when stderr is a terminal; silent with --quiet.
 
-    Transient: it is cleared when the run ends, so an error is the only line left.
+    Called as ``bar(stage, done, total)`` by the library. Transient: it is cleared when the run
+    ends, so an error is the only line left.
     """
 
-    def __init__(self, total: int, quiet: bool) -> None:
-        self.quiet, self.total, self._bar, self._task, self._n = quiet, total, None, None, 0
+    def __init__(self, quiet: bool) -> None:
+        self.quiet, self._bar, self._task = quiet, None, None
 
     def __enter__(self):
         if not self.quiet and sys.stderr.isatty():
@@ -164,19 +152,12 @@ class _Progress:
                 transient=True,
             )
             self._bar.__enter__()
-            self._task = self._bar.add_task("fit", total=self.total)
+            self._task = self._bar.add_task("fit", total=1)
         return self
 
-    def __call__(self, stage: str) -> None:
-        if self._bar is not None:
-            if self._n:
-                self._bar.advance(self._task)
-            self._n += 1
-            self._bar.update(self._task, description=stage)
-
-    def done(self, stage: str = "done") -> None:
-        if self._bar is not None:
-            self._bar.update(self._task, completed=self.total, description=stage)
+    def __call__(self, stage: str, done: int, total: int) -> None:
+        if self._bar is not None and self._task is not None:
+            self._bar.update(self._task, completed=done, total=total, description=stage)
 
     def __exit__(self, *exc):
         if self._bar is not None:
@@ -296,13 +277,11 @@ def fit(
     """
     import json
 
-    from . import __version__
-    from .pipeline import fit_run
-    from .report import check_writable_target, write_run
+    from .pipeline.commands import fit_to_dir
+    from .report import fit_summary_line
     from .spec import build_spec
 
-    spec = build_spec(
-        pipeline,
+    flags = dict(
         alpha=alpha,
         n=n,
         m=m,
@@ -329,29 +308,10 @@ def fit(
         validate=validate,
         validate_data=None if validate_data is None else str(validate_data),
     )
-    check_writable_target(out, force=force, kind="run directory")
-    mcap_flags = {
-        "--u": mcap_u,
-        "--y": mcap_y,
-        "--time": time_source,
-        "--align": align,
-        "--resample": resample,
-        "--recover": recover or None,
-    }
-    signals = _load_signals(data, spec, mcap_flags, (t_col, u_col, y_col))
-    validation = None
-    if spec.validate_data is not None:
-        validation = _load_signals(
-            Path(spec.validate_data), spec, mcap_flags, (t_col, u_col, y_col)
-        )
-    total = 1 + 2 * len(spec.methods) + 2
-    total += 20 if spec.alpha == "auto" else 0
-    total += 6 * (20 if spec.alpha == "auto" else 1) if "auto" in (spec.n, spec.m) else 0
-    with _Progress(total, quiet) as bar:
-        record = fit_run(signals, spec, validation=validation, progress=bar)
-        bar("write")
-        doc = write_run(out, record, force=force, version=__version__)
-        bar.done()
+    spec = build_spec(pipeline, **flags)
+    explicit = {k for k, v in flags.items() if v is not None}
+    with _Progress(quiet) as bar:
+        record, doc = fit_to_dir(data, out, spec, force=force, explicit=explicit, progress=bar)
     if not quiet:
         if record.order_search is not None:
             print(record.order_search.format(), file=sys.stderr)
@@ -360,49 +320,7 @@ def fit(
     if json_out:
         print(json.dumps(doc, indent=2))
     elif not quiet:
-        sel = doc["selected"]
-        mt = doc["metrics"]
-        fp, vfp = mt["fit_percent"], mt["validation_fit_percent"]
-        rt = mt["residual_test"]
-        print(
-            f"wrote {out}/fit.json and signals.parquet; selected {sel}"
-            + (f" (fit {fp:.2f} %" if fp is not None else "")
-            + (f", validation {vfp:.2f} %" if vfp is not None else "")
-            + (")" if fp is not None else "")
-            + (f"; {rt['summary']}" if rt else ""),
-            file=sys.stderr,
-        )
-
-
-def _load_signals(data: Path, spec, mcap_flags: dict, table_cols: tuple):
-    """The log's Signals by the spec's selection (MCAP topics or table columns)."""
-    from .io import load
-
-    if data.suffix.lower() == ".mcap":
-        from .io import load_mcap
-
-        _mcap_only_checks(spec.u, spec.y, *table_cols)
-        return load_mcap(
-            data,
-            u=spec.u,
-            y=spec.y,
-            time=spec.time,
-            align=spec.align,
-            resample=spec.resample,
-            recover=spec.recover,
-            drop_nonfinite=spec.drop_nonfinite,
-        )
-    # MCAP settings from a pipeline file are ignored for tables; given as flags, refused
-    given = [k for k, v in mcap_flags.items() if v is not None]
-    if given:
-        raise SpecError(f"{', '.join(given)} apply to .mcap logs, got {str(data)!r}")
-    return load(
-        data,
-        t_col=spec.t_col,
-        u_col=spec.u_col,
-        y_col=spec.y_col,
-        drop_nonfinite=spec.drop_nonfinite,
-    )
+        print(fit_summary_line(doc, out), file=sys.stderr)
 
 
 @app.command()
@@ -482,18 +400,6 @@ def _open_viewer(path: Path) -> None:
         return
     exe = shutil.which("rerun") or str(Path(sys.executable).with_name("rerun"))
     subprocess.Popen([exe, str(path)], start_new_session=True)
-
-
-def _mcap_only_checks(u, y, t_col, u_col, y_col) -> None:
-    missing = [k for k, v in (("--u", u), ("--y", y)) if v is None]
-    if missing:
-        raise SpecError(
-            f"{' and '.join(missing)} TOPIC[:FIELD] must be given for an MCAP log "
-            "(as flags or u/y in the pipeline file)"
-        )
-    cols = [k for k, v in (("--t-col", t_col), ("--u-col", u_col), ("--y-col", y_col)) if v]
-    if cols:
-        raise SpecError(f"{', '.join(cols)} name table columns; for an MCAP log use --u and --y")
 
 
 def main(argv: list[str] | None = None) -> int:

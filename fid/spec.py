@@ -11,13 +11,9 @@ from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 
 from .errors import SpecError
+from .pipeline.methods import METHOD_NAMES as METHODS
 
 __all__ = ["PipelineSpec", "load_pipeline", "build_spec", "METHODS"]
-
-# the estimators fid fit can run, in the order they run (and fid.estimate.METHODS)
-METHODS = ("ls", "nc-ls", "rls", "srivc", "oe")
-# estimators that can also estimate the initial pseudo-state x(0) (--ic)
-IC_METHODS = ("ls", "srivc", "oe")
 
 
 @dataclass(frozen=True)

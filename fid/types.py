@@ -9,10 +9,63 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-__all__ = ["Source", "Signals", "readonly"]
+from .errors import SpecError
+
+if TYPE_CHECKING:  # annotations only: types is the floor and imports nothing of fid above it
+    from .fractional import CommensurateTF
+    from .pipeline.search import AlphaSearch, OrderSearch
+    from .spec import PipelineSpec
+    from .validation import ResidualTest
+
+__all__ = [
+    "Estimate",
+    "FilterSpec",
+    "Filtered",
+    "Grid",
+    "MethodResult",
+    "ModelStructure",
+    "ObserverResult",
+    "RecursiveEstimate",
+    "RunRecord",
+    "Signals",
+    "SimulatedTruth",
+    "Source",
+    "check_alpha",
+    "readonly",
+]
+
+
+def check_alpha(alpha: float, *, name: str = "alpha") -> float:
+    """Return α as a float, or raise :class:`~fid.errors.SpecError` unless 0 < α ≤ 1.
+
+    Parameters
+    ----------
+    alpha : float
+        The commensurate order.
+    name : str
+        How the message names the quantity.
+
+    Returns
+    -------
+    float
+        ``alpha`` as a Python float.
+
+    Raises
+    ------
+    SpecError
+        ``alpha`` is not a number in (0, 1].
+    """
+    try:
+        a = float(alpha)
+    except (TypeError, ValueError):
+        raise SpecError(f"{name} must be a number in (0, 1], got {alpha!r}") from None
+    if not (math.isfinite(a) and 0.0 < a <= 1.0):
+        raise SpecError(f"{name} must be in (0, 1], got {alpha}")
+    return a
 
 
 def readonly(a) -> np.ndarray:
@@ -24,7 +77,20 @@ def readonly(a) -> np.ndarray:
 
 @dataclass(frozen=True)
 class Source:
-    """Where signals came from: file path, its SHA-256, the format and what was selected."""
+    """Where signals came from.
+
+    Attributes
+    ----------
+    path : str
+        The file as given.
+    sha256 : str
+        SHA-256 of the file's bytes (hex).
+    format : str
+        ``csv``, ``parquet`` or ``mcap``.
+    selection : dict
+        What was selected in it: for MCAP the topics, fields, encodings, schemas, the time
+        source, alignment, resampling, recovery and the reader used; empty for tables.
+    """
 
     path: str
     sha256: str
@@ -33,28 +99,85 @@ class Source:
 
 
 @dataclass(frozen=True)
+class SimulatedTruth:
+    """The model that made a simulated log (``fid simulate`` writes it into the file).
+
+    Attributes
+    ----------
+    num : tuple of float
+        b1…bm, highest power of s^α first.
+    den : tuple of float
+        1, a1…an (monic).
+    alpha : float
+        The commensurate order.
+    x0 : tuple of float or None
+        The initial pseudo-state (observable canonical form), None when at rest.
+    """
+
+    num: tuple[float, ...]
+    den: tuple[float, ...]
+    alpha: float
+    x0: tuple[float, ...] | None = None
+
+    @classmethod
+    def from_meta(cls, meta: dict) -> SimulatedTruth | None:
+        """The truth recorded in a file's ``fid`` metadata (None when it records none)."""
+        model = meta.get("model") if isinstance(meta, dict) else None
+        if not isinstance(model, dict):
+            return None
+        try:
+            x0 = meta.get("x0")
+            return cls(
+                num=tuple(float(v) for v in model["num"]),
+                den=tuple(float(v) for v in model["den"]),
+                alpha=float(model["alpha"]),
+                x0=None if x0 is None else tuple(float(v) for v in x0),
+            )
+        except (KeyError, TypeError, ValueError):  # foreign or damaged metadata: no truth
+            return None
+
+    def to_dict(self) -> dict:
+        return {
+            "num": list(self.num),
+            "den": list(self.den),
+            "alpha": self.alpha,
+            "x0": None if self.x0 is None else list(self.x0),
+        }
+
+
+@dataclass(frozen=True)
 class Signals:
     """Sampled input/output data.
 
     Attributes
     ----------
-    t : (N,) seconds from the first sample, strictly increasing
-    u, y : (N,) input and output
-    names : {"t": …, "u": …, "y": …} the column (or topic:field) each came from
+    t : ndarray, shape (N,)
+        Seconds from the first sample, strictly increasing.
+    u, y : ndarray, shape (N,)
+        Input and output (``y`` None for an input-only file).
+    names : dict
+        ``{"t": …, "u": …, "y": …}``: the column (or topic:field) each came from.
     source : Source
-    dt : the sample interval when sampling is uniform (relative spread < 1e-6), else None
-    t0 : absolute time of the first sample in the source's unit (s), 0 when unknown
-    notes : what loading did (rows dropped, alignment), for the run record
+        The file and what was selected in it.
+    dt : float or None
+        The sample interval when sampling is uniform (relative spread < 1e-6), else None.
+    t0 : float
+        Absolute time of the first sample in the source's unit (s), 0 when unknown.
+    notes : tuple of str
+        What loading did (rows dropped, alignment), for the run record.
+    truth : SimulatedTruth or None
+        The model that simulated the log, when the file records one.
     """
 
     t: np.ndarray
     u: np.ndarray
     y: np.ndarray | None
-    names: dict
+    names: dict[str, str | None]
     source: Source
     dt: float | None
     t0: float = 0.0
     notes: tuple[str, ...] = ()
+    truth: SimulatedTruth | None = None
 
     def __post_init__(self) -> None:
         for name in ("t", "u", "y"):
@@ -76,9 +199,6 @@ class ModelStructure:
     m: int
 
     def __post_init__(self) -> None:
-        from .errors import SpecError
-        from .fractional import check_alpha
-
         object.__setattr__(self, "alpha", check_alpha(self.alpha))
         for name in ("n", "m"):
             v = getattr(self, name)
@@ -265,13 +385,47 @@ class Filtered:
 class Estimate:
     """A parameter estimate with its uncertainty.
 
-    θ is in the regression's own parameterisation (method 1: [f - a_p; b_p; c_p], (26); method 2:
-    [a_p; b_p; c_p], (27)); a, b (and c when noise columns were used) are the physical ones.
-    ``cov`` is σ̂²(Φ̂ᵀΦ̂)⁻¹ for θ; ``cov_ab`` the covariance of [a; b].
+    θ is in the estimator's own parameterisation (ls, nc-ls and rls, method 1: [f - a_p; b_p;
+    c_p], (26); method 2: [a_p; b_p; c_p], (27); srivc and oe: [a; b; x0; α] as estimated);
+    ``a``, ``b`` (and ``c`` when noise columns were used) are the physical ones.
+
+    Attributes
+    ----------
+    method : str
+        The estimator (a name in :data:`fid.pipeline.methods.METHODS`).
+    structure : ModelStructure
+        α, n, m of the fit.
+    theta : ndarray, shape (p,)
+        The estimate in the estimator's parameterisation.
+    theta_names : tuple of str
+        The name of each entry of ``theta``.
+    cov : ndarray, shape (p, p)
+        Covariance of ``theta`` (σ̂²(Φ̂ᵀΦ̂)⁻¹ for the regressions; Gauss–Newton for oe).
+    sigma2 : float
+        σ̂², the residual variance.
+    residuals : ndarray, shape (N,)
+        The equation (ls, nc-ls, rls, srivc) or output (oe) error at the samples used.
+    cond : float
+        Condition number of the equilibrated regression (or Jacobian) matrix.
+    a, b : ndarray
+        a1…an and b1…bm of G(s) = N(s^α)/D(s^α).
+    c : ndarray or None
+        The noise coefficients c1…cn (nc-ls, rls), else None.
+    cov_ab : ndarray, shape (n + m, n + m)
+        Covariance of [a; b].
+    model : CommensurateTF
+        The transfer function the estimate implies (see :meth:`tf`).
+    n_iter : int
+        Iterations the estimator took (1 for a one-shot regression).
+    converged : bool
+        Whether the iteration met its stopping rule.
+    notes : tuple of str
+        What the estimator noticed (stabilised iterates, stalled steps …).
+    x0 : ndarray or None
+        The estimated initial pseudo-state (observable canonical form), when estimated.
     """
 
     method: str
-    kind: str
     structure: ModelStructure
     theta: np.ndarray
     theta_names: tuple[str, ...]
@@ -283,10 +437,11 @@ class Estimate:
     b: np.ndarray
     c: np.ndarray | None
     cov_ab: np.ndarray
+    model: CommensurateTF
     n_iter: int = 1
     converged: bool = True
     notes: tuple[str, ...] = ()
-    x0: np.ndarray | None = None  # estimated initial pseudo-state (observable canonical form)
+    x0: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         for name in ("theta", "cov", "residuals", "a", "b", "cov_ab"):
@@ -294,6 +449,11 @@ class Estimate:
         for name in ("c", "x0"):
             if getattr(self, name) is not None:
                 object.__setattr__(self, name, readonly(getattr(self, name)))
+        if self.a.size != self.structure.n or self.b.size != self.structure.m:
+            raise ValueError(
+                f"a and b must have n={self.structure.n} and m={self.structure.m} entries, "
+                f"got {self.a.size} and {self.b.size}"
+            )
 
     def _std_of(self, names) -> np.ndarray | None:
         idx = [self.theta_names.index(k) for k in names if k in self.theta_names]
@@ -303,16 +463,19 @@ class Estimate:
 
     @property
     def std_x0(self) -> np.ndarray | None:
+        """Standard errors of ``x0`` (None when x(0) was not estimated)."""
         if self.x0 is None:
             return None
         return self._std_of([f"x0_{i}" for i in range(1, self.structure.n + 1)])
 
     @property
     def alpha_estimated(self) -> bool:
+        """Whether α was estimated jointly with θ (its entry is in ``theta``)."""
         return "alpha" in self.theta_names
 
     @property
     def std_alpha(self) -> float | None:
+        """Standard error of α when it was estimated, else None."""
         s = self._std_of(["alpha"])
         return None if s is None else float(s[0])
 
@@ -326,89 +489,252 @@ class Estimate:
 
     @property
     def std_a(self) -> np.ndarray:
+        """Standard errors of a1…an."""
         return np.sqrt(np.maximum(np.diag(self.cov_ab)[: self.structure.n], 0))
 
     @property
     def std_b(self) -> np.ndarray:
+        """Standard errors of b1…bm."""
         return np.sqrt(np.maximum(np.diag(self.cov_ab)[self.structure.n :], 0))
 
     @property
     def std_c(self) -> np.ndarray | None:
+        """Standard errors of c1…cn (None without noise columns)."""
         if self.c is None:
             return None
         k = self.structure.n + self.structure.m
         return np.sqrt(np.maximum(np.diag(self.cov)[k : k + self.structure.n], 0))
 
-    def tf(self):
+    def tf(self) -> CommensurateTF:
         """The transfer function N(s^α)/D(s^α) this estimate implies."""
-        from .fractional import CommensurateTF
-
-        return CommensurateTF(self.b, np.concatenate([[1.0], self.a]), self.structure.alpha)
+        return self.model
 
 
 @dataclass(frozen=True)
-class RecursiveEstimate(Estimate):
-    """An RLS run (25): the whole trajectory as well as the final estimate.
+class RecursiveEstimate:
+    """An RLS run (25): its final estimate and the whole trajectory.
 
-    ``trajectory_ab`` (N, n+m) holds [a(t_k); b(t_k)], ``trajectory`` (N, p) θ̂(t_k),
-    ``p_diag`` (N, p) diag P(t_k); ``v_hat`` the noise estimate and ``noise_cols`` the filtered
-    v̂ columns the recursion used (N, n).
+    Attributes
+    ----------
+    final : Estimate
+        θ̂ at the last sample, with σ̂²·P as its covariance.
+    trajectory : ndarray, shape (N, p)
+        θ̂(t_k) in the regression's parameterisation.
+    trajectory_ab : ndarray, shape (N, n + m)
+        [a(t_k); b(t_k)], the physical parameters along the run.
+    trajectory_c : ndarray, shape (N, n) or None
+        c(t_k) when the noise columns were used.
+    p_diag : ndarray, shape (N, p)
+        diag P(t_k).
+    v_hat : ndarray, shape (N,)
+        The noise estimate v̂(t_k) of (25).
+    noise_cols : ndarray, shape (N, n) or None
+        The v̂ columns p^{kα}v̂/F the recursion used (filtered online), None without noise.
+    forgetting : float
+        The forgetting factor λ.
     """
 
-    trajectory: np.ndarray = None
-    trajectory_ab: np.ndarray = None
-    trajectory_c: np.ndarray | None = None
-    p_diag: np.ndarray = None
-    v_hat: np.ndarray = None
-    noise_cols: np.ndarray | None = None
-    forgetting: float = 1.0
+    final: Estimate
+    trajectory: np.ndarray
+    trajectory_ab: np.ndarray
+    trajectory_c: np.ndarray | None
+    p_diag: np.ndarray
+    v_hat: np.ndarray
+    noise_cols: np.ndarray | None
+    forgetting: float
+
+    def __post_init__(self) -> None:
+        for name in ("trajectory", "trajectory_ab", "p_diag", "v_hat"):
+            object.__setattr__(self, name, readonly(getattr(self, name)))
+        for name in ("trajectory_c", "noise_cols"):
+            if getattr(self, name) is not None:
+                object.__setattr__(self, name, readonly(getattr(self, name)))
+        if self.trajectory.shape[0] != self.v_hat.size:
+            raise ValueError("the trajectory and v̂ must have one row per sample")
 
 
 @dataclass(frozen=True)
 class ObserverResult:
-    """The adaptive observer (8)+(10): x̂(t), ŷ = C x̂, innovation y - ŷ and the gains used."""
+    """The adaptive observer (8)+(10).
+
+    Attributes
+    ----------
+    x_hat : ndarray, shape (N, n)
+        The reconstructed pseudo-state x̂(t_k).
+    y_hat : ndarray, shape (N,)
+        ŷ = C x̂.
+    innovation : ndarray, shape (N,)
+        y - ŷ.
+    ao : ndarray, shape (n,)
+        The observer polynomial a_o.
+    gains : ndarray, shape (N, n)
+        L(t_k) = a_o - â_p(t_k).
+    adaptive : bool
+        True when the parameters follow the rls trajectory, False for a fixed estimate.
+    """
 
     x_hat: np.ndarray
     y_hat: np.ndarray
     innovation: np.ndarray
     ao: np.ndarray
-    gains: np.ndarray  # (N, n) L(t_k) = a_o - â_p(t_k)
+    gains: np.ndarray
     adaptive: bool
+
+    def __post_init__(self) -> None:
+        for name in ("x_hat", "y_hat", "innovation", "ao", "gains"):
+            object.__setattr__(self, name, readonly(getattr(self, name)))
+
+    def at_rows(self, rows: np.ndarray | None) -> ObserverResult:
+        """The result at the given grid rows (the samples of a non-uniform log)."""
+        if rows is None:
+            return self
+        return ObserverResult(
+            self.x_hat[rows],
+            self.y_hat[rows],
+            self.innovation[rows],
+            self.ao,
+            self.gains[rows],
+            self.adaptive,
+        )
 
 
 @dataclass(frozen=True)
 class MethodResult:
-    """One estimator's outcome within a run: the estimate and how its model reproduces y."""
+    """One estimator's outcome within a run: the estimate and how its model reproduces y.
+
+    Attributes
+    ----------
+    estimate : Estimate
+        The estimate (for rls, the final one).
+    y_hat : ndarray or None
+        The model simulated from u alone (plus its estimated free response) at the samples;
+        None when the model is unstable.
+    fit_percent : float or None
+        100·(1 - ‖y - ŷ‖/‖y - ȳ‖) on the estimation data.
+    residual_rms : float or None
+        RMS of y - ŷ on the estimation data.
+    stability_margin : float
+        Matignon margin min|arg λ| - απ/2 of the denominator (> 0: stable).
+    validation_fit_percent : float or None
+        The fit on the held-out part or the validation record.
+    residual_test : ResidualTest or None
+        Whiteness and independence of the residuals (validation data when there are some).
+    recursive : RecursiveEstimate or None
+        The whole trajectory, for a recursive estimator.
+    """
 
     estimate: Estimate
-    y_hat: np.ndarray | None  # simulated from u alone (None when the model is unstable)
-    fit_percent: float | None  # on the estimation data
+    y_hat: np.ndarray | None
+    fit_percent: float | None
     residual_rms: float | None
     stability_margin: float
     validation_fit_percent: float | None = None
-    residual_test: object | None = None  # fid.validation.ResidualTest
+    residual_test: ResidualTest | None = None
+    recursive: RecursiveEstimate | None = None
+
+
+@dataclass(frozen=True)
+class Validation:
+    """How a run was validated.
+
+    Attributes
+    ----------
+    kind : str
+        ``fraction`` (the end of the log held out) or ``data`` (another record).
+    n_estimation, n_validation : int
+        Samples used for estimation and for validation.
+    fraction : float or None
+        The held-out fraction (``fraction``).
+    t_start : float or None
+        Where the held-out part starts, s (``fraction``).
+    path, sha256 : str or None
+        The validation record (``data``).
+    note : str or None
+        What the validation assumes.
+    """
+
+    kind: str
+    n_estimation: int
+    n_validation: int
+    fraction: float | None = None
+    t_start: float | None = None
+    path: str | None = None
+    sha256: str | None = None
+    note: str | None = None
+
+    def to_dict(self) -> dict:
+        """The JSON form (fit.json ``validation``): only the fields of its kind."""
+        d: dict = {"kind": self.kind}
+        if self.kind == "fraction":
+            d.update(fraction=self.fraction, n_estimation=self.n_estimation)
+            d.update(n_validation=self.n_validation, t_start=self.t_start)
+        else:
+            d.update(path=self.path, sha256=self.sha256, n_estimation=self.n_estimation)
+            d.update(n_validation=self.n_validation, note=self.note)
+        return d
 
 
 @dataclass(frozen=True)
 class RunRecord:
-    """Everything a ``fid fit`` run produced, for the report writers."""
+    """Everything a ``fid fit`` run produced, for the report writers.
 
-    spec: object  # PipelineSpec
+    Attributes
+    ----------
+    spec : PipelineSpec
+        The settings of the run.
+    signals : Signals
+        The log.
+    structure : ModelStructure
+        α, n, m fitted (after the searches).
+    filter_spec : FilterSpec
+        The prefilter used.
+    filter_note : str or None
+        How the prefilter was chosen.
+    results : dict of str to MethodResult
+        One per method that gave an estimate, in the order they ran.
+    selected : str or None
+        The method whose model is selected (None when no model is stable).
+    selection_rule, selection_reason : str
+        The rule, and why it chose ``selected``.
+    observer, observer_fixed : ObserverResult or None
+        The adaptive observer (rls trajectory) and the one with a fixed batch estimate.
+    observer_source : str or None
+        The method whose estimate the fixed observer uses.
+    observer_note : str
+        How a_o was chosen.
+    warnings : tuple of str
+        Every warning of the run, in order.
+    timings : dict of str to float
+        Seconds per stage.
+    n_estimation : int
+        Samples used for estimation (the rest validate).
+    validation : Validation or None
+        How the run was validated.
+    grid_note : str or None
+        What was done for non-uniform sampling.
+    alpha_search : AlphaSearch or None
+        The α search, when α was estimated.
+    order_search : OrderSearch or None
+        The order search, when n or m was searched.
+    """
+
+    spec: PipelineSpec
     signals: Signals
     structure: ModelStructure
     filter_spec: FilterSpec
     filter_note: str | None
-    results: dict  # method -> MethodResult
+    results: dict[str, MethodResult]
     selected: str | None
     selection_rule: str
     observer: ObserverResult | None
     observer_fixed: ObserverResult | None
     observer_note: str
     warnings: tuple[str, ...]
-    timings: dict
+    timings: dict[str, float]
     selection_reason: str = ""
-    n_estimation: int | None = None  # samples used for estimation (the rest validate)
-    validation: dict | None = None  # how the model was validated (fraction or file)
-    grid_note: str | None = None  # what was done for non-uniform sampling
-    alpha_search: object | None = None  # fid.search.AlphaSearch
-    order_search: object | None = None  # fid.search.OrderSearch
+    n_estimation: int = 0
+    validation: Validation | None = None
+    grid_note: str | None = None
+    alpha_search: AlphaSearch | None = None
+    order_search: OrderSearch | None = None
+    observer_source: str | None = None

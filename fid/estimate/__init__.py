@@ -1,9 +1,8 @@
 """Estimators: batch least squares (21), noise-compensated LS (22)-(24), RLS (25), and beyond the
 paper: refined instrumental variables (srivc) and output-error refinement (oe) -> Estimate."""
 
-from ..spec import METHODS
 from ._batch import least_squares, noise_compensated_ls
-from ._common import COND_LIMIT, COND_WARN, filter_noise, predict, to_physical
+from ._common import COND_LIMIT, COND_WARN, filter_noise, implied_model, predict, to_physical
 from ._output_error import ALPHA_MIN, gauss_newton_covariance, output_error
 from ._recursive import recursive_ls
 from ._refined import srivc, stabilise
@@ -12,9 +11,9 @@ __all__ = [
     "ALPHA_MIN",
     "COND_LIMIT",
     "COND_WARN",
-    "METHODS",
     "filter_noise",
     "gauss_newton_covariance",
+    "implied_model",
     "least_squares",
     "noise_compensated_ls",
     "output_error",

@@ -100,15 +100,19 @@ def filter_noise(f: Filtered, v: np.ndarray) -> np.ndarray:
     return noise_convolver(f)(v)
 
 
-def make_estimate(
-    f: Filtered, method, theta, resid, sigma2, cov, cond, noise, *, cls=Estimate, **extra
-) -> Estimate:
-    """An Estimate (or ``cls``, e.g. RecursiveEstimate) from a solved regression on ``f``."""
+def implied_model(structure, a, b):
+    """The transfer function N(s^α)/D(s^α) of the physical parameters a, b."""
+    from ..fractional import CommensurateTF
+
+    return CommensurateTF(b, np.concatenate([[1.0], np.asarray(a, dtype=float)]), structure.alpha)
+
+
+def make_estimate(f: Filtered, method, theta, resid, sigma2, cov, cond, noise, **extra) -> Estimate:
+    """An Estimate from a solved regression on ``f``."""
     a, b, c = to_physical(f, theta)
     k = f.structure.n + f.structure.m
-    return cls(
+    return Estimate(
         method=method,
-        kind=f.spec.kind,
         structure=f.structure,
         theta=theta,
         theta_names=theta_names(f, noise),
@@ -120,6 +124,7 @@ def make_estimate(
         b=b,
         c=c,
         cov_ab=cov[:k, :k],
+        model=implied_model(f.structure, a, b),
         **extra,
     )
 
@@ -141,7 +146,6 @@ def model_estimate(method, structure, theta, names, cov, sigma2, resid, cond, *,
     theta = np.asarray(theta, dtype=float)
     return Estimate(
         method=method,
-        kind=method,
         structure=structure,
         theta=theta,
         theta_names=tuple(names),
@@ -153,6 +157,7 @@ def model_estimate(method, structure, theta, names, cov, sigma2, resid, cond, *,
         b=theta[n:k],
         c=None,
         cov_ab=cov[:k, :k],
+        model=implied_model(structure, theta[:n], theta[n:k]),
         x0=theta[k : k + n] if ic else None,
         **extra,
     )

@@ -121,13 +121,13 @@ def output_error(
     a0,
     b0,
     *,
-    x00=None,
+    x0_start=None,
     ic: bool = False,
     alpha_free: bool = False,
     max_nfev: int = 60,
     method: str = "oe",
 ) -> Estimate:
-    """Output-error estimate from the start (a0, b0[, x00]), typically the ``srivc`` one.
+    """Output-error estimate from the start (a0, b0[, x0_start]), typically the ``srivc`` one.
 
     With ``alpha_free`` α is refined jointly (start: ``structure.alpha``) within
     [``ALPHA_MIN``, 1]. The covariance is the Gauss–Newton one, σ̂²(JᵀJ)⁻¹, σ̂² = ‖y - ŷ‖²/(N - p).
@@ -141,12 +141,12 @@ def output_error(
 
     model = OutputErrorModel(grid, structure, ic=ic, alpha_free=alpha_free)
     n = structure.n
-    x0_start = np.zeros(n) if (x00 is None or not ic) else np.asarray(x00, dtype=float)
+    x0s = np.zeros(n) if (x0_start is None or not ic) else np.asarray(x0_start, dtype=float)
     x = np.concatenate(
         [
             np.asarray(a0, float),
             np.asarray(b0, float),
-            x0_start if ic else [],
+            x0s if ic else [],
             [structure.alpha] if alpha_free else [],
         ]
     )

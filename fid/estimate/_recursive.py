@@ -140,16 +140,9 @@ def recursive_ls(
     sigma2 = float(resid @ resid / max(N - p, 1))
     cov = sigma2 * P
     ta, tb, tc = to_physical(f, traj)
-    return make_estimate(
-        f,
-        "rls",
-        th,
-        resid,
-        sigma2,
-        cov,
-        equilibrated_cond(full),
-        noise,
-        cls=RecursiveEstimate,
+    final = make_estimate(f, "rls", th, resid, sigma2, cov, equilibrated_cond(full), noise)
+    return RecursiveEstimate(
+        final=final,
         trajectory=traj,
         trajectory_ab=np.hstack([ta, tb]),
         trajectory_c=tc,

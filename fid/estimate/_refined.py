@@ -91,13 +91,13 @@ def srivc(
     a0,
     b0,
     *,
-    x00=None,
+    x0_start=None,
     ic: bool = False,
     tol: float = 1e-9,
     max_iter: int = 30,
     method: str = "srivc",
 ) -> Estimate:
-    """SRIVC from the start (a0, b0[, x00]), typically the ``ls`` estimate.
+    """SRIVC from the start (a0, b0[, x0_start]), typically the ``ls`` estimate.
 
     Iterates until the relative change of θ is below ``tol``, or every parameter moves by less
     than ``STD_TOL`` of its standard error, or ``max_iter`` iterations (``converged`` says
@@ -121,7 +121,7 @@ def srivc(
     u, y = np.asarray(grid.u), np.asarray(grid.y)
     a = np.asarray(a0, dtype=float)
     b = np.asarray(b0, dtype=float)
-    x0 = np.zeros(n) if x00 is None or not ic else np.asarray(x00, dtype=float)
+    x0 = np.zeros(n) if x0_start is None or not ic else np.asarray(x0_start, dtype=float)
     notes: list[str] = []
     a, moved = stabilise(a, alpha)
     if moved:

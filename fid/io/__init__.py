@@ -1,12 +1,15 @@
 """The only readers: files in, :class:`~fid.types.Signals` out."""
 
+from ._load import MCAP_OPTIONS, TABLE_OPTIONS, load
 from ._mcap import load_mcap
 from ._mcap_inspect import format_inspect, inspect_mcap
 from ._run import collect_runs, read_run
-from ._signals import load, load_input
+from ._signals import load_input, load_table
 from ._tables import file_sha256, read_columns
 
 __all__ = [
+    "MCAP_OPTIONS",
+    "TABLE_OPTIONS",
     "collect_runs",
     "file_sha256",
     "format_inspect",
@@ -14,6 +17,7 @@ __all__ = [
     "load",
     "load_input",
     "load_mcap",
+    "load_table",
     "read_columns",
     "read_run",
 ]

@@ -7,10 +7,10 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import DataError
-from ..types import Signals, Source
+from ..types import Signals, SimulatedTruth, Source
 from ._tables import TABLE_READERS, check_input_file, file_sha256, read_columns, read_metadata
 
-__all__ = ["load", "load_input", "uniform_dt"]
+__all__ = ["load_input", "load_table", "uniform_dt"]
 
 # Relative spread of the sample intervals below which a grid counts as uniform.
 UNIFORM_RTOL = 1e-6
@@ -57,7 +57,7 @@ def _finite(cols: dict[str, np.ndarray], path: Path, drop: bool) -> tuple[dict, 
     return cols, n_bad
 
 
-def load(
+def load_table(
     path,
     *,
     t_col: str = "t",
@@ -68,12 +68,33 @@ def load(
 ) -> Signals:
     """Load t, u (and y) from a CSV or Parquet file.
 
-    Time must be strictly increasing. Non-finite rows are an error unless ``drop_nonfinite``.
+    Parameters
+    ----------
+    path : str or Path
+        A ``.csv``, ``.parquet`` or ``.pq`` file.
+    t_col, u_col, y_col : str
+        The columns of time (s), input and output; ``y_col`` None for an input-only file.
+    drop_nonfinite : bool
+        Skip rows holding NaN/inf instead of refusing them.
+    min_samples : int
+        The fewest usable rows accepted.
+
+    Returns
+    -------
+    Signals
+        t relative to the first sample (``t0`` keeps it), the file's SHA-256, and the simulated
+        truth when ``fid simulate`` wrote the file.
+
+    Raises
+    ------
+    DataError
+        A missing or unreadable file, a missing or non-numeric column, time not strictly
+        increasing, non-finite rows (without ``drop_nonfinite``), too few rows.
     """
     path = Path(path)
     if path.suffix.lower() == ".mcap":
         raise DataError(
-            f"{path.name} is an MCAP log, not a table: read it with fid.io.load_mcap "
+            f"{path.name} is an MCAP log, not a table: read it with fid.load(path, u=…, y=…) "
             "(fid fit LOG.mcap --u TOPIC[:FIELD] --y TOPIC[:FIELD])"
         )
     fmt = check_input_file(path, TABLE_READERS)
@@ -94,18 +115,14 @@ def load(
         u=cols[u_col],
         y=cols[y_col] if y_col else None,
         names={"t": t_col, "u": u_col, "y": y_col},
-        source=Source(str(path), file_sha256(path), fmt, _selection(path)),
+        source=Source(str(path), file_sha256(path), fmt),
         dt=uniform_dt(rel),
         t0=t0,
         notes=notes,
+        truth=SimulatedTruth.from_meta(read_metadata(path)),
     )
-
-
-def _selection(path: Path) -> dict:
-    meta = read_metadata(path)
-    return {"simulated_model": meta["model"]} if "model" in meta else {}
 
 
 def load_input(path) -> Signals:
     """An input signal t, u from a CSV/Parquet file (for ``fid simulate --input FILE``)."""
-    return load(path, t_col="t", u_col="u", y_col=None)
+    return load_table(path, t_col="t", u_col="u", y_col=None)

@@ -4,12 +4,17 @@ from ._atomic import atomic_dir, atomic_file, check_writable_target
 from ._batch import write_summary
 from ._mcap_signals import write_signals_mcap as write_signals_mcap
 from ._reports import default_report_paths, write_reports
-from ._run import SCHEMA, fit_json, signals_columns, write_run
+from ._run import SCHEMA, fit_json, fit_summary_line, signals_columns, write_run
+from ._simulation import SIMULATION_FORMATS, check_simulation_target, write_simulation
 from ._summary import print_summary, summary_markdown
 from ._tables import TABLE_FORMATS, table_format, write_table
 
 __all__ = [
     "SCHEMA",
+    "SIMULATION_FORMATS",
+    "check_simulation_target",
+    "fit_summary_line",
+    "write_simulation",
     "default_report_paths",
     "print_summary",
     "summary_markdown",

@@ -10,7 +10,7 @@ import numpy as np
 
 from ._atomic import atomic_dir
 
-__all__ = ["SCHEMA", "column_name", "fit_json", "signals_columns", "write_run"]
+__all__ = ["SCHEMA", "column_name", "fit_json", "fit_summary_line", "signals_columns", "write_run"]
 
 SCHEMA = "fid.fit/1"
 
@@ -57,9 +57,14 @@ def _estimate_dict(res, spec) -> dict:
         "residual_test": None if res.residual_test is None else res.residual_test.to_dict(),
         "notes": list(e.notes),
     }
-    if e.method == "rls":
+    if res.recursive is not None:
         d.update(
-            {"forgetting": e.forgetting, "theta0": _num(spec.theta0), "p0": spec.p0, "v0": spec.v0}
+            {
+                "forgetting": res.recursive.forgetting,
+                "theta0": _num(spec.theta0),
+                "p0": spec.p0,
+                "v0": spec.v0,
+            }
         )
     return d
 
@@ -90,7 +95,7 @@ def fit_json(rec, *, version: str) -> dict:
             "dt": s.dt,
             "t0": s.t0,
             "columns": dict(s.names),
-            "selection": {k: v for k, v in s.source.selection.items() if k != "simulated_model"},
+            "selection": dict(s.source.selection),
             "notes": list(s.notes),
         },
         "structure": {"alpha": st.alpha, "n": st.n, "m": st.m},
@@ -102,7 +107,7 @@ def fit_json(rec, *, version: str) -> dict:
             "uniform": rec.grid_note is None,
             "note": rec.grid_note,
         },
-        "validation": rec.validation,
+        "validation": None if rec.validation is None else rec.validation.to_dict(),
         "prefilter": {
             **rec.filter_spec.to_dict(),
             "chosen": "auto" if rec.filter_note else "given",
@@ -132,13 +137,7 @@ def fit_json(rec, *, version: str) -> dict:
         if obs is None
         else {
             "mode": "adaptive" if obs.adaptive else "fixed",
-            "parameters_from": "rls"
-            if obs.adaptive
-            else (
-                rec.selected
-                if rec.selected in ("ls", "nc-ls", "srivc", "oe")
-                else next(m for m in ("ls", "nc-ls", "srivc", "oe") if m in rec.results)
-            ),
+            "parameters_from": _recursive_method(rec) if obs.adaptive else rec.observer_source,
             "ao": _num(obs.ao),
             "roots": [
                 [float(r.real), float(r.imag) if abs(r.imag) > 1e-6 * abs(r) else 0.0]
@@ -155,14 +154,20 @@ def fit_json(rec, *, version: str) -> dict:
     return out
 
 
+def _recursive_method(rec) -> str | None:
+    """The method whose trajectory drives the adaptive observer."""
+    return next((m for m, r in rec.results.items() if r.recursive is not None), None)
+
+
 def _truth(rec) -> dict | None:
     """a_i, b_j of the model that simulated the input, when the log says so (fid simulate's
     Parquet metadata) and it has the fitted structure; else None."""
-    model = rec.signals.source.selection.get("simulated_model")
+    truth = rec.signals.truth
     st = rec.structure
     searched = rec.alpha_search is not None
-    if not model or (not searched and abs(model["alpha"] - st.alpha) > 1e-12):
+    if truth is None or (not searched and abs(truth.alpha - st.alpha) > 1e-12):
         return None
+    model = truth.to_dict()
     den, num = model["den"], model["num"]
     if len(den) != st.n + 1 or len(num) > st.m:
         return None
@@ -180,9 +185,9 @@ def signals_columns(rec) -> dict:
     for m, r in rec.results.items():
         if r.y_hat is not None:
             cols[f"y_hat_{column_name(m)}"] = r.y_hat
-    rls = rec.results.get("rls")
+    rls = next((r.recursive for r in rec.results.values() if r.recursive is not None), None)
     if rls is not None:
-        e = rls.estimate
+        e = rls
         N = s.n_samples
 
         def held(a):  # rls runs on the estimation part; its last value is held after it
@@ -221,3 +226,31 @@ def write_run(run_dir: Path, rec, *, force: bool, version: str) -> dict:
         table = table.replace_schema_metadata({"fid": json.dumps({"schema": SCHEMA})})
         pq.write_table(table, tmp / "signals.parquet", compression="zstd")
     return doc
+
+
+def fit_summary_line(doc: dict, run_dir) -> str:
+    """The line ``fid fit`` ends with: what was written, the selected method, its fit and the
+    residual test's verdict.
+
+    Parameters
+    ----------
+    doc : dict
+        The fit.json document.
+    run_dir : str or Path
+        The run directory written.
+
+    Returns
+    -------
+    str
+    """
+    sel = doc["selected"]
+    mt = doc["metrics"]
+    fp, vfp = mt["fit_percent"], mt["validation_fit_percent"]
+    rt = mt["residual_test"]
+    return (
+        f"wrote {run_dir}/fit.json and signals.parquet; selected {sel}"
+        + (f" (fit {fp:.2f} %" if fp is not None else "")
+        + (f", validation {vfp:.2f} %" if vfp is not None else "")
+        + (")" if fp is not None else "")
+        + (f"; {rt['summary']}" if rt else "")
+    )

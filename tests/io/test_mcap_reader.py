@@ -479,7 +479,27 @@ def test_auto_uses_rerun_for_big_files_and_falls_back(tmp_path, monkeypatch):
 
 
 def test_table_loader_points_to_load_mcap(log):
-    from fid.io import load
+    from fid.io import load_table
 
     with pytest.raises(DataError, match="log.mcap is an MCAP log, not a table: read it with"):
+        load_table(log)
+
+
+def test_load_dispatches_on_the_suffix(log, tmp_path):
+    # fid.load is the one entry point: an MCAP log by topics, a table by columns, and an
+    # option of the other kind refused with its flag's name
+    from fid.errors import SpecError
+    from fid.io import load
+
+    with pytest.raises(SpecError, match="--u and --y TOPIC"):
         load(log)
+    with pytest.raises(SpecError, match="--t-col name table columns"):
+        load(log, u="/cmd:data", y="/out", t_col="t")
+    s = load(log, u="/cmd:data", y="/out")
+    assert s.source.format == "mcap" and s.source.selection["u"]["topic"] == "/cmd"
+    csv = tmp_path / "x.csv"
+    csv.write_text("t,u,y\n0,0,0\n0.1,1,0.5\n0.2,0,0.2\n")
+    with pytest.raises(SpecError, match="--u, --time apply to .mcap logs"):
+        load(csv, u="/u", time="log")
+    t = load(csv)
+    assert t.source.format == "csv" and t.n_samples == 3 and t.truth is None

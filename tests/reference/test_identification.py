@@ -55,7 +55,7 @@ def test_every_estimator_recovers_theta_on_noise_free_data():
     f = prefilter(noise_free(0.002), ST, F1, intersample="foh")
     assert rel_err(least_squares(f)) <= 2e-4
     assert rel_err(noise_compensated_ls(f)) <= 2e-4
-    assert rel_err(recursive_ls(f)) <= 5e-3
+    assert rel_err(recursive_ls(f).final) <= 5e-3
 
 
 @pytest.fixture(scope="module")
@@ -74,7 +74,7 @@ def test_sample_data_accuracy_and_observer(sample):
     assert rel_err(least_squares(f)) <= 0.05
     assert rel_err(noise_compensated_ls(f)) <= 0.05
     r = recursive_ls(f, theta0=0.1, p0=1e4, v0=0.01)
-    assert rel_err(r) <= 0.08
+    assert rel_err(r.final) <= 0.08
     obs = run_observer(
         sig.t,
         sig.u,
@@ -97,7 +97,7 @@ def test_method_two_on_sample_data(sample):
     f2 = prefilter(sig, ST, F2, intersample="zoh")
     np.testing.assert_allclose(least_squares(f2).a, least_squares(f1).a, rtol=1e-9)
     assert rel_err(least_squares(f2)) <= 0.05
-    assert rel_err(recursive_ls(f2, v0=0.01)) <= 0.09
+    assert rel_err(recursive_ls(f2, v0=0.01).final) <= 0.09
 
 
 def test_rls_without_noise_columns_equals_batch_ls(sample):
@@ -107,7 +107,7 @@ def test_rls_without_noise_columns_equals_batch_ls(sample):
     f = prefilter(sig, ST, F1)
     r = recursive_ls(f, p0=1e10, theta0=0.0, noise=False)
     ls = least_squares(f)
-    np.testing.assert_allclose(r.theta, ls.theta, rtol=1e-6)
+    np.testing.assert_allclose(r.final.theta, ls.theta, rtol=1e-6)
 
 
 def test_online_noise_filtering_equals_offline(sample):

@@ -12,9 +12,8 @@ import pytest
 from fid.estimate import least_squares, output_error, srivc
 from fid.estimate._output_error import OutputErrorModel
 from fid.fractional import CommensurateTF, simulate
-from fid.pipeline import simulate_run
+from fid.pipeline import search_alpha, search_order, simulate_run
 from fid.prefilter import make_grid, prefilter
-from fid.search import search_alpha, search_order
 from fid.types import FilterSpec, ModelStructure, Signals, Source
 from fid.validation import residual_test
 
@@ -64,7 +63,7 @@ def test_x0_regressors_remove_the_initial_condition_bias():
     assert abs(ls_ic.a[1] - ref.a[1]) < 3e-3
     plain = srivc(g, ST, ls_plain.a, ls_plain.b)
     assert abs(plain.a[1] - 10) > 3e-3
-    e = srivc(g, ST, ls_ic.a, ls_ic.b, x00=ls_ic.x0, ic=True)
+    e = srivc(g, ST, ls_ic.a, ls_ic.b, x0_start=ls_ic.x0, ic=True)
     assert np.max(np.abs(e.theta[:4] - TRUTH) / TRUTH) < 1e-8
     np.testing.assert_allclose(e.x0, [0.01, 0.01], rtol=1e-6)
     assert e.theta_names[-2:] == ("x0_1", "x0_2")
@@ -192,10 +191,10 @@ def test_order_search_picks_the_true_structure():
 
     def score(est):
         from fid.estimate import predict
-        from fid.pipeline import fit_percent
+        from fid.pipeline import Score, fit_percent
 
         yh = predict(est, g)
-        return fit_percent(y, yh), None, float(np.mean((y - yh) ** 2))
+        return Score(fit_percent(y, yh), None, float(np.mean((y - yh) ** 2)), yh, None)
 
     s = search_order(
         g,

@@ -11,12 +11,17 @@ from __future__ import annotations
 
 import math
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .errors import FidError, IdentifiabilityError
-from .types import Estimate, Grid, ModelStructure
+from ..errors import FidError, IdentifiabilityError
+from ..types import Estimate, Grid, ModelStructure
+
+if TYPE_CHECKING:
+    from .score import Score
 
 __all__ = ["AlphaSearch", "OrderSearch", "ORDER_RULE", "search_alpha", "search_order"]
 
@@ -59,16 +64,13 @@ class AlphaSearch:
         }
 
 
-def _ls_start(grid: Grid, st: ModelStructure, prefilter: str, ic: bool, intersample: str):
-    from .estimate import least_squares
-    from .prefilter import parse_filter, resolve_filter
-    from .prefilter import prefilter as run_prefilter
+def _ls_start(grid: Grid, st: ModelStructure, prefilter: str, ic: bool) -> Estimate:
+    """ls on the run's prefilter at this structure (the data's default filter when the given
+    one is not stable at this α): the start of srivc where no stable warm start exists."""
+    from ..estimate import least_squares
+    from .fit import prefilter_grid
 
-    try:
-        fspec, _ = resolve_filter(parse_filter(prefilter), grid, st)
-    except FidError:  # a given filter unstable at this α: the data's default
-        fspec, _ = resolve_filter("auto", grid, st)
-    f = run_prefilter(grid, st, fspec, intersample=intersample, ic=ic)
+    f = prefilter_grid(grid, st, prefilter, ic=ic, fallback=True).filtered
     return least_squares(f, ic=ic)
 
 
@@ -78,22 +80,21 @@ def srivc_at(
     *,
     ic: bool,
     prefilter: str,
-    intersample: str,
     start=None,
     tol: float = 1e-9,
     max_iter: int = 30,
 ) -> Estimate:
     """srivc at a fixed structure, started from ``start`` (a, b, x0) when it is stable at this
     α, else from ``ls`` with ``prefilter``."""
-    from .estimate import srivc
-    from .fractional import stability_margin
+    from ..estimate import srivc
+    from ..fractional import stability_margin
 
     if start is not None and stability_margin(np.concatenate([[1.0], start[0]]), st.alpha)[0] > 0:
-        a0, b0, x00 = start
+        a0, b0, x0_start = start
     else:
-        e = _ls_start(grid, st, prefilter, ic, intersample)
-        a0, b0, x00 = e.a, e.b, e.x0
-    return srivc(grid, st, a0, b0, x00=x00, ic=ic, tol=tol, max_iter=max_iter)
+        e = _ls_start(grid, st, prefilter, ic)
+        a0, b0, x0_start = e.a, e.b, e.x0
+    return srivc(grid, st, a0, b0, x0_start=x0_start, ic=ic, tol=tol, max_iter=max_iter)
 
 
 def search_alpha(
@@ -105,7 +106,7 @@ def search_alpha(
     prefilter: str = "auto",
     tol: float = 1e-9,
     max_iter: int = 30,
-    progress=None,
+    progress: Callable[[str], None] | None = None,
 ) -> AlphaSearch:
     """Estimate α in [ALPHA_MIN, 1] with the coefficients (see the module docstring); ``tol``
     and ``max_iter`` are those of the final srivc fit at α̂.
@@ -117,7 +118,7 @@ def search_alpha(
     """
     from scipy.optimize import minimize_scalar
 
-    from .estimate import ALPHA_MIN, gauss_newton_covariance
+    from ..estimate import ALPHA_MIN, gauss_newton_covariance
 
     fits: dict[float, Estimate | None] = {}
     costs: dict[float, float] = {}
@@ -141,7 +142,6 @@ def search_alpha(
                 st,
                 ic=ic,
                 prefilter=prefilter,
-                intersample=grid.intersample,
                 start=start,
                 tol=SEARCH_TOL,
                 max_iter=max_iter,
@@ -193,7 +193,6 @@ def search_alpha(
         ModelStructure(alpha, n, m),
         ic=ic,
         prefilter=prefilter,
-        intersample=grid.intersample,
         start=(e.a, e.b, e.x0),
         tol=tol,
         max_iter=max_iter,
@@ -255,8 +254,8 @@ class OrderSearch:
     rows: tuple[dict, ...]
     chosen: tuple[int, int]
     alpha: float
-    alpha_searches: dict  # (n, m) -> AlphaSearch when α was searched too
-    estimates: dict  # (n, m) -> the srivc Estimate of each structure that was fitted
+    alpha_searches: dict[tuple[int, int], AlphaSearch]  # when α was searched too
+    estimates: dict[tuple[int, int], Estimate]  # the srivc fit of each structure tried
     rule: str = ORDER_RULE
 
     def to_dict(self) -> dict:
@@ -294,13 +293,13 @@ def search_order(
     m_values,
     ic: bool,
     prefilter: str,
-    score,
+    score: Callable[[Estimate], Score],
     tol: float = 1e-9,
     max_iter: int = 30,
-    progress=None,
+    progress: Callable[[str], None] | None = None,
 ) -> OrderSearch:
-    """srivc for every (n, m) with m ≤ n; ``score(est)`` returns (fit %, validation fit % or
-    None, σ̂², …) for a stable estimate.
+    """srivc for every (n, m) with m ≤ n; ``score(est)`` gives the :class:`Score` (fit %,
+    validation fit %, σ̂²) of a stable estimate.
 
     Raises
     ------
@@ -344,7 +343,6 @@ def search_order(
                         st,
                         ic=ic,
                         prefilter=prefilter,
-                        intersample=grid.intersample,
                         tol=tol,
                         max_iter=max_iter,
                     )
@@ -357,8 +355,15 @@ def search_order(
             row["converged"] = bool(est.converged)
             row["stable"] = bool(est.tf().is_stable())
             if row["stable"]:
-                fp, vfp, s2 = score(est)[:3]
-                row.update({"fit_percent": fp, "validation_fit_percent": vfp, "sigma2": s2})
+                sc = score(est)
+                s2 = sc.sigma2
+                row.update(
+                    {
+                        "fit_percent": sc.fit_percent,
+                        "validation_fit_percent": sc.validation_fit_percent,
+                        "sigma2": s2,
+                    }
+                )
                 if s2 > 0:
                     row["aic"] = N * math.log(s2) + 2 * row["p"]
                     row["bic"] = N * math.log(s2) + row["p"] * math.log(N)

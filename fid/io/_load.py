@@ -1,0 +1,119 @@
+"""``load``: one entry point for every log format, dispatched on the file's suffix."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..errors import SpecError
+from ..types import Signals
+from ._mcap import load_mcap
+from ._signals import load_table
+
+__all__ = ["MCAP_OPTIONS", "TABLE_OPTIONS", "load"]
+
+#: the selection options of each kind of log, with the flag that sets them in ``fid fit``
+MCAP_OPTIONS = {
+    "u": "--u",
+    "y": "--y",
+    "time": "--time",
+    "align": "--align",
+    "resample": "--resample",
+    "recover": "--recover",
+}
+TABLE_OPTIONS = {"t_col": "--t-col", "u_col": "--u-col", "y_col": "--y-col"}
+
+
+def load(
+    path,
+    *,
+    t_col: str | None = None,
+    u_col: str | None = None,
+    y_col: str | None = None,
+    u: str | None = None,
+    y: str | None = None,
+    time: str | None = None,
+    align: str | None = None,
+    resample: float | None = None,
+    recover: bool | None = None,
+    drop_nonfinite: bool = False,
+) -> Signals:
+    """Load a log's input and output, whatever its format (like mcap's ``make_reader``).
+
+    ``.csv``, ``.parquet`` and ``.pq`` files are tables (columns ``t_col``, ``u_col``,
+    ``y_col``); ``.mcap`` files are logs whose signals are picked by topic and field. An option
+    of the other kind is refused rather than ignored.
+
+    Parameters
+    ----------
+    path : str or Path
+        The log.
+    t_col, u_col, y_col : str, optional
+        Table columns of time (s), input and output [default: t, u, y].
+    u, y : str
+        MCAP signals as ``TOPIC[:FIELD]`` (required for an MCAP log).
+    time : str, optional
+        MCAP time stamps: ``log``, ``publish`` or ``header`` [default: log].
+    align : str, optional
+        MCAP: u at y's stamps by ``zoh`` (the last u) or ``linear`` [default: zoh].
+    resample : float, optional
+        MCAP: interpolate u and y linearly onto a uniform grid of this step (s).
+    recover : bool, optional
+        MCAP: use what can be read of a truncated or corrupt file.
+    drop_nonfinite : bool
+        Skip samples holding NaN/inf instead of refusing them.
+
+    Returns
+    -------
+    Signals
+
+    Raises
+    ------
+    SpecError
+        An option that does not apply to this kind of log, or an MCAP log without u and y.
+    DataError
+        The file is missing, unreadable or unusable (see :func:`fid.io.load_table` and
+        :func:`fid.io.load_mcap`).
+
+    Examples
+    --------
+    >>> import fid
+    >>> s = fid.load("sample_data/paper_example.parquet")
+    >>> s.n_samples, s.dt
+    (10001, 0.01)
+    """
+    path = Path(path)
+    if recover is False:  # the default, whatever the kind of log
+        recover = None
+    given = {k: v for k, v in locals().items() if v is not None}
+    if path.suffix.lower() == ".mcap":
+        missing = [MCAP_OPTIONS[k] for k in ("u", "y") if k not in given]
+        if missing:
+            raise SpecError(
+                f"{' and '.join(missing)} TOPIC[:FIELD] must be given for an MCAP log "
+                "(as flags or u/y in the pipeline file)"
+            )
+        cols = [flag for k, flag in TABLE_OPTIONS.items() if k in given]
+        if cols:
+            raise SpecError(
+                f"{', '.join(cols)} name table columns; for an MCAP log use --u and --y"
+            )
+        return load_mcap(
+            path,
+            u=str(u),
+            y=str(y),
+            time=time or "log",
+            align=align or "zoh",
+            resample=resample,
+            recover=bool(recover),
+            drop_nonfinite=drop_nonfinite,
+        )
+    flags = [flag for k, flag in MCAP_OPTIONS.items() if k in given]
+    if flags:
+        raise SpecError(f"{', '.join(flags)} apply to .mcap logs, got {str(path)!r}")
+    return load_table(
+        path,
+        t_col=t_col or "t",
+        u_col=u_col or "u",
+        y_col=y_col or "y",
+        drop_nonfinite=drop_nonfinite,
+    )

@@ -1,0 +1,185 @@
+"""Run each method of the plan and judge its model: estimate → stability → score → residuals."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from ..errors import FidError, IdentifiabilityError
+from ..estimate import COND_WARN
+from ..types import Estimate, Filtered, MethodResult, RecursiveEstimate
+from .clock import StageClock
+from .methods import FitInputs, method
+from .plan import RunPlan
+from .score import Score, Scorer
+from .structure import StructureChoice
+
+if TYPE_CHECKING:
+    from ..spec import PipelineSpec
+
+__all__ = ["MethodFits", "fit_methods"]
+
+
+@dataclass(frozen=True)
+class MethodFits:
+    """The outcome of every method of a run.
+
+    Attributes
+    ----------
+    results : dict of str to MethodResult
+        The methods that gave an estimate, in the order they ran.
+    failures : dict of str to str
+        The methods that failed, with why.
+    warnings : tuple of str
+        Per method, in order: its failure, its notes, poor excitation, instability, a missing
+        residual test.
+    """
+
+    results: dict[str, MethodResult]
+    failures: dict[str, str]
+    warnings: tuple[str, ...]
+
+
+def fit_methods(
+    plan: RunPlan,
+    filtered: Filtered,
+    choice: StructureChoice,
+    spec: PipelineSpec,
+    scorer: Scorer,
+    clock: StageClock,
+) -> MethodFits:
+    """Fit every planned method on the prefiltered data and score its model.
+
+    Parameters
+    ----------
+    plan : RunPlan
+        The methods, the grids and the validation data.
+    filtered : Filtered
+        The prefiltered estimation part.
+    choice : StructureChoice
+        The structure and what the searches left (a prior srivc fit, α free or not).
+    spec : PipelineSpec
+        The run's settings.
+    scorer : Scorer
+        Simulates and scores each stable model.
+    clock : StageClock
+        Progress and timings (stages ``<method>`` and ``simulate <method>``).
+
+    Returns
+    -------
+    MethodFits
+
+    Raises
+    ------
+    IdentifiabilityError
+        The only method requested fails, or every method fails.
+    """
+    results: dict[str, MethodResult] = {}
+    failures: dict[str, str] = {}
+    estimates: dict[str, Estimate] = {}
+    warnings: list[str] = []
+    for name in plan.methods:
+        row = method(name)
+        inputs = FitInputs(
+            filtered=filtered,
+            grid=plan.estimation_grid,
+            structure=choice.structure,
+            spec=spec,
+            ic=plan.ic and row.estimates_x0,
+            earlier=dict(estimates),
+            prior=choice.prior,
+            alpha_free=choice.alpha_free and row.refines_alpha,
+        )
+        try:
+            with clock.stage(name):
+                out = row.fit(inputs)
+        except IdentifiabilityError as exc:
+            if len(plan.methods) == 1:
+                raise
+            failures[name] = str(exc)
+            warnings.append(f"{name}: failed — {exc}")
+            continue
+        recursive = out if isinstance(out, RecursiveEstimate) else None
+        est = out.final if isinstance(out, RecursiveEstimate) else out
+        estimates[name] = est
+        warnings.extend(w if w.startswith(name) else f"{name}: {w}" for w in est.notes)
+        if row.regression_cond and est.cond >= COND_WARN:
+            warnings.append(
+                f"{name}: the input barely excites the model (condition number "
+                f"{est.cond:.2g} ≥ {COND_WARN:.0e}); the estimates are poorly determined — "
+                "see their standard errors, or use a richer input"
+            )
+        with clock.stage(f"simulate {name}"):
+            result, notes = judge(est, recursive, plan, scorer)
+        results[name] = result
+        warnings.extend(notes)
+    if not results:
+        raise IdentifiabilityError(
+            "every method failed: " + "; ".join(f"{k}: {v}" for k, v in failures.items())
+        )
+    return MethodFits(results, failures, tuple(warnings))
+
+
+def judge(
+    est: Estimate, recursive: RecursiveEstimate | None, plan: RunPlan, scorer: Scorer
+) -> tuple[MethodResult, list[str]]:
+    """The :class:`MethodResult` of one estimate: stability, score, residual test.
+
+    Parameters
+    ----------
+    est : Estimate
+        The estimate.
+    recursive : RecursiveEstimate or None
+        Its trajectory, for a recursive method.
+    plan : RunPlan
+        The run's data.
+    scorer : Scorer
+        Simulates the model.
+
+    Returns
+    -------
+    MethodResult, list of str
+        The result and its warnings.
+    """
+    margin = est.tf().stability_margin()
+    if not margin > 0:
+        note = (
+            f"{est.method}: the estimated model is unstable (Matignon margin {margin:.3g} rad); "
+            "it is not simulated"
+        )
+        return MethodResult(est, None, None, None, float(margin), recursive=recursive), [note]
+    sc = scorer(est)
+    test, notes = _residual_test(est, sc, plan)
+    return (
+        MethodResult(
+            est,
+            sc.y_hat,
+            sc.fit_percent,
+            float(np.sqrt(sc.sigma2)),
+            float(margin),
+            sc.validation_fit_percent,
+            test,
+            recursive,
+        ),
+        notes,
+    )
+
+
+def _residual_test(est: Estimate, sc: Score, plan: RunPlan):
+    """The residual test on the held-out data when there is some, else on the estimation data."""
+    from ..validation import residual_test
+
+    y, u, k = np.asarray(plan.signals.y), np.asarray(plan.signals.u), plan.n_estimation
+    if sc.y_hat_validation is not None and plan.validation_signals is not None:
+        v = plan.validation_signals
+        e, uu = np.asarray(v.y) - sc.y_hat_validation, np.asarray(v.u)
+    elif plan.held_out:
+        e, uu = y[k:] - sc.y_hat[k:], u[k:]
+    else:
+        e, uu = y - sc.y_hat, u
+    try:
+        return residual_test(e, uu), []
+    except FidError as exc:
+        return None, [f"{est.method}: no residual test — {exc}"]

@@ -1,0 +1,208 @@
+"""``fit_run``: one record through io → prefilter → estimate → observe, as named steps.
+
+Each step is a function of its own module that returns a typed result with its warnings:
+
+1. :func:`~fid.pipeline.plan.plan_run` — which methods may run, the validation split, grids;
+2. :func:`~fid.pipeline.structure.resolve_structure` — α, n, m as given or searched;
+3. :func:`prefilter_step` — the prefilter of the structure, filtered once;
+4. :func:`~fid.pipeline.estimators.fit_methods` — each method estimated, simulated, scored;
+5. :func:`~fid.pipeline.select.select` — the selected model;
+6. :func:`~fid.pipeline.observe.run_observers` — the fixed and adaptive observers.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+from ..types import Filtered, FilterSpec, Grid, ModelStructure, RunRecord, Signals
+from .clock import Progress, StageClock
+from .estimators import fit_methods
+from .methods import names_where
+from .observe import run_observers
+from .plan import RunPlan, plan_run
+from .score import Scorer
+from .select import SELECTION_RULE, select
+from .structure import resolve_structure
+
+if TYPE_CHECKING:
+    from ..spec import PipelineSpec
+
+__all__ = ["Prefiltered", "expected_stages", "fit_run", "prefilter_step"]
+
+# search steps a progress total counts per α search and per order-search structure (an α
+# search takes ~20 srivc fits; the exact number is known only at its end)
+ALPHA_SEARCH_STEPS = 20
+
+
+def fit_run(
+    signals: Signals,
+    spec: PipelineSpec,
+    *,
+    validation: Signals | None = None,
+    progress: Progress | None = None,
+) -> RunRecord:
+    """Identify the model of one record (``fid fit`` without the writing).
+
+    Parameters
+    ----------
+    signals : Signals
+        The log, e.g. from :func:`fid.load`.
+    spec : PipelineSpec
+        The settings, e.g. from :func:`fid.build_spec`.
+    validation : Signals, optional
+        A separate record to validate on (``--validate-data``); ``spec.validate`` holds out
+        the end of ``signals`` instead.
+    progress : callable, optional
+        ``progress(stage, done, total)``, called as each stage and search step starts.
+
+    Returns
+    -------
+    RunRecord
+        Everything the report writers need.
+
+    Raises
+    ------
+    IdentifiabilityError
+        The data cannot determine the model (constant input, too few samples, every method
+        failed, a search found no stable model).
+    SpecError
+        A setting does not fit this log (methods that need uniform sampling on a non-uniform
+        log, a validation part too short, ``ao`` of the wrong length).
+    """
+    plan = plan_run(signals, spec, validation)
+    clock = StageClock(expected_stages(plan, spec), progress)
+    scorer = Scorer(plan)
+    choice = resolve_structure(plan, spec, scorer, clock)
+    pre = prefilter_step(plan, choice.structure, spec, clock)
+    fits = fit_methods(plan, pre.filtered, choice, spec, scorer, clock)
+    chosen = select(fits.results, validated=plan.validation is not None)
+    obs = run_observers(plan, fits.results, chosen.selected, choice.structure, spec, clock)
+    clock.finish()
+    return RunRecord(
+        spec=spec,
+        signals=signals,
+        structure=choice.structure,
+        filter_spec=pre.spec,
+        filter_note=pre.note,
+        results=fits.results,
+        selected=chosen.selected,
+        selection_rule=SELECTION_RULE,
+        observer=obs.adaptive,
+        observer_fixed=obs.fixed,
+        observer_note=obs.note,
+        warnings=plan.warnings + choice.warnings + fits.warnings + chosen.warnings,
+        timings=clock.timings,
+        selection_reason=chosen.reason,
+        n_estimation=plan.n_estimation,
+        validation=plan.validation,
+        grid_note=plan.grid_note,
+        alpha_search=choice.alpha_search,
+        order_search=choice.order_search,
+        observer_source=obs.source,
+    )
+
+
+def expected_stages(plan: RunPlan, spec: PipelineSpec) -> int:
+    """The number of progress steps a run is expected to report.
+
+    Parameters
+    ----------
+    plan : RunPlan
+        The planned run.
+    spec : PipelineSpec
+        Its settings (the searches).
+
+    Returns
+    -------
+    int
+        Prefilter, estimate and simulate per method, two observers, and the searches' steps.
+    """
+    total = 1 + 2 * len(plan.methods) + 2
+    if spec.n == "auto" or spec.m == "auto":  # one step per structure tried (m ≤ n)
+        k = spec.max_order
+        total += 1 + ((k * (k + 1)) // 2 if spec.n == spec.m else k)
+    elif spec.alpha == "auto":  # one step per srivc fit of the α search
+        total += 1 + ALPHA_SEARCH_STEPS
+    return total
+
+
+@dataclass(frozen=True)
+class Prefiltered:
+    """The prefilter a run used and the filtered estimation data.
+
+    Attributes
+    ----------
+    filtered : Filtered
+        The regression columns.
+    spec : FilterSpec
+        The concrete filter.
+    note : str or None
+        How it was chosen (None when given).
+    """
+
+    filtered: Filtered
+    spec: FilterSpec
+    note: str | None
+
+
+def prefilter_step(
+    plan: RunPlan, structure: ModelStructure, spec: PipelineSpec, clock: StageClock
+) -> Prefiltered:
+    """Prefilter the estimation part once for every method (stage ``prefilter``).
+
+    Parameters
+    ----------
+    plan : RunPlan
+        The estimation grid and the methods (x(0) columns only when one of them uses them).
+    structure : ModelStructure
+        α, n, m.
+    spec : PipelineSpec
+        The prefilter setting and the inter-sample assumption.
+    clock : StageClock
+        Progress and timings.
+
+    Returns
+    -------
+    Prefiltered
+    """
+    ic = plan.ic and bool(names_where(plan.methods, "estimates_x0"))
+    with clock.stage("prefilter"):
+        return prefilter_grid(plan.estimation_grid, structure, spec.prefilter, ic=ic)
+
+
+def prefilter_grid(
+    grid: Grid, structure: ModelStructure, prefilter: str, *, ic: bool, fallback: bool = False
+) -> Prefiltered:
+    """Resolve ``prefilter`` for ``structure`` on ``grid`` and filter it.
+
+    Parameters
+    ----------
+    grid : Grid
+        The data on the filters' grid.
+    structure : ModelStructure
+        α, n, m.
+    prefilter : str
+        ``auto``, ``svf:…`` or ``gpmf:…`` (see ``fid fit --prefilter``).
+    ic : bool
+        Compute the x(0) regressors too.
+    fallback : bool
+        When the given filter is not stable at this α, use the data's default instead of
+        raising (the α search tries α values the user's filter was not meant for).
+
+    Returns
+    -------
+    Prefiltered
+    """
+    from ..errors import FidError
+    from ..prefilter import parse_filter, resolve_filter
+    from ..prefilter import prefilter as run_prefilter
+
+    try:
+        fspec, note = resolve_filter(parse_filter(prefilter), grid, structure)
+    except FidError:
+        if not fallback:
+            raise
+        fspec, note = resolve_filter("auto", grid, structure)
+    filt = run_prefilter(grid, structure, fspec, intersample=grid.intersample, ic=ic)
+    return Prefiltered(filt, fspec, note)

@@ -1,0 +1,281 @@
+"""The method table: what each estimator can do, written once.
+
+Every decision ``fit_run`` makes about a method — may it run on a non-uniform log, can it
+estimate x(0), does it add noise parameters, what does it start from, does it refine α, can it
+drive the fixed observer — reads a row of :data:`METHODS`. Nothing else in fid lists methods'
+abilities. Adding an estimator is one row here and one module in :mod:`fid.estimate`
+(see docs/architecture.md).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from ..spec import PipelineSpec
+    from ..types import Estimate, Filtered, Grid, ModelStructure, RecursiveEstimate
+
+__all__ = [
+    "METHODS",
+    "METHOD_NAMES",
+    "FitInputs",
+    "MethodInfo",
+    "method",
+    "names_where",
+]
+
+
+@dataclass(frozen=True)
+class FitInputs:
+    """What an estimator row's ``fit`` receives.
+
+    Attributes
+    ----------
+    filtered : Filtered
+        The prefiltered regression data of the estimation part.
+    grid : Grid
+        u and y of the estimation part on the filters' uniform grid.
+    structure : ModelStructure
+        α, n, m.
+    spec : PipelineSpec
+        The run's settings (tolerances, RLS settings).
+    ic : bool
+        Estimate x(0) (only rows with ``estimates_x0`` see True).
+    earlier : dict of str to Estimate
+        The estimates of the methods that ran before this one (a start to reuse).
+    prior : Estimate or None
+        A srivc estimate of this structure that a search already made (converged or not).
+    alpha_free : bool
+        α was searched, so a row with ``refines_alpha`` refines it jointly.
+    """
+
+    filtered: Filtered
+    grid: Grid
+    structure: ModelStructure
+    spec: PipelineSpec
+    ic: bool
+    earlier: dict[str, Estimate]
+    prior: Estimate | None
+    alpha_free: bool
+
+
+@dataclass(frozen=True)
+class MethodInfo:
+    """One estimator's row.
+
+    Attributes
+    ----------
+    name : str
+        The name used by ``--method`` and in fit.json.
+    summary : str
+        One line for the docs and ``fid fit --help``.
+    estimates_x0 : bool
+        It can estimate the initial pseudo-state x(0) (``--ic``).
+    needs_uniform : bool
+        It needs uniform sampling (it filters v̂ sample by sample), so it is skipped on a
+        non-uniform log.
+    recursive : bool
+        It returns a trajectory (:class:`~fid.types.RecursiveEstimate`); batch otherwise.
+    noise_params : bool
+        It estimates the n noise coefficients c as well (counted in the sample check).
+    regression_cond : bool
+        Its ``cond`` is that of a regression matrix, so the poor-excitation warning applies.
+    starts_from : str or None
+        The method whose estimate it starts from (run first when not requested).
+    refines_alpha : bool
+        It refines α jointly when α was searched.
+    fixed_observer : bool
+        Its estimate can drive the fixed (non-adaptive) observer.
+    fit : callable
+        ``fit(inputs: FitInputs) -> Estimate | RecursiveEstimate``.
+    """
+
+    name: str
+    summary: str
+    estimates_x0: bool
+    needs_uniform: bool
+    recursive: bool
+    noise_params: bool
+    regression_cond: bool
+    starts_from: str | None
+    refines_alpha: bool
+    fixed_observer: bool
+    fit: Callable[[FitInputs], Estimate | RecursiveEstimate]
+
+
+def _ls(x: FitInputs) -> Estimate:
+    from ..estimate import least_squares
+
+    return least_squares(x.filtered, ic=x.ic)
+
+
+def _nc_ls(x: FitInputs) -> Estimate:
+    from ..estimate import noise_compensated_ls
+
+    return noise_compensated_ls(x.filtered, tol=x.spec.nc_tol, max_iter=x.spec.nc_max_iter)
+
+
+def _rls(x: FitInputs) -> RecursiveEstimate:
+    from ..estimate import recursive_ls
+
+    s = x.spec
+    return recursive_ls(x.filtered, theta0=s.theta0, p0=s.p0, v0=s.v0, forgetting=s.forgetting)
+
+
+def _start(x: FitInputs, name: str) -> Estimate:
+    """The estimate ``name`` made in this run, or made now (it was not requested)."""
+    done = x.earlier.get(name)
+    if done is not None:
+        return done
+    out = method(name).fit(x)
+    return out if not hasattr(out, "final") else out.final  # type: ignore[union-attr]
+
+
+def _srivc(x: FitInputs) -> Estimate:
+    from ..estimate import srivc
+
+    # a search's converged srivc fit of this very structure is the answer: do not fit again
+    if x.prior is not None and x.prior.structure == x.structure and x.prior.converged:
+        return x.prior
+    start = _start(x, "ls")
+    s = x.spec
+    return srivc(
+        x.grid,
+        x.structure,
+        start.a,
+        start.b,
+        x0_start=start.x0,
+        ic=x.ic,
+        tol=s.srivc_tol,
+        max_iter=s.srivc_max_iter,
+    )
+
+
+def _oe(x: FitInputs) -> Estimate:
+    from ..estimate import output_error, stabilise
+
+    start = _start(x, "srivc")
+    a0, _ = stabilise(start.a, x.structure.alpha)  # oe needs a stable start
+    return output_error(
+        x.grid,
+        x.structure,
+        a0,
+        start.b,
+        x0_start=start.x0,
+        ic=x.ic,
+        alpha_free=x.alpha_free,
+    )
+
+
+# in the order they run (a method's start runs before it)
+METHODS: tuple[MethodInfo, ...] = (
+    MethodInfo(
+        "ls",
+        "least squares (21) on the prefiltered regression",
+        estimates_x0=True,
+        needs_uniform=False,
+        recursive=False,
+        noise_params=False,
+        regression_cond=True,
+        starts_from=None,
+        refines_alpha=False,
+        fixed_observer=True,
+        fit=_ls,
+    ),
+    MethodInfo(
+        "nc-ls",
+        "noise-compensated least squares (22)-(24), batch iteration",
+        estimates_x0=False,
+        needs_uniform=True,
+        recursive=False,
+        noise_params=True,
+        regression_cond=True,
+        starts_from=None,
+        refines_alpha=False,
+        fixed_observer=True,
+        fit=_nc_ls,
+    ),
+    MethodInfo(
+        "rls",
+        "recursive least squares with noise compensation (25)",
+        estimates_x0=False,
+        needs_uniform=True,
+        recursive=True,
+        noise_params=True,
+        regression_cond=True,
+        starts_from=None,
+        refines_alpha=False,
+        fixed_observer=False,
+        fit=_rls,
+    ),
+    MethodInfo(
+        "srivc",
+        "refined instrumental variables on the exact 1/Â(p^α) filters",
+        estimates_x0=True,
+        needs_uniform=False,
+        recursive=False,
+        noise_params=False,
+        regression_cond=True,
+        starts_from="ls",
+        refines_alpha=False,
+        fixed_observer=True,
+        fit=_srivc,
+    ),
+    MethodInfo(
+        "oe",
+        "output-error least squares with exact sensitivities",
+        estimates_x0=True,
+        needs_uniform=False,
+        recursive=False,
+        noise_params=False,
+        regression_cond=False,
+        starts_from="srivc",
+        refines_alpha=True,
+        fixed_observer=True,
+        fit=_oe,
+    ),
+)
+
+METHOD_NAMES: tuple[str, ...] = tuple(m.name for m in METHODS)
+_BY_NAME = {m.name: m for m in METHODS}
+
+
+def method(name: str) -> MethodInfo:
+    """The row of ``name``.
+
+    Parameters
+    ----------
+    name : str
+        A method name.
+
+    Returns
+    -------
+    MethodInfo
+
+    Raises
+    ------
+    KeyError
+        ``name`` is not a method (the spec refuses such names before a run).
+    """
+    return _BY_NAME[name]
+
+
+def names_where(names, ability: str, value: bool = True) -> list[str]:
+    """The names among ``names`` (in their order) whose row has ``ability`` == ``value``.
+
+    Parameters
+    ----------
+    names : iterable of str
+        Method names.
+    ability : str
+        A boolean field of :class:`MethodInfo` (``estimates_x0``, ``needs_uniform`` …).
+    value : bool
+        The value to select.
+
+    Returns
+    -------
+    list of str
+    """
+    return [n for n in names if getattr(_BY_NAME[n], ability) is value]

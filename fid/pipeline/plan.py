@@ -1,0 +1,198 @@
+"""Plan a run: which methods may run on this log, the validation split, the grids.
+
+The first step of :func:`fid.pipeline.fit_run`. It decides nothing numerical; every ability it
+asks about comes from the method table (:mod:`fid.pipeline.methods`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from ..errors import IdentifiabilityError, SpecError
+from ..types import Grid, Signals, Validation
+from .methods import names_where
+
+if TYPE_CHECKING:
+    from ..spec import PipelineSpec
+
+__all__ = ["MIN_VALIDATION", "RunPlan", "plan_run"]
+
+# the smallest held-out part worth a fit percentage and a residual test
+MIN_VALIDATION = 60
+
+
+@dataclass(frozen=True)
+class RunPlan:
+    """What a run will do before anything is estimated.
+
+    Attributes
+    ----------
+    signals : Signals
+        The log.
+    methods : tuple of str
+        The methods that will run, in table order (those this log cannot serve removed).
+    grid : Grid
+        The whole log on the filters' uniform grid.
+    estimation_grid : Grid
+        Its estimation part (all of it unless a fraction is held out).
+    n_estimation : int
+        Samples of the estimation part.
+    validation : Validation or None
+        How the run is validated.
+    validation_signals : Signals or None
+        Another record to validate on (``--validate-data``).
+    validation_grid : Grid or None
+        That record on its grid.
+    ic : bool
+        x(0) is estimated by the methods that can.
+    grid_note : str or None
+        What was done for a non-uniform log.
+    warnings : tuple of str
+        What planning had to drop or could not honour.
+    """
+
+    signals: Signals
+    methods: tuple[str, ...]
+    grid: Grid
+    estimation_grid: Grid
+    n_estimation: int
+    validation: Validation | None
+    validation_signals: Signals | None
+    validation_grid: Grid | None
+    ic: bool
+    grid_note: str | None
+    warnings: tuple[str, ...]
+
+    @property
+    def held_out(self) -> bool:
+        """The end of the log is held out for validation."""
+        return self.n_estimation < self.signals.n_samples
+
+
+def plan_run(signals: Signals, spec: PipelineSpec, validation: Signals | None = None) -> RunPlan:
+    """The :class:`RunPlan` of fitting ``signals`` with ``spec``.
+
+    Parameters
+    ----------
+    signals : Signals
+        The log to fit (with ``y``).
+    spec : PipelineSpec
+        The run's settings.
+    validation : Signals, optional
+        A separate record to validate on.
+
+    Returns
+    -------
+    RunPlan
+
+    Raises
+    ------
+    IdentifiabilityError
+        The input is constant.
+    SpecError
+        No requested method can fit this log, or a validation part is too short.
+    """
+    from ..prefilter import describe_grid, make_grid
+
+    if np.ptp(np.asarray(signals.u)) == 0:
+        raise IdentifiabilityError(
+            f"input {signals.names.get('u')!r} is constant: it does not excite the model"
+        )
+    warnings: list[str] = []
+    grid = make_grid(signals, spec.intersample)
+    methods = list(spec.methods)
+    if grid.rows is not None:
+        methods, dropped = _uniform_only(methods)
+        warnings += dropped
+    n_est, split = _split(signals, spec)
+    val_grid = None
+    if validation is not None:
+        split = _validation_record(signals, validation)
+        val_grid = make_grid(validation, spec.intersample)
+    ic = bool(spec.ic)
+    if ic:
+        no_ic = names_where(methods, "estimates_x0", False)
+        if no_ic:
+            warnings.append(
+                f"{', '.join(no_ic)}: x(0) is not estimated by "
+                f"{'these methods' if len(no_ic) > 1 else 'this method'} (--ic applies to "
+                f"{_listed('estimates_x0')})"
+            )
+    return RunPlan(
+        signals=signals,
+        methods=tuple(methods),
+        grid=grid,
+        estimation_grid=grid.head(n_est) if n_est < signals.n_samples else grid,
+        n_estimation=n_est,
+        validation=split,
+        validation_signals=validation,
+        validation_grid=val_grid,
+        ic=ic,
+        grid_note=describe_grid(signals, grid),
+        warnings=tuple(warnings),
+    )
+
+
+def _listed(ability: str, value: bool = True, last: str = "and") -> str:
+    """The methods of the table with ``ability`` == ``value``, as "a, b and c"."""
+    from .methods import METHOD_NAMES
+
+    names = names_where(METHOD_NAMES, ability, value)
+    return f"{', '.join(names[:-1])} {last} {names[-1]}" if len(names) > 1 else names[0]
+
+
+def _uniform_only(methods: list[str]) -> tuple[list[str], list[str]]:
+    """Drop the methods that need uniform sampling (the log is not uniform)."""
+    skipped = names_where(methods, "needs_uniform")
+    if skipped and len(skipped) == len(methods):
+        raise SpecError(
+            f"{', '.join(skipped)} need uniform sampling (v̂ is filtered sample by sample); "
+            f"this log is non-uniform: use {_listed('needs_uniform', False, 'or')}, or pass "
+            "--resample DT"
+        )
+    notes = [
+        f"{m}: skipped — it needs uniform sampling and this log is non-uniform "
+        f"({_listed('needs_uniform', False)} fit it exactly; --resample DT would allow all "
+        "methods)"
+        for m in skipped
+    ]
+    return [m for m in methods if m not in skipped], notes
+
+
+def _split(signals: Signals, spec: PipelineSpec) -> tuple[int, Validation | None]:
+    """The estimation part's length and, with ``spec.validate``, the held-out fraction."""
+    N = signals.n_samples
+    if spec.validate is None:
+        return N, None
+    k = int(round(N * (1 - spec.validate)))
+    if N - k < MIN_VALIDATION or k < MIN_VALIDATION:
+        raise SpecError(
+            f"--validate {spec.validate:g} leaves {k} estimation and {N - k} validation "
+            f"samples; each part needs at least {MIN_VALIDATION}"
+        )
+    return k, Validation(
+        kind="fraction",
+        n_estimation=k,
+        n_validation=N - k,
+        fraction=spec.validate,
+        t_start=float(signals.t[k]),
+    )
+
+
+def _validation_record(signals: Signals, validation: Signals) -> Validation:
+    if validation.n_samples < MIN_VALIDATION:
+        raise SpecError(
+            f"validation data has {validation.n_samples} samples; it needs at least "
+            f"{MIN_VALIDATION}"
+        )
+    return Validation(
+        kind="data",
+        n_estimation=signals.n_samples,
+        n_validation=validation.n_samples,
+        path=validation.source.path,
+        sha256=validation.source.sha256,
+        note="simulated from rest (x(0) = 0): the file's initial state is unknown",
+    )

@@ -1,0 +1,125 @@
+"""Resolve the model structure: α and the orders as given, or searched."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+from ..errors import IdentifiabilityError, SpecError
+from ..types import Estimate, ModelStructure
+from .clock import StageClock
+from .methods import names_where
+from .plan import RunPlan
+from .score import Scorer
+from .search import AlphaSearch, OrderSearch, search_alpha, search_order
+
+if TYPE_CHECKING:
+    from ..spec import PipelineSpec
+
+__all__ = ["StructureChoice", "resolve_structure"]
+
+
+@dataclass(frozen=True)
+class StructureChoice:
+    """The structure a run fits, and how it was found.
+
+    Attributes
+    ----------
+    structure : ModelStructure
+        α, n, m.
+    alpha_search : AlphaSearch or None
+        When α was searched.
+    order_search : OrderSearch or None
+        When n or m was searched.
+    prior : Estimate or None
+        A srivc estimate of the chosen structure that a search already made (srivc reuses it).
+    warnings : tuple of str
+        What the searches warn about (a bound hit).
+    """
+
+    structure: ModelStructure
+    alpha_search: AlphaSearch | None
+    order_search: OrderSearch | None
+    prior: Estimate | None
+    warnings: tuple[str, ...]
+
+    @property
+    def alpha_free(self) -> bool:
+        """α was estimated (so a method that can refines it jointly)."""
+        return self.alpha_search is not None
+
+
+def resolve_structure(
+    plan: RunPlan, spec: PipelineSpec, scorer: Scorer, clock: StageClock
+) -> StructureChoice:
+    """α, n and m: the spec's, or the searches' (order search, then α search).
+
+    Parameters
+    ----------
+    plan : RunPlan
+        The run (its estimation grid is searched).
+    spec : PipelineSpec
+        α, n, m (each a value or "auto"), the search settings.
+    scorer : Scorer
+        Scores the order search's candidates.
+    clock : StageClock
+        Progress and timings.
+
+    Returns
+    -------
+    StructureChoice
+
+    Raises
+    ------
+    IdentifiabilityError
+        A search finds no stable model, or the estimation part has no more samples than
+        parameters.
+    SpecError
+        ``ao`` does not have n coefficients.
+    """
+    n, m, alpha = spec.n, spec.m, spec.alpha
+    order = a_search = prior = None
+    grid = plan.estimation_grid
+    common = dict(
+        ic=plan.ic,
+        prefilter=spec.prefilter,
+        tol=spec.srivc_tol,
+        max_iter=spec.srivc_max_iter,
+        progress=clock.step,
+    )
+    if n == "auto" or m == "auto":
+        with clock.stage("order search"):
+            order = search_order(
+                grid,
+                alpha=alpha,
+                n_values=range(1, spec.max_order + 1) if n == "auto" else [int(n)],
+                m_values=range(1, spec.max_order + 1) if m == "auto" else [int(m)],
+                score=scorer,
+                **common,  # type: ignore[arg-type]
+            )
+        n, m = order.chosen
+        a_search = order.alpha_searches.get((n, m))
+        prior = order.estimates.get((n, m))
+    if alpha == "auto" and a_search is None:
+        with clock.stage("alpha search"):
+            a_search = search_alpha(grid, int(n), int(m), **common)  # type: ignore[arg-type]
+    warnings: list[str] = []
+    if a_search is not None:
+        alpha = a_search.alpha
+        prior = a_search.estimate  # with the joint (θ, α) covariance
+        if a_search.hit_bound:
+            warnings.append(f"alpha: {a_search.note.split('; ')[-1]}")
+    structure = ModelStructure(float(alpha), int(n), int(m))
+    _check_sizes(plan, spec, structure)
+    return StructureChoice(structure, a_search, order, prior, tuple(warnings))
+
+
+def _check_sizes(plan: RunPlan, spec: PipelineSpec, structure: ModelStructure) -> None:
+    noise = bool(names_where(plan.methods, "noise_params"))
+    n_par = structure.n_params + (structure.n if noise else 0)
+    if plan.n_estimation <= n_par:
+        raise IdentifiabilityError(
+            f"need more samples than parameters: {plan.n_estimation} samples for {n_par} parameters"
+        )
+    if spec.ao is not None and len(spec.ao) != structure.n:
+        raise SpecError(f"ao must have n={structure.n} coefficients, got {len(spec.ao)}")
