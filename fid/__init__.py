@@ -71,6 +71,7 @@ _SUBMODULES = (
     "io",
     "observe",
     "pipeline",
+    "prefilter",
     "report",
     "spec",
     "types",

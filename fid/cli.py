@@ -11,6 +11,7 @@ from typing import Annotated
 import typer
 
 from .errors import FidError, SpecError
+from .pipeline.methods import METHOD_NAMES, names_where
 
 app = typer.Typer(
     name="fid",
@@ -187,7 +188,11 @@ def fit(
     ] = None,
     ic: Annotated[
         bool,
-        typer.Option("--ic", help="Estimate the initial pseudo-state x(0) too (ls, srivc, oe)."),
+        typer.Option(
+            "--ic",
+            help="Estimate the initial pseudo-state x(0) too "
+            f"({', '.join(names_where(METHOD_NAMES, 'estimates_x0'))}).",
+        ),
     ] = False,
     validate: Annotated[
         float | None,
@@ -208,7 +213,7 @@ def fit(
         str | None,
         typer.Option(
             "--method",
-            help="Estimators, comma-separated: ls,nc-ls,rls,srivc,oe [default: all].",
+            help=f"Estimators, comma-separated: {','.join(METHOD_NAMES)} [default: all].",
         ),
     ] = None,
     intersample: Annotated[
@@ -271,7 +276,7 @@ def fit(
     ] = False,
 ) -> None:
     """Identify the model from a log: prefilter, estimate (ls, nc-ls, rls, srivc, oe), validate,
-    adaptive observer.
+    adaptive observer (the methods are listed with --method).
 
     Writes RUN_DIR/fit.json and RUN_DIR/signals.parquet (schemas in the README).
     """

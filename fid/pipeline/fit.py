@@ -6,7 +6,7 @@ Each step is a function of its own module that returns a typed result with its w
 2. :func:`~fid.pipeline.structure.resolve_structure` — α, n, m as given or searched;
 3. :func:`prefilter_step` — the prefilter of the structure, filtered once;
 4. :func:`~fid.pipeline.estimators.fit_methods` — each method estimated, simulated, scored;
-5. :func:`~fid.pipeline.select.select` — the selected model;
+5. :func:`~fid.pipeline.selection.select` — the selected model;
 6. :func:`~fid.pipeline.observe.run_observers` — the fixed and adaptive observers.
 """
 
@@ -22,7 +22,7 @@ from .methods import names_where
 from .observe import run_observers
 from .plan import RunPlan, plan_run
 from .score import Scorer
-from .select import SELECTION_RULE, select
+from .selection import SELECTION_RULE, select
 from .structure import resolve_structure
 
 if TYPE_CHECKING:

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..types import MethodResult
+from .methods import METHOD_NAMES
 
 __all__ = ["SELECTION_RULE", "Selection", "select"]
 
@@ -14,7 +15,7 @@ SELECTION_RULE = (
     "among stable estimates whose iteration converged (all stable ones if none did), the one "
     "with the highest validation fit_percent (the model simulated from u alone on the held-out "
     "data) when the run is validated, else the highest fit_percent on the estimation data; "
-    "ties keep the order ls, nc-ls, rls, srivc, oe"
+    f"ties keep the order {', '.join(METHOD_NAMES)}"
 )
 
 
