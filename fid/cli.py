@@ -354,19 +354,13 @@ def report(
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No summary table.")] = False,
 ) -> None:
     """Write a run's reports (Rerun .rrd, MCAP, HTML) and print its summary table."""
-    from .io import read_run
-    from .report import default_report_paths, print_summary, write_reports
+    from .pipeline.commands import report_dir
+    from .report import print_summary
 
-    kinds = ("rrd", "mcap", "html")
-    wanted = kinds if only is None else tuple(k.strip() for k in only.split(",") if k.strip())
-    bad = [k for k in wanted if k not in kinds]
-    if bad or not wanted:
-        raise SpecError(f"--only takes rrd, mcap, html, got {only!r}")
-    doc, cols = read_run(run_dir)
-    paths = default_report_paths(run_dir)
-    given = {"rrd": rrd, "mcap": mcap, "html": html}
-    targets = {k: (given[k] or paths[k]) if k in wanted else None for k in kinds}
-    written = write_reports(run_dir, doc, cols, force=force, **targets)
+    with _Progress(quiet) as bar:
+        doc, written = report_dir(
+            run_dir, only=only, rrd=rrd, mcap=mcap, html=html, force=force, progress=bar
+        )
     if not quiet:
         print_summary(doc)
     for path in written.values():
@@ -383,11 +377,9 @@ def summary(
 ) -> None:
     """Tabulate a batch of runs: one row per log (selected method, parameters, fit %, warnings,
     or the error of a log that failed)."""
-    from .io import collect_runs
-    from .report import write_summary
+    from .pipeline.commands import summarise_dir
 
-    runs = collect_runs(out_dir)
-    write_summary(out, runs, force=force)
+    runs = summarise_dir(out_dir, out, force=force)
     failed = sum(1 for r in runs if r["error"])
     print(f"wrote {out}: {len(runs)} logs, {failed} failed", file=sys.stderr)
 

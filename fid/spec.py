@@ -18,7 +18,50 @@ __all__ = ["PipelineSpec", "load_pipeline", "build_spec", "METHODS"]
 
 @dataclass(frozen=True)
 class PipelineSpec:
-    """Everything ``fid fit`` needs besides the data (see README, "Pipeline files")."""
+    """Everything ``fid fit`` needs besides the data; each field is a ``fid fit`` option and a
+    pipeline-file key (docs/cli.md, "Pipeline files").
+
+    Attributes
+    ----------
+    alpha : float or "auto"
+        The commensurate order, or estimated.
+    n, m : int or "auto"
+        Denominator and numerator coefficients (m ≤ n), or searched up to ``max_order``.
+    prefilter : str
+        ``auto``, ``svf:F1,..,Fn``, ``svf:omega=W`` or ``gpmf:omega=W,kappa=K``.
+    methods : tuple of str
+        The estimators to run (names of :data:`fid.pipeline.METHODS`).
+    intersample : str
+        How u moves between samples: ``zoh`` or ``foh`` (y is always linear).
+    ao : tuple of float or None
+        The observer polynomial a_o (None: every root at -max|λ̂|).
+    theta0, p0, v0, forgetting : float
+        RLS θ̂(t1) (one value or p values), P(t1) = p0·I, v̂(t1), forgetting factor λ.
+    nc_tol, nc_max_iter : float, int
+        nc-ls stopping rule.
+    t_col, u_col, y_col : str
+        Table columns.
+    drop_nonfinite : bool
+        Skip non-finite rows instead of refusing them.
+    u, y : str or None
+        MCAP signals ``TOPIC[:FIELD]``.
+    time, align, resample, recover
+        MCAP time source, alignment of u to y, resampling step, recovery of damaged files.
+    ic : bool
+        Estimate x(0) with the methods that can.
+    validate : float or None
+        Fraction held out at the end of the log.
+    validate_data : str or None
+        Another log to validate on.
+    max_order : int
+        Largest n of the order search.
+    srivc_tol, srivc_max_iter : float, int
+        srivc stopping rule.
+    description : str
+        Free text of the pipeline file.
+    source : str or None
+        The pipeline file the settings came from.
+    """
 
     alpha: float | str  # or "auto"
     n: int | str  # or "auto"
@@ -124,7 +167,23 @@ KEYS = tuple(f.name for f in fields(PipelineSpec) if f.name != "source")
 
 
 def load_pipeline(path) -> dict:
-    """Read a pipeline TOML file into a dict of known keys (unknown keys are an error)."""
+    """Read a pipeline TOML file into a dict of known keys (unknown keys are an error).
+
+    Parameters
+    ----------
+    path : str or Path
+        The TOML file.
+
+    Returns
+    -------
+    dict
+        Its keys and values, unvalidated (:func:`build_spec` validates them).
+
+    Raises
+    ------
+    SpecError
+        A missing or invalid file, or an unknown key.
+    """
     import tomllib
 
     path = Path(path)
@@ -156,7 +215,31 @@ def _as_tuple(value, name, conv=float):
 
 
 def build_spec(pipeline: str | Path | None = None, **flags) -> PipelineSpec:
-    """Merge a pipeline file (if any) with flags (flags win; None means "not given")."""
+    """Merge a pipeline file (if any) with flags (flags win; None means "not given").
+
+    Parameters
+    ----------
+    pipeline : str or Path, optional
+        A pipeline TOML file (``pipelines/NAME.toml``).
+    **flags
+        Any :class:`PipelineSpec` field; ``methods``, ``ao`` and ``theta0`` may be
+        comma-separated strings.
+
+    Returns
+    -------
+    PipelineSpec
+
+    Raises
+    ------
+    SpecError
+        A missing α/n/m, an unknown key, or a setting out of range.
+
+    Examples
+    --------
+    >>> import fid
+    >>> fid.build_spec(alpha=0.6, n=2, m=2, methods="ls,srivc").methods
+    ('ls', 'srivc')
+    """
     values: dict = {}
     if pipeline is not None:
         values.update(load_pipeline(pipeline))

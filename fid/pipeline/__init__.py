@@ -18,6 +18,8 @@ _EXPORTS = {
     "StageClock": "clock",
     "fit_to_dir": "commands",
     "load_signals": "commands",
+    "report_dir": "commands",
+    "summarise_dir": "commands",
     "simulate_to_file": "commands",
     "expected_stages": "fit",
     "fit_run": "fit",

@@ -17,7 +17,14 @@ from .simulate import SimulationRun, simulate_run
 if TYPE_CHECKING:
     from ..spec import PipelineSpec
 
-__all__ = ["fit_to_dir", "load_signals", "simulate_to_file"]
+__all__ = [
+    "REPORT_KINDS",
+    "fit_to_dir",
+    "load_signals",
+    "report_dir",
+    "simulate_to_file",
+    "summarise_dir",
+]
 
 
 def load_signals(path, spec: PipelineSpec, *, explicit: Collection[str] = ()) -> Signals:
@@ -147,3 +154,95 @@ def simulate_to_file(
     run = simulate_run(**settings)
     write_simulation(Path(out), run.columns, run.meta, encoding=encoding, force=force)
     return run
+
+
+REPORT_KINDS = ("rrd", "mcap", "html")
+
+
+def report_dir(
+    run_dir,
+    *,
+    only: str | None = None,
+    rrd=None,
+    mcap=None,
+    html=None,
+    force: bool = False,
+    progress: Progress | None = None,
+) -> tuple[dict, dict[str, Path]]:
+    """``fid report``: read a run directory and write its reports.
+
+    Parameters
+    ----------
+    run_dir : str or Path
+        A run directory written by ``fid fit``.
+    only : str, optional
+        Comma-separated kinds to write, among ``rrd``, ``mcap``, ``html`` [default: all].
+    rrd, mcap, html : str or Path, optional
+        Where to write each report [default: RUN_DIR/report.{rrd,mcap,html}].
+    force : bool
+        Replace existing reports written outside RUN_DIR (those inside are regenerated).
+    progress : callable, optional
+        ``progress(stage, done, total)`` as each report starts.
+
+    Returns
+    -------
+    dict, dict of str to Path
+        The run's fit.json document and the reports written, by kind.
+
+    Raises
+    ------
+    SpecError
+        ``only`` names no known kind.
+    DataError
+        The run directory is missing or unreadable.
+    OutputError
+        A report cannot be written.
+    """
+    from ..errors import SpecError
+    from ..io import read_run
+    from ..report import default_report_paths, write_reports
+
+    wanted = (
+        REPORT_KINDS if only is None else tuple(k.strip() for k in only.split(",") if k.strip())
+    )
+    bad = [k for k in wanted if k not in REPORT_KINDS]
+    if bad or not wanted:
+        raise SpecError(f"--only takes {', '.join(REPORT_KINDS)}, got {only!r}")
+    doc, cols = read_run(Path(run_dir))
+    paths = default_report_paths(Path(run_dir))
+    given = {"rrd": rrd, "mcap": mcap, "html": html}
+    targets = {k: (given[k] or paths[k]) if k in wanted else None for k in REPORT_KINDS}
+    count = [0]
+
+    def step(stage: str) -> None:
+        if progress is not None:
+            progress(stage, count[0], len(wanted))
+        count[0] += 1
+
+    written = write_reports(Path(run_dir), doc, cols, force=force, progress=step, **targets)
+    return doc, written
+
+
+def summarise_dir(out_dir, out, *, force: bool = False) -> list[dict]:
+    """``fid summary``: tabulate a folder of run directories into ``out`` (.csv or .parquet).
+
+    Parameters
+    ----------
+    out_dir : str or Path
+        The folder (``make batch``'s OUT): one run directory per log.
+    out : str or Path
+        The summary table to write.
+    force : bool
+        Replace an existing table.
+
+    Returns
+    -------
+    list of dict
+        One row per log, with ``error`` set for a log that failed.
+    """
+    from ..io import collect_runs
+    from ..report import write_summary
+
+    runs = collect_runs(Path(out_dir))
+    write_summary(Path(out), runs, force=force)
+    return runs

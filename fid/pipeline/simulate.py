@@ -58,9 +58,41 @@ def simulate_run(
 ) -> SimulationRun:
     """Simulate ``fid simulate``'s record: t, u, y, y_clean, x1…xn.
 
-    ``input`` is one of :data:`fid.excitation.KINDS` or a CSV/Parquet file with columns t, u
-    (uniformly sampled; its grid replaces ``dt``/``duration``). The input and the noise draw
-    from independent streams of ``numpy.random.SeedSequence(seed)``.
+    Parameters
+    ----------
+    num : sequence of float
+        b1…bm, highest power of s^α first.
+    den : sequence of float
+        1, a1…an (normalised to monic).
+    alpha : float
+        The commensurate order in (0, 1].
+    x0 : sequence of float, optional
+        The initial pseudo-state (observable canonical form) [default: at rest].
+    input : str
+        One of :data:`fid.excitation.KINDS` or a CSV/Parquet file with columns t, u (uniformly
+        sampled; its grid replaces ``dt``/``duration``).
+    dt : float, optional
+        Sample interval, s [default: 0.01].
+    duration : float, optional
+        Record length, s [default: 100].
+    noise_std : float
+        Std of the white Gaussian noise added to y.
+    seed : int
+        Seed of the input and noise generators: independent streams of
+        ``numpy.random.SeedSequence(seed)``.
+    intersample : str
+        How u moves between samples: ``zoh`` or ``foh``.
+
+    Returns
+    -------
+    SimulationRun
+
+    Raises
+    ------
+    SpecError
+        An invalid model or setting.
+    UnstableError
+        The model is not stable.
     """
     from ..excitation import KINDS, excitation
     from ..fractional import CommensurateTF, check_grid, simulate
