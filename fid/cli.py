@@ -6,7 +6,7 @@ from __future__ import annotations
 import os
 import sys
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 
@@ -137,7 +137,9 @@ class _Progress:
     """
 
     def __init__(self, quiet: bool) -> None:
-        self.quiet, self._bar, self._task = quiet, None, None
+        self.quiet = quiet
+        self._bar: Any = None  # rich.progress.Progress, imported only when drawn
+        self._task: Any = None
 
     def __enter__(self):
         if not self.quiet and sys.stderr.isatty():

@@ -239,15 +239,25 @@ class FilterSpec:
         """Coefficients of F (degree n) or H (degree κ), monic, highest power first."""
         if self.coefficients is not None:
             return np.concatenate([[1.0], np.asarray(self.coefficients, dtype=float)])
-        order = n if self.kind == "svf" else int(self.kappa)
-        return np.real(np.poly(np.full(order, -float(self.omega))))
+        return np.real(np.poly(np.full(self._order(n), -float(self._omega()))))
 
     def roots(self, n: int) -> list[tuple[complex, int]] | None:
         """Exact roots with multiplicity when the filter is given by ω (else None: use np.roots)."""
         if self.coefficients is not None:
             return None
-        order = n if self.kind == "svf" else int(self.kappa)
-        return [(complex(-float(self.omega)), order)]
+        return [(complex(-self._omega()), self._order(n))]
+
+    def _omega(self) -> float:
+        if self.omega is None:
+            raise ValueError("a filter without coefficients needs omega")
+        return float(self.omega)
+
+    def _order(self, n: int) -> int:
+        if self.kind == "svf":
+            return n
+        if self.kappa is None:
+            raise ValueError("a gpmf filter needs kappa")
+        return int(self.kappa)
 
     def describe(self) -> str:
         if self.kind == "svf":

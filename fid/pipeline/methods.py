@@ -126,11 +126,13 @@ def _rls(x: FitInputs) -> RecursiveEstimate:
 
 def _start(x: FitInputs, name: str) -> Estimate:
     """The estimate ``name`` made in this run, or made now (it was not requested)."""
+    from ..types import RecursiveEstimate
+
     done = x.earlier.get(name)
     if done is not None:
         return done
     out = method(name).fit(x)
-    return out if not hasattr(out, "final") else out.final  # type: ignore[union-attr]
+    return out.final if isinstance(out, RecursiveEstimate) else out
 
 
 def _srivc(x: FitInputs) -> Estimate:

@@ -7,7 +7,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ..estimate import predict
-from ..types import Estimate
+from ..types import Estimate, Grid
 from .plan import RunPlan
 
 __all__ = ["Score", "Scorer", "fit_percent"]
@@ -59,6 +59,13 @@ class Score:
     y_hat_validation: np.ndarray | None
 
 
+def _simulated(est: Estimate, grid: Grid) -> np.ndarray:
+    y = predict(est, grid)
+    if y is None:
+        raise ValueError(f"{est.method}: an unstable model cannot be scored")
+    return y
+
+
 class Scorer:
     """Scores estimates against a planned run's data (see :class:`Score`).
 
@@ -75,7 +82,7 @@ class Scorer:
         """The :class:`Score` of ``est``, which must be stable."""
         p = self.plan
         k = p.n_estimation
-        y_hat = p.grid.at_samples(predict(est, p.grid))
+        y_hat = p.grid.at_samples(_simulated(est, p.grid))
         y = np.asarray(p.signals.y)
         fp = fit_percent(y[:k], y_hat[:k])
         s2 = float(np.mean((y[:k] - y_hat[:k]) ** 2))
@@ -84,6 +91,6 @@ class Scorer:
             vfp = fit_percent(y[k:], y_hat[k:])
         elif p.validation_grid is not None and p.validation_signals is not None:
             # another record: its initial state is unknown, so it is simulated from rest
-            yv = p.validation_grid.at_samples(predict(replace(est, x0=None), p.validation_grid))
+            yv = p.validation_grid.at_samples(_simulated(replace(est, x0=None), p.validation_grid))
             vfp = fit_percent(np.asarray(p.validation_signals.y), yv)
         return Score(fp, vfp, s2, y_hat, yv)

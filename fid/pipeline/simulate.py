@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -102,7 +102,9 @@ def simulate_run(
     if int(seed) != seed or seed < 0:
         raise SpecError(f"seed must be a non-negative integer, got {seed}")
     input_seed, noise_seed = np.random.SeedSequence(int(seed)).spawn(2)
-    meta = {"model": {"num": G.num.tolist(), "den": G.den.tolist(), "alpha": G.alpha}}
+    meta: dict[str, Any] = {
+        "model": {"num": G.num.tolist(), "den": G.den.tolist(), "alpha": G.alpha}
+    }
     if input in KINDS:
         dt = 0.01 if dt is None else dt
         duration = 100.0 if duration is None else float(duration)
