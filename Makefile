@@ -11,11 +11,12 @@ LOGS ?= sample_data
 OUT ?= runs
 PIPELINE ?= pipelines/paper-example-1.toml
 
-.PHONY: help venv demo test bench bench-accuracy lint sample-data clean batch
+.PHONY: help venv demo test test-fast bench bench-accuracy lint sample-data clean batch pyc
 
 help:
 	@echo "make demo         set up .venv, fit the sample data with both paper pipelines"
 	@echo "make test         set up .venv, run the test suite"
+	@echo "make test-fast    the test suite without the tests marked slow"
 	@echo "make bench        speed benchmarks (prints a table)"
 	@echo "make bench-accuracy  Monte Carlo accuracy study, paper example (~20 min; table + JSON)"
 	@echo "make lint         ruff check"
@@ -25,17 +26,23 @@ help:
 venv: $(STAMP)
 
 # uv (from PyPI) installs in seconds; plain pip is the fallback when uv cannot be had.
-$(STAMP): pyproject.toml
+# Both write the bytecode of what they install (uv only when asked; pip by default, asked anyway),
+# so no process compiles numpy/scipy/pandas at run time: where Python may not write bytecode
+# (PYTHONDONTWRITEBYTECODE=1, as on CI) nothing would ever cache it. The Makefile is a
+# prerequisite so a venv made before this rule is redone; compileall (incremental, ~3 s when
+# all is compiled) then covers packages the installer found already installed.
+$(STAMP): pyproject.toml Makefile
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	@if $(PY) -m pip install -q uv >/dev/null 2>&1 && $(VENV)/bin/uv --version >/dev/null 2>&1; then \
-		$(VENV)/bin/uv pip install -q -p $(PY) -e '.[dev]'; \
+		$(VENV)/bin/uv pip install -q --compile-bytecode -p $(PY) -e '.[dev]'; \
 	else \
-		$(PY) -m pip install -q --upgrade pip && $(PY) -m pip install -q -e '.[dev]'; \
+		$(PY) -m pip install -q --upgrade pip && $(PY) -m pip install -q --compile -e '.[dev]'; \
 	fi
+	@$(PY) -m compileall -q -j 0 $(VENV)/lib/python*/site-packages >/dev/null
 	@$(VENV)/bin/rerun analytics disable >/dev/null 2>&1 || true
 	@touch $(STAMP)
 
-demo: $(STAMP)
+demo: pyc
 	@mkdir -p $(DEMO_OUT)
 	$(FID) simulate -o $(DEMO_OUT)/paper_example.csv $(PAPER_SIM) --force
 	$(FID) fit sample_data/paper_example.parquet -o $(DEMO_OUT)/paper-example-1 \
@@ -57,15 +64,23 @@ demo: $(STAMP)
 		$(DEMO_OUT)/unknown-alpha
 	@echo "reports: $(DEMO_OUT)/*/report.{html,rrd,mcap} (open the .rrd with: rerun FILE)"
 
-test: $(STAMP)
+# fid is installed editable, so the installer compiles none of its sources: compile them (and
+# the tests' helpers) here. Incremental: only changed files are recompiled.
+pyc: $(STAMP)
+	@$(PY) -m compileall -q -j 0 fid tests benchmarks
+
+test: pyc
 	$(PY) -m pytest -q
 
-bench: $(STAMP)
+test-fast: pyc
+	$(PY) -m pytest -q -m "not slow"
+
+bench: pyc
 	$(PY) benchmarks/run.py
 
 # make bench-accuracy ACCURACY_ARGS="--quick" (or "--seeds 20 --out x.json")
 ACCURACY_ARGS ?=
-bench-accuracy: $(STAMP)
+bench-accuracy: pyc
 	$(PY) benchmarks/accuracy.py $(ACCURACY_ARGS)
 
 lint: $(STAMP)
@@ -76,7 +91,7 @@ lint: $(STAMP)
 PAPER_SIM := --num 1,2 --den 1,5,10 --alpha 0.6 --x0 0.01,0.01 --input multisine \
 	--dt 0.01 --duration 100 --noise-std 0.01 --seed 0
 
-sample-data: $(STAMP)
+sample-data: pyc
 	$(FID) simulate -o sample_data/paper_example.csv $(PAPER_SIM) --force
 	$(FID) simulate -o sample_data/paper_example.parquet $(PAPER_SIM) --force
 	$(FID) simulate -o sample_data/paper_example.mcap $(PAPER_SIM) --force
@@ -93,7 +108,7 @@ BATCH_NAMES := $(basename $(notdir $(BATCH_LOGS)))
 BATCH_DUPES := $(strip $(foreach n,$(sort $(BATCH_NAMES)),$(if $(word 2,$(filter $(n),$(BATCH_NAMES))),$(n))))
 BATCH_RUNS := $(addprefix $(OUT)/,$(addsuffix /status,$(sort $(BATCH_NAMES))))
 
-batch: batch-check $(STAMP) $(BATCH_RUNS)
+batch: batch-check pyc $(BATCH_RUNS)
 	@$(FID) summary $(OUT) -o $(OUT)/summary.csv --force
 	@echo "batch: $(words $(BATCH_RUNS)) logs -> $(OUT)/summary.csv"
 
@@ -113,9 +128,9 @@ define fit_one
 	fi; rm -f $(2).err
 endef
 
-$(OUT)/%/status: $(LOGS)/%.mcap $(PIPELINE) | $(STAMP)
+$(OUT)/%/status: $(LOGS)/%.mcap $(PIPELINE) | pyc
 	$(call fit_one,$<,$(OUT)/$*)
-$(OUT)/%/status: $(LOGS)/%.csv $(PIPELINE) | $(STAMP)
+$(OUT)/%/status: $(LOGS)/%.csv $(PIPELINE) | pyc
 	$(call fit_one,$<,$(OUT)/$*)
-$(OUT)/%/status: $(LOGS)/%.parquet $(PIPELINE) | $(STAMP)
+$(OUT)/%/status: $(LOGS)/%.parquet $(PIPELINE) | pyc
 	$(call fit_one,$<,$(OUT)/$*)
