@@ -1,18 +1,16 @@
 """Every command, and every option of every command, is documented in the README."""
 
 import re
-import subprocess
-import sys
 
-from tests.conftest import ROOT
+from tests.conftest import ROOT, run_in_process
 
 README = (ROOT / "README.md").read_text()
 
 
 def _help(*args):
-    return subprocess.run(
-        [sys.executable, "-m", "fid", *args, "--help"], capture_output=True, text=True, cwd=ROOT
-    ).stdout
+    r = run_in_process(*args, "--help")
+    assert r.rc == 0, r.err
+    return r.out
 
 
 def _commands():

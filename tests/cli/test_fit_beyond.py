@@ -3,7 +3,6 @@ tests, non-uniform logs, partial results and the errors of each."""
 
 import json
 
-import numpy as np
 import pandas as pd
 import pytest
 
@@ -127,53 +126,28 @@ def test_partial_results_when_a_method_fails(fid, tmp_path, good):
 
 
 def test_non_uniform_log(fid, tmp_path):
-    # intervals of 8…12 ms (on a 1 ms lattice), u held between the logged samples — as a
-    # logger that records every command change sees it; y exact on the 1 ms grid plus noise
-    from fid.fractional import CommensurateTF, simulate
+    # The command line on a non-uniform log: fit.json's fields, the skipped methods, the
+    # refusal of rls alone, stderr. The accuracy against the truth (srivc within 4σ) and the α
+    # search on such a log are tests/reference/test_non_uniform.py (the library, N = 2000);
+    # here N = 500, as small as keeps ls, srivc and oe all fitting.
+    from tests.reference.logs import nonuniform_log
 
-    rng = np.random.default_rng(5)
-    k = np.concatenate([[0], np.cumsum(rng.integers(8, 13, size=4000))])
-    tk = k * 1e-3
-    u = np.sin(0.9 * tk) + 0.6 * np.sin(3.1 * tk + 1) + 0.3 * np.sin(7.3 * tk)
-    u_fine = u[np.searchsorted(k, np.arange(k[-1] + 1), side="right") - 1]
-    y = simulate(CommensurateTF([1, 2], [1, 5, 10], 0.6), u_fine, 1e-3).y[k]
-    y = y + 0.01 * rng.standard_normal(y.size)
+    k, tk, u, y = nonuniform_log(500)
     data = _csv(tmp_path / "nonuni.csv", t=tk, u=u, y=y)
     out = tmp_path / "run"
     r = fid("fit", data, "-o", out, *STRUCT)
     assert r.rc == 0, r.err
+    assert all(ln.startswith(("fid: ", "wrote ")) for ln in r.err.splitlines()), r.err
     d = _doc(out)
     assert d["sampling"]["uniform"] is False and "non-uniform" in d["sampling"]["note"]
     assert set(d["estimates"]) == {"ls", "srivc", "oe"}  # nc-ls, rls skipped, and said so
     assert any("nc-ls: skipped" in w for w in d["warnings"])
     e = d["estimates"]["srivc"]
-    # within 4 reported standard errors of the truth (a three-tone input, N = 4001)
-    for v, sd, true in zip(e["a"] + e["b"], e["std_a"] + e["std_b"], [5, 10, 1, 2], strict=True):
-        assert abs(v - true) < 4 * sd, (v, sd, true)
+    assert len(e["a"]) == len(e["std_a"]) == 2 and len(e["b"]) == len(e["std_b"]) == 2
     sig = pd.read_parquet(out / "signals.parquet")
     assert len(sig) == k.size  # results at the original samples only
     r = fid("fit", data, "-o", tmp_path / "r2", *STRUCT, "--method", "rls")
     r.assert_clean_error(3, "need uniform sampling")
-    # three tones hardly pin α down: the search must say so by its std (the profile is flat),
-    # not pick a bound, and nothing but fid's own lines may reach stderr
-    r = fid(
-        "fit",
-        data,
-        "-o",
-        tmp_path / "r3",
-        "--alpha",
-        "auto",
-        "--n",
-        "2",
-        "--m",
-        "2",
-        "--method",
-        "srivc",
-    )
-    assert r.rc == 0, r.err
-    assert all(ln.startswith(("fid: ", "wrote ")) for ln in r.err.splitlines()), r.err
-    a = _doc(tmp_path / "r3")["alpha"]
-    assert a["hit_bound"] is None and a["std"] > 0.05 and abs(a["estimate"] - 0.6) < 2 * a["std"]
 
 
 @pytest.mark.parametrize(

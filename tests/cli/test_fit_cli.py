@@ -6,7 +6,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from tests.conftest import ROOT
+from tests.conftest import ROOT, run_in_process
 
 SAMPLE = ROOT / "sample_data" / "paper_example.csv"
 P1 = ROOT / "pipelines" / "paper-example-1.toml"
@@ -16,30 +16,10 @@ STRUCT = ["--alpha", "0.6", "--n", "2", "--m", "2"]
 
 @pytest.fixture(scope="module")
 def run1(tmp_path_factory):
-    import subprocess
-    import sys
-
     out = tmp_path_factory.mktemp("r") / "run"
-    p = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "fid",
-            "fit",
-            str(SAMPLE),
-            "-o",
-            str(out),
-            "--pipeline",
-            str(P1),
-            "--json",
-            "--quiet",
-        ],
-        capture_output=True,
-        text=True,
-        cwd=ROOT,
-    )
-    assert p.returncode == 0, p.stderr
-    return out, json.loads(p.stdout)
+    r = run_in_process("fit", SAMPLE, "-o", out, "--pipeline", P1, "--json", "--quiet", cwd=ROOT)
+    assert r.rc == 0, r.err
+    return out, json.loads(r.out)
 
 
 def test_fit_json_schema(run1):

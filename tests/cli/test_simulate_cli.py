@@ -1,13 +1,10 @@
 """``fid simulate`` from the command line: outputs, determinism, and every bad input."""
 
-import subprocess
-import sys
+import os
 
 import numpy as np
 import pandas as pd
 import pytest
-
-from tests.conftest import ROOT
 
 PAPER = ["--num", "1,2", "--den", "1,5,10", "--alpha", "0.6"]
 
@@ -133,22 +130,11 @@ def test_bad_output_paths(fid, tmp_path):
     ro.mkdir()
     ro.chmod(0o500)
     try:
-        if subprocess.run(["test", "-w", str(ro)]).returncode == 0:
+        if os.access(ro, os.W_OK):
             pytest.skip("running as a user who can write anywhere (root)")
         fid("simulate", "-o", ro / "out.csv", *PAPER).assert_clean_error(5, "not writable")
     finally:
         ro.chmod(0o700)
 
 
-def test_help_lists_commands_and_cli_import_is_light():
-    out = subprocess.run(
-        [sys.executable, "-m", "fid", "--help"], capture_output=True, text=True, cwd=ROOT
-    ).stdout
-    assert "simulate" in out and "Exit codes" in out
-    # `fid --help` must not pay for numerics: importing the CLI loads no numpy/scipy/pandas.
-    code = (
-        "import sys, fid.cli; bad=[m for m in ('numpy','scipy','pandas','pyarrow','rerun') "
-        "if m in sys.modules]; print(bad)"
-    )
-    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT)
-    assert res.stdout.strip() == "[]", res.stdout + res.stderr
+# `python -m fid --help` and the light CLI import: tests/cli/test_smoke_process.py

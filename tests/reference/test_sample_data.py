@@ -1,13 +1,10 @@
 """The shipped sample data is what `make sample-data` makes, bit for bit, and what its README
 says."""
 
-import subprocess
-import sys
-
 import numpy as np
 import pandas as pd
 
-from tests.conftest import ROOT
+from tests.conftest import ROOT, run_in_process
 
 SAMPLE = ROOT / "sample_data"
 
@@ -22,12 +19,8 @@ def _paper_sim_args():
 def test_regenerated_sample_data_is_bit_identical(tmp_path):
     for ext in ("csv", "parquet"):
         out = tmp_path / f"p.{ext}"
-        subprocess.run(
-            [sys.executable, "-m", "fid", "simulate", "-o", str(out), *_paper_sim_args()],
-            check=True,
-            cwd=ROOT,
-            capture_output=True,
-        )
+        r = run_in_process("simulate", "-o", out, *_paper_sim_args(), cwd=ROOT)
+        assert r.rc == 0, r.err
         new = pd.read_csv(out) if ext == "csv" else pd.read_parquet(out)
         old = (pd.read_csv if ext == "csv" else pd.read_parquet)(SAMPLE / f"paper_example.{ext}")
         assert list(new.columns) == list(old.columns)

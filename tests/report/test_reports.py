@@ -4,14 +4,13 @@ rrd bytes differ between identical runs)."""
 import json
 import shutil
 import subprocess
-import sys
 
 import numpy as np
 import pandas as pd
 import pytest
 
 from fid.report._mcap_report import REPORT_TOPICS
-from tests.conftest import ROOT
+from tests.conftest import ROOT, rerun_cli, run_in_process
 
 SIM = [
     "--num",
@@ -30,11 +29,9 @@ SIM = [
 
 
 def _run(*args, cwd=ROOT):
-    p = subprocess.run(
-        [sys.executable, "-m", "fid", *map(str, args)], capture_output=True, text=True, cwd=cwd
-    )
-    assert p.returncode == 0, p.stderr
-    return p
+    r = run_in_process(*args, cwd=cwd)
+    assert r.rc == 0, r.err
+    return r
 
 
 @pytest.fixture(scope="module")
@@ -51,9 +48,9 @@ def run_dir(tmp_path_factory):
         "-q",
     )
     p = _run("report", d / "run")
-    assert "truth" in p.stdout and "a1" in p.stdout  # the summary table
+    assert "truth" in p.out and "a1" in p.out  # the summary table
     # ls, nc-ls and rls only: each with its residual test, no α or order search, no split
-    assert "resid." in p.stdout and "residual test" in p.stdout and "α search" not in p.stdout
+    assert "resid." in p.out and "residual test" in p.out and "α search" not in p.out
     return d / "run"
 
 
@@ -105,13 +102,12 @@ def test_rrd_content_through_rerun_reader(run_dir):
     for m in ("ls", "nc-ls", "rls"):
         assert f"/residual_test/{m}/autocorrelation" in chunks, m
     assert "/alpha/profile" not in chunks
+    exe = rerun_cli()
+    if exe is None:
+        pytest.skip("no rerun CLI (rerun-sdk installs one) next to python or on PATH")
     verify = subprocess.run(
-        [str(ROOT / ".venv" / "bin" / "rerun"), "rrd", "verify", str(run_dir / "report.rrd")],
-        capture_output=True,
-        text=True,
+        [exe, "rrd", "verify", str(run_dir / "report.rrd")], capture_output=True, text=True
     )
-    if verify.returncode == 127:
-        pytest.skip("rerun CLI not installed")
     assert verify.returncode == 0, verify.stderr
 
 
@@ -133,14 +129,13 @@ def test_mcap_report_content(run_dir):
         theta = [json.loads(m.data) for _, _, m in r.iter_messages(topics=["/fid/theta"])]
     np.testing.assert_array_equal([m["a1"] for m in theta], sig["theta_a1"].to_numpy())
     np.testing.assert_array_equal([m["t"] for m in theta], sig["t"].to_numpy())
-    exe = ROOT / ".venv" / "bin" / "rerun"
-    if exe.exists():
-        chk = subprocess.run(
-            [str(exe), "mcap", "check", str(run_dir / "report.mcap")],
-            capture_output=True,
-            text=True,
-        )
-        assert chk.returncode == 0, chk.stdout + chk.stderr
+    exe = rerun_cli()
+    if exe is None:
+        pytest.skip("no rerun CLI (rerun-sdk installs one) next to python or on PATH")
+    chk = subprocess.run(
+        [exe, "mcap", "check", str(run_dir / "report.mcap")], capture_output=True, text=True
+    )
+    assert chk.returncode == 0, chk.stdout + chk.stderr
 
 
 def test_html_is_self_contained_with_panels(run_dir):

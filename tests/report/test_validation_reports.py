@@ -10,7 +10,6 @@ import io
 import json
 import shutil
 import subprocess
-import sys
 from html.parser import HTMLParser
 from pathlib import Path
 
@@ -19,27 +18,24 @@ import pandas as pd
 import pytest
 
 from fid.report._mcap_report import REPORT_TOPICS, VALIDATION_TOPICS
-from tests.conftest import ROOT
+from tests.conftest import ROOT, rerun_cli, run_in_process
 
-RERUN = ROOT / ".venv" / "bin" / "rerun"
 PAPER = ROOT / "sample_data" / "paper_example.csv"
 
 
 def _fid(*args):
-    p = subprocess.run(
-        [sys.executable, "-m", "fid", *map(str, args)], capture_output=True, text=True, cwd=ROOT
-    )
-    assert p.returncode == 0, p.stderr
-    return p
+    r = run_in_process(*args, cwd=ROOT)
+    assert r.rc == 0, r.err
+    return r
 
 
 def _make(tmp_path_factory, name, *fit_args, cli_report=True):
     """(RUN_DIR, the summary table `fid report` prints, fit.json) — the reports written by the
-    command line, or in this process (the same calls, without 4 s of imports)."""
+    command line, or by the library functions it calls."""
     run = tmp_path_factory.mktemp(name) / "run"
     _fid("fit", PAPER, "-o", run, "-q", *fit_args)
     if cli_report:
-        out = _fid("report", run).stdout
+        out = _fid("report", run).out
     else:
         from fid.io import read_run
         from fid.report import default_report_paths, print_summary, write_reports
@@ -156,15 +152,8 @@ def _tensor(value):
     return np.asarray(value[0]["buffer"], dtype=float)
 
 
-def _verify_rrd(path):
-    if not RERUN.exists():
-        return
-    p = subprocess.run([str(RERUN), "rrd", "verify", str(path)], capture_output=True, text=True)
-    assert p.returncode == 0, p.stdout + p.stderr
-
-
 def _mcap(path):
-    """{topic: (schema dict, [message dicts])} and `rerun mcap check`."""
+    """{topic: (schema dict, [message dicts])}."""
     from mcap.reader import make_reader
 
     out = {}
@@ -177,9 +166,6 @@ def _mcap(path):
             out[c.topic] = (json.loads(s.data), [])
         for _, ch, m in r.iter_messages(topics=list(VALIDATION_TOPICS) + ["/fid/summary"]):
             out[ch.topic][1].append(json.loads(m.data))
-    if RERUN.exists():
-        p = subprocess.run([str(RERUN), "mcap", "check", str(path)], capture_output=True, text=True)
-        assert p.returncode == 0, p.stdout + p.stderr
     return out
 
 
@@ -335,7 +321,6 @@ def test_auto_run_rrd(auto_run):
         "held out",
     ):
         assert needle in text, needle
-    _verify_rrd(run / "report.rrd")
 
 
 def test_auto_run_mcap(auto_run):
@@ -409,7 +394,6 @@ def test_order_run_reports(order_run):
     text = str(_component(chunks, "/summary", "TextDocument:text"))
     assert "**Order search** chose n = 2, m = 2" in text and "← chosen" in text
     assert "/alpha/profile" not in chunks and "/residual_test/srivc/autocorrelation" in chunks
-    _verify_rrd(run / "report.rrd")
     # mcap: a residual test, no α profile
     topics = _mcap(run / "report.mcap")
     assert "/fid/alpha_profile" not in topics
@@ -460,11 +444,14 @@ def test_batch_summary_appends_the_new_columns(auto_run, order_run, tmp_path):
         assert bad["status"] == "failed" and "need at least" in bad["error"]
 
 
-def test_old_fit_json_still_reports(order_run, tmp_path):
-    """A fit.json written before these fields: every writer, the table and the summary."""
+@pytest.fixture(scope="module")
+def old_run(order_run, tmp_path_factory):
+    """The order run's reports rewritten from a fit.json as written before these fields: (RUN_DIR,
+    the old fit.json, the terminal table)."""
     from fid.io import read_run
-    from fid.report import default_report_paths, print_summary, summary_markdown, write_reports
+    from fid.report import default_report_paths, print_summary, write_reports
 
+    tmp_path = tmp_path_factory.mktemp("old")
     run = tmp_path / "old"
     shutil.copytree(order_run[0], run)
     doc, cols = read_run(run)
@@ -473,14 +460,37 @@ def test_old_fit_json_still_reports(order_run, tmp_path):
     write_reports(run, old, cols, force=False, **default_report_paths(run))
     with open(tmp_path / "t.txt", "w") as f:
         print_summary(old, file=f)
-    out = (tmp_path / "t.txt").read_text()
+    return run, old, (tmp_path / "t.txt").read_text()
+
+
+def test_old_fit_json_still_reports(old_run):
+    """A fit.json written before these fields: every writer, the table and the summary."""
+    from fid.report import summary_markdown
+
+    run, old, out = old_run
     assert "fit %" in out and "resid." not in out and "validation" not in out
     page = (run / "report.html").read_text()
     assert "Validation" not in page and page.count("data:image/png;base64,") == 4
-    _verify_rrd(run / "report.rrd")
     topics = _mcap(run / "report.mcap")
     assert not set(VALIDATION_TOPICS) & set(topics)
     assert "Residual test" not in summary_markdown(old)
+
+
+@pytest.mark.parametrize("which", ["auto_run", "order_run", "old_run"])
+@pytest.mark.parametrize(
+    "check",
+    [("rrd", "verify", "report.rrd"), ("mcap", "check", "report.mcap")],
+    ids=["rrd", "mcap"],
+)
+def test_rerun_cli_accepts_the_reports(which, check, request):
+    """`rerun rrd verify` and `rerun mcap check` (Rerun's own readers) accept every report."""
+    exe = rerun_cli()
+    if exe is None:
+        pytest.skip("no rerun CLI (rerun-sdk installs one) next to python or on PATH")
+    run = request.getfixturevalue(which)[0]
+    kind, verb, name = check
+    p = subprocess.run([exe, kind, verb, str(run / name)], capture_output=True, text=True)
+    assert p.returncode == 0, p.stdout + p.stderr
 
 
 def test_html_sampling_data_validation_and_hit_bound(auto_run, tmp_path):
