@@ -3,11 +3,14 @@
 import subprocess
 import sys
 
+import pytest
+
 from tests.conftest import ROOT
 
 SAMPLE = ROOT / "sample_data" / "paper_example.csv"
 
 
+@pytest.mark.slow  # an α search and a real process (python -m fid.demo, what make demo runs)
 def test_demo_summary(fid, tmp_path):
     r1, r2 = tmp_path / "paper-example-1", tmp_path / "unknown-alpha"
     r = fid("fit", SAMPLE, "-o", r1, "--pipeline", ROOT / "pipelines" / "paper-example-1.toml")

@@ -2,7 +2,7 @@
 rosbag2's test bags): ``inspect`` answers with a listing or one clear DataError, and ``fit``
 fails cleanly (no numeric signals, constant signals, unknown encodings) — never another exception.
 
-The bulk runs in-process (library functions); a handful go through the real command line.
+The bulk runs in-process (library functions); a handful go through the command line (cli.main).
 The conformance ``.mcap`` files may be Git LFS pointers (then they must be refused as "not an
 MCAP file"); their ``.json`` twins list the records, from which each file is rebuilt with mcap's
 writer and read back — the scan must see exactly the JSON's messages.

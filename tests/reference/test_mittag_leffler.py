@@ -60,7 +60,14 @@ CASES = [
 ]
 
 
-@pytest.mark.parametrize("alpha,z", CASES)
+@pytest.mark.parametrize(
+    "alpha,z",
+    [
+        # the oracle's cost grows with |z|^(1/α): the two largest take 1-10 s each
+        pytest.param(a, z, marks=pytest.mark.slow) if abs(z) ** (1 / a) > 300 else (a, z)
+        for a, z in CASES
+    ],
+)
 @pytest.mark.parametrize("gamma", [1, 2, 3])
 def test_prabhakar_against_mpmath_series(alpha, z, gamma):
     for beta in (alpha * gamma + 1, alpha * gamma + 2, alpha * gamma, 1.0):

@@ -132,6 +132,7 @@ def monte_carlo(request):
     return out
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("method", ["srivc", "oe"])
 def test_refined_estimators_are_efficient_and_unbiased(monte_carlo, method):
     # Seed by seed, srivc and oe land where the (first-order) maximum-likelihood estimate of
@@ -145,6 +146,7 @@ def test_refined_estimators_are_efficient_and_unbiased(monte_carlo, method):
     assert np.max(gap) < limit, gap.max(axis=0)
 
 
+@pytest.mark.slow
 def test_ls_is_biased(monte_carlo):
     # the paper's ls on the same draws: a2 off by ≥ 2 σ_CRB on average (measured 3.7 σ,
     # -0.50, at 31 dB; 11.8 σ, -4.8, at 21 dB — the issue quotes ~-1.3 with its input), so
@@ -153,6 +155,7 @@ def test_ls_is_biased(monte_carlo):
     assert bias[1] < -2, bias
 
 
+@pytest.mark.slow
 def test_srivc_standard_errors_are_the_cramer_rao_bound(monte_carlo):
     # the reported std against the Cramér-Rao bound σ(JᵀJ)^{-1/2} of white output noise:
     # within 10 % (measured 0.4-6 %; σ̂ is itself estimated). The 95 % intervals then cover
@@ -162,6 +165,7 @@ def test_srivc_standard_errors_are_the_cramer_rao_bound(monte_carlo):
         assert np.all(np.abs(ratio - 1) < 0.1), (key, ratio)
 
 
+@pytest.mark.slow
 def test_alpha_auto_finds_the_order():
     # issue target at 31 dB, N = 1e4: α̂ within ±0.02 (1σ); measured 0.6002 ± 0.0045, and
     # corr(α, a1) 0.99 — strongly coupled, as the issue warns.
@@ -176,6 +180,7 @@ def test_alpha_auto_finds_the_order():
     assert min(alphas) >= 0.05 and max(alphas) <= 1.0
 
 
+@pytest.mark.slow
 def test_alpha_auto_reports_the_bound_for_an_integer_order_plant():
     # an α = 1 plant (G = (s + 2)/(s² + 5s + 10)): the search ends at the upper bound and
     # says so
@@ -212,6 +217,7 @@ def test_order_search_picks_the_true_structure():
     assert s.format().count("←") == 1
 
 
+@pytest.mark.slow
 def test_residual_test_tells_a_wrong_order_from_the_right_one():
     # Over seeds 0…5 (not one picked seed): the model at the true α passes in at least 4 of 6
     # (the rule's false-alarm rate with this strongly coloured multisine is a few %, as
@@ -233,6 +239,7 @@ def test_residual_test_tells_a_wrong_order_from_the_right_one():
     assert not any(verdicts[0.45]), verdicts
 
 
+@pytest.mark.slow
 def test_non_uniform_sampling_is_fitted_exactly_without_resampling():
     # Sample times with intervals of 8…12 ms (multiples of 1 ms); u held between samples.
     # The truth is simulated exactly on the 1 ms grid and read at the sample times. fid's

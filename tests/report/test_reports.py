@@ -178,6 +178,7 @@ def test_open_without_display_says_how(fid, run_dir, tmp_path):
     assert r.rc == 0 and "no display here" in r.err and "rerun " in r.err
 
 
+@pytest.mark.slow  # make batch: real processes, one fit and report per log
 def test_batch_with_a_failing_log(tmp_path):
     logs = tmp_path / "logs"
     logs.mkdir()

@@ -226,6 +226,7 @@ def _strip_new_keys(doc):
 # --- α searched, validated ----------------------------------------------------------------------
 
 
+@pytest.mark.slow  # auto_run: an α search over three methods (~10 s)
 def test_auto_run_html_validation_alpha_and_split(auto_run):
     run, _, doc = auto_run
     page = (run / "report.html").read_text()
@@ -275,6 +276,7 @@ def test_auto_run_html_validation_alpha_and_split(auto_run):
     assert "Order search" not in page and "not uniform" not in page
 
 
+@pytest.mark.slow  # auto_run: an α search over three methods (~10 s)
 def test_auto_run_rrd(auto_run):
     run, _, doc = auto_run
     chunks = _rrd_chunks(run / "report.rrd")
@@ -323,6 +325,7 @@ def test_auto_run_rrd(auto_run):
         assert needle in text, needle
 
 
+@pytest.mark.slow  # auto_run: an α search over three methods (~10 s)
 def test_auto_run_mcap(auto_run):
     run, _, doc = auto_run
     topics = _mcap(run / "report.mcap")
@@ -353,6 +356,7 @@ def test_auto_run_mcap(auto_run):
     assert alpha["estimate"] == doc["alpha"]["estimate"] and alpha["ci95"] == doc["alpha"]["ci95"]
 
 
+@pytest.mark.slow  # auto_run: an α search over three methods (~10 s)
 def test_auto_run_terminal_summary(auto_run):
     _, out, doc = auto_run
     # existing columns first, the new ones appended
@@ -407,6 +411,7 @@ def test_order_run_reports(order_run):
 # --- batch summary, old fit.json, the less common cases -----------------------------------------
 
 
+@pytest.mark.slow  # auto_run: an α search over three methods (~10 s)
 def test_batch_summary_appends_the_new_columns(auto_run, order_run, tmp_path):
     from fid.report import write_summary
 
@@ -476,7 +481,9 @@ def test_old_fit_json_still_reports(old_run):
     assert "Residual test" not in summary_markdown(old)
 
 
-@pytest.mark.parametrize("which", ["auto_run", "order_run", "old_run"])
+@pytest.mark.parametrize(
+    "which", [pytest.param("auto_run", marks=pytest.mark.slow), "order_run", "old_run"]
+)
 @pytest.mark.parametrize(
     "check",
     [("rrd", "verify", "report.rrd"), ("mcap", "check", "report.mcap")],
@@ -493,6 +500,7 @@ def test_rerun_cli_accepts_the_reports(which, check, request):
     assert p.returncode == 0, p.stdout + p.stderr
 
 
+@pytest.mark.slow  # auto_run: an α search over three methods (~10 s)
 def test_html_sampling_data_validation_and_hit_bound(auto_run, tmp_path):
     """The cases the two runs do not reach: a non-uniform log, validation on another log, an α
     search at its bound, a failed residual test, x(0) estimated."""
@@ -530,6 +538,7 @@ def test_html_sampling_data_validation_and_hit_bound(auto_run, tmp_path):
     assert cells[doc["selected"]]["residuals"] == "FAIL (not white)"
 
 
+@pytest.mark.slow  # auto_run: an α search over three methods (~10 s)
 def test_html_screenshot(auto_run, tmp_path):
     """Headless Chromium renders the page (a person can look at the PNG); skipped without it."""
     exe = (
