@@ -74,7 +74,7 @@ def test_smoke_cli_import_is_light():
 def test_smoke_process_and_in_process_runs_agree(tmp_path):
     """The same ``fid fit`` in a real process and through ``cli.main`` here: the same exit code,
     stderr and fit.json (but the timings) — so the in-process tests test what users run."""
-    args = ["--alpha", "0.6", "--n", "2", "--m", "2", "--method", "ls,srivc", "--validate", "0.3"]
+    args = ["--alpha", "0.6", "--n", "2", "--m", "2", "--method", "ls,rls", "--validate", "0.3"]
     a = run_process("fit", SAMPLE, "-o", tmp_path / "a", *args)
     b = run_in_process("fit", SAMPLE, "-o", tmp_path / "b", *args)
     assert a.rc == b.rc == 0, (a.err, b.err)
