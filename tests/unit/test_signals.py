@@ -7,7 +7,8 @@ import pandas as pd
 import pytest
 
 from fid.errors import DataError
-from fid.io._signals import load, load_input, uniform_dt
+from fid.io._signals import load_input, uniform_dt
+from fid.io._signals import load_table as load
 
 
 def _csv(path, **cols):
@@ -65,7 +66,9 @@ def test_other_refusals(tmp_path):
     with pytest.raises(DataError, match="t, u and y must be different columns, got t, u, u"):
         load(p, y_col="u")
     (tmp_path / "log.mcap").write_bytes(b"")
-    with pytest.raises(DataError, match="log.mcap is an MCAP log, not a table: .*load_mcap"):
+    with pytest.raises(
+        DataError, match=r"log.mcap is an MCAP log, not a table: read it with fid.load\(path, u="
+    ):
         load(tmp_path / "log.mcap")
 
 
