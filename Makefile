@@ -30,7 +30,8 @@ venv: $(STAMP)
 # so no process compiles numpy/scipy/pandas at run time: where Python may not write bytecode
 # (PYTHONDONTWRITEBYTECODE=1, as on CI) nothing would ever cache it. The Makefile is a
 # prerequisite so a venv made before this rule is redone; compileall (incremental, ~3 s when
-# all is compiled) then covers packages the installer found already installed.
+# all is compiled) then covers packages the installer found already installed; a third-party
+# file that cannot compile (a template, a test of another Python) does not stop the install.
 $(STAMP): pyproject.toml Makefile
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	@if $(PY) -m pip install -q uv >/dev/null 2>&1 && $(VENV)/bin/uv --version >/dev/null 2>&1; then \
@@ -38,7 +39,7 @@ $(STAMP): pyproject.toml Makefile
 	else \
 		$(PY) -m pip install -q --upgrade pip && $(PY) -m pip install -q --compile -e '.[dev]'; \
 	fi
-	@$(PY) -m compileall -q -j 0 $(VENV)/lib/python*/site-packages >/dev/null
+	@$(PY) -m compileall -q -j 0 $(VENV)/lib/python*/site-packages >/dev/null || true
 	@$(VENV)/bin/rerun analytics disable >/dev/null 2>&1 || true
 	@touch $(STAMP)
 
