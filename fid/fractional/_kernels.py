@@ -21,10 +21,17 @@ from ._mittag_leffler import mittag_leffler, ml_derivative
 __all__ = ["PoleSet", "poles_of", "residues", "rational_response"]
 
 # Roots of a polynomial with a root of multiplicity m come back from np.roots spread by
-# ~eps^{1/m}·|λ|. Roots closer than this (relative) are merged into one multiple root: the error
-# of merging two roots δ apart is O(δ²), that of keeping them apart O(eps/δ); 1e-5 keeps both
-# below 1e-10.
+# ~eps^{1/m}·|λ| around it (a triple root by ~6e-6·|λ|, a quadruple one by ~1e-4·|λ|). A group
+# of k roots is merged into one root of multiplicity k when all lie within
+# max(_MERGE_RTOL, _SPREAD·eps^{1/k})·|c| of their centroid c: the centroid of the perturbed
+# roots is accurate to O(eps), the error of merging distinct roots δ apart is O(δ²), that of
+# keeping them apart O(eps/δ); 1e-5 keeps both below 1e-10 for pairs.
 _MERGE_RTOL = 1e-5
+_SPREAD = 8.0
+
+
+def _merge_tol(k: int) -> float:
+    return max(_MERGE_RTOL, _SPREAD * float(np.finfo(float).eps) ** (1.0 / k))
 
 
 @dataclass(frozen=True)
@@ -69,27 +76,43 @@ class PoleSet:
 
 
 def poles_of(poly) -> PoleSet:
-    """Roots of a real polynomial (highest power first), merged into multiple roots, paired."""
+    """Roots of a real polynomial (highest power first), merged into multiple roots, paired.
+
+    Parameters
+    ----------
+    poly : array_like
+        Real coefficients, highest power first.
+
+    Returns
+    -------
+    PoleSet
+        Distinct roots with their multiplicities (see ``_merge_tol``): a k-fold root that
+        ``np.roots`` returns as k nearby roots is one root of multiplicity k.
+    """
     poly = np.asarray(poly, dtype=float)
-    roots = list(np.roots(poly))
-    clusters: list[list[complex]] = []
-    for r in roots:
-        for c in clusters:
-            ref = np.mean(c)
-            if abs(r - ref) <= _MERGE_RTOL * max(1.0, abs(ref)):
-                c.append(r)
-                break
-        else:
-            clusters.append([r])
-    merged = []
-    for c in clusters:
-        z = complex(np.mean(c))
-        if abs(z.imag) <= _MERGE_RTOL * max(1.0, abs(z)):
-            z = complex(z.real, 0.0)
-        merged.append((z, len(c)))
+    left = [complex(r) for r in np.roots(poly)]
+    merged: list[tuple[complex, int]] = []
+    while left:
+        r0 = left.pop(0)
+        near = sorted(left, key=lambda r: abs(r - r0))
+        best, centre = 1, r0
+        for k in range(2, len(near) + 2):  # the largest group that is one k-fold root
+            group = [r0, *near[: k - 1]]
+            c = complex(np.mean(group))
+            if max(abs(g - c) for g in group) <= _merge_tol(k) * max(abs(c), 1e-300):
+                best, centre = k, c
+        for r in near[: best - 1]:
+            left.remove(r)
+        if abs(centre.imag) <= _merge_tol(best) * max(abs(centre), 1e-300):
+            centre = complex(centre.real, 0.0)
+        merged.append((centre, best))
+    # a root that became real may coincide with another: one root, multiplicities added
+    exact: dict[complex, int] = {}
+    for z, m in merged:
+        exact[z] = exact.get(z, 0) + m
     # enforce exact conjugate symmetry: pair each upper root with a lower one
-    upper = [(z, m) for z, m in merged if z.imag > 0]
-    real = [(z, m) for z, m in merged if z.imag == 0]
+    upper = [(z, m) for z, m in exact.items() if z.imag > 0]
+    real = [(z, m) for z, m in exact.items() if z.imag == 0]
     return PoleSet(
         tuple(z for z, _ in real) + tuple(z for z, _ in upper),
         tuple(m for _, m in real) + tuple(m for _, m in upper),

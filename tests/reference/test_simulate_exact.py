@@ -108,3 +108,42 @@ def test_grunwald_letnikov_converges_to_exact_at_first_order():
         errs.append(np.max(np.abs(gl_simulate(G, u, dt) - simulate(G, u, dt, intersample="foh").y)))
     ratios = np.array(errs[:-1]) / np.array(errs[1:])
     assert np.all((ratios > 1.5) & (ratios < 2.6)), (errs, ratios)
+
+
+@pytest.mark.parametrize("mag", [0.3, 0.5, 1.0, 2.0, 6.0])
+@pytest.mark.parametrize("k", [2, 3, 4])
+def test_repeated_real_pole_step_response_closed_form(mag, k):
+    # 1/(s+λ)^k at α = 1: step response 1/λ^k·(1 - e^{-λt} Σ_{j<k} (λt)^j/j!). np.roots returns
+    # a k-fold root spread by ~eps^{1/k}|λ|; it must be one root of multiplicity k (a triple root
+    # at λ = 1 used to split into three "distinct" roots, two of them equal: error 1e10).
+    # Tolerance 1e-10 of the steady state: the Prabhakar kernels' round-off (measured ≤ 2e-14).
+    from math import factorial
+
+    from fid.fractional import poles_of
+
+    den = np.real(np.poly([-mag] * k))
+    assert poles_of(den).mult == (k,)
+    G = CommensurateTF([1.0], den, 1.0)
+    t = 0.01 * np.arange(3000)
+    y = simulate(G, np.ones_like(t), 0.01).y
+    lt = mag * t
+    exact = (1 - np.exp(-lt) * sum(lt**j / factorial(j) for j in range(k))) / mag**k
+    assert np.max(np.abs(y - exact)) <= 1e-10 / mag**k
+
+
+@pytest.mark.parametrize("alpha", [0.6, 1.0])
+def test_repeated_complex_pair_against_its_split_neighbour(alpha):
+    # a double complex pair (plus a real root) must agree with the same model whose double
+    # roots are split by δ = 1e-6: merging is exact, the split model is off by O(δ) ≈ 1e-6
+    z = 1.5 * np.exp(2.3j)
+    roots = [z, z, z.conjugate(), z.conjugate(), -1.0]
+    from fid.fractional import poles_of
+
+    den = np.real(np.poly(roots))
+    assert sorted(poles_of(den).mult) == [1, 2]
+    split = np.real(np.poly([z, z * (1 + 1e-6), z.conjugate(), (z * (1 + 1e-6)).conjugate(), -1]))
+    t = 0.01 * np.arange(2000)
+    u = np.sin(0.7 * t) + (t > 3)
+    y = simulate(CommensurateTF([1.0, 0.5], den, alpha), u, 0.01).y
+    ys = simulate(CommensurateTF([1.0, 0.5], split, alpha), u, 0.01).y
+    assert np.max(np.abs(y - ys)) <= 1e-5 * max(1.0, np.max(np.abs(y)))
