@@ -1,4 +1,4 @@
-"""Every command, and every option of every command, is documented in the README."""
+"""Every command, and every option of every command, is documented in the README or docs/cli.md."""
 
 import re
 import subprocess
@@ -6,7 +6,7 @@ import sys
 
 from tests.conftest import ROOT
 
-README = (ROOT / "README.md").read_text()
+README = (ROOT / "README.md").read_text() + (ROOT / "docs" / "cli.md").read_text()
 
 
 def _help(*args):
@@ -32,7 +32,7 @@ def test_every_command_and_option_is_in_the_readme():
                 continue
             if opt not in README:
                 missing.append(f"fid {cmd} {opt}")
-    assert not missing, f"undocumented in README.md: {missing}"
+    assert not missing, f"undocumented in README.md and docs/cli.md: {missing}"
 
 
 def test_exit_codes_in_help_match_the_readme():

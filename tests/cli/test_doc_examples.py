@@ -1,0 +1,182 @@
+"""The code examples of README.md and docs/*.md run, so they cannot rot.
+
+Fence convention (written down in docs/architecture.md, "How the examples are kept true"):
+```python blocks are executed in-process, one namespace per file, in file order; ```console
+blocks are shell sessions whose ``$ fid …`` lines run in-process through ``fid.cli.main`` and
+must exit 0, whose ``$ make …`` lines must name Makefile targets (they are not run) and whose
+``$ mkdir -p DIR`` lines create the folder; any other fence (```text …) is not run. Each file's
+blocks run in a fresh temporary folder that links the repository's sample_data/ and
+pipelines/ and is the working directory meanwhile.
+"""
+
+from __future__ import annotations
+
+import re
+import shlex
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import pytest
+
+import fid
+from fid import cli
+from tests.conftest import ROOT
+
+DOC_FILES = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
+RUN_FENCES = {"python", "console"}
+LINKED = ("sample_data", "pipelines")
+
+# Blocks that use the library API the lead is adding (fid.load dispatching on the suffix,
+# fid.write_run): expected to fail until that branch is merged, and run for real after it.
+LEAD_API = "write_run" in fid.__all__
+NEEDS_LEAD_API = re.compile(r"fid\.write_run\(|fid\.load\([^)]*\.mcap")
+
+
+@dataclass(frozen=True)
+class Block:
+    path: Path
+    line: int  # 1-based line of the opening fence
+    lang: str
+    text: str
+
+    @property
+    def id(self) -> str:
+        return f"{self.path.relative_to(ROOT)}:{self.line}"
+
+
+def fenced_blocks(path: Path) -> list[Block]:
+    """Every fenced block of a Markdown file (``` fences, possibly indented in a list)."""
+    out, lang, start, body = [], None, 0, []
+    for i, line in enumerate(path.read_text().splitlines(), start=1):
+        s = line.strip()
+        if lang is None:
+            m = re.fullmatch(r"```(\w*)", s)
+            if m:
+                lang, start, body, indent = m.group(1), i, [], len(line) - len(line.lstrip())
+        elif s == "```":
+            out.append(Block(path, start, lang, "\n".join(body) + "\n"))
+            lang = None
+        else:
+            body.append(line[indent:] if line[:indent].strip() == "" else line)
+    assert lang is None, f"{path.name}: unclosed fence at line {start}"
+    return out
+
+
+def console_commands(text: str) -> list[str]:
+    """The ``$ `` lines of a console block, continuation lines (trailing ``\\``) joined."""
+    cmds, cur = [], None
+    for line in text.splitlines():
+        s = line.strip()
+        if cur is not None:
+            cur += " " + s
+        elif s.startswith("$ "):
+            cur = s[2:]
+        else:
+            continue  # output
+        if cur.endswith("\\"):
+            cur = cur[:-1].rstrip()
+        else:
+            cmds.append(cur)
+            cur = None
+    assert cur is None, f"console block ends inside a continued command: {cur!r}"
+    return cmds
+
+
+def makefile_targets() -> set[str]:
+    text = (ROOT / "Makefile").read_text()
+    return set(re.findall(r"(?m)^([A-Za-z][\w.-]*)\s*:(?!=)", text))
+
+
+@dataclass
+class FileRun:
+    """The state of one documentation file's examples: its folder, namespace and progress."""
+
+    folder: Path
+    namespace: dict = field(default_factory=dict)
+    done: int = 0  # blocks run so far
+
+
+_RUNS: dict[Path, FileRun] = {}
+
+
+def run_block(block: Block, state: FileRun, capsys) -> None:
+    if block.lang == "python":
+        code = compile(block.text, block.id, "exec")
+        exec(code, state.namespace)  # noqa: S102 - the documented example is the test
+        return
+    targets = None
+    for cmd in console_commands(block.text):
+        argv = shlex.split(cmd, comments=True)
+        if argv[0] == "fid":
+            capsys.readouterr()
+            rc = cli.main(argv[1:])
+            err = capsys.readouterr().err
+            assert rc == 0, f"{block.id}: `{cmd}` exited {rc}: {err.strip()}"
+        elif argv[0] == "make":
+            targets = targets or makefile_targets()
+            named = [a for a in argv[1:] if not a.startswith("-") and "=" not in a]
+            assert named, f"{block.id}: `{cmd}` names no target"
+            missing = [t for t in named if t not in targets]
+            assert not missing, f"{block.id}: `{cmd}`: no Makefile target {missing}"
+        elif argv[:2] == ["mkdir", "-p"] and len(argv) > 2:
+            for d in argv[2:]:
+                Path(d).mkdir(parents=True, exist_ok=True)
+        else:
+            pytest.fail(f"{block.id}: console blocks may run fid, make or mkdir -p, not `{cmd}`")
+
+
+def _params():
+    params = []
+    for path in DOC_FILES:
+        for index, block in enumerate(fenced_blocks(path)):
+            if block.lang not in RUN_FENCES:
+                continue
+            marks = ()
+            if NEEDS_LEAD_API.search(block.text):
+                marks = pytest.mark.xfail(
+                    not LEAD_API, reason="needs fid.load dispatch (lead's branch)", strict=True
+                )
+            params.append(pytest.param(block, index, marks=marks, id=block.id))
+    return params
+
+
+@pytest.mark.parametrize(("block", "index"), _params())
+def test_doc_example(block, index, tmp_path_factory, monkeypatch, capsys):
+    state = _RUNS.get(block.path)
+    if state is None:
+        folder = tmp_path_factory.mktemp(block.path.stem)
+        for name in LINKED:
+            (folder / name).symlink_to(ROOT / name, target_is_directory=True)
+        state = _RUNS[block.path] = FileRun(folder)
+    monkeypatch.chdir(state.folder)
+    blocks = fenced_blocks(block.path)
+    # the blocks of a file build on one another: catch up on any not run yet (under -k, say);
+    # their own tests report their failures
+    while state.done < index:
+        earlier = blocks[state.done]
+        state.done += 1
+        if earlier.lang in RUN_FENCES:
+            try:
+                run_block(earlier, state, capsys)
+            except BaseException:  # noqa: BLE001 - reported by that block's own test
+                pass
+    state.done = index + 1
+    run_block(block, state, capsys)
+
+
+def test_the_docs_have_examples_and_a_known_fence_for_every_block():
+    langs = {}
+    for path in DOC_FILES:
+        for block in fenced_blocks(path):
+            assert block.lang in RUN_FENCES | {"text"}, (
+                f"{block.id}: fence ```{block.lang} is neither run (python, console) nor text"
+            )
+            langs.setdefault(path.name, set()).add(block.lang)
+    for name in ("README.md", "cli.md", "formats.md", "architecture.md"):
+        assert {"console", "python"} & langs.get(name, set()), f"{name} has no example that runs"
+
+
+def test_console_parsing_joins_continuations_and_skips_output():
+    text = "$ fid a \\\n    --b c  # note\nsome output\n$ make demo\n"
+    assert console_commands(text) == ["fid a --b c  # note", "make demo"]
+    assert shlex.split(console_commands(text)[0], comments=True) == ["fid", "a", "--b", "c"]
