@@ -4,7 +4,7 @@ Every error fid raises on purpose is a :class:`FidError`. Its message is one lin
 quantity, what was expected and what was found. The CLI (``fid.cli``) is the one place that turns
 these into a line on stderr and an exit code; the library never prints or exits.
 
-Exit codes (documented in the README):
+Exit codes (documented in docs/cli.md):
 
 ====  =====================================================================
 code  meaning
@@ -32,7 +32,21 @@ __all__ = [
 
 
 class FidError(Exception):
-    """Base class of every error fid raises deliberately."""
+    """Base class of every error fid raises deliberately.
+
+    Parameters
+    ----------
+    message : str
+        What went wrong: the quantity, what was expected and what was found. It may span
+        lines; ``str(error)`` joins it into one.
+
+    Attributes
+    ----------
+    message : str
+        The message as given.
+    exit_code : int
+        The command line's exit code for this error (1 here: a bug; subclasses override it).
+    """
 
     exit_code: int = 1
 
@@ -45,7 +59,10 @@ class FidError(Exception):
 
 
 class SpecError(FidError, ValueError):
-    """An invalid model, structure, filter or setting (exit code 3)."""
+    """An invalid model, structure, filter or setting (exit code 3).
+
+    Also a :class:`ValueError`. Takes the ``message`` of :class:`FidError`.
+    """
 
     exit_code = 3
 
@@ -55,12 +72,19 @@ class UnstableError(SpecError):
 
     Parameters
     ----------
-    what
+    what : str
         What the polynomial is ("denominator", "F(p^α)", "observer polynomial").
-    root
+    root : complex
         The offending root λ of the polynomial in s^α.
-    alpha
+    alpha : float
         The commensurate order.
+
+    Attributes
+    ----------
+    what, root, alpha
+        As given (``root`` as complex, ``alpha`` as float).
+    margin : float
+        Matignon's margin |arg λ| − απ/2 in rad (≤ 0: not stable).
     """
 
     def __init__(self, what: str, root: complex, alpha: float) -> None:
@@ -78,19 +102,28 @@ class UnstableError(SpecError):
 
 
 class DataError(FidError, ValueError):
-    """Input data that cannot be used as given (exit code 4)."""
+    """Input data that cannot be used as given (exit code 4).
+
+    Also a :class:`ValueError`. Takes the ``message`` of :class:`FidError`.
+    """
 
     exit_code = 4
 
 
 class OutputError(FidError, OSError):
-    """An output that exists (and ``--force`` was not given) or cannot be written (exit 5)."""
+    """An output that exists (and ``--force`` was not given) or cannot be written (exit 5).
+
+    Also an :class:`OSError`. Takes the ``message`` of :class:`FidError`.
+    """
 
     exit_code = 5
 
 
 class IdentifiabilityError(FidError):
-    """The data cannot determine the model (rank-deficient regression, too few samples; exit 6)."""
+    """The data cannot determine the model (rank-deficient regression, too few samples; exit 6).
+
+    Takes the ``message`` of :class:`FidError`.
+    """
 
     exit_code = 6
 

@@ -4,7 +4,7 @@ Every generator takes the time grid and the plant's bandwidth ω_b (rad/s, from
 :meth:`CommensurateTF.bandwidth`) and returns u on the grid. Given the seed, the output is
 bit-for-bit reproducible.
 
-Defaults (documented in the README):
+Defaults (documented in docs/cli.md, ``fid simulate``):
 
 - ``step``: u = 1 for t ≥ 0.
 - ``multisine``: 12 tones, log-spaced over [ω_b/10, 10·ω_b] (clipped to
@@ -38,13 +38,51 @@ def _band(omega_b: float, duration: float, dt: float) -> tuple[float, float]:
 
 
 def multisine_frequencies(omega_b: float, duration: float, dt: float) -> np.ndarray:
-    """The multisine's tone frequencies (rad/s) for a record of ``duration`` s at ``dt``."""
+    """The multisine's tone frequencies (rad/s) for a record of ``duration`` s at ``dt``.
+
+    Parameters
+    ----------
+    omega_b : float
+        The plant's bandwidth ω_b in rad/s; the tones span [ω_b/10, 10·ω_b].
+    duration : float
+        Record length T in s; the lowest tone has at least two periods in it.
+    dt : float
+        Sample interval in s; the highest tone is at most ω_Nyquist/5 = π/(5·dt).
+
+    Returns
+    -------
+    numpy.ndarray
+        The 12 tone frequencies, log-spaced, increasing, shape (12,).
+    """
     lo, hi = _band(omega_b, duration, dt)
     return np.geomspace(lo, hi, _N_TONES)
 
 
 def excitation(kind: str, t: np.ndarray, omega_b: float, *, seed: int = 0) -> np.ndarray:
-    """Input signal of the given kind on grid ``t`` (uniform, starting at 0)."""
+    """Input signal of the given kind on grid ``t`` (uniform, starting at 0).
+
+    Parameters
+    ----------
+    kind : str
+        One of :data:`KINDS`: ``step``, ``multisine``, ``prbs`` or ``chirp`` (the module
+        docstring defines each).
+    t : array_like
+        The time grid in s, uniform, at least two samples.
+    omega_b : float
+        The plant's bandwidth ω_b in rad/s, which places the band of the signal.
+    seed : int, optional
+        Seed of the random level durations of ``prbs`` (the other kinds are deterministic).
+
+    Returns
+    -------
+    numpy.ndarray
+        u on the grid, shape (N,).
+
+    Raises
+    ------
+    ValueError
+        If ``kind`` is not one of :data:`KINDS`.
+    """
     t = np.asarray(t, dtype=float)
     dt = float(t[1] - t[0])
     duration = float(t[-1] - t[0])

@@ -26,7 +26,39 @@ __all__ = ["ResidualTest", "residual_test"]
 
 @dataclass(frozen=True)
 class ResidualTest:
-    """The outcome of :func:`residual_test` (see the module docstring); arrays are read-only."""
+    """The outcome of :func:`residual_test` (see the module docstring); arrays are read-only.
+
+    Attributes
+    ----------
+    lags : int
+        M, the largest lag tested.
+    level : float
+        Confidence level of the per-lag bounds and of the count rule.
+    n_samples : int
+        N, the number of residuals tested.
+    auto_lags : numpy.ndarray
+        The lags 0..M of ``auto``.
+    auto : numpy.ndarray
+        The autocorrelation ρ_ee(τ) of the residuals at ``auto_lags`` (ρ_ee(0) = 1).
+    auto_bound : float
+        The per-lag bound ±z/√N on ρ_ee.
+    cross_lags : numpy.ndarray
+        The lags -M..M of ``cross`` (τ > 0: e lags u).
+    cross : numpy.ndarray
+        The cross-correlation r_ue(τ) of input and residuals at ``cross_lags``.
+    cross_bound : float
+        The per-lag bound ±z·√(Σ_k ρ_ee(k) ρ_uu(k) / N) on r_ue.
+    auto_outside, cross_outside : int
+        How many lags lie outside the per-lag bound.
+    max_allowed_auto, max_allowed_cross : int
+        How many may, by the binomial count rule at ``level``.
+    white : bool
+        The autocorrelation test passed (count and peak).
+    independent : bool
+        The cross-correlation test passed (count and peak).
+    auto_peak_bound, cross_peak_bound : float
+        The Bonferroni bounds that no single lag may exceed.
+    """
 
     lags: int
     level: float
@@ -52,7 +84,15 @@ class ResidualTest:
         return self.white and self.independent
 
     def summary(self) -> str:
-        """One line stating both verdicts, with the counts of lags outside the bounds."""
+        """One line stating both verdicts, with the counts of lags outside the bounds.
+
+        Returns
+        -------
+        str
+            For example "residuals white (0 of 25 lags outside the 99 % bounds) and
+            independent of u (0 of 51)"; a failed test says which lag is worst and what it
+            suggests.
+        """
         a, c = np.abs(self.auto) / self.auto_bound, np.abs(self.cross) / self.cross_bound
         ka, kc = int(np.argmax(a[1:])) + 1, int(np.argmax(c))  # the largest lags
         w = f"({self.auto_outside} of {self.lags} lags outside the {100 * self.level:g} % bounds"
@@ -82,18 +122,19 @@ def residual_test(e, u, *, lags: int = 25, level: float = 0.99) -> ResidualTest:
 
     Parameters
     ----------
-    e
+    e : array_like
         Residuals y - ŷ, 1-D, length N.
-    u
+    u : array_like
         The input, 1-D, length N.
-    lags
+    lags : int, optional
         M, the largest lag tested (auto: 1..M, cross: -M..M); N must exceed 2M.
-    level
+    level : float, optional
         Confidence level of the per-lag bounds and of the binomial count rule, in (0, 1).
 
     Returns
     -------
     ResidualTest
+        The correlations, their bounds and both verdicts.
 
     Raises
     ------

@@ -19,6 +19,21 @@ def least_squares(f: Filtered, *, ic: bool = False) -> Estimate:
     With ``ic`` the initial pseudo-state x(0) is estimated too (``f`` from ``prefilter(…,
     ic=True)``).
 
+    Parameters
+    ----------
+    f : Filtered
+        The prefiltered regression (:func:`fid.prefilter.prefilter`): target z and regressors
+        Φ of (16) (``svf``) or (19) (``gpmf``).
+    ic : bool, optional
+        Also estimate x(0) from the free-response columns; ``f`` must have been made with
+        ``ic=True``.
+
+    Returns
+    -------
+    Estimate
+        ``method="ls"``: θ, its covariance σ̂²(ΦᵀΦ)⁻¹ with σ̂² = ‖r‖²/(N − p), the physical a, b
+        by (26)/(27), the condition number of the equilibrated ΦᵀΦ, and x0 with ``ic``.
+
     Raises
     ------
     IdentifiabilityError
@@ -41,6 +56,26 @@ def noise_compensated_ls(f: Filtered, *, tol: float = 1e-8, max_iter: int = 20) 
     sample), filter v̂ with the exact filter into p^{kα}v̂/F, re-estimate θ = [·; b; c] from
     [Φ, V̂] (24); stop when ‖Δθ‖ ≤ tol·‖θ‖ or after ``max_iter`` iterations (``converged`` says
     which). This is the fractional, continuous-time analogue of extended least squares.
+
+    Parameters
+    ----------
+    f : Filtered
+        The prefiltered regression, with the exact kernels that filter v̂.
+    tol : float, optional
+        Relative step ‖Δθ‖/‖θ‖ below which the iteration has converged.
+    max_iter : int, optional
+        Largest number of re-estimations.
+
+    Returns
+    -------
+    Estimate
+        ``method="nc-ls"``: θ = [·; b; c] with the noise coefficients c (``c``, ``std_c``),
+        ``n_iter`` and ``converged``; a note when it did not converge.
+
+    Raises
+    ------
+    IdentifiabilityError
+        Fewer samples than parameters, or a rank-deficient regression.
     """
     phi = f.regressors
     z = np.asarray(f.target)

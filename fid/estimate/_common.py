@@ -43,7 +43,25 @@ def theta_names(f: Filtered, noise: bool) -> tuple[str, ...]:
 
 
 def to_physical(f: Filtered, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
-    """θ (…, p) → a, b, c by (26) (svf: a = f - θ_1) or (27) (gpmf)."""
+    """θ (…, p) → a, b, c by (26) (svf: a = f - θ_1) or (27) (gpmf).
+
+    Parameters
+    ----------
+    f : Filtered
+        The regression θ belongs to (its filter kind and F's coefficients f).
+    theta : array_like
+        Regression parameters, shape (p,) or (N, p) (a trajectory), p = n + m (+ n noise
+        coefficients).
+
+    Returns
+    -------
+    a : numpy.ndarray
+        Denominator coefficients a1…an, shape (…, n).
+    b : numpy.ndarray
+        Numerator coefficients b1…bm, shape (…, m).
+    c : numpy.ndarray or None
+        Noise-column coefficients, shape (…, n), when θ has them.
+    """
     n, m = f.structure.n, f.structure.m
     theta = np.asarray(theta)
     first = theta[..., :n]
@@ -96,7 +114,20 @@ def noise_convolver(f: Filtered):
 
 
 def filter_noise(f: Filtered, v: np.ndarray) -> np.ndarray:
-    """p^{kα}v/F (k = n-1 … 0) for v linear between samples, with the exact kernels of ``f``."""
+    """p^{kα}v/F (k = n-1 … 0) for v linear between samples, with the exact kernels of ``f``.
+
+    Parameters
+    ----------
+    f : Filtered
+        The regression whose filter F (and its noise kernels) is applied.
+    v : array_like
+        A signal on the filter grid, shape (N,), linear between samples (v̂ of nc-ls, rls).
+
+    Returns
+    -------
+    numpy.ndarray
+        The filtered columns, shape (N, n), k = n-1 … 0.
+    """
     return noise_convolver(f)(v)
 
 
@@ -126,7 +157,20 @@ def make_estimate(
 
 def predict(est: Estimate, grid) -> np.ndarray | None:
     """The model's output simulated from u alone (plus its estimated free response) on the
-    grid, or None when the estimated model is unstable."""
+    grid, or None when the estimated model is unstable.
+
+    Parameters
+    ----------
+    est : Estimate
+        The estimate whose transfer function (and x0, if estimated) is simulated.
+    grid : Grid
+        u on the filters' uniform grid, with its dt and inter-sample assumption.
+
+    Returns
+    -------
+    numpy.ndarray or None
+        ŷ on the grid, shape (N_grid,), or None for an unstable model.
+    """
     from ..fractional import simulate
 
     G = est.tf()

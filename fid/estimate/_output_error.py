@@ -132,6 +132,33 @@ def output_error(
     With ``alpha_free`` α is refined jointly (start: ``structure.alpha``) within
     [``ALPHA_MIN``, 1]. The covariance is the Gauss–Newton one, σ̂²(JᵀJ)⁻¹, σ̂² = ‖y - ŷ‖²/(N - p).
 
+    Parameters
+    ----------
+    grid : Grid
+        u and y on the filters' uniform grid (ŷ is simulated exactly on it and compared at
+        the samples).
+    structure : ModelStructure
+        α, n, m (α the start when ``alpha_free``).
+    a0, b0 : array_like
+        The starting denominator (n,) and numerator (m,) coefficients; the start must be
+        stable.
+    x00 : array_like, optional
+        The starting x(0), shape (n,), used with ``ic`` (zeros when None).
+    ic : bool, optional
+        Estimate the initial pseudo-state x(0) too.
+    alpha_free : bool, optional
+        Refine α jointly, bounded to [``ALPHA_MIN``, 1].
+    max_nfev : int, optional
+        Largest number of model evaluations of the trust-region solver.
+    method : str, optional
+        The name the estimate carries (and its messages use).
+
+    Returns
+    -------
+    Estimate
+        θ = [a; b; (x0); (α)] with the Gauss–Newton covariance, ``n_iter`` (evaluations),
+        ``converged``, and notes (not converged, α at a bound).
+
     Raises
     ------
     IdentifiabilityError
@@ -231,7 +258,31 @@ def gauss_newton_covariance(
     grid: Grid, structure: ModelStructure, a, b, *, x0=None, alpha_free: bool = True
 ):
     """(names, cov, σ̂²) of the output-error problem at a given estimate (e.g. srivc's): the
-    uncertainty of α jointly with θ without running the refinement."""
+    uncertainty of α jointly with θ without running the refinement.
+
+    Parameters
+    ----------
+    grid : Grid
+        u and y on the filters' uniform grid.
+    structure : ModelStructure
+        α, n, m of the estimate.
+    a, b : array_like
+        The estimate's denominator (n,) and numerator (m,) coefficients.
+    x0 : array_like, optional
+        Its initial pseudo-state (n,); when given, x(0) is a parameter too.
+    alpha_free : bool, optional
+        Include α as a parameter (the point of this function); False gives θ's covariance at
+        fixed α.
+
+    Returns
+    -------
+    names : tuple of str
+        The parameter names, ``a1…, b1…, (x0_1…), (alpha)``.
+    cov : numpy.ndarray
+        σ̂²(JᵀJ)⁻¹, shape (p, p), in the order of ``names``.
+    sigma2 : float
+        σ̂² = ‖y − ŷ‖²/(N − p).
+    """
     ic = x0 is not None
     model = OutputErrorModel(grid, structure, ic=ic, alpha_free=alpha_free)
     x = np.concatenate([a, b, x0 if ic else [], [structure.alpha] if alpha_free else []])

@@ -35,6 +35,21 @@ def stabilise(a: np.ndarray, alpha: float) -> tuple[np.ndarray, bool]:
 
     A root with |arg λ| ≤ απ/2 lands at |arg| ≥ π/2 > απ/2 (Matignon-stable); returns the new
     coefficients and whether anything moved.
+
+    Parameters
+    ----------
+    a : array_like
+        Denominator coefficients a1…an of 1 + a1 λ^{n-1} + … + an … in λ = s^α (monic, the
+        leading 1 left out).
+    alpha : float
+        The commensurate order α.
+
+    Returns
+    -------
+    a : numpy.ndarray
+        The coefficients with every unstable root mirrored (unchanged when all are stable).
+    moved : bool
+        Whether any root was mirrored.
     """
     den = np.concatenate([[1.0], np.asarray(a, dtype=float)])
     margin, _ = stability_margin(den, alpha)
@@ -104,6 +119,31 @@ def srivc(
     which). An unstable start or iterate has its unstable roots mirrored
     (noted). The covariance is the asymptotic IV one, σ̂²(ZᵀZ)⁻¹ with Z the instruments and σ̂²
     the variance of the output error.
+
+    Parameters
+    ----------
+    grid : Grid
+        u and y on the filters' uniform grid.
+    structure : ModelStructure
+        α, n, m.
+    a0, b0 : array_like
+        The starting denominator (n,) and numerator (m,) coefficients, e.g. the ls estimate's;
+        an unstable start is mirrored stable.
+    x00 : array_like, optional
+        The starting x(0), shape (n,), used with ``ic`` (zeros when None).
+    ic : bool, optional
+        Estimate the initial pseudo-state x(0) too.
+    tol : float, optional
+        Relative change of θ below which the iteration has converged.
+    max_iter : int, optional
+        Largest number of iterations.
+    method : str, optional
+        The name the estimate carries (and its messages use).
+
+    Returns
+    -------
+    Estimate
+        θ = [a; b; (x0)] with the IV covariance, ``n_iter``, ``converged`` and notes.
 
     Raises
     ------

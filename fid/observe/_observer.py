@@ -26,7 +26,29 @@ __all__ = ["default_ao", "observer_bank", "run_observer"]
 
 def observer_bank(ao, alpha: float, dt: float, n_samples: int) -> FilterBank:
     """The kernels of (λI - A_o)^{-1} e_j for every equation j (n² numerators), shareable by
-    several observer runs with the same a_o on the same grid."""
+    several observer runs with the same a_o on the same grid.
+
+    Parameters
+    ----------
+    ao : array_like
+        a_o1…a_on of the observer polynomial λ^n + a_o1 λ^{n-1} + …, shape (n,).
+    alpha : float
+        The commensurate order.
+    dt : float
+        The sample interval of the uniform grid, in s.
+    n_samples : int
+        The number of grid points.
+
+    Returns
+    -------
+    FilterBank
+        The n² kernels, rows j·n … (j+1)·n − 1 for equation j.
+
+    Raises
+    ------
+    UnstableError
+        If the observer polynomial violates Matignon's criterion (5).
+    """
     ao = np.asarray(ao, dtype=float)
     den_o = np.concatenate([[1.0], ao])
     check_stable_poly(den_o, alpha, "observer polynomial (a_o)")
@@ -39,7 +61,19 @@ def default_ao(a_hat: np.ndarray) -> tuple[np.ndarray, float]:
     """a_o placing every observer root at -ω_o, ω_o = the largest |λ| of D̂(λ) = λ^n + â_1λ^{n-1}…
 
     This makes the observer about as fast as the fastest estimated mode (the paper's
-    a_o = [6, 8], roots -2 and -4, against |λ| = 3.16 for its plant). Returns (a_o, ω_o).
+    a_o = [6, 8], roots -2 and -4, against |λ| = 3.16 for its plant).
+
+    Parameters
+    ----------
+    a_hat : array_like
+        The estimated denominator coefficients â_1…â_n, shape (n,).
+
+    Returns
+    -------
+    ao : numpy.ndarray
+        The coefficients of (λ + ω_o)^n below its leading 1, shape (n,).
+    omega_o : float
+        ω_o (1 when D̂ has no finite non-zero root).
     """
     a_hat = np.asarray(a_hat, dtype=float)
     lam = np.roots(np.concatenate([[1.0], a_hat]))
@@ -67,13 +101,29 @@ def run_observer(
 
     Parameters
     ----------
-    t, u, y : (N,) uniform grid, input, measured output
-    alpha : commensurate order
-    ao : (n,) observer polynomial λ^n + a_o1 λ^{n-1} + … (must be stable)
-    a_traj, b_traj : parameter estimates at each sample (constant rows for a fixed estimate)
-    intersample : how u moves between samples ("zoh" or "foh"); y is linear
-    x0 : x̂(0), default 0
-    bank : kernels from :func:`observer_bank` (built here when not given)
+    t, u, y : numpy.ndarray
+        The uniform time grid, the input and the measured output, shape (N,).
+    alpha : float
+        The commensurate order.
+    ao : array_like
+        a_o of the observer polynomial λ^n + a_o1 λ^{n-1} + …, shape (n,); must be stable.
+    a_traj, b_traj : array_like
+        The parameter estimates at each sample, shapes (N, n) and (N, m), or (n,) and (m,)
+        for a fixed estimate (broadcast to every sample).
+    intersample : str, optional
+        How u moves between samples: ``zoh`` (held) or ``foh`` (linear); y is linear.
+    x0 : array_like, optional
+        x̂(0), shape (n,); zero when None.
+    adaptive : bool, optional
+        Recorded in the result: whether the gains follow an RLS trajectory (the paper's
+        adaptive observer) or a fixed estimate.
+    bank : FilterBank, optional
+        Kernels from :func:`observer_bank` for this a_o, α and grid (built here when None).
+
+    Returns
+    -------
+    ObserverResult
+        x̂ (N, n), ŷ = x̂_1, the innovation y − ŷ, a_o and the gains L(t_k) = a_o − â_p(t_k).
 
     Raises
     ------

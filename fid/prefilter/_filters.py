@@ -35,6 +35,30 @@ def resolve_filter(spec: FilterSpec | str, signals: Signals | Grid, structure: M
     """Turn ``auto``/``svf``/``gpmf`` into a concrete :class:`FilterSpec` and check it.
 
     Returns the spec and a note saying how ω was chosen (None when it was given).
+
+    Parameters
+    ----------
+    spec : FilterSpec or str
+        A concrete filter, or ``"auto"``/``"svf"``/``"gpmf"`` to put ω at the data's bandwidth
+        (:func:`default_omega`; gpmf with κ = n).
+    signals : Signals or Grid
+        The data whose y places ω (Signals must be uniformly sampled).
+    structure : ModelStructure
+        α and n, which the filter must fit.
+
+    Returns
+    -------
+    spec : FilterSpec
+        The checked filter.
+    note : str or None
+        How ω was chosen, or None when the filter was given.
+
+    Raises
+    ------
+    DataError
+        Non-uniform sampling passed as Signals.
+    SpecError
+        The filter does not fit n, or is not stable (:func:`check_filter`).
     """
     note = None
     if isinstance(signals, Signals):
@@ -69,10 +93,31 @@ def prefilter(
     :func:`make_grid`, e.g. of a non-uniform log) is filtered on its grid, the regression
     formed at its ``rows``.
 
+    Parameters
+    ----------
+    signals : Signals or Grid
+        u and y, uniformly sampled, or on the filters' grid of :func:`make_grid`.
+    structure : ModelStructure
+        α, n, m of the model to fit.
+    spec : FilterSpec
+        The filter: ``svf`` (F(p^α), method 1) or ``gpmf`` ((p^α+ω)^κ, method 2), checked
+        (:func:`resolve_filter`).
+    intersample : str, optional
+        How u moves between samples: ``zoh`` (held) or ``foh`` (linear).
+    ic : bool, optional
+        Also compute the x(0) regressors.
+
+    Returns
+    -------
+    Filtered
+        The target z and the regressor columns p^{kα}y/F, p^{kα}u/F (+ x(0) columns), with the
+        kernels that filter v̂ for nc-ls and rls.
+
     Raises
     ------
     DataError
-        Non-uniform sampling passed as Signals (make a Grid first).
+        Non-uniform sampling passed as Signals (make a Grid first), or an unknown
+        ``intersample``.
     """
     if intersample not in INTERSAMPLE:
         raise DataError(f"intersample must be one of {', '.join(INTERSAMPLE)}, got {intersample!r}")
@@ -129,6 +174,19 @@ def make_grid(signals: Signals, intersample: str = "zoh") -> Grid:
     on a uniform log, evaluated exactly on the grid. Nothing is resampled: regressions and fits
     use only the original samples (``Grid.rows``).
 
+    Parameters
+    ----------
+    signals : Signals
+        The log.
+    intersample : str, optional
+        How u moves between samples: ``zoh`` (held) or ``foh`` (linear).
+
+    Returns
+    -------
+    Grid
+        u and y on the grid; for a non-uniform log also the grid rows of the samples and the
+        largest time shift.
+
     Raises
     ------
     DataError
@@ -167,7 +225,20 @@ def make_grid(signals: Signals, intersample: str = "zoh") -> Grid:
 
 
 def describe_grid(signals: Signals, grid: Grid) -> str | None:
-    """What was done for a non-uniform log, in one sentence (None for a uniform one)."""
+    """What was done for a non-uniform log, in one sentence (None for a uniform one).
+
+    Parameters
+    ----------
+    signals : Signals
+        The log.
+    grid : Grid
+        Its grid from :func:`make_grid`.
+
+    Returns
+    -------
+    str or None
+        The sentence fit.json's ``sampling.note`` holds.
+    """
     if grid.rows is None:
         return None
     d = np.diff(np.asarray(signals.t))

@@ -17,7 +17,25 @@ _FORMS = "svf:F1,..,Fn | svf:omega=W | gpmf:omega=W,kappa=K | auto | svf | gpmf"
 
 def parse_filter(text: str) -> FilterSpec | str:
     """Parse a prefilter string; returns ``"auto"``, ``"svf"`` or ``"gpmf"`` unresolved
-    (ω chosen from the data, see :func:`default_omega`) or a :class:`FilterSpec`."""
+    (ω chosen from the data, see :func:`default_omega`) or a :class:`FilterSpec`.
+
+    Parameters
+    ----------
+    text : str
+        ``svf:F1,..,Fn`` (the coefficients of F below its leading 1), ``svf:omega=W``
+        ((p^α+W)^n), ``gpmf:omega=W[,kappa=K]``, ``auto``, ``svf`` or ``gpmf``.
+
+    Returns
+    -------
+    FilterSpec or str
+        The filter (gpmf without κ has ``kappa=-1``, filled in by :func:`check_filter`), or
+        the unresolved name.
+
+    Raises
+    ------
+    SpecError
+        A malformed string, a non-numeric or non-finite coefficient, ω ≤ 0, or κ for svf.
+    """
     text = str(text).strip()
     if text in ("auto", "svf", "gpmf"):
         return text
@@ -63,7 +81,28 @@ def parse_filter(text: str) -> FilterSpec | str:
 
 
 def check_filter(spec: FilterSpec, n: int, alpha: float) -> FilterSpec:
-    """Fill κ = n when omitted; check the degree (svf: n; gpmf: κ ≥ n) and stability."""
+    """Fill κ = n when omitted; check the degree (svf: n; gpmf: κ ≥ n) and stability.
+
+    Parameters
+    ----------
+    spec : FilterSpec
+        The filter to check.
+    n : int
+        The model's denominator degree.
+    alpha : float
+        The commensurate order (stability is Matignon's criterion at this α).
+
+    Returns
+    -------
+    FilterSpec
+        The filter with κ filled in.
+
+    Raises
+    ------
+    SpecError
+        The degree does not fit n; :class:`~fid.errors.UnstableError` (a SpecError) when the
+        filter polynomial is not stable.
+    """
     if spec.kind == "gpmf":
         kappa = n if spec.kappa in (None, -1) else spec.kappa
         if kappa < n:
@@ -85,8 +124,28 @@ def default_omega(y: np.ndarray, dt: float, alpha: float) -> tuple[float, float]
     ω_y is the frequency below which 25 % of the power of (y - mean y) lies (Welch periodogram);
     the filter's corner |s^α| = ω is put there: ω = ω_y^α. A low corner keeps the noise that
     enters the regressors — the source of LS bias — small: on the sample data LS is off by 2 %
-    with this rule, 4.4 % with the paper's ω = 2 and 24 % with ω = 4 (README). Returns
-    (ω, ω_y in rad/s).
+    with this rule, 4.4 % with the paper's ω = 2 and 24 % with ω = 4 (docs/method.md).
+
+    Parameters
+    ----------
+    y : array_like
+        The output, uniformly sampled.
+    dt : float
+        Its sample interval in s.
+    alpha : float
+        The commensurate order.
+
+    Returns
+    -------
+    omega : float
+        The filter root ω = ω_y^α.
+    w_y : float
+        ω_y in rad/s.
+
+    Raises
+    ------
+    SpecError
+        y is constant.
     """
     from scipy.signal import welch
 
