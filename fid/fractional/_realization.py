@@ -17,6 +17,22 @@ class PseudoStateSpace:
     """Caputo pseudo-state system D^α x = A x + B u, y = C x (6).
 
     Shapes: A (n, n), B (n,), C (n,). Arrays are read-only.
+
+    Attributes
+    ----------
+    A : numpy.ndarray
+        The state matrix, shape (n, n).
+    B : numpy.ndarray
+        The input vector, shape (n,).
+    C : numpy.ndarray
+        The output vector, shape (n,).
+    alpha : float
+        The commensurate order, 0 < α ≤ 1.
+
+    Raises
+    ------
+    SpecError
+        A not square, B or C not of length n, non-finite entries, or α outside (0, 1].
     """
 
     A: np.ndarray
@@ -48,7 +64,18 @@ class PseudoStateSpace:
 
 
 def observable_canonical(G: CommensurateTF) -> PseudoStateSpace:
-    """Observable canonical form (9): A = [-a_p | [I; 0]], B = [0; b_p], C = [1, 0, …, 0]."""
+    """Observable canonical form (9): A = [-a_p | [I; 0]], B = [0; b_p], C = [1, 0, …, 0].
+
+    Parameters
+    ----------
+    G : CommensurateTF
+        The transfer function.
+
+    Returns
+    -------
+    PseudoStateSpace
+        Its realisation, with y = x1.
+    """
     n, m = G.n, G.m
     A = np.zeros((n, n))
     A[:, 0] = -G.a
@@ -61,7 +88,18 @@ def observable_canonical(G: CommensurateTF) -> PseudoStateSpace:
 
 
 def ss_to_tf(ss: PseudoStateSpace) -> CommensurateTF:
-    """Transfer function C (λI - A)^{-1} B in λ = s^α of any pseudo-state realisation."""
+    """Transfer function C (λI - A)^{-1} B in λ = s^α of any pseudo-state realisation.
+
+    Parameters
+    ----------
+    ss : PseudoStateSpace
+        The realisation.
+
+    Returns
+    -------
+    CommensurateTF
+        N(s^α)/D(s^α), D monic (round-off below 1e-14 of the numerator's scale dropped).
+    """
     from scipy.signal import ss2tf
 
     num, den = ss2tf(ss.A, ss.B[:, None], ss.C[None, :], np.zeros((1, 1)))
@@ -79,6 +117,13 @@ def canonical_state_numerators(den: np.ndarray, drive: np.ndarray) -> np.ndarray
     With y = x1, the rows of (9) give X_1 = N_1/D and X_{i+1} = λX_i + a_i X_1 - d_i, so
     N_1 = Σ_i d_i λ^{n-i} and N_{i+1} = λN_i + a_i N_1 - d_i D. ``drive`` is B (forced
     response) or x(0) (Caputo free response, with the extra factor s^{α-1}).
+
+    Parameters
+    ----------
+    den : array_like
+        D(λ), monic, highest power first, degree n.
+    drive : array_like
+        The vector d that drives the rows of (9), shape (n,).
 
     Returns
     -------

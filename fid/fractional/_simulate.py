@@ -44,10 +44,16 @@ class TimeResponse:
 
     Attributes
     ----------
-    t : ndarray (N,)
-    u : ndarray (N,)
-    y : ndarray (N,)      output y = x1
-    x : ndarray (N, n)    pseudo-state of the observable canonical form (9)
+    t : numpy.ndarray
+        Sample times t_k = k·dt, shape (N,).
+    u : numpy.ndarray
+        The input samples, shape (N,).
+    y : numpy.ndarray
+        The output y = x1, shape (N,).
+    x : numpy.ndarray
+        The pseudo-state of the observable canonical form (9), shape (N, n).
+
+    All four are read-only and are also the constructor's parameters.
     """
 
     __slots__ = ("t", "u", "y", "x")
@@ -59,7 +65,25 @@ class TimeResponse:
 
 
 def check_grid(dt: float, n_samples: int) -> float:
-    """Validate a uniform grid: dt > 0 finite, at least two samples."""
+    """Validate a uniform grid: dt > 0 finite, at least two samples.
+
+    Parameters
+    ----------
+    dt : float
+        The sample interval in s.
+    n_samples : int
+        The number of samples.
+
+    Returns
+    -------
+    float
+        ``dt`` as a float.
+
+    Raises
+    ------
+    SpecError
+        dt is not a positive finite number, or there are fewer than two samples.
+    """
     try:
         dt = float(dt)
     except (TypeError, ValueError):
@@ -75,6 +99,11 @@ class Convolver:
     """Causal convolution with fixed kernels (N, k), their FFT computed once.
 
     ``conv(x)`` returns the first N terms of x * kernel for each column: (N, k).
+
+    Parameters
+    ----------
+    kernels : array_like
+        The kernels, shape (N, k), or (N,) for one (``conv(x)`` is then (N,)).
     """
 
     def __init__(self, kernels: np.ndarray) -> None:
@@ -96,7 +125,20 @@ class Convolver:
 
 
 def causal_convolve(x: np.ndarray, kernels: np.ndarray) -> np.ndarray:
-    """First N terms of the convolution of x (N,) with each column of kernels (N, k) by FFT."""
+    """First N terms of the convolution of x (N,) with each column of kernels (N, k) by FFT.
+
+    Parameters
+    ----------
+    x : array_like
+        The signal, shape (N,).
+    kernels : array_like
+        The kernels, shape (N, k) or (N,).
+
+    Returns
+    -------
+    numpy.ndarray
+        Σ_{j≤i} x_j K_{i−j} for i < N, shape (N, k) (or (N,) for one kernel).
+    """
     return Convolver(kernels)(x)
 
 
@@ -106,6 +148,36 @@ class FilterBank:
     ``apply`` filters a signal held (ZOH: increments convolved with the step response) or linear
     (FOH: samples convolved with the hat response) between samples, exactly at the samples. The
     Mittag-Leffler kernels are computed once, lazily, and shared by every signal filtered.
+
+    Parameters
+    ----------
+    nums : array_like
+        The numerators N_k(λ), one per row, highest power first, degree ≤ that of ``den``
+        (a biproper row is split into its direct term and a strictly proper part).
+    den : array_like
+        The common denominator Q(λ), highest power first (normalised to monic).
+    alpha : float
+        The commensurate order α (λ = s^α).
+    dt : float
+        The grid step in s.
+    n_samples : int
+        N, the number of grid points.
+    roots : list of (complex, int), optional
+        The roots of ``den`` with their multiplicities, when known exactly (e.g. (p^α+ω)^κ);
+        computed from ``den`` when None.
+
+    Attributes
+    ----------
+    den : numpy.ndarray
+        Q, monic.
+    nums : numpy.ndarray
+        The strictly proper numerators, shape (k, q).
+    direct : numpy.ndarray
+        The direct terms, shape (k,).
+    poles : PoleSet
+        The roots of Q.
+    alpha, dt, N
+        As given.
     """
 
     def __init__(
@@ -215,6 +287,20 @@ class FilterBank:
 
         = Σ_k (c_k - c_{k-1}) S(t - t_k) + Σ_k h d_k W(t - t_k); the sawtooth part needs no
         continuity, so the value may jump at every sample.
+
+        Parameters
+        ----------
+        c : array_like
+            The value of x at the start of each interval, shape (N,).
+        d : array_like
+            Its slope within each interval, shape (N,).
+        cols : slice, optional
+            Which numerators to filter through.
+
+        Returns
+        -------
+        numpy.ndarray
+            The responses at the samples, shape (N, number of selected numerators).
         """
         c = np.asarray(c, dtype=float)
         d = np.asarray(d, dtype=float)
@@ -230,7 +316,20 @@ class FilterBank:
         return self._convs[kind]
 
     def apply(self, x: np.ndarray, intersample: str) -> np.ndarray:
-        """Filter x (N,) through every numerator: (N, k), exact for the stated interpolation."""
+        """Filter x (N,) through every numerator: (N, k), exact for the stated interpolation.
+
+        Parameters
+        ----------
+        x : array_like
+            The samples, shape (N,); zero before t_0.
+        intersample : str
+            ``zoh`` (x held between samples) or ``foh`` (x linear between samples).
+
+        Returns
+        -------
+        numpy.ndarray
+            N_k(p^α)/Q(p^α) x at the samples, shape (N, k).
+        """
         x = np.asarray(x, dtype=float)
         if intersample == "zoh":
             out = self._convolver("zoh")(np.diff(x, prepend=0.0))
@@ -240,7 +339,20 @@ class FilterBank:
 
 
 def powers(top: int, width: int) -> np.ndarray:
-    """Rows λ^k for k = top … 0 as coefficient arrays of length ``width`` (highest first)."""
+    """Rows λ^k for k = top … 0 as coefficient arrays of length ``width`` (highest first).
+
+    Parameters
+    ----------
+    top : int
+        The highest power.
+    width : int
+        The length of each coefficient row (> ``top``).
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (top + 1, width): row i has a 1 at the position of λ^{top−i}.
+    """
     rows = np.zeros((top + 1, width))
     for i, k in enumerate(range(top, -1, -1)):
         rows[i, width - 1 - k] = 1.0
@@ -251,7 +363,26 @@ def free_response_columns(poles, alpha: float, dt: float, N: int, n: int) -> np.
     """(N, n) responses of p^{kα}/Q(p^α) (k = n-1 … 0) to s^{α-1}, Q the denominator with
     ``poles``: the regressors of x(0) in the observable canonical form (Caputo: the Laplace
     transform of the free response is C(λ - A)^{-1} x(0) s^{α-1}, whose numerator is
-    Σ x0_i λ^{n-i})."""
+    Σ x0_i λ^{n-i}).
+
+    Parameters
+    ----------
+    poles : PoleSet
+        The roots of Q (e.g. ``FilterBank.poles``).
+    alpha : float
+        The commensurate order α.
+    dt : float
+        The grid step in s.
+    N : int
+        The number of grid points.
+    n : int
+        The number of columns (the model's n).
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (N, n), column i the response of p^{(n−1−i)α}/Q.
+    """
     t = dt * np.arange(N)
     cols = rational_response(powers(n - 1, n), poles, alpha, 1.0 - alpha, t)
     return np.atleast_2d(cols.T).T
@@ -285,6 +416,14 @@ def simulate(
     -------
     TimeResponse
         t, u, y (= x1) and x (N, n).
+
+    Raises
+    ------
+    UnstableError
+        G is not stable.
+    SpecError
+        dt not positive, fewer than two samples, non-finite u or x0, x0 of the wrong length,
+        or an unknown ``intersample``.
     """
     G.check_stable()
     u = np.array(u, dtype=float).reshape(-1)

@@ -42,6 +42,20 @@ def stability_margin(poly, alpha: float) -> tuple[float, complex | None]:
     """Matignon margin of a polynomial in λ = s^α: min |arg λ_i| - απ/2 and the root attaining it.
 
     A positive margin means stable. A polynomial of degree 0 has margin +inf and no root.
+
+    Parameters
+    ----------
+    poly : array_like
+        Coefficients in powers of λ, highest first.
+    alpha : float
+        The commensurate order α.
+
+    Returns
+    -------
+    margin : float
+        min |arg λ_i| − απ/2 in rad (+inf for a constant polynomial).
+    root : complex or None
+        The root attaining it (None for a constant polynomial).
     """
     roots = np.roots(np.asarray(poly, dtype=float))
     if roots.size == 0:
@@ -53,7 +67,22 @@ def stability_margin(poly, alpha: float) -> tuple[float, complex | None]:
 
 
 def check_stable_poly(poly, alpha: float, what: str) -> None:
-    """Raise :class:`UnstableError` unless every root of ``poly`` (in s^α) satisfies (5)."""
+    """Raise :class:`UnstableError` unless every root of ``poly`` (in s^α) satisfies (5).
+
+    Parameters
+    ----------
+    poly : array_like
+        Coefficients in powers of λ = s^α, highest first.
+    alpha : float
+        The commensurate order α.
+    what : str
+        What the polynomial is, for the message ("denominator", "prefilter F(p^α)" …).
+
+    Raises
+    ------
+    UnstableError
+        A root λ has |arg λ| ≤ απ/2 (Matignon's criterion (5) fails).
+    """
     margin, root = stability_margin(poly, alpha)
     if root is not None and not margin > 0:
         raise UnstableError(what, root, alpha)
@@ -71,6 +100,19 @@ class CommensurateTF:
         ``num`` are removed.
     alpha : float
         Commensurate order, 0 < α ≤ 1.
+
+    Attributes
+    ----------
+    num, den : numpy.ndarray
+        The normalised coefficients (read-only; ``den[0] == 1``).
+    alpha : float
+        The commensurate order.
+
+    Raises
+    ------
+    SpecError
+        α outside (0, 1], non-numeric or non-finite coefficients, a zero leading denominator
+        coefficient, a denominator of degree 0, or a numerator degree ≥ the denominator's.
 
     Examples
     --------
@@ -140,7 +182,23 @@ class CommensurateTF:
         return self.stability_margin() > 0
 
     def check_stable(self, what: str = "denominator") -> CommensurateTF:
-        """Return self, or raise :class:`~fid.errors.UnstableError` naming the offending root."""
+        """Return self, or raise :class:`~fid.errors.UnstableError` naming the offending root.
+
+        Parameters
+        ----------
+        what : str, optional
+            What the polynomial is called in the message.
+
+        Returns
+        -------
+        CommensurateTF
+            ``self``, so that ``CommensurateTF(...).check_stable()`` chains.
+
+        Raises
+        ------
+        UnstableError
+            The denominator violates Matignon's criterion (5).
+        """
         check_stable_poly(self.den, self.alpha, what)
         return self
 
@@ -151,7 +209,18 @@ class CommensurateTF:
         return np.polyval(self.num, lam) / np.polyval(self.den, lam)
 
     def freqresp(self, omega) -> np.ndarray:
-        """G(jω) for ω ≥ 0."""
+        """G(jω) for ω ≥ 0.
+
+        Parameters
+        ----------
+        omega : array_like
+            Angular frequencies in rad/s.
+
+        Returns
+        -------
+        numpy.ndarray
+            The complex response, the shape of ``omega``.
+        """
         return self(1j * np.asarray(omega, dtype=float))
 
     def dcgain(self) -> float:

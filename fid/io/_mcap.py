@@ -32,7 +32,26 @@ _TIME_NAMES = {"log": "log time", "publish": "publish time", "header": "header s
 
 
 def parse_signal(spec: str, name: str) -> Request:
-    """``TOPIC[:FIELD]`` → Request (SpecError when malformed)."""
+    """``TOPIC[:FIELD]`` → Request (SpecError when malformed).
+
+    Parameters
+    ----------
+    spec : str
+        ``TOPIC`` or ``TOPIC:FIELD`` (the last ``:`` splits; FIELD a dot path such as
+        ``twist.linear.x`` or ``values[3]``).
+    name : str
+        The option it came from (``--u``, ``--y``), for the message.
+
+    Returns
+    -------
+    Request
+        The topic and the field (None when left out).
+
+    Raises
+    ------
+    SpecError
+        An empty spec, an empty topic, or an empty field after ``:``.
+    """
     if not isinstance(spec, str) or not spec.strip():
         raise SpecError(f"{name} must be TOPIC or TOPIC:FIELD, got {spec!r}")
     topic, sep, field = spec.strip().rpartition(":")
@@ -89,6 +108,44 @@ def load_mcap(
     reference), ``rerun`` (rerun-sdk's Rust reader: JSON, ROS 2 and protobuf; DataError when it
     cannot reproduce the Python reader exactly) or ``auto`` (rerun for files of 4 MiB or more
     when it can, else python). ``recover`` always uses the Python reader.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The MCAP file.
+    u, y : str
+        The input and output signals, ``TOPIC[:FIELD]``; they must differ.
+    time : str, optional
+        The time stamp: ``log``, ``publish`` or ``header``.
+    align : str, optional
+        How u is sampled at y's stamps: ``zoh`` (last u at or before) or ``linear``.
+    resample : float, optional
+        DT in s: interpolate u and y linearly onto a uniform grid of this step instead of
+        aligning (at least 1 ns).
+    recover : bool, optional
+        Use every message that can be read of a truncated or corrupt file.
+    drop_nonfinite : bool, optional
+        Drop NaN/inf samples instead of refusing them.
+    reader : str, optional
+        ``auto``, ``python`` or ``rerun``.
+
+    Returns
+    -------
+    Signals
+        t in s from the first sample (``t0`` the absolute start), u and y as ``TOPIC:FIELD``,
+        ``dt`` (None when y's stamps are not uniform), the source (format ``mcap``, the
+        selection: topics, fields, time source, reader) and notes (message counts, rates,
+        jitter, samples dropped, alignment or resampling, recovery).
+
+    Raises
+    ------
+    SpecError
+        A malformed ``u``/``y``, u equal to y, an unknown ``time``/``align``/``reader``, or
+        ``resample`` not a positive number of seconds.
+    DataError
+        Not an MCAP file, truncated or corrupt (without ``recover``), a topic or field
+        missing or not numeric, too few messages, a time source going backwards, repeated y
+        stamps, non-finite values, a constant u or y, or u and y not overlapping.
     """
     path = Path(path)
     dt_resample = _check_settings(time, align, resample, reader)

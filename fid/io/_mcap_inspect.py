@@ -24,6 +24,27 @@ def inspect_mcap(path, *, recover: bool = False) -> dict:
     fields are found by decoding each channel's first :data:`PROBES` messages. A truncated or
     corrupt file is a :class:`~fid.errors.DataError` unless ``recover``, which describes what
     could be read (``error`` says what stopped the scan).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The MCAP file.
+    recover : bool, optional
+        Describe what can be read of a truncated or corrupt file instead of refusing it.
+
+    Returns
+    -------
+    dict
+        ``path``, ``format``, ``size_bytes``, ``profile``, ``library``, ``messages``,
+        ``schemas``, ``attachments``, ``metadata``, ``summary``, ``complete``, ``error``,
+        ``recovered``, the first and last log time (ns) and ``channels``: per channel its
+        ``topic``, ``schema``, ``message_encoding``, ``message_count``, log times, ``rate_hz``,
+        ``jitter``, ``numeric_fields`` (dot paths) and ``decode_error``.
+
+    Raises
+    ------
+    DataError
+        Not an MCAP file, or truncated or corrupt without ``recover``.
     """
     path = Path(path)
     scan = Scan(path, recover=recover)
@@ -114,7 +135,19 @@ def _short(fields: list[str], shown: int = 12) -> str:
 
 
 def format_inspect(doc: dict) -> str:
-    """A readable table of :func:`inspect_mcap`'s result."""
+    """A readable table of :func:`inspect_mcap`'s result.
+
+    Parameters
+    ----------
+    doc : dict
+        What :func:`inspect_mcap` returned.
+
+    Returns
+    -------
+    str
+        A header line about the file, then one row per channel with its numeric fields
+        (what ``fid inspect`` prints).
+    """
     head = (
         f"{Path(doc['path']).name}: MCAP, profile {doc['profile'] or '(none)'!s}, library "
         f"{doc['library'] or '(none)'!s}; {doc['messages']} messages on "

@@ -17,7 +17,19 @@ UNIFORM_RTOL = 1e-6
 
 
 def uniform_dt(t: np.ndarray) -> float | None:
-    """The sample interval when t is uniform to ``UNIFORM_RTOL``, else None."""
+    """The sample interval when t is uniform to ``UNIFORM_RTOL``, else None.
+
+    Parameters
+    ----------
+    t : numpy.ndarray
+        Sample times, strictly increasing, shape (N,).
+
+    Returns
+    -------
+    float or None
+        (t_end − t_0)/(N − 1) when every interval is within ``UNIFORM_RTOL`` (1e-6) of it,
+        else None (also for a single sample).
+    """
     d = np.diff(t)
     if d.size == 0:
         return None
@@ -69,6 +81,34 @@ def load(
     """Load t, u (and y) from a CSV or Parquet file.
 
     Time must be strictly increasing. Non-finite rows are an error unless ``drop_nonfinite``.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A ``.csv`` or ``.parquet`` file (an ``.mcap`` log is refused, naming
+        :func:`~fid.io.load_mcap`).
+    t_col, u_col : str, optional
+        The names of the time (s) and input columns.
+    y_col : str or None, optional
+        The name of the output column; None reads t and u only.
+    drop_nonfinite : bool, optional
+        Drop rows with NaN/inf (noted in ``Signals.notes``) instead of refusing them.
+    min_samples : int, optional
+        The fewest usable samples accepted.
+
+    Returns
+    -------
+    Signals
+        t in s from the first sample (``t0`` the absolute start), u, y, the column names, the
+        source (path, SHA-256, format, and the simulated model when the file carries one) and
+        ``dt`` (None when sampling is not uniform).
+
+    Raises
+    ------
+    DataError
+        A missing or unreadable file, a missing or non-numeric column, the same column named
+        twice, non-finite values (without ``drop_nonfinite``), fewer than ``min_samples``
+        samples, or time not strictly increasing.
     """
     path = Path(path)
     if path.suffix.lower() == ".mcap":
@@ -107,5 +147,21 @@ def _selection(path: Path) -> dict:
 
 
 def load_input(path) -> Signals:
-    """An input signal t, u from a CSV/Parquet file (for ``fid simulate --input FILE``)."""
+    """An input signal t, u from a CSV/Parquet file (for ``fid simulate --input FILE``).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A ``.csv`` or ``.parquet`` file with columns ``t`` and ``u``.
+
+    Returns
+    -------
+    Signals
+        t and u (``y`` is None).
+
+    Raises
+    ------
+    DataError
+        As :func:`load`.
+    """
     return load(path, t_col="t", u_col="u", y_col=None)

@@ -31,6 +31,13 @@ DOCUMENTED = [
     "fid.io._mcap_inspect",
 ]
 
+# Names left undocumented on purpose, with the reason (keep this short).
+EXEMPT = {
+    # moves to fid/types.py on the lead's branch (documented there); editing it here would
+    # conflict with that move. Once moved, it is a re-export and skipped anyway.
+    "fid.fractional._tf.check_alpha": "moves to fid.types",
+}
+
 _HEADER = re.compile(r"^(\w[\w ]*)\n-{3,}\s*$", re.M)
 _ENTRY = re.compile(r"^(\*{0,2}\w+(?:\s*,\s*\*{0,2}\w+)*)\s*(?::.*)?$")
 
@@ -71,9 +78,10 @@ def _targets():
         mod = importlib.import_module(module)
         for name in mod.__all__:
             obj = getattr(mod, name)
-            if not callable(obj) or not _own_module(obj, module):
+            qualname = f"{module}.{name}"
+            if not callable(obj) or not _own_module(obj, module) or qualname in EXEMPT:
                 continue
-            yield f"{module}.{name}", obj
+            yield pytest.param(qualname, obj, id=qualname)
 
 
 def _problems(qualname: str, obj) -> list[str]:
@@ -105,7 +113,7 @@ def _problems(qualname: str, obj) -> list[str]:
     return out
 
 
-@pytest.mark.parametrize(("qualname", "obj"), list(_targets()), ids=lambda v: str(v))
+@pytest.mark.parametrize(("qualname", "obj"), list(_targets()))
 def test_every_parameter_is_documented(qualname, obj):
     problems = _problems(qualname, obj)
     assert not problems, "\n".join(problems)
