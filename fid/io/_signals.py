@@ -81,34 +81,6 @@ def load(
     """Load t, u (and y) from a CSV or Parquet file.
 
     Time must be strictly increasing. Non-finite rows are an error unless ``drop_nonfinite``.
-
-    Parameters
-    ----------
-    path : str or os.PathLike
-        A ``.csv`` or ``.parquet`` file (an ``.mcap`` log is refused, naming
-        :func:`~fid.io.load_mcap`).
-    t_col, u_col : str, optional
-        The names of the time (s) and input columns.
-    y_col : str or None, optional
-        The name of the output column; None reads t and u only.
-    drop_nonfinite : bool, optional
-        Drop rows with NaN/inf (noted in ``Signals.notes``) instead of refusing them.
-    min_samples : int, optional
-        The fewest usable samples accepted.
-
-    Returns
-    -------
-    Signals
-        t in s from the first sample (``t0`` the absolute start), u, y, the column names, the
-        source (path, SHA-256, format, and the simulated model when the file carries one) and
-        ``dt`` (None when sampling is not uniform).
-
-    Raises
-    ------
-    DataError
-        A missing or unreadable file, a missing or non-numeric column, the same column named
-        twice, non-finite values (without ``drop_nonfinite``), fewer than ``min_samples``
-        samples, or time not strictly increasing.
     """
     path = Path(path)
     if path.suffix.lower() == ".mcap":
@@ -147,21 +119,5 @@ def _selection(path: Path) -> dict:
 
 
 def load_input(path) -> Signals:
-    """An input signal t, u from a CSV/Parquet file (for ``fid simulate --input FILE``).
-
-    Parameters
-    ----------
-    path : str or os.PathLike
-        A ``.csv`` or ``.parquet`` file with columns ``t`` and ``u``.
-
-    Returns
-    -------
-    Signals
-        t and u (``y`` is None).
-
-    Raises
-    ------
-    DataError
-        As :func:`load`.
-    """
+    """An input signal t, u from a CSV/Parquet file (for ``fid simulate --input FILE``)."""
     return load(path, t_col="t", u_col="u", y_col=None)

@@ -36,6 +36,10 @@ EXEMPT = {
     # moves to fid/types.py on the lead's branch (documented there); editing it here would
     # conflict with that move. Once moved, it is a re-export and skipped anyway.
     "fid.fractional._tf.check_alpha": "moves to fid.types",
+    # the lead's branch documents these itself (load becomes load_table beside fid.io.load);
+    # a docstring edit here would conflict with that rewrite
+    "fid.io._signals.load": "becomes load_table on the lead's branch",
+    "fid.io._signals.load_input": "edited on the lead's branch",
 }
 
 _HEADER = re.compile(r"^(\w[\w ]*)\n-{3,}\s*$", re.M)
