@@ -180,3 +180,28 @@ def test_console_parsing_joins_continuations_and_skips_output():
     text = "$ fid a \\\n    --b c  # note\nsome output\n$ make demo\n"
     assert console_commands(text) == ["fid a --b c  # note", "make demo"]
     assert shlex.split(console_commands(text)[0], comments=True) == ["fid", "a", "--b", "c"]
+
+
+def _slug(heading: str) -> str:
+    """GitHub's anchor of a Markdown heading."""
+    s = re.sub(r"[^\w\- ]", "", heading.strip().lower())
+    return s.replace(" ", "-")
+
+
+def test_links_between_the_documents_resolve():
+    bad = []
+    for path in DOC_FILES:
+        text = re.sub(r"(?ms)^\s*```.*?^\s*```", "", path.read_text())  # not inside code
+        for target in re.findall(r"\]\(([^)\s]+)\)", text):
+            if re.match(r"[a-z]+:", target):
+                continue  # http(s), mailto: not checked here
+            file, _, anchor = target.partition("#")
+            dest = (path.parent / file).resolve() if file else path
+            if not dest.exists():
+                bad.append(f"{path.name}: {target} (no such file)")
+                continue
+            if anchor and dest.suffix == ".md":
+                heads = re.findall(r"(?m)^#+ (.*)$", dest.read_text())
+                if anchor not in {_slug(h) for h in heads}:
+                    bad.append(f"{path.name}: {target} (no such heading)")
+    assert not bad, bad
