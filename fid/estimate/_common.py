@@ -132,7 +132,27 @@ def filter_noise(f: Filtered, v: np.ndarray) -> np.ndarray:
 
 
 def implied_model(structure, a, b):
-    """The transfer function N(s^α)/D(s^α) of the physical parameters a, b."""
+    """The transfer function N(s^α)/D(s^α) of the physical parameters a, b.
+
+    Parameters
+    ----------
+    structure : ModelStructure
+        Supplies α.
+    a : array_like
+        Denominator coefficients a1…an (D = λ^n + a1 λ^{n-1} + …), shape (n,).
+    b : array_like
+        Numerator coefficients b1…bm, shape (m,).
+
+    Returns
+    -------
+    CommensurateTF
+        N(s^α)/D(s^α).
+
+    Raises
+    ------
+    SpecError
+        Non-finite coefficients (see :class:`~fid.fractional.CommensurateTF`).
+    """
     from ..fractional import CommensurateTF
 
     return CommensurateTF(b, np.concatenate([[1.0], np.asarray(a, dtype=float)]), structure.alpha)

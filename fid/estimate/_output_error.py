@@ -142,7 +142,7 @@ def output_error(
     a0, b0 : array_like
         The starting denominator (n,) and numerator (m,) coefficients; the start must be
         stable.
-    x00 : array_like, optional
+    x0_start : array_like, optional
         The starting x(0), shape (n,), used with ``ic`` (zeros when None).
     ic : bool, optional
         Estimate the initial pseudo-state x(0) too.

@@ -129,7 +129,7 @@ def srivc(
     a0, b0 : array_like
         The starting denominator (n,) and numerator (m,) coefficients, e.g. the ls estimate's;
         an unstable start is mirrored stable.
-    x00 : array_like, optional
+    x0_start : array_like, optional
         The starting x(0), shape (n,), used with ``ic`` (zeros when None).
     ic : bool, optional
         Estimate the initial pseudo-state x(0) too.

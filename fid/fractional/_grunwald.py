@@ -14,7 +14,20 @@ __all__ = ["gl_weights", "gl_simulate"]
 
 
 def gl_weights(order: float, n: int) -> np.ndarray:
-    """w_k = (-1)^k binom(order, k), k < n, by the recurrence w_k = w_{k-1}(1 - (order+1)/k)."""
+    """w_k = (-1)^k binom(order, k), k < n, by the recurrence w_k = w_{k-1}(1 - (order+1)/k).
+
+    Parameters
+    ----------
+    order : float
+        The order β of the difference D^β.
+    n : int
+        The number of weights.
+
+    Returns
+    -------
+    numpy.ndarray
+        w_0 … w_{n-1}, shape (n,).
+    """
     w = np.empty(n)
     w[0] = 1.0
     k = np.arange(1, n)
@@ -26,6 +39,20 @@ def gl_simulate(G: CommensurateTF, u, dt: float) -> np.ndarray:
     """Output of G to u (zero initial conditions) by Grünwald–Letnikov, full memory.
 
     Σ_i a_i D^{(n-i)α} y = Σ_j b_j D^{(m-j)α} u with D^β f(t_k) ≈ h^{-β} Σ_j w^{(β)}_j f_{k-j}.
+
+    Parameters
+    ----------
+    G : CommensurateTF
+        The model.
+    u : array_like
+        Input samples on t_k = k·dt, shape (N,).
+    dt : float
+        The step h in s.
+
+    Returns
+    -------
+    numpy.ndarray
+        y at the samples, shape (N,); first order in dt, O(N²) work.
     """
     u = np.asarray(u, dtype=float)
     N = u.size

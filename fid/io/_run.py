@@ -13,7 +13,25 @@ __all__ = ["collect_runs", "read_run"]
 
 
 def read_run(run_dir) -> tuple[dict, dict[str, np.ndarray]]:
-    """fit.json as a dict and signals.parquet as {column: array}."""
+    """fit.json as a dict and signals.parquet as {column: array}.
+
+    Parameters
+    ----------
+    run_dir : str or os.PathLike
+        A run directory written by ``fid fit``.
+
+    Returns
+    -------
+    doc : dict
+        fit.json (schema ``fid.fit/1``, docs/formats.md).
+    columns : dict of str to numpy.ndarray
+        The columns of signals.parquet.
+
+    Raises
+    ------
+    DataError
+        fit.json or signals.parquet is missing, or fit.json is not valid JSON.
+    """
     import pyarrow.parquet as pq
 
     run_dir = Path(run_dir)
@@ -33,6 +51,22 @@ def collect_runs(out_dir) -> list[dict]:
     """One record per sub-folder of a batch output: its fit.json, or the error it recorded.
 
     A folder counts when it holds fit.json or a ``status`` file (written by ``make batch``).
+
+    Parameters
+    ----------
+    out_dir : str or os.PathLike
+        The batch output folder (``make batch``'s OUT).
+
+    Returns
+    -------
+    list of dict
+        Per run folder, in name order: ``log`` (the folder name), ``doc`` (fit.json, or None)
+        and ``error`` (the status line of a failed log, or None).
+
+    Raises
+    ------
+    DataError
+        ``out_dir`` is not a folder.
     """
     out_dir = Path(out_dir)
     if not out_dir.is_dir():

@@ -136,5 +136,21 @@ def load_table(
 
 
 def load_input(path) -> Signals:
-    """An input signal t, u from a CSV/Parquet file (for ``fid simulate --input FILE``)."""
+    """An input signal t, u from a CSV/Parquet file (for ``fid simulate --input FILE``).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A ``.csv`` or ``.parquet`` file with columns ``t`` and ``u``.
+
+    Returns
+    -------
+    Signals
+        t and u (``y`` is None).
+
+    Raises
+    ------
+    DataError
+        As :func:`load_table`.
+    """
     return load_table(path, t_col="t", u_col="u", y_col=None)

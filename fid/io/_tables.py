@@ -15,6 +15,18 @@ TABLE_READERS = {".csv": "csv", ".parquet": "parquet", ".pq": "parquet"}
 
 
 def file_sha256(path: Path) -> str:
+    """The SHA-256 of a file's bytes, read in 1 MiB blocks.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file.
+
+    Returns
+    -------
+    str
+        The hex digest (fit.json's ``input.sha256``).
+    """
     h = hashlib.sha256()
     with open(path, "rb") as f:
         for block in iter(lambda: f.read(1 << 20), b""):
@@ -38,7 +50,19 @@ def check_input_file(path: Path, allowed: dict[str, str]) -> str:
 
 
 def read_metadata(path: Path) -> dict:
-    """fid's own metadata of a Parquet file written by ``fid simulate`` (else {})."""
+    """fid's own metadata of a Parquet file written by ``fid simulate`` (else {}).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file; only ``.parquet``/``.pq`` files carry it.
+
+    Returns
+    -------
+    dict
+        The JSON under the schema metadata key ``fid`` (the simulation settings and model), or
+        {} when there is none or it cannot be read.
+    """
     import json
 
     if Path(path).suffix.lower() not in (".parquet", ".pq"):
@@ -58,6 +82,25 @@ def read_columns(path: Path, wanted: list[str]) -> tuple[dict[str, np.ndarray], 
     Returns the columns and the list of all column names found. Raises :class:`DataError` for a
     missing file, an unreadable file, a missing column or a non-numeric one (naming the first
     value that is not a number).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A ``.csv``, ``.parquet`` or ``.pq`` file.
+    wanted : list of str
+        The columns to read.
+
+    Returns
+    -------
+    columns : dict of str to numpy.ndarray
+        Each wanted column as float64.
+    found : list of str
+        Every column name in the file.
+
+    Raises
+    ------
+    DataError
+        A missing, unreadable or unsupported file, a missing column, or a non-numeric value.
     """
     path = Path(path)
     fmt = check_input_file(path, TABLE_READERS)

@@ -11,6 +11,7 @@ pipelines/ and is the working directory meanwhile.
 
 from __future__ import annotations
 
+import inspect
 import re
 import shlex
 from dataclasses import dataclass, field
@@ -26,9 +27,19 @@ DOC_FILES = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
 RUN_FENCES = {"python", "console"}
 LINKED = ("sample_data", "pipelines")
 
+
 # Blocks that use the library API the lead is adding (fid.load dispatching on the suffix,
-# fid.write_run): expected to fail until that branch is merged, and run for real after it.
-LEAD_API = "write_run" in fid.__all__
+# fid.write_run without a version argument): expected to fail until it is there, and run for
+# real once it is.
+def _lead_api() -> bool:
+    if "write_run" not in fid.__all__:
+        return False
+    version = inspect.signature(fid.write_run).parameters.get("version")
+    return version is None or version.default is not inspect.Parameter.empty
+
+
+LEAD_API = _lead_api()
+LEAD_API_REASON = "needs fid.write_run(run_dir, record, force=...) without version= (lead's branch)"
 NEEDS_LEAD_API = re.compile(r"fid\.write_run\(|fid\.load\([^)]*\.mcap")
 
 
@@ -134,7 +145,9 @@ def _params():
             marks = ()
             if NEEDS_LEAD_API.search(block.text):
                 marks = pytest.mark.xfail(
-                    not LEAD_API, reason="needs fid.load dispatch (lead's branch)", strict=True
+                    not LEAD_API,
+                    reason=LEAD_API_REASON,
+                    strict=True,
                 )
             params.append(pytest.param(block, index, marks=marks, id=block.id))
     return params

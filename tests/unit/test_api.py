@@ -3,8 +3,6 @@ exported names (or the public subpackages)."""
 
 import re
 
-import pytest
-
 import fid
 from tests.conftest import ROOT
 
@@ -14,9 +12,6 @@ def test_every_export_resolves():
         assert getattr(fid, name) is not None, name
 
 
-@pytest.mark.xfail(
-    "write_run" not in fid.__all__, reason="needs fid.load dispatch (lead's branch)", strict=True
-)
 def test_readme_library_example_uses_exported_names():
     readme = (ROOT / "README.md").read_text()
     block = readme.split("## The library", 1)[1].split("\n## ", 1)[0]

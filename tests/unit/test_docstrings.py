@@ -26,21 +26,30 @@ DOCUMENTED = [
     "fid.fractional._tf",
     "fid.fractional._simulate",
     "fid.fractional._realization",
+    "fid.fractional._grunwald",
+    "fid.io._load",
     "fid.io._signals",
+    "fid.io._tables",
+    "fid.io._run",
     "fid.io._mcap",
     "fid.io._mcap_inspect",
+    "fid.spec",
+    "fid.pipeline.methods",
+    "fid.pipeline.plan",
+    "fid.pipeline.structure",
+    "fid.pipeline.fit",
+    "fid.pipeline.estimators",
+    "fid.pipeline.score",
+    "fid.pipeline.selection",
+    "fid.pipeline.observe",
+    "fid.pipeline.simulate",
+    "fid.pipeline.commands",
+    # not yet: fid.types, fid.pipeline.search, fid.pipeline.clock, fid.report,
+    # fid.fractional._mittag_leffler, fid.fractional._kernels
 ]
 
 # Names left undocumented on purpose, with the reason (keep this short).
-EXEMPT = {
-    # moves to fid/types.py on the lead's branch (documented there); editing it here would
-    # conflict with that move. Once moved, it is a re-export and skipped anyway.
-    "fid.fractional._tf.check_alpha": "moves to fid.types",
-    # the lead's branch documents these itself (load becomes load_table beside fid.io.load);
-    # a docstring edit here would conflict with that rewrite
-    "fid.io._signals.load": "becomes load_table on the lead's branch",
-    "fid.io._signals.load_input": "edited on the lead's branch",
-}
+EXEMPT: dict[str, str] = {}
 
 _HEADER = re.compile(r"^(\w[\w ]*)\n-{3,}\s*$", re.M)
 _ENTRY = re.compile(r"^(\*{0,2}\w+(?:\s*,\s*\*{0,2}\w+)*)\s*(?::.*)?$")
