@@ -17,7 +17,19 @@ UNIFORM_RTOL = 1e-6
 
 
 def uniform_dt(t: np.ndarray) -> float | None:
-    """The sample interval when t is uniform to ``UNIFORM_RTOL``, else None."""
+    """The sample interval when t is uniform to ``UNIFORM_RTOL``, else None.
+
+    Parameters
+    ----------
+    t : numpy.ndarray
+        Sample times, strictly increasing, shape (N,).
+
+    Returns
+    -------
+    float or None
+        (t_end − t_0)/(N − 1) when every interval is within ``UNIFORM_RTOL`` (1e-6) of it,
+        else None (also for a single sample).
+    """
     d = np.diff(t)
     if d.size == 0:
         return None
@@ -124,5 +136,21 @@ def load_table(
 
 
 def load_input(path) -> Signals:
-    """An input signal t, u from a CSV/Parquet file (for ``fid simulate --input FILE``)."""
+    """An input signal t, u from a CSV/Parquet file (for ``fid simulate --input FILE``).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A ``.csv`` or ``.parquet`` file with columns ``t`` and ``u``.
+
+    Returns
+    -------
+    Signals
+        t and u (``y`` is None).
+
+    Raises
+    ------
+    DataError
+        As :func:`load_table`.
+    """
     return load_table(path, t_col="t", u_col="u", y_col=None)

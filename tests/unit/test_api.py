@@ -14,7 +14,7 @@ def test_every_export_resolves():
 
 def test_readme_library_example_uses_exported_names():
     readme = (ROOT / "README.md").read_text()
-    block = readme.split("## Library", 1)[1].split("## Layout", 1)[0]
+    block = readme.split("## The library", 1)[1].split("\n## ", 1)[0]
     used = set(re.findall(r"\bfid\.([a-z_A-Z]+)", block))
     subpackages = {"prefilter", "estimate", "fractional", "io", "report", "observe"}
     missing = sorted(used - set(fid.__all__) - subpackages)
