@@ -280,7 +280,7 @@ def fit(
     """Identify the model from a log: prefilter, estimate (ls, nc-ls, rls, srivc, oe), validate,
     adaptive observer (the methods are listed with --method).
 
-    Writes RUN_DIR/fit.json and RUN_DIR/signals.parquet (schemas in the README).
+    Writes RUN_DIR/fit.json and RUN_DIR/signals.parquet (schemas in docs/formats.md).
     """
     import json
 

@@ -1,14 +1,19 @@
-"""The run directory: fit.json (schema in the README) and signals.parquet, written atomically."""
+"""The run directory: fit.json (schema in docs/formats.md) and signals.parquet, written
+atomically."""
 
 from __future__ import annotations
 
 import json
 import math
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ._atomic import atomic_dir
+
+if TYPE_CHECKING:
+    from ..types import RunRecord
 
 __all__ = ["SCHEMA", "column_name", "fit_json", "fit_summary_line", "signals_columns", "write_run"]
 
@@ -70,7 +75,7 @@ def _estimate_dict(res, spec) -> dict:
 
 
 def fit_json(rec, *, version: str) -> dict:
-    """The machine-readable record of a run (schema ``fid.fit/1``, documented in the README)."""
+    """The machine-readable record of a run (schema ``fid.fit/1``, see docs/formats.md)."""
     s = rec.signals
     st = rec.structure
     sel = rec.results.get(rec.selected) if rec.selected else None
@@ -179,7 +184,7 @@ def _truth(rec) -> dict | None:
 
 
 def signals_columns(rec) -> dict:
-    """The columns of signals.parquet (documented in the README)."""
+    """The columns of signals.parquet (documented in docs/formats.md)."""
     s = rec.signals
     cols = {"t": np.asarray(s.t), "u": np.asarray(s.u), "y": np.asarray(s.y)}
     for m, r in rec.results.items():
@@ -214,11 +219,35 @@ def signals_columns(rec) -> dict:
     return cols
 
 
-def write_run(run_dir: Path, rec, *, force: bool, version: str) -> dict:
-    """Write RUN_DIR/fit.json and RUN_DIR/signals.parquet atomically; return the fit.json dict."""
+def write_run(run_dir, rec: RunRecord, *, force: bool = False, version: str | None = None) -> dict:
+    """Write RUN_DIR/fit.json and RUN_DIR/signals.parquet atomically.
+
+    Parameters
+    ----------
+    run_dir : str or Path
+        The run directory (its parent must exist).
+    rec : RunRecord
+        The run, from :func:`fid.fit_run`.
+    force : bool
+        Replace an existing run directory written by fid.
+    version : str, optional
+        The fid version recorded in fit.json [default: this fid's].
+
+    Returns
+    -------
+    dict
+        The fit.json document.
+
+    Raises
+    ------
+    OutputError
+        ``run_dir`` exists (without ``force``) or cannot be written.
+    """
     import pyarrow as pa
     import pyarrow.parquet as pq
 
+    if version is None:
+        from .. import __version__ as version
     doc = fit_json(rec, version=version)
     with atomic_dir(Path(run_dir), force=force) as tmp:
         (tmp / "fit.json").write_text(json.dumps(doc, indent=2, allow_nan=False) + "\n")
