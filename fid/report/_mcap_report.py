@@ -9,19 +9,14 @@ import numpy as np
 
 from ._atomic import atomic_file
 from ._doc import alpha_info, residual_summary, validation_text
+from ._mcap_common import JSON_SCHEMA_DRAFT, mcap_writer
 from ._summary import summary_markdown
 
 __all__ = ["write_report_mcap", "REPORT_TOPICS", "VALIDATION_TOPICS"]
 
-REPORT_TOPICS = (
-    "/fid/y_hat",
-    "/fid/theta",
-    "/fid/x_hat",
-    "/fid/innovation",
-    "/fid/summary",
-    "/fid/u",
-    "/fid/y",
-)
+# /fid/signals: one message per sample with every series (Foxglove plots nested fields by
+# message path, /fid/signals.y_hat.rls); /fid/summary: one message
+REPORT_TOPICS = ("/fid/signals", "/fid/summary")
 # one message per estimate with a residual test; one α-search message when α was searched
 VALIDATION_TOPICS = ("/fid/residual_test", "/fid/alpha_profile")
 
@@ -33,7 +28,7 @@ _NUMS = {"type": "array", "items": {"type": ["number", "null"]}}
 _INTS = {"type": "array", "items": {"type": "integer"}}
 
 SUMMARY_SCHEMA = {
-    "$schema": "http://json-schema.org/draft-07/schema#",
+    "$schema": JSON_SCHEMA_DRAFT,
     "title": "/fid/summary",
     "type": "object",
     "properties": {
@@ -64,7 +59,7 @@ SUMMARY_SCHEMA = {
 }
 
 RESIDUAL_TEST_SCHEMA = {
-    "$schema": "http://json-schema.org/draft-07/schema#",
+    "$schema": JSON_SCHEMA_DRAFT,
     "title": "/fid/residual_test",
     "description": "the residual whiteness and input-independence test of one estimate: "
     "autocorrelation of e = y - y_hat at auto_lags, cross-correlation of e with u at "
@@ -99,7 +94,7 @@ RESIDUAL_TEST_SCHEMA = {
 }
 
 ALPHA_SCHEMA = {
-    "$schema": "http://json-schema.org/draft-07/schema#",
+    "$schema": JSON_SCHEMA_DRAFT,
     "title": "/fid/alpha_profile",
     "description": "the alpha search: the output-error mean square at each evaluated alpha "
     "(sorted), the estimate, its std and 95 % interval, corr(alpha, a1)",
@@ -193,63 +188,107 @@ def _alpha_message(doc: dict) -> dict | None:
     }
 
 
-def _schema(title: str, fields: list[str]) -> bytes:
-    return json.dumps(
-        {
-            "title": title,
-            "type": "object",
-            "properties": {f: {"type": "number"} for f in fields},
-            "required": list(fields),
-        }
-    ).encode()
+_NUMBER = {"type": ["number", "null"]}
 
 
-def write_report_mcap(path: Path, doc: dict, cols: dict, *, force: bool) -> Path:
-    """Write /fid/y_hat, /fid/theta, /fid/x_hat, /fid/innovation (one message per sample),
-    /fid/summary (one message: markdown, the whole fit.json, a flat ``validation`` object),
-    /fid/residual_test (one message per estimate that has a residual test), /fid/alpha_profile
-    (one message, when α was searched) and, for logs that were not MCAP, /fid/u and /fid/y.
+def signal_groups(doc: dict, cols: dict) -> dict[str, object]:
+    """The fields of a /fid/signals message: a name → signals column, or a name → {field →
+    column} for the nested groups (``y_hat`` per method, ``theta``, ``x_hat``)."""
+    fields: dict[str, object] = {"t": "t"}
+    if doc["input"]["format"] != "mcap":
+        # an MCAP log holds u and y already; the report opens beside it in Foxglove
+        fields["u"], fields["y"] = "u", "y"
+    groups = {
+        "y_hat": {
+            m: f"y_hat_{m.replace('-', '_')}"
+            for m in doc["estimates"]
+            if f"y_hat_{m.replace('-', '_')}" in cols
+        },
+        "theta": {k[len("theta_") :]: k for k in cols if k.startswith("theta_")},
+        "x_hat": {k: k for k in cols if k.startswith("x_hat") and not k.startswith("x_hat_fixed")},
+    }
+    fields.update({k: v for k, v in groups.items() if v})
+    if "innovation" in cols:
+        fields["innovation"] = "innovation"
+    return fields
+
+
+def _signals_schema(fields: dict) -> bytes:
+    props = {}
+    for name, col in fields.items():
+        if isinstance(col, dict):
+            props[name] = {
+                "type": "object",
+                "properties": {k: _NUMBER for k in col},
+                "required": list(col),
+            }
+        else:
+            props[name] = _NUMBER
+    doc = {
+        "$schema": JSON_SCHEMA_DRAFT,
+        "title": "fid.signals",
+        "description": "one sample of the run: t in s from the log's start, the input u and "
+        "output y (logs that were not MCAP), the simulated output y_hat of each estimate, the "
+        "recursive estimate theta(t), the observer's states x_hat and its innovation y - y_hat; "
+        "null where a value is not finite",
+        "type": "object",
+        "properties": props,
+        "required": list(fields),
+    }
+    return json.dumps(doc).encode()
+
+
+def _texts(values) -> list[str]:
+    """JSON numbers: the shortest round-trip repr of each float, null where not finite."""
+    a = np.asarray(values, dtype=float)
+    out = list(map(repr, a.tolist()))
+    if not np.isfinite(a).all():
+        for i in np.flatnonzero(~np.isfinite(a)).tolist():
+            out[i] = "null"
+    return out
+
+
+def _key(name: str) -> str:
+    """A JSON object key, quoted and escaped, with % doubled for the %-format."""
+    return json.dumps(name).replace("%", "%%")
+
+
+def _signal_messages(fields: dict, cols: dict, rows: slice) -> list[bytes]:
+    parts, columns = [], []
+    for name, col in fields.items():
+        if isinstance(col, dict):
+            inner = ", ".join(f"{_key(k)}: %s" for k in col)
+            parts.append(f"{_key(name)}: {{{inner}}}")
+            columns += [_texts(cols[c][rows]) for c in col.values()]
+        else:
+            parts.append(f"{_key(name)}: %s")
+            columns.append(_texts(cols[col][rows]))
+    fmt = "{" + ", ".join(parts) + "}"
+    return [(fmt % row).encode() for row in zip(*columns, strict=True)]
+
+
+def write_report_mcap(path: Path, doc: dict, cols: dict, *, force: bool, progress=None) -> Path:
+    """Write /fid/signals (one message per sample, see ``signal_groups``), /fid/summary (one
+    message: markdown, the whole fit.json, a flat ``validation`` object), /fid/residual_test
+    (one message per estimate that has a residual test) and /fid/alpha_profile (one message,
+    when α was searched).
 
     Log and publish times are the sample times in integer nanoseconds from the log's t0
-    (clamped at 0: MCAP times are unsigned).
+    (clamped at 0: MCAP times are unsigned). ``progress(done, total)`` is called as samples
+    are written.
     """
-    from mcap.writer import Writer
-
     t = np.asarray(cols["t"], dtype=float)
     t0 = doc["input"].get("t0") or 0.0
     stamps = np.round((t + max(t0, 0.0)) * 1e9).astype(np.int64)
     stamps = np.maximum(stamps, 0)
-    groups: dict[str, dict[str, np.ndarray]] = {
-        "/fid/y_hat": {
-            k[len("y_hat_") :]: cols[k]
-            for k in cols
-            if k.startswith("y_hat_") and k != "y_hat_observer"
-        },
-        "/fid/theta": {k[len("theta_") :]: cols[k] for k in cols if k.startswith("theta_")},
-        "/fid/x_hat": {
-            k: cols[k] for k in cols if k.startswith("x_hat") and not k.startswith("x_hat_fixed")
-        },
-        "/fid/innovation": {"innovation": cols["innovation"]} if "innovation" in cols else {},
-    }
-    if doc["input"]["format"] != "mcap":
-        groups["/fid/u"] = {"u": cols["u"]}
-        groups["/fid/y"] = {"y": cols["y"]}
-    groups = {k: v for k, v in groups.items() if v}
+    fields = signal_groups(doc, cols)
+    tick = progress or (lambda done, total: None)
     with atomic_file(Path(path), force=force, kind="report") as tmp, open(tmp, "wb") as f:
-        w = Writer(f)
-        w.start(profile="", library=f"fid {doc['fid_version']}")
-        channels = {}
-        for topic, fields in groups.items():
-            names = ["t", *fields]
-            sid = w.register_schema(
-                name=f"fid{topic.replace('/', '.')}",
-                encoding="jsonschema",
-                data=_schema(topic, names),
-            )
-            channels[topic] = (
-                w.register_channel(topic=topic, message_encoding="json", schema_id=sid),
-                list(fields),
-            )
+        w = mcap_writer(f)
+        sid = w.register_schema(
+            name="fid.signals", encoding="jsonschema", data=_signals_schema(fields)
+        )
+        signals = w.register_channel(topic="/fid/signals", message_encoding="json", schema_id=sid)
         single = [
             (
                 "/fid/summary",
@@ -282,13 +321,15 @@ def write_report_mcap(path: Path, doc: dict, cols: dict, *, force: bool) -> Path
                     sequence=k,
                     data=json.dumps(m).encode(),
                 )
-        for topic, (cid, fields) in channels.items():
-            arrays = [t] + [np.asarray(groups[topic][f], dtype=float) for f in fields]
-            # %r of a float is its shortest round-trip repr, valid JSON for finite values
-            fmt = "{" + ", ".join(f'"{name}": %r' for name in ("t", *fields)) + "}"
-            rows = zip(*(a.tolist() for a in arrays), strict=True)
-            add = w.add_message
-            for k, (ts, row) in enumerate(zip(stamps.tolist(), rows, strict=True)):
-                add(cid, log_time=ts, publish_time=ts, sequence=k, data=(fmt % row).encode())
+        n, step = t.size, 20_000
+        add = w.add_message
+        for start in range(0, n, step):
+            rows = slice(start, min(start + step, n))
+            times = stamps[rows].tolist()
+            for k, (ts, data) in enumerate(
+                zip(times, _signal_messages(fields, cols, rows), strict=True), start
+            ):
+                add(signals, log_time=ts, publish_time=ts, sequence=k, data=data)
+            tick(rows.stop, n)
         w.finish()
     return Path(path)

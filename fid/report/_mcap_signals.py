@@ -19,6 +19,7 @@ import numpy as np
 
 from ..errors import SpecError
 from ._atomic import atomic_file
+from ._mcap_common import JSON_SCHEMA_DRAFT, mcap_writer
 
 __all__ = ["MCAP_ENCODINGS", "write_signals_mcap"]
 
@@ -53,7 +54,7 @@ FLOAT64_MULTI_ARRAY = (
 
 def _json_schema(title: str, props: list[str], description: str) -> bytes:
     doc = {
-        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        "$schema": JSON_SCHEMA_DRAFT,
         "title": title,
         "description": description,
         "type": "object",
@@ -114,23 +115,8 @@ def write_signals_mcap(
     return Path(path)
 
 
-def _library() -> str:
-    from mcap.writer import LIBRARY_IDENTIFIER
-
-    from .. import __version__
-
-    return f"fid/{__version__} {LIBRARY_IDENTIFIER}"
-
-
 def _writer(f, profile: str):
-    """An mcap Writer without message indexes: they are optional (readers use the chunk
-    index) and would double the size of a file of small messages."""
-    from mcap.writer import CompressionType, IndexType, Writer
-
-    index = IndexType.CHUNK | IndexType.ATTACHMENT | IndexType.METADATA
-    w = Writer(f, compression=CompressionType.ZSTD, index_types=index)
-    w.start(profile=profile, library=_library())
-    return w
+    return mcap_writer(f, profile=profile)
 
 
 def _write_json(f, ns, scalars, states, state, meta) -> None:

@@ -134,66 +134,131 @@ def _time_ns(t: np.ndarray) -> np.ndarray:
     return np.round(np.asarray(t, dtype=float) * 1e9).astype(np.int64)
 
 
-def write_rrd(path: Path, doc: dict, cols: dict, *, force: bool, recording_id: str) -> Path:
-    """Write the run as one Rerun recording to ``path`` (atomically)."""
+def _fits(doc: dict, cols: dict) -> list[tuple[str, str]]:
+    """(method, signals column) of every estimate whose ŷ is in signals.parquet."""
+    keys = ((m, f"y_hat_{m.replace('-', '_')}") for m in doc["estimates"])
+    return [(m, k) for m, k in keys if k in cols]
+
+
+def entities(doc: dict, cols: dict) -> dict[str, list[str]]:
+    """The time-series entities of the recording and the series each one holds, in order.
+
+    Series drawn together share one entity (one row of k scalars per sample: one time column
+    and one row id for all k, a third of the size of k entities), named per instance with
+    SeriesLines. The blueprint selects these paths exactly: rerun's entity queries take a
+    trailing ``/**`` only, never ``*`` inside a path.
+    """
+    fits = [m for m, _ in _fits(doc, cols)]
+    rls = [r["name"] for r in param_rows(doc) if r["method"] == "rls"]
+    out = {
+        "signals": ["u", "y"],
+        "fit/y_hat": [f"ŷ {m}" for m in fits],
+        "fit/residual": [f"y − ŷ {m}" for m in fits],
+        "params/rls": [f"{n} rls" for n in rls if f"theta_{n}" in cols],
+        "observer/x_hat": [],
+        "observer/innovation": ["innovation y − ŷ"] if "innovation" in cols else [],
+    }
+    i = 1
+    while f"x_hat{i}" in cols:
+        out["observer/x_hat"].append(f"x̂{i}")
+        i += 1
+    return {k: v for k, v in out.items() if v}
+
+
+def _series_values(doc: dict, cols: dict) -> dict[str, list[np.ndarray]]:
+    fits = _fits(doc, cols)
+    rls = [r["name"] for r in param_rows(doc) if r["method"] == "rls"]
+    y = np.asarray(cols["y"], dtype=float)
+    values = {
+        "signals": [cols["u"], cols["y"]],
+        "fit/y_hat": [cols[k] for _, k in fits],
+        "fit/residual": [y - cols[k] for _, k in fits],
+        "params/rls": [cols[f"theta_{n}"] for n in rls if f"theta_{n}" in cols],
+        "observer/x_hat": [],
+        "observer/innovation": [cols["innovation"]] if "innovation" in cols else [],
+    }
+    i = 1
+    while f"x_hat{i}" in cols:
+        values["observer/x_hat"].append(cols[f"x_hat{i}"])
+        i += 1
+    return values
+
+
+def blueprint_views(doc: dict, cols: dict, *, selected_test: bool, has_alpha: bool):
+    """(kind, name, origin, contents) of every view; contents None means ``$origin/**``."""
+    ents = entities(doc, cols)
+    sel = doc.get("selected")
+    views = [
+        ("TimeSeriesView", "Input and output, with fits", "/", ["signals", "fit/y_hat"]),
+        ("TimeSeriesView", "Parameter convergence", "params", None),
+        ("TimeSeriesView", "Pseudo-states x̂", "observer/x_hat", None),
+        (
+            "TimeSeriesView",
+            "Residuals and innovation",
+            "/",
+            [e for e in ("fit/residual", "observer/innovation") if e in ents],
+        ),
+        ("TextDocumentView", "Summary", "summary", None),
+    ]
+    if "observer/x_hat" not in ents:
+        views = [v for v in views if v[2] != "observer/x_hat"]
+    if selected_test:
+        verdict = "passed" if doc["estimates"][sel]["residual_test"].get("passed") else "FAILED"
+        for part, title in (
+            ("autocorrelation", "Residual autocorrelation, lags ≥ 1"),
+            ("cross_correlation", "Residual cross-correlation with u"),
+        ):
+            views.append(
+                ("BarChartView", f"{title} ({sel}, test {verdict})", f"residual_test/{sel}/{part}")
+                + (None,)
+            )
+    if has_alpha:
+        views.append(
+            ("BarChartView", "α profile: output error above its minimum, %", "alpha", None)
+        )
+    return views
+
+
+def write_rrd(
+    path: Path, doc: dict, cols: dict, *, force: bool, recording_id: str, progress=None
+) -> Path:
+    """Write the run as one Rerun recording to ``path`` (atomically).
+
+    ``progress(done, total)``, when given, is called as the series are written.
+    """
     import rerun as rr
     import rerun.blueprint as rrb
 
     t_ns = _time_ns(cols["t"])
     index = [rr.TimeColumn(TIMELINE, duration=t_ns.astype("timedelta64[ns]"))]
     ends = [rr.TimeColumn(TIMELINE, duration=t_ns[[0, -1]].astype("timedelta64[ns]"))]
-
-    def series(rec, entity, values, name=None, width=None):
-        rec.send_columns(
-            entity,
-            indexes=index,
-            columns=rr.Scalars.columns(scalars=np.asarray(values, dtype=float)),
-        )
-        if name is not None:
-            rec.log(entity, rr.SeriesLines(names=name, widths=width), static=True)
+    ents = entities(doc, cols)
+    values = _series_values(doc, cols)
+    tick = progress or (lambda done, total: None)
 
     with atomic_file(Path(path), force=force, kind="report") as tmp:
         rec = rr.RecordingStream("fid", recording_id=recording_id)
         rec.save(str(tmp))
-        series(rec, "signals/u", cols["u"], "u")
-        series(rec, "signals/y", cols["y"], "y")
-        for method in doc["estimates"]:
-            key = f"y_hat_{method.replace('-', '_')}"
-            if key in cols:
-                series(rec, f"fit/{method}/y_hat", cols[key], f"ŷ {method}")
-                series(rec, f"fit/{method}/residual", cols["y"] - cols[key], f"y − ŷ {method}")
-        # parameters: the RLS trajectory, batch estimates and truth as horizontal lines
+        for k, (entity, names) in enumerate(ents.items()):
+            arrays = [np.asarray(v, dtype=float) for v in values[entity]]
+            v = arrays[0] if len(arrays) == 1 else np.column_stack(arrays)
+            rec.send_columns(entity, indexes=index, columns=rr.Scalars.columns(scalars=v))
+            rec.log(entity, rr.SeriesLines(names=names), static=True)
+            tick(k + 1, len(ents) + 1)
+        # batch estimates and truth as horizontal lines beside the RLS trajectory
+        first = next(iter(doc["estimates"]))
         for r in param_rows(doc):
             name, method = r["name"], r["method"]
-            col = f"theta_{name}"
-            if method == "rls" and col in cols:
-                series(rec, f"params/{name}/rls", cols[col], f"{name} rls")
-            else:
+            lines = [] if method == "rls" and f"theta_{name}" in cols else [(method, r["value"])]
+            if r["truth"] is not None and method == first:
+                lines.append(("truth", r["truth"]))
+            for label, value in lines:
+                entity = f"params/{name}/{label}"
                 rec.send_columns(
-                    f"params/{name}/{method}",
-                    indexes=ends,
-                    columns=rr.Scalars.columns(scalars=[r["value"]] * 2),
+                    entity, indexes=ends, columns=rr.Scalars.columns(scalars=[value] * 2)
                 )
-                rec.log(
-                    f"params/{name}/{method}", rr.SeriesLines(names=f"{name} {method}"), static=True
-                )
-            if r["truth"] is not None and method == next(iter(doc["estimates"])):
-                rec.send_columns(
-                    f"params/{name}/truth",
-                    indexes=ends,
-                    columns=rr.Scalars.columns(scalars=[r["truth"]] * 2),
-                )
-                rec.log(
-                    f"params/{name}/truth",
-                    rr.SeriesLines(names=f"{name} truth", colors=[[160, 160, 160]]),
-                    static=True,
-                )
-        i = 1
-        while f"x_hat{i}" in cols:
-            series(rec, f"observer/x_hat/{i}", cols[f"x_hat{i}"], f"x̂{i}")
-            i += 1
-        if "innovation" in cols:
-            series(rec, "observer/innovation", cols["innovation"], "innovation y − ŷ")
+                style = {"colors": [[160, 160, 160]]} if label == "truth" else {}
+                rec.log(entity, rr.SeriesLines(names=f"{name} {label}", **style), static=True)
         rec.log(
             "summary",
             rr.TextDocument(summary_markdown(doc), media_type=rr.MediaType.MARKDOWN),
@@ -225,38 +290,17 @@ def write_rrd(path: Path, doc: dict, cols: dict, *, force: bool, recording_id: s
         has_alpha = _log_alpha(rec, rr, doc)
         sel = doc.get("selected")
         sel_rt = bool(sel and (doc["estimates"].get(sel) or {}).get("residual_test"))
-        right = [rrb.TextDocumentView(name="Summary", origin="summary")]
-        if sel_rt:
-            verdict = "passed" if doc["estimates"][sel]["residual_test"].get("passed") else "FAILED"
-            for part, title in (
-                ("autocorrelation", "Residual autocorrelation, lags ≥ 1"),
-                ("cross_correlation", "Residual cross-correlation with u"),
-            ):
-                right.append(
-                    rrb.BarChartView(
-                        name=f"{title} ({sel}, test {verdict})",
-                        origin=f"residual_test/{sel}/{part}",
-                    )
-                )
-        if has_alpha:
-            right.append(
-                rrb.BarChartView(
-                    name="α profile: output error above its minimum, %", origin="alpha"
-                )
-            )
+        made = []
+        for kind, name, origin, contents in blueprint_views(
+            doc, cols, selected_test=sel_rt, has_alpha=has_alpha
+        ):
+            kw = {"origin": origin} if contents is None else {"contents": contents}
+            made.append(getattr(rrb, kind)(name=name, **kw))
+        left = [v for v in made if isinstance(v, rrb.TimeSeriesView)]
+        right = [v for v in made if not isinstance(v, rrb.TimeSeriesView)]
         blueprint = rrb.Blueprint(
             rrb.Horizontal(
-                rrb.Vertical(
-                    rrb.TimeSeriesView(
-                        name="Input and output, with fits", contents=["signals/**", "fit/*/y_hat"]
-                    ),
-                    rrb.TimeSeriesView(name="Parameter convergence", origin="params"),
-                    rrb.TimeSeriesView(name="Pseudo-states x̂", origin="observer/x_hat"),
-                    rrb.TimeSeriesView(
-                        name="Residuals and innovation",
-                        contents=["fit/*/residual", "observer/innovation"],
-                    ),
-                ),
+                rrb.Vertical(*left),
                 rrb.Vertical(*right, row_shares=[3] + [1] * (len(right) - 1))
                 if len(right) > 1
                 else right[0],
@@ -266,6 +310,7 @@ def write_rrd(path: Path, doc: dict, cols: dict, *, force: bool, recording_id: s
         )
         rec.send_blueprint(blueprint)
         rec.flush()
+        tick(1, 1)
         rec.disconnect()
         del rec
     return Path(path)

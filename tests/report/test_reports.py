@@ -69,35 +69,45 @@ def test_rrd_content_through_rerun_reader(run_dir):
         chunks.setdefault(c.entity_path, []).append(c.to_record_batch())
 
     def scalars(entity):
-        # chunks carry their own schema metadata: read each, then put them in time order
+        # chunks carry their own schema metadata: read each, then put them in time order;
+        # an entity of k series holds k scalars per row: (N, k)
         ts, vs = [], []
         for b in chunks[entity]:
             if "time" not in b.schema.names or "Scalars:scalars" not in b.schema.names:
                 continue  # the static SeriesLines styling of the same entity
             ts.append(b.column("time").to_numpy().astype("timedelta64[ns]").astype(np.int64))
-            vs.append(np.asarray(b.column("Scalars:scalars").flatten()))
+            vs.append(np.asarray(b.column("Scalars:scalars").to_pylist(), dtype=float))
         t, v = np.concatenate(ts), np.concatenate(vs)
         order = np.argsort(t, kind="stable")
         return t[order], v[order]
 
-    t, u = scalars("/signals/u")
+    def names(entity):
+        for b in chunks[entity]:
+            if "SeriesLines:names" in b.schema.names:
+                return b.column("SeriesLines:names").to_pylist()[0]
+        raise AssertionError(f"{entity} has no SeriesLines names")
+
+    t, s = scalars("/signals")
     np.testing.assert_array_equal(t, np.round(sig["t"].to_numpy() * 1e9).astype(np.int64))
-    np.testing.assert_array_equal(u, sig["u"].to_numpy())
-    _, a1 = scalars("/params/a1/rls")
-    np.testing.assert_array_equal(a1, sig["theta_a1"].to_numpy())
+    np.testing.assert_array_equal(s[:, 0], sig["u"].to_numpy())
+    np.testing.assert_array_equal(s[:, 1], sig["y"].to_numpy())
+    assert names("/signals") == ["u", "y"]
+    _, rls = scalars("/params/rls")
+    assert names("/params/rls") == ["a1 rls", "a2 rls", "b1 rls", "b2 rls"]
+    np.testing.assert_array_equal(rls[:, 0], sig["theta_a1"].to_numpy())
     _, ls = scalars("/params/a2/ls")
-    assert ls == pytest.approx([doc["estimates"]["ls"]["a"][1]] * 2)
+    assert ls[:, 0] == pytest.approx([doc["estimates"]["ls"]["a"][1]] * 2)
     _, truth = scalars("/params/b2/truth")
-    assert truth == pytest.approx([2.0, 2.0])
-    _, x2 = scalars("/observer/x_hat/2")
-    np.testing.assert_array_equal(x2, sig["x_hat2"].to_numpy())
-    for e in (
-        "/fit/ls/y_hat",
-        "/fit/rls/residual",
-        "/observer/innovation",
-        "/summary",
-        "/estimates/ls",
-    ):
+    assert truth[:, 0] == pytest.approx([2.0, 2.0])
+    _, x = scalars("/observer/x_hat")
+    np.testing.assert_array_equal(x[:, 1], sig["x_hat2"].to_numpy())
+    _, fits = scalars("/fit/y_hat")
+    _, res = scalars("/fit/residual")
+    assert names("/fit/y_hat") == ["ŷ ls", "ŷ nc-ls", "ŷ rls"]
+    for k, m in enumerate(("ls", "nc_ls", "rls")):
+        np.testing.assert_array_equal(fits[:, k], sig[f"y_hat_{m}"].to_numpy())
+        np.testing.assert_array_equal(res[:, k], (sig["y"] - sig[f"y_hat_{m}"]).to_numpy())
+    for e in ("/observer/innovation", "/summary", "/estimates/ls"):
         assert e in chunks, e
     text = chunks["/summary"][0].column("TextDocument:text").to_pylist()[0]
     assert "fit %" in str(text) and "truth" in str(text)
@@ -128,11 +138,24 @@ def test_mcap_report_content(run_dir):
             assert c.message_encoding == "json"
             assert summary.schemas[c.schema_id].encoding == "jsonschema"
         counts = summary.statistics.channel_message_counts
-        assert counts[topics["/fid/theta"].id] == len(sig)
+        assert counts[topics["/fid/signals"].id] == len(sig)
         assert counts[topics["/fid/summary"].id] == 1
-        theta = [json.loads(m.data) for _, _, m in r.iter_messages(topics=["/fid/theta"])]
-    np.testing.assert_array_equal([m["a1"] for m in theta], sig["theta_a1"].to_numpy())
-    np.testing.assert_array_equal([m["t"] for m in theta], sig["t"].to_numpy())
+        schema = json.loads(summary.schemas[topics["/fid/signals"].schema_id].data)
+        rows = [json.loads(m.data) for _, _, m in r.iter_messages(topics=["/fid/signals"])]
+    assert (
+        set(schema["required"])
+        == set(rows[0])
+        == {"t", "u", "y", "y_hat", "theta"}
+        | {
+            "x_hat",
+            "innovation",
+        }
+    )
+    assert set(rows[0]["y_hat"]) == {"ls", "nc-ls", "rls"}
+    np.testing.assert_array_equal([m["theta"]["a1"] for m in rows], sig["theta_a1"].to_numpy())
+    np.testing.assert_array_equal([m["y_hat"]["nc-ls"] for m in rows], sig["y_hat_nc_ls"])
+    np.testing.assert_array_equal([m["x_hat"]["x_hat2"] for m in rows], sig["x_hat2"])
+    np.testing.assert_array_equal([m["t"] for m in rows], sig["t"].to_numpy())
     exe = ROOT / ".venv" / "bin" / "rerun"
     if exe.exists():
         chk = subprocess.run(
@@ -209,3 +232,55 @@ def test_batch_with_a_failing_log(tmp_path):
         capture_output=True,
     )
     assert (out / "good" / "fit.json").stat().st_mtime_ns == before
+
+
+def _blueprint_views(rrd):
+    """{view name: (class, origin, [query expressions])} from the recording's blueprint."""
+    import rerun.chunk as rc
+
+    reader = rc.RrdReader(rrd)
+    views, queries = {}, {}
+    for c in reader.stream(store=reader.blueprints()[0]):
+        b, path = c.to_record_batch(), str(c.entity_path)
+        if path.startswith("/view/") and path.endswith("/ViewContents"):
+            queries[path.rsplit("/", 1)[0]] = b.column("ViewContents:query").to_pylist()[0]
+        elif path.startswith("/view/"):
+            row = {n.split(":")[1]: b.column(n).to_pylist()[0] for n in b.schema.names[3:]}
+            views[path] = {k: v[0] if isinstance(v, list) else v for k, v in row.items()}
+    return {
+        v["display_name"]: (v["class_identifier"], v["space_origin"], queries.get(p, []))
+        for p, v in views.items()
+    }
+
+
+def test_every_blueprint_view_selects_its_entities(run_dir):
+    """Each view's query, resolved by rerun itself (the catalog's filter_contents over the
+    recording served by rr.server), selects the entities it is meant to draw: none is empty.
+    Rerun's queries take a trailing /** only; `fit/*/y_hat` selected nothing."""
+    pytest.importorskip("datafusion", reason="rerun's catalog needs datafusion (the dev extra)")
+    import rerun as rr
+
+    views = _blueprint_views(run_dir / "report.rrd")
+    expected = {
+        "Input and output, with fits": {"/signals", "/fit/y_hat"},
+        "Residuals and innovation": {"/fit/residual", "/observer/innovation"},
+        "Pseudo-states x̂": {"/observer/x_hat"},
+        "Summary": {"/summary"},
+        "Parameter convergence": {"/params/rls"}
+        | {f"/params/{p}/{m}" for p in ("a1", "a2", "b1", "b2") for m in ("ls", "nc-ls", "truth")},
+    }
+    assert set(expected) <= set(views)
+    with rr.server.Server(host="127.0.0.1", datasets={"run": [str(run_dir / "report.rrd")]}) as s:
+        ds = s.client().get_dataset("run")
+        for name, (kind, origin, query) in views.items():
+            exprs = [q.replace("$origin", origin.rstrip("/") or "") for q in query]
+            got = {
+                str(c.entity_path) for c in ds.filter_contents(exprs).schema().component_columns()
+            }
+            assert got, (name, query)
+            if name in expected:
+                assert got == expected[name], (name, query)
+            if kind == "TimeSeries":
+                for e in got:  # every selected entity holds scalars: a line to draw
+                    cols = ds.filter_contents([e]).schema().column_names()
+                    assert any(c.endswith("Scalars:scalars") for c in cols), (name, e, cols)

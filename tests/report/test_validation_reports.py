@@ -341,7 +341,8 @@ def test_auto_run_rrd(auto_run):
 def test_auto_run_mcap(auto_run):
     run, _, doc = auto_run
     topics = _mcap(run / "report.mcap")
-    assert set(REPORT_TOPICS) - {"/fid/theta"} <= set(topics)  # no rls: no θ̂(t)
+    assert set(REPORT_TOPICS) <= set(topics)
+    assert "theta" not in topics["/fid/signals"][0]["properties"]  # no rls: no θ̂(t)
     assert set(VALIDATION_TOPICS) <= set(topics)
     for topic, (schema, messages) in topics.items():
         assert schema["type"] == "object" and "properties" in schema, topic
