@@ -1,7 +1,8 @@
 """Decoding MCAP messages (JSON, ROS 2 CDR, protobuf) and addressing their numeric fields.
 
 A field is a dot path into a decoded message: ``data``, ``twist.linear.x``, ``values[0]``.
-:func:`numeric_fields` lists the paths of a sample message that hold numbers (bool, int, float);
+:func:`numeric_fields` lists the paths of a sample message that hold numbers (int, float; a bool
+is a flag, not a signal: listed only with ``bools=True``, and read when a field names it);
 arrays longer than :data:`MAX_LISTED` are listed once as a range, ``values[0..99]``, which stands
 for any of its elements. The same walk serves decoded objects (dicts for JSON, ``__slots__``
 objects for ROS 2, protobuf messages) and the dicts pyarrow gives for one row of a struct column,
@@ -99,8 +100,10 @@ def _first_line(exc: BaseException) -> str:
 # --- numeric fields --------------------------------------------------------------------------
 
 
-def _is_number(v) -> bool:
-    return isinstance(v, (bool, int, float))
+def _is_number(v, bools: bool = False) -> bool:
+    if isinstance(v, bool):
+        return bools
+    return isinstance(v, (int, float))
 
 
 def _children(v):
@@ -134,15 +137,16 @@ def _is_map(f) -> bool:
     return mt is not None and mt.GetOptions().map_entry
 
 
-def numeric_fields(msg) -> list[str]:
-    """Dot paths of the numbers in one decoded message, in declaration order."""
+def numeric_fields(msg, *, bools: bool = False) -> list[str]:
+    """Dot paths of the numbers in one decoded message, in declaration order; bools too with
+    ``bools``."""
     out: list[str] = []
-    _walk(msg, "", out)
+    _walk(msg, "", out, bools)
     return out
 
 
-def _walk(v, path: str, out: list[str]) -> None:
-    if _is_number(v):
+def _walk(v, path: str, out: list[str], bools: bool = False) -> None:
+    if _is_number(v, bools):
         if path:
             out.append(path)
         return
@@ -154,14 +158,14 @@ def _walk(v, path: str, out: list[str]) -> None:
             return
         if n <= MAX_LISTED:
             for i in range(n):
-                _walk(v[i], f"{path}[{i}]", out)
+                _walk(v[i], f"{path}[{i}]", out, bools)
         else:
-            _walk(v[0], f"{path}[0..{n - 1}]", out)
+            _walk(v[0], f"{path}[0..{n - 1}]", out, bools)
         return
     kids = _children(v)
     if kids is not None:
         for name, x in kids:
-            _walk(x, f"{path}.{name}" if path else str(name), out)
+            _walk(x, f"{path}.{name}" if path else str(name), out, bools)
 
 
 def _is_ndarray(v) -> bool:
@@ -280,7 +284,7 @@ def resolve_field(topic: str, requested: str | None, msg, where: str) -> str:
             f"field {requested!r} of {topic!r} names a range; pick one element, e.g. "
             f"{requested.split('[')[0]}[0]"
         )
-    for f in fields:
+    for f in numeric_fields(msg, bools=True):  # a bool field is read when asked for
         if _matches(req, parse_path(f)):
             return requested
     value = _lookup(msg, req)
