@@ -428,11 +428,13 @@ def report(
     force: Annotated[
         bool, typer.Option("--force", help="Replace existing reports written outside RUN_DIR.")
     ] = False,
-    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No summary table.")] = False,
+    quiet: Annotated[
+        bool, typer.Option("--quiet", "-q", help="No progress bars, no summary table.")
+    ] = False,
 ) -> None:
     """Write a run's reports (Rerun .rrd, MCAP, HTML) and print its summary table."""
     from .io import read_run
-    from .report import default_report_paths, print_summary, write_reports
+    from .report import default_report_paths, print_summary, report_progress, write_reports
 
     kinds = ("rrd", "mcap", "html")
     wanted = kinds if only is None else tuple(k.strip() for k in only.split(",") if k.strip())
@@ -443,7 +445,8 @@ def report(
     paths = default_report_paths(run_dir)
     given = {"rrd": rrd, "mcap": mcap, "html": html}
     targets = {k: (given[k] or paths[k]) if k in wanted else None for k in kinds}
-    written = write_reports(run_dir, doc, cols, force=force, **targets)
+    with report_progress([k for k in kinds if targets[k]], quiet=quiet) as progress:
+        written = write_reports(run_dir, doc, cols, force=force, progress=progress, **targets)
     if not quiet:
         print_summary(doc)
     for path in written.values():

@@ -103,7 +103,10 @@ def load(
 
 def _selection(path: Path) -> dict:
     meta = read_metadata(path)
-    return {"simulated_model": meta["model"]} if "model" in meta else {}
+    if "model" not in meta:
+        return {}
+    # the simulation's x(0) goes with its model: the reports' truth row shows both
+    return {"simulated_model": {**meta["model"], "x0": meta.get("x0")}}
 
 
 def load_input(path) -> Signals:

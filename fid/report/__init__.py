@@ -3,6 +3,7 @@
 from ._atomic import atomic_dir, atomic_file, check_writable_target
 from ._batch import write_summary
 from ._mcap_signals import write_signals_mcap as write_signals_mcap
+from ._progress import report_progress
 from ._reports import default_report_paths, write_reports
 from ._run import SCHEMA, fit_json, signals_columns, write_run
 from ._summary import print_summary, summary_markdown
@@ -12,6 +13,7 @@ __all__ = [
     "SCHEMA",
     "default_report_paths",
     "print_summary",
+    "report_progress",
     "summary_markdown",
     "write_reports",
     "write_summary",

@@ -10,7 +10,10 @@ import numpy as np
 
 from ._doc import alpha_info, param_rows, residual_summary
 
-__all__ = ["alpha_panel", "png", "residual_panel", "split_time", "time_panels"]
+__all__ = ["alpha_panel", "png", "residual_panel", "split_time", "time_panels", "zoom_window"]
+
+DPI = 110  # CSS pixels per inch of a figure: a 10-inch figure is 1100 px wide on the page
+SCALE = 2  # PNGs are rendered at SCALE × DPI, sharp on high-density screens
 
 
 _MAX_POINTS = 4000  # per line; longer signals are min/max-decimated so peaks survive
@@ -33,10 +36,36 @@ def _decimate(t, y):
     return ti, yi
 
 
-def png(fig) -> str:
+def png(fig) -> tuple[str, int]:
+    """The figure as base64 PNG at SCALE × DPI, and its width in CSS pixels (the page shows it
+    at that width: 2 image pixels per CSS pixel)."""
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
-    return base64.b64encode(buf.getvalue()).decode()
+    fig.savefig(buf, format="png", dpi=DPI * SCALE, bbox_inches="tight")
+    data = buf.getvalue()
+    width = int.from_bytes(data[16:20], "big")  # the IHDR width
+    return base64.b64encode(data).decode(), max(1, round(width / SCALE))
+
+
+def zoom_window(doc: dict, t: np.ndarray) -> tuple[float, float] | None:
+    """The last few time constants of the record: [t_end − 10 τ, t_end], τ = |λ|^(−1/α) of the
+    slowest root λ of the selected model's denominator in s^α (at least 50 samples, at most a
+    fifth of the record); None when the record is short enough to read whole."""
+    n = t.size
+    if n < 1000:
+        return None
+    model = doc.get("model") or {}
+    alpha = model.get("alpha") or doc["structure"]["alpha"]
+    tau = None
+    den = model.get("den")
+    if den and len(den) > 1 and alpha:
+        roots = np.roots(np.asarray(den, dtype=float))
+        mags = np.abs(roots[np.abs(roots) > 0])
+        if mags.size:
+            tau = float(np.max(mags ** (-1.0 / alpha)))
+    dt = float(np.median(np.diff(t[: min(n, 1000)])))
+    span = 10 * tau if tau and np.isfinite(tau) else 0.05 * (t[-1] - t[0])
+    span = float(np.clip(span, 50 * dt, 0.2 * (t[-1] - t[0])))
+    return float(t[-1] - span), float(t[-1])
 
 
 def time_panels(doc: dict, cols: dict) -> list[tuple[str, str]]:
@@ -69,20 +98,58 @@ def time_panels(doc: dict, cols: dict) -> list[tuple[str, str]]:
                     bbox={"facecolor": "white", "alpha": 0.7, "lw": 0, "pad": 1},
                 )
 
-    def panel(title, series, ylabel=""):
-        fig, ax = plt.subplots(figsize=(10, 3.2))
+    zoom = zoom_window(doc, t)
+
+    def draw(ax, series, rng=None):
         for label, y, style in series:
-            ax.plot(*_decimate(t, np.asarray(y, dtype=float)), style, label=label, lw=1)
-        mark_split(ax)
-        ax.set_xlabel("t [s]")
-        ax.set_ylabel(ylabel)
+            y = np.asarray(y, dtype=float)
+            tt, yy = (t, y) if rng is None else (t[rng], y[rng])
+            ax.plot(*_decimate(tt, yy), style, label=label, lw=1)
         ax.grid(alpha=0.3)
-        ax.legend(loc="upper right", fontsize=8, ncol=4)
-        ax.set_title(title)
+
+    def panel(title, series, ylabel="", *, zoomed=True):
+        """The whole record, and beside it (wider) the zoom window, when there is one."""
+        if zoom is None or not zoomed:
+            fig, ax = plt.subplots(figsize=(10, 3.2))
+            axes = [ax]
+        else:
+            fig, axes = plt.subplots(
+                1, 2, figsize=(10, 3.2), gridspec_kw={"width_ratios": [1, 1.4]}
+            )
+        draw(axes[0], series)
+        mark_split(axes[0], label=len(axes) == 1)
+        axes[0].set_title(title if len(axes) == 1 else f"{title}: whole record", fontsize=10)
+        if len(axes) == 2:
+            rng = (t >= zoom[0]) & (t <= zoom[1])
+            draw(axes[1], series, rng)
+            axes[1].set_title(f"last {zoom[1] - zoom[0]:.3g} s", fontsize=10)
+        for ax in axes:
+            ax.set_xlabel("t [s]")
+            ax.set_ylabel(ylabel)
+        axes[-1].legend(loc="upper right", fontsize=8, ncol=4)
+        fig.tight_layout()
         out.append((title, png(fig)))
         plt.close(fig)
 
-    panel("Input", [("u", cols["u"], "-")], "u")
+    def stacked(title, series):
+        """One row per series on a shared t axis, each with its own y scale."""
+        rows = len(series)
+        fig, axes = plt.subplots(
+            rows, 1, figsize=(10, 1.2 + 1.3 * rows), sharex=True, squeeze=False
+        )
+        for k, (ax, (label, y, _)) in enumerate(zip(axes[:, 0], series, strict=True)):
+            draw(ax, [(label, y, "-")])
+            ax.lines[0].set_color(f"C{k}")
+            mark_split(ax, label=False)
+            ax.set_ylabel(label, fontsize=8)
+            ax.axhline(0, color="k", lw=0.5)
+        axes[0, 0].set_title(title, fontsize=10)
+        axes[-1, 0].set_xlabel("t [s]")
+        fig.tight_layout()
+        out.append((title, png(fig)))
+        plt.close(fig)
+
+    panel("Input", [("u", cols["u"], "-")], "u", zoomed=False)
     fits = [("y (measured)", cols["y"], "-")]
     fits += [
         (f"ŷ {m}", cols[f"y_hat_{m.replace('-', '_')}"], "--")
@@ -132,7 +199,7 @@ def time_panels(doc: dict, cols: dict) -> list[tuple[str, str]]:
             if obs.get("mode") == "adaptive"
             else f"observer with the fixed {obs.get('parameters_from', '')} estimate"
         )
-        panel(f"Reconstructed pseudo-state ({mode})", states, "x̂")
+        panel(f"Reconstructed pseudo-state ({mode})", states, "x̂", zoomed=False)
     res = [
         (f"y − ŷ {m}", cols["y"] - cols[f"y_hat_{m.replace('-', '_')}"], "-")
         for m in doc["estimates"]
@@ -141,7 +208,7 @@ def time_panels(doc: dict, cols: dict) -> list[tuple[str, str]]:
     if "innovation" in cols:
         res.append(("innovation y − Cx̂", cols["innovation"], "-"))
     if res:
-        panel("Residuals and innovation", res, "")
+        stacked("Residuals and innovation", res)
     return out
 
 

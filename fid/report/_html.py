@@ -23,6 +23,7 @@ from ._doc import (
     validation_text,
 )
 from ._figures import alpha_panel, residual_panel, split_time, time_panels
+from ._term_table import format_sig
 
 __all__ = ["write_html"]
 
@@ -35,34 +36,50 @@ def _round(x, digits=5):
     return float(f"{x:.{digits}g}") if isinstance(x, int | float) else x
 
 
-def _img(title: str, png: str) -> str:
-    return f"<img alt='{html.escape(title)}' src='data:image/png;base64,{png}'>"
+def _img(title: str, png: tuple[str, int]) -> str:
+    """A 2× PNG shown at its CSS width (sharp on high-density screens, scaled down on narrow
+    ones)."""
+    data, width = png
+    return f"<img alt='{html.escape(title)}' width='{width}' src='data:image/png;base64,{data}'>"
+
+
+def _est(v, s) -> str:
+    """value, and ± std on its own line: narrow columns that never wrap inside a number."""
+    text = format_sig(v, 5)
+    return text if s is None else f"{text} <br><small>±\u00a0{format_sig(s, 2)}</small>"
 
 
 def _table(doc: dict) -> str:
     rows = param_rows(doc)
     names = sorted({r["name"] for r in rows}, key=lambda s: (s[0], int(s[1:])))
-    extra = method_columns(doc)
+    extra = [(h, c) for h, c in method_columns(doc) if h != "x(0)"]
+    n_x0 = max((len(e.get("x0") or []) for e in doc["estimates"].values()), default=0)
     fit_head = "fit % (estimation)" if validated(doc) else "fit %"
     head = "".join(f"<th>{html.escape(n)}</th>" for n in names)
     head += f"<th>{fit_head}</th>" + "".join(f"<th>{html.escape(h)}</th>" for h, _ in extra)
+    head += "".join(f"<th>x{i + 1}(0)</th>" for i in range(n_x0))
     body = []
     truth = doc.get("truth") or {}
     if truth:
+        tx0 = truth.get("x0") or []
         body.append(
             "<tr><td><i>truth</i></td>"
-            + "".join(f"<td>{truth.get(n, '')}</td>" for n in names)
+            + "".join(
+                f"<td>{format_sig(truth.get(n), 5) if n in truth else ''}</td>" for n in names
+            )
             + "<td></td>"
-            + "".join(f"<td>{truth.get('alpha', '') if h == 'α' else ''}</td>" for h, _ in extra)
+            + "".join(
+                f"<td>{format_sig(truth['alpha'], 5) if h == 'α' and 'alpha' in truth else ''}</td>"
+                for h, _ in extra
+            )
+            + "".join(
+                f"<td>{format_sig(tx0[i], 5) if i < len(tx0) else ''}</td>" for i in range(n_x0)
+            )
             + "<td></td></tr>"
         )
     for method, est in doc["estimates"].items():
         cells = "".join(
-            f"<td>{r['value']:.5g} ±\u00a0{r['std']:.2g}</td>"
-            if r["std"] is not None
-            else f"<td>{r['value']:.5g}</td>"
-            for r in rows
-            if r["method"] == method
+            f"<td>{_est(r['value'], r['std'])}</td>" for r in rows if r["method"] == method
         )
         fp = "—" if est["fit_percent"] is None else f"{est['fit_percent']:.3f}"
         more = ""
@@ -77,7 +94,15 @@ def _table(doc: dict) -> str:
                 if h == "residuals" and c.startswith("FAIL")
                 else ""
             )
-            more += f"<td{cls}>{html.escape(c).replace(' ± ', _PM)}</td>"
+            if h == "α" and est.get("alpha") is not None:
+                more += f"<td>{_est(est['alpha'], est.get('std_alpha'))}</td>"
+            else:
+                more += f"<td{cls}>{html.escape(c).replace(' ± ', _PM)}</td>"
+        x0 = est.get("x0") or []
+        sx = est.get("std_x0") or [None] * len(x0)
+        more += "".join(
+            f"<td>{_est(x0[i], sx[i]) if i < len(x0) else '—'}</td>" for i in range(n_x0)
+        )
         sel = " class='sel'" if method == doc["selected"] else ""
         body.append(
             f"<tr{sel}><td>{html.escape(method)}</td>{cells}<td>{fp}</td>{more}"
@@ -87,6 +112,39 @@ def _table(doc: dict) -> str:
         f"<div class='wide'><table class='estimates'><tr><th>method</th>{head}"
         "<th>converged</th></tr>" + "".join(body) + "</table></div>"
     )
+
+
+def _source(doc: dict) -> str:
+    """Where u, y and t came from: MCAP topics, fields, encodings and the time source; the
+    columns of a table."""
+    inp = doc["input"]
+    sel = inp.get("selection") or {}
+    if inp.get("format") == "mcap" and isinstance(sel.get("u"), dict):
+        parts = []
+        for k in ("u", "y"):
+            c = sel.get(k) or {}
+            parts.append(
+                f"{k} = <code>{html.escape(str(c.get('topic')))}</code> field "
+                f"<code>{html.escape(str(c.get('field')))}</code> "
+                f"({html.escape(str(c.get('encoding')))}, "
+                f"{html.escape(str(c.get('schema')))})"
+            )
+        time = {"log": "log time", "publish": "publish time", "header": "header stamp"}
+        t = str(sel.get("time", "log"))
+        extra = f"; aligned by {html.escape(str(sel['align']))}" if sel.get("align") else ""
+        if sel.get("resample"):
+            extra += f", resampled at {html.escape(str(sel['resample']))}"
+        return (
+            f"<p><b>Signals</b> {'; '.join(parts)}; time from the "
+            f"{html.escape(time.get(t, t))}{extra}</p>"
+        )
+    cols = inp.get("columns") or {}
+    if cols:
+        named = ", ".join(
+            f"{k} = <code>{html.escape(str(v))}</code>" for k, v in cols.items() if v is not None
+        )
+        return f"<p><b>Signals</b> columns {named}</p>"
+    return ""
 
 
 def _validation_section(doc: dict) -> str:
@@ -175,14 +233,18 @@ def _order_section(doc: dict) -> str:
     )
 
 
-def write_html(path: Path, doc: dict, cols: dict, *, force: bool) -> Path:
-    """Write RUN_DIR/report.html (self-contained: no external files or scripts)."""
+def write_html(path: Path, doc: dict, cols: dict, *, force: bool, progress=None) -> Path:
+    """Write RUN_DIR/report.html (self-contained: no external files or scripts).
+
+    ``progress(done, total)`` is called once the figures are drawn."""
+    tick = progress or (lambda done, total: None)
     st = doc["structure"]
     warn = "".join(f"<li>{html.escape(w)}</li>" for w in doc["warnings"])
     obs = doc.get("observer") or {}
     figs = "".join(
         f"<h2>{html.escape(title)}</h2>{_img(title, png)}" for title, png in time_panels(doc, cols)
     )
+    tick(3, 4)
     t_split = split_time(doc)
     if t_split is not None:
         figs = (
@@ -219,13 +281,19 @@ def write_html(path: Path, doc: dict, cols: dict, *, force: bool) -> Path:
         f"<p class='warn'><b>Sampling</b> not uniform: {html.escape(note)}</p>" if note else ""
     )
     page = f"""<!DOCTYPE html>
-<html lang="en"><head><meta charset="utf-8"><title>fid report — {
+<html lang="en"><head><meta charset="utf-8">
+<meta name="viewport" content="width=device-width, initial-scale=1"><title>fid report — {
         html.escape(doc["input"]["path"])
     }</title>
 <style>
-body {{ font-family: system-ui, sans-serif; max-width: 1100px; margin: 2em auto; color: #222; }}
+body {{ font-family: system-ui, sans-serif; max-width: 1100px; margin: 2em auto; color: #222;
+  padding: 0 1em; }}
 table {{ border-collapse: collapse; margin: 1em 0; }}
 td, th {{ border: 1px solid #ccc; padding: 4px 10px; text-align: right; }}
+table.estimates {{ font-size: 0.9em; }}
+table.estimates td, table.estimates th {{ padding: 3px 6px; white-space: nowrap; }}
+table.estimates small {{ color: #555; }}
+img {{ height: auto; }}
 div.wide {{ overflow-x: auto; }}
 td:first-child, th:first-child {{ text-align: left; }}
 tr.sel {{ background: #eef6ee; font-weight: 600; }}
@@ -240,6 +308,7 @@ ul.others {{ font-size: 0.9em; color: #444; }}
 <p><b>Input</b> <code>{html.escape(doc["input"]["path"])}</code> —
 {doc["input"]["n_samples"]} samples, dt = {doc["input"]["dt"]} s, sha256
 <code>{doc["input"]["sha256"][:16]}…</code></p>
+{_source(doc)}
 {sampling}
 <p><b>Structure</b> α = {st["alpha"]:g}{alpha_mode}, n = {st["n"]}, m = {st["m"]}{order_note};
 prefilter <code>{html.escape(doc["prefilter"]["spec"])}</code>; u {doc["intersample"]["u"]}, y

@@ -31,13 +31,14 @@ def write_reports(
     """Write the requested reports (each atomically) and return their paths.
 
     Reports inside RUN_DIR are derived from it and are regenerated in place; a report written
-    elsewhere replaces an existing file only with ``force``.
+    elsewhere replaces an existing file only with ``force``. ``progress(kind, done, total)``,
+    when given, is called as each report is written (``report_progress`` draws it).
     """
     from ._html import write_html
     from ._mcap_report import write_report_mcap
     from ._rerun import write_rrd
 
-    step = progress or (lambda stage: None)
+    step = progress or (lambda kind, done, total: None)
     run_dir = Path(run_dir).resolve()
     written = {}
     # a stable recording id per run: the same run directory content gives the same id
@@ -54,7 +55,11 @@ def write_reports(
             continue
         path = Path(path)
         inside = path.resolve().parent == run_dir
-        step(f"write {kind}")
         kw = {"recording_id": rid} if kind == "rrd" else {}
-        written[kind] = writer(path, doc, cols, force=force or inside, **kw)
+
+        def tick(done, total, kind=kind):
+            step(kind, done, total)
+
+        written[kind] = writer(path, doc, cols, force=force or inside, progress=tick, **kw)
+        tick(1, 1)
     return written

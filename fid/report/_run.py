@@ -156,8 +156,8 @@ def fit_json(rec, *, version: str) -> dict:
 
 
 def _truth(rec) -> dict | None:
-    """a_i, b_j of the model that simulated the input, when the log says so (fid simulate's
-    Parquet metadata) and it has the fitted structure; else None."""
+    """a_i, b_j (and x0, when given) of the model that simulated the input, when the log says so
+    (fid simulate's Parquet metadata) and it has the fitted structure; else None."""
     model = rec.signals.source.selection.get("simulated_model")
     st = rec.structure
     searched = rec.alpha_search is not None
@@ -170,6 +170,9 @@ def _truth(rec) -> dict | None:
     out = {"alpha": float(model["alpha"])} if searched else {}
     out.update({f"a{i + 1}": float(v) for i, v in enumerate(den[1:])})
     out.update({f"b{j + 1}": float(v) for j, v in enumerate(num)})
+    x0 = model.get("x0")
+    if isinstance(x0, list) and len(x0) == st.n:
+        out["x0"] = [float(v) for v in x0]
     return out
 
 

@@ -19,6 +19,7 @@ from ._doc import (
     sampling_note,
     validation_text,
 )
+from ._term_table import estimate_table_rows, split_columns
 
 __all__ = ["print_summary", "summary_markdown"]
 
@@ -145,41 +146,32 @@ def print_summary(doc: dict, file=None) -> None:
     from rich.table import Table
 
     console = Console(file=file)
-    rows = param_rows(doc)
-    names = sorted({r["name"] for r in rows}, key=lambda s: (s[0], int(s[1:])))
-    table = Table(
-        title=f"fid — {doc['input']['path']} (α = {doc['structure']['alpha']:g}, "
+    heads, cells, selected = estimate_table_rows(doc)
+    title = (
+        f"fid — {doc['input']['path']} (α = {doc['structure']['alpha']:g}, "
         f"prefilter {doc['prefilter']['spec']})"
     )
-    table.add_column("method")
-    for n in names:
-        table.add_column(n, justify="right")
-    table.add_column("fit %", justify="right")
-    extra = method_columns(doc, compact=True)
-    for h, _ in extra:
-        if h == "resid.":
-            table.add_column(h, justify="left", min_width=6, no_wrap=True)
-        else:
-            table.add_column(h, justify="right")
-    truth = doc.get("truth") or {}
-    if truth:
-        table.add_row(
-            "truth",
-            *[_fmt(truth.get(n)) for n in names],
-            "",
-            *[_fmt(truth.get("alpha")) if h == "α" else "" for h, _ in extra],
-        )
-    for method, est in doc["estimates"].items():
-        cells = [f"{_fmt(r['value'])} ± {_fmt(r['std'], 2)}" for r in rows if r["method"] == method]
-        label = method + (" *" if method == doc["selected"] else "")
-        more = []
-        for h, cell in extra:
-            c = cell(est)
-            if h == "resid.":
-                c = f"[green]{c}[/green]" if c == "pass" else f"[red]{c}[/red]" if c != "—" else c
-            more.append(c)
-        table.add_row(label, *cells, _fmt(est["fit_percent"]), *more)
-    console.print(table)
+    groups = split_columns(heads, cells, console.width)
+    for k, group in enumerate(groups):
+        part = f" ({k + 1} of {len(groups)})" if len(groups) > 1 else ""
+        table = Table(title=escape(title) + part, title_justify="left")
+        for i in group:
+            # no_wrap + fold: a cell is never cut; widths come from split_columns
+            table.add_column(
+                escape(heads[i]),
+                justify="left" if i == 0 or heads[i] == "resid." else "right",
+                no_wrap=True,
+                overflow="fold",
+            )
+        for r, row in enumerate(cells):
+            texts = []
+            for i in group:
+                c = escape(row[i])
+                if heads[i] == "resid." and c not in ("", "—"):
+                    c = f"[green]{c}[/green]" if c == "pass" else f"[red]{c}[/red]"
+                texts.append(c)
+            table.add_row(*texts, style="bold" if r in selected else None)
+        console.print(table)
     if doc.get("selection_reason"):
         console.print(f"selected {escape(doc.get('selection_reason'))}")
     if knows_validation(doc):
