@@ -311,6 +311,60 @@ def bench_cli(quick):
     table("start-up", ["command", "median", "bare python"], [["fid --help", fmt_s(t), fmt_s(base)]])
 
 
+@section("report-files")
+def bench_report_files(quick):
+    """`fid report` at 1e4 / 1e5 samples: each writer's time (median) and file size, their
+    total, against the data itself (the signals' float64 bytes and writing them as Parquet)."""
+    import os
+    import tempfile
+
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    from fid.io import read_run
+    from fid.pipeline import fit_run, simulate_run
+    from fid.report import write_reports, write_run
+    from fid.spec import build_spec
+    from fid.types import Signals, Source
+
+    spec = build_spec(ROOT / "pipelines" / "paper-example-1.toml")
+    rows = []
+    for N in [10**4] if quick else [10**4, 10**5]:
+        c = simulate_run(
+            num=[1, 2], den=[1, 5, 10], alpha=0.6, duration=(N - 1) * 0.01, noise_std=0.01
+        ).columns
+        sig = Signals(
+            t=c["t"], u=c["u"], y=c["y"], names={"t": "t", "u": "u", "y": "y"},
+            source=Source("bench", "0" * 64, "memory"), dt=0.01,
+        )  # fmt: skip
+        with tempfile.TemporaryDirectory() as d:
+            run = f"{d}/run"
+            write_run(run, fit_run(sig, spec), force=True, version="bench")
+            doc, cols = read_run(run)
+            raw = sum(np.asarray(v).nbytes for v in cols.values())
+            table_ = pa.table(cols)
+            base = median_time(lambda t=table_, d=d: pq.write_table(t, f"{d}/b.parquet"), 3)
+            cells, total = [], 0.0
+            for kind in ("rrd", "mcap", "html"):
+                kw = {k: None for k in ("rrd", "mcap", "html")}
+                kw[kind] = f"{run}/report.{kind}"
+                t = median_time(
+                    lambda kw=kw, run=run, doc=doc, cols=cols: write_reports(
+                        run, doc, cols, force=True, **kw
+                    ),
+                    3,
+                )
+                total += t
+                size = os.path.getsize(f"{run}/report.{kind}") / 1e6
+                cells.append(f"{fmt_s(t)} {size:.1f} MB")
+        rows.append([f"{N:.0e}", *cells, fmt_s(total), f"{fmt_s(base)} {raw / 1e6:.1f} MB"])
+    table(
+        "fid report files: time (median of 3) and size",
+        ["N", ".rrd", ".mcap", ".html", "total", "parquet of the columns"],
+        rows,
+    )
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__)
     p.add_argument("--only", nargs="*", choices=sorted(SECTIONS))

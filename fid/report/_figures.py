@@ -47,7 +47,7 @@ def png(fig) -> tuple[str, int]:
 
 
 def zoom_window(doc: dict, t: np.ndarray) -> tuple[float, float] | None:
-    """The last few time constants of the record: [t_end − 10 τ, t_end], τ = |λ|^(−1/α) of the
+    """The last few time constants of the record: [t_end − 25 τ, t_end], τ = |λ|^(−1/α) of the
     slowest root λ of the selected model's denominator in s^α (at least 50 samples, at most a
     fifth of the record); None when the record is short enough to read whole."""
     n = t.size
@@ -63,7 +63,7 @@ def zoom_window(doc: dict, t: np.ndarray) -> tuple[float, float] | None:
         if mags.size:
             tau = float(np.max(mags ** (-1.0 / alpha)))
     dt = float(np.median(np.diff(t[: min(n, 1000)])))
-    span = 10 * tau if tau and np.isfinite(tau) else 0.05 * (t[-1] - t[0])
+    span = 25 * tau if tau and np.isfinite(tau) else 0.05 * (t[-1] - t[0])
     span = float(np.clip(span, 50 * dt, 0.2 * (t[-1] - t[0])))
     return float(t[-1] - span), float(t[-1])
 

@@ -138,14 +138,14 @@ def summary_markdown(doc: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-def print_summary(doc: dict, file=None) -> None:
+def print_summary(doc: dict, file=None, *, width: int | None = None) -> None:
     """A rich table of the estimates on the terminal, then the selection, the validation and
     residual test of the selected estimate, the α search and the order search."""
     from rich.console import Console
     from rich.markup import escape
     from rich.table import Table
 
-    console = Console(file=file)
+    console = Console(file=file, width=width)  # width None: the terminal's, or 80 in a pipe
     heads, cells, selected = estimate_table_rows(doc)
     title = (
         f"fid — {doc['input']['path']} (α = {doc['structure']['alpha']:g}, "

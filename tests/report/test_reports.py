@@ -284,3 +284,108 @@ def test_every_blueprint_view_selects_its_entities(run_dir):
                 for e in got:  # every selected entity holds scalars: a line to draw
                     cols = ds.filter_contents([e]).schema().column_names()
                     assert any(c.endswith("Scalars:scalars") for c in cols), (name, e, cols)
+
+
+def _wide_doc(run_dir):
+    """The run's fit.json with α, x(0) and a validation fit per estimate: 12 columns."""
+    doc = json.loads((run_dir / "fit.json").read_text())
+    for k, e in enumerate(doc["estimates"].values()):
+        e.update(alpha=0.6012345 + k, std_alpha=0.00123, validation_fit_percent=97.1234)
+        e.update(x0=[0.0101234, -0.0098765], std_x0=[0.00021, 0.00033])
+    e["fit_percent"] = 100.0  # trailing zeros must survive: 100.0, not 100
+    doc["alpha"] = {"mode": "auto", "estimate": 0.6012}
+    doc["truth"].update(alpha=0.6, x0=[0.01, 0.01])
+    return doc
+
+
+@pytest.mark.parametrize("width", [80, 100, 200])
+def test_terminal_table_never_cuts_a_number(run_dir, width):
+    import io
+
+    from fid.report import print_summary
+    from fid.report._term_table import estimate_table_rows, format_sig
+
+    doc = _wide_doc(run_dir)
+    buf = io.StringIO()
+    print_summary(doc, file=buf, width=width)
+    out = buf.getvalue()
+    lines = out.splitlines()
+    assert "…" not in out and max(len(ln) for ln in lines) <= width
+    # every cell, whole, somewhere in the output (value and ± std on their own lines)
+    _, rows, _ = estimate_table_rows(doc)
+    text = "\n".join(lines)
+    for row in rows:
+        for cell in row:
+            for part in cell.split("\n"):
+                assert part in text, part
+    assert format_sig(100.0, 4) == "100.0" and format_sig(1.0, 4) == "1.000"
+    assert format_sig(0.0004, 2) == "0.00040" and format_sig(12345.0, 4) == "1.234e+04"
+    # the truth row has its x(0)
+    truth = next(r for r in rows if r[0] == "truth")
+    assert truth[-3:-1] == ["0.01000", "0.01000"]
+    if width == 80:
+        assert out.count("┏") >= 2  # too wide for 80 columns: split into tables
+    if width == 200:
+        assert out.count("┏") == 1
+
+
+def _png_size(b64: str) -> tuple[int, int]:
+    import base64
+
+    head = base64.b64decode(b64[:64])
+    return int.from_bytes(head[16:20], "big"), int.from_bytes(head[20:24], "big")
+
+
+def test_html_images_are_2x_with_zoom_and_residual_panels(run_dir):
+    import re
+
+    from fid.report._figures import zoom_window
+
+    page = (run_dir / "report.html").read_text()
+    assert '<meta name="viewport" content="width=device-width, initial-scale=1">' in page
+    imgs = re.findall(r"<img alt='([^']*)' width='(\d+)' src='data:image/png;base64,([^']+)'", page)
+    assert len(imgs) == page.count("<img ") == 6
+    sizes = {}
+    for alt, width, data in imgs:
+        w, h = _png_size(data)
+        assert abs(w - 2 * int(width)) <= 1, alt  # 2 image pixels per CSS pixel
+        sizes[alt] = (w, h)
+    # residuals: one panel per series (3 fits + the innovation), taller than a single panel
+    assert sizes["Residuals and innovation"][1] > 1.8 * sizes["Input"][1]
+    # the zoom window: the last 25 slowest time constants, within [50 dt, a fifth of the record]
+    doc = json.loads((run_dir / "fit.json").read_text())
+    t = pd.read_parquet(run_dir / "signals.parquet")["t"].to_numpy()
+    lo, hi = zoom_window(doc, t)
+    assert hi == t[-1] and 50 * 0.01 - 1e-9 <= hi - lo <= 0.2 * t[-1] + 1e-9
+    m = doc["model"]
+    roots = np.abs(np.roots(m["den"]))
+    assert hi - lo == pytest.approx(
+        np.clip(25 * np.max(roots ** (-1 / m["alpha"])), 0.5, 0.2 * t[-1])
+    )
+
+
+def test_html_names_mcap_sources_and_truth_x0(run_dir, tmp_path):
+    import re
+
+    from fid.io import read_run
+    from fid.report._html import write_html
+
+    doc, cols = read_run(run_dir)
+    wide = _wide_doc(run_dir)
+    wide["input"].update(
+        format="mcap",
+        selection={
+            "u": {"topic": "/u<b>", "field": "data", "encoding": "cdr", "schema": "S"},
+            "y": {"topic": "/y", "field": "v.x", "encoding": "json", "schema": "T"},
+            "time": "header",
+            "align": "zoh",
+        },
+    )
+    write_html(tmp_path / "r.html", wide, cols, force=False)
+    page = (tmp_path / "r.html").read_text()
+    assert "u = <code>/u&lt;b&gt;</code> field <code>data</code> (cdr, S)" in page
+    assert "y = <code>/y</code> field <code>v.x</code> (json, T)" in page
+    assert "time from the header stamp; aligned by zoh" in page
+    truth = re.search(r"<tr><td><i>truth</i></td>(.*?)</tr>", page).group(1)
+    cells = re.findall(r"<td>(.*?)</td>", truth)
+    assert cells[-3:-1] == ["0.010000", "0.010000"]  # x1(0), x2(0) of the simulation

@@ -256,9 +256,10 @@ def test_auto_run_html_validation_alpha_and_split(auto_run):
         assert cells["residuals"].startswith("pass" if est["residual_test"]["passed"] else "FAIL")
         assert (cls == "sel") == (m == doc["selected"])
     oe = by_method["oe"][1]["α"]  # oe refines α: value ± std
-    assert (
-        oe == f"{doc['estimates']['oe']['alpha']:.4g} ± {doc['estimates']['oe']['std_alpha']:.2g}"
-    )
+    from fid.report._term_table import format_sig
+
+    e = doc["estimates"]["oe"]
+    assert oe == f"{format_sig(e['alpha'], 5)} ± {format_sig(e['std_alpha'], 2)}"
     # the Validation section: the data, the fit, the reason, the residual test
     assert "<h2 id='validation'>Validation</h2>" in page
     assert "3000 samples from t = 70.01 s" in _paragraph(parsed, "Data")[1]
@@ -371,10 +372,12 @@ def test_auto_run_mcap(auto_run):
 
 def test_auto_run_terminal_summary(auto_run):
     _, out, doc = auto_run
-    # existing columns first, the new ones appended
-    head = next(ln for ln in out.splitlines() if "method" in ln)
+    # existing columns first, the new ones appended (in a second table when 80 columns are
+    # too few: every header line starts with the method column)
+    head = " ".join(ln for ln in out.splitlines() if "method" in ln)
     assert head.index("method") < head.index("a1") < head.index("fit %") < head.index("resid.")
     assert "val." in out and " α " in head
+    assert "…" not in out and max(len(ln) for ln in out.splitlines()) <= 80
     assert f"selected {doc['selection_reason'][:40]}" in " ".join(out.split())
     assert "residual test" in out and "α search: α̂ =" in out
     assert "validation data" in out and "held out" in out
@@ -517,7 +520,8 @@ def test_html_sampling_data_validation_and_hit_bound(auto_run, tmp_path):
     assert "In the plots below" not in page  # no split on the time axis for another log
     head, rows = _table(parsed, "estimates")
     cells = {r[0]: dict(zip(head, r, strict=True)) for _, r in rows}
-    assert cells[doc["selected"]]["x(0)"] == "0.01 ± 0.001, 0.02 ± 0.002"
+    assert cells[doc["selected"]]["x1(0)"] == "0.010000 ± 0.0010"
+    assert cells[doc["selected"]]["x2(0)"] == "0.020000 ± 0.0020"
     assert cells[doc["selected"]]["residuals"] == "FAIL (not white)"
 
 
