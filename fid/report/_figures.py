@@ -16,7 +16,9 @@ DPI = 110  # CSS pixels per inch of a figure: a 10-inch figure is 1100 px wide o
 SCALE = 2  # PNGs are rendered at SCALE × DPI, sharp on high-density screens
 
 
-_MAX_POINTS = 4000  # per line; longer signals are min/max-decimated so peaks survive
+# points per line (a panel is at most 2200 px wide at 2×); longer signals are min/max-decimated
+# so peaks survive
+_MAX_POINTS = 3000
 
 
 def _decimate(t, y):
@@ -40,7 +42,8 @@ def png(fig) -> tuple[str, int]:
     """The figure as base64 PNG at SCALE × DPI, and its width in CSS pixels (the page shows it
     at that width: 2 image pixels per CSS pixel)."""
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=DPI * SCALE, bbox_inches="tight")
+    # every figure is tight_layout-ed already: bbox_inches="tight" would draw it twice
+    fig.savefig(buf, format="png", dpi=DPI * SCALE)
     data = buf.getvalue()
     width = int.from_bytes(data[16:20], "big")  # the IHDR width
     return base64.b64encode(data).decode(), max(1, round(width / SCALE))
