@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import struct
 from pathlib import Path
 
 import numpy as np
@@ -238,33 +239,87 @@ def _signals_schema(fields: dict) -> bytes:
     return json.dumps(doc).encode()
 
 
-def _texts(values) -> list[str]:
-    """JSON numbers: the shortest round-trip repr of each float, null where not finite."""
-    a = np.asarray(values, dtype=float)
-    out = list(map(repr, a.tolist()))
-    if not np.isfinite(a).all():
-        for i in np.flatnonzero(~np.isfinite(a)).tolist():
-            out[i] = "null"
-    return out
-
-
-def _key(name: str) -> str:
+def _key(name: str) -> bytes:
     """A JSON object key, quoted and escaped, with % doubled for the %-format."""
-    return json.dumps(name).replace("%", "%%")
+    return json.dumps(name).replace("%", "%%").encode()
 
 
 def _signal_messages(fields: dict, cols: dict, rows: slice) -> list[bytes]:
+    """The /fid/signals messages of ``rows``. orjson writes the numbers: the shortest
+    round-trip repr of each float64 (what ``repr`` gives), null where not finite, ten times
+    faster than ``repr`` one value at a time."""
+    import orjson
+
     parts, columns = [], []
     for name, col in fields.items():
         if isinstance(col, dict):
-            inner = ", ".join(f"{_key(k)}: %s" for k in col)
-            parts.append(f"{_key(name)}: {{{inner}}}")
-            columns += [_texts(cols[c][rows]) for c in col.values()]
+            inner = b", ".join(_key(k) + b": %s" for k in col)
+            parts.append(_key(name) + b": {" + inner + b"}")
+            columns += list(col.values())
         else:
-            parts.append(f"{_key(name)}: %s")
-            columns.append(_texts(cols[col][rows]))
-    fmt = "{" + ", ".join(parts) + "}"
-    return [(fmt % row).encode() for row in zip(*columns, strict=True)]
+            parts.append(_key(name) + b": %s")
+            columns.append(col)
+    fmt = b"{" + b", ".join(parts) + b"}"
+    block = np.column_stack([np.asarray(cols[c][rows], dtype=float) for c in columns])
+    text = orjson.dumps(block, option=orjson.OPT_SERIALIZE_NUMPY)  # [[a,b,…],[…],…]
+    return [fmt % tuple(row.split(b",")) for row in text[2:-2].split(b"],[")]
+
+
+_HEAD = struct.Struct("<BQHIQQ")  # a Message record: opcode, length, channel, sequence, times
+
+
+def _add_messages(w, channel: int, times: list[int], datas: list[bytes], first_seq: int):
+    """Add messages of one channel as the mcap Writer would, a block at a time.
+
+    ``Writer.add_message`` costs ~7 µs a message in Python (a Message object, five packed
+    writes, the index). When the Writer's chunk builder is where mcap 1.x keeps it, the
+    records are packed here in one pass and appended to the open chunk with their message
+    index entries and statistics; otherwise (another mcap) ``add_message`` is called."""
+    cb = getattr(w, "_Writer__chunk_builder", None)
+    stats = getattr(w, "_Writer__statistics", None)
+    finalize = getattr(w, "_Writer__maybe_finalize_chunk", None)
+    fast = all(
+        hasattr(o, a)
+        for o, a in (
+            (cb, "record_writer"),
+            (cb, "message_indices"),
+            (cb, "num_messages"),
+            (stats, "channel_message_counts"),
+        )
+    )
+    if not fast or finalize is None:
+        for k, (ts, data) in enumerate(zip(times, datas, strict=True), first_seq):
+            w.add_message(channel, log_time=ts, publish_time=ts, sequence=k, data=data)
+        return
+    from mcap.records import MessageIndex
+
+    step = 2000
+    for start in range(0, len(datas), step):
+        ts_block, data_block = times[start : start + step], datas[start : start + step]
+        records = [
+            _HEAD.pack(5, 22 + len(d), channel, first_seq + start + k, t, t) + d
+            for k, (t, d) in enumerate(zip(ts_block, data_block, strict=True))
+        ]
+        base = cb.count
+        offsets = np.cumsum([0] + [len(r) for r in records[:-1]]) + base
+        cb.record_writer.write(b"".join(records))
+        index = cb.message_indices.get(channel)
+        if index is None:
+            index = cb.message_indices[channel] = MessageIndex(channel_id=channel, records=[])
+        index.records.extend(zip(ts_block, offsets.tolist(), strict=True))
+        lo, hi = min(ts_block), max(ts_block)
+        if cb.num_messages == 0:
+            cb.message_start_time = lo
+        cb.message_start_time = min(cb.message_start_time, lo)
+        cb.message_end_time = max(cb.message_end_time, hi)
+        cb.num_messages += len(records)
+        if stats.message_count == 0:
+            stats.message_start_time = lo
+        stats.message_start_time = min(stats.message_start_time, lo)
+        stats.message_end_time = max(stats.message_end_time, hi)
+        stats.channel_message_counts[channel] += len(records)
+        stats.message_count += len(records)
+        finalize()
 
 
 def write_report_mcap(path: Path, doc: dict, cols: dict, *, force: bool, progress=None) -> Path:
@@ -322,14 +377,10 @@ def write_report_mcap(path: Path, doc: dict, cols: dict, *, force: bool, progres
                     data=json.dumps(m).encode(),
                 )
         n, step = t.size, 20_000
-        add = w.add_message
         for start in range(0, n, step):
             rows = slice(start, min(start + step, n))
-            times = stamps[rows].tolist()
-            for k, (ts, data) in enumerate(
-                zip(times, _signal_messages(fields, cols, rows), strict=True), start
-            ):
-                add(signals, log_time=ts, publish_time=ts, sequence=k, data=data)
+            datas = _signal_messages(fields, cols, rows)
+            _add_messages(w, signals, stamps[rows].tolist(), datas, start)
             tick(rows.stop, n)
         w.finish()
     return Path(path)
