@@ -3,9 +3,11 @@ rosbag2's test bags): ``inspect`` answers with a listing or one clear DataError,
 fails cleanly (no numeric signals, constant signals, unknown encodings) — never another exception.
 
 The bulk runs in-process (library functions); a handful go through the real command line.
-The conformance ``.mcap`` files may be Git LFS pointers (then they must be refused as "not an
-MCAP file"); their ``.json`` twins list the records, from which each file is rebuilt with mcap's
-writer and read back — the scan must see exactly the JSON's messages.
+The conformance ``.mcap`` files are real now (``test_mcap_conformance.py`` compares fid with
+their JSON twins); each twin is also rebuilt here with the Python mcap writer and read back, a
+writer the corpus (made by the MCAP project's generator) does not cover — the scan must see
+exactly the JSON's messages. An LFS pointer, if one is ever found, must be refused as "not an
+MCAP file".
 """
 
 import json
