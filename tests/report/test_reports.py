@@ -389,3 +389,37 @@ def test_html_names_mcap_sources_and_truth_x0(run_dir, tmp_path):
     truth = re.search(r"<tr><td><i>truth</i></td>(.*?)</tr>", page).group(1)
     cells = re.findall(r"<td>(.*?)</td>", truth)
     assert cells[-3:-1] == ["0.010000", "0.010000"]  # x1(0), x2(0) of the simulation
+
+
+def test_report_progress_bars(run_dir, tmp_path):
+    """One bar per report, driven by the writers' progress calls, on a terminal; nothing with
+    quiet or in a pipe (pytest's captured stderr is not a terminal)."""
+    import io
+
+    from rich.console import Console
+
+    from fid.io import read_run
+    from fid.report import report_progress, write_reports
+
+    doc, cols = read_run(run_dir)
+    calls = []
+    buf = io.StringIO()
+    console = Console(file=buf, force_terminal=True, width=100)
+    targets = {k: tmp_path / f"r.{k}" for k in ("rrd", "mcap", "html")}
+    with report_progress(list(targets), quiet=False, console=console) as tick:
+
+        def spy(kind, done, total):
+            calls.append((kind, done, total))
+            tick(kind, done, total)
+
+        write_reports(run_dir, doc, cols, force=False, progress=spy, **targets)
+    for kind in targets:
+        fractions = [d / t for k, d, t in calls if k == kind]
+        assert len(fractions) >= 2 and fractions[-1] == 1.0, kind
+        assert fractions == sorted(fractions), kind  # never backwards
+    out = buf.getvalue()
+    assert "report.rrd" in out and "report.mcap" in out and "100%" in out
+    with report_progress(list(targets), quiet=True) as tick:
+        tick("rrd", 1, 1)  # a no-op
+    with report_progress(list(targets), quiet=False) as tick:  # stderr is not a terminal
+        assert tick("rrd", 1, 2) is None
