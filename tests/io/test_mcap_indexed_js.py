@@ -29,11 +29,12 @@ PACKAGES = ("@mcap/core@2.2.2", "fzstd@0.1.1", "lz4js@0.2.0")
 
 
 @pytest.fixture(scope="session")
-def node_modules(request):
+def node_modules(request, tmp_path_factory):
     node, npm = shutil.which("node"), shutil.which("npm")
     if not node or not npm:
         pytest.skip("node and npm are needed for the @mcap/core indexed reader")
-    cache = request.config.cache.mkdir("mcap-core-js")
+    cache = request.config.cache  # None with -p no:cacheprovider: install into a temp folder
+    cache = cache.mkdir("mcap-core-js") if cache else tmp_path_factory.mktemp("mcap-core-js")
     stamp = cache / "installed.txt"
     if not stamp.is_file() or stamp.read_text() != " ".join(PACKAGES):
         p = subprocess.run(
