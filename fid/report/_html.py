@@ -292,6 +292,8 @@ table {{ border-collapse: collapse; margin: 1em 0; }}
 td, th {{ border: 1px solid #ccc; padding: 4px 10px; text-align: right; }}
 table.estimates {{ font-size: 0.9em; }}
 table.estimates td, table.estimates th {{ padding: 3px 6px; white-space: nowrap; }}
+table.estimates th, table.estimates td.pass, table.estimates td.fail {{ white-space: normal; }}
+table.estimates td.fail {{ min-width: 4em; max-width: 7em; }}
 table.estimates small {{ color: #555; }}
 img {{ height: auto; }}
 div.wide {{ overflow-x: auto; }}

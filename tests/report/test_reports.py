@@ -423,3 +423,51 @@ def test_report_progress_bars(run_dir, tmp_path):
         tick("rrd", 1, 1)  # a no-op
     with report_progress(list(targets), quiet=False) as tick:  # stderr is not a terminal
         assert tick("rrd", 1, 2) is None
+
+
+def test_html_wide_table_fits_the_page(run_dir, tmp_path):
+    """12 columns (α, x(0), validation) fit a 1280-px window: headless Chromium lays the page
+    out and a probe script (added to a copy; the report has none) compares the table's scroll
+    width with its box. Skipped without Chromium."""
+    exe = next(
+        (
+            shutil.which(n)
+            for n in ("chromium", "chromium-browser", "google-chrome")
+            if shutil.which(n)
+        ),
+        None,
+    )
+    if exe is None:
+        pytest.skip("no headless Chromium here")
+    from fid.io import read_run
+    from fid.report._html import write_html
+
+    _, cols = read_run(run_dir)
+    write_html(tmp_path / "r.html", _wide_doc(run_dir), cols, force=False)
+    probe = (
+        "<script>const d = document.querySelector('div.wide');"
+        "document.body.dataset.fits = String(d.scrollWidth <= d.clientWidth);</script></body>"
+    )
+    page = (tmp_path / "r.html").read_text().replace("</body>", probe)
+    (tmp_path / "probe.html").write_text(page)
+    p = subprocess.run(
+        [
+            exe,
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--disable-background-networking",
+            "--disable-component-update",
+            "--disable-sync",
+            "--no-first-run",
+            f"--user-data-dir={tmp_path / 'profile'}",
+            "--window-size=1280,900",
+            "--dump-dom",
+            (tmp_path / "probe.html").as_uri(),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert p.returncode == 0, p.stderr[-500:]
+    assert 'data-fits="true"' in p.stdout
