@@ -353,13 +353,15 @@ def report(
     force: Annotated[
         bool, typer.Option("--force", help="Replace existing reports written outside RUN_DIR.")
     ] = False,
-    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No summary table.")] = False,
+    quiet: Annotated[
+        bool, typer.Option("--quiet", "-q", help="No progress bars, no summary table.")
+    ] = False,
 ) -> None:
     """Write a run's reports (Rerun .rrd, MCAP, HTML) and print its summary table."""
     from .pipeline.commands import report_dir
-    from .report import print_summary
+    from .report import print_summary, report_progress
 
-    with _Progress(quiet) as bar:
+    with report_progress(None, quiet=quiet) as bar:  # one bar per report, as it is written
         doc, written = report_dir(
             run_dir, only=only, rrd=rrd, mcap=mcap, html=html, force=force, progress=bar
         )

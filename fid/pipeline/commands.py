@@ -182,7 +182,8 @@ def report_dir(
     force : bool
         Replace existing reports written outside RUN_DIR (those inside are regenerated).
     progress : callable, optional
-        ``progress(stage, done, total)`` as each report starts.
+        ``progress(kind, done, total)`` as each report is written (``kind`` one of
+        :data:`REPORT_KINDS`; ``fid.report.report_progress`` draws it).
 
     Returns
     -------
@@ -212,14 +213,7 @@ def report_dir(
     paths = default_report_paths(Path(run_dir))
     given = {"rrd": rrd, "mcap": mcap, "html": html}
     targets = {k: (given[k] or paths[k]) if k in wanted else None for k in REPORT_KINDS}
-    count = [0]
-
-    def step(stage: str) -> None:
-        if progress is not None:
-            progress(stage, count[0], len(wanted))
-        count[0] += 1
-
-    written = write_reports(Path(run_dir), doc, cols, force=force, progress=step, **targets)
+    written = write_reports(Path(run_dir), doc, cols, force=force, progress=progress, **targets)
     return doc, written
 
 

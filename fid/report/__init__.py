@@ -3,6 +3,7 @@
 from ._atomic import atomic_dir, atomic_file, check_writable_target
 from ._batch import write_summary
 from ._mcap_signals import write_signals_mcap as write_signals_mcap
+from ._progress import report_progress
 from ._reports import default_report_paths, write_reports
 from ._run import SCHEMA, fit_json, fit_summary_line, signals_columns, write_run
 from ._simulation import SIMULATION_FORMATS, check_simulation_target, write_simulation
@@ -17,6 +18,7 @@ __all__ = [
     "write_simulation",
     "default_report_paths",
     "print_summary",
+    "report_progress",
     "summary_markdown",
     "write_reports",
     "write_summary",

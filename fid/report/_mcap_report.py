@@ -3,25 +3,21 @@
 from __future__ import annotations
 
 import json
+import struct
 from pathlib import Path
 
 import numpy as np
 
 from ._atomic import atomic_file
 from ._doc import alpha_info, residual_summary, validation_text
+from ._mcap_common import JSON_SCHEMA_DRAFT, mcap_writer
 from ._summary import summary_markdown
 
 __all__ = ["write_report_mcap", "REPORT_TOPICS", "VALIDATION_TOPICS"]
 
-REPORT_TOPICS = (
-    "/fid/y_hat",
-    "/fid/theta",
-    "/fid/x_hat",
-    "/fid/innovation",
-    "/fid/summary",
-    "/fid/u",
-    "/fid/y",
-)
+# /fid/signals: one message per sample with every series (Foxglove plots nested fields by
+# message path, /fid/signals.y_hat.rls); /fid/summary: one message
+REPORT_TOPICS = ("/fid/signals", "/fid/summary")
 # one message per estimate with a residual test; one α-search message when α was searched
 VALIDATION_TOPICS = ("/fid/residual_test", "/fid/alpha_profile")
 
@@ -33,7 +29,7 @@ _NUMS = {"type": "array", "items": {"type": ["number", "null"]}}
 _INTS = {"type": "array", "items": {"type": "integer"}}
 
 SUMMARY_SCHEMA = {
-    "$schema": "http://json-schema.org/draft-07/schema#",
+    "$schema": JSON_SCHEMA_DRAFT,
     "title": "/fid/summary",
     "type": "object",
     "properties": {
@@ -64,7 +60,7 @@ SUMMARY_SCHEMA = {
 }
 
 RESIDUAL_TEST_SCHEMA = {
-    "$schema": "http://json-schema.org/draft-07/schema#",
+    "$schema": JSON_SCHEMA_DRAFT,
     "title": "/fid/residual_test",
     "description": "the residual whiteness and input-independence test of one estimate: "
     "autocorrelation of e = y - y_hat at auto_lags, cross-correlation of e with u at "
@@ -99,7 +95,7 @@ RESIDUAL_TEST_SCHEMA = {
 }
 
 ALPHA_SCHEMA = {
-    "$schema": "http://json-schema.org/draft-07/schema#",
+    "$schema": JSON_SCHEMA_DRAFT,
     "title": "/fid/alpha_profile",
     "description": "the alpha search: the output-error mean square at each evaluated alpha "
     "(sorted), the estimate, its std and 95 % interval, corr(alpha, a1)",
@@ -193,63 +189,161 @@ def _alpha_message(doc: dict) -> dict | None:
     }
 
 
-def _schema(title: str, fields: list[str]) -> bytes:
-    return json.dumps(
-        {
-            "title": title,
-            "type": "object",
-            "properties": {f: {"type": "number"} for f in fields},
-            "required": list(fields),
-        }
-    ).encode()
+_NUMBER = {"type": ["number", "null"]}
 
 
-def write_report_mcap(path: Path, doc: dict, cols: dict, *, force: bool) -> Path:
-    """Write /fid/y_hat, /fid/theta, /fid/x_hat, /fid/innovation (one message per sample),
-    /fid/summary (one message: markdown, the whole fit.json, a flat ``validation`` object),
-    /fid/residual_test (one message per estimate that has a residual test), /fid/alpha_profile
-    (one message, when α was searched) and, for logs that were not MCAP, /fid/u and /fid/y.
+def signal_groups(doc: dict, cols: dict) -> dict[str, object]:
+    """The fields of a /fid/signals message: a name → signals column, or a name → {field →
+    column} for the nested groups (``y_hat`` per method, ``theta``, ``x_hat``)."""
+    fields: dict[str, object] = {"t": "t"}
+    if doc["input"]["format"] != "mcap":
+        # an MCAP log holds u and y already; the report opens beside it in Foxglove
+        fields["u"], fields["y"] = "u", "y"
+    groups = {
+        "y_hat": {
+            m: f"y_hat_{m.replace('-', '_')}"
+            for m in doc["estimates"]
+            if f"y_hat_{m.replace('-', '_')}" in cols
+        },
+        "theta": {k[len("theta_") :]: k for k in cols if k.startswith("theta_")},
+        "x_hat": {k: k for k in cols if k.startswith("x_hat") and not k.startswith("x_hat_fixed")},
+    }
+    fields.update({k: v for k, v in groups.items() if v})
+    if "innovation" in cols:
+        fields["innovation"] = "innovation"
+    return fields
+
+
+def _signals_schema(fields: dict) -> bytes:
+    props = {}
+    for name, col in fields.items():
+        if isinstance(col, dict):
+            props[name] = {
+                "type": "object",
+                "properties": {k: _NUMBER for k in col},
+                "required": list(col),
+            }
+        else:
+            props[name] = _NUMBER
+    doc = {
+        "$schema": JSON_SCHEMA_DRAFT,
+        "title": "fid.signals",
+        "description": "one sample of the run: t in s from the log's start, the input u and "
+        "output y (logs that were not MCAP), the simulated output y_hat of each estimate, the "
+        "recursive estimate theta(t), the observer's states x_hat and its innovation y - y_hat; "
+        "null where a value is not finite",
+        "type": "object",
+        "properties": props,
+        "required": list(fields),
+    }
+    return json.dumps(doc).encode()
+
+
+def _key(name: str) -> bytes:
+    """A JSON object key, quoted and escaped, with % doubled for the %-format."""
+    return json.dumps(name).replace("%", "%%").encode()
+
+
+def _signal_messages(fields: dict, cols: dict, rows: slice) -> list[bytes]:
+    """The /fid/signals messages of ``rows``. orjson writes the numbers: the shortest
+    round-trip repr of each float64 (what ``repr`` gives), null where not finite, ten times
+    faster than ``repr`` one value at a time."""
+    import orjson
+
+    parts, columns = [], []
+    for name, col in fields.items():
+        if isinstance(col, dict):
+            inner = b", ".join(_key(k) + b": %s" for k in col)
+            parts.append(_key(name) + b": {" + inner + b"}")
+            columns += list(col.values())
+        else:
+            parts.append(_key(name) + b": %s")
+            columns.append(col)
+    fmt = b"{" + b", ".join(parts) + b"}"
+    block = np.column_stack([np.asarray(cols[c][rows], dtype=float) for c in columns])
+    text = orjson.dumps(block, option=orjson.OPT_SERIALIZE_NUMPY)  # [[a,b,…],[…],…]
+    return [fmt % tuple(row.split(b",")) for row in text[2:-2].split(b"],[")]
+
+
+_HEAD = struct.Struct("<BQHIQQ")  # a Message record: opcode, length, channel, sequence, times
+
+
+def _add_messages(w, channel: int, times: list[int], datas: list[bytes], first_seq: int):
+    """Add messages of one channel as the mcap Writer would, a block at a time.
+
+    ``Writer.add_message`` costs ~7 µs a message in Python (a Message object, five packed
+    writes, the index). When the Writer's chunk builder is where mcap 1.x keeps it, the
+    records are packed here in one pass and appended to the open chunk with their message
+    index entries and statistics; otherwise (another mcap) ``add_message`` is called."""
+    cb = getattr(w, "_Writer__chunk_builder", None)
+    stats = getattr(w, "_Writer__statistics", None)
+    finalize = getattr(w, "_Writer__maybe_finalize_chunk", None)
+    fast = all(
+        hasattr(o, a)
+        for o, a in (
+            (cb, "record_writer"),
+            (cb, "message_indices"),
+            (cb, "num_messages"),
+            (stats, "channel_message_counts"),
+        )
+    )
+    if not fast or finalize is None:
+        for k, (ts, data) in enumerate(zip(times, datas, strict=True), first_seq):
+            w.add_message(channel, log_time=ts, publish_time=ts, sequence=k, data=data)
+        return
+    from mcap.records import MessageIndex
+
+    step = 2000
+    for start in range(0, len(datas), step):
+        ts_block, data_block = times[start : start + step], datas[start : start + step]
+        records = [
+            _HEAD.pack(5, 22 + len(d), channel, first_seq + start + k, t, t) + d
+            for k, (t, d) in enumerate(zip(ts_block, data_block, strict=True))
+        ]
+        base = cb.count
+        offsets = np.cumsum([0] + [len(r) for r in records[:-1]]) + base
+        cb.record_writer.write(b"".join(records))
+        index = cb.message_indices.get(channel)
+        if index is None:
+            index = cb.message_indices[channel] = MessageIndex(channel_id=channel, records=[])
+        index.records.extend(zip(ts_block, offsets.tolist(), strict=True))
+        lo, hi = min(ts_block), max(ts_block)
+        if cb.num_messages == 0:
+            cb.message_start_time = lo
+        cb.message_start_time = min(cb.message_start_time, lo)
+        cb.message_end_time = max(cb.message_end_time, hi)
+        cb.num_messages += len(records)
+        if stats.message_count == 0:
+            stats.message_start_time = lo
+        stats.message_start_time = min(stats.message_start_time, lo)
+        stats.message_end_time = max(stats.message_end_time, hi)
+        stats.channel_message_counts[channel] += len(records)
+        stats.message_count += len(records)
+        finalize()
+
+
+def write_report_mcap(path: Path, doc: dict, cols: dict, *, force: bool, progress=None) -> Path:
+    """Write /fid/signals (one message per sample, see ``signal_groups``), /fid/summary (one
+    message: markdown, the whole fit.json, a flat ``validation`` object), /fid/residual_test
+    (one message per estimate that has a residual test) and /fid/alpha_profile (one message,
+    when α was searched).
 
     Log and publish times are the sample times in integer nanoseconds from the log's t0
-    (clamped at 0: MCAP times are unsigned).
+    (clamped at 0: MCAP times are unsigned). ``progress(done, total)`` is called as samples
+    are written.
     """
-    from mcap.writer import Writer
-
     t = np.asarray(cols["t"], dtype=float)
     t0 = doc["input"].get("t0") or 0.0
     stamps = np.round((t + max(t0, 0.0)) * 1e9).astype(np.int64)
     stamps = np.maximum(stamps, 0)
-    groups: dict[str, dict[str, np.ndarray]] = {
-        "/fid/y_hat": {
-            k[len("y_hat_") :]: cols[k]
-            for k in cols
-            if k.startswith("y_hat_") and k != "y_hat_observer"
-        },
-        "/fid/theta": {k[len("theta_") :]: cols[k] for k in cols if k.startswith("theta_")},
-        "/fid/x_hat": {
-            k: cols[k] for k in cols if k.startswith("x_hat") and not k.startswith("x_hat_fixed")
-        },
-        "/fid/innovation": {"innovation": cols["innovation"]} if "innovation" in cols else {},
-    }
-    if doc["input"]["format"] != "mcap":
-        groups["/fid/u"] = {"u": cols["u"]}
-        groups["/fid/y"] = {"y": cols["y"]}
-    groups = {k: v for k, v in groups.items() if v}
+    fields = signal_groups(doc, cols)
+    tick = progress or (lambda done, total: None)
     with atomic_file(Path(path), force=force, kind="report") as tmp, open(tmp, "wb") as f:
-        w = Writer(f)
-        w.start(profile="", library=f"fid {doc['fid_version']}")
-        channels = {}
-        for topic, fields in groups.items():
-            names = ["t", *fields]
-            sid = w.register_schema(
-                name=f"fid{topic.replace('/', '.')}",
-                encoding="jsonschema",
-                data=_schema(topic, names),
-            )
-            channels[topic] = (
-                w.register_channel(topic=topic, message_encoding="json", schema_id=sid),
-                list(fields),
-            )
+        w = mcap_writer(f)
+        sid = w.register_schema(
+            name="fid.signals", encoding="jsonschema", data=_signals_schema(fields)
+        )
+        signals = w.register_channel(topic="/fid/signals", message_encoding="json", schema_id=sid)
         single = [
             (
                 "/fid/summary",
@@ -282,13 +376,11 @@ def write_report_mcap(path: Path, doc: dict, cols: dict, *, force: bool) -> Path
                     sequence=k,
                     data=json.dumps(m).encode(),
                 )
-        for topic, (cid, fields) in channels.items():
-            arrays = [t] + [np.asarray(groups[topic][f], dtype=float) for f in fields]
-            # %r of a float is its shortest round-trip repr, valid JSON for finite values
-            fmt = "{" + ", ".join(f'"{name}": %r' for name in ("t", *fields)) + "}"
-            rows = zip(*(a.tolist() for a in arrays), strict=True)
-            add = w.add_message
-            for k, (ts, row) in enumerate(zip(stamps.tolist(), rows, strict=True)):
-                add(cid, log_time=ts, publish_time=ts, sequence=k, data=(fmt % row).encode())
+        n, step = t.size, 20_000
+        for start in range(0, n, step):
+            rows = slice(start, min(start + step, n))
+            datas = _signal_messages(fields, cols, rows)
+            _add_messages(w, signals, stamps[rows].tolist(), datas, start)
+            tick(rows.stop, n)
         w.finish()
     return Path(path)

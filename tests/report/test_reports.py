@@ -66,35 +66,45 @@ def test_rrd_content_through_rerun_reader(run_dir):
         chunks.setdefault(c.entity_path, []).append(c.to_record_batch())
 
     def scalars(entity):
-        # chunks carry their own schema metadata: read each, then put them in time order
+        # chunks carry their own schema metadata: read each, then put them in time order;
+        # an entity of k series holds k scalars per row: (N, k)
         ts, vs = [], []
         for b in chunks[entity]:
             if "time" not in b.schema.names or "Scalars:scalars" not in b.schema.names:
                 continue  # the static SeriesLines styling of the same entity
             ts.append(b.column("time").to_numpy().astype("timedelta64[ns]").astype(np.int64))
-            vs.append(np.asarray(b.column("Scalars:scalars").flatten()))
+            vs.append(np.asarray(b.column("Scalars:scalars").to_pylist(), dtype=float))
         t, v = np.concatenate(ts), np.concatenate(vs)
         order = np.argsort(t, kind="stable")
         return t[order], v[order]
 
-    t, u = scalars("/signals/u")
+    def names(entity):
+        for b in chunks[entity]:
+            if "SeriesLines:names" in b.schema.names:
+                return b.column("SeriesLines:names").to_pylist()[0]
+        raise AssertionError(f"{entity} has no SeriesLines names")
+
+    t, s = scalars("/signals")
     np.testing.assert_array_equal(t, np.round(sig["t"].to_numpy() * 1e9).astype(np.int64))
-    np.testing.assert_array_equal(u, sig["u"].to_numpy())
-    _, a1 = scalars("/params/a1/rls")
-    np.testing.assert_array_equal(a1, sig["theta_a1"].to_numpy())
+    np.testing.assert_array_equal(s[:, 0], sig["u"].to_numpy())
+    np.testing.assert_array_equal(s[:, 1], sig["y"].to_numpy())
+    assert names("/signals") == ["u", "y"]
+    _, rls = scalars("/params/rls")
+    assert names("/params/rls") == ["a1 rls", "a2 rls", "b1 rls", "b2 rls"]
+    np.testing.assert_array_equal(rls[:, 0], sig["theta_a1"].to_numpy())
     _, ls = scalars("/params/a2/ls")
-    assert ls == pytest.approx([doc["estimates"]["ls"]["a"][1]] * 2)
+    assert ls[:, 0] == pytest.approx([doc["estimates"]["ls"]["a"][1]] * 2)
     _, truth = scalars("/params/b2/truth")
-    assert truth == pytest.approx([2.0, 2.0])
-    _, x2 = scalars("/observer/x_hat/2")
-    np.testing.assert_array_equal(x2, sig["x_hat2"].to_numpy())
-    for e in (
-        "/fit/ls/y_hat",
-        "/fit/rls/residual",
-        "/observer/innovation",
-        "/summary",
-        "/estimates/ls",
-    ):
+    assert truth[:, 0] == pytest.approx([2.0, 2.0])
+    _, x = scalars("/observer/x_hat")
+    np.testing.assert_array_equal(x[:, 1], sig["x_hat2"].to_numpy())
+    _, fits = scalars("/fit/y_hat")
+    _, res = scalars("/fit/residual")
+    assert names("/fit/y_hat") == ["ŷ ls", "ŷ nc-ls", "ŷ rls"]
+    for k, m in enumerate(("ls", "nc_ls", "rls")):
+        np.testing.assert_array_equal(fits[:, k], sig[f"y_hat_{m}"].to_numpy())
+        np.testing.assert_array_equal(res[:, k], (sig["y"] - sig[f"y_hat_{m}"]).to_numpy())
+    for e in ("/observer/innovation", "/summary", "/estimates/ls"):
         assert e in chunks, e
     text = chunks["/summary"][0].column("TextDocument:text").to_pylist()[0]
     assert "fit %" in str(text) and "truth" in str(text)
@@ -124,11 +134,24 @@ def test_mcap_report_content(run_dir):
             assert c.message_encoding == "json"
             assert summary.schemas[c.schema_id].encoding == "jsonschema"
         counts = summary.statistics.channel_message_counts
-        assert counts[topics["/fid/theta"].id] == len(sig)
+        assert counts[topics["/fid/signals"].id] == len(sig)
         assert counts[topics["/fid/summary"].id] == 1
-        theta = [json.loads(m.data) for _, _, m in r.iter_messages(topics=["/fid/theta"])]
-    np.testing.assert_array_equal([m["a1"] for m in theta], sig["theta_a1"].to_numpy())
-    np.testing.assert_array_equal([m["t"] for m in theta], sig["t"].to_numpy())
+        schema = json.loads(summary.schemas[topics["/fid/signals"].schema_id].data)
+        rows = [json.loads(m.data) for _, _, m in r.iter_messages(topics=["/fid/signals"])]
+    assert (
+        set(schema["required"])
+        == set(rows[0])
+        == {"t", "u", "y", "y_hat", "theta"}
+        | {
+            "x_hat",
+            "innovation",
+        }
+    )
+    assert set(rows[0]["y_hat"]) == {"ls", "nc-ls", "rls"}
+    np.testing.assert_array_equal([m["theta"]["a1"] for m in rows], sig["theta_a1"].to_numpy())
+    np.testing.assert_array_equal([m["y_hat"]["nc-ls"] for m in rows], sig["y_hat_nc_ls"])
+    np.testing.assert_array_equal([m["x_hat"]["x_hat2"] for m in rows], sig["x_hat2"])
+    np.testing.assert_array_equal([m["t"] for m in rows], sig["t"].to_numpy())
     exe = rerun_cli()
     if exe is None:
         pytest.skip("no rerun CLI (rerun-sdk installs one) next to python or on PATH")
@@ -205,3 +228,242 @@ def test_batch_with_a_failing_log(tmp_path):
         capture_output=True,
     )
     assert (out / "good" / "fit.json").stat().st_mtime_ns == before
+
+
+def _blueprint_views(rrd):
+    """{view name: (class, origin, [query expressions])} from the recording's blueprint."""
+    import rerun.chunk as rc
+
+    reader = rc.RrdReader(rrd)
+    views, queries = {}, {}
+    for c in reader.stream(store=reader.blueprints()[0]):
+        b, path = c.to_record_batch(), str(c.entity_path)
+        if path.startswith("/view/") and path.endswith("/ViewContents"):
+            queries[path.rsplit("/", 1)[0]] = b.column("ViewContents:query").to_pylist()[0]
+        elif path.startswith("/view/"):
+            row = {n.split(":")[1]: b.column(n).to_pylist()[0] for n in b.schema.names[3:]}
+            views[path] = {k: v[0] if isinstance(v, list) else v for k, v in row.items()}
+    return {
+        v["display_name"]: (v["class_identifier"], v["space_origin"], queries.get(p, []))
+        for p, v in views.items()
+    }
+
+
+def test_every_blueprint_view_selects_its_entities(run_dir):
+    """Each view's query, resolved by rerun itself (the catalog's filter_contents over the
+    recording served by rr.server), selects the entities it is meant to draw: none is empty.
+    Rerun's queries take a trailing /** only; `fit/*/y_hat` selected nothing."""
+    pytest.importorskip("datafusion", reason="rerun's catalog needs datafusion (the dev extra)")
+    import rerun as rr
+
+    views = _blueprint_views(run_dir / "report.rrd")
+    expected = {
+        "Input and output, with fits": {"/signals", "/fit/y_hat"},
+        "Residuals and innovation": {"/fit/residual", "/observer/innovation"},
+        "Pseudo-states x̂": {"/observer/x_hat"},
+        "Summary": {"/summary"},
+        "Parameter convergence": {"/params/rls"}
+        | {f"/params/{p}/{m}" for p in ("a1", "a2", "b1", "b2") for m in ("ls", "nc-ls", "truth")},
+    }
+    assert set(expected) <= set(views)
+    with rr.server.Server(host="127.0.0.1", datasets={"run": [str(run_dir / "report.rrd")]}) as s:
+        ds = s.client().get_dataset("run")
+        for name, (kind, origin, query) in views.items():
+            exprs = [q.replace("$origin", origin.rstrip("/") or "") for q in query]
+            got = {
+                str(c.entity_path) for c in ds.filter_contents(exprs).schema().component_columns()
+            }
+            assert got, (name, query)
+            if name in expected:
+                assert got == expected[name], (name, query)
+            if kind == "TimeSeries":
+                for e in got:  # every selected entity holds scalars: a line to draw
+                    cols = ds.filter_contents([e]).schema().column_names()
+                    assert any(c.endswith("Scalars:scalars") for c in cols), (name, e, cols)
+
+
+def _wide_doc(run_dir):
+    """The run's fit.json with α, x(0) and a validation fit per estimate: 12 columns."""
+    doc = json.loads((run_dir / "fit.json").read_text())
+    for k, e in enumerate(doc["estimates"].values()):
+        e.update(alpha=0.6012345 + k, std_alpha=0.00123, validation_fit_percent=97.1234)
+        e.update(x0=[0.0101234, -0.0098765], std_x0=[0.00021, 0.00033])
+    e["fit_percent"] = 100.0  # trailing zeros must survive: 100.0, not 100
+    doc["alpha"] = {"mode": "auto", "estimate": 0.6012}
+    doc["truth"].update(alpha=0.6, x0=[0.01, 0.01])
+    return doc
+
+
+@pytest.mark.parametrize("width", [80, 100, 200])
+def test_terminal_table_never_cuts_a_number(run_dir, width):
+    import io
+
+    from fid.report import print_summary
+    from fid.report._term_table import estimate_table_rows, format_sig
+
+    doc = _wide_doc(run_dir)
+    buf = io.StringIO()
+    print_summary(doc, file=buf, width=width)
+    out = buf.getvalue()
+    lines = out.splitlines()
+    assert "…" not in out and max(len(ln) for ln in lines) <= width
+    # every cell, whole, somewhere in the output (value and ± std on their own lines)
+    _, rows, _ = estimate_table_rows(doc)
+    text = "\n".join(lines)
+    for row in rows:
+        for cell in row:
+            for part in cell.split("\n"):
+                assert part in text, part
+    assert format_sig(100.0, 4) == "100.0" and format_sig(1.0, 4) == "1.000"
+    assert format_sig(0.0004, 2) == "0.00040" and format_sig(12345.0, 4) == "1.234e+04"
+    # the truth row has its x(0)
+    truth = next(r for r in rows if r[0] == "truth")
+    assert truth[-3:-1] == ["0.01000", "0.01000"]
+    if width == 80:
+        assert out.count("┏") >= 2  # too wide for 80 columns: split into tables
+    if width == 200:
+        assert out.count("┏") == 1
+
+
+def _png_size(b64: str) -> tuple[int, int]:
+    import base64
+
+    head = base64.b64decode(b64[:64])
+    return int.from_bytes(head[16:20], "big"), int.from_bytes(head[20:24], "big")
+
+
+def test_html_images_are_2x_with_zoom_and_residual_panels(run_dir):
+    import re
+
+    from fid.report._figures import zoom_window
+
+    page = (run_dir / "report.html").read_text()
+    assert '<meta name="viewport" content="width=device-width, initial-scale=1">' in page
+    imgs = re.findall(r"<img alt='([^']*)' width='(\d+)' src='data:image/png;base64,([^']+)'", page)
+    assert len(imgs) == page.count("<img ") == 6
+    sizes = {}
+    for alt, width, data in imgs:
+        w, h = _png_size(data)
+        assert abs(w - 2 * int(width)) <= 1, alt  # 2 image pixels per CSS pixel
+        sizes[alt] = (w, h)
+    # residuals: one panel per series (3 fits + the innovation), taller than a single panel
+    assert sizes["Residuals and innovation"][1] > 1.8 * sizes["Input"][1]
+    # the zoom window: the last 25 slowest time constants, within [50 dt, a fifth of the record]
+    doc = json.loads((run_dir / "fit.json").read_text())
+    t = pd.read_parquet(run_dir / "signals.parquet")["t"].to_numpy()
+    lo, hi = zoom_window(doc, t)
+    assert hi == t[-1] and 50 * 0.01 - 1e-9 <= hi - lo <= 0.2 * t[-1] + 1e-9
+    m = doc["model"]
+    roots = np.abs(np.roots(m["den"]))
+    assert hi - lo == pytest.approx(
+        np.clip(25 * np.max(roots ** (-1 / m["alpha"])), 0.5, 0.2 * t[-1])
+    )
+
+
+def test_html_names_mcap_sources_and_truth_x0(run_dir, tmp_path):
+    import re
+
+    from fid.io import read_run
+    from fid.report._html import write_html
+
+    doc, cols = read_run(run_dir)
+    wide = _wide_doc(run_dir)
+    wide["input"].update(
+        format="mcap",
+        selection={
+            "u": {"topic": "/u<b>", "field": "data", "encoding": "cdr", "schema": "S"},
+            "y": {"topic": "/y", "field": "v.x", "encoding": "json", "schema": "T"},
+            "time": "header",
+            "align": "zoh",
+        },
+    )
+    write_html(tmp_path / "r.html", wide, cols, force=False)
+    page = (tmp_path / "r.html").read_text()
+    assert "u = <code>/u&lt;b&gt;</code> field <code>data</code> (cdr, S)" in page
+    assert "y = <code>/y</code> field <code>v.x</code> (json, T)" in page
+    assert "time from the header stamp; aligned by zoh" in page
+    truth = re.search(r"<tr><td><i>truth</i></td>(.*?)</tr>", page).group(1)
+    cells = re.findall(r"<td>(.*?)</td>", truth)
+    assert cells[-3:-1] == ["0.010000", "0.010000"]  # x1(0), x2(0) of the simulation
+
+
+def test_report_progress_bars(run_dir, tmp_path):
+    """One bar per report, driven by the writers' progress calls, on a terminal; nothing with
+    quiet or in a pipe (pytest's captured stderr is not a terminal)."""
+    import io
+
+    from rich.console import Console
+
+    from fid.io import read_run
+    from fid.report import report_progress, write_reports
+
+    doc, cols = read_run(run_dir)
+    calls = []
+    buf = io.StringIO()
+    console = Console(file=buf, force_terminal=True, width=100)
+    targets = {k: tmp_path / f"r.{k}" for k in ("rrd", "mcap", "html")}
+    with report_progress(list(targets), quiet=False, console=console) as tick:
+
+        def spy(kind, done, total):
+            calls.append((kind, done, total))
+            tick(kind, done, total)
+
+        write_reports(run_dir, doc, cols, force=False, progress=spy, **targets)
+    for kind in targets:
+        fractions = [d / t for k, d, t in calls if k == kind]
+        assert len(fractions) >= 2 and fractions[-1] == 1.0, kind
+        assert fractions == sorted(fractions), kind  # never backwards
+    out = buf.getvalue()
+    assert "report.rrd" in out and "report.mcap" in out and "100%" in out
+    with report_progress(list(targets), quiet=True) as tick:
+        tick("rrd", 1, 1)  # a no-op
+    with report_progress(list(targets), quiet=False) as tick:  # stderr is not a terminal
+        assert tick("rrd", 1, 2) is None
+
+
+def test_html_wide_table_fits_the_page(run_dir, tmp_path):
+    """12 columns (α, x(0), validation) fit a 1280-px window: headless Chromium lays the page
+    out and a probe script (added to a copy; the report has none) compares the table's scroll
+    width with its box. Skipped without Chromium."""
+    exe = next(
+        (
+            shutil.which(n)
+            for n in ("chromium", "chromium-browser", "google-chrome")
+            if shutil.which(n)
+        ),
+        None,
+    )
+    if exe is None:
+        pytest.skip("no headless Chromium here")
+    from fid.io import read_run
+    from fid.report._html import write_html
+
+    _, cols = read_run(run_dir)
+    write_html(tmp_path / "r.html", _wide_doc(run_dir), cols, force=False)
+    probe = (
+        "<script>const d = document.querySelector('div.wide');"
+        "document.body.dataset.fits = String(d.scrollWidth <= d.clientWidth);</script></body>"
+    )
+    page = (tmp_path / "r.html").read_text().replace("</body>", probe)
+    (tmp_path / "probe.html").write_text(page)
+    p = subprocess.run(
+        [
+            exe,
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--disable-background-networking",
+            "--disable-component-update",
+            "--disable-sync",
+            "--no-first-run",
+            f"--user-data-dir={tmp_path / 'profile'}",
+            "--window-size=1280,900",
+            "--dump-dom",
+            (tmp_path / "probe.html").as_uri(),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert p.returncode == 0, p.stderr[-500:]
+    assert 'data-fits="true"' in p.stdout
