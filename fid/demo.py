@@ -47,7 +47,8 @@ def main(argv: list[str]) -> int:
             sa = est.get("std_alpha")
             alpha = f"{est.get('alpha', 0.6):.4f}" + ("±" if sa else " ")
             obs = ""
-            if method == "rls" and "x_hat1" in cols:
+            observer = doc.get("observer") or {}
+            if observer.get("mode") == "adaptive" and method == observer.get("parameters_from"):
                 e = cols["x_hat1"][half] - a["x1"][half]
                 obs = f"{np.sqrt(np.mean(e**2)):.2e}"
             mark = "*" if method == doc["selected"] else " "

@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 
 __all__ = [
+    "recursive_method",
     "ORDER_COLUMNS",
     "alpha_estimated",
     "alpha_info",
@@ -39,6 +40,12 @@ def _fmt(x, digits=4):
 
 def _pm(v, s, digits=4):
     return _fmt(v, digits) if s is None else f"{_fmt(v, digits)} ± {_fmt(s, 2)}"
+
+
+def recursive_method(doc: dict) -> str | None:
+    """The method whose θ̂(t) trajectory signals.parquet holds (``theta_*`` columns): the one
+    whose estimate records its recursion's settings (``forgetting``), else None."""
+    return next((m for m, e in doc.get("estimates", {}).items() if "forgetting" in e), None)
 
 
 def param_rows(doc: dict) -> list[dict]:

@@ -8,7 +8,7 @@ import io
 
 import numpy as np
 
-from ._doc import alpha_info, param_rows, residual_summary
+from ._doc import alpha_info, param_rows, recursive_method, residual_summary
 
 __all__ = ["alpha_panel", "png", "residual_panel", "split_time", "time_panels", "zoom_window"]
 
@@ -161,20 +161,21 @@ def time_panels(doc: dict, cols: dict) -> list[tuple[str, str]]:
     ]
     panel("Output and model fits (simulated from u)", fits, "y")
     rows = param_rows(doc)
+    recursive = recursive_method(doc)
     names = sorted({r["name"] for r in rows}, key=lambda s: (s[0], int(s[1:])))
     if any(f"theta_{n}" in cols for n in names):
         fig, axes = plt.subplots(1, len(names), figsize=(10, 2.8), squeeze=False)
         for ax, name in zip(axes[0], names, strict=True):
             if f"theta_{name}" in cols:
-                ax.plot(*_decimate(t, cols[f"theta_{name}"]), lw=1, label="rls")
+                ax.plot(*_decimate(t, cols[f"theta_{name}"]), lw=1, label=str(recursive))
             for r in rows:
-                if r["name"] == name and r["method"] != "rls":
+                if r["name"] == name and r["method"] != recursive:
                     ax.axhline(
                         r["value"],
                         ls="--",
                         lw=1,
                         label=r["method"],
-                        color="C1" if r["method"] == "ls" else "C2",
+                        color=f"C{1 + list(doc['estimates']).index(r['method']) % 9}",
                     )
                 if (
                     r["name"] == name

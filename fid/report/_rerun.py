@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from ._atomic import atomic_file
-from ._doc import alpha_info, param_rows
+from ._doc import alpha_info, param_rows, recursive_method
 from ._summary import summary_markdown
 
 __all__ = ["write_rrd"]
@@ -149,12 +149,12 @@ def entities(doc: dict, cols: dict) -> dict[str, list[str]]:
     trailing ``/**`` only, never ``*`` inside a path.
     """
     fits = [m for m, _ in _fits(doc, cols)]
-    rls = [r["name"] for r in param_rows(doc) if r["method"] == "rls"]
+    rec, rls = _trajectory(doc)
     out = {
         "signals": ["u", "y"],
         "fit/y_hat": [f"ŷ {m}" for m in fits],
         "fit/residual": [f"y − ŷ {m}" for m in fits],
-        "params/rls": [f"{n} rls" for n in rls if f"theta_{n}" in cols],
+        f"params/{rec}": [f"{n} {rec}" for n in rls if f"theta_{n}" in cols],
         "observer/x_hat": [],
         "observer/innovation": ["innovation y − ŷ"] if "innovation" in cols else [],
     }
@@ -165,15 +165,21 @@ def entities(doc: dict, cols: dict) -> dict[str, list[str]]:
     return {k: v for k, v in out.items() if v}
 
 
+def _trajectory(doc: dict) -> tuple[str, list[str]]:
+    """The recursive method (its θ̂(t) is in the theta_* columns) and its parameter names."""
+    rec = recursive_method(doc)
+    return str(rec), [r["name"] for r in param_rows(doc) if rec and r["method"] == rec]
+
+
 def _series_values(doc: dict, cols: dict) -> dict[str, list[np.ndarray]]:
     fits = _fits(doc, cols)
-    rls = [r["name"] for r in param_rows(doc) if r["method"] == "rls"]
+    rec, rls = _trajectory(doc)
     y = np.asarray(cols["y"], dtype=float)
     values = {
         "signals": [cols["u"], cols["y"]],
         "fit/y_hat": [cols[k] for _, k in fits],
         "fit/residual": [y - cols[k] for _, k in fits],
-        "params/rls": [cols[f"theta_{n}"] for n in rls if f"theta_{n}" in cols],
+        f"params/{rec}": [cols[f"theta_{n}"] for n in rls if f"theta_{n}" in cols],
         "observer/x_hat": [],
         "observer/innovation": [cols["innovation"]] if "innovation" in cols else [],
     }
@@ -249,7 +255,8 @@ def write_rrd(
         first = next(iter(doc["estimates"]))
         for r in param_rows(doc):
             name, method = r["name"], r["method"]
-            lines = [] if method == "rls" and f"theta_{name}" in cols else [(method, r["value"])]
+            traj = method == recursive_method(doc) and f"theta_{name}" in cols
+            lines = [] if traj else [(method, r["value"])]
             if r["truth"] is not None and method == first:
                 lines.append(("truth", r["truth"]))
             for label, value in lines:

@@ -58,3 +58,18 @@ def test_no_other_module_lists_methods():
                     offenders.append(f"{path.relative_to(FID)}:{node.lineno} {hits}")
     assert not offenders, offenders
     assert _LITERAL  # the same rule as a regex, for readers of this test
+
+
+def test_no_module_decides_by_a_methods_name():
+    # `method == "rls"` is an ability written by hand; the estimators may name themselves
+    offenders = []
+    for path in FID.rglob("*.py"):
+        rel = path.relative_to(FID)
+        if path == Path(mt.__file__).resolve() or rel.parts[0] == "estimate":
+            continue
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Compare):
+                parts = [node.left, *node.comparators]
+                if any(isinstance(p, ast.Constant) and p.value in mt.METHOD_NAMES for p in parts):
+                    offenders.append(f"{rel}:{node.lineno}")
+    assert not offenders, offenders
