@@ -9,7 +9,8 @@ JSON reader with an explicit schema of just the wanted fields: no Python runs pe
 It is used only where it gives exactly what the Python reader gives: the field is resolved with
 the same code on the same first message, and anything unusual — a file without statistics, a
 count that differs from them, repeated log times (whose order could differ), nulls, a value
-pyarrow will not take as the schema's type, an encoding other than these three — raises
+pyarrow will not take as the schema's type, an encoding other than these three, a chunk that
+fails (or has no) CRC, see :mod:`fid.io._mcap_verify` — raises
 :class:`Unsupported`, and ``load_mcap(reader="auto")`` then uses the Python reader (which also
 gives the canonical error for bad input).
 """
@@ -50,6 +51,11 @@ def _reader_class():
 
 def read_rerun(path: Path, requests: list[Request], *, header: bool) -> list[Series]:
     """The series for ``requests``, read by rerun (or :class:`Unsupported`)."""
+    from ._mcap_verify import verify_mcap
+
+    damage = verify_mcap(path)  # rerun neither stops on bad CRCs nor always on bad chunks
+    if damage is not None:
+        raise Unsupported(damage)
     McapReader = _reader_class()
     try:
         info = McapReader(str(path)).info()
