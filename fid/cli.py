@@ -10,7 +10,7 @@ from typing import Annotated
 
 import typer
 
-from .errors import FidError, SpecError
+from .errors import FidError, SpecError, printable
 
 app = typer.Typer(
     name="fid",
@@ -92,7 +92,7 @@ def simulate(
     mcap = table_format(out, {**TABLE_FORMATS, ".mcap": "mcap"}) == "mcap"
     if encoding is not None and not mcap:
         raise SpecError(f"--encoding applies to .mcap outputs, got {str(out)!r}")
-    check_writable_target(out, force=force)
+    check_writable_target(out, force=force, inputs=[input] if os.path.exists(input) else [])
     run = simulate_run(
         num=_floats(num, "--num"),
         den=_floats(den, "--den"),
@@ -329,7 +329,13 @@ def fit(
         validate=validate,
         validate_data=None if validate_data is None else str(validate_data),
     )
-    check_writable_target(out, force=force, kind="run directory")
+    check_writable_target(
+        out,
+        force=force,
+        kind="run directory",
+        inputs=[data, spec.validate_data, pipeline],
+        run_dir=True,
+    )
     mcap_flags = {
         "--u": mcap_u,
         "--y": mcap_y,
@@ -356,7 +362,7 @@ def fit(
         if record.order_search is not None:
             print(record.order_search.format(), file=sys.stderr)
         for w in record.warnings:  # also in fit.json's warnings
-            print(f"fid: warning: {w}", file=sys.stderr)
+            print(f"fid: warning: {printable(w)}", file=sys.stderr)
     if json_out:
         print(json.dumps(doc, indent=2))
     elif not quiet:
@@ -501,7 +507,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         app(args=argv, prog_name="fid", standalone_mode=False)
     except FidError as exc:
-        print(f"fid: error: {exc}", file=sys.stderr)
+        print(f"fid: error: {printable(exc)}", file=sys.stderr)  # names from files: escaped
         return exc.exit_code
     except typer.Exit as exc:
         return exc.exit_code
@@ -510,7 +516,7 @@ def main(argv: list[str] | None = None) -> int:
         return 130
     except typer.TyperException as exc:  # usage errors: unknown option, bad value type …
         msg = " ".join(exc.format_message().split())
-        print(f"fid: error: {msg} (see fid --help)", file=sys.stderr)
+        print(f"fid: error: {printable(msg)} (see fid --help)", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("fid: interrupted", file=sys.stderr)
@@ -519,7 +525,7 @@ def main(argv: list[str] | None = None) -> int:
         if os.environ.get("FID_DEBUG"):
             raise
         print(
-            f"fid: internal error: {type(exc).__name__}: {exc} "
+            f"fid: internal error: {type(exc).__name__}: {printable(' '.join(str(exc).split()))} "
             "(this is a bug; rerun with FID_DEBUG=1 for a traceback)",
             file=sys.stderr,
         )

@@ -28,7 +28,57 @@ __all__ = [
     "DataError",
     "OutputError",
     "IdentifiabilityError",
+    "printable",
+    "describe_value",
 ]
+
+import re
+
+# C0 controls (tab and newline too: one message is one line), DEL, C1 controls (CSI is \x9b),
+# and the bidirectional overrides/isolates that reorder what a terminal shows
+_UNPRINTABLE = re.compile("[\x00-\x1f\x7f-\x9f\u061c\u200e\u200f\u202a-\u202e\u2066-\u2069]")
+
+
+def printable(text: str) -> str:
+    """``text`` with every control character shown as its escape (``\\x1b``, ``\\u202e``).
+
+    Anything printed that came from a file (topic, schema, column and file names, descriptions)
+    passes through this, so a log cannot retitle, erase or recolour the terminal. The CLI
+    boundary applies it to every error message, and ``fid inspect`` to its table.
+    """
+    text = str(text)
+    if _UNPRINTABLE.search(text) is None:
+        return text
+    return _UNPRINTABLE.sub(_escape, text)
+
+
+def _escape(m: re.Match) -> str:
+    c = ord(m.group())
+    return f"\\x{c:02x}" if c < 0x100 else f"\\u{c:04x}"
+
+
+def describe_value(value) -> str:
+    """A value as a message shows it: ``nan``, ``1e+300``, ``'abc'`` — never ``np.float64(nan)``.
+
+    numpy scalars print as the Python number they hold, floats in ``repr`` precision, strings
+    quoted and escaped, anything else by its type name and a short escaped ``repr``.
+    """
+    try:
+        import numpy as np
+
+        if isinstance(value, np.generic):
+            value = value.item()
+    except ImportError:  # pragma: no cover - numpy is a dependency
+        pass
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (int, float)):
+        return repr(value)
+    if isinstance(value, str):
+        return printable(repr(value[:80] + ("…" if len(value) > 80 else "")))
+    text = repr(value)
+    return printable(text if len(text) <= 60 else f"{type(value).__name__} {text[:60]}…")
+
 
 
 class FidError(Exception):

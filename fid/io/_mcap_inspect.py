@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..errors import printable
 from ._mcap_decode import Unsupported, describe_fields, make_decoder, numeric_fields
 from ._mcap_scan import Scan
 
@@ -122,9 +123,9 @@ def format_inspect(doc: dict) -> str:
         f"attachments, {doc['metadata']} metadata records; "
         + ("summary present" if doc["summary"] else "no summary")
     )
-    lines = [head]
+    lines = [printable(head)]  # names, profile and library come from the file: escaped
     if doc["error"]:
-        lines.append(f"recovered: the file is truncated or corrupt ({doc['error']})")
+        lines.append(printable(f"recovered: the file is truncated or corrupt ({doc['error']})"))
     if doc["log_time_first_ns"] is not None:
         span = (doc["log_time_last_ns"] - doc["log_time_first_ns"]) / 1e9
         lines.append(
@@ -142,14 +143,14 @@ def format_inspect(doc: dict) -> str:
             fields = "(no messages)"
         rows.append(
             [
-                c["topic"],
-                c["schema"] or "(none)",
-                c["message_encoding"] or "(none)",
+                printable(c["topic"]),
+                printable(c["schema"] or "(none)"),
+                printable(c["message_encoding"] or "(none)"),
                 str(c["message_count"]),
                 _secs(c["log_time_first_ns"]),
                 _secs(c["log_time_last_ns"]),
                 f"{c['rate_hz']:.6g}" if c["rate_hz"] is not None else "-",
-                fields,
+                printable(fields),
             ]
         )
     widths = [max([len(h)] + [len(r[i]) for r in rows]) for i, h in enumerate(cols)]

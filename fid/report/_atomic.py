@@ -13,20 +13,79 @@ from pathlib import Path
 
 from ..errors import OutputError
 
-__all__ = ["atomic_file", "atomic_dir", "check_writable_target"]
+__all__ = ["atomic_file", "atomic_dir", "check_writable_target", "check_not_input"]
+
+RUN_SCHEMA = "fid.fit/1"  # fit.json's "schema" (fid.report._run.SCHEMA)
 
 
-def check_writable_target(path: Path, *, force: bool, kind: str = "output") -> Path:
-    """Refuse an existing target without ``force`` and a target whose folder is missing."""
+def check_writable_target(
+    path: Path, *, force: bool, kind: str = "output", inputs=(), run_dir: bool = False
+) -> Path:
+    """Refuse an existing target without ``force`` and a target whose folder is missing.
+
+    ``inputs``: paths the command reads; the target may be none of them, nor a folder holding
+    one (compared resolved, so a symlink to an input counts). ``run_dir``: the target is a run
+    directory, which ``force`` may replace only when it is one fid wrote (a folder holding a
+    ``fit.json`` of schema fid.fit/1) or an empty folder.
+    """
     path = Path(path)
-    if path.exists() and not force:
+    check_not_input(path, inputs, kind=kind)
+    if os.path.lexists(path) and not force:
         raise OutputError(f"{kind} {str(path)!r} exists; pass --force to replace it")
+    if run_dir and os.path.lexists(path):
+        _check_replaceable_run(path, kind)
     parent = path.parent if str(path.parent) else Path(".")
     if not parent.is_dir():
         raise OutputError(f"{kind} folder {str(parent)!r} does not exist")
     if not os.access(parent, os.W_OK):
         raise OutputError(f"{kind} folder {str(parent)!r} is not writable")
     return path
+
+
+def check_not_input(path: Path, inputs, *, kind: str = "output") -> None:
+    """OutputError when ``path`` is one of ``inputs`` or a folder that holds one."""
+    target = Path(os.path.realpath(path))
+    for inp in inputs:
+        if inp is None:
+            continue
+        src = Path(os.path.realpath(inp))
+        if src == target or target in src.parents:
+            what = "is" if src == target else "holds"
+            raise OutputError(
+                f"{kind} {str(path)!r} {what} the input {str(inp)!r}; writing it would destroy "
+                "the input: choose another -o"
+            )
+
+
+def _check_replaceable_run(path: Path, kind: str) -> None:
+    """OutputError unless ``path`` is an empty folder or a run directory fid wrote."""
+    import json
+
+    if path.is_symlink() or not path.is_dir():
+        what = "a symbolic link" if path.is_symlink() else "a file"
+        raise OutputError(
+            f"{kind} {str(path)!r} exists and is {what}, not a fid run directory; --force "
+            "replaces only a run directory (a folder with fid's fit.json) or an empty folder"
+        )
+    names = sorted(p.name for p in path.iterdir())
+    if not names:
+        return
+    fit = path / "fit.json"
+    schema = None
+    if fit.is_file() and not fit.is_symlink():
+        try:
+            with open(fit, "rb") as f:
+                doc = json.loads(f.read(1 << 26))
+            schema = doc.get("schema") if isinstance(doc, dict) else None
+        except (OSError, ValueError, RecursionError):
+            schema = None
+    if schema != RUN_SCHEMA:
+        shown = ", ".join(names[:5]) + (f" and {len(names) - 5} more" if len(names) > 5 else "")
+        why = "no fit.json" if "fit.json" not in names else "a fit.json that is not fid's"
+        raise OutputError(
+            f"{kind} {str(path)!r} is not a fid run directory ({why}; it holds {shown}); "
+            "--force replaces only a run directory fid wrote or an empty folder"
+        )
 
 
 @contextlib.contextmanager
@@ -55,7 +114,7 @@ def atomic_file(path: Path, *, force: bool, kind: str = "output"):
 @contextlib.contextmanager
 def atomic_dir(path: Path, *, force: bool, kind: str = "run directory"):
     """Yield a temporary folder beside ``path``; on success it replaces ``path``."""
-    path = check_writable_target(Path(path), force=force, kind=kind)
+    path = check_writable_target(Path(path), force=force, kind=kind, run_dir=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent or "."))
     try:
         yield tmp
@@ -64,6 +123,7 @@ def atomic_dir(path: Path, *, force: bool, kind: str = "run directory"):
         if path.exists():
             if not force:
                 raise OutputError(f"{kind} {str(path)!r} exists; pass --force to replace it")
+            _check_replaceable_run(path, kind)  # again: it may have changed meanwhile
             old = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".old", dir=path.parent))
             old.rmdir()
             os.replace(path, old)
