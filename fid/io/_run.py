@@ -12,21 +12,79 @@ from ..errors import DataError
 __all__ = ["collect_runs", "read_run"]
 
 
-def read_run(run_dir) -> tuple[dict, dict[str, np.ndarray]]:
-    """fit.json as a dict and signals.parquet as {column: array}."""
-    import pyarrow.parquet as pq
+#: fit.json larger than this is refused before parsing (fid writes a few hundred kB at most)
+MAX_FIT_JSON_BYTES = 64 << 20
 
+
+def read_run(run_dir) -> tuple[dict, dict[str, np.ndarray]]:
+    """fit.json as a dict and signals.parquet as {column: array}.
+
+    fit.json must be a valid fid.fit/1 document (``fid/io/fit.schema.json``) and
+    signals.parquet must hold the numeric columns t, u, y, … of ``input.n_samples`` rows; else
+    :class:`DataError` saying what is wrong, so ``fid report`` exits 4, not with a bug.
+    """
     run_dir = Path(run_dir)
     fj, sp = run_dir / "fit.json", run_dir / "signals.parquet"
     for p in (fj, sp):
         if not p.is_file():
             raise DataError(f"{str(run_dir)!r} is not a fid run directory: {p.name} is missing")
+    doc = read_fit_json(fj)
+    return doc, _read_signals(sp, doc["input"]["n_samples"])
+
+
+def read_fit_json(path: Path) -> dict:
+    """A fit.json file as a dict validated against fid.fit/1's schema (else DataError)."""
+    from ._schema import first_violation, fit_schema
+
+    bad = f"{path.name} is not a valid fid.fit/1 document"
     try:
-        doc = json.loads(fj.read_text())
+        if path.stat().st_size > MAX_FIT_JSON_BYTES:
+            raise DataError(f"{bad}: it holds {path.stat().st_size} bytes (at most 64 MiB)")
+        doc = json.loads(path.read_bytes().decode("utf-8"))
+    except UnicodeDecodeError:
+        raise DataError(f"{bad}: it is not UTF-8 text") from None
     except json.JSONDecodeError as exc:
-        raise DataError(f"{fj} is not valid JSON: {exc}") from None
-    table = pq.read_table(sp)
-    return doc, {name: table.column(name).to_numpy() for name in table.column_names}
+        raise DataError(f"{bad}: {exc.msg} at line {exc.lineno} column {exc.colno}") from None
+    except RecursionError:
+        raise DataError(f"{bad}: it is nested too deeply") from None
+    except OSError as exc:
+        raise DataError(f"cannot read {str(path)!r}: {exc.strerror or exc}") from None
+    try:
+        problem = first_violation(doc, fit_schema())
+    except RecursionError:
+        problem = "it is nested too deeply"
+    if problem:
+        raise DataError(f"{bad}: {problem}")
+    return doc
+
+
+def _read_signals(path: Path, n_samples: int) -> dict[str, np.ndarray]:
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    try:
+        table = pq.read_table(path)
+    except Exception as exc:  # pyarrow raises ArrowInvalid, OSError, …: all mean unreadable
+        first = " ".join(str(exc).split())[:160] or type(exc).__name__
+        raise DataError(f"{path.name} is not a readable Parquet file: {first}") from None
+    names = table.column_names
+    missing = [c for c in ("t", "u", "y") if c not in names]
+    if missing:
+        raise DataError(f"{path.name} lacks the column(s) {', '.join(missing)}")
+    if len(set(names)) != len(names):
+        raise DataError(f"{path.name} repeats a column name")
+    if table.num_rows != n_samples:
+        raise DataError(
+            f"{path.name} holds {table.num_rows} rows; fit.json says input.n_samples = "
+            f"{n_samples}"
+        )
+    cols = {}
+    for name in names:
+        col = table.column(name)
+        if not (pa.types.is_floating(col.type) or pa.types.is_integer(col.type)):
+            raise DataError(f"column {name!r} of {path.name} is {col.type}, not numeric")
+        cols[name] = np.asarray(col.to_numpy(), dtype=float)
+    return cols
 
 
 def collect_runs(out_dir) -> list[dict]:
@@ -44,9 +102,9 @@ def collect_runs(out_dir) -> list[dict]:
         doc = None
         if (sub / "fit.json").is_file() and (not text or text == "ok"):
             try:
-                doc = json.loads((sub / "fit.json").read_text())
-            except json.JSONDecodeError as exc:
-                text = f"fit.json is not valid JSON: {exc}"
+                doc = read_fit_json(sub / "fit.json")
+            except DataError as exc:
+                text = str(exc)
         if doc is None and not text:
             continue
         rows.append({"log": sub.name, "doc": doc, "error": None if doc else text})

@@ -129,6 +129,14 @@ def test_existing_run_dir_needs_force_and_is_replaced_whole(fid, tmp_path):
     (out / "old.txt").write_text("x")
     fid("fit", SAMPLE, "-o", out, *STRUCT, "--method", "ls").assert_clean_error(5, "--force")
     assert (out / "old.txt").exists()
+    # --force replaces only a run fid wrote or an empty folder (issue 13, finding 3)
+    fid("fit", SAMPLE, "-o", out, *STRUCT, "--method", "ls", "--force").assert_clean_error(
+        5, "not a fid run directory"
+    )
+    assert (out / "old.txt").read_text() == "x"
+    (out / "old.txt").unlink()
+    assert fid("fit", SAMPLE, "-o", out, *STRUCT, "--method", "ls", "--force", "-q").rc == 0
+    (out / "old.txt").write_text("x")  # a fid run with a file added: replaced whole
     assert fid("fit", SAMPLE, "-o", out, *STRUCT, "--method", "ls", "--force", "-q").rc == 0
     assert sorted(p.name for p in out.iterdir()) == ["fit.json", "signals.parquet"]
 

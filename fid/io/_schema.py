@@ -1,0 +1,102 @@
+"""A small JSON Schema validator for the subset ``fit.schema.json`` uses.
+
+Keywords: ``type`` (one or a list; a bool is not a number or an integer, as in JSON Schema),
+``const``, ``enum``, ``minimum``, ``required``, ``properties``, ``additionalProperties`` (a
+schema), ``items``, ``maxItems`` and local ``$ref`` (``#/$defs/NAME``). Written here rather than
+depending on ``jsonschema`` (and its three dependencies) for one document: the subset is small,
+and an error names the path of the first value that does not fit, e.g.
+``estimates.ls.a[1] must be a number or null, got a string``.
+"""
+
+from __future__ import annotations
+
+import json
+from functools import cache
+from pathlib import Path
+
+__all__ = ["fit_schema", "first_violation"]
+
+_NAMES = {
+    "object": "an object",
+    "array": "an array",
+    "string": "a string",
+    "number": "a number",
+    "integer": "an integer",
+    "boolean": "true or false",
+    "null": "null",
+}
+
+
+@cache
+def fit_schema() -> dict:
+    """fid.fit/1's schema (fid/io/fit.schema.json)."""
+    return json.loads((Path(__file__).with_name("fit.schema.json")).read_text())
+
+
+def first_violation(value, schema: dict, root: dict | None = None, where: str = "") -> str | None:
+    """None when ``value`` fits ``schema``, else one line naming the first value that does not."""
+    root = schema if root is None else root
+    if "$ref" in schema:
+        name = schema["$ref"].removeprefix("#/$defs/")
+        return first_violation(value, root["$defs"][name], root, where)
+    at = where or "the document"
+    if "type" in schema:
+        types = schema["type"] if isinstance(schema["type"], list) else [schema["type"]]
+        if not any(_is(value, t) for t in types):
+            want = " or ".join(_NAMES[t] for t in types)
+            return f"{at} must be {want}, got {_kind(value)}"
+    if "const" in schema and value != schema["const"]:
+        return f"{at} must be {schema['const']!r}, got {_shown(value)}"
+    if "enum" in schema and value not in schema["enum"]:
+        return f"{at} must be one of {', '.join(map(str, schema['enum']))}, got {_shown(value)}"
+    if "minimum" in schema and _is(value, "number") and value < schema["minimum"]:
+        return f"{at} must be at least {schema['minimum']}, got {value!r}"
+    if isinstance(value, dict):
+        missing = [k for k in schema.get("required", ()) if k not in value]
+        if missing:
+            return f"{at} lacks {', '.join(repr(k) for k in missing)}"
+        props = schema.get("properties", {})
+        extra = schema.get("additionalProperties")
+        for k, v in value.items():
+            sub = props.get(k, extra if isinstance(extra, dict) else None)
+            if sub is not None:
+                bad = first_violation(v, sub, root, f"{where}.{k}" if where else str(k))
+                if bad:
+                    return bad
+    if isinstance(value, list):
+        if "maxItems" in schema and len(value) > schema["maxItems"]:
+            return f"{at} has {len(value)} items; at most {schema['maxItems']} allowed"
+        if "items" in schema:
+            for i, v in enumerate(value):
+                bad = first_violation(v, schema["items"], root, f"{where}[{i}]")
+                if bad:
+                    return bad
+    return None
+
+
+def _is(value, t: str) -> bool:
+    if t == "null":
+        return value is None
+    if t == "boolean":
+        return isinstance(value, bool)
+    if t == "integer":
+        return isinstance(value, int) and not isinstance(value, bool)
+    if t == "number":
+        return isinstance(value, (int, float)) and not isinstance(value, bool)
+    if t == "string":
+        return isinstance(value, str)
+    if t == "array":
+        return isinstance(value, list)
+    return isinstance(value, dict)
+
+
+def _kind(value) -> str:
+    for t in ("null", "boolean", "integer", "number", "string", "array", "object"):
+        if _is(value, t):
+            return _NAMES[t]
+    return type(value).__name__  # pragma: no cover - json gives only the types above
+
+
+def _shown(value) -> str:
+    text = json.dumps(value)
+    return text if len(text) <= 40 else text[:40] + "…"
