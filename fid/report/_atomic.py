@@ -13,7 +13,13 @@ from pathlib import Path
 
 from ..errors import OutputError
 
-__all__ = ["atomic_file", "atomic_dir", "check_writable_target", "check_not_input"]
+__all__ = [
+    "atomic_file",
+    "atomic_dir",
+    "check_writable_target",
+    "check_not_input",
+    "remove_stale_temporaries",
+]
 
 RUN_SCHEMA = "fid.fit/1"  # fit.json's "schema" (fid.report._run.SCHEMA)
 
@@ -92,11 +98,13 @@ def _check_replaceable_run(path: Path, kind: str) -> None:
 def atomic_file(path: Path, *, force: bool, kind: str = "output"):
     """Yield a temporary path in the target's folder; on success rename it onto ``path``."""
     path = check_writable_target(Path(path), force=force, kind=kind)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent or ".")
+    remove_stale_temporaries(path)
+    fd, tmp = tempfile.mkstemp(prefix=_tmp_prefix(path), suffix=".tmp", dir=path.parent or ".")
     os.close(fd)
     tmp = Path(tmp)
     try:
         yield tmp
+        _check_space(tmp)
         if path.exists() and not force:  # appeared meanwhile
             raise OutputError(f"{kind} {str(path)!r} exists; pass --force to replace it")
         os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; outputs get the usual mode
@@ -106,8 +114,11 @@ def atomic_file(path: Path, *, force: bool, kind: str = "output"):
         if isinstance(exc, OutputError):
             raise
         raise OutputError(f"cannot write {kind} {str(path)!r}: {exc.strerror or exc}") from None
-    except BaseException:
+    except BaseException as exc:
+        full = _disk_full(tmp)
         tmp.unlink(missing_ok=True)
+        if full and not isinstance(exc, KeyboardInterrupt):  # a writer's own error for ENOSPC
+            raise OutputError(f"cannot write {kind} {str(path)!r}: No space left on device") from None
         raise
 
 
@@ -115,16 +126,18 @@ def atomic_file(path: Path, *, force: bool, kind: str = "output"):
 def atomic_dir(path: Path, *, force: bool, kind: str = "run directory"):
     """Yield a temporary folder beside ``path``; on success it replaces ``path``."""
     path = check_writable_target(Path(path), force=force, kind=kind, run_dir=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent or "."))
+    remove_stale_temporaries(path)
+    tmp = Path(tempfile.mkdtemp(prefix=_tmp_prefix(path), suffix=".tmp", dir=path.parent or "."))
     try:
         yield tmp
+        _check_space(tmp)
         os.chmod(tmp, 0o777 & ~_umask())
         old = None
         if path.exists():
             if not force:
                 raise OutputError(f"{kind} {str(path)!r} exists; pass --force to replace it")
             _check_replaceable_run(path, kind)  # again: it may have changed meanwhile
-            old = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".old", dir=path.parent))
+            old = Path(tempfile.mkdtemp(prefix=_tmp_prefix(path), suffix=".old", dir=path.parent))
             old.rmdir()
             os.replace(path, old)
         os.replace(tmp, path)
@@ -135,6 +148,78 @@ def atomic_dir(path: Path, *, force: bool, kind: str = "run directory"):
         if isinstance(exc, OSError) and not isinstance(exc, OutputError):
             raise OutputError(f"cannot write {kind} {str(path)!r}: {exc.strerror or exc}") from None
         raise
+
+
+def _tmp_prefix(path: Path) -> str:
+    """``.NAME.PID.``: a later run can tell a temporary whose writer is gone (killed)."""
+    return f".{path.name}.{os.getpid()}."
+
+
+def remove_stale_temporaries(path: Path) -> list[Path]:
+    """Remove the temporaries of ``path`` (``.NAME.PID.*.tmp``/``.old``) whose process is gone.
+
+    A writer killed with SIGKILL cannot remove its temporary; the next write of the same output
+    does. A temporary of a process that is still running (a concurrent writer) is kept. A
+    previous run set aside as ``.old`` goes back to ``path`` when nothing took its place.
+    """
+    path = Path(path)
+    folder = path.parent if str(path.parent) else Path(".")
+    removed = []
+    prefix = f".{path.name}."
+    try:
+        entries = list(folder.iterdir())
+    except OSError:
+        return removed
+    for p in entries:
+        name = p.name
+        if not (name.startswith(prefix) and name.endswith((".tmp", ".old"))):
+            continue
+        pid = name[len(prefix) :].split(".", 1)[0]
+        if not pid.isdigit() or _alive(int(pid)):
+            continue
+        try:
+            if name.endswith(".old") and not os.path.lexists(path):
+                os.replace(p, path)  # killed between the two renames: the old run comes back
+            elif p.is_dir() and not p.is_symlink():
+                shutil.rmtree(p)
+            else:
+                p.unlink()
+            removed.append(p)
+        except OSError:
+            pass
+    return removed
+
+
+def _alive(pid: int) -> bool:
+    if pid == os.getpid():
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # another user's process
+        return True
+    return True
+
+
+def _check_space(tmp: Path) -> None:
+    """OutputError when the file system is full after writing ``tmp``.
+
+    Some writers do not raise on a full disk (rerun's file sink logs "No space left on device"
+    and goes on), which would leave a short file under the final name. A file system with no
+    free block left after the write is taken as a failed write.
+    """
+    if _disk_full(tmp):
+        raise OSError(28, "No space left on device")
+
+
+def _disk_full(path: Path) -> bool:
+    try:
+        st = os.statvfs(path if os.path.exists(path) else os.path.dirname(path) or ".")
+    except OSError:
+        return False
+    free = st.f_bfree if os.geteuid() == 0 else st.f_bavail
+    return bool(st.f_blocks) and free == 0
 
 
 def _umask() -> int:

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
+import os
 from pathlib import Path
 
 __all__ = ["default_report_paths", "write_reports"]
@@ -56,5 +58,20 @@ def write_reports(
         inside = path.resolve().parent == run_dir
         step(f"write {kind}")
         kw = {"recording_id": rid} if kind == "rrd" else {}
-        written[kind] = writer(path, doc, cols, force=force or inside, **kw)
+        with _quiet_rust() if kind == "rrd" else contextlib.nullcontext():
+            written[kind] = writer(path, doc, cols, force=force or inside, **kw)
     return written
+
+
+@contextlib.contextmanager
+def _quiet_rust():
+    """No log lines from rerun's Rust side (e.g. its file sink on a full disk): the failure is
+    raised as OutputError by the atomic writer and printed as one line by the CLI."""
+    given = "RUST_LOG" in os.environ
+    if not given:
+        os.environ["RUST_LOG"] = "off"
+    try:
+        yield
+    finally:
+        if not given:
+            os.environ.pop("RUST_LOG", None)

@@ -154,7 +154,8 @@ def write_rrd(path: Path, doc: dict, cols: dict, *, force: bool, recording_id: s
 
     with atomic_file(Path(path), force=force, kind="report") as tmp:
         rec = rr.RecordingStream("fid", recording_id=recording_id)
-        rec.save(str(tmp))
+        # in memory, written by Python: rerun's file sink hangs or goes on silently on a full disk
+        mem = rec.memory_recording()
         series(rec, "signals/u", cols["u"], "u")
         series(rec, "signals/y", cols["y"], "y")
         for method in doc["estimates"]:
@@ -266,6 +267,8 @@ def write_rrd(path: Path, doc: dict, cols: dict, *, force: bool, recording_id: s
         )
         rec.send_blueprint(blueprint)
         rec.flush()
+        data = mem.drain_as_bytes()
         rec.disconnect()
-        del rec
+        del rec, mem
+        Path(tmp).write_bytes(data)
     return Path(path)
