@@ -80,7 +80,6 @@ def describe_value(value) -> str:
     return printable(text if len(text) <= 60 else f"{type(value).__name__} {text[:60]}…")
 
 
-
 class FidError(Exception):
     """Base class of every error fid raises deliberately."""
 

@@ -79,3 +79,38 @@ def excitation(kind: str, t: np.ndarray, omega_b: float, *, seed: int = 0) -> np
             phi=-90.0,
         )
     raise ValueError(f"input kind must be one of {', '.join(KINDS)} or a CSV file, got {kind!r}")
+
+
+#: ``fid simulate`` writes at most this many samples: the columns alone take 8·(4 + n) bytes a
+#: sample, and ``fid fit`` needs about 1.4 kB a sample (``make bench``'s resources table)
+MAX_SAMPLES = 10_000_000
+
+
+def check_sample_count(n: int, *, dt: float, duration: float) -> None:
+    """SpecError when the grid ``duration / dt + 1`` samples is larger than :data:`MAX_SAMPLES`.
+
+    Called before anything of that size is allocated.
+    """
+    from .errors import SpecError
+
+    if n > MAX_SAMPLES:
+        raise SpecError(
+            f"duration / dt gives {n:.3g} samples (duration {duration:g} s, dt {dt:g} s); "
+            f"fid simulate writes at most {MAX_SAMPLES:.0e}: shorten --duration or raise --dt"
+        )
+
+
+def check_finite_output(columns: dict) -> None:
+    """SpecError naming the first column and sample that is not finite (the model overflowed)."""
+    from .errors import SpecError
+
+    t = np.asarray(columns["t"])
+    for name, v in columns.items():
+        bad = ~np.isfinite(np.asarray(v, dtype=float))
+        if bad.any():
+            i = int(np.flatnonzero(bad)[0])
+            raise SpecError(
+                f"the simulated {name} is not finite from sample {i + 1} (t = {float(t[i]):g} s; "
+                f"{int(bad.sum())} samples in all): the model overflows on this input; scale "
+                "the input or shorten the record"
+            )

@@ -52,7 +52,7 @@ def simulate_run(
     (uniformly sampled; its grid replaces ``dt``/``duration``). The input and the noise draw
     from independent streams of ``numpy.random.SeedSequence(seed)``.
     """
-    from .excitation import KINDS, excitation
+    from .excitation import KINDS, check_finite_output, check_sample_count, excitation
     from .fractional import CommensurateTF, check_grid, simulate
 
     G = CommensurateTF(num, den, alpha).check_stable()
@@ -70,6 +70,7 @@ def simulate_run(
                 f"duration must span at least two samples (≥ dt={dt:g} s), got {duration:g}"
             )
         n = int(math.floor(duration / dt + 1e-9)) + 1
+        check_sample_count(n, dt=dt, duration=duration)
         t = dt * np.arange(n)
         wb = G.bandwidth()
         u = excitation(input, t, wb, seed=int(np.random.default_rng(input_seed).integers(2**63)))
@@ -92,6 +93,7 @@ def simulate_run(
     columns = {"t": t, "u": u, "y": r.y + noise, "y_clean": r.y}
     for i in range(G.n):
         columns[f"x{i + 1}"] = r.x[:, i]
+    check_finite_output(columns)
     meta.update(
         {
             "dt": dt,

@@ -61,6 +61,7 @@ class PipelineSpec:
     def __post_init__(self) -> None:
         from .types import ModelStructure
 
+        _check_types(self)
         if int(self.max_order) != self.max_order or not 1 <= self.max_order <= 6:
             raise SpecError(f"max-order must be an integer from 1 to 6, got {self.max_order}")
         for name in ("alpha", "n", "m"):
@@ -99,20 +100,29 @@ class PipelineSpec:
             raise SpecError(f"methods are listed twice: {', '.join(self.methods)}")
         if self.intersample not in ("zoh", "foh"):
             raise SpecError(f"intersample must be zoh or foh, got {self.intersample!r}")
+        if self.ao is not None and not all(math.isfinite(a) for a in self.ao):
+            raise SpecError(f"ao must be finite numbers, got {', '.join(map(repr, self.ao))}")
         if self.ao is not None and self.n != "auto" and len(self.ao) != self.n:
             raise SpecError(f"ao must have n={self.n} coefficients, got {len(self.ao)}")
         for name in ("p0", "nc_tol"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise SpecError(f"{name} must be a positive number, got {v!r}")
-        if not (0 < self.forgetting <= 1):
-            raise SpecError(f"forgetting factor must be in (0, 1], got {self.forgetting}")
         if self.time not in ("log", "publish", "header"):
             raise SpecError(f"time source must be one of log, publish, header, got {self.time!r}")
         if self.align not in ("zoh", "linear"):
             raise SpecError(f"alignment must be one of zoh, linear, got {self.align!r}")
-        if int(self.nc_max_iter) != self.nc_max_iter or self.nc_max_iter < 1:
-            raise SpecError(f"nc_max_iter must be a positive integer, got {self.nc_max_iter}")
+        if int(self.nc_max_iter) != self.nc_max_iter or not 1 <= self.nc_max_iter <= MAX_ITER:
+            raise SpecError(
+                f"nc_max_iter must be an integer from 1 to {MAX_ITER}, got {self.nc_max_iter:g}"
+            )
+        if self.srivc_max_iter > MAX_ITER:
+            raise SpecError(
+                f"srivc_max_iter must be an integer from 1 to {MAX_ITER}, got "
+                f"{self.srivc_max_iter:g}"
+            )
+        _check_rls(self)
+        _check_unused(self)
 
     def to_dict(self) -> dict:
         d = asdict(self)
@@ -126,6 +136,101 @@ class PipelineSpec:
 
 KEYS = tuple(f.name for f in fields(PipelineSpec) if f.name != "source")
 
+#: the largest iteration count of nc-ls and srivc (their default is 20 and 30)
+MAX_ITER = 1000
+#: the most θ̂(t1) values: p = n + m (+ n with --ic) is at most 18 with max-order 6
+MAX_THETA0 = 18
+#: RLS bounds: P(t1) = p0·I beyond 1e12 loses every digit of θ̂ in the first update, and with
+#: λ < 0.5 the memory is under two samples (P grows as λ^-k where u does not excite)
+P0_MAX, FORGETTING_MIN = 1e12, 0.5
+_NUMBERS = ("p0", "v0", "forgetting", "nc_tol", "srivc_tol")
+_INTEGERS = ("max_order", "nc_max_iter", "srivc_max_iter")
+_FLAGS = ("drop_nonfinite", "recover", "ic")
+_STRINGS = ("prefilter", "intersample", "t_col", "u_col", "y_col", "time", "align", "description")
+_OPTIONAL_STRINGS = ("u", "y", "validate_data")
+# settings that only one estimator reads: given while it does not run, they are refused
+_USED_BY = {
+    "theta0": "rls",
+    "p0": "rls",
+    "v0": "rls",
+    "forgetting": "rls",
+    "nc_tol": "nc-ls",
+    "nc_max_iter": "nc-ls",
+}
+
+
+def _check_types(spec: PipelineSpec) -> None:
+    """Strict types: a TOML bool is not a number, a number is not a string."""
+    from .errors import describe_value
+
+    def is_num(v) -> bool:
+        return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+    for name in ("alpha", "n", "m"):
+        v = getattr(spec, name)
+        if not (isinstance(v, str) or is_num(v)):
+            raise SpecError(f"{name} must be a number or 'auto', got {describe_value(v)}")
+    for name in ("n", "m"):
+        v = getattr(spec, name)
+        if isinstance(v, float):
+            if not (math.isfinite(v) and v == int(v)):
+                raise SpecError(f"{name} must be an integer, got {describe_value(v)}")
+            object.__setattr__(spec, name, int(v))
+    for name in _NUMBERS:
+        v = getattr(spec, name)
+        if not is_num(v):
+            raise SpecError(f"{name} must be a number, got {describe_value(v)}")
+        if not math.isfinite(v):
+            raise SpecError(f"{name} must be a finite number, got {describe_value(v)}")
+    for name in _INTEGERS:
+        v = getattr(spec, name)
+        if not is_num(v) or not math.isfinite(v) or v != int(v):
+            raise SpecError(f"{name} must be an integer, got {describe_value(v)}")
+    for name in ("validate", "resample"):
+        v = getattr(spec, name)
+        if v is not None and not is_num(v):
+            raise SpecError(f"{name} must be a number, got {describe_value(v)}")
+    for name in _FLAGS:
+        v = getattr(spec, name)
+        if not isinstance(v, bool):
+            raise SpecError(f"{name} must be true or false, got {describe_value(v)}")
+    for name in _STRINGS:
+        v = getattr(spec, name)
+        if not isinstance(v, str):
+            raise SpecError(f"{name} must be a string, got {describe_value(v)}")
+    for name in _OPTIONAL_STRINGS:
+        v = getattr(spec, name)
+        if v is not None and not isinstance(v, str):
+            raise SpecError(f"{name} must be a string, got {describe_value(v)}")
+    if not all(isinstance(m, str) for m in spec.methods):
+        raise SpecError(f"methods must be names, got {describe_value(list(spec.methods))}")
+    th = spec.theta0 if isinstance(spec.theta0, tuple) else (spec.theta0,)
+    if len(th) > MAX_THETA0:
+        raise SpecError(f"theta0 must be one value or p ≤ {MAX_THETA0} values, got {len(th)}")
+    if not all(is_num(v) and math.isfinite(v) for v in th):
+        bad = next(v for v in th if not (is_num(v) and math.isfinite(v)))
+        raise SpecError(f"theta0 must be finite numbers, got {describe_value(bad)}")
+
+
+def _check_rls(spec: PipelineSpec) -> None:
+    if not FORGETTING_MIN <= spec.forgetting <= 1:
+        raise SpecError(
+            f"forgetting factor must be in [{FORGETTING_MIN}, 1], got {spec.forgetting:g}"
+        )
+    if spec.p0 > P0_MAX:
+        raise SpecError(f"p0 must be a positive number ≤ {P0_MAX:g}, got {spec.p0:g}")
+
+
+def _check_unused(spec: PipelineSpec) -> None:
+    """A setting of an estimator that does not run is an error, not silently dropped."""
+    defaults = {f.name: f.default for f in fields(PipelineSpec)}
+    for name, method in _USED_BY.items():
+        if method not in spec.methods and getattr(spec, name) != defaults[name]:
+            raise SpecError(
+                f"{name} is a setting of {method}, which is not among the methods run "
+                f"({', '.join(spec.methods)}): drop it or add {method}"
+            )
+
 
 def load_pipeline(path) -> dict:
     """Read a pipeline TOML file into a dict of known keys (unknown keys are an error)."""
@@ -135,9 +240,13 @@ def load_pipeline(path) -> dict:
     if not path.is_file():
         raise SpecError(f"pipeline file {str(path)!r} does not exist")
     try:
-        data = tomllib.loads(path.read_text())
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise SpecError(f"pipeline file {path.name} is not valid TOML: {exc}") from None
+    except RecursionError:
+        raise SpecError(f"pipeline file {path.name} is nested too deeply") from None
+    except OSError as exc:
+        raise SpecError(f"cannot read pipeline file {str(path)!r}: {exc.strerror or exc}") from None
     unknown = sorted(set(data) - set(KEYS))
     if unknown:
         raise SpecError(f"unknown key {unknown[0]!r} in {path.name}; allowed: {', '.join(KEYS)}")
@@ -154,9 +263,14 @@ def _as_tuple(value, name, conv=float):
     else:
         items = [value]
     try:
+        if any(isinstance(v, bool) for v in items):  # a TOML bool is not a number
+            raise TypeError
         return tuple(conv(v) for v in items)
-    except (TypeError, ValueError):
-        raise SpecError(f"{name} must be a list of numbers, got {value!r}") from None
+    except (TypeError, ValueError, OverflowError):
+        import json
+
+        shown = json.dumps(value, default=str)[:60] if not isinstance(value, str) else repr(value)
+        raise SpecError(f"{name} must be a list of numbers, got {shown}") from None
 
 
 def build_spec(pipeline: str | Path | None = None, **flags) -> PipelineSpec:
@@ -177,5 +291,7 @@ def build_spec(pipeline: str | Path | None = None, **flags) -> PipelineSpec:
         values["theta0"] = th[0] if len(th) == 1 else th
     try:
         return PipelineSpec(**values, source=None if pipeline is None else str(pipeline))
-    except TypeError as exc:  # wrong value types from TOML
-        raise SpecError(f"invalid pipeline settings: {exc}") from None
+    except (TypeError, ValueError, OverflowError) as exc:  # wrong value types from TOML
+        if isinstance(exc, SpecError):
+            raise
+        raise SpecError(f"invalid pipeline settings: {' '.join(str(exc).split())}") from None

@@ -75,8 +75,7 @@ def _read_signals(path: Path, n_samples: int) -> dict[str, np.ndarray]:
         raise DataError(f"{path.name} repeats a column name")
     if table.num_rows != n_samples:
         raise DataError(
-            f"{path.name} holds {table.num_rows} rows; fit.json says input.n_samples = "
-            f"{n_samples}"
+            f"{path.name} holds {table.num_rows} rows; fit.json says input.n_samples = {n_samples}"
         )
     cols = {}
     for name in names:

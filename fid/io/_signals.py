@@ -102,8 +102,33 @@ def load(
 
 
 def _selection(path: Path) -> dict:
-    meta = read_metadata(path)
-    return {"simulated_model": meta["model"]} if "model" in meta else {}
+    model = read_metadata(path).get("model")
+    return {"simulated_model": model} if _is_model(model) else {}
+
+
+def _is_model(m) -> bool:
+    """fid simulate's model record: {"num": [...], "den": [...], "alpha": a[, "x0": [...]]}.
+
+    Anything else in a file's ``fid`` metadata (another writer's, or hostile) is ignored.
+    """
+    import math
+
+    def numbers(v, most=64) -> bool:
+        return (
+            isinstance(v, list)
+            and 0 < len(v) <= most
+            and all(
+                isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+                for x in v
+            )
+        )
+
+    if not isinstance(m, dict) or not (numbers(m.get("num")) and numbers(m.get("den"))):
+        return False
+    a = m.get("alpha")
+    if not (isinstance(a, (int, float)) and not isinstance(a, bool) and 0 < a <= 1):
+        return False
+    return m.get("x0") is None or numbers(m["x0"])
 
 
 def load_input(path) -> Signals:

@@ -47,9 +47,11 @@ def read_metadata(path: Path) -> dict:
         import pyarrow.parquet as pq
 
         meta = pq.read_schema(path).metadata or {}
-        return json.loads(meta.get(b"fid", b"{}"))
+        doc = json.loads(meta.get(b"fid", b"{}"))
     except Exception:  # metadata is optional: a file without it (or unreadable) has none
         return {}
+    # another writer's (or a hostile) "fid" entry: only a JSON object, and only string keys
+    return doc if isinstance(doc, dict) else {}
 
 
 def read_columns(path: Path, wanted: list[str]) -> tuple[dict[str, np.ndarray], list[str]]:
@@ -77,7 +79,14 @@ def read_columns(path: Path, wanted: list[str]) -> tuple[dict[str, np.ndarray], 
     out = {}
     for name in wanted:
         if name not in found:
-            raise DataError(f"column {name!r} not in {path.name}; found: {', '.join(found)}")
+            raise DataError(
+                f"column {name!r} not in {path.name}; found: {', '.join(map(repr, found))}"
+            )
+        if found.count(name) > 1:
+            raise DataError(
+                f"column {name!r} appears {found.count(name)} times in {path.name}; "
+                "which one is meant is ambiguous: rename the others"
+            )
         out[name] = _numeric(table.column(name), name, path)
     return out, found
 
@@ -93,6 +102,13 @@ def _numeric(col, name: str, path: Path) -> np.ndarray:
         return arr
     if pa.types.is_null(typ):
         raise DataError(f"column {name!r} in {path.name} is empty (no values)")
+    if pa.types.is_binary(typ) or pa.types.is_large_binary(typ):
+        raise DataError(
+            f"column {name!r} in {path.name} is not UTF-8 text (Latin-1 or binary?); save the "
+            "file as UTF-8"
+        )
+    if not (pa.types.is_string(typ) or pa.types.is_large_string(typ)):
+        raise DataError(f"column {name!r} in {path.name} holds {typ}, not numbers")
     # strings: find the first value that is not a number
     as_str = pc.cast(col, pa.string())
     values = as_str.to_pylist()

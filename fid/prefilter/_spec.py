@@ -12,6 +12,9 @@ from ..types import FilterSpec
 
 __all__ = ["parse_filter", "check_filter", "default_omega"]
 
+#: gpmf's largest order κ, the largest ω, and the largest coefficient of F(p^α) = (p^α + ω)^κ
+#: or of the given svf polynomial: beyond them the filtered regressors overflow or are noise
+MAX_KAPPA, MAX_OMEGA, MAX_COEFFICIENT = 20, 1e9, 1e100
 _FORMS = "svf:F1,..,Fn | svf:omega=W | gpmf:omega=W,kappa=K | auto | svf | gpmf"
 
 
@@ -49,6 +52,8 @@ def parse_filter(text: str) -> FilterSpec | str:
         raise SpecError(f"prefilter omega must be a number, got {fields['omega']!r}") from None
     if not (math.isfinite(omega) and omega > 0):
         raise SpecError(f"prefilter omega must be > 0 (root -omega), got {omega:g}")
+    if omega > MAX_OMEGA:
+        raise SpecError(f"prefilter omega must be at most {MAX_OMEGA:g}, got {omega:g}")
     kappa = None
     if "kappa" in fields:
         if kind == "svf":
@@ -57,6 +62,8 @@ def parse_filter(text: str) -> FilterSpec | str:
             kappa = int(fields["kappa"])
         except ValueError:
             raise SpecError(f"kappa must be an integer, got {fields['kappa']!r}") from None
+        if not 1 <= kappa <= MAX_KAPPA:
+            raise SpecError(f"kappa must be an integer from n to {MAX_KAPPA}, got {kappa}")
     elif kind == "gpmf":
         kappa = -1  # κ = n, filled in by check_filter
     return FilterSpec(kind, omega=omega, kappa=kappa)
@@ -75,7 +82,14 @@ def check_filter(spec: FilterSpec, n: int, alpha: float) -> FilterSpec:
             f"got {len(spec.coefficients)}"
         )
     what = "prefilter F(p^α)" if spec.kind == "svf" else "prefilter H(p^α)"
-    check_stable_poly(spec.denominator(n), alpha, what)
+    den = np.asarray(spec.denominator(n), dtype=float)
+    big = float(np.max(np.abs(den)))
+    if not big <= MAX_COEFFICIENT:  # also NaN/inf
+        raise SpecError(
+            f"{what} has a coefficient of {big:.3g}; at most {MAX_COEFFICIENT:g} keeps the "
+            "filtered regressors finite (lower omega or kappa)"
+        )
+    check_stable_poly(den, alpha, what)
     return spec
 
 

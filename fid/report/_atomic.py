@@ -118,7 +118,8 @@ def atomic_file(path: Path, *, force: bool, kind: str = "output"):
         full = _disk_full(tmp)
         tmp.unlink(missing_ok=True)
         if full and not isinstance(exc, KeyboardInterrupt):  # a writer's own error for ENOSPC
-            raise OutputError(f"cannot write {kind} {str(path)!r}: No space left on device") from None
+            msg = f"cannot write {kind} {str(path)!r}: No space left on device"
+            raise OutputError(msg) from None
         raise
 
 
