@@ -85,37 +85,21 @@ sample-data: $(STAMP)
 clean:
 	rm -rf $(VENV) $(DEMO_OUT) .pytest_cache .ruff_cache .hypothesis
 
-# --- batch: every *.mcap, *.csv, *.parquet in LOGS -> OUT/<name>/ (make -j runs them in
-# parallel; a log is redone only when it or the pipeline changed). A log that fails leaves its
-# error line in OUT/<name>/status and does not stop the others; OUT/summary.csv lists all.
-BATCH_LOGS := $(wildcard $(LOGS)/*.mcap $(LOGS)/*.csv $(LOGS)/*.parquet)
-BATCH_NAMES := $(basename $(notdir $(BATCH_LOGS)))
-BATCH_DUPES := $(strip $(foreach n,$(sort $(BATCH_NAMES)),$(if $(word 2,$(filter $(n),$(BATCH_NAMES))),$(n))))
-BATCH_RUNS := $(addprefix $(OUT)/,$(addsuffix /status,$(sort $(BATCH_NAMES))))
+# --- batch: every *.mcap, *.csv, *.parquet in LOGS -> OUT/<name>/, BATCH_JOBS at a time. A log
+# is redone only when it or the pipeline changed. A log that fails leaves its error line in
+# OUT/<name>/status and does not stop the others; OUT/summary.csv lists all. Log names are
+# passed NUL-separated and quoted (tools/batch_one.sh), so spaces and commas in them are fine.
+BATCH_JOBS ?= 2
 
-batch: batch-check $(STAMP) $(BATCH_RUNS)
-	@$(FID) summary $(OUT) -o $(OUT)/summary.csv --force
-	@echo "batch: $(words $(BATCH_RUNS)) logs -> $(OUT)/summary.csv"
-
-.PHONY: batch-check
-batch-check:
-	@if [ -n "$(BATCH_DUPES)" ]; then echo "batch: logs in $(LOGS) share a name without \
-	extension: $(BATCH_DUPES); their run folders would collide" >&2; exit 2; fi
-
-define fit_one
-	@mkdir -p $(OUT)
-	@if $(FID) fit $(1) -o $(2) --pipeline $(PIPELINE) --force --quiet 2> $(2).err \
-		&& $(FID) report $(2) --quiet 2>> $(2).err; then \
-		echo ok > $(2)/status; echo "batch: $(1) ok"; \
-	else \
-		mkdir -p $(2) && grep 'fid: ' $(2).err | tail -n 1 > $(2)/status; \
-		echo "batch: $(1) FAILED: $$(cat $(2)/status)"; \
-	fi; rm -f $(2).err
-endef
-
-$(OUT)/%/status: $(LOGS)/%.mcap $(PIPELINE) | $(STAMP)
-	$(call fit_one,$<,$(OUT)/$*)
-$(OUT)/%/status: $(LOGS)/%.csv $(PIPELINE) | $(STAMP)
-	$(call fit_one,$<,$(OUT)/$*)
-$(OUT)/%/status: $(LOGS)/%.parquet $(PIPELINE) | $(STAMP)
-	$(call fit_one,$<,$(OUT)/$*)
+batch: $(STAMP)
+	@dupes=$$(find "$(LOGS)" -maxdepth 1 -type f \( -name '*.mcap' -o -name '*.csv' \
+		-o -name '*.parquet' \) -printf '%f\n' | sed 's/\.[^.]*$$//' | sort | uniq -d); \
+	if [ -n "$$dupes" ]; then echo "batch: logs in $(LOGS) share a name without \
+	extension: $$(echo $$dupes); their run folders would collide" >&2; exit 2; fi
+	@mkdir -p "$(OUT)"
+	@find "$(LOGS)" -maxdepth 1 -type f \( -name '*.mcap' -o -name '*.csv' -o -name '*.parquet' \) \
+		-print0 | sort -z | OUT="$(OUT)" PIPELINE="$(PIPELINE)" FID="$(abspath $(FID))" \
+		xargs -0 -r -n 1 -P $(BATCH_JOBS) $(SHELL) tools/batch_one.sh
+	@$(FID) summary "$(OUT)" -o "$(OUT)/summary.csv" --force
+	@echo "batch: $$(find "$(LOGS)" -maxdepth 1 -type f \( -name '*.mcap' -o -name '*.csv' \
+		-o -name '*.parquet' \) | wc -l) logs -> $(OUT)/summary.csv"
