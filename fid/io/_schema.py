@@ -52,9 +52,6 @@ def first_violation(value, schema: dict, root: dict | None = None, where: str = 
     if "minimum" in schema and _is(value, "number") and value < schema["minimum"]:
         return f"{at} must be at least {schema['minimum']}, got {value!r}"
     if isinstance(value, dict):
-        missing = [k for k in schema.get("required", ()) if k not in value]
-        if missing:
-            return f"{at} lacks {', '.join(repr(k) for k in missing)}"
         props = schema.get("properties", {})
         extra = schema.get("additionalProperties")
         for k, v in value.items():
@@ -63,6 +60,9 @@ def first_violation(value, schema: dict, root: dict | None = None, where: str = 
                 bad = first_violation(v, sub, root, f"{where}.{k}" if where else str(k))
                 if bad:
                     return bad
+        missing = [k for k in schema.get("required", ()) if k not in value]
+        if missing:  # after the values present, so a wrong "schema" is named first
+            return f"{at} lacks {', '.join(repr(k) for k in missing)}"
     if isinstance(value, list):
         if "maxItems" in schema and len(value) > schema["maxItems"]:
             return f"{at} has {len(value)} items; at most {schema['maxItems']} allowed"
