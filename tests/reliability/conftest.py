@@ -81,7 +81,9 @@ def logs(tmp_path_factory):
 def clean_run(tmp_path_factory, logs):
     """A complete run directory of the small CSV (ls only)."""
     out = tmp_path_factory.mktemp("runs") / "run"
-    assert cli.main(["fit", str(logs / "s.csv"), "-o", str(out), *STRUCT, "--method", "ls", "-q"]) == 0
+    assert (
+        cli.main(["fit", str(logs / "s.csv"), "-o", str(out), *STRUCT, "--method", "ls", "-q"]) == 0
+    )
     return out
 
 
@@ -120,8 +122,11 @@ def tmpfs(path: Path, size: str):
     if os.geteuid() != 0 or shutil.which("mount") is None:
         pytest.skip("mounting a tmpfs needs root and mount(8)")
     path.mkdir(parents=True, exist_ok=True)
-    p = subprocess.run(["mount", "-t", "tmpfs", "-o", f"size={size}", "tmpfs", str(path)],
-                       capture_output=True, text=True)
+    p = subprocess.run(
+        ["mount", "-t", "tmpfs", "-o", f"size={size}", "tmpfs", str(path)],
+        capture_output=True,
+        text=True,
+    )
     if p.returncode != 0:
         pytest.skip(f"cannot mount a tmpfs here: {p.stderr.strip()}")
     try:

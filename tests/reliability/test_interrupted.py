@@ -25,7 +25,9 @@ def _complete(run) -> bool:
 @pytest.mark.parametrize("delay", [1.5, 3.0])
 def test_kill_during_fit_keeps_the_old_run_or_a_complete_new_one(logs, tmp_path, delay):
     out = tmp_path / "run"
-    assert cli.main(["fit", str(logs / "s.csv"), "-o", str(out), *STRUCT, "--method", "ls", "-q"]) == 0
+    assert (
+        cli.main(["fit", str(logs / "s.csv"), "-o", str(out), *STRUCT, "--method", "ls", "-q"]) == 0
+    )
     old = (out / "fit.json").read_bytes()
     p = spawn("fit", logs / "s.csv", "-o", out, *STRUCT, "--alpha", "auto", "--force", "-q")
     time.sleep(delay)
@@ -35,8 +37,12 @@ def test_kill_during_fit_keeps_the_old_run_or_a_complete_new_one(logs, tmp_path,
     new = (out / "fit.json").read_bytes()
     assert new == old or json.loads(new)["alpha"]["mode"] != json.loads(old)["alpha"]["mode"]
     # the next run removes what the killed one left, and succeeds
-    assert cli.main(["fit", str(logs / "s.csv"), "-o", str(out), *STRUCT, "--method", "ls", "-q",
-                     "--force"]) == 0
+    assert (
+        cli.main(
+            ["fit", str(logs / "s.csv"), "-o", str(out), *STRUCT, "--method", "ls", "-q", "--force"]
+        )
+        == 0
+    )
     assert leftovers(tmp_path) == []
 
 
@@ -63,8 +69,12 @@ def test_kill_during_report_leaves_no_partial_report_and_no_lasting_temporary(
 def test_stale_temporaries_of_dead_writers_are_removed_live_ones_kept(clean_run, tmp_path):
     run = tmp_path / "run"
     shutil.copytree(clean_run, run)
-    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
-                          capture_output=True, text=True, check=True)
+    dead = subprocess.run(
+        [sys.executable, "-c", "import os; print(os.getpid())"],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
     dead_pid = int(dead.stdout)
     live = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
     try:
@@ -84,9 +94,15 @@ def test_old_run_set_aside_comes_back_when_the_writer_died_between_renames(logs,
     from fid.report._atomic import remove_stale_temporaries
 
     out = tmp_path / "run"
-    assert cli.main(["fit", str(logs / "s.csv"), "-o", str(out), *STRUCT, "--method", "ls", "-q"]) == 0
-    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
-                          capture_output=True, text=True, check=True)
+    assert (
+        cli.main(["fit", str(logs / "s.csv"), "-o", str(out), *STRUCT, "--method", "ls", "-q"]) == 0
+    )
+    dead = subprocess.run(
+        [sys.executable, "-c", "import os; print(os.getpid())"],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
     aside = tmp_path / f".run.{int(dead.stdout)}.xyz.old"
     out.rename(aside)  # as a kill between "run -> .old" and ".tmp -> run" leaves it
     remove_stale_temporaries(out)
@@ -95,11 +111,13 @@ def test_old_run_set_aside_comes_back_when_the_writer_died_between_renames(logs,
 
 def test_two_force_writers_at_once(logs, tmp_path):
     out = tmp_path / "run"
-    assert cli.main(["fit", str(logs / "s.csv"), "-o", str(out), *STRUCT, "--method", "ls", "-q"]) == 0
+    assert (
+        cli.main(["fit", str(logs / "s.csv"), "-o", str(out), *STRUCT, "--method", "ls", "-q"]) == 0
+    )
     for _ in range(1):
         procs = [
             spawn("fit", logs / "s.csv", "-o", out, *STRUCT, "--method", m, "--force", "-q")
-            for m in ("ls", "srivc")
+            for m in ("ls", "nc-ls")
         ]
         results = [(p.wait(timeout=120), p.stderr.read()) for p in procs]
         for rc, err in results:

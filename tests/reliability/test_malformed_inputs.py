@@ -94,7 +94,7 @@ def test_huge_declared_record_length(fid, logs, tmp_path):
     assert not (tmp_path / "r").exists()
 
 
-def test_damaged_large_mcap_on_the_rust_path_exits_4_within_seconds(big_mcap, tmp_path):
+def test_damaged_large_mcap_on_the_rust_path_exits_4_within_seconds(fid, big_mcap, tmp_path):
     """Finding 1 (a hang of > 10 min) and 2 (a bad CRC accepted): a child process, 60 s at most."""
     from .conftest import spawn
 
@@ -107,9 +107,8 @@ def test_damaged_large_mcap_on_the_rust_path_exits_4_within_seconds(big_mcap, tm
     assert proc.returncode == 4, err
     assert err.strip().startswith("fid: error:") and "CRC" in err and len(err.splitlines()) == 1
     assert "\x1b" not in err and "ERROR" not in err  # no Rust log lines
-    proc = spawn(*args, "--recover")
-    _, err = proc.communicate(timeout=60)
-    assert proc.returncode == 0, err
+    r = fid(*args, "--recover")  # in-process: the Python reader, which skips the chunk
+    assert r.rc == 0, r.err
     doc = json.loads((tmp_path / "r" / "fit.json").read_text())
     assert doc["input"]["selection"]["reader"] == "python"
     assert any("skipped 1 damaged chunks" in n for n in doc["input"]["notes"])
@@ -270,8 +269,9 @@ def test_bad_filter_and_rls_settings(fid, logs, tmp_path, flags, needle):
 
 @pytest.mark.parametrize("grid", [["--duration", "1e9"], ["--dt", "1e-12"]])
 def test_simulate_checks_the_sample_count_before_allocating(fid, tmp_path, grid):
-    fid("simulate", "-o", tmp_path / "x.csv", "--num", "1", "--den", "1,1", "--alpha", "0.8",
-        *grid).clean_error(3, "samples", "at most 1e+07")
+    fid(
+        "simulate", "-o", tmp_path / "x.csv", "--num", "1", "--den", "1,1", "--alpha", "0.8", *grid
+    ).clean_error(3, "samples", "at most 1e+07")
     assert list(tmp_path.iterdir()) == []
 
 
@@ -279,10 +279,13 @@ def test_simulate_refuses_non_finite_output(fid, tmp_path):
     inp = tmp_path / "inp.csv"
     t = 0.01 * np.arange(200)
     u = np.where(t > 1, 1e307, 1.0)
-    inp.write_text("t,u\n" + "\n".join(f"{float(a)!r},{float(b)!r}" for a, b in zip(t, u, strict=True)))
+    inp.write_text(
+        "t,u\n" + "\n".join(f"{float(a)!r},{float(b)!r}" for a, b in zip(t, u, strict=True))
+    )
     out = tmp_path / "y.csv"
-    fid("simulate", "-o", out, "--num", "1e10", "--den", "1,1", "--alpha", "0.8", "--input",
-        inp).clean_error(3, "is not finite", "overflows")
+    fid(
+        "simulate", "-o", out, "--num", "1e10", "--den", "1,1", "--alpha", "0.8", "--input", inp
+    ).clean_error(3, "is not finite", "overflows")
     assert not out.exists()
 
 
