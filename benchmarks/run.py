@@ -311,6 +311,70 @@ def bench_cli(quick):
     table("start-up", ["command", "median", "bare python"], [["fid --help", fmt_s(t), fmt_s(base)]])
 
 
+def _peak_rss(cmd) -> tuple[float, float]:
+    """(peak resident set in MB, wall time in s) of one child process, from its own rusage."""
+    import os
+
+    t0 = time.perf_counter()
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    _, status, ru = os.wait4(proc.pid, 0)
+    wall = time.perf_counter() - t0
+    err = proc.stderr.read().decode()
+    proc.returncode = os.waitstatus_to_exitcode(status)
+    if proc.returncode != 0:
+        raise RuntimeError(f"{' '.join(map(str, cmd))} exited {proc.returncode}: {err}")
+    return ru.ru_maxrss / 1024, wall  # Linux reports KiB
+
+
+@section("resources")
+def bench_resources(quick):
+    """Peak memory (RSS) of `fid fit` with all five methods at 1e4/1e5/1e6 samples and of
+    `fid inspect` on a 1e6-message MCAP, each in a child process (os.wait4's rusage of that
+    child alone). The baseline is `fid --version` (the interpreter and fid's imports)."""
+    import tempfile
+
+    fid = ROOT / ".venv" / "bin" / "fid"
+    cmd = [str(fid)] if fid.exists() else [sys.executable, "-m", "fid"]
+    sim = ["--num", "1,2", "--den", "1,5,10", "--alpha", "0.6", "--noise-std", "0.01"]
+    sizes = (10_000, 100_000) if quick else (10_000, 100_000, 1_000_000)
+    base, _ = _peak_rss([*cmd, "--version"])
+    rows = [["fid --version (baseline)", "-", f"{base:.0f} MB", "-", "-"]]
+    with tempfile.TemporaryDirectory() as d:
+        d = Path(d)
+        fits = []
+        for n in sizes:
+            data = d / f"n{n}.parquet"
+            dur = (n - 1) * 0.01
+            subprocess.run(
+                [*cmd, "simulate", "-o", data, *sim, "--duration", f"{dur:.2f}"],
+                check=True,
+                capture_output=True,
+            )
+            args = ["fit", data, "-o", d / f"run{n}", "--alpha", "0.6", "--n", "2", "--m", "2"]
+            rss, wall = _peak_rss([*cmd, *args, "-q"])
+            fits.append((n, rss))
+            per = f"{(rss - base) * 1e6 / n:.0f} B" if n >= 100_000 else "-"
+            rows.append(["fid fit (5 methods)", f"{n:.0e}", f"{rss:.0f} MB", per, fmt_s(wall)])
+        n_msg = 250_000 if not quick else 25_000  # 4 channels: 1e6 messages (1e5 with --quick)
+        log = d / "inspect.mcap"
+        subprocess.run(
+            [*cmd, "simulate", "-o", log, *sim, "--duration", f"{(n_msg - 1) * 0.01:.2f}"],
+            check=True,
+            capture_output=True,
+        )
+        rss, wall = _peak_rss([*cmd, "inspect", log])
+        rows.append(["fid inspect", f"{4 * n_msg:.0e} msgs", f"{rss:.0f} MB", "-", fmt_s(wall)])
+    if len(fits) >= 2:
+        (n0, r0), (n1, r1) = fits[0], fits[-1]
+        slope = (r1 - r0) * 1e6 / (n1 - n0)
+        rows.append([f"fit slope {n0:.0e}→{n1:.0e}", "-", "-", f"{slope:.0f} B", "-"])
+    table(
+        "resources: peak RSS of one process (B/sample: above the baseline)",
+        ["command", "N", "peak RSS", "per sample", "wall"],
+        rows,
+    )
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__)
     p.add_argument("--only", nargs="*", choices=sorted(SECTIONS))

@@ -274,16 +274,25 @@ def _as_tuple(value, name, conv=float):
 
 
 def build_spec(pipeline: str | Path | None = None, **flags) -> PipelineSpec:
-    """Merge a pipeline file (if any) with flags (flags win; None means "not given")."""
+    """Merge a pipeline file (if any) with flags (flags win; None means "not given").
+
+    When ``--method`` overrides the file's methods, the file's settings of an estimator that no
+    longer runs (rls, nc-ls) are dropped, as a preset's; given as flags they are refused.
+    """
     values: dict = {}
+    given = {k: v for k, v in flags.items() if v is not None}
     if pipeline is not None:
         values.update(load_pipeline(pipeline))
-    values.update({k: v for k, v in flags.items() if v is not None})
+    values.update(given)
     for req in ("alpha", "n", "m"):
         if req not in values:
             raise SpecError(f"--{req} is required (on the command line or in a pipeline file)")
     if "methods" in values:
         values["methods"] = _as_tuple(values["methods"], "methods", str)
+        if "methods" in given:
+            for name, method in _USED_BY.items():
+                if method not in values["methods"] and name not in given:
+                    values.pop(name, None)
     if "ao" in values:
         values["ao"] = _as_tuple(values["ao"], "ao")
     if "theta0" in values and not isinstance(values["theta0"], (int, float)):
