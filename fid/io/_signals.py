@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import DataError
+from ..errors import DataError, describe_value
 from ..types import Signals, Source
 from ._tables import TABLE_READERS, check_input_file, file_sha256, read_columns, read_metadata
 
@@ -36,7 +36,7 @@ def _check_time(t: np.ndarray, name: str, path: Path) -> None:
         what = "repeated" if d[i] == 0 else "decreasing"
         raise DataError(
             f"time column {name!r} in {path.name} must be strictly increasing; "
-            f"{what} at row {i + 2} ({t[i]!r} then {t[i + 1]!r})"
+            f"{what} at row {i + 2} ({describe_value(t[i])} then {describe_value(t[i + 1])})"
         )
 
 
@@ -49,7 +49,7 @@ def _finite(cols: dict[str, np.ndarray], path: Path, drop: bool) -> tuple[dict, 
         i = int(np.flatnonzero(~ok)[0])
         name = next(k for k, v in cols.items() if not np.isfinite(v[i]))
         raise DataError(
-            f"column {name!r} in {path.name} holds {cols[name][i]!r} at row {i + 1} "
+            f"column {name!r} in {path.name} holds {describe_value(cols[name][i])} at row {i + 1} "
             f"({n_bad} non-finite rows in all); pass --drop-nonfinite to skip them"
         )
     if n_bad:

@@ -349,3 +349,17 @@ def test_fid_schema_accepts_every_fit_json_fid_writes(clean_run):
     from fid.io._schema import first_violation, fit_schema
 
     assert first_violation(json.loads((clean_run / "fit.json").read_text()), fit_schema()) is None
+
+
+@pytest.mark.parametrize(
+    ("rows", "needle"),
+    [
+        ("0,1,1\n0.01,nan,2\n0.02,1,3", "holds nan at row 2"),
+        ("0,1,1\n0,2,2\n0.02,1,3", "repeated at row 2 (0.0 then 0.0)"),
+    ],
+)
+def test_messages_show_numbers_not_numpy_reprs(fid, tmp_path, rows, needle):
+    p = tmp_path / "x.csv"
+    p.write_text("t,u,y\n" + rows + "\n")
+    line = fid("fit", p, "-o", tmp_path / "r", *LS).clean_error(4, needle)
+    assert "np." not in line and "float64" not in line
