@@ -10,7 +10,7 @@ from typing import Annotated, Any
 
 import typer
 
-from .errors import FidError, SpecError
+from .errors import FidError, SpecError, printable
 from .pipeline.methods import METHOD_NAMES, names_where
 
 app = typer.Typer(
@@ -323,7 +323,7 @@ def fit(
         if record.order_search is not None:
             print(record.order_search.format(), file=sys.stderr)
         for w in record.warnings:  # also in fit.json's warnings
-            print(f"fid: warning: {w}", file=sys.stderr)
+            print(f"fid: warning: {printable(w)}", file=sys.stderr)
     if json_out:
         print(json.dumps(doc, indent=2))
     elif not quiet:
@@ -408,7 +408,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         app(args=argv, prog_name="fid", standalone_mode=False)
     except FidError as exc:
-        print(f"fid: error: {exc}", file=sys.stderr)
+        print(f"fid: error: {printable(exc)}", file=sys.stderr)  # names from files: escaped
         return exc.exit_code
     except typer.Exit as exc:
         return exc.exit_code
@@ -417,7 +417,7 @@ def main(argv: list[str] | None = None) -> int:
         return 130
     except typer.TyperException as exc:  # usage errors: unknown option, bad value type …
         msg = " ".join(exc.format_message().split())
-        print(f"fid: error: {msg} (see fid --help)", file=sys.stderr)
+        print(f"fid: error: {printable(msg)} (see fid --help)", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("fid: interrupted", file=sys.stderr)
@@ -426,7 +426,7 @@ def main(argv: list[str] | None = None) -> int:
         if os.environ.get("FID_DEBUG"):
             raise
         print(
-            f"fid: internal error: {type(exc).__name__}: {exc} "
+            f"fid: internal error: {type(exc).__name__}: {printable(' '.join(str(exc).split()))} "
             "(this is a bug; rerun with FID_DEBUG=1 for a traceback)",
             file=sys.stderr,
         )

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import DataError
+from ..errors import DataError, describe_value
 from ..types import Signals, SimulatedTruth, Source
 from ._tables import TABLE_READERS, check_input_file, file_sha256, read_columns, read_metadata
 
@@ -48,7 +48,7 @@ def _check_time(t: np.ndarray, name: str, path: Path) -> None:
         what = "repeated" if d[i] == 0 else "decreasing"
         raise DataError(
             f"time column {name!r} in {path.name} must be strictly increasing; "
-            f"{what} at row {i + 2} ({t[i]!r} then {t[i + 1]!r})"
+            f"{what} at row {i + 2} ({describe_value(t[i])} then {describe_value(t[i + 1])})"
         )
 
 
@@ -61,7 +61,7 @@ def _finite(cols: dict[str, np.ndarray], path: Path, drop: bool) -> tuple[dict, 
         i = int(np.flatnonzero(~ok)[0])
         name = next(k for k, v in cols.items() if not np.isfinite(v[i]))
         raise DataError(
-            f"column {name!r} in {path.name} holds {cols[name][i]!r} at row {i + 1} "
+            f"column {name!r} in {path.name} holds {describe_value(cols[name][i])} at row {i + 1} "
             f"({n_bad} non-finite rows in all); pass --drop-nonfinite to skip them"
         )
     if n_bad:
@@ -131,8 +131,41 @@ def load_table(
         dt=uniform_dt(rel),
         t0=t0,
         notes=notes,
-        truth=SimulatedTruth.from_meta(read_metadata(path)),
+        truth=_truth(path),
     )
+
+
+def _truth(path: Path) -> SimulatedTruth | None:
+    """The model fid simulate recorded in the file's ``fid`` metadata, when it is one."""
+    meta = read_metadata(path)
+    model = meta.get("model") if isinstance(meta, dict) else None
+    if not _is_model(model):
+        return None
+    x0 = meta.get("x0")
+    return SimulatedTruth.from_meta({"model": model, "x0": x0 if _numbers(x0) else None})
+
+
+def _numbers(v, most: int = 64) -> bool:
+    import math
+
+    return (
+        isinstance(v, list)
+        and 0 < len(v) <= most
+        and all(
+            isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in v
+        )
+    )
+
+
+def _is_model(m) -> bool:
+    """fid simulate's model record: {"num": [...], "den": [...], "alpha": a}.
+
+    Anything else in a file's ``fid`` metadata (another writer's, or hostile) is ignored.
+    """
+    if not isinstance(m, dict) or not (_numbers(m.get("num")) and _numbers(m.get("den"))):
+        return False
+    a = m.get("alpha")
+    return isinstance(a, (int, float)) and not isinstance(a, bool) and 0 < a <= 1
 
 
 def load_input(path) -> Signals:

@@ -5,6 +5,7 @@ The CLI parses its options, calls one of these, and prints what it returns.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Collection
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -102,7 +103,13 @@ def fit_to_dir(
     from .. import __version__
     from ..report import check_writable_target, write_run
 
-    check_writable_target(Path(out), force=force, kind="run directory")
+    check_writable_target(
+        Path(out),
+        force=force,
+        kind="run directory",
+        inputs=[data, spec.validate_data, spec.source],  # -o may not destroy what is read
+        run_dir=True,
+    )
     signals = load_signals(data, spec, explicit=explicit)
     validation = None
     if spec.validate_data is not None:
@@ -150,7 +157,9 @@ def simulate_to_file(
     """
     from ..report import check_simulation_target, write_simulation
 
-    check_simulation_target(Path(out), encoding=encoding, force=force)
+    source = settings.get("input")
+    inputs = [source] if isinstance(source, str) and os.path.exists(source) else []
+    check_simulation_target(Path(out), encoding=encoding, force=force, inputs=inputs)
     run = simulate_run(**settings)
     write_simulation(Path(out), run.columns, run.meta, encoding=encoding, force=force)
     return run

@@ -88,6 +88,8 @@ class MethodInfo:
         It refines α jointly when α was searched.
     fixed_observer : bool
         Its estimate can drive the fixed (non-adaptive) observer.
+    settings : tuple of str
+        The pipeline settings only this method reads (refused when it does not run).
     fit : callable
         ``fit(inputs: FitInputs) -> Estimate | RecursiveEstimate``.
     """
@@ -102,6 +104,7 @@ class MethodInfo:
     starts_from: str | None
     refines_alpha: bool
     fixed_observer: bool
+    settings: tuple[str, ...]
     fit: Callable[[FitInputs], Estimate | RecursiveEstimate]
 
 
@@ -184,6 +187,7 @@ METHODS: tuple[MethodInfo, ...] = (
         starts_from=None,
         refines_alpha=False,
         fixed_observer=True,
+        settings=(),
         fit=_ls,
     ),
     MethodInfo(
@@ -197,6 +201,7 @@ METHODS: tuple[MethodInfo, ...] = (
         starts_from=None,
         refines_alpha=False,
         fixed_observer=True,
+        settings=("nc_tol", "nc_max_iter"),
         fit=_nc_ls,
     ),
     MethodInfo(
@@ -210,6 +215,7 @@ METHODS: tuple[MethodInfo, ...] = (
         starts_from=None,
         refines_alpha=False,
         fixed_observer=False,
+        settings=("theta0", "p0", "v0", "forgetting"),
         fit=_rls,
     ),
     MethodInfo(
@@ -223,6 +229,7 @@ METHODS: tuple[MethodInfo, ...] = (
         starts_from="ls",
         refines_alpha=False,
         fixed_observer=True,
+        settings=(),
         fit=_srivc,
     ),
     MethodInfo(
@@ -236,6 +243,7 @@ METHODS: tuple[MethodInfo, ...] = (
         starts_from="srivc",
         refines_alpha=True,
         fixed_observer=True,
+        settings=(),
         fit=_oe,
     ),
 )

@@ -244,7 +244,8 @@ def write_rrd(
 
     with atomic_file(Path(path), force=force, kind="report") as tmp:
         rec = rr.RecordingStream("fid", recording_id=recording_id)
-        rec.save(str(tmp))
+        # in memory, written by Python: rerun's file sink hangs or goes on silently on a full disk
+        mem = rec.memory_recording()
         for k, (entity, names) in enumerate(ents.items()):
             arrays = [np.asarray(v, dtype=float) for v in values[entity]]
             v = arrays[0] if len(arrays) == 1 else np.column_stack(arrays)
@@ -317,7 +318,9 @@ def write_rrd(
         )
         rec.send_blueprint(blueprint)
         rec.flush()
+        data = mem.drain_as_bytes()
         tick(1, 1)
         rec.disconnect()
-        del rec
+        del rec, mem
+        Path(tmp).write_bytes(data)
     return Path(path)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -16,7 +17,9 @@ __all__ = ["SIMULATION_FORMATS", "check_simulation_target", "write_simulation"]
 SIMULATION_FORMATS = {**TABLE_FORMATS, ".mcap": "mcap"}
 
 
-def check_simulation_target(path: Path, *, encoding: str | None, force: bool) -> str:
+def check_simulation_target(
+    path: Path, *, encoding: str | None, force: bool, inputs: Sequence = ()
+) -> str:
     """Check ``path`` can take a simulated record before it is simulated; return its format.
 
     Parameters
@@ -27,6 +30,8 @@ def check_simulation_target(path: Path, *, encoding: str | None, force: bool) ->
         The MCAP message encoding asked for (only for ``.mcap``).
     force : bool
         An existing file may be replaced.
+    inputs : sequence of path
+        Files the simulation reads (an input signal file): ``path`` may not be one of them.
 
     Returns
     -------
@@ -43,7 +48,7 @@ def check_simulation_target(path: Path, *, encoding: str | None, force: bool) ->
     fmt = table_format(path, SIMULATION_FORMATS)
     if encoding is not None and fmt != "mcap":
         raise SpecError(f"--encoding applies to .mcap outputs, got {str(path)!r}")
-    check_writable_target(path, force=force)
+    check_writable_target(path, force=force, inputs=inputs)
     return fmt
 
 

@@ -109,6 +109,14 @@ def test_existing_run_dir_needs_force_and_is_replaced_whole(fid, tmp_path):
     (out / "old.txt").write_text("x")
     fid("fit", SAMPLE, "-o", out, *STRUCT, "--method", "ls").assert_clean_error(5, "--force")
     assert (out / "old.txt").exists()
+    # --force replaces only a run fid wrote or an empty folder (issue 13, finding 3)
+    fid("fit", SAMPLE, "-o", out, *STRUCT, "--method", "ls", "--force").assert_clean_error(
+        5, "not a fid run directory"
+    )
+    assert (out / "old.txt").read_text() == "x"
+    (out / "old.txt").unlink()
+    assert fid("fit", SAMPLE, "-o", out, *STRUCT, "--method", "ls", "--force", "-q").rc == 0
+    (out / "old.txt").write_text("x")  # a fid run with a file added: replaced whole
     assert fid("fit", SAMPLE, "-o", out, *STRUCT, "--method", "ls", "--force", "-q").rc == 0
     assert sorted(p.name for p in out.iterdir()) == ["fit.json", "signals.parquet"]
 
@@ -128,7 +136,12 @@ def test_bad_data(fid, tmp_path, good):
     t, u, y = good["t"].to_numpy(), good["u"].to_numpy(), good["y"].to_numpy()
     cases = []
     cases.append(
-        (_csv(tmp_path / "nocol.csv", t=t, u=u), [], 4, "column 'y' not in nocol.csv; found: t, u")
+        (
+            _csv(tmp_path / "nocol.csv", t=t, u=u),
+            [],
+            4,
+            "column 'y' not in nocol.csv; found: 't', 'u'",
+        )
     )
     bad = y.astype(object)
     bad[5] = "oops"

@@ -43,20 +43,24 @@ def test_atomic_file_refuses_a_target_that_appeared_meanwhile(tmp_path):
 
 
 def test_atomic_dir_replaces_the_whole_directory_with_force(tmp_path):
+    # --force replaces a run directory fid wrote: one whose fit.json has fid's schema
     run = tmp_path / "run"
+    fid_doc = '{"schema": "fid.fit/1"}'
     with atomic_dir(run, force=False) as tmp:
-        (tmp / "fit.json").write_text("1")
-    assert sorted(p.name for p in run.iterdir()) == ["fit.json"]
+        (tmp / "fit.json").write_text(fid_doc)
+        (tmp / "old").write_text("1")
+    assert sorted(p.name for p in run.iterdir()) == ["fit.json", "old"]
     with pytest.raises(OutputError, match="run directory '.*run' exists"):
         with atomic_dir(run, force=False):
             pass
     with atomic_dir(run, force=True) as tmp:
+        (tmp / "fit.json").write_text(fid_doc)
         (tmp / "signals.parquet").write_text("2")
-    assert sorted(p.name for p in run.iterdir()) == ["signals.parquet"]  # old content gone
+    assert sorted(p.name for p in run.iterdir()) == ["fit.json", "signals.parquet"]  # old gone
     with pytest.raises(ValueError), atomic_dir(run, force=True) as tmp:
         (tmp / "partial").write_text("3")
         raise ValueError("failed half-way")
-    assert sorted(p.name for p in run.iterdir()) == ["signals.parquet"]
+    assert sorted(p.name for p in run.iterdir()) == ["fit.json", "signals.parquet"]
     assert sorted(os.listdir(tmp_path)) == ["run"]  # no temporary folders left
 
 

@@ -25,7 +25,8 @@ def test_exit_codes_are_the_documented_table():
             FidError,
             UnstableError,
         )
-    assert set(errors.__all__) == {c.__name__ for c in codes}
+    classes = {n for n in errors.__all__ if isinstance(getattr(errors, n), type)}
+    assert classes == {c.__name__ for c in codes}
 
 
 def test_builtin_bases_so_callers_can_catch_them_as_usual():

@@ -72,11 +72,6 @@ def test_other_refusals(tmp_path):
         load(tmp_path / "log.mcap")
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="fid/io/_signals.py formats the bad values with repr(): numpy 2 prints "
-    "'np.float64(inf)' and 'np.float64(2.0) then np.float64(1.0)'",
-)
 def test_bad_values_are_printed_as_plain_numbers(tmp_path):
     p = _csv(tmp_path / "x.csv", t=[0.0, 1.0, 2.0], u=[1.0, np.inf, 1.0], y=[0.0] * 3)
     with pytest.raises(DataError, match="holds inf at row 2"):

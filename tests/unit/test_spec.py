@@ -15,8 +15,8 @@ def test_defaults_and_conversions():
     assert s.methods == METHODS == ("ls", "nc-ls", "rls", "srivc", "oe")
     assert s.prefilter == "auto" and s.intersample == "zoh" and s.max_order == 3
     assert s.source is None
-    s = build_spec(None, **STRUCT, methods="ls, srivc", ao="6,8", theta0="0.2")
-    assert s.methods == ("ls", "srivc") and s.ao == (6.0, 8.0) and s.theta0 == 0.2
+    s = build_spec(None, **STRUCT, methods="ls, rls", ao="6,8", theta0="0.2")
+    assert s.methods == ("ls", "rls") and s.ao == (6.0, 8.0) and s.theta0 == 0.2
     assert build_spec(None, **STRUCT, theta0=[1, 2, 3, 4, 5, 6]).theta0 == (1, 2, 3, 4, 5, 6)
 
 
@@ -39,9 +39,9 @@ def test_shipped_pipelines_load():
 
 
 def test_to_dict_round_trips_through_the_constructor():
-    s = build_spec(None, **STRUCT, methods="ls,srivc", ao="6,8", theta0="1,2,3,4,5,6")
+    s = build_spec(None, **STRUCT, methods="ls,rls", ao="6,8", theta0="1,2,3,4,5,6")
     d = s.to_dict()
-    assert d["methods"] == ["ls", "srivc"] and d["ao"] == [6.0, 8.0]
+    assert d["methods"] == ["ls", "rls"] and d["ao"] == [6.0, 8.0]
     assert d["theta0"] == [1.0, 2.0, 3.0, 4.0, 5.0, 6.0]
     assert build_spec(None, **{k: v for k, v in d.items() if k != "source"}) == s
     assert set(d) == set(KEYS) | {"source"}
@@ -58,7 +58,7 @@ def test_pipeline_file_errors(tmp_path):
     with pytest.raises(SpecError, match="unknown key 'filter' in p.toml; allowed: alpha, n, m"):
         load_pipeline(p)
     p.write_text('alpha = 0.6\nn = 2\nm = 2\np0 = "big"\n')
-    with pytest.raises(SpecError, match="p0 must be a positive number, got 'big'"):
+    with pytest.raises(SpecError, match="p0 must be a number, got 'big'"):
         build_spec(p)
 
 
@@ -84,11 +84,13 @@ def test_pipeline_file_errors(tmp_path):
         ({**STRUCT, "ao": "1,2,3"}, "ao must have n=2 coefficients, got 3"),
         ({**STRUCT, "ao": "1,x"}, "ao must be a list of numbers"),
         ({**STRUCT, "p0": -1.0}, "p0 must be a positive number"),
-        ({**STRUCT, "nc_tol": float("nan")}, "nc_tol must be a positive number"),
-        ({**STRUCT, "forgetting": 0.0}, "forgetting factor must be in (0, 1], got 0.0"),
+        ({**STRUCT, "nc_tol": float("nan")}, "nc_tol must be a finite number, got nan"),
+        ({**STRUCT, "nc_tol": -1.0}, "nc_tol must be a positive number"),
+        ({**STRUCT, "forgetting": 0.0}, "forgetting factor must be in [0.5, 1], got 0"),
         ({**STRUCT, "time": "wall"}, "time source must be one of log, publish, header"),
         ({**STRUCT, "align": "cubic"}, "alignment must be one of zoh, linear"),
-        ({**STRUCT, "nc_max_iter": 1.5}, "nc_max_iter must be a positive integer"),
+        ({**STRUCT, "nc_max_iter": 1.5}, "nc_max_iter must be an integer, got 1.5"),
+        ({**STRUCT, "nc_max_iter": 0}, "nc_max_iter must be an integer from 1 to 1000, got 0"),
         ({**STRUCT, "m": 3}, "m must be ≤ n"),
         ({**STRUCT, "alpha": 1.5}, "alpha must be in (0, 1]"),
     ],
