@@ -41,6 +41,11 @@ def _floats(text: str | None, name: str) -> list[float] | None:
     return values
 
 
+def _printable(text: str) -> str:
+    """``text`` with control characters escaped (it may come from a file)."""
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+
+
 def _version(value: bool) -> None:
     if value:
         from . import __version__
@@ -384,6 +389,133 @@ def summary(
     runs = summarise_dir(out_dir, out, force=force)
     failed = sum(1 for r in runs if r["error"])
     print(f"wrote {out}: {len(runs)} logs, {failed} failed", file=sys.stderr)
+
+
+@app.command()
+def predict(
+    run_dir: Annotated[Path, typer.Argument(help="Run directory written by fid fit.")],
+    data: Annotated[
+        Path, typer.Argument(help="Log to predict: .csv/.parquet with t, u (y optional), or .mcap.")
+    ],
+    out: Annotated[
+        Path, typer.Option("-o", "--out", help="Output: .csv, .parquet or .mcap (t, u, y_hat …).")
+    ],
+    method: Annotated[
+        str | None, typer.Option("--method", help="The run's estimate to use [default: selected].")
+    ] = None,
+    ic: Annotated[
+        bool,
+        typer.Option("--ic", help="Estimate the log's x(0) with θ fixed [default: from rest]."),
+    ] = False,
+    t_col: Annotated[str | None, typer.Option(help="Time column [default: t].")] = None,
+    u_col: Annotated[str | None, typer.Option(help="Input column [default: u].")] = None,
+    y_col: Annotated[str | None, typer.Option(help="Output column [default: y, if any].")] = None,
+    mcap_u: Annotated[
+        str | None, typer.Option("--u", help="MCAP input signal TOPIC[:FIELD].")
+    ] = None,
+    mcap_y: Annotated[
+        str | None, typer.Option("--y", help="MCAP output signal TOPIC[:FIELD].")
+    ] = None,
+    time_source: Annotated[
+        str | None,
+        typer.Option("--time", help="MCAP time stamps: log | publish | header [default: log]."),
+    ] = None,
+    align: Annotated[
+        str | None,
+        typer.Option(help="MCAP: u at y's stamps by zoh (last u) or linear [default: zoh]."),
+    ] = None,
+    resample: Annotated[
+        float | None,
+        typer.Option(help="MCAP: interpolate u and y linearly onto a uniform grid of DT s."),
+    ] = None,
+    recover: Annotated[
+        bool, typer.Option("--recover", help="MCAP: use what can be read of a damaged file.")
+    ] = False,
+    drop_nonfinite: Annotated[
+        bool,
+        typer.Option(
+            "--drop-nonfinite", help="Skip rows holding NaN/inf instead of refusing them."
+        ),
+    ] = False,
+    encoding: Annotated[
+        str | None,
+        typer.Option(help="MCAP message encoding: json or ros2 (CDR) [default: json]."),
+    ] = None,
+    force: Annotated[bool, typer.Option("--force", help="Replace an existing output.")] = False,
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="Print nothing.")] = False,
+) -> None:
+    """Simulate a run's model on another log's input; print the fit % against its y.
+
+    Writes t, u, y_hat (and y, residual when the log has y), from rest unless --ic.
+    """
+    from .pipeline.commands import predict_to_file
+
+    pred = predict_to_file(
+        run_dir,
+        data,
+        out,
+        method=method,
+        ic=ic,
+        force=force,
+        encoding=encoding,
+        t_col=t_col,
+        u_col=u_col,
+        y_col=y_col,
+        u=mcap_u,
+        y=mcap_y,
+        time=time_source,
+        align=align,
+        resample=resample,
+        recover=recover,
+        drop_nonfinite=drop_nonfinite,
+    )
+    if not quiet:
+        fp = "" if pred.fit_percent is None else f"; fit {pred.fit_percent:.2f} %"
+        x0 = "" if pred.x0 is None else f"; x(0) = {[float(f'{v:.6g}') for v in pred.x0]}"
+        print(f"wrote {_printable(str(out))} ({_printable(pred.method)}{fp}{x0})", file=sys.stderr)
+
+
+@app.command()
+def export(
+    run_dir: Annotated[Path, typer.Argument(help="Run directory written by fid fit.")],
+    out: Annotated[Path, typer.Option("-o", "--out", help="Model document to write (.json).")],
+    band: Annotated[
+        str | None,
+        typer.Option(help="LO,HI rad/s of the rational approximation [default: the run's grid]."),
+    ] = None,
+    order: Annotated[int, typer.Option(help="Oustaloup order N (degree n(2N+1)).")] = 6,
+    method: Annotated[
+        str | None, typer.Option("--method", help="The run's estimate [default: selected].")
+    ] = None,
+    matlab: Annotated[
+        Path | None, typer.Option(help="Also write a MATLAB script (FOMCON fotf + zpk).")
+    ] = None,
+    force: Annotated[bool, typer.Option("--force", help="Replace existing outputs.")] = False,
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="Print nothing.")] = False,
+) -> None:
+    """Export a run's model, its uncertainty and a rational approximation (schema fid.model/1)."""
+    from .pipeline.commands import export_to_file
+
+    lohi = _floats(band, "--band")
+    if lohi is not None and len(lohi) != 2:
+        raise SpecError(f"--band must be LO,HI in rad/s, got {band!r}")
+    doc = export_to_file(
+        run_dir,
+        out,
+        band=None if lohi is None else (lohi[0], lohi[1]),
+        order=order,
+        method=method,
+        matlab=matlab,
+        force=force,
+    )
+    if not quiet:
+        r = doc["rational"]
+        print(
+            f"wrote {_printable(str(out))} ({_printable(doc['method'])}; rational of degree "
+            f"{len(r['poles'])} over {r['band'][0]:g}…{r['band'][1]:g} rad/s: max error "
+            f"{r['max_magnitude_error_db']:.3g} dB, {r['max_phase_error_deg']:.3g}°)",
+            file=sys.stderr,
+        )
 
 
 def _open_viewer(path: Path) -> None:

@@ -17,6 +17,7 @@ from .errors import SpecError
 
 if TYPE_CHECKING:  # annotations only: types is the floor and imports nothing of fid above it
     from .fractional import CommensurateTF
+    from .frequency import FrequencyResponses
     from .pipeline.search import AlphaSearch, OrderSearch
     from .spec import PipelineSpec
     from .validation import ResidualTest
@@ -726,6 +727,8 @@ class RunRecord:
         The α search, when α was estimated.
     order_search : OrderSearch or None
         The order search, when n or m was searched.
+    frequency : FrequencyResponses or None
+        Each stable estimate's G(jω) with its 95 % band, the data's estimate, the truth.
     """
 
     spec: PipelineSpec
@@ -748,3 +751,4 @@ class RunRecord:
     alpha_search: AlphaSearch | None = None
     order_search: OrderSearch | None = None
     observer_source: str | None = None
+    frequency: FrequencyResponses | None = None

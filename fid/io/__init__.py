@@ -3,6 +3,7 @@
 from ._load import MCAP_OPTIONS, TABLE_OPTIONS, load
 from ._mcap import load_mcap
 from ._mcap_inspect import format_inspect, inspect_mcap
+from ._model import load_run, run_from_doc
 from ._run import collect_runs, read_run
 from ._signals import load_input, load_table
 from ._tables import file_sha256, read_columns
@@ -17,7 +18,9 @@ __all__ = [
     "load",
     "load_input",
     "load_mcap",
+    "load_run",
     "load_table",
     "read_columns",
     "read_run",
+    "run_from_doc",
 ]

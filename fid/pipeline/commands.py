@@ -6,8 +6,9 @@ The CLI parses its options, calls one of these, and prints what it returns.
 from __future__ import annotations
 
 from collections.abc import Collection
+from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from ..types import RunRecord, Signals
 from .clock import Progress
@@ -19,6 +20,11 @@ if TYPE_CHECKING:
 
 __all__ = [
     "REPORT_KINDS",
+    "Prediction",
+    "export_model",
+    "export_to_file",
+    "predict_signals",
+    "predict_to_file",
     "fit_to_dir",
     "load_signals",
     "report_dir",
@@ -246,3 +252,259 @@ def summarise_dir(out_dir, out, *, force: bool = False) -> list[dict]:
     runs = collect_runs(Path(out_dir))
     write_summary(Path(out), runs, force=force)
     return runs
+
+
+@dataclass(frozen=True)
+class Prediction:
+    """What ``fid predict`` computed (and wrote).
+
+    Attributes
+    ----------
+    method : str
+        The run's estimate used.
+    columns : dict of str to ndarray
+        ``t, u, y_hat`` and, when the log has y, ``y`` and ``residual`` (= y − ŷ).
+    fit_percent : float or None
+        Against y (None without y).
+    x0 : ndarray or None
+        The new log's initial pseudo-state (``--ic``), else None (from rest).
+    """
+
+    method: str
+    columns: dict
+    fit_percent: float | None
+    x0: Any = None
+
+
+def predict_signals(run, signals: Signals, *, method: str | None = None, ic: bool = False):
+    """Simulate a run's model on another log (``fid predict`` without the writing).
+
+    Parameters
+    ----------
+    run : FittedRun
+        From :func:`fid.load_run`.
+    signals : Signals
+        The new log (its y is optional).
+    method : str, optional
+        The estimate to use [default: the selected one].
+    ic : bool
+        Estimate the new log's x(0) with θ fixed (needs y) instead of starting from rest.
+
+    Returns
+    -------
+    Prediction
+
+    Raises
+    ------
+    SpecError
+        ``method`` is not in the run, or ``ic`` without y.
+    UnstableError
+        The model is unstable.
+    """
+    import numpy as np
+
+    from ..errors import SpecError
+    from ..prefilter import make_grid
+    from .predict import estimate_initial_state, predict_output
+    from .score import fit_percent
+
+    est = run.estimate(method)
+    G = est.model.check_stable(f"the {est.method} model's denominator")
+    has_y = signals.y is not None
+    y = np.asarray(signals.y) if has_y else np.zeros(signals.n_samples)
+    grid = make_grid(replace(signals, y=y), run.intersample)
+    x0 = None
+    if ic:
+        if not has_y:
+            raise SpecError("--ic needs the log's output y to estimate x(0) from")
+        x0, y_hat = estimate_initial_state(G, grid, y)
+    else:
+        y_hat = predict_output(G, grid)
+    cols = {"t": np.asarray(signals.t), "u": np.asarray(signals.u), "y_hat": y_hat}
+    fp = None
+    if has_y:
+        cols |= {"y": y, "residual": y - y_hat}
+        fp = fit_percent(y, y_hat)
+    return Prediction(est.method, cols, fp, x0)
+
+
+def _load_any(data, options: dict) -> Signals:
+    """A log with the given loading options; a table without a y column is read without y."""
+    from ..errors import DataError
+    from ..io import load, load_table
+
+    given = {k: v for k, v in options.items() if v is not None and v is not False}
+    try:
+        return load(data, **given)
+    except DataError:
+        if Path(data).suffix.lower() == ".mcap" or "y_col" in given:
+            raise
+        try:
+            sig = load_table(
+                data,
+                t_col=given.get("t_col", "t"),
+                u_col=given.get("u_col", "u"),
+                y_col=None,
+                drop_nonfinite=bool(given.get("drop_nonfinite", False)),
+            )
+        except DataError:
+            pass
+        else:
+            return sig
+        raise
+
+
+def predict_to_file(
+    run_dir,
+    data,
+    out,
+    *,
+    method: str | None = None,
+    ic: bool = False,
+    force: bool = False,
+    encoding: str | None = None,
+    **load_options,
+) -> Prediction:
+    """``fid predict``: the run's model on another log's input, written as CSV/Parquet/MCAP.
+
+    Parameters
+    ----------
+    run_dir : str or Path
+        A run directory written by ``fid fit``.
+    data : str or Path
+        The new log (``.csv``/``.parquet`` with t, u and optionally y, or ``.mcap``).
+    out : str or Path
+        ``.csv``, ``.parquet`` or ``.mcap``.
+    method : str, optional
+        The run's estimate to use [default: the selected one].
+    ic : bool
+        Estimate the log's x(0) with θ fixed.
+    force : bool
+        Replace an existing output.
+    encoding : str, optional
+        MCAP message encoding (``json`` or ``ros2``).
+    **load_options
+        The loading options of :func:`fid.io.load` (t_col, u_col, y_col, u, y, time, align,
+        resample, recover, drop_nonfinite).
+
+    Returns
+    -------
+    Prediction
+    """
+    from ..io import load_run
+    from ..report import check_simulation_target, write_simulation
+
+    check_simulation_target(Path(out), encoding=encoding, force=force)
+    run = load_run(run_dir)
+    signals = _load_any(data, load_options)
+    pred = predict_signals(run, signals, method=method, ic=ic)
+    meta = {
+        "prediction": {
+            "run": str(run_dir),
+            "method": pred.method,
+            "model": {
+                "num": run.estimate(method).model.num.tolist(),
+                "den": run.estimate(method).model.den.tolist(),
+                "alpha": run.estimate(method).model.alpha,
+            },
+            "input": {"path": signals.source.path, "sha256": signals.source.sha256},
+            "intersample": run.intersample,
+            "x0": None if pred.x0 is None else [float(v) for v in pred.x0],
+            "fit_percent": pred.fit_percent,
+        }
+    }
+    write_simulation(Path(out), pred.columns, meta, encoding=encoding, force=force)
+    return pred
+
+
+def export_model(
+    run_dir,
+    *,
+    band: tuple[float, float] | None = None,
+    order: int = 6,
+    method: str | None = None,
+) -> dict:
+    """The ``fid.model/1`` document of a run's model (see docs/model.md).
+
+    Parameters
+    ----------
+    run_dir : str or Path
+        A run directory.
+    band : tuple of float, optional
+        The rational approximation's band, rad/s [default: the run's frequency grid].
+    order : int
+        Oustaloup's N [default: 6].
+    method : str, optional
+        [default: the selected one].
+
+    Returns
+    -------
+    dict
+    """
+    from .. import __version__
+    from ..frequency import response_covariance
+    from ..io import load_run
+    from ..report._export import MODEL_SCHEMA
+
+    run = load_run(run_dir)
+    est = run.estimate(method)
+    G = est.model
+    C, with_alpha = response_covariance(est)
+    names = [f"a{i}" for i in range(1, G.n + 1)] + [f"b{j}" for j in range(1, G.m + 1)]
+    rat = run.rational(band, order, method=method)
+    x0 = est.x0
+    return {
+        "schema": MODEL_SCHEMA,
+        "fid_version": __version__,
+        "source": {
+            "run": str(run_dir),
+            "input": (run.doc.get("input") or {}).get("path"),
+            "sha256": (run.doc.get("input") or {}).get("sha256"),
+        },
+        "method": est.method,
+        "form": "G(s) = (b1 s^((m-1)a) + ... + bm) / (s^(na) + a1 s^((n-1)a) + ... + an)",
+        "model": {
+            "alpha": G.alpha,
+            "num": G.num.tolist(),
+            "den": G.den.tolist(),
+            "x0_fitted_log": None if x0 is None else [float(v) for v in x0],
+        },
+        "uncertainty": None
+        if C is None
+        else {
+            "parameters": names + (["alpha"] if with_alpha else []),
+            "cov": [[float(v) for v in row] for row in C],
+        },
+        "operating_point": {
+            "u0": 0.0,
+            "y0": 0.0,
+            "note": "fid fits deviations from 0 for now: the model maps u - u0 to y - y0",
+        },
+        "intersample": run.intersample,
+        "metrics": run.metrics,
+        "rational": rat.to_dict(),
+    }
+
+
+def export_to_file(
+    run_dir,
+    out,
+    *,
+    band: tuple[float, float] | None = None,
+    order: int = 6,
+    method: str | None = None,
+    matlab=None,
+    force: bool = False,
+) -> dict:
+    """``fid export``: write :func:`export_model`'s document (and a MATLAB script).
+
+    Returns
+    -------
+    dict
+        The document written.
+    """
+    from ..report._export import write_model
+
+    doc = export_model(run_dir, band=band, order=order, method=method)
+    write_model(Path(out), doc, matlab=None if matlab is None else Path(matlab), force=force)
+    return doc

@@ -7,7 +7,8 @@ Each step is a function of its own module that returns a typed result with its w
 3. :func:`prefilter_step` — the prefilter of the structure, filtered once;
 4. :func:`~fid.pipeline.estimators.fit_methods` — each method estimated, simulated, scored;
 5. :func:`~fid.pipeline.selection.select` — the selected model;
-6. :func:`~fid.pipeline.observe.run_observers` — the fixed and adaptive observers.
+6. :func:`~fid.pipeline.frequency.frequency_step` — G(jω) with its band, the data's estimate;
+7. :func:`~fid.pipeline.observe.run_observers` — the fixed and adaptive observers.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from typing import TYPE_CHECKING
 from ..types import Filtered, FilterSpec, Grid, ModelStructure, RunRecord, Signals
 from .clock import Progress, StageClock
 from .estimators import fit_methods
+from .frequency import frequency_step
 from .methods import names_where
 from .observe import run_observers
 from .plan import RunPlan, plan_run
@@ -77,6 +79,7 @@ def fit_run(
     pre = prefilter_step(plan, choice.structure, spec, clock)
     fits = fit_methods(plan, pre.filtered, choice, spec, scorer, clock)
     chosen = select(fits.results, validated=plan.validation is not None)
+    freq = frequency_step(plan, fits.results, clock)
     obs = run_observers(plan, fits.results, chosen.selected, choice.structure, spec, clock)
     clock.finish()
     return RunRecord(
@@ -100,6 +103,7 @@ def fit_run(
         alpha_search=choice.alpha_search,
         order_search=choice.order_search,
         observer_source=obs.source,
+        frequency=freq,
     )
 
 
@@ -118,7 +122,7 @@ def expected_stages(plan: RunPlan, spec: PipelineSpec) -> int:
     int
         Prefilter, estimate and simulate per method, two observers, and the searches' steps.
     """
-    total = 1 + 2 * len(plan.methods) + 2
+    total = 1 + 2 * len(plan.methods) + 2 + 1  # … + frequency
     if spec.n == "auto" or spec.m == "auto":  # one step per structure tried (m ≤ n)
         k = spec.max_order
         total += 1 + ((k * (k + 1)) // 2 if spec.n == spec.m else k)

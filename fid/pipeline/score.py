@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
 from ..estimate import predict
 from ..types import Estimate, Grid
 from .plan import RunPlan
+from .predict import predict_output
 
 __all__ = ["Score", "Scorer", "fit_percent"]
 
@@ -91,6 +92,6 @@ class Scorer:
             vfp = fit_percent(y[k:], y_hat[k:])
         elif p.validation_grid is not None and p.validation_signals is not None:
             # another record: its initial state is unknown, so it is simulated from rest
-            yv = p.validation_grid.at_samples(_simulated(replace(est, x0=None), p.validation_grid))
+            yv = predict_output(est.model, p.validation_grid)  # the code of fid predict
             vfp = fit_percent(np.asarray(p.validation_signals.y), yv)
         return Score(fp, vfp, s2, y_hat, yv)

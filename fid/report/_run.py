@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from ._atomic import atomic_dir
+from ._bode import frequency_json
 
 __all__ = ["SCHEMA", "column_name", "fit_json", "fit_summary_line", "signals_columns", "write_run"]
 
@@ -42,6 +43,8 @@ def _estimate_dict(res, spec) -> dict:
         "cond": _num(e.cond),
         "theta": _num(e.theta),
         "theta_names": list(e.theta_names),
+        "cov_ab": _num(e.cov_ab),
+        "cov": _num(e.cov),
         "iterations": e.n_iter,
         "converged": bool(e.converged),
         "stable": res.fit_percent is not None,
@@ -147,6 +150,7 @@ def fit_json(rec, *, version: str) -> dict:
             "innovation_rms": _num(np.sqrt(np.mean(obs.innovation**2))),
         },
         "truth": _truth(rec),
+        "frequency_response": frequency_json(rec.frequency),
         "pipeline": {k: v for k, v in rec.spec.to_dict().items()},
         "warnings": list(rec.warnings),
         "timings_s": rec.timings,

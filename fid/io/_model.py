@@ -1,0 +1,98 @@
+"""Reading a run directory back as a :class:`~fid.model.FittedRun` (``fid.load_run``)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from ..errors import DataError
+
+if TYPE_CHECKING:
+    from ..model import FittedRun
+
+__all__ = ["load_run", "run_from_doc"]
+
+
+def _matrix(v) -> np.ndarray | None:
+    if v is None:
+        return None
+    a = np.array([[np.nan if x is None else x for x in row] for row in v], dtype=float)
+    return a if a.ndim == 2 and a.shape[0] == a.shape[1] else None
+
+
+def load_run(run_dir) -> FittedRun:
+    """A run directory written by ``fid fit`` as a typed :class:`~fid.model.FittedRun`.
+
+    Parameters
+    ----------
+    run_dir : str or Path
+        The run directory (its fit.json is read; signals.parquet is not needed).
+
+    Returns
+    -------
+    FittedRun
+
+    Raises
+    ------
+    DataError
+        The directory has no readable fit.json, or it is not a fid run.
+
+    Examples
+    --------
+    >>> import fid
+    >>> run = fid.load_run("runs/paper")                       # doctest: +SKIP
+    >>> sys = run.to_control(band=(1e-2, 1e2), order=6)        # doctest: +SKIP
+    """
+    path = Path(run_dir)
+    fj = path / "fit.json" if path.is_dir() else path
+    if not fj.is_file():
+        raise DataError(f"{str(run_dir)!r} is not a fid run directory: fit.json is missing")
+    try:
+        doc = json.loads(fj.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise DataError(f"{fj} is not valid JSON: {exc}") from None
+    return run_from_doc(doc, str(run_dir))
+
+
+def run_from_doc(doc: dict, path: str = "") -> FittedRun:
+    """A :class:`~fid.model.FittedRun` from a fit.json document."""
+    from ..errors import FidError
+    from ..fractional import CommensurateTF
+    from ..model import FittedRun, ModelEstimate
+
+    if not isinstance(doc, dict) or not str(doc.get("schema", "")).startswith("fid.fit/"):
+        raise DataError(f"{path!r}: fit.json has no fid.fit schema (not a fid run)")
+    estimates = {}
+    try:
+        for m, e in (doc.get("estimates") or {}).items():
+            b = [0.0 if v is None else v for v in e["b"]]
+            a = [0.0 if v is None else v for v in e["a"]]
+            model = CommensurateTF(b, [1.0, *a], e["alpha"])
+            x0 = e.get("x0")
+            estimates[m] = ModelEstimate(
+                method=m,
+                model=model,
+                cov_ab=_matrix(e.get("cov_ab")),
+                cov=_matrix(e.get("cov")),
+                theta_names=tuple(e.get("theta_names") or ()),
+                x0=None if x0 is None else np.asarray(x0, dtype=float),
+                stable=bool(e.get("stable", True)),
+                fit_percent=e.get("fit_percent"),
+                validation_fit_percent=e.get("validation_fit_percent"),
+            )
+    except (KeyError, TypeError, ValueError, FidError) as exc:
+        raise DataError(f"{path!r}: fit.json estimates are damaged ({exc})") from None
+    fr = doc.get("frequency_response") or {}
+    band = fr.get("band")
+    return FittedRun(
+        path=path,
+        selected=doc.get("selected"),
+        estimates=estimates,
+        metrics=dict(doc.get("metrics") or {}),
+        intersample=(doc.get("intersample") or {}).get("u", "zoh"),
+        band=None if not band else (float(band[0]), float(band[1])),
+        doc=doc,
+    )

@@ -1,0 +1,191 @@
+"""A fitted run as a Python object (:func:`fid.load_run`): the model and what to do with it."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from .errors import SpecError
+
+if TYPE_CHECKING:
+    from .fractional import CommensurateTF
+    from .frequency import ModelResponse
+    from .rational import RationalModel
+
+__all__ = ["FittedRun", "ModelEstimate"]
+
+# the band of a rational model when neither the call nor the run gives one (rad/s)
+DEFAULT_BAND = (1e-2, 1e2)
+
+
+@dataclass(frozen=True)
+class ModelEstimate:
+    """One method's estimate as fit.json records it.
+
+    Attributes
+    ----------
+    method : str
+    model : CommensurateTF
+        N(s^α)/D(s^α) of the estimate.
+    cov_ab : ndarray or None, shape (n + m, n + m)
+        Covariance of [a; b] (None in a run written before fid recorded it).
+    cov : ndarray or None, shape (p, p)
+        Covariance of ``theta`` in the estimator's parameterisation.
+    theta_names : tuple of str
+        The names of ``cov``'s rows (``alpha`` among them when α was estimated).
+    x0 : ndarray or None
+        The estimated initial pseudo-state of the fitted log.
+    stable : bool
+    fit_percent, validation_fit_percent : float or None
+    """
+
+    method: str
+    model: CommensurateTF
+    cov_ab: np.ndarray | None
+    cov: np.ndarray | None
+    theta_names: tuple[str, ...]
+    x0: np.ndarray | None
+    stable: bool
+    fit_percent: float | None = None
+    validation_fit_percent: float | None = None
+
+
+@dataclass(frozen=True)
+class FittedRun:
+    """A run directory read back: the selected model, every estimate and the metrics.
+
+    Attributes
+    ----------
+    path : str
+        The run directory.
+    selected : str or None
+        The selected method.
+    estimates : dict of str to ModelEstimate
+        Every method's estimate.
+    metrics : dict
+        fit.json's ``metrics`` (fit %, residual RMS, validation fit %, residual test).
+    intersample : str
+        How u moved between samples in the fitted log (``zoh`` or ``foh``).
+    band : tuple of float or None
+        The excited band of the fitted log (rad/s), when recorded.
+    doc : dict
+        The whole fit.json.
+    """
+
+    path: str
+    selected: str | None
+    estimates: dict[str, ModelEstimate]
+    metrics: dict
+    intersample: str
+    band: tuple[float, float] | None = None
+    doc: dict = field(default_factory=dict, repr=False)
+
+    def estimate(self, method: str | None = None) -> ModelEstimate:
+        """The estimate of ``method`` [default: the selected one].
+
+        Raises
+        ------
+        SpecError
+            ``method`` is not in the run, or the run selected no model.
+        """
+        if method is None:
+            if self.selected is None:
+                raise SpecError(f"run {self.path!r} selected no model (none was stable)")
+            method = self.selected
+        if method not in self.estimates:
+            raise SpecError(
+                f"--method must be one of the run's estimates "
+                f"({', '.join(self.estimates) or 'none'}), got {method!r}"
+            )
+        return self.estimates[method]
+
+    @property
+    def model(self) -> CommensurateTF:
+        """The selected model."""
+        return self.estimate().model
+
+    def simulate(
+        self, u, dt: float, *, intersample: str | None = None, method: str | None = None, x0=None
+    ) -> np.ndarray:
+        """The model's output for input samples ``u`` on t_k = k·dt (exact, from rest).
+
+        Parameters
+        ----------
+        u : array_like, shape (N,)
+        dt : float
+            s.
+        intersample : {"zoh", "foh"}, optional
+            [default: the fitted log's].
+        method : str, optional
+            [default: the selected one].
+        x0 : array_like, optional
+            Initial pseudo-state [default: at rest].
+
+        Returns
+        -------
+        ndarray, shape (N,)
+        """
+        from .fractional import simulate
+
+        G = self.estimate(method).model
+        return simulate(G, u, dt, x0=x0, intersample=intersample or self.intersample).y
+
+    def frequency_response(self, omega, *, method: str | None = None) -> ModelResponse:
+        """G(jω) with its delta-method 95 % band (:func:`fid.frequency.model_response`)."""
+        from .frequency import model_response
+
+        return model_response(self.estimate(method), omega)
+
+    def rational(
+        self,
+        band: tuple[float, float] | None = None,
+        order: int = 6,
+        *,
+        method: str | None = None,
+        margin: float = 100.0,
+    ) -> RationalModel:
+        """An integer-order approximation over ``band`` with its stated error
+        (:func:`fid.rational.rational_approximation`).
+
+        Parameters
+        ----------
+        band : tuple of float, optional
+            (ω_lo, ω_hi) in rad/s [default: the run's grid, a decade beyond its excited band,
+            else 1e-2…1e2].
+        order : int
+            Oustaloup's N [default: 6]: the model has degree n(2N + 1).
+        method : str, optional
+            [default: the selected one].
+        margin : float
+            s^α is approximated over [ω_lo/margin, ω_hi·margin] [default: 100].
+        """
+        from .rational import rational_approximation
+
+        return rational_approximation(
+            self.estimate(method).model, band or self.default_band(), order, margin=margin
+        )
+
+    def to_control(
+        self,
+        band: tuple[float, float] | None = None,
+        order: int = 6,
+        *,
+        method: str | None = None,
+        margin: float = 100.0,
+    ):
+        """The rational approximation as a ``control.TransferFunction`` (``fid[control]``).
+
+        Its error over the band is :meth:`rational`'s ``max_magnitude_error_db`` and
+        ``max_phase_error_deg``.
+        """
+        return self.rational(band, order, method=method, margin=margin).to_control()
+
+    def default_band(self) -> tuple[float, float]:
+        """The run's frequency grid's span, else 1e-2…1e2 rad/s."""
+        fr = self.doc.get("frequency_response") or {}
+        w = fr.get("omega")
+        if w:
+            return float(w[0]), float(w[-1])
+        return DEFAULT_BAND

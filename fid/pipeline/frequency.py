@@ -1,0 +1,57 @@
+"""The frequency-response step of :func:`~fid.pipeline.fit.fit_run` (after selection).
+
+Every stable estimate's G(jω) with its delta-method 95 % band, the data's own Welch estimate
+with its coherence (on the estimation part, hold-corrected), and the truth when the log records
+it, on one grid over the excited band (:mod:`fid.frequency`).
+"""
+
+from __future__ import annotations
+
+from ..frequency import (
+    FrequencyResponses,
+    data_response,
+    frequency_grid,
+    model_response,
+)
+from ..types import MethodResult
+from .clock import StageClock
+from .plan import RunPlan
+
+__all__ = ["frequency_step"]
+
+
+def frequency_step(
+    plan: RunPlan, results: dict[str, MethodResult], clock: StageClock
+) -> FrequencyResponses:
+    """The run's :class:`~fid.frequency.FrequencyResponses` (stage ``frequency``).
+
+    Parameters
+    ----------
+    plan : RunPlan
+        The estimation grid (uniform: the samples; non-uniform: the filters' fine grid, u held
+        or linear and y linear on it).
+    results : dict of str to MethodResult
+        The estimates; unstable ones (not scored) are left out: their G(jω) is no steady state.
+    clock : StageClock
+        Timings.
+
+    Returns
+    -------
+    FrequencyResponses
+    """
+    from ..fractional import CommensurateTF
+
+    g = plan.estimation_grid
+    with clock.stage("frequency"):
+        grid = frequency_grid(g.u, g.dt)
+        methods = {
+            name: model_response(r.estimate, grid.omega)
+            for name, r in results.items()
+            if r.fit_percent is not None
+        }
+        data = data_response(g.u, g.y, g.dt, intersample=g.intersample)
+        truth = plan.signals.truth
+        true = None
+        if truth is not None:
+            true = model_response(CommensurateTF(truth.num, truth.den, truth.alpha), grid.omega)
+    return FrequencyResponses(grid, methods, data, true)

@@ -1,0 +1,70 @@
+"""Prediction on a log: a fixed model simulated from the log's input (``fid predict`` and the
+``--validate-data`` score of ``fid fit`` share it)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..types import Grid
+
+__all__ = ["estimate_initial_state", "predict_output"]
+
+
+def predict_output(model, grid: Grid, *, x0=None) -> np.ndarray:
+    """The output of ``model`` driven by the grid's input, at the log's samples.
+
+    Parameters
+    ----------
+    model : CommensurateTF
+        A stable model.
+    grid : Grid
+        The log on its uniform grid (u held or linear between samples, as ``grid.intersample``).
+    x0 : array_like, optional
+        The initial pseudo-state (observable canonical form) [default: at rest].
+
+    Returns
+    -------
+    ndarray, shape (N,)
+        ŷ at the samples, exact (:func:`fid.fractional.simulate`).
+
+    Raises
+    ------
+    UnstableError
+        The model is not stable.
+    """
+    from ..fractional import simulate
+
+    return grid.at_samples(simulate(model, grid.u, grid.dt, x0=x0, intersample=grid.intersample).y)
+
+
+def estimate_initial_state(model, grid: Grid, y) -> tuple[np.ndarray, np.ndarray]:
+    """The log's initial pseudo-state x(0) with the model's θ fixed, and the resulting ŷ.
+
+    y − ŷ_rest is linear in x(0) (Caputo: the free response is C E_α(A t^α) x(0), whose
+    columns are :func:`fid.fractional.free_response_columns`), so x(0) is its least-squares
+    solution.
+
+    Parameters
+    ----------
+    model : CommensurateTF
+        A stable model.
+    grid : Grid
+        The log on its grid.
+    y : array_like, shape (N,)
+        The measured output at the samples.
+
+    Returns
+    -------
+    x0 : ndarray, shape (n,)
+    y_hat : ndarray, shape (N,)
+        ŷ from x(0).
+    """
+    from ..fractional import free_response_columns, poles_of
+
+    y = np.asarray(y, dtype=float)
+    rest = predict_output(model, grid)
+    cols = grid.at_samples(
+        free_response_columns(poles_of(model.den), model.alpha, grid.dt, grid.n_grid, model.n)
+    )
+    x0, *_ = np.linalg.lstsq(cols, y - rest, rcond=None)
+    return x0, rest + cols @ x0

@@ -1,0 +1,77 @@
+"""``fid export``'s files: the model document (schema ``fid.model/1``) and a MATLAB script."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from ._atomic import atomic_file, check_writable_target
+
+__all__ = ["MODEL_SCHEMA", "matlab_script", "write_model"]
+
+MODEL_SCHEMA = "fid.model/1"
+
+
+def _vec(v) -> str:
+    return "[" + " ".join(repr(float(x)) for x in v) + "]"
+
+
+def matlab_script(doc: dict) -> str:
+    """A MATLAB script that builds the model as a FOMCON ``fotf`` and the rational one as
+    ``zpk`` (Control System Toolbox).
+
+    Parameters
+    ----------
+    doc : dict
+        A ``fid.model/1`` document.
+
+    Returns
+    -------
+    str
+    """
+    m = doc["model"]
+    a = float(m["alpha"])
+    num, den = m["num"], m["den"]
+    nb = [a * (len(num) - 1 - i) for i in range(len(num))]
+    na = [a * (len(den) - 1 - i) for i in range(len(den))]
+    lines = [
+        f"% {doc['method']} model of fid run {doc['source']['run']} (fid {doc['fid_version']},"
+        f" {MODEL_SCHEMA})",
+        f"% G(s) = N(s^alpha)/D(s^alpha), alpha = {a!r}",
+        "% FOMCON: fotf(a, na, b, nb) with denominator a, na and numerator b, nb",
+        f"G = fotf({_vec(den)}, {_vec(na)}, {_vec(num)}, {_vec(nb)});",
+    ]
+    r = doc.get("rational")
+    if r:
+        z = [complex(x, y) for x, y in r["zeros"]]
+        p = [complex(x, y) for x, y in r["poles"]]
+
+        def cvec(v):
+            return "[" + "; ".join(f"{c.real!r}{c.imag:+.17g}i" for c in v) + "]"
+
+        lines += [
+            f"% rational (Oustaloup N = {r['order']}) over {r['band'][0]:g}..{r['band'][1]:g}"
+            f" rad/s: max error {r['max_magnitude_error_db']:.3g} dB, "
+            f"{r['max_phase_error_deg']:.3g} deg",
+            f"H = zpk({cvec(z)}, {cvec(p)}, {r['gain']!r});",
+        ]
+    return "\n".join(lines) + "\n"
+
+
+def write_model(path: Path, doc: dict, *, matlab: Path | None = None, force: bool) -> list[Path]:
+    """Write the model document (and the MATLAB script) atomically.
+
+    Raises
+    ------
+    OutputError
+        A target exists (without ``force``) or cannot be written.
+    """
+    targets = [Path(path)] + ([Path(matlab)] if matlab is not None else [])
+    for t in targets:
+        check_writable_target(t, force=force)
+    with atomic_file(Path(path), force=force) as tmp:
+        Path(tmp).write_text(json.dumps(doc, indent=2, allow_nan=False) + "\n")
+    if matlab is not None:
+        with atomic_file(Path(matlab), force=force) as tmp:
+            Path(tmp).write_text(matlab_script(doc))
+    return targets

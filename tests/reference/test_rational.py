@@ -1,0 +1,67 @@
+"""The rational (Oustaloup/CRONE) approximation for control design, against the exact model.
+
+Issue 11's checks: the paper's plant over 1e-2…1e2 rad/s within 0.5 dB and 3°, its step
+response within 1 % of fid's exact simulation over the matching span (1/ω_hi … 1/ω_lo).
+"""
+
+import numpy as np
+import pytest
+
+from fid.errors import SpecError
+from fid.fractional import CommensurateTF, simulate
+from fid.rational import oustaloup, rational_approximation
+
+PLANT = CommensurateTF([1, 2], [1, 5, 10], 0.6)
+BAND = (1e-2, 1e2)
+
+
+def test_oustaloup_of_s_alpha_is_accurate_mid_band():
+    # s^0.5 over 1e-3…1e3 with N = 6: within 0.05 dB and 0.5° over the middle two decades (the
+    # phase error grows towards the edges: 2.8° a decade inside them, hence `margin`)
+    z, p, k = oustaloup(0.5, (1e-3, 1e3), 6)
+    w = np.logspace(-1, 1, 201)
+    s = 1j * w
+    h = k * np.prod(s[:, None] - z, axis=1) / np.prod(s[:, None] - p, axis=1)
+    assert np.max(np.abs(20 * np.log10(np.abs(h)) - 10 * np.log10(w))) < 0.05
+    assert np.max(np.abs(np.degrees(np.angle(h)) - 45)) < 0.5
+
+
+def test_paper_plant_within_half_db_and_3_degrees_and_stated_error_is_true():
+    r = rational_approximation(PLANT, BAND, 6)
+    assert r.poles.size == 2 * 13 and np.all(r.poles.real < 0)  # n(2N + 1), stable
+    w = np.logspace(-2, 2, 2001)  # denser than the 50/decade the error is stated on
+    ratio = r.freqresp(w) / PLANT.freqresp(w)
+    mag, ph = np.abs(20 * np.log10(np.abs(ratio))), np.abs(np.degrees(np.angle(ratio)))
+    # measured: 0.021 dB and 0.27°
+    assert mag.max() < 0.5 and ph.max() < 3.0
+    assert r.max_magnitude_error_db == pytest.approx(mag.max(), rel=0.05)
+    assert r.max_phase_error_deg == pytest.approx(ph.max(), rel=0.05)
+
+
+def test_step_response_within_1_percent_of_exact_simulation():
+    control = pytest.importorskip("control")
+    H = rational_approximation(PLANT, BAND, 6).to_control()
+    assert isinstance(H, control.TransferFunction)
+    dt = 0.01
+    t = dt * np.arange(10001)  # 0 … 100 s = 1/ω_lo; from 1/ω_hi = 0.01 s
+    exact = simulate(PLANT, np.ones_like(t), dt).y  # a held step is exact
+    y = np.squeeze(control.step_response(H, T=t).outputs)
+    err = np.abs(y - exact)[t >= 1 / BAND[1]] / abs(PLANT.dcgain())
+    assert err.max() < 0.01  # measured 0.50 %
+    assert control.dcgain(H) == pytest.approx(PLANT.dcgain(), rel=1e-3)
+
+
+def test_alpha_one_is_the_model_itself():
+    G = CommensurateTF([2.0, 1.0], [1.0, 3.0, 2.0], 1.0)
+    r = rational_approximation(G, BAND, 4)
+    np.testing.assert_allclose(np.sort_complex(r.poles), [-2, -1], atol=1e-12)
+    assert r.max_magnitude_error_db < 1e-10 and r.max_phase_error_deg < 1e-9
+
+
+@pytest.mark.parametrize(
+    "band,order,needle",
+    [((1.0, 0.5), 4, "band"), ((0.0, 1.0), 4, "band"), (BAND, 0, "order"), (BAND, 2.5, "order")],
+)
+def test_bad_settings(band, order, needle):
+    with pytest.raises(SpecError, match=needle):
+        rational_approximation(PLANT, band, order)
