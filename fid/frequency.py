@@ -125,7 +125,8 @@ class DataResponse:
     response : ndarray of complex
         H(jω).
     magnitude_db, phase_deg : ndarray
-        20·log10|H| and the unwrapped arg H (deg).
+        20·log10|H| and arg H in degrees, in (−180, 180]: between the excited bins H is noise,
+        and unwrapping through it would wander by multiples of 360°.
     coherence : ndarray
         γ²(ω) ∈ [0, 1]: the share of y's power at ω that is linear in u.
     nperseg : int
@@ -370,7 +371,7 @@ def data_response(
         omega=w,
         response=H,
         magnitude_db=DB * np.log(np.abs(H)),
-        phase_deg=DEG * np.unwrap(np.angle(H)),
+        phase_deg=DEG * np.angle(H),
         coherence=coh_k,
         nperseg=nper,
     )

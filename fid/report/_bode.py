@@ -13,6 +13,7 @@ import math
 import numpy as np
 
 __all__ = [
+    "FREQUENCY_SCHEMA",
     "bode_messages",
     "bode_png",
     "bode_section",
@@ -21,6 +22,8 @@ __all__ = [
     "rerun_bode_views",
 ]
 
+# the data's estimate is drawn where its coherence reaches this (elsewhere it is noise)
+COHERENCE_SHOWN = 0.5
 BOUNDS = ("magnitude_db_lo", "magnitude_db_hi", "phase_deg_lo", "phase_deg_hi")
 
 
@@ -98,11 +101,13 @@ def bode_png(doc: dict) -> str | None:
 
     from ._figures import png
 
+    sel = doc.get("selected")
     w = _arr(fr["omega"])
+    lines = [r for r in fr["methods"].values()] + ([fr["truth"]] if fr.get("truth") else [])
+    ref = next(iter(fr["methods"].values()), None) if sel not in fr["methods"] else None
     fig, axes = plt.subplots(
         3, 1, figsize=(9, 8), sharex=True, gridspec_kw={"height_ratios": [3, 3, 1.2]}
     )
-    sel = doc.get("selected")
     data = fr.get("data")
     lo, hi = fr.get("band") or (None, None)
     for i, (key, ax) in enumerate(zip(("magnitude_db", "phase_deg"), axes[:2], strict=True)):
@@ -125,12 +130,22 @@ def bode_png(doc: dict) -> str | None:
                 )
         if fr.get("truth"):
             ax.semilogx(w, _arr(fr["truth"][key]), "k--", lw=1.2, label="truth")
+        vals = np.concatenate([_arr(r[key]) for r in lines]) if lines else np.zeros(1)
+        vmin, vmax = np.nanmin(vals), np.nanmax(vals)
+        pad = max(0.15 * (vmax - vmin), 5.0 if i == 0 else 15.0)
         if data:
             dw, dv, coh = _arr(data["omega"]), _arr(data[key]), _arr(data["coherence"])
-            keep = (dw >= w[0]) & (dw <= w[-1])
+            keep = (dw >= w[0]) & (dw <= w[-1]) & (coh >= COHERENCE_SHOWN)
+            dv = dv[keep]
+            if key == "phase_deg" and lines:  # the 360° branch nearest the model
+                r0 = fr["methods"].get(sel) or ref or lines[0]
+                near = np.interp(np.log(dw[keep]), np.log(w), _arr(r0[key]))
+                dv = dv + 360.0 * np.round((near - dv) / 360.0)
             colors = np.zeros((keep.sum(), 4))
             colors[:, 3] = np.clip(coh[keep], 0.05, 1.0)
-            ax.scatter(dw[keep], dv[keep], s=8, c=colors, label="data (Welch)")
+            ax.scatter(dw[keep], dv, s=8, c=colors, label=f"data (Welch, γ² ≥ {COHERENCE_SHOWN})")
+        if lines:
+            ax.set_ylim(vmin - pad, vmax + pad)
         ax.set_ylabel("magnitude (dB)" if i == 0 else "phase (deg)")
         ax.grid(True, which="both", alpha=0.3)
     axes[0].legend(fontsize=8, ncol=3)
@@ -159,7 +174,8 @@ def bode_section(doc: dict) -> str:
         "<h2 id='bode'>Frequency response</h2>"
         f"<p>Excited band {lo:.3g}…{hi:.3g} rad/s (shaded). Bands: "
         f"{html.escape(fr.get('band_method', ''))}. Dots: the data's Welch estimate, opacity = "
-        "coherence (where it is low the data do not support any model).</p>"
+        f"coherence, drawn where γ² ≥ {COHERENCE_SHOWN} (below it the data do not support any "
+        "model); the bottom panel is the coherence itself.</p>"
         f"<img alt='Bode plot' src='data:image/png;base64,{img}'>"
     )
 
@@ -180,24 +196,23 @@ def _series(fr: dict):
             yield f"data/{key}", _arr(d["omega"]), _arr(d[key])
 
 
-def log_bode_rerun(rr, doc: dict, *, recording=None) -> bool:
-    """Log the Bode lines under ``bode/…`` on a timeline ``log10_omega`` (log10 of ω in rad/s:
-    Rerun's time axes are linear). Returns False when there is nothing to log."""
+def log_bode_rerun(rec, rr, doc: dict) -> bool:
+    """Log the Bode lines under ``bode/{magnitude,phase,coherence}/…`` on their own timeline
+    ``log10_omega`` (log10 of ω in rad/s, as a sequence of 1e-6 steps: Rerun's axes are linear
+    and integer). Returns False when there is nothing to log."""
     fr = doc.get("frequency_response")
     if not fr:
         return False
-    kw = {} if recording is None else {"recording": recording}
     for path, w, v in _series(fr):
         ok = np.isfinite(v) & (w > 0)
         if not ok.any():
             continue
         key = path.split("/")[1]
         panel = next(p for p in ("phase", "coherence", "magnitude") if key.startswith(p))
-        rr.send_columns(
+        rec.send_columns(
             f"bode/{panel}/{path}",
-            indexes=[rr.TimeColumn("log10_omega", duration=np.log10(w[ok]))],
+            indexes=[rr.TimeColumn("log10_omega", sequence=np.round(1e6 * np.log10(w[ok])))],
             columns=rr.Scalars.columns(scalars=v[ok]),
-            **kw,
         )
     return True
 
@@ -209,6 +224,24 @@ def rerun_bode_views(rrb) -> list:
         rrb.TimeSeriesView(origin="/bode/phase", name="Bode phase (deg)"),
         rrb.TimeSeriesView(origin="/bode/coherence", name="Coherence"),
     ]
+
+
+FREQUENCY_SCHEMA = {
+    "$schema": "http://json-schema.org/draft-07/schema#",
+    "title": "/fid/frequency_response",
+    "description": "fit.json's frequency_response: omega (rad/s), the excited band, per method "
+    "magnitude_db, phase_deg and their 95 % bounds (delta method), the data's Welch estimate "
+    "with its coherence, the truth when known",
+    "type": "object",
+    "properties": {
+        "omega": {"type": "array", "items": {"type": ["number", "null"]}},
+        "band": {"type": "array", "items": {"type": "number"}},
+        "methods": {"type": "object"},
+        "data": {"type": ["object", "null"]},
+        "truth": {"type": ["object", "null"]},
+    },
+    "required": ["omega", "methods"],
+}
 
 
 def bode_messages(doc: dict) -> dict | None:

@@ -7,6 +7,7 @@ import html
 from pathlib import Path
 
 from ._atomic import atomic_file
+from ._bode import bode_section
 from ._doc import (
     ORDER_COLUMNS,
     alpha_info,
@@ -253,6 +254,7 @@ innovation RMS {_round(obs.get("innovation_rms"))}</p>
 {_validation_section(doc)}
 {_alpha_section(doc)}
 {_order_section(doc)}
+{bode_section(doc)}
 {figs}
 <p><small>fid {html.escape(doc["fid_version"])} — schema {html.escape(doc["schema"])}</small></p>
 </body></html>

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from ._atomic import atomic_file
+from ._bode import FREQUENCY_SCHEMA, bode_messages
 from ._doc import alpha_info, residual_summary, validation_text
 from ._summary import summary_markdown
 
@@ -264,6 +265,7 @@ def write_report_mcap(path: Path, doc: dict, cols: dict, *, force: bool) -> Path
             ),
             ("/fid/residual_test", RESIDUAL_TEST_SCHEMA, _residual_messages(doc)),
             ("/fid/alpha_profile", ALPHA_SCHEMA, [m for m in [_alpha_message(doc)] if m]),
+            ("/fid/frequency_response", FREQUENCY_SCHEMA, [m for m in [bode_messages(doc)] if m]),
         ]
         for topic, schema, messages in single:
             if not messages:

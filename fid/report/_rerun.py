@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from ._atomic import atomic_file
+from ._bode import log_bode_rerun, rerun_bode_views
 from ._doc import alpha_info, param_rows
 from ._summary import summary_markdown
 
@@ -223,6 +224,7 @@ def write_rrd(path: Path, doc: dict, cols: dict, *, force: bool, recording_id: s
                 _log_residual_test(rec, rr, method, rt)
             rec.log(f"estimates/{method}", rr.AnyValues(**values), static=True)
         has_alpha = _log_alpha(rec, rr, doc)
+        has_bode = log_bode_rerun(rec, rr, doc)
         sel = doc.get("selected")
         sel_rt = bool(sel and (doc["estimates"].get(sel) or {}).get("residual_test"))
         right = [rrb.TextDocumentView(name="Summary", origin="summary")]
@@ -244,6 +246,7 @@ def write_rrd(path: Path, doc: dict, cols: dict, *, force: bool, recording_id: s
                     name="α profile: output error above its minimum, %", origin="alpha"
                 )
             )
+        right += rerun_bode_views(rrb) if has_bode else []
         blueprint = rrb.Blueprint(
             rrb.Horizontal(
                 rrb.Vertical(

@@ -145,7 +145,7 @@ def test_mcap_report_content(run_dir):
 
 def test_html_is_self_contained_with_panels(run_dir):
     page = (run_dir / "report.html").read_text()
-    assert page.count("data:image/png;base64,") == 6
+    assert page.count("data:image/png;base64,") == 7  # 6 panels + the Bode plot
     for title in (
         "Validation",
         "Residual autocorrelation and cross-correlation with u",
@@ -154,6 +154,7 @@ def test_html_is_self_contained_with_panels(run_dir):
         "Parameter convergence",
         "Reconstructed pseudo-state",
         "Residuals and innovation",
+        "Frequency response",
     ):
         assert title in page
     assert "<td><i>truth</i></td>" in page and "src='http" not in page and "<script" not in page

@@ -219,7 +219,14 @@ def _conforms(value, schema, where="$"):
 def _strip_new_keys(doc):
     """A fit.json as fid wrote it before validation, residual tests and the searches."""
     old = copy.deepcopy(doc)
-    for k in ("alpha", "structure_search", "sampling", "validation", "selection_reason"):
+    for k in (
+        "alpha",
+        "structure_search",
+        "sampling",
+        "validation",
+        "selection_reason",
+        "frequency_response",
+    ):
         old.pop(k, None)
     for k in ("validation_fit_percent", "residual_test"):
         old["metrics"].pop(k, None)
@@ -232,6 +239,8 @@ def _strip_new_keys(doc):
             "x0",
             "std_x0",
             "residual_test",
+            "cov_ab",
+            "cov",
         ):
             e.pop(k, None)
     return old
