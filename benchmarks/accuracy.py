@@ -208,6 +208,82 @@ def summarize(case: tuple, runs: list, tables: dict, checks: list) -> dict:
     return rec
 
 
+def run_band(seed: int, sigma: float = 0.01, N: int = 10**4) -> dict:
+    """One seed of the frequency-band study: srivc's G(jω) and its delta-method σ on the grid
+    of the excited band (the input is the same multisine in every seed, so is the grid)."""
+    from fid.pipeline import fit_run, simulate_run
+    from fid.spec import build_spec
+    from fid.types import Signals, Source
+
+    try:
+        c = simulate_run(**PLANT, duration=(N - 1) * 0.01, noise_std=sigma, seed=seed).columns
+        src = Source(path="mc", sha256="", format="csv")
+        sig = Signals(c["t"], c["u"], c["y"], names=dict(t="t", u="u", y="y"), source=src, dt=0.01)
+        spec = build_spec(None, alpha=0.6, n=2, m=2, methods="srivc", prefilter="svf:4,4")
+        fr = fit_run(sig, spec).frequency
+        r = fr.methods["srivc"]
+    except Exception as exc:  # counted and reported, never fatal
+        return {"seed": seed, "error": f"{type(exc).__name__}: {exc}"}
+    inb = fr.grid.in_band
+    return {
+        "seed": seed,
+        "omega": fr.grid.omega[inb].tolist(),
+        "mag": r.magnitude_db[inb].tolist(),
+        "phase": r.phase_deg[inb].tolist(),
+        "std_db": r.std_db[inb].tolist(),
+        "std_deg": r.std_deg[inb].tolist(),
+    }
+
+
+def band_study(seeds: int) -> tuple[list, list]:
+    """Monte Carlo check of the 95 % Bode band (issue 11): its width (±1.96 σ of the delta
+    method) against ±1.96 × the spread of G(jω) over noise seeds, srivc at 31 dB, N = 1e4.
+    Returns the table rows and the checks (target: within 20 %, median over the band)."""
+    ctx = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(max_workers=2, mp_context=ctx) as pool:
+        runs = list(pool.map(run_band, range(seeds)))
+    ok = [r for r in runs if "error" not in r]
+    rows, checks = [], []
+    if len(ok) < 3:
+        return rows, [("frequency band: too few seeds", f"{len(ok)} ok", False)]
+    for what, key, std in (("magnitude dB", "mag", "std_db"), ("phase deg", "phase", "std_deg")):
+        vals = np.array([r[key] for r in ok])
+        spread = vals.std(axis=0, ddof=1)
+        reported = np.mean([r[std] for r in ok], axis=0)
+        ratio = reported / spread
+        rows.append(
+            [
+                what,
+                str(len(ok)),
+                fnum(np.median(2 * Z95 * spread)),
+                fnum(np.median(2 * Z95 * reported)),
+            ]
+            + [fnum(np.median(ratio)), fnum(ratio.min()), fnum(ratio.max())]
+        )
+        checks.append(
+            (
+                f"frequency band width / Monte Carlo, {what} (median over the band, within 20 %)",
+                f"{np.median(ratio):.3f} (range {ratio.min():.2f}…{ratio.max():.2f})",
+                bool(abs(np.median(ratio) - 1) <= 0.2),
+            )
+        )
+    return rows, checks
+
+
+Z95 = 1.959963984540054
+
+
+def print_band(rows: list, checks: list) -> None:
+    print_table(
+        "frequency response band (srivc, 31 dB, N = 1e4, over the excited band): 95 % width "
+        "from the seeds' spread vs the delta method's, ratio = reported σ / spread",
+        ["quantity", "seeds", "MC width", "band width", "ratio median", "min", "max"],
+        rows,
+    )
+    for desc, val, passed in checks:
+        print(f"  {'PASS' if passed else 'FAIL'}  {desc}  {val}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -215,7 +291,12 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, default=50, help="seeds per case (default 50)")
     ap.add_argument("--quick", action="store_true", help="smoke run: 8 seeds (2 for N=1e5)")
     ap.add_argument("--out", default="bench_out/accuracy.json", help="JSON results path")
+    ap.add_argument("--band-only", action="store_true", help="only the frequency-band study")
     a = ap.parse_args()
+    if a.band_only:
+        rows, bchecks = band_study(8 if a.quick else a.seeds)
+        print_band(rows, bchecks)
+        return
     k = 8 if a.quick else a.seeds
     caps = {
         c[0]: (k if a.quick or c[3] == "auto" else 4 * k)
@@ -284,6 +365,9 @@ def main() -> None:
         f"~{0.3 * np.sqrt(k):.1f}σ at K = {k}); a 95%-coverage share has binomial SE "
         f"≈ {100 * np.sqrt(0.95 * 0.05 / (4 * k)):.1f} points at K = {4 * k}"
     )
+    band_rows, band_checks = band_study(k)
+    print_band(band_rows, [])
+    checks += band_checks
     w = max((len(c[0]) for c in checks), default=0)
     for desc, val, passed in checks:
         print(f"  {'PASS' if passed else 'FAIL'}  {desc.ljust(w)}  {val}")

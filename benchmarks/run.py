@@ -302,6 +302,58 @@ def bench_mcap(quick):
     )
 
 
+@section("frequency")
+def bench_frequency(quick):
+    """The frequency-response step (grid, every estimate's G(jω) with its delta-method band,
+    the data's Welch estimate) against the whole `fid fit` it is part of (issue 11: ≤ ~10 %)."""
+    from fid.frequency import data_response, frequency_grid, model_response
+    from fid.pipeline import fit_run, simulate_run
+    from fid.spec import build_spec
+    from fid.types import Signals, Source
+
+    spec = build_spec(None, alpha=0.6, n=2, m=2)  # every method, as `fid fit` by default
+    rows = []
+    for N in [10**4, 10**5]:
+        c = simulate_run(
+            num=[1, 2], den=[1, 5, 10], alpha=0.6, duration=(N - 1) * 0.01, noise_std=0.01
+        ).columns
+        sig = Signals(
+            t=c["t"],
+            u=c["u"],
+            y=c["y"],
+            names={"t": "t", "u": "u", "y": "y"},
+            source=Source("bench", "", "memory"),
+            dt=0.01,
+        )
+        recs = []
+        t_fit = median_time(
+            lambda sig=sig, recs=recs: recs.append(fit_run(sig, spec)), 1 if quick else 3
+        )
+        rec = recs[-1]
+
+        def step(rec=rec, u=c["u"], y=c["y"]):
+            g = frequency_grid(u, 0.01)
+            for r in rec.results.values():
+                model_response(r.estimate, g.omega)
+            data_response(u, y, 0.01)
+
+        t_f = median_time(step, 5)
+        rows.append(
+            [
+                f"{N:.0e}",
+                str(len(rec.results)),
+                fmt_s(t_fit),
+                fmt_s(t_f),
+                f"{100 * t_f / t_fit:.1f} %",
+            ]
+        )
+    table(
+        "frequency response + band (5 estimates) vs the fid fit holding it, paper plant",
+        ["N", "methods", "fit_run (median)", "frequency step", "share"],
+        rows,
+    )
+
+
 @section("cli")
 def bench_cli(quick):
     """Start-up: `fid --help` (must stay under 0.5 s; heavy modules are imported lazily)."""
