@@ -6,7 +6,10 @@ import sys
 
 from tests.conftest import ROOT
 
-README = (ROOT / "README.md").read_text()
+# the README and the pages of docs/ it points to
+README = "\n".join(
+    p.read_text() for p in [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
+)
 
 
 def _help(*args):
