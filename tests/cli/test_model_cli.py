@@ -84,7 +84,7 @@ def test_truth_inside_the_srivc_band_over_the_excited_band(work):
     for key in ("magnitude_db", "phase_deg"):
         v = np.array(t[key])
         inside &= (np.array(r[key + "_lo"]) <= v) & (v <= np.array(r[key + "_hi"]))
-    # issue 11: ≥ 90 % of the grid points (measured: 100 % of 69 points, both at once)
+    # issue 11: ≥ 90 % of the grid points (measured: 100 % of 72 points, both at once)
     assert inside[inb].mean() >= 0.9
 
 
