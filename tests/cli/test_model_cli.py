@@ -208,3 +208,27 @@ def test_bad_use(tmp_path, work, capsys):
     clean_error(capsys, 3, "export", run, "-o", tmp_path / "m.json", "--order", "0",
                 needle="order")  # fmt: skip
     clean_error(capsys, 5, "export", run, "-o", tmp_path / "exists.csv")
+
+
+def test_band_carries_alpha_when_alpha_is_estimated(tmp_path):
+    run = tmp_path / "auto"
+    rc = cli.main(
+        ["fit", str(SAMPLE / "paper_example.parquet"), "-o", str(run), "-q", "--alpha", "auto"]
+        + ["--n", "2", "--m", "2", "--method", "oe"]
+    )
+    assert rc == 0
+    from fid.frequency import response_covariance
+
+    r = fid.load_run(run)
+    C, with_alpha = response_covariance(r.estimate("oe"))
+    assert with_alpha and C.shape == (5, 5)
+    fr = r.doc["frequency_response"]
+    w = np.array(fr["omega"])
+    lo, hi = fr["band"]
+    inb = (w >= lo) & (w <= hi)
+    inside = np.ones(w.size, bool)
+    for key in ("magnitude_db", "phase_deg"):
+        v = np.array(fr["truth"][key])
+        b = fr["methods"]["oe"]
+        inside &= (np.array(b[key + "_lo"]) <= v) & (v <= np.array(b[key + "_hi"]))
+    assert inside[inb].mean() >= 0.9  # measured 100 %

@@ -117,7 +117,9 @@ def test_stage_clock_reports_done_and_total_and_grows_the_total():
 
 def test_expected_stages_counts_methods_observers_and_searches():
     p = plan_run(_signals(), build_spec(alpha=0.6, n=2, m=2, methods="ls,srivc"))
-    assert expected_stages(p, build_spec(alpha=0.6, n=2, m=2, methods="ls,srivc")) == 8  # + frequency
+    assert (
+        expected_stages(p, build_spec(alpha=0.6, n=2, m=2, methods="ls,srivc")) == 8
+    )  # + frequency
     spec = build_spec(alpha="auto", n=2, m=2, methods="ls,srivc")
     assert expected_stages(p, spec) == 8 + 1 + 20
     spec = build_spec(alpha=0.6, n="auto", m="auto", max_order=3, methods="ls,srivc")
