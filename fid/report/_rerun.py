@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from ._atomic import atomic_file
+from ._bode import log_bode_rerun, rerun_bode_views
 from ._doc import alpha_info, param_rows, recursive_method
 from ._summary import summary_markdown
 
@@ -296,6 +297,7 @@ def write_rrd(
                 _log_residual_test(rec, rr, method, rt)
             rec.log(f"estimates/{method}", rr.AnyValues(**values), static=True)
         has_alpha = _log_alpha(rec, rr, doc)
+        has_bode = log_bode_rerun(rec, rr, doc)
         sel = doc.get("selected")
         sel_rt = bool(sel and (doc["estimates"].get(sel) or {}).get("residual_test"))
         made = []
@@ -306,6 +308,7 @@ def write_rrd(
             made.append(getattr(rrb, kind)(name=name, **kw))
         left = [v for v in made if isinstance(v, rrb.TimeSeriesView)]
         right = [v for v in made if not isinstance(v, rrb.TimeSeriesView)]
+        right += rerun_bode_views(rrb) if has_bode else []
         blueprint = rrb.Blueprint(
             rrb.Horizontal(
                 rrb.Vertical(*left),

@@ -1,10 +1,13 @@
-"""Every command, and every option of every command, is documented in the README or docs/cli.md."""
+"""Every command, and every option of every command, is documented in the README or docs/."""
 
 import re
 
 from tests.conftest import ROOT, run_in_process
 
-README = (ROOT / "README.md").read_text() + (ROOT / "docs" / "cli.md").read_text()
+# the README and the pages of docs/ it points to
+README = "\n".join(
+    p.read_text() for p in [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
+)
 
 
 def _help(*args):

@@ -163,7 +163,7 @@ def test_mcap_report_content(run_dir):
 
 def test_html_is_self_contained_with_panels(run_dir):
     page = (run_dir / "report.html").read_text()
-    assert page.count("data:image/png;base64,") == 6
+    assert page.count("data:image/png;base64,") == 7  # 6 panels + the Bode plot
     for title in (
         "Validation",
         "Residual autocorrelation and cross-correlation with u",
@@ -172,6 +172,7 @@ def test_html_is_self_contained_with_panels(run_dir):
         "Parameter convergence",
         "Reconstructed pseudo-state",
         "Residuals and innovation",
+        "Frequency response",
     ):
         assert title in page
     assert "<td><i>truth</i></td>" in page and "src='http" not in page and "<script" not in page
@@ -340,7 +341,7 @@ def test_html_images_are_2x_with_zoom_and_residual_panels(run_dir):
     page = (run_dir / "report.html").read_text()
     assert '<meta name="viewport" content="width=device-width, initial-scale=1">' in page
     imgs = re.findall(r"<img alt='([^']*)' width='(\d+)' src='data:image/png;base64,([^']+)'", page)
-    assert len(imgs) == page.count("<img ") == 6
+    assert len(imgs) == page.count("<img ") == 7  # with the Bode plot
     sizes = {}
     for alt, width, data in imgs:
         w, h = _png_size(data)
