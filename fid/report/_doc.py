@@ -9,6 +9,7 @@ directory written by an older fid still reports.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 __all__ = [
     "recursive_method",
@@ -120,11 +121,11 @@ def _x0_cell(est: dict, compact: bool = False) -> str:
     return ", ".join(_pm(v, s, 3) for v, s in zip(x0, std, strict=False))
 
 
-def method_columns(doc: dict, compact: bool = False) -> list[tuple[str, object]]:
+def method_columns(doc: dict, compact: bool = False) -> list[tuple[str, Callable[[dict], str]]]:
     """The per-method columns that follow the parameters and fit %, as (header, cell(est))
     pairs, only those that apply to this run: validation fit %, α, x(0), residual test.
     ``compact`` (the terminal): x(0) without std, the residual verdict without its reason."""
-    cols: list[tuple[str, object]] = []
+    cols: list[tuple[str, Callable[[dict], str]]] = []
     if validated(doc):
         cols.append(("val. fit %", lambda e: _fmt(e.get("validation_fit_percent"))))
     if alpha_estimated(doc):
@@ -194,8 +195,9 @@ def validation_text(doc: dict) -> str:
     return txt
 
 
-def residual_summary(doc: dict) -> tuple[str, dict] | None:
-    """(method, metrics.residual_test) of the selected estimate, or None."""
+def residual_summary(doc: dict) -> tuple[str | None, dict] | None:
+    """(method, metrics.residual_test) of the selected estimate, or None (the method is None
+    when the fit.json names no selected estimate)."""
     mt = (doc.get("metrics") or {}).get("residual_test")
     sel = doc.get("selected")
     if mt:

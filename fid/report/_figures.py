@@ -71,7 +71,7 @@ def zoom_window(doc: dict, t: np.ndarray) -> tuple[float, float] | None:
     return float(t[-1] - span), float(t[-1])
 
 
-def time_panels(doc: dict, cols: dict) -> list[tuple[str, str]]:
+def time_panels(doc: dict, cols: dict) -> list[tuple[str, tuple[str, int]]]:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -112,7 +112,8 @@ def time_panels(doc: dict, cols: dict) -> list[tuple[str, str]]:
 
     def panel(title, series, ylabel="", *, zoomed=True):
         """The whole record, and beside it (wider) the zoom window, when there is one."""
-        if zoom is None or not zoomed:
+        win = zoom if zoomed else None
+        if win is None:
             fig, ax = plt.subplots(figsize=(10, 3.2))
             axes = [ax]
         else:
@@ -122,10 +123,10 @@ def time_panels(doc: dict, cols: dict) -> list[tuple[str, str]]:
         draw(axes[0], series)
         mark_split(axes[0], label=len(axes) == 1)
         axes[0].set_title(title if len(axes) == 1 else f"{title}: whole record", fontsize=10)
-        if len(axes) == 2:
-            rng = (t >= zoom[0]) & (t <= zoom[1])
+        if win is not None:
+            rng = (t >= win[0]) & (t <= win[1])
             draw(axes[1], series, rng)
-            axes[1].set_title(f"last {zoom[1] - zoom[0]:.3g} s", fontsize=10)
+            axes[1].set_title(f"last {win[1] - win[0]:.3g} s", fontsize=10)
         for ax in axes:
             ax.set_xlabel("t [s]")
             ax.set_ylabel(ylabel)
@@ -223,7 +224,7 @@ def split_time(doc: dict) -> float | None:
     return None
 
 
-def residual_panel(doc: dict) -> str | None:
+def residual_panel(doc: dict) -> tuple[str, int] | None:
     """Autocorrelation of the selected estimate's residuals (lags 0..M) and their
     cross-correlation with u (−M..M), with the per-lag (solid) and peak (dashed) bounds."""
     rs = residual_summary(doc)
@@ -327,7 +328,7 @@ def residual_panel(doc: dict) -> str | None:
     return out
 
 
-def alpha_panel(doc: dict) -> str | None:
+def alpha_panel(doc: dict) -> tuple[str, int] | None:
     """The α search's profile: output-error mean square vs α (log y), α̂ and its 95 % interval;
     the right panel zooms on α̂."""
     a = alpha_info(doc)
@@ -385,6 +386,7 @@ def alpha_panel(doc: dict) -> str | None:
             ax.set_yscale("log")
             ax.set_title("output-error mean square vs α (log scale)", fontsize=10)
         else:
+            assert span is not None  # invariant: panel 1 without a span was skipped above
             ax.set_xlim(*span)
             ax.set_yscale("log")
             ax.set_title(f"zoom on α̂ ± {span[1] - est:.3g}", fontsize=10)

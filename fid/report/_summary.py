@@ -173,7 +173,7 @@ def print_summary(doc: dict, file=None, *, width: int | None = None) -> None:
             table.add_row(*texts, style="bold" if r in selected else None)
         console.print(table)
     if doc.get("selection_reason"):
-        console.print(f"selected {escape(doc.get('selection_reason'))}")
+        console.print(f"selected {escape(doc['selection_reason'])}")
     if knows_validation(doc):
         console.print(f"validation: {escape(validation_text(doc))}")
     rs = residual_summary(doc)
@@ -196,13 +196,13 @@ def print_summary(doc: dict, file=None, *, width: int | None = None) -> None:
         for h in keep:
             ot.add_column(h, justify="left" if h == "note" else "right")
         for row in search["table"]:
-            cells = dict(zip((h for h, _, _ in ORDER_COLUMNS), order_columns(row), strict=True))
+            by_head = dict(zip((h for h, _, _ in ORDER_COLUMNS), order_columns(row), strict=True))
             for flag in ("stable", "converged"):
                 if row.get(flag) is False:
-                    cells["note"] = f"not {flag}; {cells['note']}".rstrip("; ")
+                    by_head["note"] = f"not {flag}; {by_head['note']}".rstrip("; ")
             if is_chosen(doc, row):
-                cells["note"] = f"← chosen {cells['note']}".rstrip()
-            ot.add_row(*(escape(cells[h]) for h in keep))
+                by_head["note"] = f"← chosen {by_head['note']}".rstrip()
+            ot.add_row(*(escape(by_head[h]) for h in keep))
         console.print(ot)
     note = sampling_note(doc)
     if note:
