@@ -216,7 +216,7 @@ def signal_groups(doc: dict, cols: dict) -> dict[str, object]:
 
 
 def _signals_schema(fields: dict) -> bytes:
-    props = {}
+    props: dict[str, object] = {}
     for name, col in fields.items():
         if isinstance(col, dict):
             props[name] = {
@@ -288,7 +288,7 @@ def _add_messages(w, channel: int, times: list[int], datas: list[bytes], first_s
             (stats, "channel_message_counts"),
         )
     )
-    if not fast or finalize is None:
+    if not fast or cb is None or stats is None or finalize is None:
         for k, (ts, data) in enumerate(zip(times, datas, strict=True), first_seq):
             w.add_message(channel, log_time=ts, publish_time=ts, sequence=k, data=data)
         return

@@ -101,9 +101,11 @@ def write_signals_mcap(
     for k in states:
         scalars.pop(k)
     state = None
+    checked = list(scalars.items())
     if states:
         state = np.column_stack([np.asarray(columns[k], dtype=float) for k in states])
-    for k, v in [*scalars.items(), *(("x", state),) * (state is not None)]:
+        checked.append(("x", state))
+    for k, v in checked:
         if v.shape[0] != ns.size:
             raise SpecError(f"column {k} has {v.shape[0]} values for {ns.size} times")
     meta = {str(k): str(v) for k, v in (metadata or {}).items()}

@@ -6,6 +6,7 @@ The only module that imports rerun.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -266,15 +267,15 @@ def write_rrd(
                 rec.send_columns(
                     entity, indexes=ends, columns=rr.Scalars.columns(scalars=[value] * 2)
                 )
-                style = {"colors": [[160, 160, 160]]} if label == "truth" else {}
-                rec.log(entity, rr.SeriesLines(names=f"{name} {label}", **style), static=True)
+                colors = [[160, 160, 160]] if label == "truth" else None
+                rec.log(entity, rr.SeriesLines(names=f"{name} {label}", colors=colors), static=True)
         rec.log(
             "summary",
             rr.TextDocument(summary_markdown(doc), media_type=rr.MediaType.MARKDOWN),
             static=True,
         )
         for method, est in doc["estimates"].items():
-            values = {
+            est_values: dict[str, Any] = {
                 f"{p}": v
                 for p, v in zip(
                     [r["name"] for r in param_rows(doc) if r["method"] == method],
@@ -282,20 +283,20 @@ def write_rrd(
                     strict=True,
                 )
             }
-            values["fit_percent"] = (
+            est_values["fit_percent"] = (
                 est["fit_percent"] if est["fit_percent"] is not None else float("nan")
             )
             vfp = est.get("validation_fit_percent")
-            values["validation_fit_percent"] = float("nan") if vfp is None else vfp
+            est_values["validation_fit_percent"] = float("nan") if vfp is None else vfp
             for key in ("alpha", "std_alpha", "x0", "std_x0"):
                 if est.get(key) is not None:
-                    values[key] = est[key]
+                    est_values[key] = est[key]
             rt = est.get("residual_test")
             if rt:
-                values["residual_test_passed"] = bool(rt.get("passed"))
-                values["residual_test"] = str(rt.get("summary", ""))
+                est_values["residual_test_passed"] = bool(rt.get("passed"))
+                est_values["residual_test"] = str(rt.get("summary", ""))
                 _log_residual_test(rec, rr, method, rt)
-            rec.log(f"estimates/{method}", rr.AnyValues(**values), static=True)
+            rec.log(f"estimates/{method}", rr.AnyValues(**est_values), static=True)
         has_alpha = _log_alpha(rec, rr, doc)
         has_bode = log_bode_rerun(rec, rr, doc)
         sel = doc.get("selected")

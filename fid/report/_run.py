@@ -181,7 +181,7 @@ def _truth(rec) -> dict | None:
     if len(den) != st.n + 1 or len(num) > st.m:
         return None
     num = [0.0] * (st.m - len(num)) + list(num)
-    out = {"alpha": float(model["alpha"])} if searched else {}
+    out: dict[str, float | list[float]] = {"alpha": float(model["alpha"])} if searched else {}
     out.update({f"a{i + 1}": float(v) for i, v in enumerate(den[1:])})
     out.update({f"b{j + 1}": float(v) for j, v in enumerate(num)})
     x0 = model.get("x0")
@@ -254,7 +254,9 @@ def write_run(run_dir, rec: RunRecord, *, force: bool = False, version: str | No
     import pyarrow.parquet as pq
 
     if version is None:
-        from .. import __version__ as version
+        from .. import __version__
+
+        version = __version__
     doc = fit_json(rec, version=version)
     with atomic_dir(Path(run_dir), force=force) as tmp:
         (tmp / "fit.json").write_text(json.dumps(doc, indent=2, allow_nan=False) + "\n")
