@@ -540,7 +540,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         app(args=argv, prog_name="fid", standalone_mode=False)
     except FidError as exc:
-        print(f"fid: error: {printable(exc)}", file=sys.stderr)  # names from files: escaped
+        print(f"fid: error: {printable(str(exc))}", file=sys.stderr)  # names from files: escaped
         return exc.exit_code
     except typer.Exit as exc:
         return exc.exit_code

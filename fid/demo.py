@@ -6,6 +6,7 @@ Usage: python -m fid.demo SHIPPED.csv REGENERATED.csv RUN_DIR [RUN_DIR ...]
 from __future__ import annotations
 
 import sys
+from pathlib import Path
 
 import numpy as np
 
@@ -17,8 +18,8 @@ def main(argv: list[str]) -> int:
 
     shipped, regenerated, *runs = argv
     names = ["t", "u", "y", "y_clean", "x1", "x2"]
-    a, _ = read_columns(shipped, names)
-    b, _ = read_columns(regenerated, names)
+    a, _ = read_columns(Path(shipped), names)
+    b, _ = read_columns(Path(regenerated), names)
     same = all(np.array_equal(a[k], b[k]) for k in names)
     noise = a["y"] - a["y_clean"]
     snr = 20 * np.log10(np.std(a["y_clean"]) / np.std(noise))

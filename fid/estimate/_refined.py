@@ -182,17 +182,17 @@ def srivc(
             x_hat = x_hat + cols_ic @ x0
         fx = bank.apply(x_hat, "foh")
         z = fy[:, 0]
-        Phi = [-fy[:, 1 : n + 1], fu[:, n + 1 - m : n + 1]]
-        Z = [-fx[:, 1 : n + 1], fu[:, n + 1 - m : n + 1]]
-        if ic:
-            Phi.append(cols_ic)
-            Z.append(cols_ic)
-        Phi, Z = np.hstack(Phi), np.hstack(Z)
+        phi_cols = [-fy[:, 1 : n + 1], fu[:, n + 1 - m : n + 1]]
+        z_cols = [-fx[:, 1 : n + 1], fu[:, n + 1 - m : n + 1]]
+        if cols_ic is not None:
+            phi_cols.append(cols_ic)
+            z_cols.append(cols_ic)
+        Phi, Z = np.hstack(phi_cols), np.hstack(z_cols)
         if grid.rows is not None:
             Phi, Z, z = Phi[grid.rows], Z[grid.rows], z[grid.rows]
         theta, cond = _iv_solve(Phi, Z, z, method)
         resid = z - Phi @ theta
-        step = float(np.linalg.norm(theta - theta_prev) / max(np.linalg.norm(theta), 1e-300))
+        step = float(np.linalg.norm(theta - theta_prev) / max(float(np.linalg.norm(theta)), 1e-300))
         # a change far below the standard errors is converged too: on long records the
         # relative step stalls at the round-off of the long convolutions (~1e-9 at N = 1e6)
         sigma2 = float(resid @ resid / (N - p))

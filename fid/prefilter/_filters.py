@@ -61,10 +61,9 @@ def resolve_filter(spec: FilterSpec | str, signals: Signals | Grid, structure: M
         The filter does not fit n, or is not stable (:func:`check_filter`).
     """
     note = None
-    if isinstance(signals, Signals):
-        require_uniform(signals)
+    dt = require_uniform(signals) if isinstance(signals, Signals) else signals.dt
     if isinstance(spec, str):
-        omega, w_y = default_omega(np.asarray(signals.y), signals.dt, structure.alpha)
+        omega, w_y = default_omega(np.asarray(signals.y), dt, structure.alpha)
         kind = "svf" if spec in ("auto", "svf") else "gpmf"
         spec = FilterSpec(
             kind, omega=float(f"{omega:.4g}"), kappa=structure.n if kind == "gpmf" else None
@@ -122,8 +121,7 @@ def prefilter(
     if intersample not in INTERSAMPLE:
         raise DataError(f"intersample must be one of {', '.join(INTERSAMPLE)}, got {intersample!r}")
     if isinstance(signals, Signals):
-        require_uniform(signals)
-        dt, sample_rows = signals.dt, None
+        dt, sample_rows = require_uniform(signals), None
     else:
         dt, sample_rows = signals.dt, signals.rows
     n, m, alpha = structure.n, structure.m, structure.alpha
