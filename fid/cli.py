@@ -371,19 +371,128 @@ def report(
         _open_viewer(written["rrd"])
 
 
+_TIME_HELP = (
+    "Regular expression finding each log's time in its file name (group t): "
+    "20260115T083000, ISO 8601 or seconds [default: fit.json input.t0, when every log has one]."
+)
+_UNIT_HELP = "Regular expression finding each log's unit in its file name (group unit)."
+_FA_HELP = "Family-wise false-alarm rate of the outlier and drift tests."
+
+
 @app.command()
 def summary(
     out_dir: Annotated[Path, typer.Argument(help="Folder of run directories (make batch's OUT).")],
     out: Annotated[Path, typer.Option("-o", "--out", help="Summary table: .csv or .parquet.")],
+    html: Annotated[Path | None, typer.Option(help="Fleet report (HTML) to write.")] = None,
+    rrd: Annotated[Path | None, typer.Option(help="Fleet report (Rerun .rrd) to write.")] = None,
+    time_pattern: Annotated[str | None, typer.Option(help=_TIME_HELP)] = None,
+    unit_pattern: Annotated[str | None, typer.Option(help=_UNIT_HELP)] = None,
+    false_alarm: Annotated[float, typer.Option(help=_FA_HELP)] = 0.01,
     force: Annotated[bool, typer.Option("--force", help="Replace an existing table.")] = False,
 ) -> None:
     """Tabulate a batch of runs: one row per log (selected method, parameters, fit %, warnings,
-    or the error of a log that failed)."""
+    or the error of a log that failed), with the fleet's outlier and drift flags
+    (docs/batch.md); --html/--rrd write the fleet report."""
     from .pipeline.commands import summarise_dir
 
-    runs = summarise_dir(out_dir, out, force=force)
+    runs = summarise_dir(
+        out_dir,
+        out,
+        force=force,
+        time_pattern=time_pattern,
+        unit_pattern=unit_pattern,
+        false_alarm=false_alarm,
+        html=html,
+        rrd=rrd,
+    )
     failed = sum(1 for r in runs if r["error"])
-    print(f"wrote {out}: {len(runs)} logs, {failed} failed", file=sys.stderr)
+    flagged = sum(1 for r in runs if r["outlier"])
+    drifting = sum(1 for r in runs if r["drift"])
+    print(
+        f"wrote {out}: {len(runs)} logs, {failed} failed, {flagged} outliers, "
+        f"{drifting} in a drifting series",
+        file=sys.stderr,
+    )
+
+
+@app.command()
+def batch(
+    logs: Annotated[list[str], typer.Argument(help="Logs: files, folders and globs.")],
+    out: Annotated[Path, typer.Option("-o", "--out", help="Batch folder: OUT/<name>/ per log.")],
+    pipeline: Annotated[Path, typer.Option(help="pipelines/NAME.toml: the settings.")],
+    workers: Annotated[
+        int | None, typer.Option(help="Local worker processes [default: the cores].")
+    ] = None,
+    scheduler: Annotated[
+        str | None,
+        typer.Option(
+            help="A running Dask scheduler tcp://HOST:PORT [default: $FID_SCHEDULER, the "
+            "pipeline's scheduler key, else a local cluster]."
+        ),
+    ] = None,
+    reports: Annotated[
+        str, typer.Option(help="Reports per log: rrd,mcap,html, or none.")
+    ] = "rrd,mcap,html",
+    refit: Annotated[
+        bool, typer.Option("--refit", help="Fit every log, even those that did not change.")
+    ] = False,
+    summary_out: Annotated[
+        Path | None, typer.Option("--summary", help="Summary table [default: OUT/summary.csv].")
+    ] = None,
+    html: Annotated[Path | None, typer.Option(help="Fleet report (HTML) to write.")] = None,
+    rrd: Annotated[Path | None, typer.Option(help="Fleet report (Rerun .rrd) to write.")] = None,
+    time_pattern: Annotated[str | None, typer.Option(help=_TIME_HELP)] = None,
+    unit_pattern: Annotated[str | None, typer.Option(help=_UNIT_HELP)] = None,
+    false_alarm: Annotated[float, typer.Option(help=_FA_HELP)] = 0.01,
+    force: Annotated[
+        bool, typer.Option("--force", help="Replace run folders fid batch did not write.")
+    ] = False,
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar or line.")] = False,
+    json_out: Annotated[
+        bool, typer.Option("--json", help="Print the batch summary (JSON).")
+    ] = False,
+) -> None:
+    """Fit and report every log as a Dask task (a local cluster, or --scheduler), redoing only
+    logs whose content or pipeline changed; then write OUT/summary.csv with the fleet flags
+    (docs/batch.md)."""
+    import json
+
+    from .batch import resolve_scheduler, run_batch
+    from .batch._progress import BatchBar
+    from .spec import build_spec
+
+    spec = build_spec(pipeline)
+    fleet = dict(
+        time_pattern=time_pattern,
+        unit_pattern=unit_pattern,
+        false_alarm=false_alarm,
+        html=html,
+        rrd=rrd,
+    )
+    with BatchBar(quiet) as bar:
+        result = run_batch(
+            logs,
+            out,
+            spec,
+            workers=workers,
+            scheduler=resolve_scheduler(scheduler, spec),
+            reports=None if reports.strip().lower() == "none" else reports,
+            refit=refit,
+            force=force,
+            summary=summary_out,
+            fleet=fleet,
+            progress=bar,
+        )
+    if json_out:
+        print(json.dumps(result, indent=2, default=str))
+    if not quiet:
+        print(
+            f"batch: {result['logs']} logs, {result['ok']} ok, {result['failed']} failed "
+            f"({result['fitted']} run, {result['unchanged']} unchanged) on {result['workers']} "
+            f"workers; {len(result['outliers'])} outliers, {len(result['drifting'])} in a "
+            f"drifting series -> {result['summary']}",
+            file=sys.stderr,
+        )
 
 
 def _open_viewer(path: Path) -> None:

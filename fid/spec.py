@@ -57,6 +57,8 @@ class PipelineSpec:
         Largest n of the order search.
     srivc_tol, srivc_max_iter : float, int
         srivc stopping rule.
+    scheduler : str or None
+        ``fid batch``: the Dask scheduler ``tcp://HOST:PORT`` (not part of a fit).
     description : str
         Free text of the pipeline file.
     source : str or None
@@ -94,6 +96,7 @@ class PipelineSpec:
     max_order: int = 3
     srivc_tol: float = 1e-9
     srivc_max_iter: int = 30
+    scheduler: str | None = None
     description: str = ""
     source: str | None = field(default=None, compare=False)
 

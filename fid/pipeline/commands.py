@@ -223,26 +223,67 @@ def report_dir(
     return doc, written
 
 
-def summarise_dir(out_dir, out, *, force: bool = False) -> list[dict]:
-    """``fid summary``: tabulate a folder of run directories into ``out`` (.csv or .parquet).
+def summarise_dir(
+    out_dir,
+    out,
+    *,
+    force: bool = False,
+    time_pattern: str | None = None,
+    unit_pattern: str | None = None,
+    false_alarm: float = 0.01,
+    html=None,
+    rrd=None,
+) -> list[dict]:
+    """``fid summary``: tabulate a folder of run directories into ``out`` (.csv or .parquet),
+    with the fleet's outlier and drift flags, and optionally the fleet report.
 
     Parameters
     ----------
     out_dir : str or Path
-        The folder (``make batch``'s OUT): one run directory per log.
+        The folder (``fid batch``'s or ``make batch``'s OUT): one run directory per log.
     out : str or Path
         The summary table to write.
     force : bool
-        Replace an existing table.
+        Replace an existing table (and fleet reports).
+    time_pattern : str, optional
+        A regular expression finding each log's time in its file name (group ``t``); without
+        it, fit.json's ``input.t0`` when every log has one.
+    unit_pattern : str, optional
+        A regular expression finding each log's unit in its file name (group ``unit``):
+        drift is tested per unit.
+    false_alarm : float
+        Family-wise false-alarm rate of the outlier test and of the drift test.
+    html, rrd : str or Path, optional
+        Write the fleet report as HTML and as a Rerun recording.
 
     Returns
     -------
     list of dict
-        One row per log, with ``error`` set for a log that failed.
+        One row per log: ``log``, ``doc``, ``error`` (set for a log that failed), ``batch``
+        (its fid batch record or None) and the fleet columns (``outlier``, ``outlier_p``,
+        ``outlier_params``, ``drift``, ``drift_p``, ``time``, ``unit``).
     """
-    from ..io import collect_runs
+    from ..batch._table import fleet_columns
+    from ..io import collect_runs, read_batch_record
     from ..report import write_summary
 
     runs = collect_runs(Path(out_dir))
-    write_summary(Path(out), runs, force=force)
+    for r in runs:
+        r["batch"] = read_batch_record(Path(out_dir) / r["log"])
+    cols, res, inputs = fleet_columns(
+        runs, time_pattern=time_pattern, unit_pattern=unit_pattern, false_alarm=false_alarm
+    )
+    if html is not None or rrd is not None:  # checked before anything is written
+        from ..report import check_writable_target
+
+        for p in (html, rrd):
+            if p is not None:
+                check_writable_target(Path(p), force=force, kind="fleet report")
+    write_summary(Path(out), runs, force=force, extra=cols)
+    for i, r in enumerate(runs):
+        r.update({k: (v[i].item() if hasattr(v[i], "item") else v[i]) for k, v in cols.items()})
+    if html is not None or rrd is not None:
+        from ..report import write_fleet_report
+
+        write_fleet_report(runs, res, inputs, html=html, rrd=rrd, force=force)
     return runs

@@ -2,6 +2,8 @@
 
 from ._atomic import atomic_dir, atomic_file, check_writable_target
 from ._batch import write_summary
+from ._batch_run import commit_batch_run, write_failed_batch_run
+from ._fleet import write_fleet_report
 from ._mcap_signals import write_signals_mcap as write_signals_mcap
 from ._reports import default_report_paths, write_reports
 from ._run import SCHEMA, fit_json, fit_summary_line, signals_columns, write_run
@@ -10,6 +12,9 @@ from ._summary import print_summary, summary_markdown
 from ._tables import TABLE_FORMATS, table_format, write_table
 
 __all__ = [
+    "write_fleet_report",
+    "commit_batch_run",
+    "write_failed_batch_run",
     "SCHEMA",
     "SIMULATION_FORMATS",
     "check_simulation_target",

@@ -30,10 +30,11 @@ _TEXT = (
 )
 
 
-def write_summary(path: Path, runs: list[dict], *, force: bool) -> Path:
+def write_summary(path: Path, runs: list[dict], *, force: bool, extra: dict | None = None) -> Path:
     """One row per log: log, status, input, method, α, a…, b…, std…, fit %, warnings, error,
     then (added later, so appended) validation fit %, the residual test of the selected estimate
-    (pass / fail / empty), the α mode (given / auto) and std, n, m and the selection reason."""
+    (pass / fail / empty), the α mode (given / auto) and std, n, m and the selection reason;
+    then the ``extra`` columns (the fleet flags)."""
     import numpy as np
 
     names: list[str] = []
@@ -98,4 +99,5 @@ def write_summary(path: Path, runs: list[dict], *, force: bool) -> Path:
         )
         for k, v in cols.items()
     }
+    arrays.update(extra or {})  # fid batch's fleet columns (fid/batch/_table.py), typed there
     return write_table(Path(path), arrays, force=force)

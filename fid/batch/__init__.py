@@ -1,0 +1,19 @@
+"""``fid batch``: Dask tasks over logs, and the fleet statistics (outliers, drift)."""
+
+from ._discover import LOG_SUFFIXES, Log, discover_logs
+from ._fleet import FleetResult, fleet_statistics
+from ._run import BatchProgress, resolve_scheduler, run_batch
+from ._tasks import pipeline_hash, run_log
+
+__all__ = [
+    "LOG_SUFFIXES",
+    "BatchProgress",
+    "FleetResult",
+    "Log",
+    "discover_logs",
+    "fleet_statistics",
+    "pipeline_hash",
+    "resolve_scheduler",
+    "run_batch",
+    "run_log",
+]

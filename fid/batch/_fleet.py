@@ -1,0 +1,293 @@
+"""Fleet statistics: which logs' estimates differ from the fleet (outliers), which drift in time.
+
+Pure numerics, no I/O. The model (docs/batch.md, "Statistics"): the estimate of log i is
+
+    θ̂_i = μ + δ_u(i) + ε_i,    δ_u ~ N(0, T),  T = diag(τ²_1 … τ²_p),    ε_i ~ N(0, C_i),
+
+μ the fleet's parameter vector, δ_u the offset of the log's unit (the unit-to-unit spread, a
+random effect), C_i the log's own covariance (from its fit). τ²_k is the DerSimonian–Laird
+moment estimate per parameter.
+
+Outliers: log i is tested against the pooled estimate of the *other* in-family logs,
+d_i = θ̂_i − μ̂_(−i), V_i = C_i + T̂_(−i) + Var μ̂_(−i), χ²_i = d_iᵀ V_i⁻¹ d_i on p degrees of
+freedom; the p-values are Holm-adjusted over the logs, so the chance of flagging any in-family
+log is at most the false-alarm rate. The in-family set starts from a robust guess (median and
+MAD) and is refined until the flags stop changing, so that a few outliers cannot mask each other
+by inflating T̂. A flagged log's moved parameters are those with |z_k| = |d_k|/√V_kk beyond the
+Bonferroni bound over its p parameters (the largest one when none is).
+
+Drift: in each series of logs with times (each unit's logs when units are known, else the whole
+in-family fleet), each parameter is regressed on time by weighted least squares with weights
+1/(C_i,kk [+ τ²_k across units]); the slope's z uses the larger of the stated and the residual
+scatter; its p-value is Bonferroni-corrected over the parameters and the series tested.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = ["FleetResult", "fleet_statistics", "holm"]
+
+
+def holm(p) -> np.ndarray:
+    """Holm's step-down adjusted p-values (family-wise error control)."""
+    p = np.asarray(p, dtype=float)
+    m = p.size
+    order = np.argsort(p)
+    adj = np.empty(m)
+    running = 0.0
+    for rank, i in enumerate(order):
+        running = max(running, min(1.0, (m - rank) * p[i]))
+        adj[i] = running
+    return adj
+
+
+def _pool(theta: np.ndarray, cov: np.ndarray):
+    """Random-effects pooled vector: DerSimonian–Laird τ² per parameter, then GLS."""
+    n, p = theta.shape
+    var = np.einsum("ikk->ik", cov)
+    w = 1.0 / var
+    mu_fe = (w * theta).sum(0) / w.sum(0)
+    q = (w * (theta - mu_fe) ** 2).sum(0)
+    denom = w.sum(0) - (w**2).sum(0) / w.sum(0)
+    tau2 = np.maximum(0.0, (q - (n - 1)) / np.where(denom > 0, denom, np.inf))
+    winv = np.linalg.inv(cov + np.diag(tau2)[None])
+    info = winv.sum(0)
+    var_mu = np.linalg.inv(info)
+    mu = var_mu @ np.einsum("ijk,ik->j", winv, theta)
+    return mu, tau2, var_mu
+
+
+@dataclass(frozen=True)
+class FleetResult:
+    """What :func:`fleet_statistics` found.
+
+    Attributes
+    ----------
+    names : tuple of str
+        The parameters tested (a…, b…, and α when estimated).
+    tested : ndarray of bool, shape (L,)
+        Which logs were in the family (same parameters, finite covariance).
+    outlier, outlier_p : ndarray, shape (L,)
+        The flag and the Holm-adjusted p-value (NaN when not tested).
+    chi2 : ndarray, shape (L,)
+        χ²_i on p degrees of freedom.
+    z : ndarray, shape (L, p)
+        Per-parameter z of each log against the fleet.
+    moved : list of tuple of str
+        The moved parameters of each flagged log (empty for the others).
+    z_bound : float
+        The per-parameter bound (Bonferroni over p at the false-alarm rate).
+    pooled, tau2 : ndarray, shape (p,)
+        The fleet's pooled estimate and between-unit variance (from the in-family logs).
+    series : dict
+        Per drift series (a unit's name, or ``"fleet"``): ``logs`` (indices), ``slope`` and
+        ``slope_std`` per parameter (per second), ``p`` (corrected), ``drift`` (bool),
+        ``params`` (the drifting ones).
+    drift, drift_p : ndarray, shape (L,)
+        Each log's series' flag and corrected p-value (NaN / False when its series was not
+        tested).
+    false_alarm : float
+        The family-wise false-alarm rate of each test.
+    """
+
+    names: tuple[str, ...]
+    tested: np.ndarray
+    outlier: np.ndarray
+    outlier_p: np.ndarray
+    chi2: np.ndarray
+    z: np.ndarray
+    moved: list
+    z_bound: float
+    pooled: np.ndarray
+    tau2: np.ndarray
+    series: dict = field(default_factory=dict)
+    drift: np.ndarray = field(default_factory=lambda: np.zeros(0, bool))
+    drift_p: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    false_alarm: float = 0.01
+
+
+def _chi2_against(i, members, theta, cov):
+    mu, tau2, var_mu = _pool(theta[members], cov[members])
+    d = theta[i] - mu
+    v = cov[i] + np.diag(tau2) + var_mu
+    chi2 = float(d @ np.linalg.solve(v, d))
+    return chi2, d / np.sqrt(np.diag(v))
+
+
+def fleet_statistics(
+    values,
+    covs,
+    *,
+    names,
+    times=None,
+    units=None,
+    false_alarm: float = 0.01,
+    min_series: int = 4,
+) -> FleetResult:
+    """Outlier and drift tests over a fleet of estimates (the model is in the module doc).
+
+    Parameters
+    ----------
+    values : sequence of array-like or None, length L
+        Each log's parameter vector (None: not in the family, e.g. a failed log).
+    covs : sequence of array-like or None, length L
+        Each log's covariance, shape (p, p).
+    names : sequence of str
+        The p parameter names.
+    times : sequence of float or None, optional
+        Each log's time in seconds (None/NaN: unknown).
+    units : sequence of str or None, optional
+        Each log's unit; drift is tested within each unit's series. None: the fleet is one
+        series.
+    false_alarm : float
+        Family-wise false-alarm rate of each test, in (0, 1).
+    min_series : int
+        The fewest timed logs a series needs to be tested for drift.
+
+    Returns
+    -------
+    FleetResult
+
+    Raises
+    ------
+    ValueError
+        ``false_alarm`` outside (0, 1) or values of the wrong length.
+    """
+    from scipy import stats
+
+    if not 0 < false_alarm < 1:
+        raise ValueError(f"false-alarm rate must be in (0, 1), got {false_alarm}")
+    names = tuple(names)
+    p = len(names)
+    L = len(values)
+    theta = np.full((L, p), np.nan)
+    cov = np.full((L, p, p), np.nan)
+    for i, (v, c) in enumerate(zip(values, covs, strict=True)):
+        if v is None or c is None:
+            continue
+        v, c = np.asarray(v, float), np.asarray(c, float)
+        if v.shape != (p,) or c.shape != (p, p):
+            raise ValueError(f"log {i}: expected {p} parameters, got shape {v.shape}")
+        if np.all(np.isfinite(v)) and np.all(np.isfinite(c)) and np.all(np.diag(c) > 0):
+            theta[i], cov[i] = v, c
+    tested = np.all(np.isfinite(theta), axis=1)
+    idx = np.flatnonzero(tested)
+    outlier = np.zeros(L, bool)
+    outlier_p = np.full(L, np.nan)
+    chi2 = np.full(L, np.nan)
+    z = np.full((L, p), np.nan)
+    moved: list = [() for _ in range(L)]
+    z_bound = float(stats.norm.isf(false_alarm / (2 * p))) if p else np.inf
+    pooled, tau2 = np.full(p, np.nan), np.full(p, np.nan)
+    if idx.size >= 3 and p:
+        # robust start: median and MAD, so that outliers do not hide each other
+        med = np.median(theta[idx], 0)
+        mad2 = (1.4826 * np.median(np.abs(theta[idx] - med), 0)) ** 2
+        se2 = np.median(np.einsum("ikk->ik", cov[idx]), 0)
+        t0 = np.diag(np.maximum(0.0, mad2 - se2))
+        res = []
+        for i in idx:
+            d = theta[i] - med
+            v = cov[i] + t0
+            res.append((float(d @ np.linalg.solve(v, d)), d / np.sqrt(np.diag(v))))
+        c2 = np.array([r[0] for r in res])
+        adj = holm(stats.chi2.sf(c2, p))
+        flagged = adj < false_alarm
+        for _ in range(20):
+            clean = idx[~flagged]
+            if clean.size < 3:
+                break
+            res = [_chi2_against(i, clean[clean != i], theta, cov) for i in idx]
+            c2 = np.array([r[0] for r in res])
+            adj = holm(stats.chi2.sf(c2, p))
+            new = adj < false_alarm
+            if np.array_equal(new, flagged):
+                break
+            flagged = new
+        chi2[idx] = c2
+        z[idx] = np.array([r[1] for r in res])
+        outlier_p[idx] = adj
+        outlier[idx] = adj < false_alarm
+        for i in idx[outlier[idx]]:
+            big = [names[k] for k in range(p) if abs(z[i, k]) > z_bound]
+            moved[i] = tuple(big) or (names[int(np.argmax(np.abs(z[i])))],)
+        pooled, tau2, _ = _pool(theta[idx[~outlier[idx]]], cov[idx[~outlier[idx]]])
+    series, drift, drift_p = _drift(
+        theta,
+        cov,
+        tested & ~outlier if units is None else tested,
+        tau2,
+        times,
+        units,
+        names,
+        false_alarm,
+        min_series,
+    )
+    return FleetResult(
+        names,
+        tested,
+        outlier,
+        outlier_p,
+        chi2,
+        z,
+        moved,
+        z_bound,
+        pooled,
+        tau2,
+        series,
+        drift,
+        drift_p,
+        false_alarm,
+    )
+
+
+def _drift(theta, cov, usable, tau2, times, units, names, false_alarm, min_series):
+    from scipy import stats
+
+    L, p = theta.shape
+    drift = np.zeros(L, bool)
+    drift_p = np.full(L, np.nan)
+    if times is None or p == 0:
+        return {}, drift, drift_p
+    t = np.array([np.nan if v is None else float(v) for v in times])
+    ok = usable & np.isfinite(t)
+    groups: dict[str, np.ndarray] = {}
+    if units is None:
+        groups["fleet"] = np.flatnonzero(ok)
+    else:
+        for u in sorted({u for u, o in zip(units, ok, strict=True) if o and u is not None}):
+            groups[u] = np.flatnonzero(ok & (np.asarray(units, dtype=object) == u))
+    groups = {g: ix for g, ix in groups.items() if ix.size >= min_series and np.ptp(t[ix]) > 0}
+    extra = np.zeros(p) if units is not None else np.nan_to_num(tau2)
+    n_series = len(groups)
+    series = {}
+    for g, ix in groups.items():
+        tt = t[ix]
+        slopes, ses, pk = np.zeros(p), np.zeros(p), np.zeros(p)
+        for k in range(p):
+            w = 1.0 / (cov[ix, k, k] + extra[k])
+            tb = (w * tt).sum() / w.sum()
+            sxx = (w * (tt - tb) ** 2).sum()
+            yb = (w * theta[ix, k]).sum() / w.sum()
+            b = (w * (tt - tb) * (theta[ix, k] - yb)).sum() / sxx
+            rss = (w * (theta[ix, k] - yb - b * (tt - tb)) ** 2).sum()
+            phi = max(1.0, rss / (ix.size - 2))
+            se = np.sqrt(phi / sxx)
+            slopes[k], ses[k], pk[k] = b, se, 2 * stats.norm.sf(abs(b / se))
+        corrected = np.minimum(1.0, pk * p * n_series)
+        pc = float(corrected.min())
+        series[g] = {
+            "logs": ix.tolist(),
+            "slope": slopes,
+            "slope_std": ses,
+            "p": pc,
+            "p_params": corrected,
+            "drift": pc < false_alarm,
+            "params": tuple(names[k] for k in range(p) if corrected[k] < false_alarm),
+        }
+        drift[ix] = pc < false_alarm
+        drift_p[ix] = pc
+    return series, drift, drift_p
