@@ -45,19 +45,19 @@ def holm(p) -> np.ndarray:
 
 
 def _pool(theta: np.ndarray, cov: np.ndarray):
-    """Random-effects pooled vector: DerSimonian–Laird τ² per parameter, then GLS."""
+    """Random-effects pooled vector: the moment estimate of the between-unit covariance T
+    (the sample covariance of the estimates less the mean of their own covariances, projected
+    onto the positive semi-definite matrices), then GLS with weights (C_i + T)⁻¹."""
     n, p = theta.shape
-    var = np.einsum("ikk->ik", cov)
-    w = 1.0 / var
-    mu_fe = (w * theta).sum(0) / w.sum(0)
-    q = (w * (theta - mu_fe) ** 2).sum(0)
-    denom = w.sum(0) - (w**2).sum(0) / w.sum(0)
-    tau2 = np.maximum(0.0, (q - (n - 1)) / np.where(denom > 0, denom, np.inf))
-    winv = np.linalg.inv(cov + np.diag(tau2)[None])
-    info = winv.sum(0)
-    var_mu = np.linalg.inv(info)
+    dev = theta - theta.mean(0)
+    s = dev.T @ dev / max(n - 1, 1) - cov.mean(0)
+    s = (s + s.T) / 2
+    w, v = np.linalg.eigh(s)
+    t = (v * np.maximum(w, 0.0)) @ v.T
+    winv = np.linalg.inv(cov + t[None])
+    var_mu = np.linalg.inv(winv.sum(0))
     mu = var_mu @ np.einsum("ijk,ik->j", winv, theta)
-    return mu, tau2, var_mu
+    return mu, t, var_mu
 
 
 @dataclass(frozen=True)
@@ -110,9 +110,9 @@ class FleetResult:
 
 
 def _chi2_against(i, members, theta, cov):
-    mu, tau2, var_mu = _pool(theta[members], cov[members])
+    mu, t, var_mu = _pool(theta[members], cov[members])
     d = theta[i] - mu
-    v = cov[i] + np.diag(tau2) + var_mu
+    v = cov[i] + t + var_mu
     chi2 = float(d @ np.linalg.solve(v, d))
     return chi2, d / np.sqrt(np.diag(v))
 
@@ -183,19 +183,11 @@ def fleet_statistics(
     z_bound = float(stats.norm.isf(false_alarm / (2 * p))) if p else np.inf
     pooled, tau2 = np.full(p, np.nan), np.full(p, np.nan)
     if idx.size >= 3 and p:
-        # robust start: median and MAD, so that outliers do not hide each other
-        med = np.median(theta[idx], 0)
-        mad2 = (1.4826 * np.median(np.abs(theta[idx] - med), 0)) ** 2
-        se2 = np.median(np.einsum("ikk->ik", cov[idx]), 0)
-        t0 = np.diag(np.maximum(0.0, mad2 - se2))
-        res = []
-        for i in idx:
-            d = theta[i] - med
-            v = cov[i] + t0
-            res.append((float(d @ np.linalg.solve(v, d)), d / np.sqrt(np.diag(v))))
-        c2 = np.array([r[0] for r in res])
-        adj = holm(stats.chi2.sf(c2, p))
-        flagged = adj < false_alarm
+        # start from every log in the family; leaving each log out of its own reference,
+        # and refitting without the flagged ones until the flags settle, keeps a few
+        # outliers from hiding each other (or themselves) by inflating T
+        flagged = np.zeros(idx.size, bool)
+        res, c2, adj = [], np.zeros(0), np.zeros(0)
         for _ in range(20):
             clean = idx[~flagged]
             if clean.size < 3:
@@ -214,7 +206,8 @@ def fleet_statistics(
         for i in idx[outlier[idx]]:
             big = [names[k] for k in range(p) if abs(z[i, k]) > z_bound]
             moved[i] = tuple(big) or (names[int(np.argmax(np.abs(z[i])))],)
-        pooled, tau2, _ = _pool(theta[idx[~outlier[idx]]], cov[idx[~outlier[idx]]])
+        pooled, t_hat, _ = _pool(theta[idx[~outlier[idx]]], cov[idx[~outlier[idx]]])
+        tau2 = np.diag(t_hat).copy()
     series, drift, drift_p = _drift(
         theta,
         cov,
