@@ -52,7 +52,7 @@ def _standard_errors(folder: Path, seed: int) -> dict[str, float]:
 
 
 def make_fleet(
-    folder, *, seed: int = 0, shift: float = 8.0, drift: float = 8.0, spread: float = 0.3
+    folder, *, seed: int = 0, shift: float = 10.0, drift: float = 8.0, spread: float = 0.3
 ) -> dict:
     """Write the fleet's 30 logs (CSV) into ``folder`` and return the truth.
 

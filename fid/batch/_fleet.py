@@ -44,6 +44,24 @@ def holm(p) -> np.ndarray:
     return adj
 
 
+def _chi2_sf(x, df):
+    from scipy.special import gammaincc  # scipy.special, not scipy.stats: 10× faster to import
+
+    return gammaincc(df / 2, np.asarray(x, dtype=float) / 2)
+
+
+def _norm_sf(x):
+    from scipy.special import ndtr
+
+    return ndtr(-np.asarray(x, dtype=float))
+
+
+def _norm_isf(q):
+    from scipy.special import ndtri
+
+    return float(-ndtri(q))
+
+
 def _pool(theta: np.ndarray, cov: np.ndarray):
     """Random-effects pooled vector: the moment estimate of the between-unit covariance T
     (the sample covariance of the estimates less the mean of their own covariances, projected
@@ -57,7 +75,11 @@ def _pool(theta: np.ndarray, cov: np.ndarray):
     winv = np.linalg.inv(cov + t[None])
     var_mu = np.linalg.inv(winv.sum(0))
     mu = var_mu @ np.einsum("ijk,ik->j", winv, theta)
-    return mu, t, var_mu
+    # where T̂ > 0 it is S − C̄: its sampling error is that of the sample covariance S, whose
+    # expectation there is T + C̄ (used for the degrees of freedom of the test)
+    vp = v[:, w > 0]
+    estimated = t + vp @ vp.T @ cov.mean(0) @ vp @ vp.T
+    return mu, t, var_mu, estimated
 
 
 @dataclass(frozen=True)
@@ -110,11 +132,26 @@ class FleetResult:
 
 
 def _chi2_against(i, members, theta, cov):
-    mu, t, var_mu = _pool(theta[members], cov[members])
+    """χ² of log i against the pooled estimate of ``members``, its z per parameter and its
+    p-value. T̂ is estimated from the members, so where it dominates V the statistic is
+    Hotelling's T² rather than χ²: the p-value is that of F(p, ν − p + 1) with the
+    Satterthwaite-like ν = (n − 1)/w², w the share of V that is estimated from the sample
+    covariance of the members (T̂ + C̄ where T̂ > 0; ν → ∞, χ², as w → 0)."""
+    from scipy.special import fdtrc
+
+    mu, t, var_mu, estimated = _pool(theta[members], cov[members])
     d = theta[i] - mu
     v = cov[i] + t + var_mu
+    p = d.size
     chi2 = float(d @ np.linalg.solve(v, d))
-    return chi2, d / np.sqrt(np.diag(v))
+    w = min(1.0, float(np.trace(np.linalg.solve(v, estimated))) / p)
+    nu = (len(members) - 1) / max(w, 1e-12) ** 2
+    if nu > 1e6:
+        pval = float(_chi2_sf(chi2, p))
+    else:
+        nu = max(nu, p + 0.0)
+        pval = float(fdtrc(p, nu - p + 1, chi2 * (nu - p + 1) / (p * nu)))
+    return chi2, d / np.sqrt(np.diag(v)), pval
 
 
 def fleet_statistics(
@@ -156,8 +193,6 @@ def fleet_statistics(
     ValueError
         ``false_alarm`` outside (0, 1) or values of the wrong length.
     """
-    from scipy import stats
-
     if not 0 < false_alarm < 1:
         raise ValueError(f"false-alarm rate must be in (0, 1), got {false_alarm}")
     names = tuple(names)
@@ -180,7 +215,7 @@ def fleet_statistics(
     chi2 = np.full(L, np.nan)
     z = np.full((L, p), np.nan)
     moved: list = [() for _ in range(L)]
-    z_bound = float(stats.norm.isf(false_alarm / (2 * p))) if p else np.inf
+    z_bound = float(_norm_isf(false_alarm / (2 * p))) if p else np.inf
     pooled, tau2 = np.full(p, np.nan), np.full(p, np.nan)
     if idx.size >= 3 and p:
         # start from every log in the family; leaving each log out of its own reference,
@@ -194,7 +229,7 @@ def fleet_statistics(
                 break
             res = [_chi2_against(i, clean[clean != i], theta, cov) for i in idx]
             c2 = np.array([r[0] for r in res])
-            adj = holm(stats.chi2.sf(c2, p))
+            adj = holm([r[2] for r in res])
             new = adj < false_alarm
             if np.array_equal(new, flagged):
                 break
@@ -206,7 +241,7 @@ def fleet_statistics(
         for i in idx[outlier[idx]]:
             big = [names[k] for k in range(p) if abs(z[i, k]) > z_bound]
             moved[i] = tuple(big) or (names[int(np.argmax(np.abs(z[i])))],)
-        pooled, t_hat, _ = _pool(theta[idx[~outlier[idx]]], cov[idx[~outlier[idx]]])
+        pooled, t_hat, _, _ = _pool(theta[idx[~outlier[idx]]], cov[idx[~outlier[idx]]])
         tau2 = np.diag(t_hat).copy()
     series, drift, drift_p = _drift(
         theta,
@@ -238,8 +273,6 @@ def fleet_statistics(
 
 
 def _drift(theta, cov, usable, tau2, times, units, names, false_alarm, min_series):
-    from scipy import stats
-
     L, p = theta.shape
     drift = np.zeros(L, bool)
     drift_p = np.full(L, np.nan)
@@ -269,7 +302,7 @@ def _drift(theta, cov, usable, tau2, times, units, names, false_alarm, min_serie
             rss = (w * (theta[ix, k] - yb - b * (tt - tb)) ** 2).sum()
             phi = max(1.0, rss / (ix.size - 2))
             se = np.sqrt(phi / sxx)
-            slopes[k], ses[k], pk[k] = b, se, 2 * stats.norm.sf(abs(b / se))
+            slopes[k], ses[k], pk[k] = b, se, 2 * _norm_sf(abs(b / se))
         corrected = np.minimum(1.0, pk * p * n_series)
         pc = float(corrected.min())
         series[g] = {

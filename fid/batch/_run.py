@@ -137,6 +137,9 @@ def run_batch(
     kinds = [k.strip() for k in (reports or "").split(",") if k.strip()]
     if reports is not None and (not kinds or any(k not in REPORT_KINDS for k in kinds)):
         raise SpecError(f"--reports takes {','.join(REPORT_KINDS)} or none, got {reports!r}")
+    fa = (fleet or {}).get("false_alarm", 0.01)
+    if not 0 < fa < 1:
+        raise SpecError(f"--false-alarm must be in (0, 1), got {fa}")
     found = discover_logs(logs)
     out = Path(out).absolute()
     try:
