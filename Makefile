@@ -11,7 +11,7 @@ LOGS ?= sample_data
 OUT ?= runs
 PIPELINE ?= pipelines/paper-example-1.toml
 
-.PHONY: help venv demo test test-fast bench bench-accuracy lint sample-data clean batch pyc
+.PHONY: help venv demo test test-fast bench bench-accuracy lint sample-data clean batch pyc fleet-demo
 
 help:
 	@echo "make demo         set up .venv, fit the sample data with both paper pipelines"
@@ -22,6 +22,7 @@ help:
 	@echo "make lint         ruff check and format, mypy on fid/"
 	@echo "make sample-data  regenerate sample_data/ bit for bit"
 	@echo "make batch LOGS=dir/ OUT=runs/ PIPELINE=pipelines/x.toml   fit + report every log"
+	@echo "make fleet-demo   30 logs of a fleet through fid batch, fleet report in fleet_demo/"
 
 venv: $(STAMP)
 
@@ -100,7 +101,18 @@ sample-data: pyc
 	$(FID) simulate -o sample_data/paper_example_ros2.mcap $(PAPER_SIM) --encoding ros2 --force
 
 clean:
-	rm -rf $(VENV) $(DEMO_OUT) .pytest_cache .ruff_cache .hypothesis
+	rm -rf $(VENV) $(DEMO_OUT) $(FLEET_OUT) .pytest_cache .ruff_cache .hypothesis
+
+# A fleet of 30 logs (3 units shifted, 1 drifting; fid/batch/_demo.py) through fid batch on a
+# local Dask cluster, then the fleet report (docs/batch.md).
+FLEET_OUT ?= fleet_demo
+FLEET_SEED ?= 0
+fleet-demo: pyc
+	$(PY) -m fid.batch._demo $(FLEET_OUT) $(FLEET_SEED)
+	$(FID) batch $(FLEET_OUT)/logs -o $(FLEET_OUT)/runs --pipeline $(FLEET_OUT)/fleet.toml \
+		--reports html --time-pattern '(?P<t>\d{8}T\d{6})' --unit-pattern '^(?P<unit>U\d+)_' \
+		--html $(FLEET_OUT)/fleet.html --rrd $(FLEET_OUT)/fleet.rrd
+	@echo "fleet report: $(FLEET_OUT)/fleet.html, $(FLEET_OUT)/fleet.rrd; table: $(FLEET_OUT)/runs/summary.csv"
 
 # --- batch: every *.mcap, *.csv, *.parquet in LOGS -> OUT/<name>/ (make -j runs them in
 # parallel; a log is redone only when it or the pipeline changed). A log that fails leaves its

@@ -312,6 +312,107 @@ def bench_cli(quick):
     table("start-up", ["command", "median", "bare python"], [["fid --help", fmt_s(t), fmt_s(base)]])
 
 
+@section("batch")
+def bench_batch(quick):
+    """fid batch --workers 2 against a serial `fid fit` loop on the same logs, and the per-log
+    overhead of a Dask task against a plain in-process fit."""
+    import os
+    import shutil
+    import tempfile
+
+    from fid import build_spec
+    from fid.batch import run_batch
+    from fid.pipeline.commands import fit_to_dir, simulate_to_file
+
+    n_logs = 6 if quick else 20
+    duration = 200.0 if quick else 1000.0  # N = 4001 or 20001 samples (dt 0.05 s)
+    n_samples = int(round(duration / 0.05)) + 1
+    fid = ROOT / ".venv" / "bin" / "fid"
+    cmd = [str(fid)] if fid.exists() else [sys.executable, "-m", "fid"]
+    work = Path(tempfile.mkdtemp(prefix="fid-bench-batch-"))
+    try:
+        logs = work / "logs"
+        logs.mkdir()
+        for i in range(n_logs):  # the paper's plant, srivc at known α
+            simulate_to_file(
+                logs / f"log{i:02d}.csv", num=[1, 2], den=[1, 5, 10], alpha=0.6, dt=0.05,
+                duration=duration, noise_std=0.01, seed=i, input="multisine", force=True,
+            )  # fmt: skip
+        pipe = work / "p.toml"
+        pipe.write_text('alpha = 0.6\nn = 2\nm = 2\nmethods = "ls,srivc"\n')
+        files = sorted(logs.iterdir())
+        load = os.getloadavg()[0]
+
+        def serial_cli():
+            for f in files:
+                subprocess.run(
+                    [*cmd, "fit", str(f), "-o", str(work / "serial" / f.stem), "--pipeline",
+                     str(pipe), "--force", "--quiet"],
+                    check=True,
+                )  # fmt: skip
+
+        (work / "serial").mkdir()
+        t_serial = median_time(serial_cli, 1)
+        spec = build_spec(pipe)
+        fit_times = []
+
+        def serial_lib():
+            fit_times.clear()
+            for f in files:
+                t0 = time.perf_counter()
+                fit_to_dir(f, work / "lib" / f.stem, spec, force=True)
+                fit_times.append(time.perf_counter() - t0)
+
+        (work / "lib").mkdir()
+        serial_lib()  # warm: imports and JIT, as a worker's first log pays them
+        t_lib = median_time(serial_lib, 1)
+
+        def batch_cli(workers):
+            subprocess.run(
+                [*cmd, "batch", str(logs), "-o", str(work / f"b{workers}"), "--pipeline",
+                 str(pipe), "--workers", str(workers), "--reports", "none", "--refit", "--quiet"],
+                check=True,
+            )  # fmt: skip
+
+        t_batch2 = median_time(lambda: batch_cli(2), 1)
+        r1 = run_batch([logs], work / "in1", spec, workers=1, reports=None, refit=True)
+        load_end = os.getloadavg()[0]
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+    per_fit = statistics.median(fit_times)
+    inside = statistics.median(r["seconds"] - r["fit_seconds"] for r in r1["runs"])
+    task_fit = statistics.median(r["fit_seconds"] for r in r1["runs"])
+    sched = (r1["seconds"]["tasks"] - sum(r["seconds"] for r in r1["runs"])) / n_logs
+    table(
+        f"batch: {n_logs} logs (N = {n_samples}, ls+srivc, known α, no reports); load average "
+        f"{load:.1f} at the start, {load_end:.1f} at the end ({os.cpu_count()} cores)",
+        ["run", "wall", "per log", "vs serial fid fit", "vs in-process loop"],
+        [
+            ["serial `fid fit` loop (a process per log)", fmt_s(t_serial),
+             fmt_s(t_serial / n_logs), "1.00×", f"{t_lib / t_serial:.2f}×"],
+            ["in-process fit_to_dir loop (warm)", fmt_s(t_lib), fmt_s(t_lib / n_logs),
+             f"{t_serial / t_lib:.2f}×", "1.00×"],
+            ["fid batch --workers 1 (in this process)", fmt_s(r1["seconds"]["total"]),
+             fmt_s(r1["seconds"]["total"] / n_logs), f"{t_serial / r1['seconds']['total']:.2f}×",
+             f"{t_lib / r1['seconds']['total']:.2f}×"],
+            ["fid batch --workers 2 (a process: start, cluster, summary)", fmt_s(t_batch2),
+             fmt_s(t_batch2 / n_logs), f"{t_serial / t_batch2:.2f}×", f"{t_lib / t_batch2:.2f}×"],
+        ],
+    )  # fmt: skip
+    table(
+        "batch: per-log overhead of a Dask task (fid batch --workers 1, in this process)",
+        ["quantity", "median"],
+        [
+            ["plain in-process fit (fit_to_dir, warm)", fmt_s(per_fit)],
+            ["the same fit inside the task", fmt_s(task_fit)],
+            ["task work around the fit (hash, record, rename)", fmt_s(inside)],
+            ["scheduler round-trip per log (tasks wall − Σ task time) / N", fmt_s(sched)],
+            ["local cluster start-up (once)", fmt_s(r1["seconds"]["startup"])],
+            ["summary + fleet statistics (once)", fmt_s(r1["seconds"]["summary"])],
+        ],
+    )
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__)
     p.add_argument("--only", nargs="*", choices=sorted(SECTIONS))
