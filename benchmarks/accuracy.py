@@ -16,6 +16,13 @@ Cramér–Rao bound, seeds 100–199 1.2×), which decides a 90–98 % coverage 
 σ(JᵀJ)^{-1/2}, J = ∂ŷ/∂θ at the truth for this input: the best any unbiased estimator can do.
 
     python benchmarks/accuracy.py [--seeds 50] [--quick] [--out bench_out/accuracy.json]
+                                  [--fleet-seeds 20] [--only-fleet]
+
+The fleet study (``fleet_study``, after the Monte Carlo above) draws the fleet demo of
+``make fleet-demo`` (fid/batch/_demo.py: 30 logs, 3 units shifted, 1 drifting) at each seed,
+fits every log with the batch task (``fid.batch.run_log``) and counts, at the stated
+false-alarm rate 0.01: the shifted units found, the drifting unit found, and the false alarms
+(any other unit flagged) — the fraction of fleets with a false alarm should be ≤ 0.01.
 """
 
 from __future__ import annotations
@@ -208,6 +215,92 @@ def summarize(case: tuple, runs: list, tables: dict, checks: list) -> dict:
     return rec
 
 
+def fleet_trial(seed: int) -> dict:
+    """One fleet of the demo at ``seed``: what the fleet report flagged against the truth."""
+    import shutil
+    import tempfile
+
+    from fid import build_spec
+    from fid.batch import pipeline_hash, run_log
+    from fid.batch._demo import make_fleet, write_pipeline
+    from fid.pipeline.commands import summarise_dir
+
+    d = Path(tempfile.mkdtemp(prefix="fid-fleet-"))
+    try:
+        truth = make_fleet(d / "logs", seed=seed)
+        spec = build_spec(write_pipeline(d / "fleet.toml"))
+        ph = pipeline_hash(spec, reports=None)
+        (d / "runs").mkdir()
+        failed = 0
+        for f in truth["files"]:
+            r = run_log(f, Path(f).stem, str(d / "runs"), spec, pipeline_sha256=ph, reports=None)
+            failed += r["status"] != "ok"
+        rows = summarise_dir(
+            d / "runs", d / "summary.csv", time_pattern=truth["time_pattern"],
+            unit_pattern=truth["unit_pattern"], false_alarm=0.01,
+        )  # fmt: skip
+    finally:
+        shutil.rmtree(d, ignore_errors=True)
+    flagged = {r["unit"]: r["outlier_params"] for r in rows if r["outlier"]}
+    drifting = {r["unit"] for r in rows if r["drift"]}
+    want, drift_unit = truth["outliers"], truth["drifting"][0]
+    return {
+        "seed": seed,
+        "failed_logs": failed,
+        "shifted_found": sum(flagged.get(u) == p for u, p in want.items()),
+        "shifted_found_any_param": sum(u in flagged for u in want),
+        "drift_found": drift_unit in drifting,
+        "false_outliers": sorted(u for u in flagged if u not in want),
+        "false_drift": sorted(u for u in drifting if u != drift_unit),
+    }
+
+
+def fleet_study(seeds: int) -> dict:
+    """The fleet demo over seeds 0..seeds-1 on 2 worker processes (see the module doc)."""
+    t0 = time.perf_counter()
+    ctx = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(max_workers=2, mp_context=ctx) as pool:
+        trials = sorted(pool.map(fleet_trial, range(seeds)), key=lambda r: r["seed"])
+    k = len(trials)
+    false_fleets = sum(bool(t["false_outliers"] or t["false_drift"]) for t in trials)
+    res = {
+        "seeds": k,
+        "wall_s": time.perf_counter() - t0,
+        "shifted_detected": sum(t["shifted_found"] for t in trials) / (3 * k),
+        "shifted_detected_any_param": sum(t["shifted_found_any_param"] for t in trials) / (3 * k),
+        "drift_detected": sum(t["drift_found"] for t in trials) / k,
+        "fleets_with_a_false_alarm": false_fleets / k,
+        "exactly_right": sum(
+            t["shifted_found"] == 3
+            and t["drift_found"]
+            and not t["false_outliers"]
+            and not t["false_drift"]
+            for t in trials
+        )
+        / k,  # fmt: skip
+        "trials": trials,
+    }
+    import inspect
+
+    from fid.batch._demo import make_fleet
+
+    dflt = {k: v.default for k, v in inspect.signature(make_fleet).parameters.items()}
+    print_table(
+        f"fleet demo over {k} seeds (30 logs: 3 units shifted {dflt['shift']:g} SE, 1 drifting "
+        f"{dflt['drift']:g} SE, spread {dflt['spread']:g} SE; false-alarm rate 0.01 per test)",
+        ["quantity", "value"],
+        [
+            ["shifted units flagged, right parameter", f"{res['shifted_detected']:.1%}"],
+            ["shifted units flagged", f"{res['shifted_detected_any_param']:.1%}"],
+            ["drifting unit flagged", f"{res['drift_detected']:.1%}"],
+            ["fleets with any false alarm", f"{res['fleets_with_a_false_alarm']:.1%}"],
+            ["fleets flagged exactly right", f"{res['exactly_right']:.1%}"],
+            ["wall", f"{res['wall_s']:.0f} s"],
+        ],
+    )
+    return res
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -215,7 +308,16 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, default=50, help="seeds per case (default 50)")
     ap.add_argument("--quick", action="store_true", help="smoke run: 8 seeds (2 for N=1e5)")
     ap.add_argument("--out", default="bench_out/accuracy.json", help="JSON results path")
+    ap.add_argument("--fleet-seeds", type=int, default=20, help="fleet demo seeds (default 20)")
+    ap.add_argument("--only-fleet", action="store_true", help="only the fleet study")
     a = ap.parse_args()
+    if a.only_fleet:
+        res = fleet_study(4 if a.quick else a.fleet_seeds)
+        out = Path(a.out).with_name("fleet.json")
+        out.parent.mkdir(parents=True, exist_ok=True)
+        out.write_text(json.dumps(res, indent=1, default=float))
+        print(f"results: {out}")
+        return
     k = 8 if a.quick else a.seeds
     caps = {
         c[0]: (k if a.quick or c[3] == "auto" else 4 * k)
@@ -291,6 +393,7 @@ def main() -> None:
     n_pass = sum(c[2] for c in checks)
     print(f"{n_pass}/{len(checks)} checks pass; {n_failed} seeds failed; wall {wall:.0f} s")
     result["checks"] = [{"check": d, "value": v, "pass": bool(p)} for d, v, p in checks]
+    result["fleet"] = fleet_study(4 if a.quick else a.fleet_seeds)
     out = Path(a.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(result, indent=1, default=float))

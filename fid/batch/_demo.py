@@ -18,6 +18,7 @@ from __future__ import annotations
 import sys
 from datetime import UTC, datetime, timedelta
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -25,7 +26,7 @@ __all__ = ["FAMILY", "PIPELINE", "TIME_PATTERN", "UNIT_PATTERN", "make_fleet"]
 
 FAMILY = {"a1": 5.0, "a2": 10.0, "b1": 1.0, "b2": 2.0}
 ALPHA = 0.6
-SIM = {"dt": 0.05, "duration": 100.0, "noise_std": 0.01, "input": "multisine"}
+SIM: dict[str, Any] = {"dt": 0.05, "duration": 100.0, "noise_std": 0.01, "input": "multisine"}
 PIPELINE = {"alpha": ALPHA, "n": 2, "m": 2, "methods": "ls,srivc"}
 SHIFTED = {"U05": ("a1", +1), "U12": ("b2", -1), "U19": ("a2", +1)}
 DRIFTING = ("U23", "a1")
@@ -52,7 +53,7 @@ def _standard_errors(folder: Path, seed: int) -> dict[str, float]:
 
 
 def make_fleet(
-    folder, *, seed: int = 0, shift: float = 10.0, drift: float = 8.0, spread: float = 0.3
+    folder, *, seed: int = 0, shift: float = 8.0, drift: float = 8.0, spread: float = 0.3
 ) -> dict:
     """Write the fleet's 30 logs (CSV) into ``folder`` and return the truth.
 

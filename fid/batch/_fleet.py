@@ -8,7 +8,9 @@ Pure numerics, no I/O. The model (docs/batch.md, "Statistics"): the estimate of 
 random effect), C_i the log's own covariance (from its fit). τ²_k is the DerSimonian–Laird
 moment estimate per parameter.
 
-Outliers: log i is tested against the pooled estimate of the *other* in-family logs,
+Outliers: log i is tested against the pooled estimate of the *other* in-family logs (with
+units: of the other units' logs, less those of drifting units, which are tested for drift first
+and not tested as outliers),
 d_i = θ̂_i − μ̂_(−i), V_i = C_i + T̂_(−i) + Var μ̂_(−i), χ²_i = d_iᵀ V_i⁻¹ d_i on p degrees of
 freedom; the p-values are Holm-adjusted over the logs, so the chance of flagging any in-family
 log is at most the false-alarm rate. The in-family set starts from a robust guess (median and
@@ -217,7 +219,22 @@ def fleet_statistics(
     moved: list = [() for _ in range(L)]
     z_bound = float(_norm_isf(false_alarm / (2 * p))) if p else np.inf
     pooled, tau2 = np.full(p, np.nan), np.full(p, np.nan)
-    if idx.size >= 3 and p:
+    unit = None  # a log without a unit is a unit of its own
+    if units is not None:
+        unit = np.array([f"\0{i}" if u is None else str(u) for i, u in enumerate(units)], object)
+    ref = np.ones(L, bool)  # may serve in the reference of the other logs
+    if units is not None:  # each unit's drift first: a drifting unit must not widen T̂
+        series, drift, drift_p = _drift(
+            theta, cov, tested, np.zeros(p), times, units, names, false_alarm, min_series
+        )
+        ref = ~drift
+        idx = idx[ref[idx]]  # a drifting unit's logs moved by its drift, reported as such
+
+    def members(i, clean):
+        keep = clean[(clean != i) & ref[clean]]
+        return keep if unit is None else keep[unit[keep] != unit[i]]
+
+    if idx.size >= 4 and p:
         # start from every log in the family; leaving each log out of its own reference,
         # and refitting without the flagged ones until the flags settle, keeps a few
         # outliers from hiding each other (or themselves) by inflating T
@@ -225,35 +242,31 @@ def fleet_statistics(
         res, c2, adj = [], np.zeros(0), np.zeros(0)
         for _ in range(20):
             clean = idx[~flagged]
-            if clean.size < 3:
+            if min(members(i, clean).size for i in idx) < 3:
                 break
-            res = [_chi2_against(i, clean[clean != i], theta, cov) for i in idx]
+            res = [_chi2_against(i, members(i, clean), theta, cov) for i in idx]
             c2 = np.array([r[0] for r in res])
             adj = holm([r[2] for r in res])
             new = adj < false_alarm
             if np.array_equal(new, flagged):
                 break
             flagged = new
-        chi2[idx] = c2
-        z[idx] = np.array([r[1] for r in res])
-        outlier_p[idx] = adj
-        outlier[idx] = adj < false_alarm
+        if res:  # else too few logs to compare with: nothing is tested
+            chi2[idx] = c2
+            z[idx] = np.array([r[1] for r in res])
+            outlier_p[idx] = adj
+            outlier[idx] = adj < false_alarm
         for i in idx[outlier[idx]]:
             big = [names[k] for k in range(p) if abs(z[i, k]) > z_bound]
             moved[i] = tuple(big) or (names[int(np.argmax(np.abs(z[i])))],)
-        pooled, t_hat, _, _ = _pool(theta[idx[~outlier[idx]]], cov[idx[~outlier[idx]]])
-        tau2 = np.diag(t_hat).copy()
-    series, drift, drift_p = _drift(
-        theta,
-        cov,
-        tested & ~outlier if units is None else tested,
-        tau2,
-        times,
-        units,
-        names,
-        false_alarm,
-        min_series,
-    )
+        fleet = idx[~outlier[idx] & ref[idx]]
+        if fleet.size >= 2:
+            pooled, t_hat, _, _ = _pool(theta[fleet], cov[fleet])
+            tau2 = np.diag(t_hat).copy()
+    if units is None:
+        series, drift, drift_p = _drift(
+            theta, cov, tested & ~outlier, tau2, times, None, names, false_alarm, min_series
+        )
     return FleetResult(
         names,
         tested,

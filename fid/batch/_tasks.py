@@ -12,6 +12,7 @@ import shutil
 import time
 import uuid
 from pathlib import Path
+from typing import Any
 
 __all__ = ["BATCH_SCHEMA", "pipeline_hash", "run_log", "selected_estimate"]
 
@@ -131,7 +132,7 @@ def run_log(
             "seconds": time.perf_counter() - t_start,
             "fit_seconds": 0.0,
         }
-    record = {
+    record: dict[str, Any] = {
         "schema": BATCH_SCHEMA,
         "name": name,
         "log": path,

@@ -54,8 +54,11 @@ def _rows(runs, res, inputs):
     return out
 
 
-def _colour(row) -> str:
-    return "tab:red" if row["outlier"] else "tab:orange" if row["drift"] else "tab:blue"
+def _colour(row, name: str) -> str:
+    """Red: an outlier in this parameter; light red: an outlier in another; orange: drifting."""
+    if row["outlier"]:
+        return "tab:red" if name in row["moved"].split(",") else "lightcoral"
+    return "tab:orange" if row["drift"] else "tab:blue"
 
 
 def _forest(rows, res) -> list[tuple[str, str]]:
@@ -64,7 +67,7 @@ def _forest(rows, res) -> list[tuple[str, str]]:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    figs = []
+    figs: list[tuple[str, str]] = []
     fam = [r for r in rows if r["in_family"]]
     if res is None or not fam:
         return figs
@@ -72,7 +75,7 @@ def _forest(rows, res) -> list[tuple[str, str]]:
         fig, ax = plt.subplots(figsize=(6.4, 0.22 * len(fam) + 1.2))
         for j, r in enumerate(fam):
             v, s = r["values"][name]
-            ax.errorbar(v, j, xerr=_Z95 * s, fmt="o", ms=3, color=_colour(r), capsize=2)
+            ax.errorbar(v, j, xerr=_Z95 * s, fmt="o", ms=3, color=_colour(r, name), capsize=2)
         mu, tau = res.pooled[k], np.sqrt(res.tau2[k])
         ax.axvline(mu, color="k", lw=0.8)
         ax.axvspan(mu - _Z95 * tau, mu + _Z95 * tau, color="0.85", zorder=0)
@@ -99,7 +102,7 @@ def _over_time(rows, res) -> list[tuple[str, str]]:
         t = np.array([datetime.fromtimestamp(r["time"], UTC) for r in fam])
         for r, tt in zip(fam, t, strict=True):
             v, s = r["values"][name]
-            ax.errorbar(tt, v, yerr=_Z95 * s, fmt="o", ms=3, color=_colour(r), capsize=2)
+            ax.errorbar(tt, v, yerr=_Z95 * s, fmt="o", ms=3, color=_colour(r, name), capsize=2)
         for g, ser in res.series.items():
             if name in ser["params"]:  # the drifting series' trend (weighted straight line)
                 ts = np.array([rows[i]["time"] for i in ser["logs"]])
@@ -107,7 +110,7 @@ def _over_time(rows, res) -> list[tuple[str, str]]:
                 c = np.polyfit(ts - ts.min(), vs[:, 0], 1, w=1 / vs[:, 1])
                 ends = np.array([0.0, np.ptp(ts)])
                 ax.plot(
-                    [datetime.fromtimestamp(ts.min() + x, UTC) for x in ends],
+                    np.array([datetime.fromtimestamp(ts.min() + x, UTC) for x in ends]),
                     np.polyval(c, ends),
                     color="tab:orange",
                     label=f"drift {g} (p={ser['p']:.2g})",

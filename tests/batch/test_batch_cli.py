@@ -21,6 +21,7 @@ def logs(tmp_path):
     return d
 
 
+@pytest.mark.slow  # > 5 s: worker processes / 30 fits
 def test_batch_on_a_local_cluster_then_incremental(fid, tmp_path, logs):
     pipe = write_pipeline(tmp_path)
     out = tmp_path / "out"

@@ -90,6 +90,7 @@ def _rows(path):
         return list(csv.DictReader(f))
 
 
+@pytest.mark.slow  # > 5 s: worker processes / 30 fits
 def test_a_killed_worker_loses_and_duplicates_nothing_and_reruns_are_incremental(tmp_path, cluster):
     addr, procs = cluster
     logs = tmp_path / "logs"

@@ -9,11 +9,14 @@ seeds the detection and false-alarm rates are measured by ``make bench-accuracy`
 import csv
 from pathlib import Path
 
+import pytest
+
 from fid import build_spec
 from fid.batch import pipeline_hash, run_log
 from fid.batch._demo import make_fleet, write_pipeline
 
 
+@pytest.mark.slow  # > 5 s: worker processes / 30 fits
 def test_fleet_demo_flags_exactly_the_shifted_and_drifting_units(fid, tmp_path):
     truth = make_fleet(tmp_path / "logs", seed=0)
     assert len(truth["files"]) == 30
