@@ -79,9 +79,7 @@ def read_columns(path: Path, wanted: list[str]) -> tuple[dict[str, np.ndarray], 
     out = {}
     for name in wanted:
         if name not in found:
-            raise DataError(
-                f"column {name!r} not in {path.name}; found: {', '.join(map(repr, found))}"
-            )
+            raise DataError(f"column {name!r} not in {path.name}; found: {', '.join(found)}")
         if found.count(name) > 1:
             raise DataError(
                 f"column {name!r} appears {found.count(name)} times in {path.name}; "

@@ -35,6 +35,7 @@ def write_reports(
     Reports inside RUN_DIR are derived from it and are regenerated in place; a report written
     elsewhere replaces an existing file only with ``force``.
     """
+    from ._atomic import check_not_input
     from ._html import write_html
     from ._mcap_report import write_report_mcap
     from ._rerun import write_rrd
@@ -55,6 +56,7 @@ def write_reports(
         if path is None:
             continue
         path = Path(path)
+        check_not_input(path, [run_dir / "fit.json", run_dir / "signals.parquet"], kind="report")
         inside = path.resolve().parent == run_dir
         step(f"write {kind}")
         kw = {"recording_id": rid} if kind == "rrd" else {}

@@ -106,3 +106,13 @@ def test_full_disk_exits_5_with_one_line(fid, logs, clean_run, tmp_path, command
             )
             assert not (d / "x.parquet").exists()
         assert leftovers(d) == [] and leftovers(d / "run" if command == "report" else d) == []
+
+
+def test_a_report_may_not_overwrite_the_run_it_reads(fid, clean_run, tmp_path):
+    run = tmp_path / "run"
+    shutil.copytree(clean_run, run)
+    before = (run / "fit.json").read_bytes()
+    fid("report", run, "-q", "--only", "html", "--html", run / "fit.json").clean_error(
+        5, "is the input"
+    )
+    assert (run / "fit.json").read_bytes() == before
