@@ -10,7 +10,7 @@ from typing import Annotated
 
 import typer
 
-from .errors import FidError, SpecError, printable
+from .errors import FidError, SpecError, printable, printable_tree
 
 app = typer.Typer(
     name="fid",
@@ -451,7 +451,7 @@ def report(
     targets = {k: (given[k] or paths[k]) if k in wanted else None for k in kinds}
     written = write_reports(run_dir, doc, cols, force=force, **targets)
     if not quiet:
-        print_summary(doc)
+        print_summary(printable_tree(doc))  # fit.json's strings came from files: escaped
     for path in written.values():
         print(f"wrote {path}", file=sys.stderr)
     if open_viewer and "rrd" in written:

@@ -29,6 +29,7 @@ __all__ = [
     "OutputError",
     "IdentifiabilityError",
     "printable",
+    "printable_tree",
     "describe_value",
 ]
 
@@ -50,6 +51,18 @@ def printable(text: str) -> str:
     if _UNPRINTABLE.search(text) is None:
         return text
     return _UNPRINTABLE.sub(_escape, text)
+
+
+def printable_tree(value):
+    """A copy of a JSON-like value with :func:`printable` applied to every string in it (for a
+    document from a file, e.g. fit.json, about to be shown in the terminal)."""
+    if isinstance(value, str):
+        return printable(value)
+    if isinstance(value, dict):
+        return {printable_tree(k): printable_tree(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [printable_tree(v) for v in value]
+    return value
 
 
 def _escape(m: re.Match) -> str:

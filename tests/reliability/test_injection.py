@@ -101,3 +101,18 @@ def test_rrd_summary_escapes_a_backtick_in_the_file_name(logs, tmp_path):
     md = summary_markdown(json.loads((out / "fit.json").read_text()))
     outside = md.split("`")[0::2]
     assert all("<img" not in part for part in outside), md
+
+
+def test_report_summary_table_escapes_strings_from_fit_json(fid, clean_run, tmp_path):
+    import shutil
+
+    run = tmp_path / "run"
+    shutil.copytree(clean_run, run)
+    doc = json.loads((run / "fit.json").read_text())
+    doc["input"]["path"] = f"/x/{ESC}a.csv"
+    doc["warnings"] = [f"w{ESC}"]
+    (run / "fit.json").write_text(json.dumps(doc))
+    r = fid("report", run, "--only", "html")
+    assert r.rc == 0, r.err
+    assert "\x1b" not in r.out + r.err and "\x07" not in r.out + r.err
+    assert "\\x1b" in r.out + r.err
