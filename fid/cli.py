@@ -10,7 +10,7 @@ from typing import Annotated, Any
 
 import typer
 
-from .errors import FidError, SpecError, printable
+from .errors import FidError, SpecError, printable, printable_tree
 from .pipeline.methods import METHOD_NAMES, names_where
 
 app = typer.Typer(
@@ -371,7 +371,7 @@ def report(
             run_dir, only=only, rrd=rrd, mcap=mcap, html=html, force=force, progress=bar
         )
     if not quiet:
-        print_summary(doc)
+        print_summary(printable_tree(doc))  # fit.json's strings came from files: escaped
     for path in written.values():
         print(f"wrote {path}", file=sys.stderr)
     if open_viewer and "rrd" in written:

@@ -168,7 +168,7 @@ def alpha_warning(doc: dict) -> str | None:
     return None
 
 
-def validation_text(doc: dict) -> str:
+def validation_text(doc: dict, code=lambda s: f"`{s}`") -> str:
     """What the validation fit % and the residual test were computed on."""
     v = doc.get("validation")
     if not v:
@@ -186,7 +186,7 @@ def validation_text(doc: dict) -> str:
         )
     sha = v.get("sha256") or ""
     txt = (
-        f"a separate log `{v.get('path')}` ({v.get('n_validation')} samples"
+        f"a separate log {code(v.get('path'))} ({v.get('n_validation')} samples"
         + (f", sha256 {sha[:12]}…" if sha else "")
         + f") for validation, all {v.get('n_estimation')} samples of the input for estimation"
     )

@@ -36,6 +36,7 @@ def write_reports(
     elsewhere replaces an existing file only with ``force``. ``progress(kind, done, total)``,
     when given, is called as each report is written (``report_progress`` draws it).
     """
+    from ._atomic import check_not_input
     from ._html import write_html
     from ._mcap_report import write_report_mcap
     from ._rerun import write_rrd
@@ -56,6 +57,7 @@ def write_reports(
         if path is None:
             continue
         path = Path(path)
+        check_not_input(path, [run_dir / "fit.json", run_dir / "signals.parquet"], kind="report")
         inside = path.resolve().parent == run_dir
         kw = {"recording_id": rid} if kind == "rrd" else {}
 

@@ -3,6 +3,8 @@ are in ``_doc``)."""
 
 from __future__ import annotations
 
+import re
+
 from ._doc import (
     ORDER_COLUMNS,
     _fmt,
@@ -24,6 +26,26 @@ from ._term_table import estimate_table_rows, split_columns
 __all__ = ["print_summary", "summary_markdown"]
 
 
+_MD_PUNCT = re.compile(r"([\\`*_{}\[\]()<>#+\-.!|~&])")
+
+
+def md_text(text) -> str:
+    """Plain text inside markdown: every markdown (and HTML) punctuation backslash-escaped, so
+    a string from a file (a column, topic or file name, a warning quoting one) is shown as it
+    is and never becomes a link, an image, emphasis or raw HTML."""
+    return _MD_PUNCT.sub(r"\\\1", str(text))
+
+
+def md_code(text) -> str:
+    """A markdown code span that holds ``text`` whatever backticks it contains (CommonMark: the
+    fence is one backtick longer than the longest run inside, padded with a space)."""
+    text = str(text).replace("\n", " ")
+    runs = [len(r) for r in re.findall(r"`+", text)]
+    fence = "`" * (max(runs, default=0) + 1)
+    pad = " " if runs or text.startswith(" ") else ""
+    return f"{fence}{pad}{text}{pad}{fence}"
+
+
 def summary_markdown(doc: dict) -> str:
     """Structure, estimates ± std, fit %, validation, residual test, searches, warnings — the
     report's text panel."""
@@ -31,11 +53,11 @@ def summary_markdown(doc: dict) -> str:
     lines = [
         "# fid run",
         "",
-        f"**Input** `{doc['input']['path']}` — {doc['input']['n_samples']} samples, "
+        f"**Input** {md_code(doc['input']['path'])} — {doc['input']['n_samples']} samples, "
         f"dt = {_fmt(doc['input']['dt'])} s",
         "",
         f"**Structure** α = {st['alpha']:g}, n = {st['n']}, m = {st['m']}; prefilter "
-        f"`{doc['prefilter']['spec']}`; u {doc['intersample']['u']}, y linear",
+        f"{md_code(doc['prefilter']['spec'])}; u {doc['intersample']['u']}, y linear",
         "",
     ]
     note = sampling_note(doc)
@@ -79,7 +101,7 @@ def summary_markdown(doc: dict) -> str:
             + "".join(f" {cell(est)} |" for _, cell in extra)
         )
     if doc.get("selection_reason"):
-        lines += ["", f"**Selection** {doc['selection_reason']}"]
+        lines += ["", f"**Selection** {md_text(doc['selection_reason'])}"]
     mt = doc.get("metrics") or {}
     if mt.get("validation_fit_percent") is not None:
         lines += [
@@ -88,7 +110,7 @@ def summary_markdown(doc: dict) -> str:
             f"(estimation {_fmt(mt.get('fit_percent'))} %)",
         ]
     if knows_validation(doc):
-        lines += ["", f"**Validation** {validation_text(doc)}"]
+        lines += ["", f"**Validation** {validation_text(doc, code=md_code)}"]
     rs = residual_summary(doc)
     if rs:
         sel, rt = rs
@@ -134,7 +156,7 @@ def summary_markdown(doc: dict) -> str:
             f"innovation RMS {_fmt(obs['innovation_rms'])}",
         ]
     if doc["warnings"]:
-        lines += ["", "**Warnings**", ""] + [f"- {w}" for w in doc["warnings"]]
+        lines += ["", "**Warnings**", ""] + [f"- {md_text(w)}" for w in doc["warnings"]]
     return "\n".join(lines) + "\n"
 
 

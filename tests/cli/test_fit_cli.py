@@ -140,7 +140,7 @@ def test_bad_data(fid, tmp_path, good):
             _csv(tmp_path / "nocol.csv", t=t, u=u),
             [],
             4,
-            "column 'y' not in nocol.csv; found: 't', 'u'",
+            "column 'y' not in nocol.csv; found: t, u",
         )
     )
     bad = y.astype(object)

@@ -86,18 +86,36 @@ def test_report_html_and_rrd_summary_escape_user_strings(fid, logs, tmp_path, wh
     assert all("<script" not in part and "<scriptalert" not in part for part in outside), md
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="issue 13: _summary.py puts the input path in a code span without escaping "
-    "backticks; a file name with a backtick leaves the span (fix belongs to the report writers)",
-)
 def test_rrd_summary_escapes_a_backtick_in_the_file_name(logs, tmp_path):
-    from fid.report._summary import summary_markdown
+    # rendered by a CommonMark parser (markdown-it, rich's): the file name stays inside its code
+    # span whatever backticks it holds, and markdown in a warning is shown, not applied
+    from markdown_it import MarkdownIt
+
+    from fid.report._summary import md_text, summary_markdown
 
     src = tmp_path / "x`<img src=x onerror=alert(1)>`.csv"
     src.write_bytes((logs / "s.csv").read_bytes())
     out = tmp_path / "r"
     assert cli.main(["fit", str(src), "-o", str(out), *STRUCT, "--method", "ls", "-q"]) == 0
-    md = summary_markdown(json.loads((out / "fit.json").read_text()))
-    outside = md.split("`")[0::2]
-    assert all("<img" not in part for part in outside), md
+    doc = json.loads((out / "fit.json").read_text())
+    doc["warnings"] = ["column '[x](http://evil)' *bold* <b>raw</b>"]
+    html = MarkdownIt("commonmark").render(summary_markdown(doc))
+    assert "<img" not in html and "&lt;img src=x onerror=alert(1)&gt;" in html
+    assert "<a href" not in html and "<em>" not in html and "<b>" not in html
+    assert str(src.name) in html.replace("&lt;", "<").replace("&gt;", ">")
+    assert MarkdownIt("commonmark").render(md_text("a*b_c")).strip() == "<p>a*b_c</p>"
+
+
+def test_report_summary_table_escapes_strings_from_fit_json(fid, clean_run, tmp_path):
+    import shutil
+
+    run = tmp_path / "run"
+    shutil.copytree(clean_run, run)
+    doc = json.loads((run / "fit.json").read_text())
+    doc["input"]["path"] = f"/x/{ESC}a.csv"
+    doc["warnings"] = [f"w{ESC}"]
+    (run / "fit.json").write_text(json.dumps(doc))
+    r = fid("report", run, "--only", "html")
+    assert r.rc == 0, r.err
+    assert "\x1b" not in r.out + r.err and "\x07" not in r.out + r.err
+    assert "\\x1b" in r.out + r.err

@@ -49,7 +49,7 @@ def test_columns_as_float64_in_both_formats(tmp_path, ext):
 def test_column_errors_name_the_file_column_and_row(tmp_path):
     p = tmp_path / "x.csv"
     p.write_text("t,u,y\n0,1,2\n1,2,oops\n")
-    with pytest.raises(DataError, match="column 'z' not in x.csv; found: 't', 'u', 'y'"):
+    with pytest.raises(DataError, match="column 'z' not in x.csv; found: t, u, y"):
         read_columns(p, ["t", "z"])
     with pytest.raises(DataError, match="column 'y' in x.csv is not numeric: row 2 holds 'oops'"):
         read_columns(p, ["y"])
