@@ -16,9 +16,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ._loginterp import on_log_grid
 from ._mittag_leffler import mittag_leffler, ml_derivative
 
 __all__ = ["PoleSet", "poles_of", "residues", "rational_response"]
+
+# Grids at least this long are interpolated in log t (below it direct evaluation is as cheap).
+_INTERP_MIN = 512
 
 # Roots of a polynomial with a root of multiplicity m come back from np.roots spread by
 # ~eps^{1/m}·|λ|. Roots closer than this (relative) are merged into one multiple root: the error
@@ -162,8 +166,9 @@ def rational_response(
     t : ndarray, shape (N,)
         Times ≥ 0.
     cache : dict, optional
-        Memo of E_{α,β}(λ_i t^α) across calls on the same grid ``t`` (e.g. step and ramp
-        responses share E_{α,α+1}).
+        Memo of E_{α,β}(λ_i t^α) across calls on the same short grid ``t`` (e.g. step and
+        ramp responses share E_{α,α+1}); grids of ``_INTERP_MIN`` points or more are
+        interpolated in log t and need none.
 
     Returns
     -------
@@ -176,11 +181,14 @@ def rational_response(
     res = [residues(p, poles) for p in nums]
     out = np.zeros((t.size, nums.shape[0]))
     ta = t**alpha
+    # long sorted grids: the kernels are interpolated in log t (``_loginterp``: each panel checked
+    # against the exact evaluation); short or unsorted ones are evaluated point by point
+    smooth = t.size >= _INTERP_MIN and bool(np.all(t[1:] >= t[:-1]))
     for i, (lam, m, paired) in enumerate(zip(poles.roots, poles.mult, poles.paired, strict=True)):
-        z = lam * ta if paired else (lam.real * ta)
+        lam_z = lam if paired else lam.real
         memo = cache if cache is not None else {}
 
-        def ml(zz, a, b, _memo=memo, _n=z.shape, _lam=lam):
+        def ml(zz, a, b, _memo=memo, _n=t.shape, _lam=lam):
             # always called with this root's full grid: share E_{α,β}(z) across j (and calls)
             assert zz.shape == _n
             key = (_lam, float(b), _n)
@@ -188,9 +196,16 @@ def rational_response(
                 _memo[key] = mittag_leffler(zz, a, b)
             return _memo[key]
 
+        def kernel(j, _lam=lam_z, _ml=ml):
+            """E^{(j-1)}_{α,α+q}(λ t^α) on the grid."""
+            if smooth:
+                return on_log_grid(
+                    lambda tt: ml_derivative(_lam * tt**alpha, alpha, alpha + q, j - 1), t
+                )
+            return ml_derivative(_lam * ta, alpha, alpha + q, j - 1, _ml=_ml)
+
         for j in range(1, m + 1):
-            # E^j_{α,αj+q} = E^{(j-1)}_{α,α+q} / (j-1)!
-            e = ml_derivative(z, alpha, alpha + q, j - 1, _ml=ml) / math.factorial(j - 1)
+            e = kernel(j) / math.factorial(j - 1)  # E^j_{α,αj+q} = E^{(j-1)}_{α,α+q}/(j-1)!
             power = alpha * j + q - 1
             with np.errstate(divide="ignore", invalid="ignore"):
                 at0 = 1.0 if power == 0 else (0.0 if power > 0 else np.inf)

@@ -1,0 +1,113 @@
+"""Smooth functions of log t on long sorted grids: adaptive piecewise Chebyshev interpolation.
+
+A Mittag-Leffler kernel E(λt^α) on t_k = k·dt is an analytic function of x = log t that varies
+on the scale of a fraction of a decade, while a uniform grid of N samples puts N/10 of its points
+in its last tenth of a decade. So the kernel is evaluated exactly at a few Chebyshev nodes per
+panel of x and interpolated in between; each panel is accepted only when its own error check
+passes (below), else it is halved, and a panel with few grid points is evaluated directly.
+
+The error check of a panel (``_TOL`` relative to the largest |f| at its nodes):
+- the last three Chebyshev coefficients are below the tolerance (the series has converged), and
+- the interpolant agrees with the exact function at ``_CHECKS`` points between the nodes.
+Both must hold. tests/reference/test_loginterp.py measures the interpolated kernels against the
+mpmath oracle at random off-node points across α ∈ (0, 1] and pole arguments.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["on_log_grid"]
+
+_DEG = 16  # nodes per panel (Chebyshev points of the first kind)
+_TOL = 2e-14  # accepted error of a panel relative to max |f| at its nodes
+_CHECKS = 7  # exact evaluations per panel between the nodes, to test the interpolant
+_WIDTH = 0.5  # first panels: this width in ln t (~0.22 decade)
+_MIN_POINTS = 4 * (_DEG + _CHECKS)  # fewer grid points than this: evaluate them directly
+
+_NODES = np.cos(np.pi * (np.arange(_DEG) + 0.5) / _DEG)[::-1]  # ascending in [-1, 1]
+# values at the nodes -> Chebyshev coefficients (discrete orthogonality of T_k at these nodes)
+_TO_COEF = np.cos(np.outer(np.arange(_DEG), np.arccos(_NODES))) * (2.0 / _DEG)
+_TO_COEF[0] *= 0.5
+# check points: the interior points of the second kind of degree _CHECKS+1 (between nodes)
+_CHECK_X = np.cos(np.pi * np.arange(1, _CHECKS + 1) / (_CHECKS + 1))[::-1]
+
+
+def _clenshaw(c: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """Σ_k c_k T_k(s) by Clenshaw's recurrence (c real or complex, s real in [-1, 1])."""
+    s2 = 2.0 * s
+    b1 = np.full(s.shape, c[-1], dtype=c.dtype)
+    b2 = np.zeros_like(b1)
+    for ck in c[-2:0:-1]:
+        b1, b2 = s2 * b1 - b2 + ck, b1
+    return s * b1 - b2 + c[0]
+
+
+def on_log_grid(f, t: np.ndarray) -> np.ndarray:
+    """f(t) on a sorted array of times, f an analytic function of log t on t > 0.
+
+    Parameters
+    ----------
+    f : callable
+        Vectorised f(t) for t > 0 (any shape of float array in, same shape out).
+    t : ndarray (N,)
+        Non-decreasing times; those ≤ 0 (and short or rough stretches) are evaluated directly.
+
+    Returns
+    -------
+    ndarray (N,)
+        Each value exact or from a panel whose interpolation error passed the check above.
+    """
+    t = np.asarray(t, dtype=float)
+    pos = np.flatnonzero(t > 0)
+    if pos.size < 2 * _MIN_POINTS:
+        return f(t)
+    first = int(pos[0])
+    head = f(t[:first]) if first else None
+    tp = t[first:]
+    x = np.log(tp)
+    # panels of width _WIDTH in ln t, aligned on the last point; the first one may be shorter
+    lo_x, hi_x = float(x[0]), float(x[-1])
+    k = max(int(np.ceil((hi_x - lo_x) / _WIDTH)), 1)
+    edges = np.maximum(hi_x - _WIDTH * np.arange(k, -1, -1), lo_x)
+    bounds = np.searchsorted(x, edges, side="left")
+    bounds[-1] = x.size
+    parts: list[tuple[int, np.ndarray]] = []
+    stack = [
+        (float(a), float(b), int(i0), int(i1))
+        for a, b, i0, i1 in zip(edges[:-1], edges[1:], bounds[:-1], bounds[1:], strict=True)
+    ]
+    while stack:
+        a, b, i0, i1 = stack.pop()
+        if i1 <= i0:
+            continue
+        if i1 - i0 < _MIN_POINTS:
+            parts.append((i0, f(tp[i0:i1])))
+            continue
+        mid, half = 0.5 * (a + b), 0.5 * (b - a)
+        probe = np.exp(mid + half * np.concatenate([_NODES, _CHECK_X]))
+        vals = f(probe)
+        v, check = vals[:_DEG], vals[_DEG:]
+        c = _TO_COEF @ v
+        scale = float(np.max(np.abs(v)))
+        ok = np.all(np.isfinite(vals)) and (
+            scale == 0.0
+            or (
+                float(np.max(np.abs(c[-3:]))) <= _TOL * scale
+                and float(np.max(np.abs(_clenshaw(c, _CHECK_X) - check))) <= _TOL * scale
+            )
+        )
+        if ok:
+            s = (x[i0:i1] - mid) / half
+            parts.append((i0, _clenshaw(c, np.clip(s, -1.0, 1.0))))
+        else:
+            j = min(max(int(np.searchsorted(x, mid)), i0), i1)
+            stack.append((mid, b, j, i1))
+            stack.append((a, mid, i0, j))
+    dtype = np.result_type(*(p.dtype for _, p in parts), *(() if head is None else (head.dtype,)))
+    out = np.empty(t.size, dtype=dtype)
+    if head is not None:
+        out[:first] = head
+    for i0, p in parts:
+        out[first + i0 : first + i0 + p.size] = p
+    return out
