@@ -9,7 +9,14 @@ import numpy as np
 from ..types import Estimate, Filtered
 from ._common import make_estimate, noise_convolver, solve_ls
 
-__all__ = ["least_squares", "noise_compensated_ls"]
+__all__ = ["NCLS_PATIENCE", "least_squares", "noise_compensated_ls"]
+
+# nc-ls is a fixed-point iteration: where it contracts, the step of the model part [a; b] of θ
+# shrinks every iteration. On noisy data it usually does not: it wanders around a point by a few
+# tenths of a percent. When the smallest model step so far has not been beaten for this many
+# iterations, it has stalled and stops. (On the sample data, 5 stops at iteration 14 with
+# max relative error 4.4 % against 4.8 % after 20; at 1e6 samples it stops at 12.)
+NCLS_PATIENCE = 5
 
 
 def least_squares(f: Filtered, *, ic: bool = False) -> Estimate:
@@ -39,8 +46,12 @@ def noise_compensated_ls(f: Filtered, *, tol: float = 1e-8, max_iter: int = 20) 
 
     Start from LS; then repeat: v̂ = z - Φ̂θ̂ (the residual of the current model, (23) at the same
     sample), filter v̂ with the exact filter into p^{kα}v̂/F, re-estimate θ = [·; b; c] from
-    [Φ, V̂] (24); stop when ‖Δθ‖ ≤ tol·‖θ‖ or after ``max_iter`` iterations (``converged`` says
-    which). This is the fractional, continuous-time analogue of extended least squares.
+    [Φ, V̂] (24); stop when ‖Δθ‖ ≤ tol·‖θ‖ (``converged``), after ``max_iter`` iterations, or
+    when it has stalled: the smallest relative step of the model part of θ (without the noise
+    coefficients, which swing by tens of %) not beaten in ``NCLS_PATIENCE`` iterations (a
+    contracting iteration beats it every time; the estimate's notes say so, ``n_iter`` counts
+    the iterations run). This is the fractional, continuous-time analogue of extended least
+    squares.
     """
     phi = f.regressors
     z = np.asarray(f.target)
@@ -54,6 +65,8 @@ def noise_compensated_ls(f: Filtered, *, tol: float = 1e-8, max_iter: int = 20) 
     b0 = phi.T @ z
     prev = np.concatenate([theta, np.zeros(n)])
     converged, n_iter, step = False, 0, np.inf
+    best, best_at, stalled, rel = np.inf, 0, False, np.inf
+    prev_model = theta
     for n_iter in range(1, max_iter + 1):  # noqa: B007 (n_iter is reported after the loop)
         vcols = conv(resid)
         G = np.empty((k0 + n, k0 + n))
@@ -67,18 +80,31 @@ def noise_compensated_ls(f: Filtered, *, tol: float = 1e-8, max_iter: int = 20) 
         resid = z - phi @ theta[:k0] - vcols @ theta[k0:]
         step = np.linalg.norm(theta - prev)
         prev = theta
-        if step <= tol * np.linalg.norm(theta):
+        rel = step / np.linalg.norm(theta)
+        if rel <= tol:
             converged = True
             break
+        model = np.linalg.norm(theta[:k0] - prev_model) / np.linalg.norm(theta[:k0])
+        prev_model = theta[:k0]
+        if model < best:
+            best, best_at = model, n_iter
+        elif n_iter - best_at >= NCLS_PATIENCE:
+            stalled = True
+            break
     theta, resid, sigma2, cov, cond = solve_ls(np.hstack([phi, vcols]), z, "nc-ls")
-    notes = (
-        ()
-        if converged
-        else (
-            f"nc-ls did not converge in {max_iter} iterations (last relative step "
-            f"{step / np.linalg.norm(theta):.2g}); the estimate is the last iterate",
+    if converged:
+        notes = ()
+    elif stalled:
+        notes = (
+            f"nc-ls did not converge: stopped after {n_iter} iterations, its step no longer "
+            f"shrinking (smallest relative step of a, b {best:.2g} at iteration {best_at}, not "
+            f"beaten in {NCLS_PATIENCE}); the estimate is the last iterate",
         )
-    )
+    else:
+        notes = (
+            f"nc-ls did not converge in {max_iter} iterations (last relative step "
+            f"{rel:.2g}); the estimate is the last iterate",
+        )
     return make_estimate(
         f,
         "nc-ls",
