@@ -88,11 +88,25 @@ class Convolver:
         self._K = fft.rfft(K, self.nfft, axis=0, workers=-1)
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
+        out = self.finish(self._K * self.spectrum(x)[:, None])
+        return out[:, 0] if self.single else out
+
+    def spectrum(self, x: np.ndarray) -> np.ndarray:
+        """rfft of x (N,) zero-padded to the convolution length."""
         from scipy import fft
 
-        X = fft.rfft(np.asarray(x, dtype=float), self.nfft, workers=-1)
-        out = fft.irfft(self._K * X[:, None], self.nfft, axis=0, workers=-1)[: self.N]
-        return out[:, 0] if self.single else out
+        return fft.rfft(np.asarray(x, dtype=float), self.nfft, workers=-1)
+
+    def finish(self, X: np.ndarray) -> np.ndarray:
+        """First N samples of the inverse of spectra X (nfft//2+1, c): (N, c)."""
+        from scipy import fft
+
+        return fft.irfft(X, self.nfft, axis=0, workers=-1)[: self.N]
+
+    @property
+    def kernel_spectra(self) -> np.ndarray:
+        """rfft of the kernels, (nfft//2+1, k)."""
+        return self._K
 
 
 def causal_convolve(x: np.ndarray, kernels: np.ndarray) -> np.ndarray:
@@ -223,10 +237,30 @@ class FilterBank:
             out = out + causal_convolve(self.dt * d, self.tooth[:, cols])
         return out + c[:, None] * self.direct[None, cols]
 
+    def apply_piecewise_linear_sum(self, parts) -> np.ndarray:
+        """Σ over ``parts`` = [(c, d, cols), …] of ``apply_piecewise_linear(c, d, cols)``, the
+        column groups of equal width: the sum is formed in the frequency domain with the
+        bank's kernel FFTs (computed once, shared by every call), so it costs one inverse FFT
+        per output column instead of two per part."""
+        step, tooth = self._convolver("zoh"), self._convolver("tooth")
+        acc = None
+        direct = 0.0
+        for c, d, cols in parts:
+            c = np.asarray(c, dtype=float)
+            d = np.asarray(d, dtype=float)
+            term = step.kernel_spectra[:, cols] * step.spectrum(np.diff(c, prepend=0.0))[:, None]
+            if np.any(d):
+                term += tooth.kernel_spectra[:, cols] * tooth.spectrum(self.dt * d)[:, None]
+            acc = term if acc is None else acc + term
+            direct = direct + c[:, None] * self.direct[None, cols]
+        return step.finish(acc) + direct
+
     def _convolver(self, kind: str) -> Convolver:
-        """The kernel FFTs, computed once per kernel kind and shared by every signal."""
+        """The kernel FFTs, computed once per kernel kind (zoh: step, foh: hat, tooth) and
+        shared by every signal."""
         if kind not in self._convs:
-            self._convs[kind] = Convolver(self.step if kind == "zoh" else self.hat)
+            kernels = {"zoh": "step", "foh": "hat", "tooth": "tooth"}[kind]
+            self._convs[kind] = Convolver(getattr(self, kernels))
         return self._convs[kind]
 
     def apply(self, x: np.ndarray, intersample: str) -> np.ndarray:

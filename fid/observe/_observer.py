@@ -101,12 +101,11 @@ def run_observer(
     du = np.zeros(N)
     if intersample == "foh":
         du[:-1] = np.diff(u) / dt
-    x_hat = np.zeros((N, n))
-    for j in range(n):
-        c = L[:, j] * y + B[:, j] * u
-        d = L[:, j] * dy + B[:, j] * du
-        resp = bank.apply_piecewise_linear(c, d, slice(j * n, (j + 1) * n))
-        x_hat += resp
+    parts = [
+        (L[:, j] * y + B[:, j] * u, L[:, j] * dy + B[:, j] * du, slice(j * n, (j + 1) * n))
+        for j in range(n)
+    ]
+    x_hat = bank.apply_piecewise_linear_sum(parts)
     if x0 is not None and np.any(np.asarray(x0) != 0):
         free = canonical_state_numerators(den_o, np.asarray(x0, dtype=float))
         x_hat += rational_response(free, bank.poles, alpha, 1.0 - alpha, t)
