@@ -20,12 +20,18 @@ from .types import Estimate, Grid, ModelStructure
 
 __all__ = ["AlphaSearch", "OrderSearch", "ORDER_RULE", "search_alpha", "search_order"]
 
-COARSE = tuple(round(0.1 * k, 1) for k in range(2, 11))  # 0.1 only when 0.2 is the best
+COARSE = (0.2, 0.4, 0.6, 0.8, 1.0)  # 0.1 only when 0.2 is the best
 XATOL = 5e-4
 # srivc inside the search: the cost is the output error of the last iterate, whose error is
 # second order in that of θ, so a looser tolerance and fewer iterations lose nothing
 SEARCH_TOL, SEARCH_MAX_ITER = 1e-6, 12
-COARSE_MAX_ITER = 4  # the scan only has to rank the points
+COARSE_MAX_ITER = 3  # the scan only has to rank the points
+# the refinement: safeguarded successive parabolic interpolation on converged points; the
+# profile is smooth and close to quadratic near its minimum, so a few steps reach XATOL
+REFINE_MAX = 10
+# the best scan point is converged (SEARCH_MAX_ITER), then two converged points this far either
+# side of it start the parabola (the scan's neighbours, few iterations, only bracket it)
+NEAR = 0.05
 
 
 @dataclass(frozen=True)
@@ -115,13 +121,12 @@ def search_alpha(
     IdentifiabilityError
         srivc fails at every α tried.
     """
-    from scipy.optimize import minimize_scalar
-
     from .estimate import ALPHA_MIN, gauss_newton_covariance
 
     fits: dict[float, Estimate | None] = {}
     costs: dict[float, float] = {}
     errors: list[str] = []
+    full: set[float] = set()  # the α whose srivc went beyond the scan's few steps
 
     def cost(alpha: float, max_iter: int = SEARCH_MAX_ITER, again: bool = False) -> float:
         alpha = float(alpha)
@@ -134,6 +139,18 @@ def search_alpha(
         if near:  # warm start: this α's own iterate when refining it, else the nearest α's
             e = fits[near[0][1]]
             start = (e.a, e.b, e.x0)
+        if len(near) >= 2 and near[0][0] > 0:
+            # θ moves smoothly with α: the line through the two nearest fits, when it is
+            # close (within twice their spacing) — reuse across nearby α
+            (_, a1), (_, a2) = near[:2]
+            e1, e2 = fits[a1], fits[a2]
+            if a1 != a2 and abs(alpha - a1) <= 2 * abs(a2 - a1):
+                w = (alpha - a1) / (a2 - a1)
+                lin = [
+                    None if (u is None or v is None) else u + w * (v - u)
+                    for u, v in ((e1.a, e2.a), (e1.b, e2.b), (e1.x0, e2.x0))
+                ]
+                start = (lin[0], lin[1], lin[2]) if lin[0] is not None else start
         st = ModelStructure(alpha, n, m)
         try:
             e = srivc_at(
@@ -151,6 +168,8 @@ def search_alpha(
             e, c = None, math.inf
             errors.append(f"α={alpha:.3g}: {exc}")
         fits[alpha], costs[alpha] = e, c
+        if max_iter >= SEARCH_MAX_ITER or (e is not None and e.converged):
+            full.add(alpha)
         return c
 
     grid_pts = list(COARSE)
@@ -165,26 +184,57 @@ def search_alpha(
             f"α search: srivc found no stable model at any α in {grid_pts[0]}…1 "
             f"({errors[0] if errors else 'unstable everywhere'}); check n/m and the input"
         )
-    # the scan's few iterations rank well where the profile is steep; where it is flat the
-    # three best points are converged before one is chosen (a flat profile: a weak input)
-    for a in sorted(finite, key=lambda a: costs[a])[:3]:
-        cost(a, again=True)
-    finite = [a for a in grid_pts if math.isfinite(costs[a])]
-    j = grid_pts.index(min(finite, key=lambda a: costs[a]))
+
+    # the scan's few iterations rank well where the profile is steep; the best point and its
+    # neighbours are converged before the refinement (a flat profile: a weak input)
+    def best_of(pts):
+        ok = [a for a in pts if math.isfinite(costs[a])]
+        return grid_pts.index(min(ok, key=lambda a: costs[a]))
+
+    for _ in range(len(grid_pts)):  # until the best scan point is a converged one
+        j = best_of(grid_pts)
+        if grid_pts[j] in full:
+            break
+        cost(grid_pts[j], again=True)
     lo = grid_pts[j - 1] if j > 0 else ALPHA_MIN
     hi = grid_pts[j + 1] if j + 1 < len(grid_pts) else 1.0
-    worst = max(costs[a] for a in finite)
-
-    def bounded_cost(alpha):  # Brent's parabolic steps need finite values
-        c = cost(alpha)
-        return c if math.isfinite(c) else 10.0 * worst + 1.0
-
-    with warnings.catch_warnings():
+    # the scan's neighbours only bracket: the parabola starts from converged points at ±NEAR
+    near_pts = [v for v in (grid_pts[j] - NEAR, grid_pts[j] + NEAR) if lo < v < hi]
+    # safeguarded successive parabolic interpolation through the best point and its two
+    # neighbours: each step inside the bracket, at least XATOL/2 from its points; a best point at
+    # a bracket end (a bound of the range) is approached by halving; stops when the parabola's
+    # step is ≤ XATOL and the costs at α̂ ± XATOL confirm the minimum
+    with warnings.catch_warnings():  # inf costs (unstable fits) in the parabola's arithmetic
         warnings.simplefilter("ignore", RuntimeWarning)
-        res = minimize_scalar(
-            bounded_cost, bounds=(lo, hi), method="bounded", options={"xatol": XATOL}
-        )
-    cost(float(res.x))
+        pts = {a: cost(a) for a in {lo, grid_pts[j], hi, *near_pts}}
+        for _ in range(REFINE_MAX):
+            xs = sorted(pts)
+            k = min(range(len(xs)), key=lambda i: pts[xs[i]])
+            b = xs[k]
+            if k in (0, len(xs) - 1):
+                other = xs[1] if k == 0 else xs[-2]
+                if abs(b - other) < XATOL:
+                    break
+                x = 0.5 * (b + other)
+            else:
+                a, c = xs[k - 1], xs[k + 1]
+                fa, fb, fc = pts[a], pts[b], pts[c]
+                p = (b - a) ** 2 * (fb - fc) - (b - c) ** 2 * (fb - fa)
+                q = (b - a) * (fb - fc) - (b - c) * (fb - fa)
+                x = b - 0.5 * p / q if q != 0 and math.isfinite(fa + fc) else math.nan
+                if not a < x < c:  # no finite parabola through the three: bisect the larger side
+                    x = 0.5 * (b + (a if b - a > c - b else c))
+                if abs(x - b) <= XATOL:
+                    # the parabola puts the minimum at b: verify it at b ± XATOL (inside the
+                    # bracket); done when both are worse, else the refinement goes on from there
+                    side = [v for v in (b - XATOL, b + XATOL) if a < v < c and v not in pts]
+                    for v in side:
+                        pts[v] = cost(v)
+                    if min(pts, key=lambda v: pts[v]) == b:
+                        break
+                    continue
+                x = min(max(x, a + XATOL / 2), c - XATOL / 2)
+            pts[x] = cost(x)  # every point is kept: the best's neighbours bracket the next step
     alpha = min((a for a in costs if math.isfinite(costs[a])), key=lambda a: costs[a])
     # the final estimate at α̂: srivc to full convergence from the search's iterate
     e = fits[alpha]
@@ -225,8 +275,9 @@ def search_alpha(
     except (FidError, np.linalg.LinAlgError):
         pass
     note = (
-        f"α from a scan of {', '.join(f'{a:g}' for a in grid_pts)} and a bounded Brent search on "
-        f"[{lo:g}, {hi:g}] (tolerance {XATOL:g}), srivc at each α scored by the output-error "
+        f"α from a scan of {', '.join(f'{a:g}' for a in grid_pts)} and safeguarded parabolic "
+        f"interpolation on [{lo:g}, {hi:g}] (tolerance {XATOL:g}), srivc at each α (warm-started "
+        "from the line through its two nearest fits) scored by the output-error "
         "mean square; std and correlation with a1 from the Gauss–Newton covariance of (θ, α)"
     )
     if hit == "upper":
