@@ -62,7 +62,8 @@ def _iv_solve(Phi, Z, z, what):
     znorm = np.linalg.norm(Z, axis=0)
     norms[norms == 0] = 1.0
     znorm[znorm == 0] = 1.0
-    M = (Z / znorm).T @ (Phi / norms)
+    # equilibrated ZᵀΦ scaled after the product: no (N, p) copies of Z and Φ
+    M = (Z.T @ Phi) / np.outer(znorm, norms)
     s = np.linalg.svd(M, compute_uv=False)
     cond = float(np.inf if s[-1] == 0 else s[0] / s[-1])
     if not cond**2 < COND_LIMIT:
@@ -70,7 +71,7 @@ def _iv_solve(Phi, Z, z, what):
             f"the {what} instrument matrix is singular (condition number {cond:.3g}): the input "
             "does not excite the model, or n/m are too high; use a richer input or lower n/m"
         )
-    theta = np.linalg.solve(M, (Z / znorm).T @ z) / norms
+    theta = np.linalg.solve(M, (Z.T @ z) / znorm) / norms
     return theta, cond**2
 
 
@@ -78,7 +79,8 @@ def _iv_cov(Z: np.ndarray, sigma2: float) -> np.ndarray:
     """σ̂²(ZᵀZ)⁻¹, columns equilibrated."""
     norms = np.linalg.norm(Z, axis=0)
     norms[norms == 0] = 1.0
-    return sigma2 * np.linalg.inv((Z / norms).T @ (Z / norms)) / np.outer(norms, norms)
+    scale = np.outer(norms, norms)
+    return sigma2 * np.linalg.inv((Z.T @ Z) / scale) / scale
 
 
 # converged when every parameter moves by less than this fraction of its standard error
@@ -133,17 +135,19 @@ def srivc(
     for it in range(1, max_iter + 1):
         den = np.concatenate([[1.0], a])
         bank = FilterBank(_bank_rows(n, b), den, alpha, grid.dt, grid.n_grid)
-        fy = bank.apply(y, "foh")
-        fu = bank.apply(u, grid.intersample)
-        x_hat = fu[:, n + 1]
+        # only the columns used: y through λ^n … λ^1 (the target and Φ's y part), u through
+        # λ^{m-1} … λ^0 and N̂ (the simulated output), x̂ through λ^{n-1} … λ^0
+        fy = bank.apply(y, "foh", slice(0, n + 1))
+        fu = bank.apply(u, grid.intersample, slice(n + 1 - m, n + 2))
+        x_hat = fu[:, m]
         cols_ic = None
         if ic:
             cols_ic = free_response_columns(bank.poles, alpha, grid.dt, grid.n_grid, n)
             x_hat = x_hat + cols_ic @ x0
-        fx = bank.apply(x_hat, "foh")
+        fx = bank.apply(x_hat, "foh", slice(1, n + 1))
         z = fy[:, 0]
-        Phi = [-fy[:, 1 : n + 1], fu[:, n + 1 - m : n + 1]]
-        Z = [-fx[:, 1 : n + 1], fu[:, n + 1 - m : n + 1]]
+        Phi = [-fy[:, 1 : n + 1], fu[:, :m]]
+        Z = [-fx, fu[:, :m]]
         if ic:
             Phi.append(cols_ic)
             Z.append(cols_ic)

@@ -87,8 +87,13 @@ class Convolver:
         self.nfft = fft.next_fast_len(2 * self.N - 1, real=True)
         self._K = fft.rfft(K, self.nfft, axis=0, workers=-1)
 
-    def __call__(self, x: np.ndarray) -> np.ndarray:
-        out = self.finish(self._K * self.spectrum(x)[:, None])
+    def __call__(self, x: np.ndarray, cols=None) -> np.ndarray:
+        """x convolved with every kernel, or with the kernels ``cols`` (indices): (N, k)."""
+        X = self.spectrum(x)
+        idx = range(self._K.shape[1]) if cols is None else np.arange(self._K.shape[1])[cols]
+        out = np.empty((self.N, len(idx)))
+        for i, j in enumerate(idx):  # a column at a time: no (nfft, k) temporaries
+            out[:, i] = self._inverse(self._K[:, j] * X)
         return out[:, 0] if self.single else out
 
     def spectrum(self, x: np.ndarray) -> np.ndarray:
@@ -97,11 +102,18 @@ class Convolver:
 
         return fft.rfft(np.asarray(x, dtype=float), self.nfft, workers=-1)
 
-    def finish(self, X: np.ndarray) -> np.ndarray:
-        """First N samples of the inverse of spectra X (nfft//2+1, c): (N, c)."""
+    def _inverse(self, X: np.ndarray) -> np.ndarray:
         from scipy import fft
 
-        return fft.irfft(X, self.nfft, axis=0, workers=-1)[: self.N]
+        return fft.irfft(X, self.nfft, workers=-1)[: self.N]
+
+    def finish(self, X: np.ndarray) -> np.ndarray:
+        """First N samples of the inverse of spectra X (nfft//2+1, c): (N, c), its own array
+        (not a view of the zero-padded transform, which would keep twice the memory alive)."""
+        out = np.empty((self.N, X.shape[1]))
+        for j in range(X.shape[1]):
+            out[:, j] = self._inverse(X[:, j])
+        return out
 
     @property
     def kernel_spectra(self) -> np.ndarray:
@@ -204,7 +216,13 @@ class FilterBank:
         self._hat = H / self.dt
         Q = np.zeros((self.N, R.shape[1]))  # R(τ) - R(τ - h)
         Q[1:] = R[1:-1] - R[:-2]
-        self._hat_first = self.step - Q / self.dt - self._hat
+        Q /= self.dt
+        Q += self._hat
+        self._hat_first = self.step - Q
+        del Q
+        # (N+1, k) released: only the tooth needs it again, and ``ramp`` recomputes it (cheap:
+        # the kernels are interpolated in log t)
+        self._ramp = None
 
     @property
     def tooth(self) -> np.ndarray:
@@ -263,14 +281,17 @@ class FilterBank:
             self._convs[kind] = Convolver(getattr(self, kernels))
         return self._convs[kind]
 
-    def apply(self, x: np.ndarray, intersample: str) -> np.ndarray:
-        """Filter x (N,) through every numerator: (N, k), exact for the stated interpolation."""
+    def apply(self, x: np.ndarray, intersample: str, cols: slice = slice(None)) -> np.ndarray:
+        """Filter x (N,) through every numerator, or those of ``cols``: (N, k), exact for the
+        stated interpolation (only the columns asked for are transformed back)."""
         x = np.asarray(x, dtype=float)
         if intersample == "zoh":
-            out = self._convolver("zoh")(np.diff(x, prepend=0.0))
+            out = self._convolver("zoh")(np.diff(x, prepend=0.0), cols)
         else:
-            out = self._convolver("foh")(x) + x[0] * self.hat_first
-        return out + x[:, None] * self.direct[None, :]
+            out = self._convolver("foh")(x, cols)
+            out += x[0] * self.hat_first[:, cols]
+        out += x[:, None] * self.direct[None, cols]
+        return out
 
 
 def powers(top: int, width: int) -> np.ndarray:

@@ -87,15 +87,14 @@ def prefilter(
     q = den.size - 1
     top = n - 1 if spec.kind == "svf" else n  # gpmf needs p^{nα}y/H as the target
     bank = FilterBank(powers(top, q + 1), den, alpha, dt, y.size, roots=spec.roots(n))
-    fy = bank.apply(y, "foh")
-    fu = bank.apply(u, intersample)
     first = 0 if spec.kind == "svf" else 1  # row of λ^{n-1}
     rows = slice(first, first + n)
+    fy = bank.apply(y, "foh")
+    u_cols = bank.apply(u, intersample, slice(first + n - m, first + n))  # only the m used
     if spec.kind == "svf":
         target, y_cols = y.copy(), fy[:, rows]
     else:
         target, y_cols = fy[:, 0], -fy[:, rows]
-    u_cols = fu[:, first + n - m : first + n]
     ic_cols = free_response_columns(bank.poles, alpha, dt, y.size, n) if ic else None
     return Filtered(
         spec=spec,
