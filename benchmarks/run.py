@@ -311,6 +311,221 @@ def bench_cli(quick):
     table("start-up", ["command", "median", "bare python"], [["fid --help", fmt_s(t), fmt_s(base)]])
 
 
+def _direct_kernels():
+    """Context: rational_response evaluates every kernel point by point (the pre-interpolation
+    path), for the before/after comparison."""
+    import contextlib
+
+    from fid.fractional import _kernels
+
+    @contextlib.contextmanager
+    def ctx():
+        old = _kernels._INTERP_MIN
+        _kernels._INTERP_MIN = 1 << 62
+        try:
+            yield
+        finally:
+            _kernels._INTERP_MIN = old
+
+    return ctx()
+
+
+@section("kernels")
+def bench_kernels(quick):
+    """Mittag-Leffler kernels per α: a FilterBank's step + hat kernels (the paper's F, complex
+    poles of λ² + 5λ + 10) point by point (Garrappa / series / asymptotic) against the log-t
+    interpolation, and one FFT convolution of the same length as the baseline."""
+    from fid.fractional import FilterBank, causal_convolve, powers
+
+    N = 10**5
+    x = np.random.default_rng(0).standard_normal(N)
+    k = np.random.default_rng(1).standard_normal((N, 2))
+    fft = median_time(lambda: causal_convolve(x, k), 5)
+    rows = []
+    for alpha in (0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0):
+        out = {}
+
+        def build(alpha=alpha, out=out, key="interp"):
+            b = FilterBank(powers(1, 3), [1, 5, 10], alpha, 0.01, N)
+            out[key] = np.hstack([b.step, b.hat])
+
+        t_i = median_time(build, 3)
+        with _direct_kernels():
+            t_d = median_time(lambda b=build: b(key="direct"), 1 if quick else 3)
+        d, i = out["direct"], out["interp"]
+        err = float(np.max(np.abs(i - d)) / np.max(np.abs(d)))
+        rows.append(
+            [
+                f"{alpha:.1f}",
+                fmt_s(t_d),
+                fmt_s(t_i),
+                f"{t_d / t_i:.0f}x",
+                f"{t_d / fft:.0f}",
+                f"{t_i / fft:.1f}",
+                f"{err:.1e}",
+            ]
+        )
+    table(
+        f"ML kernels, step + hat of a 2-root filter, N = {N:.0e}; one FFT convolution "
+        f"(N, 2 kernels) = {fmt_s(fft)}",
+        ["α", "point by point", "log-t interp", "speed-up", "x FFT before", "x FFT after", "diff"],
+        rows,
+    )
+
+
+def _paper_grid(N, noise_std=0.01):
+    from fid.pipeline import simulate_run
+    from fid.prefilter import make_grid
+    from fid.types import Signals, Source
+
+    c = simulate_run(
+        num=[1, 2], den=[1, 5, 10], alpha=0.6, duration=(N - 1) * 0.01, noise_std=noise_std
+    ).columns
+    sig = Signals(c["t"], c["u"], c["y"], {}, Source("bench", "", "memory"), 0.01)
+    return make_grid(sig, "zoh")
+
+
+@section("search")
+def bench_search(quick):
+    """--alpha auto against one srivc fit (from ls) on the same data, measured in the same run;
+    imports warmed first (scipy.signal is imported by the default prefilter)."""
+    import scipy.optimize  # noqa: F401
+    import scipy.signal  # noqa: F401
+
+    from fid.estimate import least_squares, srivc
+    from fid.prefilter import prefilter
+    from fid.search import search_alpha
+    from fid.types import FilterSpec, ModelStructure
+
+    st = ModelStructure(0.6, 2, 2)
+    rows = []
+    for N in [10**4] if quick else [10**4, 10**5]:
+        g = _paper_grid(N)
+        ls = least_squares(prefilter(g, st, FilterSpec("svf", coefficients=(4.0, 4.0))))
+        t_iv = median_time(lambda g=g, ls=ls: srivc(g, st, ls.a, ls.b), 3)
+        box = {}
+        t_a = median_time(lambda g=g, box=box: box.update(a=search_alpha(g, 2, 2)), 1)
+        a = box["a"]
+        rows.append(
+            [
+                f"{N:.0e}",
+                fmt_s(t_iv),
+                fmt_s(t_a),
+                f"{t_a / t_iv:.1f}",
+                f"{len(a.profile)}",
+                f"{a.alpha:.4f} ± {a.std:.4f}",
+            ]
+        )
+    table(
+        "--alpha auto vs one srivc fit (paper example, σ = 0.01)",
+        ["N", "srivc", "search", "x srivc", "α points", "α̂ ± std"],
+        rows,
+    )
+
+
+def _run_process(cmd):
+    """Wall time and peak RSS (MB) of one child process."""
+    import os
+
+    t0 = time.perf_counter()
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    _, status, usage = os.wait4(proc.pid, 0)
+    wall = time.perf_counter() - t0
+    proc.returncode = os.waitstatus_to_exitcode(status)
+    if proc.returncode not in (0,):
+        raise RuntimeError(f"{cmd[:3]} failed: {proc.stderr.read().decode()[-300:]}")
+    return wall, usage.ru_maxrss / 1024
+
+
+def _fid_cmd():
+    fid = ROOT / ".venv" / "bin" / "fid"
+    return [str(fid)] if fid.exists() else [sys.executable, "-m", "fid"]
+
+
+def _paper_log(d, N):
+    path = f"{d}/paper_{N}.parquet"
+    subprocess.run(
+        [
+            *_fid_cmd(),
+            *("simulate", "-o", path, "--num", "1,2", "--den", "1,5,10", "--alpha", "0.6"),
+            *("--x0", "0.01,0.01", "--duration", f"{(N - 1) * 0.01:.2f}", "--noise-std", "0.01"),
+        ],
+        check=True,
+        capture_output=True,
+    )
+    return path
+
+
+@section("fit-process")
+def bench_fit_process(quick):
+    """`fid fit` as a whole process (start-up, load, fit, write) with the paper's methods and
+    both observers; baseline: a process that only imports fid's pipeline and loads the log."""
+    import tempfile
+
+    rows = []
+    with tempfile.TemporaryDirectory() as d:
+        for N in [10**5] if quick else [10**5, 10**6]:
+            path = _paper_log(d, N)
+            base = [
+                sys.executable,
+                "-c",
+                f"import fid.pipeline, fid.io; fid.io.load({path!r})",
+            ]
+            t_base = statistics.median(_run_process(base)[0] for _ in range(3))
+            fit = [
+                *_fid_cmd(),
+                *("fit", path, "-o", f"{d}/run", "--force", "--alpha", "0.6", "--n", "2"),
+                *("--m", "2", "--prefilter", "svf:4,4", "--method", "ls,nc-ls,rls"),
+                *("--ao", "6,8"),
+            ]
+            runs = [_run_process(fit) for _ in range(1 if N >= 10**6 else 3)]
+            t = statistics.median(r[0] for r in runs)
+            rows.append([f"{N:.0e}", fmt_s(t), fmt_s(t_base), f"{t / t_base:.1f}"])
+    table(
+        "fid fit process, paper pipeline (ls, nc-ls, rls, both observers)",
+        ["N", "wall", "import + load", "x baseline"],
+        rows,
+    )
+
+
+@section("memory")
+def bench_memory(quick):
+    """Peak RSS of `fid fit` with all five methods per N, against a process that imports fid's
+    pipeline and loads the same log (the base), and the bytes per sample above it."""
+    import tempfile
+
+    rows, prev = [], None
+    with tempfile.TemporaryDirectory() as d:
+        for N in [10**4, 10**5] if quick else [10**4, 10**5, 10**6]:
+            path = _paper_log(d, N)
+            _, base = _run_process(
+                [sys.executable, "-c", f"import fid.pipeline, fid.io; fid.io.load({path!r})"]
+            )
+            fit = [
+                *_fid_cmd(),
+                *("fit", path, "-o", f"{d}/run", "--force", "--alpha", "0.6", "--n", "2"),
+                *("--m", "2"),
+            ]
+            wall, peak = _run_process(fit)
+            growth = f"{peak / prev:.2f}" if prev else "-"
+            prev = peak
+            rows.append(
+                [
+                    f"{N:.0e}",
+                    f"{peak:.0f} MB",
+                    growth,
+                    f"{base:.0f} MB",
+                    f"{(peak - base) * 2**20 / N:.0f} B",
+                    fmt_s(wall),
+                ]
+            )
+    table(
+        "peak RSS, fid fit with all five methods (paper example, σ = 0.01)",
+        ["N", "peak RSS", "x per decade", "base", "per sample", "wall"],
+        rows,
+    )
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__)
     p.add_argument("--only", nargs="*", choices=sorted(SECTIONS))

@@ -132,7 +132,9 @@ def srivc(
         )
     theta_prev = np.concatenate([a, b, x0 if ic else []])
     converged, step = False, np.inf
+    fy = fu = fx = Phi = Z = None
     for it in range(1, max_iter + 1):
+        fy = fu = fx = Phi = Z = None  # noqa: F841 (the last iteration's columns: freed first)
         den = np.concatenate([[1.0], a])
         bank = FilterBank(_bank_rows(n, b), den, alpha, grid.dt, grid.n_grid)
         # only the columns used: y through λ^n … λ^1 (the target and Φ's y part), u through

@@ -24,6 +24,7 @@ _TOL = 2e-14  # accepted error of a panel relative to max |f| at its nodes
 _CHECKS = 7  # exact evaluations per panel between the nodes, to test the interpolant
 _WIDTH = 0.5  # first panels: this width in ln t (~0.22 decade)
 _MIN_POINTS = 4 * (_DEG + _CHECKS)  # fewer grid points than this: evaluate them directly
+_CHUNK = 1 << 16  # points per Clenshaw evaluation
 
 _NODES = np.cos(np.pi * (np.arange(_DEG) + 0.5) / _DEG)[::-1]  # ascending in [-1, 1]
 # values at the nodes -> Chebyshev coefficients (discrete orthogonality of T_k at these nodes)
@@ -72,7 +73,17 @@ def on_log_grid(f, t: np.ndarray) -> np.ndarray:
     edges = np.maximum(hi_x - _WIDTH * np.arange(k, -1, -1), lo_x)
     bounds = np.searchsorted(x, edges, side="left")
     bounds[-1] = x.size
-    parts: list[tuple[int, np.ndarray]] = []
+    out: np.ndarray | None = None
+
+    def put(i0: int, vals: np.ndarray) -> None:
+        nonlocal out
+        if out is None or (np.iscomplexobj(vals) and not np.iscomplexobj(out)):
+            new = np.empty(t.size, dtype=np.result_type(vals, np.float64))
+            if out is not None:
+                new[:] = out
+            out = new
+        out[first + i0 : first + i0 + vals.size] = vals
+
     stack = [
         (float(a), float(b), int(i0), int(i1))
         for a, b, i0, i1 in zip(edges[:-1], edges[1:], bounds[:-1], bounds[1:], strict=True)
@@ -82,7 +93,7 @@ def on_log_grid(f, t: np.ndarray) -> np.ndarray:
         if i1 <= i0:
             continue
         if i1 - i0 < _MIN_POINTS:
-            parts.append((i0, f(tp[i0:i1])))
+            put(i0, f(tp[i0:i1]))
             continue
         mid, half = 0.5 * (a + b), 0.5 * (b - a)
         probe = np.exp(mid + half * np.concatenate([_NODES, _CHECK_X]))
@@ -98,16 +109,15 @@ def on_log_grid(f, t: np.ndarray) -> np.ndarray:
             )
         )
         if ok:
-            s = (x[i0:i1] - mid) / half
-            parts.append((i0, _clenshaw(c, np.clip(s, -1.0, 1.0))))
+            for j0 in range(i0, i1, _CHUNK):  # bounded temporaries on long panels
+                j1 = min(j0 + _CHUNK, i1)
+                put(j0, _clenshaw(c, np.clip((x[j0:j1] - mid) / half, -1.0, 1.0)))
         else:
             j = min(max(int(np.searchsorted(x, mid)), i0), i1)
             stack.append((mid, b, j, i1))
             stack.append((a, mid, i0, j))
-    dtype = np.result_type(*(p.dtype for _, p in parts), *(() if head is None else (head.dtype,)))
-    out = np.empty(t.size, dtype=dtype)
     if head is not None:
+        if out is None or (np.iscomplexobj(head) and not np.iscomplexobj(out)):
+            put(0, np.zeros(0, dtype=head.dtype))
         out[:first] = head
-    for i0, p in parts:
-        out[first + i0 : first + i0 + p.size] = p
     return out
