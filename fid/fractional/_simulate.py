@@ -261,15 +261,23 @@ class FilterBank:
         bank's kernel FFTs (computed once, shared by every call), so it costs one inverse FFT
         per output column instead of two per part."""
         step, tooth = self._convolver("zoh"), self._convolver("tooth")
+        # the spectra are all these sums need: the (N, k) kernels are released (recomputed if
+        # asked for again)
+        self._step = self._ramp = self._tooth = None
         acc = None
         direct = 0.0
         for c, d, cols in parts:
             c = np.asarray(c, dtype=float)
             d = np.asarray(d, dtype=float)
-            term = step.kernel_spectra[:, cols] * step.spectrum(np.diff(c, prepend=0.0))[:, None]
-            if np.any(d):
-                term += tooth.kernel_spectra[:, cols] * tooth.spectrum(self.dt * d)[:, None]
-            acc = term if acc is None else acc + term
+            ks, kt = step.kernel_spectra[:, cols], tooth.kernel_spectra[:, cols]
+            if acc is None:
+                acc = np.zeros((ks.shape[0], ks.shape[1]), dtype=complex)
+            X = step.spectrum(np.diff(c, prepend=0.0))
+            D = tooth.spectrum(self.dt * d) if np.any(d) else None
+            for i in range(ks.shape[1]):  # in place, a column at a time
+                acc[:, i] += ks[:, i] * X
+                if D is not None:
+                    acc[:, i] += kt[:, i] * D
             direct = direct + c[:, None] * self.direct[None, cols]
         return step.finish(acc) + direct
 

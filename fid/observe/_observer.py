@@ -111,5 +111,5 @@ def run_observer(
         x_hat += rational_response(free, bank.poles, alpha, 1.0 - alpha, t)
     y_hat = x_hat[:, 0].copy()
     return ObserverResult(
-        x_hat=x_hat, y_hat=y_hat, innovation=y - y_hat, ao=ao, gains=L.copy(), adaptive=adaptive
+        x_hat=x_hat, y_hat=y_hat, innovation=y - y_hat, ao=ao, gains=L, adaptive=adaptive
     )

@@ -1,0 +1,45 @@
+"""FilterBank's shortcuts against its plain paths (same kernels, so equal to FFT round-off).
+
+- ``apply(x, kind, cols)`` transforms back only some columns: equal to ``apply(x, kind)[:, cols]``.
+- ``apply_piecewise_linear_sum`` forms the observer's sum over equations in the frequency domain:
+  equal to the sum of ``apply_piecewise_linear`` over the parts.
+Tolerance 1e-13 of the largest value: both are FFT convolutions of the same length.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from fid.fractional import FilterBank, canonical_state_numerators, powers
+
+N = 3000
+DT = 0.01
+
+
+@pytest.mark.parametrize("kind", ["zoh", "foh"])
+def test_apply_some_columns_equals_the_columns_of_apply(kind):
+    bank = FilterBank(powers(2, 4), [1.0, 6.0, 11.0, 6.0], 0.7, DT, N)
+    x = np.random.default_rng(3).standard_normal(N)
+    full = bank.apply(x, kind)
+    for cols in (slice(0, 2), slice(1, 3), slice(2, 3)):
+        part = bank.apply(x, kind, cols)
+        assert part.shape == full[:, cols].shape
+        np.testing.assert_allclose(part, full[:, cols], rtol=0, atol=1e-13 * np.abs(full).max())
+
+
+def test_piecewise_linear_sum_equals_the_sum_of_its_parts():
+    den = np.array([1.0, 6.0, 8.0])
+    eye = np.eye(2)
+    nums = np.vstack([canonical_state_numerators(den, eye[j]) for j in range(2)])
+    rng = np.random.default_rng(4)
+    parts = [
+        (rng.standard_normal(N), rng.standard_normal(N), slice(2 * j, 2 * j + 2)) for j in (0, 1)
+    ]
+    ref_bank = FilterBank(nums, den, 0.6, DT, N)
+    ref = sum(ref_bank.apply_piecewise_linear(c, d, cols) for c, d, cols in parts)
+    bank = FilterBank(nums, den, 0.6, DT, N)
+    got = bank.apply_piecewise_linear_sum(parts)
+    np.testing.assert_allclose(got, ref, rtol=0, atol=1e-13 * np.abs(ref).max())
+    # the kernels it released are recomputed on demand, identical
+    np.testing.assert_array_equal(bank.step, ref_bank.step)
