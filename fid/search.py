@@ -217,11 +217,17 @@ def search_alpha(
                     break
                 x = 0.5 * (b + other)
             else:
-                a, c = xs[k - 1], xs[k + 1]
-                fa, fb, fc = pts[a], pts[b], pts[c]
-                p = (b - a) ** 2 * (fb - fc) - (b - c) ** 2 * (fb - fa)
-                q = (b - a) * (fb - fc) - (b - c) * (fb - fa)
-                x = b - 0.5 * p / q if q != 0 and math.isfinite(fa + fc) else math.nan
+                a, c = xs[k - 1], xs[k + 1]  # the bracket
+                # the parabola through b and its two nearest points (either side: once b ± XATOL
+                # are known it is local and jumps to the minimum instead of creeping towards it)
+                p1, p2 = sorted((v for v in xs if v != b), key=lambda v: abs(v - b))[:2]
+                f1, fb, f2 = pts[p1], pts[b], pts[p2]
+                p = (b - p1) ** 2 * (fb - f2) - (b - p2) ** 2 * (fb - f1)
+                q = (b - p1) * (fb - f2) - (b - p2) * (fb - f1)
+                u, v, w = sorted((p1, b, p2))
+                curv = ((pts[w] - pts[v]) / (w - v) - (pts[v] - pts[u]) / (v - u)) / (w - u)
+                ok = q != 0 and math.isfinite(f1 + f2) and curv > 0  # a minimum, not a maximum
+                x = b - 0.5 * p / q if ok else math.nan
                 if not a < x < c:  # no finite parabola through the three: bisect the larger side
                     x = 0.5 * (b + (a if b - a > c - b else c))
                 if abs(x - b) <= XATOL:
