@@ -85,6 +85,27 @@ def poles_of(poly) -> PoleSet:
                 break
         else:
             clusters.append([r])
+    # A root of multiplicity m comes back spread over a circle of radius ~eps^{1/m}·|λ| (a
+    # triple root: ~6e-6, its members ~1.1e-5 apart, beyond _MERGE_RTOL, and a conjugate pair
+    # among them is then snapped onto two equal real roots kept apart): clusters whose means
+    # are within 4·eps^{1/m} of each other are one root, m their combined size plus one (the
+    # root that may still join them), at most the degree.
+    joined = True
+    while joined and len(clusters) > 1:
+        joined = False
+        for i in range(len(clusters)):
+            for j in range(i + 1, len(clusters)):
+                ci, cj = clusters[i], clusters[j]
+                zi, zj = np.mean(ci), np.mean(cj)
+                m = min(len(ci) + len(cj) + 1, len(roots))
+                spread = 4.0 * np.finfo(float).eps ** (1.0 / m)
+                if abs(zi - zj) <= max(spread, _MERGE_RTOL) * max(1.0, abs(zi)):
+                    clusters[i] = ci + cj
+                    del clusters[j]
+                    joined = True
+                    break
+            if joined:
+                break
     merged = []
     for c in clusters:
         z = complex(np.mean(c))
