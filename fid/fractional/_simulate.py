@@ -116,12 +116,38 @@ class Convolver:
         self.nfft = fft.next_fast_len(2 * self.N - 1, real=True)
         self._K = fft.rfft(K, self.nfft, axis=0, workers=-1)
 
-    def __call__(self, x: np.ndarray) -> np.ndarray:
+    def __call__(self, x: np.ndarray, cols=None) -> np.ndarray:
+        """x convolved with every kernel, or with the kernels ``cols`` (indices): (N, k)."""
+        X = self.spectrum(x)
+        idx = range(self._K.shape[1]) if cols is None else np.arange(self._K.shape[1])[cols]
+        out = np.empty((self.N, len(idx)))
+        for i, j in enumerate(idx):  # a column at a time: no (nfft, k) temporaries
+            out[:, i] = self._inverse(self._K[:, j] * X)
+        return out[:, 0] if self.single else out
+
+    def spectrum(self, x: np.ndarray) -> np.ndarray:
+        """rfft of x (N,) zero-padded to the convolution length."""
         from scipy import fft
 
-        X = fft.rfft(np.asarray(x, dtype=float), self.nfft, workers=-1)
-        out = fft.irfft(self._K * X[:, None], self.nfft, axis=0, workers=-1)[: self.N]
-        return out[:, 0] if self.single else out
+        return fft.rfft(np.asarray(x, dtype=float), self.nfft, workers=-1)
+
+    def _inverse(self, X: np.ndarray) -> np.ndarray:
+        from scipy import fft
+
+        return fft.irfft(X, self.nfft, workers=-1)[: self.N]
+
+    def finish(self, X: np.ndarray) -> np.ndarray:
+        """First N samples of the inverse of spectra X (nfft//2+1, c): (N, c), its own array
+        (not a view of the zero-padded transform, which would keep twice the memory alive)."""
+        out = np.empty((self.N, X.shape[1]))
+        for j in range(X.shape[1]):
+            out[:, j] = self._inverse(X[:, j])
+        return out
+
+    @property
+    def kernel_spectra(self) -> np.ndarray:
+        """rfft of the kernels, (nfft//2+1, k)."""
+        return self._K
 
 
 def causal_convolve(x: np.ndarray, kernels: np.ndarray) -> np.ndarray:
@@ -262,7 +288,13 @@ class FilterBank:
         self._hat = H / self.dt
         Q = np.zeros((self.N, R.shape[1]))  # R(τ) - R(τ - h)
         Q[1:] = R[1:-1] - R[:-2]
-        self._hat_first = self.step - Q / self.dt - self._hat
+        Q /= self.dt
+        Q += self._hat
+        self._hat_first = self.step - Q
+        del Q
+        # (N+1, k) released: only the tooth needs it again, and ``ramp`` recomputes it (cheap:
+        # the kernels are interpolated in log t)
+        self._ramp = None
 
     @property
     def tooth(self) -> np.ndarray:
@@ -309,14 +341,43 @@ class FilterBank:
             out = out + causal_convolve(self.dt * d, self.tooth[:, cols])
         return out + c[:, None] * self.direct[None, cols]
 
+    def apply_piecewise_linear_sum(self, parts) -> np.ndarray:
+        """Σ over ``parts`` = [(c, d, cols), …] of ``apply_piecewise_linear(c, d, cols)``, the
+        column groups of equal width: the sum is formed in the frequency domain with the
+        bank's kernel FFTs (computed once, shared by every call), so it costs one inverse FFT
+        per output column instead of two per part."""
+        step, tooth = self._convolver("zoh"), self._convolver("tooth")
+        # the spectra are all these sums need: the (N, k) kernels are released (recomputed if
+        # asked for again)
+        self._step = self._ramp = self._tooth = None
+        acc = None
+        direct = 0.0
+        for c, d, cols in parts:
+            c = np.asarray(c, dtype=float)
+            d = np.asarray(d, dtype=float)
+            ks, kt = step.kernel_spectra[:, cols], tooth.kernel_spectra[:, cols]
+            if acc is None:
+                acc = np.zeros((ks.shape[0], ks.shape[1]), dtype=complex)
+            X = step.spectrum(np.diff(c, prepend=0.0))
+            D = tooth.spectrum(self.dt * d) if np.any(d) else None
+            for i in range(ks.shape[1]):  # in place, a column at a time
+                acc[:, i] += ks[:, i] * X
+                if D is not None:
+                    acc[:, i] += kt[:, i] * D
+            direct = direct + c[:, None] * self.direct[None, cols]
+        return step.finish(acc) + direct
+
     def _convolver(self, kind: str) -> Convolver:
-        """The kernel FFTs, computed once per kernel kind and shared by every signal."""
+        """The kernel FFTs, computed once per kernel kind (zoh: step, foh: hat, tooth) and
+        shared by every signal."""
         if kind not in self._convs:
-            self._convs[kind] = Convolver(self.step if kind == "zoh" else self.hat)
+            kernels = {"zoh": "step", "foh": "hat", "tooth": "tooth"}[kind]
+            self._convs[kind] = Convolver(getattr(self, kernels))
         return self._convs[kind]
 
-    def apply(self, x: np.ndarray, intersample: str) -> np.ndarray:
-        """Filter x (N,) through every numerator: (N, k), exact for the stated interpolation.
+    def apply(self, x: np.ndarray, intersample: str, cols: slice = slice(None)) -> np.ndarray:
+        """Filter x (N,) through every numerator, or those of ``cols``: (N, k), exact for the
+        stated interpolation (only the columns asked for are transformed back).
 
         Parameters
         ----------
@@ -324,6 +385,8 @@ class FilterBank:
             The samples, shape (N,); zero before t_0.
         intersample : str
             ``zoh`` (x held between samples) or ``foh`` (x linear between samples).
+        cols : slice, optional
+            The numerators to apply [default: all].
 
         Returns
         -------
@@ -332,10 +395,12 @@ class FilterBank:
         """
         x = np.asarray(x, dtype=float)
         if intersample == "zoh":
-            out = self._convolver("zoh")(np.diff(x, prepend=0.0))
+            out = self._convolver("zoh")(np.diff(x, prepend=0.0), cols)
         else:
-            out = self._convolver("foh")(x) + x[0] * self.hat_first
-        return out + x[:, None] * self.direct[None, :]
+            out = self._convolver("foh")(x, cols)
+            out += x[0] * self.hat_first[:, cols]
+        out += x[:, None] * self.direct[None, cols]
+        return out
 
 
 def powers(top: int, width: int) -> np.ndarray:
