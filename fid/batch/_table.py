@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 import re
 from datetime import UTC, datetime
 from pathlib import PurePath
@@ -163,6 +162,3 @@ def fleet_columns(
     inputs["family"] = family
     return cols, res, inputs
 
-
-def _finite(x) -> float | None:
-    return None if x is None or not math.isfinite(float(x)) else float(x)
