@@ -109,10 +109,11 @@ FLEET_OUT ?= fleet_demo
 FLEET_SEED ?= 0
 fleet-demo: pyc
 	$(PY) -m fid.batch._demo $(FLEET_OUT) $(FLEET_SEED)
+	@mkdir -p $(FLEET_OUT)/runs
 	$(FID) batch $(FLEET_OUT)/logs -o $(FLEET_OUT)/runs --pipeline $(FLEET_OUT)/fleet.toml \
 		--reports html --time-pattern '(?P<t>\d{8}T\d{6})' --unit-pattern '^(?P<unit>U\d+)_' \
-		--html $(FLEET_OUT)/fleet.html --rrd $(FLEET_OUT)/fleet.rrd
-	@echo "fleet report: $(FLEET_OUT)/fleet.html, $(FLEET_OUT)/fleet.rrd; table: $(FLEET_OUT)/runs/summary.csv"
+		--html $(FLEET_OUT)/runs/fleet.html --rrd $(FLEET_OUT)/runs/fleet.rrd
+	@echo "fleet report: $(FLEET_OUT)/runs/fleet.{html,rrd}; table: $(FLEET_OUT)/runs/summary.csv"
 
 # --- batch: every *.mcap, *.csv, *.parquet in LOGS -> OUT/<name>/ (make -j runs them in
 # parallel; a log is redone only when it or the pipeline changed). A log that fails leaves its

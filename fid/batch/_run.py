@@ -96,9 +96,11 @@ def run_batch(
     refit : bool
         Fit every log, even those whose run is current.
     force : bool
-        Replace run folders that ``fid batch`` did not write.
+        Replace run folders that ``fid batch`` did not write, and an existing summary table or
+        fleet report outside OUT.
     summary : str or Path, optional
-        The summary table [default: OUT/summary.csv]; replaced on every batch.
+        The summary table [default: OUT/summary.csv]; inside OUT it is replaced on every
+        batch.
     fleet : dict, optional
         Keyword arguments of :func:`fid.pipeline.commands.summarise_dir` (times, units,
         false-alarm rate, ``html``, ``rrd``).
@@ -142,6 +144,14 @@ def run_batch(
         raise SpecError(f"--false-alarm must be in (0, 1), got {fa}")
     found = discover_logs(logs)
     out = Path(out).absolute()
+    # the summary and fleet reports inside OUT are fid batch's own and are replaced on every
+    # batch; one elsewhere is replaced only with --force (checked before any work)
+    from ..report import check_writable_target
+
+    for path, kind in ((summary, "summary table"), *(((fleet or {}).get(k), "fleet report")
+                                                     for k in ("html", "rrd"))):  # fmt: skip
+        if path is not None and not Path(path).absolute().is_relative_to(out):
+            check_writable_target(Path(path), force=force, kind=kind)
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:

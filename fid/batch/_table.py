@@ -161,4 +161,3 @@ def fleet_columns(
     cols["drift_p"] = res.drift_p.copy()
     inputs["family"] = family
     return cols, res, inputs
-

@@ -82,3 +82,12 @@ def test_scheduler_from_flag_then_environment_then_pipeline(tmp_path, monkeypatc
     assert resolve_scheduler("tcp://flag:3", spec) == "tcp://flag:3"
     monkeypatch.delenv("FID_SCHEDULER")
     assert resolve_scheduler(None, build_spec(alpha=0.6, n=2, m=2)) is None
+
+
+def test_an_existing_fleet_report_outside_out_needs_force(fid, tmp_path, logs):
+    pipe = write_pipeline(tmp_path)
+    (tmp_path / "fleet.html").write_text("mine")
+    r = fid("batch", logs, "-o", tmp_path / "out", "--pipeline", pipe, "--html",
+            tmp_path / "fleet.html")  # fmt: skip
+    r.assert_clean_error(5, "fleet report", "exists; pass --force")
+    assert (tmp_path / "fleet.html").read_text() == "mine" and not (tmp_path / "out").exists()
