@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 import re
 from datetime import UTC, datetime
 from pathlib import PurePath
@@ -162,7 +161,3 @@ def fleet_columns(
     cols["drift_p"] = res.drift_p.copy()
     inputs["family"] = family
     return cols, res, inputs
-
-
-def _finite(x) -> float | None:
-    return None if x is None or not math.isfinite(float(x)) else float(x)
