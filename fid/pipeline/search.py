@@ -1,10 +1,11 @@
 """Unknown α and unknown order: searches that run srivc inside and score the output error.
 
-``search_alpha``: a coarse scan of α over 0.1 … 1 then a bounded Brent search in the best
-bracket, each point a srivc fit warm-started from its nearest neighbour, scored by the
-output-error mean square; the uncertainty of α (jointly with θ) is the Gauss–Newton covariance
-at the final estimate. ``search_order``: srivc for every (n, m) up to a maximum, compared by
-BIC (and shown with AIC and the validation fit).
+``search_alpha``: a coarse scan of α over 0.2 … 1 (0.1 on demand), the best point converged,
+then safeguarded parabolic interpolation in its bracket, each point a srivc fit warm-started
+from the line through its two nearest fits, scored by the output-error mean square; the
+uncertainty of α (jointly with θ) is the Gauss–Newton covariance at the final estimate.
+``search_order``: srivc for every (n, m) up to a maximum, compared by BIC (and shown with AIC
+and the validation fit).
 """
 
 from __future__ import annotations
@@ -103,6 +104,79 @@ def srivc_at(
     return srivc(grid, st, a0, b0, x0_start=x0_start, ic=ic, tol=tol, max_iter=max_iter)
 
 
+class _Profile:
+    """The output-error cost of srivc at each α tried, with the fits behind it.
+
+    ``cost(α)`` fits srivc at α once (again on request, to convergence) from the best warm
+    start the fits so far give, and keeps the fit, its cost and whether it went beyond the
+    scan's few steps.
+    """
+
+    def __init__(self, grid: Grid, n: int, m: int, *, ic: bool, prefilter: str, progress):
+        self.grid, self.n, self.m, self.ic, self.prefilter = grid, n, m, ic, prefilter
+        self.progress = progress
+        self.fits: dict[float, Estimate | None] = {}
+        self.costs: dict[float, float] = {}
+        self.errors: list[str] = []
+        self.full: set[float] = set()  # the α whose srivc went beyond the scan's few steps
+
+    def warm_start(self, alpha: float) -> tuple[np.ndarray, np.ndarray, np.ndarray | None] | None:
+        """(a, b, x0) to start srivc at ``alpha`` from, or None."""
+        near = sorted((abs(a - alpha), a) for a, e in self.fits.items() if e is not None)
+        if not near:
+            return None
+        # this α's own iterate when refining it, else the nearest α's
+        e = self.fits[near[0][1]]
+        assert e is not None  # near holds only the α with a fit
+        start = (e.a, e.b, e.x0)
+        if len(near) >= 2 and near[0][0] > 0:
+            # θ moves smoothly with α: the line through the two nearest fits, when it is
+            # close (within twice their spacing) — reuse across nearby α
+            (_, a1), (_, a2) = near[:2]
+            e1, e2 = self.fits[a1], self.fits[a2]
+            if e1 is not None and e2 is not None and a1 != a2:
+                if abs(alpha - a1) <= 2 * abs(a2 - a1):
+                    w = (alpha - a1) / (a2 - a1)
+                    lin = [
+                        None if (u is None or v is None) else u + w * (v - u)
+                        for u, v in ((e1.a, e2.a), (e1.b, e2.b), (e1.x0, e2.x0))
+                    ]
+                    if lin[0] is not None and lin[1] is not None:
+                        start = (lin[0], lin[1], lin[2])
+        return start
+
+    def cost(self, alpha: float, max_iter: int = SEARCH_MAX_ITER, again: bool = False) -> float:
+        alpha = float(alpha)
+        if alpha in self.costs and not again:
+            return self.costs[alpha]
+        if self.progress:
+            self.progress(f"α = {alpha:.4f}")
+        e: Estimate | None
+        try:
+            e = srivc_at(
+                self.grid,
+                ModelStructure(alpha, self.n, self.m),
+                ic=self.ic,
+                prefilter=self.prefilter,
+                start=self.warm_start(alpha),
+                tol=SEARCH_TOL,
+                max_iter=max_iter,
+            )
+            c = float(np.mean(e.residuals**2)) if e.tf().is_stable() else math.inf
+        except FidError as exc:
+            e, c = None, math.inf
+            self.errors.append(f"α={alpha:.3g}: {exc}")
+        self.fits[alpha], self.costs[alpha] = e, c
+        if max_iter >= SEARCH_MAX_ITER or (e is not None and e.converged):
+            self.full.add(alpha)
+        return c
+
+    def best(self) -> float:
+        """The α of the lowest finite cost."""
+        finite = [a for a in self.costs if math.isfinite(self.costs[a])]
+        return min(finite, key=lambda a: self.costs[a])
+
+
 def search_alpha(
     grid: Grid,
     n: int,
@@ -114,171 +188,189 @@ def search_alpha(
     max_iter: int = 30,
     progress: Callable[[str], None] | None = None,
 ) -> AlphaSearch:
-    """Estimate α in [ALPHA_MIN, 1] with the coefficients (see the module docstring); ``tol``
-    and ``max_iter`` are those of the final srivc fit at α̂.
+    """Estimate α in [ALPHA_MIN, 1] with the coefficients (see the module docstring).
+
+    Parameters
+    ----------
+    grid : Grid
+        The estimation data on the filters' grid.
+    n, m : int
+        The structure's degrees.
+    ic : bool
+        Estimate x(0) in every srivc fit.
+    prefilter : str
+        The prefilter of ls, srivc's start where no warm start exists.
+    tol, max_iter : float, int
+        The stopping rule of the final srivc fit at α̂.
+    progress : callable, optional
+        ``progress(label)`` at every srivc fit.
+
+    Returns
+    -------
+    AlphaSearch
 
     Raises
     ------
     IdentifiabilityError
         srivc fails at every α tried.
     """
-    from ..estimate import ALPHA_MIN, gauss_newton_covariance
+    prof = _Profile(grid, n, m, ic=ic, prefilter=prefilter, progress=progress)
+    grid_pts, j = _scan(prof)
+    lo, hi = _refine(prof, grid_pts, j)
+    alpha = prof.best()
+    est, std, corr = _final_estimate(prof, alpha, tol=tol, max_iter=max_iter)
+    hit = _bound_hit(alpha)
+    costs, fits = prof.costs, prof.fits
+    profile = tuple(sorted((a, costs[a]) for a in costs))
+    done = tuple(bool((f := fits[a]) is not None and f.converged) for a, _ in profile)
+    return AlphaSearch(alpha, std, corr, profile, hit, est, _note(grid_pts, lo, hi, hit), done)
 
-    fits: dict[float, Estimate | None] = {}
-    costs: dict[float, float] = {}
-    errors: list[str] = []
-    full: set[float] = set()  # the α whose srivc went beyond the scan's few steps
 
-    def cost(alpha: float, max_iter: int = SEARCH_MAX_ITER, again: bool = False) -> float:
-        alpha = float(alpha)
-        if alpha in costs and not again:
-            return costs[alpha]
-        if progress:
-            progress(f"α = {alpha:.4f}")
-        near = sorted((abs(a - alpha), a) for a, e in fits.items() if e is not None)
-        start = None
-        if near:  # warm start: this α's own iterate when refining it, else the nearest α's
-            e = fits[near[0][1]]
-            start = (e.a, e.b, e.x0)
-        if len(near) >= 2 and near[0][0] > 0:
-            # θ moves smoothly with α: the line through the two nearest fits, when it is
-            # close (within twice their spacing) — reuse across nearby α
-            (_, a1), (_, a2) = near[:2]
-            e1, e2 = fits[a1], fits[a2]
-            if a1 != a2 and abs(alpha - a1) <= 2 * abs(a2 - a1):
-                w = (alpha - a1) / (a2 - a1)
-                lin = [
-                    None if (u is None or v is None) else u + w * (v - u)
-                    for u, v in ((e1.a, e2.a), (e1.b, e2.b), (e1.x0, e2.x0))
-                ]
-                start = (lin[0], lin[1], lin[2]) if lin[0] is not None else start
-        st = ModelStructure(alpha, n, m)
-        try:
-            e = srivc_at(
-                grid,
-                st,
-                ic=ic,
-                prefilter=prefilter,
-                start=start,
-                tol=SEARCH_TOL,
-                max_iter=max_iter,
-            )
-            c = float(np.mean(e.residuals**2)) if e.tf().is_stable() else math.inf
-        except FidError as exc:
-            e, c = None, math.inf
-            errors.append(f"α={alpha:.3g}: {exc}")
-        fits[alpha], costs[alpha] = e, c
-        if max_iter >= SEARCH_MAX_ITER or (e is not None and e.converged):
-            full.add(alpha)
-        return c
-
+def _scan(prof: _Profile) -> tuple[list[float], int]:
+    """The coarse scan (its few iterations rank well where the profile is steep), then the best
+    scan point converged until it is a converged one (a flat profile: a weak input). Returns
+    the scan's points and the index of the best."""
+    costs = prof.costs
     grid_pts = list(COARSE)
     for a in COARSE:
-        cost(a, COARSE_MAX_ITER)
+        prof.cost(a, COARSE_MAX_ITER)
     if min(COARSE, key=lambda a: costs[a]) == COARSE[0]:
         grid_pts.insert(0, 0.1)  # the low end is costly (no asymptotic fast path): only on demand
-        cost(0.1, COARSE_MAX_ITER)
-    finite = [a for a in grid_pts if math.isfinite(costs[a])]
-    if not finite:
+        prof.cost(0.1, COARSE_MAX_ITER)
+    if not any(math.isfinite(costs[a]) for a in grid_pts):
         raise IdentifiabilityError(
             f"α search: srivc found no stable model at any α in {grid_pts[0]}…1 "
-            f"({errors[0] if errors else 'unstable everywhere'}); check n/m and the input"
+            f"({prof.errors[0] if prof.errors else 'unstable everywhere'}); check n/m and the "
+            "input"
         )
 
-    # the scan's few iterations rank well where the profile is steep; the best point and its
-    # neighbours are converged before the refinement (a flat profile: a weak input)
     def best_of(pts):
         ok = [a for a in pts if math.isfinite(costs[a])]
         return grid_pts.index(min(ok, key=lambda a: costs[a]))
 
+    j = best_of(grid_pts)
     for _ in range(len(grid_pts)):  # until the best scan point is a converged one
         j = best_of(grid_pts)
-        if grid_pts[j] in full:
+        if grid_pts[j] in prof.full:
             break
-        cost(grid_pts[j], again=True)
+        prof.cost(grid_pts[j], again=True)
+    return grid_pts, j
+
+
+def _refine(prof: _Profile, grid_pts: list[float], j: int) -> tuple[float, float]:
+    """Safeguarded successive parabolic interpolation in the scan's bracket [lo, hi] of its
+    best point (returned): each step inside the bracket, at least XATOL/2 from its points; a
+    best point at a bracket end (a bound of the range) is approached by halving; it stops when
+    the parabola's step is ≤ XATOL and the costs at α̂ ± XATOL confirm the minimum."""
+    from ..estimate import ALPHA_MIN
+
     lo = grid_pts[j - 1] if j > 0 else ALPHA_MIN
     hi = grid_pts[j + 1] if j + 1 < len(grid_pts) else 1.0
     # the scan's neighbours only bracket: the parabola starts from converged points at ±NEAR
     near_pts = [v for v in (grid_pts[j] - NEAR, grid_pts[j] + NEAR) if lo < v < hi]
-    # safeguarded successive parabolic interpolation through the best point and its two
-    # neighbours: each step inside the bracket, at least XATOL/2 from its points; a best point at
-    # a bracket end (a bound of the range) is approached by halving; stops when the parabola's
-    # step is ≤ XATOL and the costs at α̂ ± XATOL confirm the minimum
     with warnings.catch_warnings():  # inf costs (unstable fits) in the parabola's arithmetic
         warnings.simplefilter("ignore", RuntimeWarning)
-        pts = {a: cost(a) for a in {lo, grid_pts[j], hi, *near_pts}}
+        pts = {a: prof.cost(a) for a in {lo, grid_pts[j], hi, *near_pts}}
         for _ in range(REFINE_MAX):
-            xs = sorted(pts)
-            k = min(range(len(xs)), key=lambda i: pts[xs[i]])
-            b = xs[k]
-            if k in (0, len(xs) - 1):
-                other = xs[1] if k == 0 else xs[-2]
-                if abs(b - other) < XATOL:
+            kind, x, side = _parabola_step(pts)
+            if kind == "stop":
+                break
+            if kind == "verify":
+                # the parabola puts the minimum at the best point b: verify it at b ± XATOL;
+                # done when both are worse, else the refinement goes on from there
+                for v in side:
+                    pts[v] = prof.cost(v)
+                if min(pts, key=lambda v: pts[v]) == x:
                     break
-                x = 0.5 * (b + other)
-            else:
-                a, c = xs[k - 1], xs[k + 1]  # the bracket
-                # the parabola through b and its two nearest points (either side: once b ± XATOL
-                # are known it is local and jumps to the minimum instead of creeping towards it)
-                p1, p2 = sorted((v for v in xs if v != b), key=lambda v: abs(v - b))[:2]
-                f1, fb, f2 = pts[p1], pts[b], pts[p2]
-                p = (b - p1) ** 2 * (fb - f2) - (b - p2) ** 2 * (fb - f1)
-                q = (b - p1) * (fb - f2) - (b - p2) * (fb - f1)
-                u, v, w = sorted((p1, b, p2))
-                curv = ((pts[w] - pts[v]) / (w - v) - (pts[v] - pts[u]) / (v - u)) / (w - u)
-                ok = q != 0 and math.isfinite(f1 + f2) and curv > 0  # a minimum, not a maximum
-                x = b - 0.5 * p / q if ok else math.nan
-                if not a < x < c:  # no finite parabola through the three: bisect the larger side
-                    x = 0.5 * (b + (a if b - a > c - b else c))
-                if abs(x - b) <= XATOL:
-                    # the parabola puts the minimum at b: verify it at b ± XATOL (inside the
-                    # bracket); done when both are worse, else the refinement goes on from there
-                    side = [v for v in (b - XATOL, b + XATOL) if a < v < c and v not in pts]
-                    for v in side:
-                        pts[v] = cost(v)
-                    if min(pts, key=lambda v: pts[v]) == b:
-                        break
-                    continue
-                x = min(max(x, a + XATOL / 2), c - XATOL / 2)
-            pts[x] = cost(x)  # every point is kept: the best's neighbours bracket the next step
-    alpha = min((a for a in costs if math.isfinite(costs[a])), key=lambda a: costs[a])
-    # the final estimate at α̂: srivc to full convergence from the search's iterate
-    e = fits[alpha]
+                continue
+            pts[x] = prof.cost(x)  # every point is kept: the best's neighbours bracket the next
+    return lo, hi
+
+
+def _parabola_step(pts: dict[float, float]) -> tuple[str, float, list[float]]:
+    """The next step of :func:`_refine` from the costs so far: ("point", x, []) to evaluate x,
+    ("verify", b, [b ± XATOL not yet known]) when the parabola's minimum is the best point b,
+    or ("stop", b, []) when a best point at the bracket's end is within XATOL of its neighbour."""
+    xs = sorted(pts)
+    k = min(range(len(xs)), key=lambda i: pts[xs[i]])
+    b = xs[k]
+    if k in (0, len(xs) - 1):
+        other = xs[1] if k == 0 else xs[-2]
+        if abs(b - other) < XATOL:
+            return "stop", b, []
+        return "point", 0.5 * (b + other), []
+    a, c = xs[k - 1], xs[k + 1]  # the bracket
+    # the parabola through b and its two nearest points (either side: once b ± XATOL are known
+    # it is local and jumps to the minimum instead of creeping towards it)
+    p1, p2 = sorted((v for v in xs if v != b), key=lambda v: abs(v - b))[:2]
+    f1, fb, f2 = pts[p1], pts[b], pts[p2]
+    p = (b - p1) ** 2 * (fb - f2) - (b - p2) ** 2 * (fb - f1)
+    q = (b - p1) * (fb - f2) - (b - p2) * (fb - f1)
+    u, v, w = sorted((p1, b, p2))
+    curv = ((pts[w] - pts[v]) / (w - v) - (pts[v] - pts[u]) / (v - u)) / (w - u)
+    ok = q != 0 and math.isfinite(f1 + f2) and curv > 0  # a minimum, not a maximum
+    x = b - 0.5 * p / q if ok else math.nan
+    if not a < x < c:  # no finite parabola through the three: bisect the larger side
+        x = 0.5 * (b + (a if b - a > c - b else c))
+    if abs(x - b) <= XATOL:
+        return "verify", b, [v for v in (b - XATOL, b + XATOL) if a < v < c and v not in pts]
+    return "point", min(max(x, a + XATOL / 2), c - XATOL / 2), []
+
+
+def _final_estimate(
+    prof: _Profile, alpha: float, *, tol: float, max_iter: int
+) -> tuple[Estimate, float | None, float | None]:
+    """srivc at α̂ to full convergence from the search's iterate, carrying the joint (θ, α)
+    Gauss–Newton covariance; with the std of α and its correlation with a1."""
+    from ..estimate import gauss_newton_covariance
+
+    e = prof.fits[alpha]
+    assert e is not None  # α̂ has the lowest finite cost: it has a fit
+    st = ModelStructure(alpha, prof.n, prof.m)
     est = srivc_at(
-        grid,
-        ModelStructure(alpha, n, m),
-        ic=ic,
-        prefilter=prefilter,
+        prof.grid,
+        st,
+        ic=prof.ic,
+        prefilter=prof.prefilter,
         start=(e.a, e.b, e.x0),
         tol=tol,
         max_iter=max_iter,
     )
-    hit = None
-    if alpha >= 1.0 - 2 * XATOL:
-        hit = "upper"
-    elif alpha <= ALPHA_MIN + 2 * XATOL:
-        hit = "lower"
-    st = ModelStructure(alpha, n, m)
-    std = corr = None
     try:
-        names, cov, _ = gauss_newton_covariance(grid, st, est.a, est.b, x0=est.x0)
-        i = names.index("alpha")
-        std = float(math.sqrt(max(cov[i, i], 0.0)))
-        d = math.sqrt(max(cov[0, 0], 0) * max(cov[i, i], 0))
-        corr = float(cov[0, i] / d) if d > 0 else None
-        # the srivc estimate carries the joint covariance: its a, b standard errors include
-        # the uncertainty of α (at fixed α̂ they would cover the truth far too rarely: a1 and
-        # α are correlated at ~0.99)
-        k = st.n_params
-        est = replace(
-            est,
-            theta=np.concatenate([est.theta, [alpha]]),
-            theta_names=tuple(names),
-            cov=cov,
-            cov_ab=cov[:k, :k],
-        )
+        names, cov, _ = gauss_newton_covariance(prof.grid, st, est.a, est.b, x0=est.x0)
     except (FidError, np.linalg.LinAlgError):
-        pass
+        return est, None, None
+    i = names.index("alpha")
+    std = float(math.sqrt(max(cov[i, i], 0.0)))
+    d = math.sqrt(max(cov[0, 0], 0) * max(cov[i, i], 0))
+    corr = float(cov[0, i] / d) if d > 0 else None
+    # the srivc estimate carries the joint covariance: its a, b standard errors include the
+    # uncertainty of α (at fixed α̂ they would cover the truth far too rarely: a1 and α are
+    # correlated at ~0.99)
+    k = st.n_params
+    est = replace(
+        est,
+        theta=np.concatenate([est.theta, [alpha]]),
+        theta_names=tuple(names),
+        cov=cov,
+        cov_ab=cov[:k, :k],
+    )
+    return est, std, corr
+
+
+def _bound_hit(alpha: float) -> str | None:
+    from ..estimate import ALPHA_MIN
+
+    if alpha >= 1.0 - 2 * XATOL:
+        return "upper"
+    if alpha <= ALPHA_MIN + 2 * XATOL:
+        return "lower"
+    return None
+
+
+def _note(grid_pts: list[float], lo: float, hi: float, hit: str | None) -> str:
+    from ..estimate import ALPHA_MIN
+
     note = (
         f"α from a scan of {', '.join(f'{a:g}' for a in grid_pts)} and safeguarded parabolic "
         f"interpolation on [{lo:g}, {hi:g}] (tolerance {XATOL:g}), srivc at each α (warm-started "
@@ -294,9 +386,7 @@ def search_alpha(
         note += (
             f"; the search hit the lower bound α = {ALPHA_MIN}: try a higher n or check the input"
         )
-    profile = tuple(sorted((a, costs[a]) for a in costs))
-    done = tuple(bool(fits[a] is not None and fits[a].converged) for a, _ in profile)
-    return AlphaSearch(alpha, std, corr, profile, hit, est, note, done)
+    return note
 
 
 ORDER_RULE = (
@@ -364,72 +454,23 @@ def search_order(
         No structure gives a stable, converged model.
     """
     rows = []
-    searches: dict = {}
-    estimates: dict = {}
-    N = grid.n_samples
+    searches: dict[tuple[int, int], AlphaSearch] = {}
+    estimates: dict[tuple[int, int], Estimate] = {}
     for n in n_values:
         for m in m_values:
             if m > n:
                 continue
             if progress:
                 progress(f"order n={n}, m={m}")
-            row = {
-                "n": n,
-                "m": m,
-                "alpha": None,
-                "p": n + m + (n if ic else 0) + (1 if alpha == "auto" else 0),
-                "fit_percent": None,
-                "validation_fit_percent": None,
-                "sigma2": None,
-                "aic": None,
-                "bic": None,
-                "stable": False,
-                "converged": False,
-                "note": "",
-            }
-            try:
-                if alpha == "auto":
-                    searches[(n, m)] = search_alpha(
-                        grid, n, m, ic=ic, prefilter=prefilter, tol=tol, max_iter=max_iter
-                    )
-                    est = searches[(n, m)].estimate
-                else:
-                    st = ModelStructure(alpha, n, m)
-                    est = srivc_at(
-                        grid,
-                        st,
-                        ic=ic,
-                        prefilter=prefilter,
-                        tol=tol,
-                        max_iter=max_iter,
-                    )
-                estimates[(n, m)] = est
-            except FidError as exc:
-                row["note"] = str(exc).split(";")[0]
-                rows.append(row)
-                continue
-            row["alpha"] = est.structure.alpha
-            row["converged"] = bool(est.converged)
-            row["stable"] = bool(est.tf().is_stable())
-            if row["stable"]:
-                sc = score(est)
-                s2 = sc.sigma2
-                row.update(
-                    {
-                        "fit_percent": sc.fit_percent,
-                        "validation_fit_percent": sc.validation_fit_percent,
-                        "sigma2": s2,
-                    }
-                )
-                if s2 > 0:
-                    row["aic"] = N * math.log(s2) + 2 * row["p"]
-                    row["bic"] = N * math.log(s2) + row["p"] * math.log(N)
-            row["note"] = (
-                ""
-                if row["stable"] and row["converged"]
-                else ("unstable" if not row["stable"] else "did not converge")
-            )
+            row, est, search = _order_row(
+                grid, n, m, alpha=alpha, ic=ic, prefilter=prefilter, score=score, tol=tol,
+                max_iter=max_iter,
+            )  # fmt: skip
             rows.append(row)
+            if est is not None:
+                estimates[(n, m)] = est
+            if search is not None:
+                searches[(n, m)] = search
     ok = [r for r in rows if r["stable"] and r["converged"] and r["bic"] is not None]
     if not ok:
         raise IdentifiabilityError(
@@ -440,3 +481,64 @@ def search_order(
     best = min(ok, key=lambda r: r["bic"])
     alpha_out = best["alpha"]
     return OrderSearch(tuple(rows), (best["n"], best["m"]), alpha_out, searches, estimates)
+
+
+def _order_row(
+    grid: Grid,
+    n: int,
+    m: int,
+    *,
+    alpha: float | str,
+    ic: bool,
+    prefilter: str,
+    score: Callable[[Estimate], Score],
+    tol: float,
+    max_iter: int,
+) -> tuple[dict, Estimate | None, AlphaSearch | None]:
+    """One structure of the order search: its table row, its srivc fit and its α search."""
+    N = grid.n_samples
+    row: dict = {
+        "n": n,
+        "m": m,
+        "alpha": None,
+        "p": n + m + (n if ic else 0) + (1 if alpha == "auto" else 0),
+        "fit_percent": None,
+        "validation_fit_percent": None,
+        "sigma2": None,
+        "aic": None,
+        "bic": None,
+        "stable": False,
+        "converged": False,
+        "note": "",
+    }
+    search = None
+    try:
+        if alpha == "auto":
+            search = search_alpha(
+                grid, n, m, ic=ic, prefilter=prefilter, tol=tol, max_iter=max_iter
+            )
+            est = search.estimate
+        else:
+            st = ModelStructure(float(alpha), n, m)
+            est = srivc_at(grid, st, ic=ic, prefilter=prefilter, tol=tol, max_iter=max_iter)
+    except FidError as exc:
+        row["note"] = str(exc).split(";")[0]
+        return row, None, None
+    row["alpha"] = est.structure.alpha
+    row["converged"] = bool(est.converged)
+    row["stable"] = bool(est.tf().is_stable())
+    if row["stable"]:
+        sc = score(est)
+        s2 = sc.sigma2
+        row["fit_percent"] = sc.fit_percent
+        row["validation_fit_percent"] = sc.validation_fit_percent
+        row["sigma2"] = s2
+        if s2 > 0:
+            row["aic"] = N * math.log(s2) + 2 * row["p"]
+            row["bic"] = N * math.log(s2) + row["p"] * math.log(N)
+    row["note"] = (
+        ""
+        if row["stable"] and row["converged"]
+        else ("unstable" if not row["stable"] else "did not converge")
+    )
+    return row, est, search
