@@ -174,13 +174,16 @@ class FittedRun:
         *,
         method: str | None = None,
         margin: float = 100.0,
+        form: str = "tf",
     ):
-        """The rational approximation as a ``control.TransferFunction`` (``fid[control]``).
+        """The rational approximation for python-control (``fid[control]``).
 
         Its error over the band is :meth:`rational`'s ``max_magnitude_error_db`` and
-        ``max_phase_error_deg``.
+        ``max_phase_error_deg``. ``form="tf"`` gives a ``control.TransferFunction``,
+        ``form="ss"`` a cascade ``control.StateSpace`` of the same model, well conditioned for
+        time responses (see :meth:`fid.rational.RationalModel.to_control`).
         """
-        return self.rational(band, order, method=method, margin=margin).to_control()
+        return self.rational(band, order, method=method, margin=margin).to_control(form)
 
     def default_band(self) -> tuple[float, float]:
         """The run's frequency grid's span, else 1e-2…1e2 rad/s."""

@@ -101,13 +101,27 @@ class RationalModel:
         """H(jω)."""
         return self(1j * np.asarray(omega, dtype=float))
 
-    def to_control(self):
-        """The model as a ``control.TransferFunction`` (needs ``pip install fid[control]``).
+    def to_control(self, form: str = "tf"):
+        """The model for python-control (needs ``pip install fid[control]``).
+
+        Parameters
+        ----------
+        form : str
+            ``tf``: a ``control.TransferFunction`` (built from the zeros, poles and gain; fine
+            for frequency-domain work, but its polynomials have degree n(2N+1), whose
+            coefficients span tens of decades: a time simulation through them is
+            ill-conditioned). ``ss``: a ``control.StateSpace`` that cascades the model's
+            second-order sections (each a 2-state realisation), the same zeros, poles and
+            gain, well conditioned for step responses and simulation.
+
+        Returns
+        -------
+        control.TransferFunction or control.StateSpace
 
         Raises
         ------
         SpecError
-            python-control is not installed.
+            python-control is not installed, or an unknown ``form``.
         """
         try:
             import control
@@ -115,7 +129,18 @@ class RationalModel:
             raise SpecError(
                 "the rational model needs python-control: pip install 'fid[control]'"
             ) from None
-        return control.zpk(self.zeros, self.poles, self.gain)
+        if form == "tf":
+            return control.zpk(self.zeros, self.poles, self.gain)
+        if form != "ss":
+            raise SpecError(f"form must be tf or ss, got {form!r}")
+        from scipy.signal import zpk2sos
+
+        sos = zpk2sos(self.zeros, self.poles, self.gain, analog=True)
+        sections = [control.tf2ss(control.tf(row[:3], row[3:])) for row in sos]
+        out = sections[0]
+        for sec in sections[1:]:
+            out = control.series(out, sec)
+        return out
 
     def to_dict(self) -> dict:
         """JSON-ready: zeros and poles as [re, im] pairs, gain, bands, order, errors."""

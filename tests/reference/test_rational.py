@@ -51,6 +51,33 @@ def test_step_response_within_1_percent_of_exact_simulation():
     assert control.dcgain(H) == pytest.approx(PLANT.dcgain(), rel=1e-3)
 
 
+def test_cascade_state_space_is_the_same_model_and_well_conditioned():
+    # form="ss" cascades second-order sections: the same frequency response as the zpk (to
+    # round-off), and a step response that does not depend on 1e-11 perturbations of the model
+    # (the degree-26 transfer function's does, by ~0.3 % of the gain: ill-conditioned
+    # polynomials); 1 % is the bound, the cascade is measured at 0.07 %
+    control = pytest.importorskip("control")
+    r = rational_approximation(PLANT, BAND, 6)
+    S = r.to_control("ss")
+    assert isinstance(S, control.StateSpace) and S.nstates == r.poles.size
+    w = np.logspace(-2, 2, 41)
+    resp = np.squeeze(S(1j * w))
+    np.testing.assert_allclose(resp, r.freqresp(w), rtol=1e-9)
+    dt = 0.01
+    t = dt * np.arange(10001)
+    exact = simulate(PLANT, np.ones_like(t), dt).y
+    y = np.squeeze(control.step_response(S, T=t).outputs)
+    err = np.abs(y - exact)[t >= 1 / BAND[1]] / abs(PLANT.dcgain())
+    assert err.max() < 0.01
+    nudged = CommensurateTF(PLANT.num * (1 + 1e-11), PLANT.den, PLANT.alpha)
+    y2 = np.squeeze(
+        control.step_response(rational_approximation(nudged, BAND, 6).to_control("ss"), T=t).outputs
+    )
+    assert np.max(np.abs(y2 - y)) <= 1e-8 * abs(PLANT.dcgain())
+    with pytest.raises(SpecError, match="form must be tf or ss"):
+        r.to_control("zpk")
+
+
 def test_alpha_one_is_the_model_itself():
     G = CommensurateTF([2.0, 1.0], [1.0, 3.0, 2.0], 1.0)
     r = rational_approximation(G, BAND, 4)
