@@ -116,8 +116,11 @@ def on_log_grid(f, t: np.ndarray) -> np.ndarray:
             j = min(max(int(np.searchsorted(x, mid)), i0), i1)
             stack.append((mid, b, j, i1))
             stack.append((a, mid, i0, j))
+    # internal invariant: the panels cover every t > 0 (at least 2 * _MIN_POINTS of them), so
+    # put() has allocated ``out``
+    assert out is not None
     if head is not None:
-        if out is None or (np.iscomplexobj(head) and not np.iscomplexobj(out)):
+        if np.iscomplexobj(head) and not np.iscomplexobj(out):
             put(0, np.zeros(0, dtype=head.dtype))
         out[:first] = head
     return out

@@ -214,8 +214,8 @@ def ml_derivative(z, alpha: float, beta: float, k: int, *, _ml=None) -> np.ndarr
         c = np.array([1.0])
         for kk in range(k):
             nc = np.zeros(kk + 2)
-            j = np.arange(kk + 1)
-            nc[: kk + 1] += c * (j + 1 - beta - kk * alpha)
+            jj = np.arange(kk + 1)
+            nc[: kk + 1] += c * (jj + 1 - beta - kk * alpha)
             nc[1:] += c
             c = nc
         acc = np.zeros_like(out)

@@ -226,11 +226,11 @@ class FilterBank:
         self.nums = padded[:, 1:] - self.direct[:, None] * self.den[None, 1:]
         self.alpha, self.dt, self.N = float(alpha), float(dt), int(n_samples)
         self.poles: PoleSet = PoleSet.from_roots(roots) if roots is not None else poles_of(den)
-        self._step = None
-        self._ramp = None
-        self._hat = None
-        self._hat_first = None
-        self._tooth = None
+        self._step: np.ndarray | None = None
+        self._ramp: np.ndarray | None = None
+        self._hat: np.ndarray | None = None
+        self._hat_first: np.ndarray | None = None
+        self._tooth: np.ndarray | None = None
         self._ml_cache: dict = {}  # E_{α,β}(λ_i t^α) shared by the step and ramp kernels
         self._convs: dict = {}  # kernel FFTs by kind
 
@@ -268,7 +268,7 @@ class FilterBank:
         the convolution is well conditioned on long records.
         """
         if self._hat is None:
-            self._hats()
+            return self._hats()[0]
         return self._hat
 
     @property
@@ -277,24 +277,27 @@ class FilterBank:
         carries a half hat (jump to 1 at t_0, linear to 0 at t_1) instead of a full one;
         add x_0 · hat_first to Σ_j x_j H(t_k - t_j)."""
         if self._hat_first is None:
-            self._hats()
+            return self._hats()[1]
         return self._hat_first
 
-    def _hats(self) -> None:
+    def _hats(self) -> tuple[np.ndarray, np.ndarray]:
+        """Compute and keep ``hat`` and ``hat_first``; return them."""
         R = self.ramp
         H = np.empty((self.N, R.shape[1]))
         H[0] = R[1]
         H[1:] = R[2:] - 2.0 * R[1:-1] + R[:-2]
-        self._hat = H / self.dt
+        hat = H / self.dt
         Q = np.zeros((self.N, R.shape[1]))  # R(τ) - R(τ - h)
         Q[1:] = R[1:-1] - R[:-2]
         Q /= self.dt
-        Q += self._hat
-        self._hat_first = self.step - Q
+        Q += hat
+        hat_first = self.step - Q
         del Q
+        self._hat, self._hat_first = hat, hat_first
         # (N+1, k) released: only the tooth needs it again, and ``ramp`` recomputes it (cheap:
         # the kernels are interpolated in log t)
         self._ramp = None
+        return hat, hat_first
 
     @property
     def tooth(self) -> np.ndarray:
@@ -350,8 +353,8 @@ class FilterBank:
         # the spectra are all these sums need: the (N, k) kernels are released (recomputed if
         # asked for again)
         self._step = self._ramp = self._tooth = None
-        acc = None
-        direct = 0.0
+        acc: np.ndarray | None = None
+        direct: float | np.ndarray = 0.0
         for c, d, cols in parts:
             c = np.asarray(c, dtype=float)
             d = np.asarray(d, dtype=float)
@@ -365,6 +368,8 @@ class FilterBank:
                 if D is not None:
                     acc[:, i] += kt[:, i] * D
             direct = direct + c[:, None] * self.direct[None, cols]
+        if acc is None:
+            raise ValueError("apply_piecewise_linear_sum needs at least one part")
         return step.finish(acc) + direct
 
     def _convolver(self, kind: str) -> Convolver:
