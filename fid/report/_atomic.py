@@ -99,9 +99,9 @@ def atomic_file(path: Path, *, force: bool, kind: str = "output"):
     """Yield a temporary path in the target's folder; on success rename it onto ``path``."""
     path = check_writable_target(Path(path), force=force, kind=kind)
     remove_stale_temporaries(path)
-    fd, tmp = tempfile.mkstemp(prefix=_tmp_prefix(path), suffix=".tmp", dir=path.parent or ".")
+    fd, tmp_name = tempfile.mkstemp(prefix=_tmp_prefix(path), suffix=".tmp", dir=path.parent or ".")
     os.close(fd)
-    tmp = Path(tmp)
+    tmp = Path(tmp_name)
     try:
         yield tmp
         _check_space(tmp)
@@ -165,7 +165,7 @@ def remove_stale_temporaries(path: Path) -> list[Path]:
     """
     path = Path(path)
     folder = path.parent if str(path.parent) else Path(".")
-    removed = []
+    removed: list[Path] = []
     prefix = f".{path.name}."
     try:
         entries = list(folder.iterdir())

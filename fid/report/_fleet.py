@@ -61,13 +61,13 @@ def _colour(row, name: str) -> str:
     return "tab:orange" if row["drift"] else "tab:blue"
 
 
-def _forest(rows, res) -> list[tuple[str, str]]:
+def _forest(rows, res) -> list[tuple[str, tuple[str, int]]]:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    figs: list[tuple[str, str]] = []
+    figs: list[tuple[str, tuple[str, int]]] = []
     fam = [r for r in rows if r["in_family"]]
     if res is None or not fam:
         return figs
@@ -87,7 +87,7 @@ def _forest(rows, res) -> list[tuple[str, str]]:
     return figs
 
 
-def _over_time(rows, res) -> list[tuple[str, str]]:
+def _over_time(rows, res) -> list[tuple[str, tuple[str, int]]]:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -96,7 +96,7 @@ def _over_time(rows, res) -> list[tuple[str, str]]:
     fam = [r for r in rows if r["in_family"] and r["time"] is not None]
     if res is None or len(fam) < 2:
         return []
-    figs = []
+    figs: list[tuple[str, tuple[str, int]]] = []
     for name in res.names:
         fig, ax = plt.subplots(figsize=(6.4, 2.6))
         t = np.array([datetime.fromtimestamp(r["time"], UTC) for r in fam])
@@ -172,9 +172,9 @@ def _html(rows, res, figs, alpha_fa) -> str:
         f"drifting series: {e(', '.join(drifting)) or 'none'}.</p>"
     )
     imgs = "".join(
-        f"<figure><img alt='{e(t)}' src='data:image/png;base64,{p}'><figcaption>{e(t)}"
-        "</figcaption></figure>"
-        for t, p in figs
+        f"<figure><img alt='{e(t)}' width='{w}' src='data:image/png;base64,{p}'>"
+        f"<figcaption>{e(t)}</figcaption></figure>"
+        for t, (p, w) in figs
     )
     return (
         "<!doctype html><html><head><meta charset='utf-8'><title>fid fleet report</title>"
