@@ -114,13 +114,15 @@ class PipelineSpec:
                     object.__setattr__(self, name, (float if name == "alpha" else int)(v))
                 except ValueError:
                     raise SpecError(f"{name} must be a number or 'auto', got {v!r}") from None
+        # each of α, n, m is now a number or "auto" (the only string left)
+        alpha, n, m = self.alpha, self.n, self.m
         # validates α, n, m where they are given ("auto" stands in as 0.5 / max-order)
         ModelStructure(
-            0.5 if self.alpha == "auto" else self.alpha,
-            self.max_order if self.n == "auto" else self.n,
-            (1 if self.n == "auto" else self.n) if self.m == "auto" else self.m,
+            0.5 if isinstance(alpha, str) else alpha,
+            self.max_order if isinstance(n, str) else n,
+            (1 if isinstance(n, str) else n) if isinstance(m, str) else m,
         )
-        if self.n == "auto" and self.m != "auto" and self.m > self.max_order:
+        if isinstance(n, str) and not isinstance(m, str) and m > self.max_order:
             raise SpecError(f"m={self.m} exceeds --max-order {self.max_order}")
         if self.validate is not None and not (0 < self.validate < 1):
             raise SpecError(

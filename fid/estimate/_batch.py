@@ -113,13 +113,13 @@ def noise_compensated_ls(f: Filtered, *, tol: float = 1e-8, max_iter: int = 20) 
         d = 1.0 / np.sqrt(np.diag(G))
         theta = d * np.linalg.solve(G * d[:, None] * d[None, :], rhs * d)
         resid = z - phi @ theta[:k0] - vcols @ theta[k0:]
-        step = np.linalg.norm(theta - prev)
+        step = float(np.linalg.norm(theta - prev))
         prev = theta
-        rel = step / np.linalg.norm(theta)
+        rel = step / float(np.linalg.norm(theta))
         if rel <= tol:
             converged = True
             break
-        model = np.linalg.norm(theta[:k0] - prev_model) / np.linalg.norm(theta[:k0])
+        model = float(np.linalg.norm(theta[:k0] - prev_model) / np.linalg.norm(theta[:k0]))
         prev_model = theta[:k0]
         if model < best:
             best, best_at = model, n_iter
@@ -127,6 +127,7 @@ def noise_compensated_ls(f: Filtered, *, tol: float = 1e-8, max_iter: int = 20) 
             stalled = True
             break
     theta, resid, sigma2, cov, cond = solve_ls(np.hstack([phi, vcols]), z, "nc-ls")
+    notes: tuple[str, ...]
     if converged:
         notes = ()
     elif stalled:
