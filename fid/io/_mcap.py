@@ -54,9 +54,8 @@ def parse_signal(spec: str, name: str) -> Request:
     """
     if not isinstance(spec, str) or not spec.strip():
         raise SpecError(f"{name} must be TOPIC or TOPIC:FIELD, got {spec!r}")
-    topic, sep, field = spec.strip().rpartition(":")
-    if not sep:
-        topic, field = field, None
+    head, sep, tail = spec.strip().rpartition(":")
+    topic, field = (head, tail) if sep else (tail, None)
     if not topic or (sep and not field):
         raise SpecError(f"{name} must be TOPIC or TOPIC:FIELD, got {spec!r}")
     return Request(topic, field)
@@ -234,7 +233,10 @@ def _prepare(s: Series, time: str, where: str, drop_nonfinite: bool, is_input: b
     Returns (t_ns, values, notes).
     """
     order = np.argsort(s.log_ns, kind="stable")
-    t = {"log": s.log_ns, "publish": s.pub_ns, "header": s.hdr_ns}[time][order]
+    stamps = {"log": s.log_ns, "publish": s.pub_ns, "header": s.hdr_ns}[time]
+    # internal invariant: both readers fill hdr_ns when asked for header stamps (time "header")
+    assert stamps is not None
+    t = stamps[order]
     v = s.values[order]
     name = f"{s.topic}:{s.field}"
     tname = _TIME_NAMES[time]

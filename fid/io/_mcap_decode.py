@@ -59,11 +59,11 @@ def make_decoder(channel, schema) -> Callable[[bytes], object]:
         if schema is None or schema.encoding != "ros2msg":
             got = "no schema" if schema is None else f"schema encoding {schema.encoding!r}"
             raise Unsupported(f"CDR messages need a ros2msg schema, found {got}")
-        from mcap_ros2.decoder import DecoderFactory
+        from mcap_ros2.decoder import DecoderFactory as Ros2DecoderFactory
 
         try:  # the vendored rosidl parser prints to stderr before it raises: keep it quiet
             with contextlib.redirect_stderr(io.StringIO()):
-                dec = DecoderFactory().decoder_for("cdr", schema)
+                dec = Ros2DecoderFactory().decoder_for("cdr", schema)
         except Exception as exc:  # … and it raises many types
             raise Unsupported(
                 f"cannot parse ROS 2 schema {schema.name!r} "
@@ -77,11 +77,11 @@ def make_decoder(channel, schema) -> Callable[[bytes], object]:
             got = "no schema" if schema is None else f"schema encoding {schema.encoding!r}"
             raise Unsupported(f"protobuf messages need a protobuf schema, found {got}")
         try:
-            from mcap_protobuf.decoder import DecoderFactory
+            from mcap_protobuf.decoder import DecoderFactory as ProtobufDecoderFactory
         except ImportError:  # pragma: no cover - a declared dependency
             raise Unsupported("protobuf support (mcap-protobuf-support) is not installed") from None
         try:
-            dec = DecoderFactory().decoder_for("protobuf", schema)
+            dec = ProtobufDecoderFactory().decoder_for("protobuf", schema)
         except Exception as exc:
             raise Unsupported(
                 f"cannot load protobuf schema {schema.name!r}: {_first_line(exc)}"

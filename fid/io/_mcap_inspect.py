@@ -88,7 +88,7 @@ def inspect_mcap(path, *, recover: bool = False) -> dict:
 def _channel(scan: Scan, ch, logs: list, probes: list) -> dict:
     schema = scan.schema_of(ch)
     n = len(logs)
-    t = np.sort(np.array(logs, dtype=np.uint64)) if n else None
+    t = np.sort(np.array(logs, dtype=np.uint64))  # read only when n ≥ 1
     rate = jitter = None
     if n >= 2 and t[-1] > t[0]:
         rate = (n - 1) / (float(t[-1] - t[0]) / 1e9)

@@ -85,8 +85,9 @@ def read_python(path: Path, requests: list[Request], *, header: bool, recover: b
     orphans: dict[int, list] = {}  # messages met before their channel (a damaged file)
     for m in scan.messages():
         cid = m.channel_id
-        topic = chan_topic.get(cid, 0)
-        if topic == 0:
+        try:
+            topic = chan_topic[cid]
+        except KeyError:  # the first message of this channel
             ch = scan.channels.get(cid)
             if ch is None:
                 orphans.setdefault(cid, []).append(m)
@@ -202,7 +203,7 @@ def _decode_one(dec, data, topic, i, log_ns, where):
 
 def _slow_block(decoders, getters, cids, datas, block, topic, log_ns, where):
     """Redo a block message by message to name the one that fails."""
-    parts = [[] for _ in getters[cids[block[0]]]]
+    parts: list[list] = [[] for _ in getters[cids[block[0]]]]
     for i in block:
         obj = _decode_one(decoders[cids[i]], datas[i], topic, i, log_ns, where)
         for j, (path, g) in enumerate(getters[cids[i]]):

@@ -83,7 +83,7 @@ def read_rerun(path: Path, requests: list[Request], *, header: bool) -> list[Ser
         expected = sum(ch.message_count or 0 for ch in by_topic[req.topic])
         cols = columns.get(req.topic)
         n = 0 if cols is None else len(cols["log"])
-        if n != expected or n == 0:
+        if cols is None or n != expected or n == 0:
             raise Unsupported(f"read {n} of the {expected} messages of {req.topic!r}")
         chans = by_topic[req.topic]
         out.append(_series(req, cols, chans, header, path.name))

@@ -10,10 +10,14 @@ caller raises :class:`~fid.errors.DataError` offering ``--recover``.
 from __future__ import annotations
 
 import os
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from ..errors import DataError
+
+if TYPE_CHECKING:  # mcap is imported where it is used
+    from mcap.records import Header, McapRecord, Statistics
 
 __all__ = ["MAGIC", "Scan", "check_mcap_file"]
 
@@ -50,10 +54,10 @@ class Scan:
     def __init__(self, path, *, recover: bool = False) -> None:
         self.path = Path(path)
         self.recover = recover
-        self.header = None
+        self.header: Header | None = None
         self.schemas: dict = {}
         self.channels: dict = {}
-        self.statistics = None
+        self.statistics: Statistics | None = None
         self.n_messages = 0
         self.n_attachments = 0
         self.n_metadata = 0
@@ -91,7 +95,7 @@ class Scan:
                 except Exception as exc:  # mcap raises EndOfFile, struct.error, McapError …
                     self.error = _describe(exc, self.n_messages)
                     break
-                batch = (rec,)
+                batch: Sequence[McapRecord] = (rec,)
                 if isinstance(rec, Chunk):
                     try:
                         batch = breakup_chunk(rec, validate_crc=True)

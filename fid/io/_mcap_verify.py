@@ -86,6 +86,7 @@ def _check_chunk(rec: memoryview, at: int) -> str | None:
     data = rec[start : start + rlen]
     if crc == 0:
         return f"the chunk at byte {at} has no CRC to check it by"
+    raw: bytes | memoryview
     try:
         if comp == "":
             raw = data
