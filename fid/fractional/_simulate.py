@@ -126,7 +126,18 @@ class Convolver:
         return out[:, 0] if self.single else out
 
     def spectrum(self, x: np.ndarray) -> np.ndarray:
-        """rfft of x (N,) zero-padded to the convolution length."""
+        """rfft of x (N,) zero-padded to the convolution length.
+
+        Parameters
+        ----------
+        x : array_like
+            The signal, shape (N,).
+
+        Returns
+        -------
+        numpy.ndarray
+            Its spectrum, shape (nfft // 2 + 1,).
+        """
         from scipy import fft
 
         return fft.rfft(np.asarray(x, dtype=float), self.nfft, workers=-1)
@@ -138,7 +149,18 @@ class Convolver:
 
     def finish(self, X: np.ndarray) -> np.ndarray:
         """First N samples of the inverse of spectra X (nfft//2+1, c): (N, c), its own array
-        (not a view of the zero-padded transform, which would keep twice the memory alive)."""
+        (not a view of the zero-padded transform, which would keep twice the memory alive).
+
+        Parameters
+        ----------
+        X : numpy.ndarray
+            Spectra, shape (nfft // 2 + 1, c), e.g. products with the kernels' spectra.
+
+        Returns
+        -------
+        numpy.ndarray
+            Shape (N, c).
+        """
         out = np.empty((self.N, X.shape[1]))
         for j in range(X.shape[1]):
             out[:, j] = self._inverse(X[:, j])
@@ -348,7 +370,19 @@ class FilterBank:
         """Σ over ``parts`` = [(c, d, cols), …] of ``apply_piecewise_linear(c, d, cols)``, the
         column groups of equal width: the sum is formed in the frequency domain with the
         bank's kernel FFTs (computed once, shared by every call), so it costs one inverse FFT
-        per output column instead of two per part."""
+        per output column instead of two per part.
+
+        Parameters
+        ----------
+        parts : sequence of (array_like, array_like, slice)
+            (c, d, cols): the held values c (N,), the slopes d (N,) and the numerators they go
+            through, each group of the same width.
+
+        Returns
+        -------
+        numpy.ndarray
+            The sum, shape (N, width).
+        """
         step, tooth = self._convolver("zoh"), self._convolver("tooth")
         # the spectra are all these sums need: the (N, k) kernels are released (recomputed if
         # asked for again)
