@@ -71,11 +71,16 @@ demo: pyc
 pyc: $(STAMP)
 	@$(PY) -m compileall -q -j 0 fid tests benchmarks
 
+# the suite runs on every core (pytest-xdist), a test file per worker (module fixtures are
+# made once); TEST_JOBS=0 runs it in this process alone
+TEST_JOBS ?= auto
+TEST_ARGS = -q $(if $(filter 0,$(TEST_JOBS)),,-n $(TEST_JOBS) --dist loadfile)
+
 test: pyc
-	$(PY) -m pytest -q
+	$(PY) -m pytest $(TEST_ARGS)
 
 test-fast: pyc
-	$(PY) -m pytest -q -m "not slow"
+	$(PY) -m pytest $(TEST_ARGS) -m "not slow"
 
 bench: pyc
 	$(PY) benchmarks/run.py

@@ -26,13 +26,16 @@ from ._term_table import estimate_table_rows, split_columns
 __all__ = ["print_summary", "summary_markdown"]
 
 
-_MD_PUNCT = re.compile(r"([\\`*_{}\[\]()<>#+\-.!|~&])")
+# what can open markdown or HTML mid-line: emphasis, code, links and images, raw HTML and
+# entities, tables, strikethrough (line-start markers never arise: the text follows fid's own)
+_MD_PUNCT = re.compile(r"([\\`*_\[\]<>|~&])")
 
 
 def md_text(text) -> str:
-    """Plain text inside markdown: every markdown (and HTML) punctuation backslash-escaped, so
-    a string from a file (a column, topic or file name, a warning quoting one) is shown as it
-    is and never becomes a link, an image, emphasis or raw HTML."""
+    """Plain text inside markdown, after fid's own words on a line: the punctuation that opens
+    markdown or HTML mid-line backslash-escaped, so a string from a file (a column, topic or
+    file name, a warning quoting one) is shown as it is and never becomes a link, an image,
+    emphasis or raw HTML."""
     return _MD_PUNCT.sub(r"\\\1", str(text))
 
 
