@@ -29,6 +29,26 @@ app = typer.Typer(
 )
 
 
+# the MCAP selection options, shared by the commands that load a log (fit, predict)
+McapU = Annotated[str | None, typer.Option("--u", help="MCAP input signal TOPIC[:FIELD].")]
+McapY = Annotated[str | None, typer.Option("--y", help="MCAP output signal TOPIC[:FIELD].")]
+McapTime = Annotated[
+    str | None,
+    typer.Option("--time", help="MCAP time stamps: log | publish | header [default: log]."),
+]
+McapAlign = Annotated[
+    str | None,
+    typer.Option(help="MCAP: u at y's stamps by zoh (last u) or linear [default: zoh]."),
+]
+McapResample = Annotated[
+    float | None,
+    typer.Option(help="MCAP: interpolate u and y linearly onto a uniform grid of DT s."),
+]
+McapRecover = Annotated[
+    bool, typer.Option("--recover", help="MCAP: use what can be read of a damaged file.")
+]
+
+
 def _floats(text: str | None, name: str) -> list[float] | None:
     if text is None:
         return None
@@ -260,27 +280,12 @@ def fit(
         bool, typer.Option("--quiet", "-q", help="No progress bar, warnings or tables on stderr.")
     ] = False,
     json_out: Annotated[bool, typer.Option("--json", help="Print fit.json to stdout.")] = False,
-    mcap_u: Annotated[
-        str | None, typer.Option("--u", help="MCAP input signal TOPIC[:FIELD].")
-    ] = None,
-    mcap_y: Annotated[
-        str | None, typer.Option("--y", help="MCAP output signal TOPIC[:FIELD].")
-    ] = None,
-    time_source: Annotated[
-        str | None,
-        typer.Option("--time", help="MCAP time stamps: log | publish | header [default: log]."),
-    ] = None,
-    align: Annotated[
-        str | None,
-        typer.Option(help="MCAP: u at y's stamps by zoh (last u) or linear [default: zoh]."),
-    ] = None,
-    resample: Annotated[
-        float | None,
-        typer.Option(help="MCAP: interpolate u and y linearly onto a uniform grid of DT s."),
-    ] = None,
-    recover: Annotated[
-        bool, typer.Option("--recover", help="MCAP: use what can be read of a damaged file.")
-    ] = False,
+    mcap_u: McapU = None,
+    mcap_y: McapY = None,
+    time_source: McapTime = None,
+    align: McapAlign = None,
+    resample: McapResample = None,
+    recover: McapRecover = False,
 ) -> None:
     """Identify the model from a log: prefilter, estimate (ls, nc-ls, rls, srivc, oe), validate,
     adaptive observer (the methods are listed with --method).
@@ -521,27 +526,12 @@ def predict(
     t_col: Annotated[str | None, typer.Option(help="Time column [default: t].")] = None,
     u_col: Annotated[str | None, typer.Option(help="Input column [default: u].")] = None,
     y_col: Annotated[str | None, typer.Option(help="Output column [default: y, if any].")] = None,
-    mcap_u: Annotated[
-        str | None, typer.Option("--u", help="MCAP input signal TOPIC[:FIELD].")
-    ] = None,
-    mcap_y: Annotated[
-        str | None, typer.Option("--y", help="MCAP output signal TOPIC[:FIELD].")
-    ] = None,
-    time_source: Annotated[
-        str | None,
-        typer.Option("--time", help="MCAP time stamps: log | publish | header [default: log]."),
-    ] = None,
-    align: Annotated[
-        str | None,
-        typer.Option(help="MCAP: u at y's stamps by zoh (last u) or linear [default: zoh]."),
-    ] = None,
-    resample: Annotated[
-        float | None,
-        typer.Option(help="MCAP: interpolate u and y linearly onto a uniform grid of DT s."),
-    ] = None,
-    recover: Annotated[
-        bool, typer.Option("--recover", help="MCAP: use what can be read of a damaged file.")
-    ] = False,
+    mcap_u: McapU = None,
+    mcap_y: McapY = None,
+    time_source: McapTime = None,
+    align: McapAlign = None,
+    resample: McapResample = None,
+    recover: McapRecover = False,
     drop_nonfinite: Annotated[
         bool,
         typer.Option(
