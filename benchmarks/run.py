@@ -192,7 +192,7 @@ def bench_estimators(quick):
         rows,
     )
     table(
-        "--alpha auto (scan + Brent, srivc inside, GN std); ratio to one srivc fit",
+        "--alpha auto (scan + parabolic refinement, srivc inside, GN std); ratio to one srivc fit",
         ["N", "time", "α points", "x srivc", "α̂ ± std", "corr(α,a1)"],
         alpha_rows,
     )
