@@ -417,10 +417,31 @@ def bench_report_files(quick):
 
 
 def _peak_rss(cmd) -> tuple[float, float]:
-    """(peak resident set in MB, wall time in s) of one child process, from its own rusage."""
-    import os
+    """(peak resident set in MB, wall time in s) of one child process.
 
+    A child forked from this (large) benchmark process inherits its resident high-water mark
+    across exec, so its own rusage over-reports; GNU time, a small process, forks the command
+    itself and reports the command's peak alone. Without /usr/bin/time the rusage is used (and
+    is then a bound from above)."""
+    import os
+    import shutil
+
+    gnu_time = shutil.which("time") or (
+        "/usr/bin/time" if os.path.exists("/usr/bin/time") else None
+    )
     t0 = time.perf_counter()
+    if gnu_time:
+        p = subprocess.run(
+            [gnu_time, "-f", "fid-bench-maxrss %M", *map(str, cmd)],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        wall = time.perf_counter() - t0
+        if p.returncode != 0:
+            raise RuntimeError(f"{' '.join(map(str, cmd))} exited {p.returncode}: {p.stderr}")
+        kib = [ln for ln in p.stderr.splitlines() if ln.startswith("fid-bench-maxrss ")][-1]
+        return int(kib.split()[1]) / 1024, wall
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     _, status, ru = os.wait4(proc.pid, 0)
     wall = time.perf_counter() - t0
@@ -694,17 +715,9 @@ def bench_search(quick):
 
 
 def _run_process(cmd):
-    """Wall time and peak RSS (MB) of one child process."""
-    import os
-
-    t0 = time.perf_counter()
-    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-    _, status, usage = os.wait4(proc.pid, 0)
-    wall = time.perf_counter() - t0
-    proc.returncode = os.waitstatus_to_exitcode(status)
-    if proc.returncode not in (0,):
-        raise RuntimeError(f"{cmd[:3]} failed: {proc.stderr.read().decode()[-300:]}")
-    return wall, usage.ru_maxrss / 1024
+    """Wall time and peak RSS (MB) of one child process (see :func:`_peak_rss`)."""
+    rss, wall = _peak_rss(cmd)
+    return wall, rss
 
 
 def _fid_cmd():
