@@ -52,17 +52,25 @@ CASES = [
 ]
 
 
+def plant_signals(N: int, sigma: float, seed: int):
+    """The paper's plant (PLANT, dt = 0.01 s) over N samples with noise σ, as Signals, and the
+    simulated columns (y_clean among them)."""
+    from fid.pipeline import simulate_run
+    from fid.types import Signals, Source
+
+    c = simulate_run(**PLANT, duration=(N - 1) * 0.01, noise_std=sigma, seed=seed).columns
+    names = {"t": "t", "u": "u", "y": "y"}
+    return Signals(c["t"], c["u"], c["y"], names, Source("mc", "", "csv"), 0.01), c
+
+
 def run_one(case: tuple, seed: int) -> dict:
     """Simulate and fit one seed; returns plain numbers (or the error) for the parent."""
-    from fid.pipeline import fit_run, simulate_run
+    from fid.pipeline import fit_run
     from fid.spec import build_spec
-    from fid.types import Signals, Source
 
     name, sigma, N, alpha, methods, _ = case
     try:
-        c = simulate_run(**PLANT, duration=(N - 1) * 0.01, noise_std=sigma, seed=seed).columns
-        src = Source(path="mc", sha256="", format="csv")
-        sig = Signals(c["t"], c["u"], c["y"], names=dict(t="t", u="u", y="y"), source=src, dt=0.01)
+        sig, c = plant_signals(N, sigma, seed)
         spec = build_spec(None, alpha=alpha, n=2, m=2, methods=methods, prefilter="svf:4,4")
         t0 = time.perf_counter()
         rec = fit_run(sig, spec)
@@ -140,12 +148,10 @@ def crb(sigma: float, N: int) -> dict:
     """Cramér–Rao standard deviations of a1, a2, b1, b2 for white output noise σ on this
     input (the same multisine in every seed)."""
     from fid.estimate._output_error import OutputErrorModel
-    from fid.pipeline import simulate_run
     from fid.prefilter import make_grid
-    from fid.types import ModelStructure, Signals, Source
+    from fid.types import ModelStructure
 
-    c = simulate_run(**PLANT, duration=(N - 1) * 0.01, noise_std=0.0, seed=0).columns
-    sig = Signals(c["t"], c["u"], c["y"], {}, Source("mc", "", "csv"), 0.01)
+    sig, _ = plant_signals(N, 0.0, 0)
     model = OutputErrorModel(
         make_grid(sig, "zoh"), ModelStructure(0.6, 2, 2), ic=False, alpha_free=False
     )
@@ -218,14 +224,11 @@ def summarize(case: tuple, runs: list, tables: dict, checks: list) -> dict:
 def run_band(seed: int, sigma: float = 0.01, N: int = 10**4) -> dict:
     """One seed of the frequency-band study: srivc's G(jω) and its delta-method σ on the grid
     of the excited band (the input is the same multisine in every seed, so is the grid)."""
-    from fid.pipeline import fit_run, simulate_run
+    from fid.pipeline import fit_run
     from fid.spec import build_spec
-    from fid.types import Signals, Source
 
     try:
-        c = simulate_run(**PLANT, duration=(N - 1) * 0.01, noise_std=sigma, seed=seed).columns
-        src = Source(path="mc", sha256="", format="csv")
-        sig = Signals(c["t"], c["u"], c["y"], names=dict(t="t", u="u", y="y"), source=src, dt=0.01)
+        sig, _ = plant_signals(N, sigma, seed)
         spec = build_spec(None, alpha=0.6, n=2, m=2, methods="srivc", prefilter="svf:4,4")
         fr = fit_run(sig, spec).frequency
         r = fr.methods["srivc"]

@@ -54,6 +54,25 @@ def fmt_s(x):
     return f"{x:.3g} s" if x >= 0.01 else f"{x * 1e3:.3g} ms"
 
 
+def _paper_signals(N, noise_std=0.01, x0=None):
+    """The paper's plant simulated over N samples (dt = 0.01 s, multisine input) as Signals."""
+    from fid.pipeline import simulate_run
+    from fid.types import Signals, Source
+
+    c = simulate_run(
+        num=[1, 2], den=[1, 5, 10], alpha=0.6, x0=x0, duration=(N - 1) * 0.01,
+        noise_std=noise_std,
+    ).columns  # fmt: skip
+    names = {"t": "t", "u": "u", "y": "y"}
+    return Signals(c["t"], c["u"], c["y"], names, Source("bench", "0" * 64, "memory"), 0.01)
+
+
+def _paper_grid(N, noise_std=0.01):
+    from fid.prefilter import make_grid
+
+    return make_grid(_paper_signals(N, noise_std), "zoh")
+
+
 @section("simulate")
 def bench_simulate(quick):
     """Exact simulation (ML kernels + FFT) vs full-memory Grünwald–Letnikov, the paper's plant."""
@@ -87,32 +106,15 @@ def bench_simulate(quick):
 @section("fit")
 def bench_fit(quick):
     """`fid fit` pipeline (prefilter, ls, nc-ls, rls, observers, simulations), paper example 1."""
-    from fid.pipeline import fit_run, simulate_run
+    from fid.pipeline import fit_run
     from fid.spec import build_spec
-    from fid.types import Signals, Source
 
     spec = build_spec(ROOT / "pipelines" / "paper-example-1.toml")
     sizes = [10**4, 10**5] if quick else [10**4, 10**5, 10**6]
     rows, prev = [], None
     stage_rows = []
     for N in sizes:
-        run = simulate_run(
-            num=[1, 2],
-            den=[1, 5, 10],
-            alpha=0.6,
-            x0=[0.01, 0.01],
-            duration=(N - 1) * 0.01,
-            noise_std=0.01,
-        )
-        c = run.columns
-        sig = Signals(
-            t=c["t"],
-            u=c["u"],
-            y=c["y"],
-            names={"t": "t", "u": "u", "y": "y"},
-            source=Source("bench", "", "memory"),
-            dt=0.01,
-        )
+        sig = _paper_signals(N, x0=[0.01, 0.01])
         reps = 3 if N <= 10**5 else 1
         records = []
         t = median_time(lambda sig=sig, rec=records: rec.append(fit_run(sig, spec)), reps)
@@ -133,18 +135,15 @@ def bench_fit(quick):
 def bench_estimators(quick):
     """srivc and oe against the ls baseline (prefilter + ls) on the same data, and --alpha auto."""
     from fid.estimate import least_squares, output_error, srivc
-    from fid.pipeline import search_alpha, simulate_run
+    from fid.pipeline import search_alpha
     from fid.prefilter import make_grid, prefilter
-    from fid.types import FilterSpec, ModelStructure, Signals, Source
+    from fid.types import FilterSpec, ModelStructure
 
     st = ModelStructure(0.6, 2, 2)
     spec = FilterSpec("svf", coefficients=(4.0, 4.0))
     rows, alpha_rows = [], []
     for N in [10**4, 10**5] if quick else [10**4, 10**5, 10**6]:
-        c = simulate_run(
-            num=[1, 2], den=[1, 5, 10], alpha=0.6, duration=(N - 1) * 0.01, noise_std=0.01
-        ).columns
-        sig = Signals(c["t"], c["u"], c["y"], {}, Source("bench", "", "memory"), 0.01)
+        sig = _paper_signals(N)
         g = make_grid(sig, "zoh")
         reps = 3 if N <= 10**5 else 1
         box = {}
@@ -204,25 +203,14 @@ def bench_report(quick):
     import tempfile
 
     from fid.io import read_run
-    from fid.pipeline import fit_run, simulate_run
+    from fid.pipeline import fit_run
     from fid.report import write_reports, write_run
     from fid.spec import build_spec
-    from fid.types import Signals, Source
 
     spec = build_spec(ROOT / "pipelines" / "paper-example-1.toml")
     rows = []
     for N in [10**4] if quick else [10**4, 10**5]:
-        c = simulate_run(
-            num=[1, 2], den=[1, 5, 10], alpha=0.6, duration=(N - 1) * 0.01, noise_std=0.01
-        ).columns
-        sig = Signals(
-            t=c["t"],
-            u=c["u"],
-            y=c["y"],
-            names={"t": "t", "u": "u", "y": "y"},
-            source=Source("bench", "0" * 64, "memory"),
-            dt=0.01,
-        )
+        sig = _paper_signals(N)
         with tempfile.TemporaryDirectory() as d:
             run = f"{d}/run"
             write_run(run, fit_run(sig, spec), force=True, version="bench")
@@ -305,31 +293,21 @@ def bench_frequency(quick):
     """The frequency-response step (grid, every estimate's G(jω) with its delta-method band,
     the data's Welch estimate) against the whole `fid fit` it is part of (issue 11: ≤ ~10 %)."""
     from fid.frequency import data_response, frequency_grid, model_response
-    from fid.pipeline import fit_run, simulate_run
+    from fid.pipeline import fit_run
     from fid.spec import build_spec
-    from fid.types import Signals, Source
 
     spec = build_spec(None, alpha=0.6, n=2, m=2)  # every method, as `fid fit` by default
     rows = []
     for N in [10**4, 10**5]:
-        c = simulate_run(
-            num=[1, 2], den=[1, 5, 10], alpha=0.6, duration=(N - 1) * 0.01, noise_std=0.01
-        ).columns
-        sig = Signals(
-            t=c["t"],
-            u=c["u"],
-            y=c["y"],
-            names={"t": "t", "u": "u", "y": "y"},
-            source=Source("bench", "", "memory"),
-            dt=0.01,
-        )
+        sig = _paper_signals(N)
         recs = []
         t_fit = median_time(
             lambda sig=sig, recs=recs: recs.append(fit_run(sig, spec)), 1 if quick else 3
         )
         rec = recs[-1]
 
-        def step(rec=rec, u=c["u"], y=c["y"]):
+        def step(rec=rec, sig=sig):
+            u, y = np.asarray(sig.u), np.asarray(sig.y)
             g = frequency_grid(u, 0.01)
             for r in rec.results.values():
                 model_response(r.estimate, g.omega)
@@ -373,21 +351,14 @@ def bench_report_files(quick):
     import pyarrow.parquet as pq
 
     from fid.io import read_run
-    from fid.pipeline import fit_run, simulate_run
+    from fid.pipeline import fit_run
     from fid.report import write_reports, write_run
     from fid.spec import build_spec
-    from fid.types import Signals, Source
 
     spec = build_spec(ROOT / "pipelines" / "paper-example-1.toml")
     rows = []
     for N in [10**4] if quick else [10**4, 10**5]:
-        c = simulate_run(
-            num=[1, 2], den=[1, 5, 10], alpha=0.6, duration=(N - 1) * 0.01, noise_std=0.01
-        ).columns
-        sig = Signals(
-            t=c["t"], u=c["u"], y=c["y"], names={"t": "t", "u": "u", "y": "y"},
-            source=Source("bench", "0" * 64, "memory"), dt=0.01,
-        )  # fmt: skip
+        sig = _paper_signals(N)
         with tempfile.TemporaryDirectory() as d:
             run = f"{d}/run"
             write_run(run, fit_run(sig, spec), force=True, version="bench")
@@ -662,18 +633,6 @@ def bench_kernels(quick):
         ["α", "point by point", "log-t interp", "speed-up", "x FFT before", "x FFT after", "diff"],
         rows,
     )
-
-
-def _paper_grid(N, noise_std=0.01):
-    from fid.pipeline import simulate_run
-    from fid.prefilter import make_grid
-    from fid.types import Signals, Source
-
-    c = simulate_run(
-        num=[1, 2], den=[1, 5, 10], alpha=0.6, duration=(N - 1) * 0.01, noise_std=noise_std
-    ).columns
-    sig = Signals(c["t"], c["u"], c["y"], {}, Source("bench", "", "memory"), 0.01)
-    return make_grid(sig, "zoh")
 
 
 @section("search")
