@@ -61,11 +61,6 @@ def _floats(text: str | None, name: str) -> list[float] | None:
     return values
 
 
-def _printable(text: str) -> str:
-    """``text`` with control characters escaped (it may come from a file)."""
-    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
-
-
 def _version(value: bool) -> None:
     if value:
         from . import __version__
@@ -573,7 +568,7 @@ def predict(
     if not quiet:
         fp = "" if pred.fit_percent is None else f"; fit {pred.fit_percent:.2f} %"
         x0 = "" if pred.x0 is None else f"; x(0) = {[float(f'{v:.6g}') for v in pred.x0]}"
-        print(f"wrote {_printable(str(out))} ({_printable(pred.method)}{fp}{x0})", file=sys.stderr)
+        print(f"wrote {printable(str(out))} ({printable(pred.method)}{fp}{x0})", file=sys.stderr)
 
 
 @app.command()
@@ -612,7 +607,7 @@ def export(
     if not quiet:
         r = doc["rational"]
         print(
-            f"wrote {_printable(str(out))} ({_printable(doc['method'])}; rational of degree "
+            f"wrote {printable(str(out))} ({printable(doc['method'])}; rational of degree "
             f"{len(r['poles'])} over {r['band'][0]:g}…{r['band'][1]:g} rad/s: max error "
             f"{r['max_magnitude_error_db']:.3g} dB, {r['max_phase_error_deg']:.3g}°)",
             file=sys.stderr,

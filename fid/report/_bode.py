@@ -8,9 +8,10 @@ Kept apart from the report writers so that each of them needs one line to show i
 from __future__ import annotations
 
 import html
-import math
 
 import numpy as np
+
+from ._json import json_num as _num
 
 __all__ = [
     "FREQUENCY_SCHEMA",
@@ -25,12 +26,6 @@ __all__ = [
 # the data's estimate is drawn where its coherence reaches this (elsewhere it is noise)
 COHERENCE_SHOWN = 0.5
 BOUNDS = ("magnitude_db_lo", "magnitude_db_hi", "phase_deg_lo", "phase_deg_hi")
-
-
-def _num(x):
-    if x is None:
-        return None
-    return [float(v) if math.isfinite(v) else None for v in np.asarray(x, dtype=float).tolist()]
 
 
 def _model_json(r) -> dict:

@@ -4,7 +4,6 @@ atomically."""
 from __future__ import annotations
 
 import json
-import math
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -12,6 +11,7 @@ import numpy as np
 
 from ._atomic import atomic_dir
 from ._bode import frequency_json
+from ._json import json_num as _num
 
 if TYPE_CHECKING:
     from ..types import RunRecord
@@ -24,15 +24,6 @@ SCHEMA = "fid.fit/1"
 def column_name(method: str) -> str:
     """Column-safe method name: nc-ls -> nc_ls."""
     return method.replace("-", "_")
-
-
-def _num(x):
-    if x is None:
-        return None
-    if isinstance(x, (np.ndarray, list, tuple)):
-        return [_num(v) for v in np.asarray(x).tolist()]
-    x = float(x)
-    return x if math.isfinite(x) else None
 
 
 def _estimate_dict(res, spec) -> dict:
