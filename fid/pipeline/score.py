@@ -6,8 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..estimate import predict
-from ..types import Estimate, Grid
+from ..types import Estimate
 from .plan import RunPlan
 from .predict import predict_output
 
@@ -60,13 +59,6 @@ class Score:
     y_hat_validation: np.ndarray | None
 
 
-def _simulated(est: Estimate, grid: Grid) -> np.ndarray:
-    y = predict(est, grid)
-    if y is None:
-        raise ValueError(f"{est.method}: an unstable model cannot be scored")
-    return y
-
-
 class Scorer:
     """Scores estimates against a planned run's data (see :class:`Score`).
 
@@ -83,7 +75,8 @@ class Scorer:
         """The :class:`Score` of ``est``, which must be stable."""
         p = self.plan
         k = p.n_estimation
-        y_hat = p.grid.at_samples(_simulated(est, p.grid))
+        # the estimate's own x(0) on its record, from rest on another (fid predict's code)
+        y_hat = predict_output(est.model, p.grid, x0=est.x0)
         y = np.asarray(p.signals.y)
         fp = fit_percent(y[:k], y_hat[:k])
         s2 = float(np.mean((y[:k] - y_hat[:k]) ** 2))
@@ -92,6 +85,6 @@ class Scorer:
             vfp = fit_percent(y[k:], y_hat[k:])
         elif p.validation_grid is not None and p.validation_signals is not None:
             # another record: its initial state is unknown, so it is simulated from rest
-            yv = predict_output(est.model, p.validation_grid)  # the code of fid predict
+            yv = predict_output(est.model, p.validation_grid)
             vfp = fit_percent(np.asarray(p.validation_signals.y), yv)
         return Score(fp, vfp, s2, y_hat, yv)
