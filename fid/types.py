@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, TypeGuard
 
 import numpy as np
 
@@ -99,6 +99,14 @@ class Source:
     selection: dict = field(default_factory=dict)
 
 
+def _is_number(v) -> TypeGuard[float]:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _finite_list(v, most: int = 64) -> TypeGuard[list[float]]:
+    return isinstance(v, list) and 0 < len(v) <= most and all(_is_number(x) for x in v)
+
+
 @dataclass(frozen=True)
 class SimulatedTruth:
     """The model that made a simulated log (``fid simulate`` writes it into the file).
@@ -122,20 +130,27 @@ class SimulatedTruth:
 
     @classmethod
     def from_meta(cls, meta: dict) -> SimulatedTruth | None:
-        """The truth recorded in a file's ``fid`` metadata (None when it records none)."""
+        """The truth recorded in a file's ``fid`` metadata, or None when it records none.
+
+        Only fid simulate's record is taken: ``model`` with finite ``num`` and ``den`` lists
+        (at most 64 entries) and 0 < ``alpha`` ≤ 1, and an optional finite ``x0`` list beside
+        it; anything else (another writer's metadata, or hostile) is ignored.
+        """
         model = meta.get("model") if isinstance(meta, dict) else None
         if not isinstance(model, dict):
             return None
-        try:
-            x0 = meta.get("x0")
-            return cls(
-                num=tuple(float(v) for v in model["num"]),
-                den=tuple(float(v) for v in model["den"]),
-                alpha=float(model["alpha"]),
-                x0=None if x0 is None else tuple(float(v) for v in x0),
-            )
-        except (KeyError, TypeError, ValueError):  # foreign or damaged metadata: no truth
+        num, den, alpha = model.get("num"), model.get("den"), model.get("alpha")
+        if not (_finite_list(num) and _finite_list(den) and _is_number(alpha)):
             return None
+        if not 0 < alpha <= 1:
+            return None
+        x0 = meta.get("x0")
+        return cls(
+            num=tuple(float(v) for v in num),
+            den=tuple(float(v) for v in den),
+            alpha=float(alpha),
+            x0=tuple(float(v) for v in x0) if _finite_list(x0) else None,
+        )
 
     def to_dict(self) -> dict:
         return {

@@ -131,41 +131,8 @@ def load_table(
         dt=uniform_dt(rel),
         t0=t0,
         notes=notes,
-        truth=_truth(path),
+        truth=SimulatedTruth.from_meta(read_metadata(path)),
     )
-
-
-def _truth(path: Path) -> SimulatedTruth | None:
-    """The model fid simulate recorded in the file's ``fid`` metadata, when it is one."""
-    meta = read_metadata(path)
-    model = meta.get("model") if isinstance(meta, dict) else None
-    if not _is_model(model):
-        return None
-    x0 = meta.get("x0")
-    return SimulatedTruth.from_meta({"model": model, "x0": x0 if _numbers(x0) else None})
-
-
-def _numbers(v, most: int = 64) -> bool:
-    import math
-
-    return (
-        isinstance(v, list)
-        and 0 < len(v) <= most
-        and all(
-            isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in v
-        )
-    )
-
-
-def _is_model(m) -> bool:
-    """fid simulate's model record: {"num": [...], "den": [...], "alpha": a}.
-
-    Anything else in a file's ``fid`` metadata (another writer's, or hostile) is ignored.
-    """
-    if not isinstance(m, dict) or not (_numbers(m.get("num")) and _numbers(m.get("den"))):
-        return False
-    a = m.get("alpha")
-    return isinstance(a, (int, float)) and not isinstance(a, bool) and 0 < a <= 1
 
 
 def load_input(path) -> Signals:
