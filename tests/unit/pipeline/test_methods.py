@@ -1,7 +1,6 @@
 """The method table is the one place that lists what each estimator can do."""
 
 import ast
-import re
 from pathlib import Path
 
 import pytest
@@ -40,11 +39,8 @@ def test_names_where_keeps_the_callers_order_and_rejects_unknown_names():
         mt.method("arx")
 
 
-# a tuple or list literal naming two or more methods is a hand-written list of abilities
-_LITERAL = re.compile(r"[\(\[]\s*\"(ls|nc-ls|rls|srivc|oe)\"\s*,\s*\"(ls|nc-ls|rls|srivc|oe)\"")
-
-
 def test_no_other_module_lists_methods():
+    # a tuple, list or set literal naming two or more methods is a hand-written list of abilities
     offenders = []
     for path in FID.rglob("*.py"):
         if path == Path(mt.__file__).resolve():
@@ -57,7 +53,6 @@ def test_no_other_module_lists_methods():
                 if len(hits) >= 2:
                     offenders.append(f"{path.relative_to(FID)}:{node.lineno} {hits}")
     assert not offenders, offenders
-    assert _LITERAL  # the same rule as a regex, for readers of this test
 
 
 def test_no_module_decides_by_a_methods_name():
