@@ -6,7 +6,7 @@ from __future__ import annotations
 import os
 import sys
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated
 
 import typer
 
@@ -149,45 +149,6 @@ def inspect_cmd(
         print(format_inspect(doc))
 
 
-class _Progress:
-    """A stage progress bar on stderr (rich) when stderr is a terminal; silent with --quiet.
-
-    Called as ``bar(stage, done, total)`` by the library. Transient: it is cleared when the run
-    ends, so an error is the only line left.
-    """
-
-    def __init__(self, quiet: bool) -> None:
-        self.quiet = quiet
-        self._bar: Any = None  # rich.progress.Progress, imported only when drawn
-        self._task: Any = None
-
-    def __enter__(self):
-        if not self.quiet and sys.stderr.isatty():
-            from rich.console import Console
-            from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
-
-            self._bar = Progress(
-                TextColumn("{task.description:<22}"),
-                BarColumn(),
-                TextColumn("{task.completed}/{task.total}"),
-                TimeElapsedColumn(),
-                console=Console(stderr=True),
-                transient=True,
-            )
-            self._bar.__enter__()
-            self._task = self._bar.add_task("fit", total=1)
-        return self
-
-    def __call__(self, stage: str, done: int, total: int) -> None:
-        if self._bar is not None and self._task is not None:
-            self._bar.update(self._task, completed=done, total=total, description=stage)
-
-    def __exit__(self, *exc):
-        if self._bar is not None:
-            self._bar.__exit__(*exc)
-        return False
-
-
 @app.command()
 def fit(
     data: Annotated[
@@ -290,7 +251,7 @@ def fit(
     import json
 
     from .pipeline.commands import fit_to_dir
-    from .report import fit_summary_line
+    from .report import fit_summary_line, stage_progress
     from .spec import build_spec
 
     flags = dict(
@@ -322,7 +283,7 @@ def fit(
     )
     spec = build_spec(pipeline, **flags)
     explicit = {k for k, v in flags.items() if v is not None}
-    with _Progress(quiet) as bar:
+    with stage_progress(quiet=quiet) as bar:
         record, doc = fit_to_dir(data, out, spec, force=force, explicit=explicit, progress=bar)
     if not quiet:
         if record.order_search is not None:
@@ -465,7 +426,7 @@ def batch(
     import json
 
     from .batch import resolve_scheduler, run_batch
-    from .batch._progress import BatchBar
+    from .batch._progress import batch_progress
     from .spec import build_spec
 
     spec = build_spec(pipeline)
@@ -476,7 +437,7 @@ def batch(
         html=html,
         rrd=rrd,
     )
-    with BatchBar(quiet) as bar:
+    with batch_progress(quiet=quiet) as bar:
         result = run_batch(
             logs,
             out,

@@ -2,47 +2,36 @@
 
 from __future__ import annotations
 
-import sys
-from typing import Any
+import contextlib
+from collections.abc import Callable, Iterator
 
-__all__ = ["BatchBar"]
+from ..report._progress import terminal_bar
+
+__all__ = ["batch_progress"]
 
 
-class BatchBar:
-    """``bar(done, failed, running, total)`` draws a rich bar on stderr when it is a terminal;
-    silent when ``quiet``. Transient: cleared when the batch ends."""
+@contextlib.contextmanager
+def batch_progress(*, quiet: bool, console=None) -> Iterator[Callable[[int, int, int, int], None]]:
+    """Yield ``bar(done, failed, running, total)`` drawing the batch's bar (see
+    :func:`fid.report._progress.terminal_bar`: transient, a terminal only, none when quiet)."""
 
-    def __init__(self, quiet: bool) -> None:
-        self.quiet = quiet
-        self._bar: Any = None
-        self._task: Any = None
+    def columns(rp):
+        return (
+            rp.TextColumn("batch"),
+            rp.BarColumn(),
+            rp.TextColumn("{task.completed}/{task.total} done"),
+            rp.TextColumn("{task.fields[failed]} failed, {task.fields[running]} running"),
+            rp.TextColumn("ETA"),
+            rp.TimeRemainingColumn(),
+        )
 
-    def __enter__(self):
-        if not self.quiet and sys.stderr.isatty():
-            from rich.console import Console
-            from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
+    with terminal_bar(columns, quiet=quiet, console=console) as bar:
+        if bar is None:
+            yield lambda done, failed, running, total: None
+            return
+        task = bar.add_task("batch", total=1, failed=0, running=0)
 
-            self._bar = Progress(
-                TextColumn("batch"),
-                BarColumn(),
-                TextColumn("{task.completed}/{task.total} done"),
-                TextColumn("{task.fields[failed]} failed, {task.fields[running]} running"),
-                TextColumn("ETA"),
-                TimeRemainingColumn(),
-                console=Console(stderr=True),
-                transient=True,
-            )
-            self._bar.__enter__()
-            self._task = self._bar.add_task("batch", total=1, failed=0, running=0)
-        return self
+        def update(done: int, failed: int, running: int, total: int) -> None:
+            bar.update(task, completed=done, total=total, failed=failed, running=running)
 
-    def __call__(self, done: int, failed: int, running: int, total: int) -> None:
-        if self._bar is not None:
-            self._bar.update(
-                self._task, completed=done, total=total, failed=failed, running=running
-            )
-
-    def __exit__(self, *exc):
-        if self._bar is not None:
-            self._bar.__exit__(*exc)
-        return False
+        yield update

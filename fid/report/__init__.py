@@ -5,7 +5,7 @@ from ._batch import write_summary
 from ._batch_run import commit_batch_run, write_failed_batch_run
 from ._fleet import write_fleet_report
 from ._mcap_signals import write_signals_mcap as write_signals_mcap
-from ._progress import report_progress
+from ._progress import report_progress, stage_progress
 from ._reports import default_report_paths, write_reports
 from ._run import SCHEMA, fit_json, fit_summary_line, signals_columns, write_run
 from ._simulation import SIMULATION_FORMATS, check_simulation_target, write_simulation
@@ -24,6 +24,7 @@ __all__ = [
     "default_report_paths",
     "print_summary",
     "report_progress",
+    "stage_progress",
     "summary_markdown",
     "write_reports",
     "write_summary",
