@@ -116,14 +116,16 @@ class PipelineSpec:
                     raise SpecError(f"{name} must be a number or 'auto', got {v!r}") from None
         # each of α, n, m is now a number or "auto" (the only string left)
         alpha, n, m = self.alpha, self.n, self.m
+        # a given m beyond the orders the search may try says so (before the structure check,
+        # which would word it as m > n with n = max-order standing in for "auto")
+        if isinstance(n, str) and not isinstance(m, str) and m > self.max_order:
+            raise SpecError(f"m={self.m} exceeds --max-order {self.max_order}")
         # validates α, n, m where they are given ("auto" stands in as 0.5 / max-order)
         ModelStructure(
             0.5 if isinstance(alpha, str) else alpha,
             self.max_order if isinstance(n, str) else n,
             (1 if isinstance(n, str) else n) if isinstance(m, str) else m,
         )
-        if isinstance(n, str) and not isinstance(m, str) and m > self.max_order:
-            raise SpecError(f"m={self.m} exceeds --max-order {self.max_order}")
         if self.validate is not None and not (0 < self.validate < 1):
             raise SpecError(
                 f"validate must be the fraction of the record held out, in (0, 1), got "

@@ -69,11 +69,7 @@ def test_pipeline_file_errors(tmp_path):
         ({**STRUCT, "alpha": "fast"}, "alpha must be a number or 'auto', got 'fast'"),
         ({**STRUCT, "n": "two"}, "n must be a number or 'auto'"),
         ({**STRUCT, "max_order": 7}, "max-order must be an integer from 1 to 6, got 7"),
-        # (spec.py's own "exceeds --max-order" is never reached: the structure check is first)
-        (
-            {**STRUCT, "n": "auto", "m": 4},
-            "m must be ≤ n (numerator degree m-1 below n), got m=4 > n=3",
-        ),
+        ({**STRUCT, "n": "auto", "m": 4}, "m=4 exceeds --max-order 3"),
         ({**STRUCT, "validate": 1.0}, "validate must be the fraction"),
         ({**STRUCT, "validate": 0.3, "validate_data": "v.csv"}, "not both"),
         ({**STRUCT, "srivc_tol": 0}, "srivc_tol must be in (0, 1)"),
