@@ -309,6 +309,7 @@ class Grid:
     intersample: str
     rows: np.ndarray | None = None
     max_shift: float = 0.0
+    delay: float = 0.0  # dead time τ of u in s (G(s)e^{-τs}): every filter of u honours it
 
     def __post_init__(self) -> None:
         for name in ("u", "y"):
@@ -338,7 +339,7 @@ class Grid:
         """The grid up to and including the sample ``n_samples - 1`` (an estimation part)."""
         if self.rows is None:
             k = int(n_samples)
-            return Grid(self.dt, self.u[:k], self.y[:k], self.intersample, None, 0.0)
+            return Grid(self.dt, self.u[:k], self.y[:k], self.intersample, None, 0.0, self.delay)
         end = int(self.rows[n_samples - 1]) + 1
         return Grid(
             self.dt,
@@ -347,6 +348,13 @@ class Grid:
             self.intersample,
             self.rows[:n_samples],
             self.max_shift,
+            self.delay,
+        )
+
+    def with_delay(self, delay: float) -> Grid:
+        """The same data with u's dead time ``delay`` s."""
+        return Grid(
+            self.dt, self.u, self.y, self.intersample, self.rows, self.max_shift, float(delay)
         )
 
 
@@ -449,6 +457,9 @@ class Estimate:
         What the estimator noticed (stabilised iterates, stalled steps …).
     x0 : ndarray or None
         The estimated initial pseudo-state (observable canonical form), when estimated.
+    delay : float
+        The model's dead time τ in s (G(s)e^{-τs}): given, or estimated when ``"delay"`` is
+        in ``theta_names``.
     """
 
     method: str
@@ -468,6 +479,7 @@ class Estimate:
     converged: bool = True
     notes: tuple[str, ...] = ()
     x0: np.ndarray | None = None
+    delay: float = 0.0  # the dead time τ of the model (s); a parameter when "delay" in theta
 
     def __post_init__(self) -> None:
         for name in ("theta", "cov", "residuals", "a", "b", "cov_ab"):
@@ -503,6 +515,12 @@ class Estimate:
     def std_alpha(self) -> float | None:
         """Standard error of α when it was estimated, else None."""
         s = self._std_of(["alpha"])
+        return None if s is None else float(s[0])
+
+    @property
+    def std_delay(self) -> float | None:
+        """Standard error of the dead time when it was estimated, else None."""
+        s = self._std_of(["delay"])
         return None if s is None else float(s[0])
 
     def correlation(self, p: str, q: str) -> float | None:

@@ -201,7 +201,7 @@ def predict(est: Estimate, grid) -> np.ndarray | None:
     G = est.tf()
     if not G.is_stable():
         return None
-    return simulate(G, grid.u, grid.dt, x0=est.x0, intersample=grid.intersample).y
+    return simulate(G, grid.u, grid.dt, x0=est.x0, intersample=grid.intersample, delay=est.delay).y
 
 
 def model_estimate(method, structure, theta, names, cov, sigma2, resid, cond, *, ic, **extra):

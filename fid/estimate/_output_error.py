@@ -3,8 +3,9 @@
 ŷ = N(p^α)/D(p^α) u (+ Σ x0_i p^{(n-i)α}/D s^{α-1}); its sensitivities are filters too:
 ∂ŷ/∂b_j = p^{(m-j)α}/D u, ∂ŷ/∂x0_i = p^{(n-i)α}/D s^{α-1}, and ∂ŷ/∂a_i = -p^{(n-i)α}/D ŷ,
 computed exactly over D² (double roots: Prabhakar kernels). ∂ŷ/∂α (when α is estimated) is a
-second-order difference in α of the exact simulation. The optimiser is scipy's trust-region
-reflective least squares (α bounded to (0, 1]).
+second-order difference in α of the exact simulation; ∂ŷ/∂τ (a dead time τ estimated) is
+−N/D u̇ delayed by τ, exact (``FilterBank.rate``). The optimiser is scipy's trust-region
+reflective least squares (α bounded to (0, 1], τ to [0, the record)).
 """
 
 from __future__ import annotations
@@ -32,11 +33,25 @@ _DALPHA = 1e-5  # step of the α difference: truncation ~δ² and round-off ~1e-
 
 
 class OutputErrorModel:
-    """ŷ(θ) and ∂ŷ/∂θ on a grid for one structure; θ = [a; b; (x0); (α)]."""
+    """ŷ(θ) and ∂ŷ/∂θ on a grid for one structure; θ = [a; b; (x0); (α); (τ)], τ the dead
+    time of u (``grid.delay`` when it is not free)."""
 
-    def __init__(self, grid: Grid, structure: ModelStructure, *, ic: bool, alpha_free: bool):
+    def __init__(
+        self,
+        grid: Grid,
+        structure: ModelStructure,
+        *,
+        ic: bool,
+        alpha_free: bool,
+        delay_free: bool = False,
+    ):
         self.grid, self.st, self.ic, self.alpha_free = grid, structure, ic, alpha_free
-        self.names = model_names(structure, ic) + (("alpha",) if alpha_free else ())
+        self.delay_free = delay_free
+        self.names = (
+            model_names(structure, ic)
+            + (("alpha",) if alpha_free else ())
+            + (("delay",) if delay_free else ())
+        )
         self.t = grid.dt * np.arange(grid.n_grid)
         self._last: tuple = (None, None)  # the optimiser asks for ŷ, then ∂ŷ/∂θ, at one θ
 
@@ -44,41 +59,51 @@ class OutputErrorModel:
         n, m = self.st.n, self.st.m
         a, b = x[:n], x[n : n + m]
         x0 = x[n + m : 2 * n + m] if self.ic else None
-        alpha = float(x[-1]) if self.alpha_free else self.st.alpha
+        k = 2 * n + m if self.ic else n + m
+        alpha = float(x[k]) if self.alpha_free else self.st.alpha
         return a, b, x0, alpha
+
+    def delay(self, x) -> float:
+        """τ of θ (the grid's when it is not a parameter)."""
+        return float(x[-1]) if self.delay_free else self.grid.delay
 
     def stable(self, x) -> bool:
         a, _, _, alpha = self.split(x)
         return stability_margin(np.concatenate([[1.0], a]), alpha)[0] > 0
 
-    def _simulate(self, a, b, x0, alpha, with_columns=False):
-        key = np.concatenate([a, b, [] if x0 is None else x0, [alpha]]).tobytes()
+    def _simulate(self, a, b, x0, alpha, with_columns=False, delay=None):
+        delay = self.grid.delay if delay is None else delay
+        key = np.concatenate([a, b, [] if x0 is None else x0, [alpha, delay]]).tobytes()
         if self._last[0] == key:
             out = self._last[1]
         else:
             n, m = self.st.n, self.st.m
             den = np.concatenate([[1.0], a])
             bank = FilterBank(powers(m - 1, n), den, alpha, self.grid.dt, self.grid.n_grid)
-            cols_u = bank.apply(self.grid.u, self.grid.intersample)  # p^{kα}/D u, k = m-1 … 0
+            # p^{kα}/D u(t − τ), k = m-1 … 0
+            cols_u = bank.apply(self.grid.u, self.grid.intersample, delay=delay)
             y = cols_u @ b
             cols_x = None
             if x0 is not None:
                 g = self.grid
                 cols_x = free_response_columns(bank.poles, alpha, g.dt, g.n_grid, n)
                 y = y + cols_x @ x0
-            out = (y, cols_u, cols_x, bank.poles)
+            out = (y, cols_u, cols_x, bank.poles, bank)
             self._last = (key, out)
         return out if with_columns else out[0]
 
     def output(self, x) -> np.ndarray:
         """ŷ on the grid."""
-        return self._simulate(*self.split(x))
+        return self._simulate(*self.split(x), delay=self.delay(x))
 
     def jacobian(self, x) -> tuple[np.ndarray, np.ndarray]:
         """ŷ and ∂ŷ/∂θ on the grid, (N_grid,) and (N_grid, p)."""
         a, b, x0, alpha = self.split(x)
+        tau = self.delay(x)
         n = self.st.n
-        y, cols_u, cols_x, poles = self._simulate(a, b, x0, alpha, with_columns=True)
+        y, cols_u, cols_x, poles, bank = self._simulate(
+            a, b, x0, alpha, with_columns=True, delay=tau
+        )
         # ∂ŷ/∂a_i = -λ^{n-i} N / D² u - λ^{n-i} Q / D² s^{α-1}
         den = np.concatenate([[1.0], a])
         p2 = PoleSet(poles.roots, tuple(2 * k for k in poles.mult), poles.paired)
@@ -95,7 +120,7 @@ class OutputErrorModel:
         bank2 = FilterBank(
             shifted(b), den2, alpha, self.grid.dt, self.grid.n_grid, roots=p2.all_roots()
         )
-        da = -bank2.apply(self.grid.u, self.grid.intersample)
+        da = -bank2.apply(self.grid.u, self.grid.intersample, delay=tau)
         if x0 is not None:
             fx = rational_response(shifted(x0), p2, alpha, 1 - alpha, self.t)
             da = da - np.atleast_2d(fx.T).T
@@ -105,13 +130,15 @@ class OutputErrorModel:
         if self.alpha_free:
             d = _DALPHA
             if alpha + d <= 1.0:
-                yp = self._simulate(a, b, x0, alpha + d)
-                ym = self._simulate(a, b, x0, alpha - d)
+                yp = self._simulate(a, b, x0, alpha + d, delay=tau)
+                ym = self._simulate(a, b, x0, alpha - d, delay=tau)
                 J.append(((yp - ym) / (2 * d))[:, None])
             else:  # at α = 1: one-sided, second order
-                y1 = self._simulate(a, b, x0, alpha - d)
-                y2 = self._simulate(a, b, x0, alpha - 2 * d)
+                y1 = self._simulate(a, b, x0, alpha - d, delay=tau)
+                y2 = self._simulate(a, b, x0, alpha - 2 * d, delay=tau)
                 J.append(((3 * y - 4 * y1 + y2) / (2 * d))[:, None])
+        if self.delay_free:  # ∂ŷ/∂τ = −N/D u̇(t − τ), exact
+            J.append(-(bank.rate(self.grid.u, self.grid.intersample, delay=tau) @ b)[:, None])
         return y, np.hstack(J)
 
 
@@ -124,6 +151,8 @@ def output_error(
     x0_start=None,
     ic: bool = False,
     alpha_free: bool = False,
+    delay_free: bool = False,
+    max_delay: float | None = None,
     max_nfev: int = 60,
     method: str = "oe",
 ) -> Estimate:
@@ -148,6 +177,10 @@ def output_error(
         Estimate the initial pseudo-state x(0) too.
     alpha_free : bool, optional
         Refine α jointly, bounded to [``ALPHA_MIN``, 1].
+    delay_free : bool, optional
+        Refine the dead time τ jointly (start: ``grid.delay``), bounded to [0, ``max_delay``].
+    max_delay : float, optional
+        The upper bound of τ [default: the record's length less two samples].
     max_nfev : int, optional
         Largest number of model evaluations of the trust-region solver.
     method : str, optional
@@ -166,7 +199,7 @@ def output_error(
     """
     from scipy.optimize import least_squares
 
-    model = OutputErrorModel(grid, structure, ic=ic, alpha_free=alpha_free)
+    model = OutputErrorModel(grid, structure, ic=ic, alpha_free=alpha_free, delay_free=delay_free)
     n = structure.n
     x0s = np.zeros(n) if (x0_start is None or not ic) else np.asarray(x0_start, dtype=float)
     x = np.concatenate(
@@ -175,6 +208,7 @@ def output_error(
             np.asarray(b0, float),
             x0s if ic else [],
             [structure.alpha] if alpha_free else [],
+            [grid.delay] if delay_free else [],
         ]
     )
     p = x.size
@@ -200,8 +234,13 @@ def output_error(
     lo = np.full(p, -np.inf)
     hi = np.full(p, np.inf)
     if alpha_free:
-        lo[-1], hi[-1] = ALPHA_MIN, 1.0
-        x[-1] = min(max(x[-1], ALPHA_MIN), 1.0)
+        i = p - 1 - int(delay_free)
+        lo[i], hi[i] = ALPHA_MIN, 1.0
+        x[i] = min(max(x[i], ALPHA_MIN), 1.0)
+    if delay_free:
+        top = (grid.n_grid - 2) * grid.dt if max_delay is None else float(max_delay)
+        lo[-1], hi[-1] = 0.0, top
+        x[-1] = min(max(x[-1], 0.0), top)
     res = least_squares(
         fun,
         x,
@@ -231,7 +270,7 @@ def output_error(
             f"{method} did not converge in {res.nfev} evaluations; the estimate is the last "
             "iterate — try a better start (srivc), a richer input or lower n/m"
         )
-    alpha = float(x[-1]) if alpha_free else structure.alpha
+    _, _, _, alpha = model.split(x)
     if alpha_free and (alpha >= 1.0 - 1e-9 or alpha <= ALPHA_MIN + 1e-9):
         notes.append(
             f"{method}: α reached the bound {alpha:g} of [{ALPHA_MIN}, 1]; its standard error "
@@ -251,11 +290,19 @@ def output_error(
         n_iter=int(res.nfev),
         converged=converged,
         notes=tuple(notes),
+        delay=model.delay(x),
     )
 
 
 def gauss_newton_covariance(
-    grid: Grid, structure: ModelStructure, a, b, *, x0=None, alpha_free: bool = True
+    grid: Grid,
+    structure: ModelStructure,
+    a,
+    b,
+    *,
+    x0=None,
+    alpha_free: bool = True,
+    delay_free: bool = False,
 ):
     """(names, cov, σ̂²) of the output-error problem at a given estimate (e.g. srivc's): the
     uncertainty of α jointly with θ without running the refinement.
@@ -273,19 +320,29 @@ def gauss_newton_covariance(
     alpha_free : bool, optional
         Include α as a parameter (the point of this function); False gives θ's covariance at
         fixed α.
+    delay_free : bool, optional
+        Include the dead time τ = ``grid.delay`` as a parameter.
 
     Returns
     -------
     names : tuple of str
-        The parameter names, ``a1…, b1…, (x0_1…), (alpha)``.
+        The parameter names, ``a1…, b1…, (x0_1…), (alpha), (delay)``.
     cov : numpy.ndarray
         σ̂²(JᵀJ)⁻¹, shape (p, p), in the order of ``names``.
     sigma2 : float
         σ̂² = ‖y − ŷ‖²/(N − p).
     """
     ic = x0 is not None
-    model = OutputErrorModel(grid, structure, ic=ic, alpha_free=alpha_free)
-    x = np.concatenate([a, b, x0 if ic else [], [structure.alpha] if alpha_free else []])
+    model = OutputErrorModel(grid, structure, ic=ic, alpha_free=alpha_free, delay_free=delay_free)
+    x = np.concatenate(
+        [
+            a,
+            b,
+            x0 if ic else [],
+            [structure.alpha] if alpha_free else [],
+            [grid.delay] if delay_free else [],
+        ]
+    )
     y_hat, J = model.jacobian(x)
     r = grid.y_samples - grid.at_samples(y_hat)
     cov, sigma2, _ = _gauss_newton(grid.at_samples(J), r)

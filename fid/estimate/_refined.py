@@ -180,7 +180,7 @@ def srivc(
         # only the columns used: y through λ^n … λ^1 (the target and Φ's y part), u through
         # λ^{m-1} … λ^0 and N̂ (the simulated output), x̂ through λ^{n-1} … λ^0
         fy = bank.apply(y, "foh", slice(0, n + 1))
-        fu = bank.apply(u, grid.intersample, slice(n + 1 - m, n + 2))
+        fu = bank.apply(u, grid.intersample, slice(n + 1 - m, n + 2), delay=grid.delay)
         x_hat = fu[:, m]
         cols_ic = None
         if ic:
@@ -236,4 +236,5 @@ def srivc(
         n_iter=it,
         converged=converged,
         notes=tuple(dict.fromkeys(notes)),
+        delay=grid.delay,
     )

@@ -20,6 +20,7 @@ from ._simulate import (
     free_response_columns,
     powers,
     simulate,
+    split_delay,
 )
 from ._tf import CommensurateTF, check_alpha, check_stable_poly, stability_margin
 
@@ -48,6 +49,7 @@ __all__ = [
     "rational_response",
     "residues",
     "simulate",
+    "split_delay",
     "ss_to_tf",
     "stability_margin",
 ]

@@ -34,6 +34,7 @@ __all__ = [
     "free_response_columns",
     "powers",
     "simulate",
+    "split_delay",
 ]
 
 INTERSAMPLE = ("zoh", "foh")
@@ -255,16 +256,26 @@ class FilterBank:
         self._tooth: np.ndarray | None = None
         self._ml_cache: dict = {}  # E_{α,β}(λ_i t^α) shared by the step and ramp kernels
         self._convs: dict = {}  # kernel FFTs by kind
+        self._shifted: dict = {}  # kernels on t_j − r (a delayed input), for _shifted_key
+        self._shifted_key: tuple | None = None
 
     @property
     def t(self) -> np.ndarray:
         return self.dt * np.arange(self.N)
 
-    def _response(self, q: float) -> np.ndarray:
-        """(N+1, k) response of the strictly proper parts to t^{q-1}/Γ(q), on t_0 … t_N."""
+    def _response(self, q: float, shift: float = 0.0) -> np.ndarray:
+        """(N+1, k) response of the strictly proper parts to t^{q-1}/Γ(q), on t_0 … t_N, or on
+        t_j − ``shift`` (0 ≤ shift < dt; zero where t_j − shift ≤ 0: causal, and at t = 0 the
+        right limit of a kernel that is zero before it)."""
         t = self.dt * np.arange(self.N + 1)
-        r = rational_response(self.nums, self.poles, self.alpha, q, t, cache=self._ml_cache)
-        return np.atleast_2d(r.T).T
+        if not shift:
+            r = rational_response(self.nums, self.poles, self.alpha, q, t, cache=self._ml_cache)
+            return np.atleast_2d(r.T).T
+        ts = np.maximum(t - shift, 0.0)
+        with np.errstate(all="ignore"):  # q = 0 is singular at t = 0, which is masked
+            r = np.atleast_2d(rational_response(self.nums, self.poles, self.alpha, q, ts).T).T
+        r[ts <= 0] = 0.0
+        return r
 
     @property
     def step(self) -> np.ndarray:
@@ -304,7 +315,16 @@ class FilterBank:
 
     def _hats(self) -> tuple[np.ndarray, np.ndarray]:
         """Compute and keep ``hat`` and ``hat_first``; return them."""
-        R = self.ramp
+        hat, hat_first = self._hat_kernels(self.ramp, self.step)
+        self._hat, self._hat_first = hat, hat_first
+        # (N+1, k) released: only the tooth needs it again, and ``ramp`` recomputes it (cheap:
+        # the kernels are interpolated in log t)
+        self._ramp = None
+        return hat, hat_first
+
+    def _hat_kernels(self, R: np.ndarray, S: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``hat`` and ``hat_first`` from the ramp R (N+1, k) and step S (N, k) responses on
+        any grid t_j − r (R and S zero at j = 0): the same differences of R hold there."""
         H = np.empty((self.N, R.shape[1]))
         H[0] = R[1]
         H[1:] = R[2:] - 2.0 * R[1:-1] + R[:-2]
@@ -313,12 +333,8 @@ class FilterBank:
         Q[1:] = R[1:-1] - R[:-2]
         Q /= self.dt
         Q += hat
-        hat_first = self.step - Q
+        hat_first = S - Q
         del Q
-        self._hat, self._hat_first = hat, hat_first
-        # (N+1, k) released: only the tooth needs it again, and ``ramp`` recomputes it (cheap:
-        # the kernels are interpolated in log t)
-        self._ramp = None
         return hat, hat_first
 
     @property
@@ -414,7 +430,86 @@ class FilterBank:
             self._convs[kind] = Convolver(getattr(self, kernels))
         return self._convs[kind]
 
-    def apply(self, x: np.ndarray, intersample: str, cols: slice = slice(None)) -> np.ndarray:
+    def _delayed_kernels(self, r: float, cols: slice) -> dict[str, np.ndarray]:
+        """The kernels of the numerators ``cols`` on the grid t_j − r (0 < r < dt): step,
+        hat, hat_first and impulse (the last for :meth:`rate`), kept for the last (r, cols)."""
+        key = (r, cols.start, cols.stop, cols.step)
+        if self._shifted_key != key:
+            keep = self.nums
+            self.nums = np.atleast_2d(keep[cols])
+            try:
+                R = self._response(2.0, r)
+                S = self._response(1.0, r)[: self.N]
+                hat, hat_first = self._hat_kernels(R, S)
+                g = self._response(0.0, r)[: self.N]
+            finally:
+                self.nums = keep
+            self._shifted = {"step": S, "hat": hat, "hat_first": hat_first, "impulse": g}
+            self._shifted_key = key
+        return self._shifted
+
+    def _apply_delayed(self, x: np.ndarray, intersample: str, cols: slice, delay: float):
+        """``apply`` of x delayed by ``delay`` s: the output of the sub-sample shift r shifted
+        by q samples (τ = q·dt + r; x is zero before t_0, so its delay delays the output)."""
+        q, r = split_delay(delay, self.dt)
+        if r == 0.0:
+            out = self.apply(x, intersample, cols)
+        else:
+            k = self._delayed_kernels(r, cols)
+            if intersample == "zoh":
+                out = causal_convolve(np.diff(x, prepend=0.0), k["step"])
+                before = np.concatenate([[0.0], x[:-1]])  # x(t_j − r): the held previous sample
+            else:
+                out = causal_convolve(x, k["hat"]) + x[0] * k["hat_first"]
+                prev = np.concatenate([[0.0], x[:-1]])
+                before = x - (r / self.dt) * (x - prev)  # linear, zero before t_0
+            out = out + before[:, None] * self.direct[None, cols]
+        return _lag(out, q)
+
+    def rate(self, x: np.ndarray, intersample: str, delay: float = 0.0) -> np.ndarray:
+        """The response of every (strictly proper) numerator to dx/dt delayed by ``delay``:
+        −∂/∂τ of ``apply(x, intersample, delay=τ)``, exact at the samples.
+
+        Held x: dx/dt = Σ_k Δx_k δ(t − t_k), so the response is Σ_k Δx_k g(t − t_k − τ), g
+        the impulse response; linear x: x_0 g(t − τ) plus the held slopes through the step
+        response. g is singular at 0+ when the relative degree d in λ has dα < 1: there (a
+        held x and τ a multiple of dt) the response is the one-sided (τ increasing) rate.
+
+        Parameters
+        ----------
+        x : array_like
+            The samples, shape (N,); zero before t_0.
+        intersample : str
+            ``zoh`` or ``foh``.
+        delay : float
+            τ ≥ 0 in s.
+
+        Returns
+        -------
+        numpy.ndarray
+            Shape (N, k).
+        """
+        x = np.asarray(x, dtype=float)
+        q, r = split_delay(delay, self.dt)
+        k = self._delayed_kernels(r, slice(None)) if r else None
+        if k is None:  # on the grid: g and S at t_j (g(0) taken as its right limit 0)
+            with np.errstate(all="ignore"):
+                g = self._response(0.0, 0.0)[: self.N].copy()
+            g[0] = 0.0
+            kernels = {"impulse": g, "step": self.step}
+        else:
+            kernels = k
+        if intersample == "zoh":
+            out = causal_convolve(np.diff(x, prepend=0.0), kernels["impulse"])
+        else:
+            s = np.diff(x, append=x[-1]) / self.dt  # the slope held on [t_k, t_k+1)
+            out = causal_convolve(np.diff(s, prepend=0.0), kernels["step"])
+            out = out + x[0] * kernels["impulse"]
+        return _lag(out, q)
+
+    def apply(
+        self, x: np.ndarray, intersample: str, cols: slice = slice(None), delay: float = 0.0
+    ) -> np.ndarray:
         """Filter x (N,) through every numerator, or those of ``cols``: (N, k), exact for the
         stated interpolation (only the columns asked for are transformed back).
 
@@ -426,6 +521,10 @@ class FilterBank:
             ``zoh`` (x held between samples) or ``foh`` (x linear between samples).
         cols : slice, optional
             The numerators to apply [default: all].
+        delay : float, optional
+            Filter x(t − τ), τ = ``delay`` ≥ 0 s (x at rest, zero, before t_0 + τ): with
+            τ = q·dt + r the kernels are taken at t_j − r and the output shifted by q samples,
+            so the result stays exact at the samples for any τ (docs/delay.md).
 
         Returns
         -------
@@ -433,6 +532,8 @@ class FilterBank:
             N_k(p^α)/Q(p^α) x at the samples, shape (N, k).
         """
         x = np.asarray(x, dtype=float)
+        if delay:
+            return self._apply_delayed(x, intersample, cols, float(delay))
         if intersample == "zoh":
             out = self._convolver("zoh")(np.diff(x, prepend=0.0), cols)
         else:
@@ -440,6 +541,50 @@ class FilterBank:
             out += x[0] * self.hat_first[:, cols]
         out += x[:, None] * self.direct[None, cols]
         return out
+
+
+def split_delay(delay: float, dt: float) -> tuple[int, float]:
+    """τ = q·dt + r with q an integer and 0 ≤ r < dt; r within 1e-9·dt of 0 or dt is rounded
+    onto the grid (a τ given as a multiple of dt in decimal, 0.37 with dt = 0.01, is one).
+
+    Parameters
+    ----------
+    delay : float
+        τ ≥ 0 in s.
+    dt : float
+        The grid step in s.
+
+    Returns
+    -------
+    q : int
+        Whole samples.
+    r : float
+        The sub-sample remainder in s.
+
+    Raises
+    ------
+    SpecError
+        τ negative or not finite.
+    """
+    delay = float(delay)
+    if not (math.isfinite(delay) and delay >= 0):
+        raise SpecError(f"delay must be a finite number of seconds ≥ 0, got {delay}")
+    k = delay / dt
+    q = round(k)
+    if abs(k - q) <= 1e-9 * max(1.0, k):
+        return int(q), 0.0
+    q = math.floor(k)
+    return int(q), float(delay - q * dt)
+
+
+def _lag(out: np.ndarray, q: int) -> np.ndarray:
+    """out delayed by q samples, zero (at rest) before."""
+    if q == 0:
+        return out
+    lagged = np.zeros_like(out)
+    if q < out.shape[0]:
+        lagged[q:] = out[: out.shape[0] - q]
+    return lagged
 
 
 def powers(top: int, width: int) -> np.ndarray:
@@ -499,6 +644,7 @@ def simulate(
     *,
     x0=None,
     intersample: str = "zoh",
+    delay: float = 0.0,
 ) -> TimeResponse:
     """Simulate G from sampled input u on the grid t_k = k·dt, exactly at the samples.
 
@@ -515,6 +661,10 @@ def simulate(
         E_α(A t^α) x0). Default zero.
     intersample : {"zoh", "foh"}
         How u moves between samples: held (zero-order hold) or linear.
+    delay : float, optional
+        Dead time τ ≥ 0 in s: G(s)e^{−τs}, u at rest (zero) before t_0 + τ; any τ, exact at
+        the samples (not restricted to multiples of dt). y is not delayed, x(0)'s free
+        response neither.
 
     Returns
     -------
@@ -540,8 +690,13 @@ def simulate(
     B[n - G.m :] = G.b
     if intersample not in INTERSAMPLE:
         raise SpecError(f"intersample must be one of {', '.join(INTERSAMPLE)}, got {intersample!r}")
+    q, _ = split_delay(delay, dt)
+    if q >= u.size - 1:
+        raise SpecError(
+            f"delay must be shorter than the record ({(u.size - 1) * dt:g} s), got {delay:g} s"
+        )
     bank = FilterBank(canonical_state_numerators(G.den, B), G.den, G.alpha, dt, u.size)
-    x = bank.apply(u, intersample)
+    x = bank.apply(u, intersample, delay=delay)
     t = dt * np.arange(u.size)
     if x0 is not None:
         x0 = np.asarray(x0, dtype=float).reshape(-1)

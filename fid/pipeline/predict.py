@@ -10,7 +10,7 @@ from ..types import Grid
 __all__ = ["estimate_initial_state", "predict_output"]
 
 
-def predict_output(model, grid: Grid, *, x0=None) -> np.ndarray:
+def predict_output(model, grid: Grid, *, x0=None, delay: float = 0.0) -> np.ndarray:
     """The output of ``model`` driven by the grid's input, at the log's samples.
 
     Parameters
@@ -21,6 +21,8 @@ def predict_output(model, grid: Grid, *, x0=None) -> np.ndarray:
         The log on its uniform grid (u held or linear between samples, as ``grid.intersample``).
     x0 : array_like, optional
         The initial pseudo-state (observable canonical form) [default: at rest].
+    delay : float, optional
+        The model's dead time τ in s (u at rest before t_0 + τ).
 
     Returns
     -------
@@ -34,7 +36,8 @@ def predict_output(model, grid: Grid, *, x0=None) -> np.ndarray:
     """
     from ..fractional import simulate
 
-    return grid.at_samples(simulate(model, grid.u, grid.dt, x0=x0, intersample=grid.intersample).y)
+    y = simulate(model, grid.u, grid.dt, x0=x0, intersample=grid.intersample, delay=delay).y
+    return grid.at_samples(y)
 
 
 def estimate_initial_state(model, grid: Grid, y) -> tuple[np.ndarray, np.ndarray]:

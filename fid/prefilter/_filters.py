@@ -133,7 +133,8 @@ def prefilter(
     first = 0 if spec.kind == "svf" else 1  # row of λ^{n-1}
     rows = slice(first, first + n)
     fy = bank.apply(y, "foh")
-    u_cols = bank.apply(u, intersample, slice(first + n - m, first + n))  # only the m used
+    delay = float(getattr(signals, "delay", 0.0))  # a Grid's dead time of u
+    u_cols = bank.apply(u, intersample, slice(first + n - m, first + n), delay=delay)
     if spec.kind == "svf":
         target, y_cols = y.copy(), fy[:, rows]
     else:
