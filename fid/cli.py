@@ -100,6 +100,9 @@ def simulate(
     intersample: Annotated[
         str, typer.Option(help="How u moves between samples: zoh (held) or foh (linear).")
     ] = "zoh",
+    delay: Annotated[
+        float, typer.Option(help="Dead time τ of u in s: G(s)e^{-τs}, any τ ≥ 0 (exact).")
+    ] = 0.0,
     force: Annotated[bool, typer.Option("--force", help="Replace an existing output.")] = False,
     encoding: Annotated[
         str | None,
@@ -123,6 +126,7 @@ def simulate(
         noise_std=noise_std,
         seed=seed,
         intersample=intersample,
+        delay=delay,
     )
     n = run.meta["n_samples"]
     print(f"wrote {out} ({n} samples, model {run.model})", file=sys.stderr)
@@ -184,6 +188,16 @@ def fit(
     validate_data: Annotated[
         Path | None,
         typer.Option(help="Validate on this log instead (same columns or topics)."),
+    ] = None,
+    delay: Annotated[
+        str | None,
+        typer.Option(
+            help="Dead time τ of u in s (G(s)e^{-τs}, any τ), or auto (estimated) [default: 0]."
+        ),
+    ] = None,
+    max_delay: Annotated[
+        float | None,
+        typer.Option(help="Largest τ tried by --delay auto, s [default: a quarter of the record]."),
     ] = None,
     prefilter: Annotated[
         str | None,
@@ -280,6 +294,8 @@ def fit(
         ic=ic or None,
         validate=validate,
         validate_data=None if validate_data is None else str(validate_data),
+        delay=delay,
+        max_delay=max_delay,
     )
     spec = build_spec(pipeline, **flags)
     explicit = {k for k, v in flags.items() if v is not None}

@@ -203,12 +203,12 @@ def frequency_grid(
     return FrequencyGrid(omega, (lo, hi))
 
 
-def log_gradient(model: _Model, omega, *, alpha: bool = False) -> np.ndarray:
-    """∂ ln G(jω)/∂θ for θ = [a1…an, b1…bm] (and α), analytic.
+def log_gradient(model: _Model, omega, *, alpha: bool = False, delay: bool = False) -> np.ndarray:
+    """∂ ln G(jω)/∂θ for θ = [a1…an, b1…bm] (and α, and the dead time τ), analytic.
 
     With z = (jω)^α, D(z) = z^n + a1 z^{n−1} + … + an and N(z) = b1 z^{m−1} + … + bm:
     ∂ln G/∂a_i = −z^{n−i}/D(z), ∂ln G/∂b_j = z^{m−j}/N(z), and
-    ∂ln G/∂α = (N′(z)/N(z) − D′(z)/D(z))·z·ln(jω).
+    ∂ln G/∂α = (N′(z)/N(z) − D′(z)/D(z))·z·ln(jω); with e^{−jωτ}, ∂ln G/∂τ = −jω.
     Re of the gradient times 20/ln 10 is that of the magnitude in dB, Im that of the phase (rad).
 
     Parameters
@@ -219,10 +219,12 @@ def log_gradient(model: _Model, omega, *, alpha: bool = False) -> np.ndarray:
         rad/s, > 0.
     alpha : bool
         Append the α column.
+    delay : bool
+        Append the τ column.
 
     Returns
     -------
-    ndarray of complex, shape (K, n + m (+ 1))
+    ndarray of complex, shape (K, n + m (+ 1) (+ 1))
     """
     w = np.asarray(omega, dtype=float)
     num, den = np.asarray(model.num, dtype=float), np.asarray(model.den, dtype=float)
@@ -236,34 +238,38 @@ def log_gradient(model: _Model, omega, *, alpha: bool = False) -> np.ndarray:
         dN = np.polyval(np.polyder(num), z) if m > 1 else np.zeros_like(z)
         dD = np.polyval(np.polyder(den), z)
         cols.append((dN / N - dD / D) * z * np.log(s))
+    if delay:
+        cols.append(-s)
     return np.stack(cols, axis=1)
 
 
-def response_covariance(est: _Estimate) -> tuple[np.ndarray | None, bool]:
-    """The covariance of [a; b] (and α when it was estimated) of an estimate.
+def response_covariance(est: _Estimate) -> tuple[np.ndarray | None, tuple[str, ...]]:
+    """The covariance of [a; b] (and α, and the dead time, when estimated) of an estimate.
 
     Returns
     -------
-    ndarray or None, bool
-        The (n + m (+ 1)) square covariance (None when the estimate has none) and whether α
-        is in it (taken from ``cov`` by ``theta_names``; otherwise ``cov_ab``).
+    ndarray or None, tuple of str
+        The (n + m (+ extra)) square covariance (None when the estimate has none) and the
+        extra parameters in it, of ``("alpha", "delay")`` (taken from ``cov`` by
+        ``theta_names``; otherwise ``cov_ab``, no extras).
     """
     names = tuple(est.theta_names or ())
     cov = est.cov
-    if "alpha" in names and cov is not None:
+    extra = tuple(k for k in ("alpha", "delay") if k in names)
+    if extra and cov is not None:
         model = est.model
         n, m = np.asarray(model.den).size - 1, np.asarray(model.num).size
         want = [f"a{i}" for i in range(1, n + 1)] + [f"b{j}" for j in range(1, m + 1)]
         if all(k in names for k in want):
-            idx = [names.index(k) for k in [*want, "alpha"]]
+            idx = [names.index(k) for k in [*want, *extra]]
             C = np.asarray(cov, dtype=float)
-            return C[np.ix_(idx, idx)], True
+            return C[np.ix_(idx, idx)], extra
     if est.cov_ab is None:
-        return None, False
-    return np.asarray(est.cov_ab, dtype=float), False
+        return None, ()
+    return np.asarray(est.cov_ab, dtype=float), ()
 
 
-def model_response(est: _Estimate | _Model, omega) -> ModelResponse:
+def model_response(est: _Estimate | _Model, omega, *, delay: float | None = None) -> ModelResponse:
     """G(jω) on ``omega`` with its 95 % band by the delta method.
 
     Parameters
@@ -273,6 +279,8 @@ def model_response(est: _Estimate | _Model, omega) -> ModelResponse:
         (no band).
     omega : array_like, shape (K,)
         rad/s, > 0.
+    delay : float, optional
+        The dead time τ of G(s)e^{-τs} [default: the estimate's ``delay``, 0 for a model].
 
     Returns
     -------
@@ -285,12 +293,15 @@ def model_response(est: _Estimate | _Model, omega) -> ModelResponse:
     model = getattr(est, "model", est)
     z = np.power(1j * w, model.alpha)
     G = np.polyval(model.num, z) / np.polyval(model.den, z)
+    tau = float(getattr(est, "delay", 0.0) or 0.0) if delay is None else float(delay)
+    if tau:
+        G = G * np.exp(-1j * w * tau)
     mag = DB * np.log(np.abs(G))
     phase = DEG * np.unwrap(np.angle(G))
     std_db = std_deg = None
-    C, with_alpha = (None, False) if est is model else response_covariance(est)
+    C, extra = (None, ()) if est is model else response_covariance(est)
     if C is not None:
-        g = log_gradient(model, w, alpha=with_alpha)
+        g = log_gradient(model, w, alpha="alpha" in extra, delay="delay" in extra)
         if g.shape[1] == C.shape[0]:
             gr, gi = g.real, g.imag
             std_db = DB * np.sqrt(np.maximum(np.einsum("ki,ij,kj->k", gr, C, gr), 0))

@@ -39,6 +39,8 @@ class ModelEstimate:
         The estimated initial pseudo-state of the fitted log.
     stable : bool
     fit_percent, validation_fit_percent : float or None
+    delay : float
+        The dead time τ of u in s (G(s)e^{-τs}; 0 in a run written before fid recorded it).
     """
 
     method: str
@@ -50,6 +52,7 @@ class ModelEstimate:
     stable: bool
     fit_percent: float | None = None
     validation_fit_percent: float | None = None
+    delay: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -129,8 +132,10 @@ class FittedRun:
         """
         from .fractional import simulate
 
-        G = self.estimate(method).model
-        return simulate(G, u, dt, x0=x0, intersample=intersample or self.intersample).y
+        est = self.estimate(method)
+        return simulate(
+            est.model, u, dt, x0=x0, intersample=intersample or self.intersample, delay=est.delay
+        ).y
 
     def frequency_response(self, omega, *, method: str | None = None) -> ModelResponse:
         """G(jω) with its delta-method 95 % band (:func:`fid.frequency.model_response`)."""

@@ -58,6 +58,10 @@ class PipelineSpec:
         Largest n of the order search.
     srivc_tol, srivc_max_iter : float, int
         srivc stopping rule.
+    delay : float or "auto"
+        The dead time τ of u in s (G(s)e^{-τs}), or estimated (docs/delay.md).
+    max_delay : float or None
+        The largest τ ``delay = "auto"`` tries [default: a quarter of the record].
     scheduler : str or None
         ``fid batch``: the Dask scheduler ``tcp://HOST:PORT`` (not part of a fit).
     description : str
@@ -97,6 +101,8 @@ class PipelineSpec:
     max_order: int = 3
     srivc_tol: float = 1e-9
     srivc_max_iter: int = 30
+    delay: float | str = 0.0  # or "auto"
+    max_delay: float | None = None
     scheduler: str | None = None
     description: str = ""
     source: str | None = field(default=None, compare=False)
@@ -170,6 +176,7 @@ class PipelineSpec:
             )
         _check_rls(self)
         _check_unused(self)
+        _check_delay(self)
 
     def to_dict(self) -> dict:
         d = asdict(self)
@@ -251,6 +258,33 @@ def _check_types(spec: PipelineSpec) -> None:
     if not all(is_num(v) and math.isfinite(v) for v in th):
         bad = next(v for v in th if not (is_num(v) and math.isfinite(v)))
         raise SpecError(f"theta0 must be finite numbers, got {describe_value(bad)}")
+
+
+def _check_delay(spec: PipelineSpec) -> None:
+    """delay: a number of seconds ≥ 0 or "auto"; max_delay > 0, only with "auto"."""
+    from .errors import describe_value
+
+    v = spec.delay
+    if isinstance(v, str) and v != "auto":
+        try:
+            v = float(v)
+        except ValueError:
+            raise SpecError(f"delay must be a number of seconds or 'auto', got {v!r}") from None
+        object.__setattr__(spec, "delay", v)
+    if not isinstance(v, str):
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            raise SpecError(f"delay must be a number of seconds or 'auto', got {describe_value(v)}")
+        if not (math.isfinite(v) and v >= 0):
+            raise SpecError(f"delay must be a finite number of seconds ≥ 0, got {v:g}")
+        object.__setattr__(spec, "delay", float(v))
+    md = spec.max_delay
+    if md is not None:
+        if isinstance(md, bool) or not isinstance(md, (int, float)):
+            raise SpecError(f"max_delay must be a number of seconds, got {describe_value(md)}")
+        if not (math.isfinite(md) and md > 0):
+            raise SpecError(f"max_delay must be a positive number of seconds, got {md:g}")
+        if spec.delay != "auto":
+            raise SpecError("max-delay is the range of --delay auto: give --delay auto with it")
 
 
 def _check_rls(spec: PipelineSpec) -> None:

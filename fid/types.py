@@ -18,6 +18,7 @@ from .errors import SpecError
 if TYPE_CHECKING:  # annotations only: types is the floor and imports nothing of fid above it
     from .fractional import CommensurateTF
     from .frequency import FrequencyResponses
+    from .pipeline.delay import DelaySearch
     from .pipeline.search import AlphaSearch, OrderSearch
     from .spec import PipelineSpec
     from .validation import ResidualTest
@@ -121,12 +122,15 @@ class SimulatedTruth:
         The commensurate order.
     x0 : tuple of float or None
         The initial pseudo-state (observable canonical form), None when at rest.
+    delay : float
+        The dead time τ of u in s (``fid simulate --delay``).
     """
 
     num: tuple[float, ...]
     den: tuple[float, ...]
     alpha: float
     x0: tuple[float, ...] | None = None
+    delay: float = 0.0
 
     @classmethod
     def from_meta(cls, meta: dict) -> SimulatedTruth | None:
@@ -145,11 +149,13 @@ class SimulatedTruth:
         if not 0 < alpha <= 1:
             return None
         x0 = meta.get("x0")
+        delay = meta.get("delay")
         return cls(
             num=tuple(float(v) for v in num),
             den=tuple(float(v) for v in den),
             alpha=float(alpha),
             x0=tuple(float(v) for v in x0) if _finite_list(x0) else None,
+            delay=float(delay) if _is_number(delay) and 0 <= delay < math.inf else 0.0,
         )
 
     def to_dict(self) -> dict:
@@ -158,6 +164,7 @@ class SimulatedTruth:
             "den": list(self.den),
             "alpha": self.alpha,
             "x0": None if self.x0 is None else list(self.x0),
+            "delay": self.delay,
         }
 
 
@@ -762,6 +769,8 @@ class RunRecord:
         The order search, when n or m was searched.
     frequency : FrequencyResponses or None
         Each stable estimate's G(jω) with its 95 % band, the data's estimate, the truth.
+    delay_search : DelaySearch or None
+        The dead-time search, when τ was estimated.
     """
 
     spec: PipelineSpec
@@ -785,3 +794,4 @@ class RunRecord:
     order_search: OrderSearch | None = None
     observer_source: str | None = None
     frequency: FrequencyResponses | None = None
+    delay_search: DelaySearch | None = None

@@ -57,6 +57,15 @@ def load_run(run_dir) -> FittedRun:
     return run_from_doc(doc, str(run_dir))
 
 
+def _delay(v) -> float:
+    """An estimate's recorded dead time: a finite number ≥ 0 (null: 0)."""
+    if v is None:
+        return 0.0
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not (0 <= v < float("inf")):
+        raise ValueError(f"delay must be a number of seconds ≥ 0, got {v!r}")
+    return float(v)
+
+
 def run_from_doc(doc: dict, path: str = "") -> FittedRun:
     """A :class:`~fid.model.FittedRun` from a fit.json document."""
     from ..errors import FidError
@@ -82,6 +91,7 @@ def run_from_doc(doc: dict, path: str = "") -> FittedRun:
                 stable=bool(e.get("stable", True)),
                 fit_percent=e.get("fit_percent"),
                 validation_fit_percent=e.get("validation_fit_percent"),
+                delay=_delay(e.get("delay", 0.0)),
             )
     except (KeyError, TypeError, ValueError, FidError) as exc:
         raise DataError(f"{path!r}: fit.json estimates are damaged ({exc})") from None

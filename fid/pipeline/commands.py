@@ -148,7 +148,7 @@ def simulate_to_file(
         MCAP message encoding, ``json`` or ``ros2`` [default: json]; only for ``.mcap``.
     **settings
         The arguments of :func:`fid.pipeline.simulate_run` (num, den, alpha, x0, input, dt,
-        duration, noise_std, seed, intersample).
+        duration, noise_std, seed, intersample, delay).
 
     Returns
     -------
@@ -361,9 +361,9 @@ def predict_signals(run, signals: Signals, *, method: str | None = None, ic: boo
     if ic:
         if not has_y:
             raise SpecError("--ic needs the log's output y to estimate x(0) from")
-        x0, y_hat = estimate_initial_state(G, grid, y)
+        x0, y_hat = estimate_initial_state(G, grid, y, delay=est.delay)
     else:
-        y_hat = predict_output(G, grid)
+        y_hat = predict_output(G, grid, delay=est.delay)
     cols = {"t": np.asarray(signals.t), "u": np.asarray(signals.u), "y_hat": y_hat}
     fp = None
     if has_y:
@@ -493,7 +493,7 @@ def export_model(
     run = load_run(run_dir)
     est = run.estimate(method)
     G = est.model
-    C, with_alpha = response_covariance(est)
+    C, extra = response_covariance(est)
     names = [f"a{i}" for i in range(1, G.n + 1)] + [f"b{j}" for j in range(1, G.m + 1)]
     rat = run.rational(band, order, method=method)
     x0 = est.x0
@@ -512,11 +512,12 @@ def export_model(
             "num": G.num.tolist(),
             "den": G.den.tolist(),
             "x0_fitted_log": None if x0 is None else [float(v) for v in x0],
+            "delay": est.delay,
         },
         "uncertainty": None
         if C is None
         else {
-            "parameters": names + (["alpha"] if with_alpha else []),
+            "parameters": names + list(extra),
             "cov": [[float(v) for v in row] for row in C],
         },
         "operating_point": {

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -91,6 +91,7 @@ def fit_methods(
             earlier=dict(estimates),
             prior=choice.prior,
             alpha_free=choice.alpha_free and row.refines_alpha,
+            delay_free=choice.delay_free and row.refines_delay,
         )
         try:
             with clock.stage(name):
@@ -103,6 +104,8 @@ def fit_methods(
             continue
         recursive = out if isinstance(out, RecursiveEstimate) else None
         est = out.final if isinstance(out, RecursiveEstimate) else out
+        if "delay" not in est.theta_names and est.delay != inputs.grid.delay:
+            est = replace(est, delay=inputs.grid.delay)  # the dead time it was fitted with
         estimates[name] = est
         warnings.extend(w if w.startswith(name) else f"{name}: {w}" for w in est.notes)
         if row.regression_cond and est.cond >= COND_WARN:

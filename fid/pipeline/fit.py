@@ -76,6 +76,8 @@ def fit_run(
     clock = StageClock(expected_stages(plan, spec), progress)
     scorer = Scorer(plan)
     choice = resolve_structure(plan, spec, scorer, clock)
+    if choice.delay_free:  # every later step fits u delayed by τ̂
+        plan = plan.with_delay(choice.delay)
     pre = prefilter_step(plan, choice.structure, spec, clock)
     fits = fit_methods(plan, pre.filtered, choice, spec, scorer, clock)
     chosen = select(fits.results, validated=plan.validation is not None)
@@ -104,6 +106,7 @@ def fit_run(
         order_search=choice.order_search,
         observer_source=obs.source,
         frequency=freq,
+        delay_search=choice.delay_search,
     )
 
 
@@ -127,6 +130,8 @@ def expected_stages(plan: RunPlan, spec: PipelineSpec) -> int:
         k = spec.max_order
         total += 1 + ((k * (k + 1)) // 2 if spec.n == spec.m else k)
     elif spec.alpha == "auto":  # one step per srivc fit of the α search
+        total += 1 + ALPHA_SEARCH_STEPS
+    if spec.delay == "auto":  # and of the delay search (~15 fits)
         total += 1 + ALPHA_SEARCH_STEPS
     return total
 

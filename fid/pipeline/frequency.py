@@ -53,5 +53,6 @@ def frequency_step(
         truth = plan.signals.truth
         true = None
         if truth is not None:
-            true = model_response(CommensurateTF(truth.num, truth.den, truth.alpha), grid.omega)
+            G = CommensurateTF(truth.num, truth.den, truth.alpha)
+            true = model_response(G, grid.omega, delay=truth.delay)
     return FrequencyResponses(grid, methods, data, true)

@@ -49,6 +49,9 @@ class FitInputs:
         A srivc estimate of this structure that a search already made (converged or not).
     alpha_free : bool
         α was searched, so a row with ``refines_alpha`` refines it jointly.
+    delay_free : bool
+        The dead time was searched, so a row with ``refines_delay`` refines it jointly (every
+        row fits a known dead time: ``grid.delay`` delays u in every filter).
     """
 
     filtered: Filtered
@@ -59,6 +62,7 @@ class FitInputs:
     earlier: dict[str, Estimate]
     prior: Estimate | None
     alpha_free: bool
+    delay_free: bool = False
 
 
 @dataclass(frozen=True)
@@ -86,6 +90,9 @@ class MethodInfo:
         The method whose estimate it starts from (run first when not requested).
     refines_alpha : bool
         It refines α jointly when α was searched.
+    refines_delay : bool
+        It refines the dead time τ jointly when τ was searched (every method fits a given τ:
+        u is delayed exactly in the filters).
     fixed_observer : bool
         Its estimate can drive the fixed (non-adaptive) observer.
     settings : tuple of str
@@ -103,6 +110,7 @@ class MethodInfo:
     regression_cond: bool
     starts_from: str | None
     refines_alpha: bool
+    refines_delay: bool
     fixed_observer: bool
     settings: tuple[str, ...]
     fit: Callable[[FitInputs], Estimate | RecursiveEstimate]
@@ -142,7 +150,12 @@ def _srivc(x: FitInputs) -> Estimate:
     from ..estimate import srivc
 
     # a search's converged srivc fit of this very structure is the answer: do not fit again
-    if x.prior is not None and x.prior.structure == x.structure and x.prior.converged:
+    if (
+        x.prior is not None
+        and x.prior.structure == x.structure
+        and x.prior.converged
+        and x.prior.delay == x.grid.delay
+    ):
         return x.prior
     start = _start(x, "ls")
     s = x.spec
@@ -171,6 +184,7 @@ def _oe(x: FitInputs) -> Estimate:
         x0_start=start.x0,
         ic=x.ic,
         alpha_free=x.alpha_free,
+        delay_free=x.delay_free,
     )
 
 
@@ -186,6 +200,7 @@ METHODS: tuple[MethodInfo, ...] = (
         regression_cond=True,
         starts_from=None,
         refines_alpha=False,
+        refines_delay=False,
         fixed_observer=True,
         settings=(),
         fit=_ls,
@@ -200,6 +215,7 @@ METHODS: tuple[MethodInfo, ...] = (
         regression_cond=True,
         starts_from=None,
         refines_alpha=False,
+        refines_delay=False,
         fixed_observer=True,
         settings=("nc_tol", "nc_max_iter"),
         fit=_nc_ls,
@@ -214,6 +230,7 @@ METHODS: tuple[MethodInfo, ...] = (
         regression_cond=True,
         starts_from=None,
         refines_alpha=False,
+        refines_delay=False,
         fixed_observer=False,
         settings=("theta0", "p0", "v0", "forgetting"),
         fit=_rls,
@@ -228,6 +245,7 @@ METHODS: tuple[MethodInfo, ...] = (
         regression_cond=True,
         starts_from="ls",
         refines_alpha=False,
+        refines_delay=False,
         fixed_observer=True,
         settings=(),
         fit=_srivc,
@@ -242,6 +260,7 @@ METHODS: tuple[MethodInfo, ...] = (
         regression_cond=False,
         starts_from="srivc",
         refines_alpha=True,
+        refines_delay=True,
         fixed_observer=True,
         settings=(),
         fit=_oe,

@@ -98,6 +98,10 @@ def run_observers(
         return out.at_rows(grid.rows)
 
     fixed = adaptive = None
+    if grid.delay:  # the observers filter u sample by sample, undelayed
+        return Observers(
+            None, None, None, note + "; no observer: they do not model a dead time (docs/delay.md)"
+        )
     if src is not None:
         e = results[src].estimate
         fixed = run("observer (fixed)", e.structure.alpha, e.a, e.b, False)

@@ -66,6 +66,18 @@ class RunPlan:
     grid_note: str | None
     warnings: tuple[str, ...]
 
+    def with_delay(self, delay: float) -> RunPlan:
+        """The plan with u's dead time ``delay`` s on every grid."""
+        from dataclasses import replace
+
+        v = self.validation_grid
+        return replace(
+            self,
+            grid=self.grid.with_delay(delay),
+            estimation_grid=self.estimation_grid.with_delay(delay),
+            validation_grid=None if v is None else v.with_delay(delay),
+        )
+
     @property
     def held_out(self) -> bool:
         """The end of the log is held out for validation."""
@@ -103,6 +115,11 @@ def plan_run(signals: Signals, spec: PipelineSpec, validation: Signals | None = 
         )
     warnings: list[str] = []
     grid = make_grid(signals, spec.intersample)
+    if spec.delay != "auto" and spec.delay:
+        from .delay import check_delay
+
+        check_delay(float(spec.delay), float(signals.t[-1] - signals.t[0]))
+        grid = grid.with_delay(float(spec.delay))
     methods = list(spec.methods)
     if grid.rows is not None:
         methods, dropped = _uniform_only(methods)
@@ -111,7 +128,7 @@ def plan_run(signals: Signals, spec: PipelineSpec, validation: Signals | None = 
     val_grid = None
     if validation is not None:
         split = _validation_record(signals, validation)
-        val_grid = make_grid(validation, spec.intersample)
+        val_grid = make_grid(validation, spec.intersample).with_delay(grid.delay)
     ic = bool(spec.ic)
     if ic:
         no_ic = names_where(methods, "estimates_x0", False)

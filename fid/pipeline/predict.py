@@ -40,7 +40,9 @@ def predict_output(model, grid: Grid, *, x0=None, delay: float = 0.0) -> np.ndar
     return grid.at_samples(y)
 
 
-def estimate_initial_state(model, grid: Grid, y) -> tuple[np.ndarray, np.ndarray]:
+def estimate_initial_state(
+    model, grid: Grid, y, *, delay: float = 0.0
+) -> tuple[np.ndarray, np.ndarray]:
     """The log's initial pseudo-state x(0) with the model's θ fixed, and the resulting ŷ.
 
     y − ŷ_rest is linear in x(0) (Caputo: the free response is C E_α(A t^α) x(0), whose
@@ -55,6 +57,8 @@ def estimate_initial_state(model, grid: Grid, y) -> tuple[np.ndarray, np.ndarray
         The log on its grid.
     y : array_like, shape (N,)
         The measured output at the samples.
+    delay : float, optional
+        The model's dead time τ in s.
 
     Returns
     -------
@@ -65,7 +69,7 @@ def estimate_initial_state(model, grid: Grid, y) -> tuple[np.ndarray, np.ndarray
     from ..fractional import free_response_columns, poles_of
 
     y = np.asarray(y, dtype=float)
-    rest = predict_output(model, grid)
+    rest = predict_output(model, grid, delay=delay)
     cols = grid.at_samples(
         free_response_columns(poles_of(model.den), model.alpha, grid.dt, grid.n_grid, model.n)
     )

@@ -105,16 +105,30 @@ def srivc_at(
 
 
 class _Profile:
-    """The output-error cost of srivc at each α tried, with the fits behind it.
+    """The output-error cost of srivc at each value of one searched quantity (α, or the dead
+    time τ with ``alpha`` fixed), with the fits behind it.
 
-    ``cost(α)`` fits srivc at α once (again on request, to convergence) from the best warm
+    ``cost(x)`` fits srivc at x once (again on request, to convergence) from the best warm
     start the fits so far give, and keeps the fit, its cost and whether it went beyond the
     scan's few steps.
     """
 
-    def __init__(self, grid: Grid, n: int, m: int, *, ic: bool, prefilter: str, progress):
+    def __init__(
+        self,
+        grid: Grid,
+        n: int,
+        m: int,
+        *,
+        ic: bool,
+        prefilter: str,
+        progress,
+        alpha: float | None = None,
+    ):
         self.grid, self.n, self.m, self.ic, self.prefilter = grid, n, m, ic, prefilter
         self.progress = progress
+        # what is searched: α (alpha None) or the delay of u at this fixed α
+        self.alpha = alpha
+        self.label = "α" if alpha is None else "τ"
         self.fits: dict[float, Estimate | None] = {}
         self.costs: dict[float, float] = {}
         self.errors: list[str] = []
@@ -145,17 +159,24 @@ class _Profile:
                         start = (lin[0], lin[1], lin[2])
         return start
 
+    def at(self, x: float) -> tuple[Grid, ModelStructure]:
+        """The data and structure of srivc at the searched value x."""
+        if self.alpha is None:
+            return self.grid, ModelStructure(x, self.n, self.m)
+        return self.grid.with_delay(x), ModelStructure(self.alpha, self.n, self.m)
+
     def cost(self, alpha: float, max_iter: int = SEARCH_MAX_ITER, again: bool = False) -> float:
-        alpha = float(alpha)
+        alpha = float(alpha)  # the searched value (α, or τ)
         if alpha in self.costs and not again:
             return self.costs[alpha]
         if self.progress:
-            self.progress(f"α = {alpha:.4f}")
+            self.progress(f"{self.label} = {alpha:.4f}")
         e: Estimate | None
         try:
+            grid, st = self.at(alpha)
             e = srivc_at(
-                self.grid,
-                ModelStructure(alpha, self.n, self.m),
+                grid,
+                st,
                 ic=self.ic,
                 prefilter=self.prefilter,
                 start=self.warm_start(alpha),
@@ -165,7 +186,7 @@ class _Profile:
             c = float(np.mean(e.residuals**2)) if e.tf().is_stable() else math.inf
         except FidError as exc:
             e, c = None, math.inf
-            self.errors.append(f"α={alpha:.3g}: {exc}")
+            self.errors.append(f"{self.label}={alpha:.3g}: {exc}")
         self.fits[alpha], self.costs[alpha] = e, c
         if max_iter >= SEARCH_MAX_ITER or (e is not None and e.converged):
             self.full.add(alpha)
@@ -226,20 +247,28 @@ def search_alpha(
     return AlphaSearch(alpha, std, corr, profile, hit, est, _note(grid_pts, lo, hi, hit), done)
 
 
-def _scan(prof: _Profile) -> tuple[list[float], int]:
-    """The coarse scan (its few iterations rank well where the profile is steep), then the best
-    scan point converged until it is a converged one (a flat profile: a weak input). Returns
-    the scan's points and the index of the best."""
+def _scan(
+    prof: _Profile, points: tuple[float, ...] = COARSE, below: float | None = 0.1
+) -> tuple[list[float], int]:
+    """The coarse scan of ``points`` (its few iterations rank well where the profile is
+    steep; ``below`` is tried too when the first point is the best), then the best scan point
+    converged until it is a converged one (a flat profile: a weak input). Returns the scan's
+    points and the index of the best."""
     costs = prof.costs
-    grid_pts = list(COARSE)
-    for a in COARSE:
+    grid_pts = list(points)
+    for a in points:
         prof.cost(a, COARSE_MAX_ITER)
-    if min(COARSE, key=lambda a: costs[a]) == COARSE[0]:
-        grid_pts.insert(0, 0.1)  # the low end is costly (no asymptotic fast path): only on demand
-        prof.cost(0.1, COARSE_MAX_ITER)
+    if below is not None and min(points, key=lambda a: costs[a]) == points[0]:
+        grid_pts.insert(0, below)  # the low end is costly (no asymptotic fast path): on demand
+        prof.cost(below, COARSE_MAX_ITER)
     if not any(math.isfinite(costs[a]) for a in grid_pts):
+        where = (
+            f"α in {grid_pts[0]}…1"
+            if prof.alpha is None
+            else f"τ in {grid_pts[0]:g}…{grid_pts[-1]:g} s"
+        )
         raise IdentifiabilityError(
-            f"α search: srivc found no stable model at any α in {grid_pts[0]}…1 "
+            f"{prof.label} search: srivc found no stable model at any {where} "
             f"({prof.errors[0] if prof.errors else 'unstable everywhere'}); check n/m and the "
             "input"
         )
@@ -257,26 +286,36 @@ def _scan(prof: _Profile) -> tuple[list[float], int]:
     return grid_pts, j
 
 
-def _refine(prof: _Profile, grid_pts: list[float], j: int) -> tuple[float, float]:
+def _refine(
+    prof: _Profile,
+    grid_pts: list[float],
+    j: int,
+    *,
+    bounds: tuple[float, float] | None = None,
+    xatol: float = XATOL,
+    near: float = NEAR,
+) -> tuple[float, float]:
     """Safeguarded successive parabolic interpolation in the scan's bracket [lo, hi] of its
-    best point (returned): each step inside the bracket, at least XATOL/2 from its points; a
-    best point at a bracket end (a bound of the range) is approached by halving; it stops when
-    the parabola's step is ≤ XATOL and the costs at α̂ ± XATOL confirm the minimum."""
+    best point (returned): each step inside the bracket, at least xatol/2 from its points; a
+    best point at a bracket end (a bound of the range, [ALPHA_MIN, 1] for α) is approached by
+    halving; it stops when the parabola's step is ≤ xatol and the costs at x̂ ± xatol confirm
+    the minimum."""
     from ..estimate import ALPHA_MIN
 
-    lo = grid_pts[j - 1] if j > 0 else ALPHA_MIN
-    hi = grid_pts[j + 1] if j + 1 < len(grid_pts) else 1.0
-    # the scan's neighbours only bracket: the parabola starts from converged points at ±NEAR
-    near_pts = [v for v in (grid_pts[j] - NEAR, grid_pts[j] + NEAR) if lo < v < hi]
+    low, high = (ALPHA_MIN, 1.0) if bounds is None else bounds
+    lo = grid_pts[j - 1] if j > 0 else low
+    hi = grid_pts[j + 1] if j + 1 < len(grid_pts) else high
+    # the scan's neighbours only bracket: the parabola starts from converged points at ±near
+    near_pts = [v for v in (grid_pts[j] - near, grid_pts[j] + near) if lo < v < hi]
     with warnings.catch_warnings():  # inf costs (unstable fits) in the parabola's arithmetic
         warnings.simplefilter("ignore", RuntimeWarning)
         pts = {a: prof.cost(a) for a in {lo, grid_pts[j], hi, *near_pts}}
         for _ in range(REFINE_MAX):
-            kind, x, side = _parabola_step(pts)
+            kind, x, side = _parabola_step(pts, xatol)
             if kind == "stop":
                 break
             if kind == "verify":
-                # the parabola puts the minimum at the best point b: verify it at b ± XATOL;
+                # the parabola puts the minimum at the best point b: verify it at b ± xatol;
                 # done when both are worse, else the refinement goes on from there
                 for v in side:
                     pts[v] = prof.cost(v)
@@ -287,20 +326,20 @@ def _refine(prof: _Profile, grid_pts: list[float], j: int) -> tuple[float, float
     return lo, hi
 
 
-def _parabola_step(pts: dict[float, float]) -> tuple[str, float, list[float]]:
+def _parabola_step(pts: dict[float, float], xatol: float = XATOL) -> tuple[str, float, list[float]]:
     """The next step of :func:`_refine` from the costs so far: ("point", x, []) to evaluate x,
-    ("verify", b, [b ± XATOL not yet known]) when the parabola's minimum is the best point b,
-    or ("stop", b, []) when a best point at the bracket's end is within XATOL of its neighbour."""
+    ("verify", b, [b ± xatol not yet known]) when the parabola's minimum is the best point b,
+    or ("stop", b, []) when a best point at the bracket's end is within xatol of its neighbour."""
     xs = sorted(pts)
     k = min(range(len(xs)), key=lambda i: pts[xs[i]])
     b = xs[k]
     if k in (0, len(xs) - 1):
         other = xs[1] if k == 0 else xs[-2]
-        if abs(b - other) < XATOL:
+        if abs(b - other) < xatol:
             return "stop", b, []
         return "point", 0.5 * (b + other), []
     a, c = xs[k - 1], xs[k + 1]  # the bracket
-    # the parabola through b and its two nearest points (either side: once b ± XATOL are known
+    # the parabola through b and its two nearest points (either side: once b ± xatol are known
     # it is local and jumps to the minimum instead of creeping towards it)
     p1, p2 = sorted((v for v in xs if v != b), key=lambda v: abs(v - b))[:2]
     f1, fb, f2 = pts[p1], pts[b], pts[p2]
@@ -312,23 +351,26 @@ def _parabola_step(pts: dict[float, float]) -> tuple[str, float, list[float]]:
     x = b - 0.5 * p / q if ok else math.nan
     if not a < x < c:  # no finite parabola through the three: bisect the larger side
         x = 0.5 * (b + (a if b - a > c - b else c))
-    if abs(x - b) <= XATOL:
-        return "verify", b, [v for v in (b - XATOL, b + XATOL) if a < v < c and v not in pts]
-    return "point", min(max(x, a + XATOL / 2), c - XATOL / 2), []
+    if abs(x - b) <= xatol:
+        return "verify", b, [v for v in (b - xatol, b + xatol) if a < v < c and v not in pts]
+    return "point", min(max(x, a + xatol / 2), c - xatol / 2), []
 
 
 def _final_estimate(
-    prof: _Profile, alpha: float, *, tol: float, max_iter: int
+    prof: _Profile, alpha: float, *, tol: float, max_iter: int, alpha_free: bool = True
 ) -> tuple[Estimate, float | None, float | None]:
-    """srivc at α̂ to full convergence from the search's iterate, carrying the joint (θ, α)
-    Gauss–Newton covariance; with the std of α and its correlation with a1."""
+    """srivc at the searched value x̂ (``alpha``: α̂, or τ̂ for a delay profile) to full
+    convergence from the search's iterate, carrying the joint (θ, x) Gauss–Newton covariance
+    (with α too when ``alpha_free``: both searched); with the std of x and its correlation
+    with a1."""
     from ..estimate import gauss_newton_covariance
 
     e = prof.fits[alpha]
-    assert e is not None  # α̂ has the lowest finite cost: it has a fit
-    st = ModelStructure(alpha, prof.n, prof.m)
+    assert e is not None  # x̂ has the lowest finite cost: it has a fit
+    grid, st = prof.at(alpha)
+    delay_free = prof.alpha is not None
     est = srivc_at(
-        prof.grid,
+        grid,
         st,
         ic=prof.ic,
         prefilter=prof.prefilter,
@@ -336,11 +378,14 @@ def _final_estimate(
         tol=tol,
         max_iter=max_iter,
     )
+    alpha_free = alpha_free or not delay_free
     try:
-        names, cov, _ = gauss_newton_covariance(prof.grid, st, est.a, est.b, x0=est.x0)
+        names, cov, _ = gauss_newton_covariance(
+            grid, st, est.a, est.b, x0=est.x0, alpha_free=alpha_free, delay_free=delay_free
+        )
     except (FidError, np.linalg.LinAlgError):
         return est, None, None
-    i = names.index("alpha")
+    i = names.index("delay" if delay_free else "alpha")
     std = float(math.sqrt(max(cov[i, i], 0.0)))
     d = math.sqrt(max(cov[0, 0], 0) * max(cov[i, i], 0))
     corr = float(cov[0, i] / d) if d > 0 else None
@@ -348,9 +393,10 @@ def _final_estimate(
     # uncertainty of α (at fixed α̂ they would cover the truth far too rarely: a1 and α are
     # correlated at ~0.99)
     k = st.n_params
+    extra = ([st.alpha] if alpha_free else []) + ([grid.delay] if delay_free else [])
     est = replace(
         est,
-        theta=np.concatenate([est.theta, [alpha]]),
+        theta=np.concatenate([est.theta, extra]),
         theta_names=tuple(names),
         cov=cov,
         cov_ab=cov[:k, :k],

@@ -55,6 +55,7 @@ def simulate_run(
     noise_std: float = 0.0,
     seed: int = 0,
     intersample: str = "zoh",
+    delay: float = 0.0,
 ) -> SimulationRun:
     """Simulate ``fid simulate``'s record: t, u, y, y_clean, x1…xn.
 
@@ -82,6 +83,8 @@ def simulate_run(
         ``numpy.random.SeedSequence(seed)``.
     intersample : str
         How u moves between samples: ``zoh`` or ``foh``.
+    delay : float
+        Dead time τ ≥ 0 of u in s (G(s)e^{-τs}, exact for any τ; shorter than the record).
 
     Returns
     -------
@@ -132,7 +135,7 @@ def simulate_run(
             raise SpecError(f"input file {input!r} must be uniformly sampled (t = k·dt)")
         dt, t, u = sig.dt, np.asarray(sig.t), np.asarray(sig.u)
         meta["input"] = {"kind": "file", "path": input, "sha256": sig.source.sha256}
-    r = simulate(G, u, dt, x0=x0, intersample=intersample)
+    r = simulate(G, u, dt, x0=x0, intersample=intersample, delay=delay)
     noise = np.random.default_rng(noise_seed).standard_normal(t.size) * noise_std
     columns = {"t": t, "u": u, "y": r.y + noise, "y_clean": r.y}
     for i in range(G.n):
@@ -146,6 +149,7 @@ def simulate_run(
             "noise_std": noise_std,
             "seed": int(seed),
             "intersample": intersample,
+            "delay": float(delay),
         }
     )
     return SimulationRun(columns=columns, model=G, meta=meta)

@@ -1,4 +1,4 @@
-"""Resolve the model structure: α and the orders as given, or searched."""
+"""Resolve the model structure: α, the orders and the dead time as given, or searched."""
 
 from __future__ import annotations
 
@@ -11,10 +11,11 @@ from .clock import StageClock
 from .methods import names_where
 from .plan import RunPlan
 from .score import Scorer
-from .search import AlphaSearch, OrderSearch, search_alpha, search_order
+from .search import COARSE, AlphaSearch, OrderSearch, search_alpha, search_order
 
 if TYPE_CHECKING:
     from ..spec import PipelineSpec
+    from .delay import DelaySearch
 
 __all__ = ["StructureChoice", "resolve_structure"]
 
@@ -35,6 +36,10 @@ class StructureChoice:
         A srivc estimate of the chosen structure that a search already made (srivc reuses it).
     warnings : tuple of str
         What the searches warn about (a bound hit).
+    delay : float
+        The dead time τ of u, s (given or τ̂).
+    delay_search : DelaySearch or None
+        When τ was searched.
     """
 
     structure: ModelStructure
@@ -42,6 +47,13 @@ class StructureChoice:
     order_search: OrderSearch | None
     prior: Estimate | None
     warnings: tuple[str, ...]
+    delay: float = 0.0
+    delay_search: DelaySearch | None = None
+
+    @property
+    def delay_free(self) -> bool:
+        """τ was estimated (so a method that can refines it jointly)."""
+        return self.delay_search is not None
 
     @property
     def alpha_free(self) -> bool:
@@ -78,8 +90,12 @@ def resolve_structure(
         ``ao`` does not have n coefficients.
     """
     n, m, alpha = spec.n, spec.m, spec.alpha
-    order = a_search = prior = None
+    order = a_search = prior = d_search = None
     grid = plan.estimation_grid
+    lag = 0
+    if spec.delay == "auto":  # the best whole-sample lag first: the searches below run at it
+        lag, max_delay = _coarse_lag(plan, spec)
+        grid = grid.with_delay(lag * grid.dt)
     common = dict(
         ic=plan.ic,
         prefilter=spec.prefilter,
@@ -109,9 +125,39 @@ def resolve_structure(
         prior = a_search.estimate  # with the joint (θ, α) covariance
         if a_search.hit_bound:
             warnings.append(f"alpha: {a_search.note.split('; ')[-1]}")
+    delay = float(grid.delay)
+    if spec.delay == "auto":
+        from .delay import search_delay
+
+        with clock.stage("delay search"):
+            d_search = search_delay(
+                grid, int(n), int(m), float(alpha), lag=lag, max_delay=max_delay,
+                alpha_free=a_search is not None, **common,  # type: ignore[arg-type]
+            )  # fmt: skip
+        delay, prior = d_search.delay, d_search.estimate  # with the joint covariance
+        if d_search.hit_bound == "upper":
+            warnings.append(f"delay: {d_search.note.split('; ')[-1]}")
     structure = ModelStructure(float(alpha), int(n), int(m))
     _check_sizes(plan, spec, structure)
-    return StructureChoice(structure, a_search, order, prior, tuple(warnings))
+    return StructureChoice(structure, a_search, order, prior, tuple(warnings), delay, d_search)
+
+
+def _coarse_lag(plan: RunPlan, spec: PipelineSpec) -> tuple[int, float]:
+    """The best whole-sample lag of ``delay.best_lag`` in [0, max delay] for the structure
+    (the largest the order search tries, and each coarse α when α is searched), and the max
+    delay."""
+    from .delay import best_lag, check_delay, default_max_delay
+
+    grid = plan.estimation_grid
+    max_delay = spec.max_delay if spec.max_delay is not None else default_max_delay(grid)
+    check_delay(max_delay, (grid.n_grid - 1) * grid.dt, "max-delay")
+    n = spec.max_order if spec.n == "auto" else int(spec.n)
+    m = n if spec.m == "auto" else min(int(spec.m), n)
+    alphas = COARSE if spec.alpha == "auto" else (float(spec.alpha),)
+    structures = [ModelStructure(a, n, m) for a in alphas]
+    ic = plan.ic
+    lag = best_lag(grid, structures, prefilter=spec.prefilter, ic=ic, max_delay=max_delay)
+    return lag, float(max_delay)
 
 
 def _check_sizes(plan: RunPlan, spec: PipelineSpec, structure: ModelStructure) -> None:

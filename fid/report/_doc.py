@@ -18,6 +18,10 @@ __all__ = [
     "alpha_info",
     "alpha_text",
     "alpha_warning",
+    "SEARCHES",
+    "search_info",
+    "search_text",
+    "search_warning",
     "has_residual_tests",
     "is_chosen",
     "knows_validation",
@@ -71,6 +75,18 @@ def param_rows(doc: dict) -> list[dict]:
 def alpha_info(doc: dict) -> dict:
     """``doc["alpha"]``, or the given α of an older fit.json."""
     return doc.get("alpha") or {"mode": "given", "estimate": doc["structure"]["alpha"]}
+
+
+#: the searched quantities whose profile the reports show: fit.json key → (symbol, unit)
+SEARCHES = {"alpha": ("α", ""), "delay": ("τ", " s")}
+
+
+def search_info(doc: dict, key: str = "alpha") -> dict:
+    """``doc[key]`` of a searched quantity of :data:`SEARCHES` (``alpha``, ``delay``), or
+    its given value (a fit.json without the key: α from the structure, no dead time)."""
+    if key == "alpha":
+        return alpha_info(doc)
+    return doc.get(key) or {"mode": "given", "estimate": 0.0}
 
 
 def alpha_estimated(doc: dict) -> bool:
@@ -144,26 +160,40 @@ def method_columns(doc: dict, compact: bool = False) -> list[tuple[str, Callable
 
 def alpha_text(doc: dict) -> str | None:
     """One line on the α search (``--alpha auto``), None when α was given."""
-    a = alpha_info(doc)
+    return search_text(doc, "alpha")
+
+
+def search_text(doc: dict, key: str = "alpha") -> str | None:
+    """One line on the search of ``key`` (``alpha``: ``--alpha auto``, ``delay``: ``--delay
+    auto``), None when the quantity was given."""
+    a = search_info(doc, key)
     if a.get("mode") != "auto":
         return None
-    txt = f"α̂ = {_pm(a.get('estimate'), a.get('std'), 5)}"
+    sym, unit = SEARCHES[key]
+    digits, cf = (5, ".4f") if key == "alpha" else (5, ".5g")
+    txt = f"{sym}̂ = {_pm(a.get('estimate'), a.get('std'), digits)}{unit}"
     ci = a.get("ci95")
     if ci:
-        txt += f" (95 % interval [{ci[0]:.4f}, {ci[1]:.4f}])"
+        txt += f" (95 % interval [{ci[0]:{cf}}, {ci[1]:{cf}}]{unit})"
     if a.get("corr_a1") is not None:
-        txt += f", corr(α, a1) = {a['corr_a1']:.3f}"
+        txt += f", corr({sym}, a1) = {a['corr_a1']:.3f}"
     if a.get("evaluations") is not None:
         txt += f", {a['evaluations']} evaluations"
     return txt
 
 
 def alpha_warning(doc: dict) -> str | None:
-    a = alpha_info(doc)
+    return search_warning(doc, "alpha")
+
+
+def search_warning(doc: dict, key: str = "alpha") -> str | None:
+    """The warning of a search of ``key`` that hit a bound of its range, else None."""
+    a = search_info(doc, key)
     if a.get("mode") == "auto" and a.get("hit_bound"):
+        sym = SEARCHES[key][0]
         return (
-            f"the α search hit the {a['hit_bound']} bound of its range: α̂ may lie outside "
-            "it, and its std is not meaningful"
+            f"the {sym} search hit the {a['hit_bound']} bound of its range: {sym}̂ may lie "
+            "outside it, and its std is not meaningful"
         )
     return None
 

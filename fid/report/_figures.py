@@ -8,9 +8,17 @@ import io
 
 import numpy as np
 
-from ._doc import alpha_info, param_rows, recursive_method, residual_summary
+from ._doc import SEARCHES, param_rows, recursive_method, residual_summary, search_info
 
-__all__ = ["alpha_panel", "png", "residual_panel", "split_time", "time_panels", "zoom_window"]
+__all__ = [
+    "alpha_panel",
+    "png",
+    "profile_panel",
+    "residual_panel",
+    "split_time",
+    "time_panels",
+    "zoom_window",
+]
 
 DPI = 110  # CSS pixels per inch of a figure: a 10-inch figure is 1100 px wide on the page
 SCALE = 2  # PNGs are rendered at SCALE × DPI, sharp on high-density screens
@@ -329,9 +337,16 @@ def residual_panel(doc: dict) -> tuple[str, int] | None:
 
 
 def alpha_panel(doc: dict) -> tuple[str, int] | None:
-    """The α search's profile: output-error mean square vs α (log y), α̂ and its 95 % interval;
-    the right panel zooms on α̂."""
-    a = alpha_info(doc)
+    """The α search's profile (:func:`profile_panel`)."""
+    return profile_panel(doc, "alpha")
+
+
+def profile_panel(doc: dict, key: str = "alpha") -> tuple[str, int] | None:
+    """The profile of a search (``key``: ``alpha`` or ``delay``, :data:`SEARCHES`):
+    output-error mean square vs the searched value (log y), its estimate and 95 % interval;
+    the right panel zooms on the estimate."""
+    a = search_info(doc, key)
+    sym, unit = SEARCHES[key]
     prof = [p for p in a.get("profile") or [] if p and len(p) == 2]
     if a.get("mode") != "auto" or not prof:
         return None
@@ -346,13 +361,15 @@ def alpha_panel(doc: dict) -> tuple[str, int] | None:
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.4))
     span = None
     if est is not None:
-        w = max(5 * std if std else 0.0, 0.02)
+        # α: at least ±0.02; τ: at least ±2 samples of the record
+        floor = 0.02 if key == "alpha" else 2 * ((doc.get("input") or {}).get("dt") or 0.01)
+        w = max(5 * std if std else 0.0, floor)
         span = (est - w, est + w)
     for k, ax in enumerate(axes):
         sub = ok if k == 0 else ok & (al >= span[0]) & (al <= span[1]) if span else ok
         if k == 1 and (span is None or sub.sum() < 2):
             ax.set_axis_off()
-            ax.text(0.5, 0.5, "too few evaluations near α̂ to zoom", ha="center", va="center")
+            ax.text(0.5, 0.5, f"too few evaluations near {sym}̂ to zoom", ha="center", va="center")
             continue
         ax.plot(al[sub], cost[sub], "-", color="C0", lw=1, alpha=0.6)
         conv = a.get("profile_converged") or []
@@ -362,7 +379,12 @@ def alpha_panel(doc: dict) -> tuple[str, int] | None:
             else np.ones(al.size, dtype=bool)
         )
         ax.plot(
-            al[sub & done], cost[sub & done], "o", color="C0", ms=4, label="srivc at α, converged"
+            al[sub & done],
+            cost[sub & done],
+            "o",
+            color="C0",
+            ms=4,
+            label=f"srivc at {sym}, converged",
         )
         if (sub & ~done).any():
             ax.plot(
@@ -381,20 +403,20 @@ def alpha_panel(doc: dict) -> tuple[str, int] | None:
         if ci:
             ax.axvspan(ci[0], ci[1], color="C3", alpha=0.12, lw=0, label="95 % interval")
         if est is not None:
-            ax.axvline(est, color="C3", lw=1.2, label=f"α̂ = {est:.4f}")
+            ax.axvline(est, color="C3", lw=1.2, label=f"{sym}̂ = {est:.4f}{unit}")
         if k == 0:
             ax.set_yscale("log")
-            ax.set_title("output-error mean square vs α (log scale)", fontsize=10)
+            ax.set_title(f"output-error mean square vs {sym} (log scale)", fontsize=10)
         else:
             assert span is not None  # invariant: panel 1 without a span was skipped above
             ax.set_xlim(*span)
             ax.set_yscale("log")
-            ax.set_title(f"zoom on α̂ ± {span[1] - est:.3g}", fontsize=10)
-        ax.set_xlabel("α")
+            ax.set_title(f"zoom on {sym}̂ ± {span[1] - est:.3g}{unit}", fontsize=10)
+        ax.set_xlabel(f"{sym}{' (s)' if unit else ''}")
         ax.set_ylabel("mean square of y − ŷ")
         ax.grid(alpha=0.3, which="both")
         ax.legend(fontsize=7)
-    title = "α profile"
+    title = f"{sym} profile"
     if a.get("hit_bound"):
         title += f" — the search hit the {a['hit_bound']} bound"
     fig.suptitle(title, color="C3" if a.get("hit_bound") else "k")

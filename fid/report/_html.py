@@ -10,9 +10,8 @@ from ._atomic import atomic_file
 from ._bode import bode_section
 from ._doc import (
     ORDER_COLUMNS,
+    SEARCHES,
     alpha_info,
-    alpha_text,
-    alpha_warning,
     is_chosen,
     knows_validation,
     method_columns,
@@ -20,10 +19,13 @@ from ._doc import (
     param_rows,
     residual_summary,
     sampling_note,
+    search_info,
+    search_text,
+    search_warning,
     validated,
     validation_text,
 )
-from ._figures import alpha_panel, residual_panel, split_time, time_panels
+from ._figures import profile_panel, residual_panel, split_time, time_panels
 from ._term_table import format_sig
 
 __all__ = ["write_html"]
@@ -197,20 +199,23 @@ def _md_code(text: str) -> str:
     return "".join(f"<code>{p}</code>" if i % 2 else p for i, p in enumerate(out))
 
 
-def _alpha_section(doc: dict) -> str:
-    txt = alpha_text(doc)
+def _alpha_section(doc: dict, key: str = "alpha") -> str:
+    """The section of a search (``key``: ``alpha`` or ``delay``): its line, note, warning and
+    profile panel."""
+    txt = search_text(doc, key)
     if not txt:
         return ""
-    a = alpha_info(doc)
-    parts = ["<h2 id='alpha'>α search</h2>", f"<p><b>{html.escape(txt)}</b></p>"]
+    a = search_info(doc, key)
+    sym = SEARCHES[key][0]
+    parts = [f"<h2 id='{key}'>{sym} search</h2>", f"<p><b>{html.escape(txt)}</b></p>"]
     if a.get("note"):
         parts.append(f"<p><small>{html.escape(a['note'])}</small></p>")
-    w = alpha_warning(doc)
+    w = search_warning(doc, key)
     if w:
         parts.append(f"<p class='warn'><b>Warning</b> {html.escape(w)}</p>")
-    png = alpha_panel(doc)
+    png = profile_panel(doc, key)
     if png:
-        parts.append(_img("α profile", png))
+        parts.append(_img(f"{sym} profile", png))
     return "\n".join(parts)
 
 
@@ -324,6 +329,7 @@ innovation RMS {_round(obs.get("innovation_rms"))}</p>
 {"<h2>Warnings</h2><ul class='warn'>" + warn + "</ul>" if warn else ""}
 {_validation_section(doc)}
 {_alpha_section(doc)}
+{_alpha_section(doc, "delay")}
 {_order_section(doc)}
 {bode_section(doc)}
 {figs}

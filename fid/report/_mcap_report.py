@@ -10,7 +10,7 @@ import numpy as np
 
 from ._atomic import atomic_file
 from ._bode import FREQUENCY_SCHEMA, bode_messages
-from ._doc import alpha_info, residual_summary, validation_text
+from ._doc import alpha_info, residual_summary, search_info, validation_text
 from ._mcap_common import JSON_SCHEMA_DRAFT, mcap_writer
 from ._summary import summary_markdown
 
@@ -21,6 +21,8 @@ __all__ = ["write_report_mcap", "REPORT_TOPICS", "VALIDATION_TOPICS"]
 REPORT_TOPICS = ("/fid/signals", "/fid/summary")
 # one message per estimate with a residual test; one α-search message when α was searched
 VALIDATION_TOPICS = ("/fid/residual_test", "/fid/alpha_profile")
+# one dead-time-search message when the delay was searched
+DELAY_TOPIC = "/fid/delay_profile"
 
 _NUM = {"type": ["number", "null"]}
 _INT = {"type": ["integer", "null"]}
@@ -94,6 +96,24 @@ RESIDUAL_TEST_SCHEMA = {
     "required": ["method", "passed", "white", "independent", "auto_lags", "auto", "cross_lags"]
     + ["cross"],
 }
+
+
+def profile_schema(key: str) -> dict:
+    """The JSON schema of /fid/KEY_profile (``alpha``: the α search, ``delay``: the
+    dead-time search, in s)."""
+    return {
+        "$schema": JSON_SCHEMA_DRAFT,
+        "title": f"/fid/{key}_profile",
+        "description": f"the {key} search: the output-error mean square at each evaluated "
+        f"{key} (sorted), the estimate, its std and 95 % interval, corr({key}, a1)",
+        "type": "object",
+        "properties": {
+            key: _NUMS,
+            **{k: v for k, v in ALPHA_SCHEMA["properties"].items() if k != "alpha"},
+        },
+        "required": [key, "mean_square_error", "estimate"],
+    }
+
 
 ALPHA_SCHEMA = {
     "$schema": JSON_SCHEMA_DRAFT,
@@ -172,13 +192,14 @@ def _residual_messages(doc: dict) -> list[dict]:
     return out
 
 
-def _alpha_message(doc: dict) -> dict | None:
-    a = alpha_info(doc)
+def _alpha_message(doc: dict, key: str = "alpha") -> dict | None:
+    """The /fid/KEY_profile message of a search (``alpha`` or ``delay``), None when given."""
+    a = search_info(doc, key)
     prof = sorted((p for p in a.get("profile") or [] if p and len(p) == 2), key=lambda p: p[0])
     if a.get("mode") != "auto":
         return None
     return {
-        "alpha": [p[0] for p in prof],
+        key: [p[0] for p in prof],
         "mean_square_error": [p[1] for p in prof],
         "estimate": a.get("estimate"),
         "std": a.get("std"),
@@ -326,8 +347,8 @@ def _add_messages(w, channel: int, times: list[int], datas: list[bytes], first_s
 def write_report_mcap(path: Path, doc: dict, cols: dict, *, force: bool, progress=None) -> Path:
     """Write /fid/signals (one message per sample, see ``signal_groups``), /fid/summary (one
     message: markdown, the whole fit.json, a flat ``validation`` object), /fid/residual_test
-    (one message per estimate that has a residual test) and /fid/alpha_profile (one message,
-    when α was searched).
+    (one message per estimate that has a residual test), /fid/alpha_profile (one message,
+    when α was searched) and /fid/delay_profile (one message, when the dead time was).
 
     Log and publish times are the sample times in integer nanoseconds from the log's t0
     (clamped at 0: MCAP times are unsigned). ``progress(done, total)`` is called as samples
@@ -359,6 +380,11 @@ def write_report_mcap(path: Path, doc: dict, cols: dict, *, force: bool, progres
             ),
             ("/fid/residual_test", RESIDUAL_TEST_SCHEMA, _residual_messages(doc)),
             ("/fid/alpha_profile", ALPHA_SCHEMA, [m for m in [_alpha_message(doc)] if m]),
+            (
+                "/fid/delay_profile",
+                profile_schema("delay"),
+                [m for m in [_alpha_message(doc, "delay")] if m],
+            ),
             ("/fid/frequency_response", FREQUENCY_SCHEMA, [m for m in [bode_messages(doc)] if m]),
         ]
         for topic, schema, messages in single:

@@ -12,7 +12,7 @@ import numpy as np
 
 from ._atomic import atomic_file
 from ._bode import log_bode_rerun, rerun_bode_views
-from ._doc import alpha_info, param_rows, recursive_method
+from ._doc import SEARCHES, param_rows, recursive_method, search_info
 from ._summary import summary_markdown
 
 __all__ = ["write_rrd"]
@@ -90,10 +90,11 @@ def _log_residual_test(rec, rr, method: str, rt: dict) -> None:
     rec.log(f"residual_test/{method}", rr.AnyValues(**numbers), static=True)
 
 
-def _log_alpha(rec, rr, doc: dict) -> bool:
-    """alpha/profile: the α search's output-error mean square as its increase over the minimum,
-    in %, a bar per evaluated α; alpha: α̂, std, interval, corr(α, a1), note, the raw profile."""
-    a = alpha_info(doc)
+def _log_alpha(rec, rr, doc: dict, key: str = "alpha") -> bool:
+    """KEY/profile: a search's output-error mean square as its increase over the minimum, in
+    %, a bar per evaluated value; KEY: the estimate, std, interval, corr(·, a1), note, the raw
+    profile (``key``: ``alpha`` for the α search, ``delay`` for the dead-time one)."""
+    a = search_info(doc, key)
     prof = [p for p in a.get("profile") or [] if p and len(p) == 2]
     if a.get("mode") != "auto" or not prof:
         return False
@@ -106,10 +107,11 @@ def _log_alpha(rec, rr, doc: dict) -> bool:
         best = np.nanmin(cost)
         gap = np.diff(al)
         near = np.minimum(np.r_[gap, np.inf], np.r_[np.inf, gap]) if al.size > 1 else np.ones(1)
-        widths = np.clip(0.8 * near, 1e-4, 0.05)
+        top = 0.05 if key == "alpha" else max(float(np.ptp(al)), 1e-6) / 4
+        widths = np.clip(0.8 * near, min(1e-4, top), top)
         rel = np.where(finite, 100.0 * (cost / best - 1.0), 0.0)
         rec.log(
-            "alpha/profile",
+            f"{key}/profile",
             rr.BarChart(rel, abscissa=al, widths=widths, color=[60, 110, 200]),
             static=True,
         )
@@ -122,12 +124,10 @@ def _log_alpha(rec, rr, doc: dict) -> bool:
         "evaluations": a.get("evaluations"),
         "hit_bound": a.get("hit_bound") or "",
         "note": a.get("note") or "",
-        "profile_alpha": al,
+        f"profile_{key}": al,
         "profile_mean_square_error": cost,
     }
-    rec.log(
-        "alpha", rr.AnyValues(**{k: v for k, v in values.items() if v is not None}), static=True
-    )
+    rec.log(key, rr.AnyValues(**{k: v for k, v in values.items() if v is not None}), static=True)
     return True
 
 
@@ -192,7 +192,9 @@ def _series_values(doc: dict, cols: dict) -> dict[str, list[np.ndarray]]:
     return values
 
 
-def blueprint_views(doc: dict, cols: dict, *, selected_test: bool, has_alpha: bool):
+def blueprint_views(
+    doc: dict, cols: dict, *, selected_test: bool, has_alpha: bool, has_delay: bool = False
+):
     """(kind, name, origin, contents) of every view; contents None means ``$origin/**``."""
     ents = entities(doc, cols)
     sel = doc.get("selected")
@@ -220,10 +222,12 @@ def blueprint_views(doc: dict, cols: dict, *, selected_test: bool, has_alpha: bo
                 ("BarChartView", f"{title} ({sel}, test {verdict})", f"residual_test/{sel}/{part}")
                 + (None,)
             )
-    if has_alpha:
-        views.append(
-            ("BarChartView", "α profile: output error above its minimum, %", "alpha", None)
-        )
+    for key, shown in (("alpha", has_alpha), ("delay", has_delay)):
+        if shown:
+            sym = SEARCHES[key][0]
+            views.append(
+                ("BarChartView", f"{sym} profile: output error above its minimum, %", key, None)
+            )
     return views
 
 
@@ -288,7 +292,7 @@ def write_rrd(
             )
             vfp = est.get("validation_fit_percent")
             est_values["validation_fit_percent"] = float("nan") if vfp is None else vfp
-            for key in ("alpha", "std_alpha", "x0", "std_x0"):
+            for key in ("alpha", "std_alpha", "x0", "std_x0", "delay", "std_delay"):
                 if est.get(key) is not None:
                     est_values[key] = est[key]
             rt = est.get("residual_test")
@@ -298,12 +302,13 @@ def write_rrd(
                 _log_residual_test(rec, rr, method, rt)
             rec.log(f"estimates/{method}", rr.AnyValues(**est_values), static=True)
         has_alpha = _log_alpha(rec, rr, doc)
+        has_delay = _log_alpha(rec, rr, doc, "delay")
         has_bode = log_bode_rerun(rec, rr, doc)
         sel = doc.get("selected")
         sel_rt = bool(sel and (doc["estimates"].get(sel) or {}).get("residual_test"))
         made = []
         for kind, name, origin, contents in blueprint_views(
-            doc, cols, selected_test=sel_rt, has_alpha=has_alpha
+            doc, cols, selected_test=sel_rt, has_alpha=has_alpha, has_delay=has_delay
         ):
             kw = {"origin": origin} if contents is None else {"contents": contents}
             made.append(getattr(rrb, kind)(name=name, **kw))

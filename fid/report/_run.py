@@ -12,6 +12,7 @@ import numpy as np
 from ._atomic import atomic_dir
 from ._bode import frequency_json
 from ._json import json_num as _num
+from ._json import model_inputs
 
 if TYPE_CHECKING:
     from ..types import RunRecord
@@ -53,6 +54,9 @@ def _estimate_dict(res, spec) -> dict:
         "corr_alpha_a1": _num(e.correlation("alpha", "a1")),
         "x0": _num(e.x0),
         "std_x0": _num(e.std_x0),
+        "delay": _num(e.delay),
+        "std_delay": _num(e.std_delay),
+        "corr_delay_a1": _num(e.correlation("delay", "a1")),
         "residual_test": None if res.residual_test is None else res.residual_test.to_dict(),
         "notes": list(e.notes),
     }
@@ -81,6 +85,12 @@ def fit_json(rec, *, version: str) -> dict:
             "num": _num(G.num),
             "den": _num(G.den),
             "x0": _num(sel.estimate.x0),
+            "inputs": model_inputs(
+                [G.num],
+                names=[s.names.get("u", "u")],
+                delays=[sel.estimate.delay],
+                intersample=[rec.spec.intersample],
+            ),
         }
     obs = rec.observer or rec.observer_fixed
     out = {
@@ -101,6 +111,9 @@ def fit_json(rec, *, version: str) -> dict:
         "alpha": rec.alpha_search.to_dict()
         if rec.alpha_search is not None
         else {"mode": "given", "estimate": st.alpha},
+        "delay": rec.delay_search.to_dict()
+        if rec.delay_search is not None
+        else {"mode": "given", "estimate": rec.spec.delay},
         "structure_search": None if rec.order_search is None else rec.order_search.to_dict(),
         "sampling": {
             "uniform": rec.grid_note is None,
@@ -178,6 +191,8 @@ def _truth(rec) -> dict | None:
     x0 = model.get("x0")
     if isinstance(x0, list) and len(x0) == st.n:
         out["x0"] = [float(v) for v in x0]
+    if rec.delay_search is not None:
+        out["delay"] = float(truth.delay)
     return out
 
 

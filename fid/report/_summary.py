@@ -7,10 +7,8 @@ import re
 
 from ._doc import (
     ORDER_COLUMNS,
+    SEARCHES,
     _fmt,
-    alpha_info,
-    alpha_text,
-    alpha_warning,
     is_chosen,
     knows_validation,
     method_columns,
@@ -19,6 +17,9 @@ from ._doc import (
     residual_summary,
     residual_verdict,
     sampling_note,
+    search_info,
+    search_text,
+    search_warning,
     validation_text,
 )
 from ._term_table import estimate_table_rows, split_columns
@@ -127,15 +128,16 @@ def summary_markdown(doc: dict) -> str:
             other = est.get("residual_test")
             if method != sel and other:
                 lines.append(f"- {method}: {other.get('summary', residual_verdict(est))}")
-    a_txt = alpha_text(doc)
-    if a_txt:
-        lines += ["", f"**α search** {a_txt}"]
-        a = alpha_info(doc)
-        if a.get("note"):
-            lines += ["", f"*{a['note']}*"]
-        w = alpha_warning(doc)
-        if w:
-            lines += ["", f"**Warning** {w}"]
+    for key, (sym, _) in SEARCHES.items():  # the α search, the dead-time search
+        a_txt = search_text(doc, key)
+        if a_txt:
+            lines += ["", f"**{sym} search** {a_txt}"]
+            a = search_info(doc, key)
+            if a.get("note"):
+                lines += ["", f"*{a['note']}*"]
+            w = search_warning(doc, key)
+            if w:
+                lines += ["", f"**Warning** {w}"]
     search = doc.get("structure_search")
     if search and search.get("table"):
         ch = search.get("chosen") or {}
@@ -210,9 +212,10 @@ def print_summary(doc: dict, file=None, *, width: int | None = None) -> None:
             f"residual test [{colour}]{verdict}[/{colour}] ({escape(str(sel))}, on the "
             f"{rt.get('on', 'estimation')} data): {escape(rt.get('summary', ''))}"
         )
-    a_txt = alpha_text(doc)
-    if a_txt:
-        console.print(f"α search: {escape(a_txt)}")
+    for key, (sym, _) in SEARCHES.items():
+        a_txt = search_text(doc, key)
+        if a_txt:
+            console.print(f"{sym} search: {escape(a_txt)}")
     search = doc.get("structure_search")
     if search and search.get("table"):
         ch = search.get("chosen") or {}
@@ -232,8 +235,9 @@ def print_summary(doc: dict, file=None, *, width: int | None = None) -> None:
     note = sampling_note(doc)
     if note:
         console.print(f"[yellow]sampling[/yellow]: {escape(note)}")
-    w = alpha_warning(doc)
-    if w:
-        console.print(f"[yellow]warning[/yellow]: {w}")
+    for key in SEARCHES:
+        w = search_warning(doc, key)
+        if w:
+            console.print(f"[yellow]warning[/yellow]: {w}")
     for w in doc["warnings"]:
         console.print(f"[yellow]warning[/yellow]: {escape(w)}")

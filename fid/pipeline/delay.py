@@ -1,0 +1,323 @@
+"""Unknown dead time: G(s)e^{-τs} with τ searched (``--delay auto``), and its checks.
+
+``lag_scan``: the output error of a fixed-pole model B(p^α)/F(p^α) u(t − q·dt), F the run's
+prefilter denominator and B free (linear in B), for every whole-sample lag q·dt in
+[0, max_delay], all at once. The filters are linear and time-invariant and u is at rest
+before t_0, so the filtered u delayed by q samples is the filtered u shifted by q samples;
+the normal equations of every lag are then cross-correlations (one FFT each), and each lag's
+cost is a small solve. (The equation error of ``ls`` does not rank lags: its target y is
+explained by the filtered y columns whatever the lag.)
+``search_delay``: srivc's output-error profile over τ around the best lag — the lags on the
+grid of dt first, then safeguarded parabolic interpolation in τ continuous (the exact
+sub-sample shift of the filters) — with the α search's machinery (``search._Profile``,
+``_scan``, ``_refine``, ``_final_estimate``); the uncertainty of τ (jointly with θ, and α
+when it is searched too) is the Gauss–Newton covariance at the final estimate, and ``oe``
+then refines τ jointly with ∂ŷ/∂τ.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import IdentifiabilityError, SpecError
+from ..types import Estimate, Grid, ModelStructure
+from .search import _final_estimate, _Profile, _refine, _scan
+
+__all__ = [
+    "DELAY_RULE",
+    "DelaySearch",
+    "MAX_DELAY_FRACTION",
+    "check_delay",
+    "default_max_delay",
+    "lag_scan",
+    "search_delay",
+]
+
+#: the default ``--max-delay``: this fraction of the estimation record's duration
+MAX_DELAY_FRACTION = 0.25
+#: the lags either side of the best whole-sample lag that the srivc profile scans
+SCAN_LAGS = (-2, -1, 0, 1, 2)
+#: τ tolerance of the refinement, in samples (oe refines τ to its noise level afterwards)
+XATOL_SAMPLES = 0.02
+
+DELAY_RULE = (
+    "τ from the equation-error (ls) cost of every whole-sample lag in [0, max delay], then "
+    "srivc's output-error profile at the lags around the best and safeguarded parabolic "
+    "interpolation in τ continuous (exact sub-sample shift); std from the Gauss–Newton "
+    "covariance of (θ, τ)"
+)
+
+
+def default_max_delay(grid: Grid) -> float:
+    """``--max-delay`` when it is not given: MAX_DELAY_FRACTION of the record's duration.
+
+    Parameters
+    ----------
+    grid : Grid
+        The estimation data.
+
+    Returns
+    -------
+    float
+        Seconds.
+    """
+    return MAX_DELAY_FRACTION * (grid.n_grid - 1) * grid.dt
+
+
+def check_delay(delay: float, duration: float, what: str = "delay") -> None:
+    """Refuse a dead time the record cannot show: τ ≥ the record's duration.
+
+    Parameters
+    ----------
+    delay : float
+        τ in s.
+    duration : float
+        The record's duration t_{N-1} − t_0 in s.
+    what : str
+        The option's name in the message.
+
+    Raises
+    ------
+    SpecError
+        τ is not shorter than the record.
+    """
+    if not delay < duration:
+        raise SpecError(
+            f"{what} must be shorter than the record ({duration:g} s), got {delay:g} s: no "
+            "sample would see the input"
+        )
+
+
+@dataclass(frozen=True)
+class DelaySearch:
+    """The dead-time search: τ̂, its uncertainty and the profile of the output-error cost."""
+
+    delay: float
+    std: float | None
+    corr_a1: float | None
+    profile: tuple[tuple[float, float], ...]  # (τ, mean square output error), sorted by τ
+    hit_bound: str | None
+    estimate: Estimate  # srivc at τ̂ (with the joint covariance)
+    note: str
+    max_delay: float
+    scan_lag: float  # the best whole-sample lag of the ls scan, s
+    profile_converged: tuple[bool, ...] = ()
+
+    def to_dict(self) -> dict:
+        ci = None
+        if self.std is not None and math.isfinite(self.std):
+            ci = [max(self.delay - 1.96 * self.std, 0.0), self.delay + 1.96 * self.std]
+        return {
+            "mode": "auto",
+            "estimate": self.delay,
+            "std": self.std,
+            "ci95": ci,
+            "corr_a1": self.corr_a1,
+            "hit_bound": self.hit_bound,
+            "evaluations": len(self.profile),
+            "profile": [[a, c if math.isfinite(c) else None] for a, c in self.profile],
+            "profile_converged": list(self.profile_converged),
+            "max_delay": self.max_delay,
+            "scan_lag": self.scan_lag,
+            "note": self.note,
+        }
+
+
+def _xcorr(x: np.ndarray, v: np.ndarray, lags: int, nfft: int) -> np.ndarray:
+    """Σ_i x[i] v[i − q] for q = 0 … lags (v zero before its start), by FFT."""
+    from scipy import fft
+
+    c = fft.irfft(fft.rfft(x, nfft) * np.conj(fft.rfft(v, nfft)), nfft)
+    return c[: lags + 1]
+
+
+def lag_scan(
+    grid: Grid, structure: ModelStructure, *, prefilter: str, ic: bool, max_lag: int
+) -> np.ndarray:
+    """The output error of B(p^α)/F(p^α) u delayed by q samples (F the prefilter's
+    denominator, B of degree deg F − 1 fitted at each lag), q = 0 … max_lag, relative to ‖y‖².
+
+    Parameters
+    ----------
+    grid : Grid
+        The estimation data (its own delay is ignored: lags are counted from zero).
+    structure : ModelStructure
+        α, n, m of the regression.
+    prefilter : str
+        The run's prefilter (the data's default when it is not stable at this α).
+    ic : bool
+        Include the x(0) regressors (they are not delayed).
+    max_lag : int
+        The largest lag in samples.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (max_lag + 1,); inf where the regression is singular.
+    """
+    from scipy import fft
+
+    from ..errors import FidError
+    from ..fractional import FilterBank, free_response_columns, powers
+    from ..prefilter import parse_filter, resolve_filter
+
+    g0 = grid.with_delay(0.0)
+    try:
+        fspec, _ = resolve_filter(parse_filter(prefilter), g0, structure)
+    except FidError:
+        fspec, _ = resolve_filter("auto", g0, structure)
+    den = fspec.denominator(structure.n)
+    k = den.size - 1
+    bank = FilterBank(powers(k - 1, k), den, structure.alpha, grid.dt, grid.n_grid)
+    U = bank.apply(np.asarray(grid.u), grid.intersample)
+    z = np.asarray(grid.y, dtype=float)
+    F = (
+        free_response_columns(bank.poles, structure.alpha, grid.dt, grid.n_grid, k)
+        if ic
+        else np.zeros((z.size, 0))
+    )
+    w = np.zeros(z.size)
+    w[grid.rows if grid.rows is not None else slice(None)] = 1.0
+    # equilibrated columns: the solves below are well scaled whatever the units
+    fs = np.linalg.norm(F * w[:, None], axis=0)
+    us = np.linalg.norm(U, axis=0)
+    fs[fs == 0], us[us == 0] = 1.0, 1.0
+    F, U = F / fs, U / us
+    Fw, zw = F * w[:, None], z * w
+    nfft = fft.next_fast_len(2 * z.size, real=True)
+    nf, m, L = F.shape[1], U.shape[1], max_lag
+    A = Fw.T @ F
+    bF = Fw.T @ z
+    zz = float(zw @ z)
+    C = np.empty((L + 1, nf, m))
+    d = np.empty((L + 1, m))
+    E = np.empty((L + 1, m, m))
+    for b in range(m):
+        d[:, b] = _xcorr(zw, U[:, b], L, nfft)
+        for a in range(nf):
+            C[:, a, b] = _xcorr(Fw[:, a], U[:, b], L, nfft)
+        for c in range(b, m):
+            E[:, b, c] = E[:, c, b] = _xcorr(w, U[:, b] * U[:, c], L, nfft)
+    p = nf + m
+    M = np.empty((L + 1, p, p))
+    M[:, :nf, :nf] = A
+    M[:, :nf, nf:] = C
+    M[:, nf:, :nf] = np.transpose(C, (0, 2, 1))
+    M[:, nf:, nf:] = E
+    rhs = np.concatenate([np.broadcast_to(bF, (L + 1, nf)), d], axis=1)
+    cost = np.full(L + 1, np.inf)
+    ok = np.linalg.cond(M) < 1e12
+    if np.any(ok):
+        theta = np.linalg.solve(M[ok], rhs[ok][..., None])[..., 0]
+        cost[ok] = (zz - np.einsum("ij,ij->i", rhs[ok], theta)) / max(zz, 1e-300)
+    return cost
+
+
+def best_lag(
+    grid: Grid,
+    structures: list[ModelStructure],
+    *,
+    prefilter: str,
+    ic: bool,
+    max_delay: float,
+) -> int:
+    """The whole-sample lag of the lowest relative ls cost over ``structures`` (e.g. the
+    coarse α values when α is searched too).
+
+    Raises
+    ------
+    IdentifiabilityError
+        The regression is singular at every lag.
+    """
+    max_lag = int(math.floor(max_delay / grid.dt + 1e-9))
+    best, lag = math.inf, None
+    for st in structures:
+        cost = lag_scan(grid, st, prefilter=prefilter, ic=ic, max_lag=max_lag)
+        q = int(np.argmin(cost))
+        if cost[q] < best:
+            best, lag = float(cost[q]), q
+    if lag is None:
+        raise IdentifiabilityError(
+            "delay search: the regression is singular at every lag; the input does not "
+            "excite the model, or n/m are too high"
+        )
+    return lag
+
+
+def search_delay(
+    grid: Grid,
+    n: int,
+    m: int,
+    alpha: float,
+    *,
+    lag: int,
+    max_delay: float,
+    alpha_free: bool = False,
+    ic: bool = False,
+    prefilter: str = "auto",
+    tol: float = 1e-9,
+    max_iter: int = 30,
+    progress: Callable[[str], None] | None = None,
+) -> DelaySearch:
+    """Estimate τ in [0, max_delay] with the coefficients at α (see the module docstring).
+
+    Parameters
+    ----------
+    grid : Grid
+        The estimation data (its own delay is replaced by each τ tried).
+    n, m : int
+        The structure's degrees.
+    alpha : float
+        The commensurate order (α̂ when it was searched: ``alpha_free`` then puts α in the
+        joint covariance).
+    lag : int
+        The best whole-sample lag (:func:`best_lag`): the profile starts around it.
+    max_delay : float
+        The largest τ, s.
+    alpha_free : bool
+        α was searched too.
+    ic : bool
+        Estimate x(0) in every srivc fit.
+    prefilter : str
+        ls's prefilter, srivc's start where no warm start exists.
+    tol, max_iter : float, int
+        The stopping rule of the final srivc fit at τ̂.
+    progress : callable, optional
+        ``progress(label)`` at every srivc fit.
+
+    Returns
+    -------
+    DelaySearch
+
+    Raises
+    ------
+    IdentifiabilityError
+        srivc fails at every τ tried.
+    """
+    dt = grid.dt
+    prof = _Profile(grid, n, m, ic=ic, prefilter=prefilter, progress=progress, alpha=alpha)
+    points = tuple(
+        sorted({min(max(lag + k, 0), int(max_delay / dt + 1e-9)) * dt for k in SCAN_LAGS})
+    )
+    grid_pts, j = _scan(prof, points, below=None)
+    xatol = XATOL_SAMPLES * dt
+    lo, hi = _refine(prof, grid_pts, j, bounds=(0.0, max_delay), xatol=xatol, near=dt / 2)
+    tau = prof.best()
+    est, std, corr = _final_estimate(prof, tau, tol=tol, max_iter=max_iter, alpha_free=alpha_free)
+    hit = "lower" if tau <= 2 * xatol else ("upper" if tau >= max_delay - 2 * xatol else None)
+    profile = tuple(sorted((a, prof.costs[a]) for a in prof.costs))
+    done = tuple(bool((f := prof.fits[a]) is not None and f.converged) for a, _ in profile)
+    note = (
+        f"τ from the ls cost of every lag 0…{max_delay:g} s (best {lag * dt:g} s), srivc's "
+        f"output-error profile at {', '.join(f'{a:g}' for a in grid_pts)} s and safeguarded "
+        f"parabolic interpolation on [{lo:g}, {hi:g}] s (tolerance {xatol:g} s); std and "
+        "correlation with a1 from the Gauss–Newton covariance of (θ, τ"
+        + (", α)" if alpha_free else ")")
+    )
+    if hit == "upper":
+        note += f"; the search hit --max-delay {max_delay:g} s: raise it"
+    return DelaySearch(tau, std, corr, profile, hit, est, note, max_delay, lag * dt, done)
