@@ -359,7 +359,17 @@ class Grid:
         )
 
     def with_delay(self, delay: float) -> Grid:
-        """The same data with u's dead time ``delay`` s."""
+        """The same data with u's dead time.
+
+        Parameters
+        ----------
+        delay : float
+            τ in s (every filter of u delays it by τ, exactly).
+
+        Returns
+        -------
+        Grid
+        """
         return Grid(
             self.dt, self.u, self.y, self.intersample, self.rows, self.max_shift, float(delay)
         )

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -321,3 +321,101 @@ def search_delay(
     if hit == "upper":
         note += f"; the search hit --max-delay {max_delay:g} s: raise it"
     return DelaySearch(tau, std, corr, profile, hit, est, note, max_delay, lag * dt, done)
+
+
+def search_alpha_delay(
+    grid: Grid,
+    n: int,
+    m: int,
+    *,
+    max_delay: float,
+    ic: bool = False,
+    prefilter: str = "auto",
+    tol: float = 1e-9,
+    max_iter: int = 30,
+    progress: Callable[[str], None] | None = None,
+):
+    """α and τ both unknown: they trade off (both add phase lag), so a profile of one at a
+    wrong value of the other is biased. The search (documented in docs/delay.md):
+
+    1. every coarse α (``search.COARSE``) with its best whole-sample lag (:func:`best_lag`),
+       srivc there with a few iterations: the best (α, lag) pair;
+    2. the τ profile at that α (:func:`search_delay`);
+    3. oe from there with θ, α and τ free: the joint minimum (α*, τ*);
+    4. the α profile at τ* (``search.search_alpha``: its minimum is α*, the slice through the
+       joint minimum) and the τ profile at that α̂ (reported, with the joint covariance of
+       (θ, α, τ) at the final estimate).
+
+    Returns
+    -------
+    AlphaSearch, DelaySearch
+
+    Raises
+    ------
+    IdentifiabilityError
+        srivc finds no stable model at any coarse α, or a profile fails everywhere.
+    """
+    from ..errors import FidError
+    from ..estimate import output_error, stabilise
+    from .search import COARSE, COARSE_MAX_ITER, search_alpha, srivc_at
+
+    dt = grid.dt
+    best: tuple[float, float, int] | None = None
+    for a in COARSE:
+        st = ModelStructure(a, n, m)
+        if progress:
+            progress(f"α = {a:g}, lag scan")
+        try:
+            q = best_lag(grid, [st], prefilter=prefilter, ic=ic, max_delay=max_delay)
+            e = srivc_at(
+                grid.with_delay(q * dt), st, ic=ic, prefilter=prefilter, tol=1e-6,
+                max_iter=COARSE_MAX_ITER,
+            )  # fmt: skip
+        except FidError:
+            continue
+        c = float(np.mean(e.residuals**2)) if e.tf().is_stable() else math.inf
+        if math.isfinite(c) and (best is None or c < best[0]):
+            best = (c, a, q)
+    if best is None:
+        raise IdentifiabilityError(
+            f"α and delay search: srivc found no stable model at any α in {COARSE[0]}…1 with "
+            "its best lag; check n/m and the input"
+        )
+    _, alpha_c, lag_c = best
+    common = dict(ic=ic, prefilter=prefilter, progress=progress)
+    first = search_delay(grid, n, m, alpha_c, lag=lag_c, max_delay=max_delay, **common)
+    e = first.estimate
+    tau_star = first.delay
+    try:
+        a0, _ = stabilise(e.a, alpha_c)
+        joint = output_error(
+            grid.with_delay(first.delay),
+            ModelStructure(alpha_c, n, m),
+            a0,
+            e.b,
+            x0_start=e.x0,
+            ic=ic,
+            alpha_free=True,
+            delay_free=True,
+            max_delay=max_delay,
+        )
+        tau_star = joint.delay
+    except FidError:
+        pass  # the profiles below start from the τ profile's minimum instead
+    a_search = search_alpha(grid.with_delay(tau_star), n, m, tol=tol, max_iter=max_iter, **common)
+    lag = int(math.floor(tau_star / dt + 1e-9))
+    d_search = search_delay(
+        grid, n, m, a_search.alpha, lag=lag, max_delay=max_delay, alpha_free=True, tol=tol,
+        max_iter=max_iter, **common,
+    )  # fmt: skip
+    # α's uncertainty includes τ's: the joint (θ, α, τ) covariance of the final estimate
+    est = d_search.estimate
+    a_search = replace(
+        a_search,
+        std=est.std_alpha,
+        corr_a1=est.correlation("alpha", "a1"),
+        estimate=est,
+        note=a_search.note + f"; profiled at τ = {tau_star:.6g} s, the joint (α, τ) minimum of oe "
+        "from the best coarse (α, lag) pair; std from the joint covariance of (θ, α, τ)",
+    )
+    return a_search, d_search

@@ -67,7 +67,17 @@ class RunPlan:
     warnings: tuple[str, ...]
 
     def with_delay(self, delay: float) -> RunPlan:
-        """The plan with u's dead time ``delay`` s on every grid."""
+        """The plan with u's dead time on every grid.
+
+        Parameters
+        ----------
+        delay : float
+            τ in s.
+
+        Returns
+        -------
+        RunPlan
+        """
         from dataclasses import replace
 
         v = self.validation_grid

@@ -116,6 +116,19 @@ def resolve_structure(
         n, m = order.chosen
         a_search = order.alpha_searches.get((n, m))
         prior = order.estimates.get((n, m))
+    if (
+        spec.delay == "auto" and alpha == "auto"
+    ):  # α and τ together (they trade off): delay.search_alpha_delay
+        from .delay import search_alpha_delay
+
+        with clock.stage("alpha and delay search"):
+            a_search, d_search = search_alpha_delay(
+                grid,
+                int(n),
+                int(m),
+                max_delay=max_delay,
+                **common,  # type: ignore[arg-type]
+            )
     if alpha == "auto" and a_search is None:
         with clock.stage("alpha search"):
             a_search = search_alpha(grid, int(n), int(m), **common)  # type: ignore[arg-type]
@@ -126,7 +139,7 @@ def resolve_structure(
         if a_search.hit_bound:
             warnings.append(f"alpha: {a_search.note.split('; ')[-1]}")
     delay = float(grid.delay)
-    if spec.delay == "auto":
+    if spec.delay == "auto" and d_search is None:
         from .delay import search_delay
 
         with clock.stage("delay search"):
@@ -134,6 +147,7 @@ def resolve_structure(
                 grid, int(n), int(m), float(alpha), lag=lag, max_delay=max_delay,
                 alpha_free=a_search is not None, **common,  # type: ignore[arg-type]
             )  # fmt: skip
+    if d_search is not None:
         delay, prior = d_search.delay, d_search.estimate  # with the joint covariance
         if d_search.hit_bound == "upper":
             warnings.append(f"delay: {d_search.note.split('; ')[-1]}")
