@@ -671,6 +671,60 @@ def bench_search(quick):
         ["N", "srivc", "search", "x srivc", "α points", "α̂ ± std"],
         rows,
     )
+    _bench_delay_search(quick)
+
+
+def _bench_delay_search(quick):
+    """--delay auto (α given) against one srivc fit with τ known, on the same delayed record
+    (the paper's plant with τ = 0.37 s, σ = 0.01), measured in the same run; imports warmed
+    first (scipy.signal is imported by the default prefilter)."""
+    import scipy.optimize  # noqa: F401
+    import scipy.signal  # noqa: F401
+
+    from fid.estimate import least_squares, srivc
+    from fid.pipeline.delay import best_lag, default_max_delay, search_delay
+    from fid.pipeline.simulate import simulate_run
+    from fid.prefilter import make_grid, prefilter
+    from fid.types import FilterSpec, ModelStructure, Signals, Source
+
+    st, tau = ModelStructure(0.6, 2, 2), 0.37
+    rows = []
+    for N in [10**4] if quick else [10**4, 10**5]:
+        c = simulate_run(
+            num=[1, 2], den=[1, 5, 10], alpha=0.6, duration=(N - 1) * 0.01, noise_std=0.01,
+            delay=tau,
+        ).columns  # fmt: skip
+        sig = Signals(c["t"], c["u"], c["y"], {"t": "t", "u": "u", "y": "y"},
+                      Source("bench", "0" * 64, "memory"), 0.01)  # fmt: skip
+        g = make_grid(sig, "zoh")
+        gk = g.with_delay(tau)
+        ls = least_squares(prefilter(gk, st, FilterSpec("svf", coefficients=(4.0, 4.0))))
+        t_iv = median_time(lambda gk=gk, ls=ls: srivc(gk, st, ls.a, ls.b), 3)
+        box = {}
+        md = default_max_delay(g)
+
+        def run(g=g, box=box, md=md):
+            lag = best_lag(g, [st], prefilter="auto", ic=False, max_delay=md)
+            box["d"] = search_delay(g, 2, 2, 0.6, lag=lag, max_delay=md)
+
+        t_d = median_time(run, 1)
+        d = box["d"]
+        rows.append(
+            [
+                f"{N:.0e}",
+                fmt_s(t_iv),
+                fmt_s(t_d),
+                f"{t_d / t_iv:.1f}",
+                f"{len(d.profile)}",
+                f"{md:g} s",
+                f"{d.delay:.5f} ± {d.std:.2g}",
+            ]
+        )
+    table(
+        "--delay auto (α given) vs one srivc fit with τ known (paper plant, τ = 0.37 s, σ = 0.01)",
+        ["N", "srivc", "search", "x srivc", "τ points", "max delay", "τ̂ ± std"],
+        rows,
+    )
 
 
 def _run_process(cmd):

@@ -430,23 +430,29 @@ class FilterBank:
             self._convs[kind] = Convolver(getattr(self, kernels))
         return self._convs[kind]
 
-    def _delayed_kernels(self, r: float, cols: slice) -> dict[str, np.ndarray]:
-        """The kernels of the numerators ``cols`` on the grid t_j − r (0 < r < dt): step,
-        hat, hat_first and impulse (the last for :meth:`rate`), kept for the last (r, cols)."""
+    def _delayed_kernel(self, kind: str, r: float, cols: slice) -> np.ndarray:
+        """A kernel of the numerators ``cols`` on the grid t_j − r (0 < r < dt): ``step``,
+        ``hat``, ``hat_first`` or ``impulse`` (for :meth:`rate`); each computed when first
+        asked for and kept for the last (r, cols)."""
         key = (r, cols.start, cols.stop, cols.step)
         if self._shifted_key != key:
+            self._shifted, self._shifted_key = {}, key
+        k = self._shifted
+        if kind not in k:
             keep = self.nums
             self.nums = np.atleast_2d(keep[cols])
             try:
-                R = self._response(2.0, r)
-                S = self._response(1.0, r)[: self.N]
-                hat, hat_first = self._hat_kernels(R, S)
-                g = self._response(0.0, r)[: self.N]
+                if kind == "step":
+                    k["step"] = self._response(1.0, r)[: self.N]
+                elif kind == "impulse":
+                    k["impulse"] = self._response(0.0, r)[: self.N]
+                else:  # hat, hat_first: from the ramp and the step
+                    if "step" not in k:
+                        k["step"] = self._response(1.0, r)[: self.N]
+                    k["hat"], k["hat_first"] = self._hat_kernels(self._response(2.0, r), k["step"])
             finally:
                 self.nums = keep
-            self._shifted = {"step": S, "hat": hat, "hat_first": hat_first, "impulse": g}
-            self._shifted_key = key
-        return self._shifted
+        return k[kind]
 
     def _apply_delayed(self, x: np.ndarray, intersample: str, cols: slice, delay: float):
         """``apply`` of x delayed by ``delay`` s: the output of the sub-sample shift r shifted
@@ -455,12 +461,13 @@ class FilterBank:
         if r == 0.0:
             out = self.apply(x, intersample, cols)
         else:
-            k = self._delayed_kernels(r, cols)
             if intersample == "zoh":
-                out = causal_convolve(np.diff(x, prepend=0.0), k["step"])
+                S = self._delayed_kernel("step", r, cols)
+                out = causal_convolve(np.diff(x, prepend=0.0), S)
                 before = np.concatenate([[0.0], x[:-1]])  # x(t_j − r): the held previous sample
             else:
-                out = causal_convolve(x, k["hat"]) + x[0] * k["hat_first"]
+                hat = self._delayed_kernel("hat", r, cols)
+                out = causal_convolve(x, hat) + x[0] * self._delayed_kernel("hat_first", r, cols)
                 prev = np.concatenate([[0.0], x[:-1]])
                 before = x - (r / self.dt) * (x - prev)  # linear, zero before t_0
             out = out + before[:, None] * self.direct[None, cols]
@@ -491,20 +498,25 @@ class FilterBank:
         """
         x = np.asarray(x, dtype=float)
         q, r = split_delay(delay, self.dt)
-        k = self._delayed_kernels(r, slice(None)) if r else None
-        if k is None:  # on the grid: g and S at t_j (g(0) taken as its right limit 0)
+        every = slice(None)
+
+        def kernel(kind):
+            if r:
+                return self._delayed_kernel(kind, r, every)
+            if kind == "step":
+                return self.step
+            # on the grid: g at t_j, g(0) taken as its right limit 0 (it is zero before)
             with np.errstate(all="ignore"):
                 g = self._response(0.0, 0.0)[: self.N].copy()
             g[0] = 0.0
-            kernels = {"impulse": g, "step": self.step}
-        else:
-            kernels = k
+            return g
+
         if intersample == "zoh":
-            out = causal_convolve(np.diff(x, prepend=0.0), kernels["impulse"])
+            out = causal_convolve(np.diff(x, prepend=0.0), kernel("impulse"))
         else:
             s = np.diff(x, append=x[-1]) / self.dt  # the slope held on [t_k, t_k+1)
-            out = causal_convolve(np.diff(s, prepend=0.0), kernels["step"])
-            out = out + x[0] * kernels["impulse"]
+            out = causal_convolve(np.diff(s, prepend=0.0), kernel("step"))
+            out = out + x[0] * kernel("impulse")
         return _lag(out, q)
 
     def apply(

@@ -39,10 +39,19 @@ __all__ = [
 
 #: the default ``--max-delay``: this fraction of the estimation record's duration
 MAX_DELAY_FRACTION = 0.25
-#: the lags either side of the best whole-sample lag that the srivc profile scans
-SCAN_LAGS = (-2, -1, 0, 1, 2)
+#: the lags either side of the best whole-sample lag that the srivc profile scans first; it
+#: extends the scan a lag at a time (at most EXTEND_MAX) while its best is at an end
+SCAN_LAGS = (-1, 0, 1)
+EXTEND_MAX = 8
 #: τ tolerance of the refinement, in samples (oe refines τ to its noise level afterwards)
 XATOL_SAMPLES = 0.02
+#: srivc's iterations at a τ profile point: warm-started from its neighbours' fits, a few
+#: steps leave an output-error cost whose error is second order in θ's (the α search's 12
+#: are needed where α's neighbours are far apart)
+PROFILE_MAX_ITER = 5
+#: the parabola starts from converged points this far (in samples) either side of the best
+#: lag; None: from the scan's neighbours (a few iterations each)
+NEAR = 0.5
 
 DELAY_RULE = (
     "τ from the equation-error (ls) cost of every whole-sample lag in [0, max delay], then "
@@ -298,14 +307,34 @@ def search_delay(
     IdentifiabilityError
         srivc fails at every τ tried.
     """
+    from .search import COARSE_MAX_ITER
+
     dt = grid.dt
-    prof = _Profile(grid, n, m, ic=ic, prefilter=prefilter, progress=progress, alpha=alpha)
-    points = tuple(
-        sorted({min(max(lag + k, 0), int(max_delay / dt + 1e-9)) * dt for k in SCAN_LAGS})
-    )
-    grid_pts, j = _scan(prof, points, below=None)
+    prof = _Profile(
+        grid, n, m, ic=ic, prefilter=prefilter, progress=progress, alpha=alpha,
+        max_iter=PROFILE_MAX_ITER,
+    )  # fmt: skip
+    top = int(math.floor(max_delay / dt + 1e-9))
+    lags = sorted({min(max(lag + k, 0), top) for k in SCAN_LAGS})
+    for _ in range(EXTEND_MAX):  # the lag scan's best may be a lag or two off srivc's
+        costs = {q: prof.cost(q * dt, COARSE_MAX_ITER) for q in lags}
+        best = min(lags, key=lambda q: costs[q])
+        if best == lags[0] and lags[0] > 0:
+            lags.insert(0, lags[0] - 1)
+        elif best == lags[-1] and lags[-1] < top:
+            lags.append(lags[-1] + 1)
+        else:
+            break
+    grid_pts, j = _scan(prof, tuple(q * dt for q in lags), below=None)
     xatol = XATOL_SAMPLES * dt
-    lo, hi = _refine(prof, grid_pts, j, bounds=(0.0, max_delay), xatol=xatol, near=dt / 2)
+    lo, hi = _refine(
+        prof,
+        grid_pts,
+        j,
+        bounds=(0.0, max_delay),
+        xatol=xatol,
+        near=None if NEAR is None else NEAR * dt,
+    )
     tau = prof.best()
     est, std, corr = _final_estimate(prof, tau, tol=tol, max_iter=max_iter, alpha_free=alpha_free)
     hit = "lower" if tau <= 2 * xatol else ("upper" if tau >= max_delay - 2 * xatol else None)

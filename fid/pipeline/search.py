@@ -123,12 +123,14 @@ class _Profile:
         prefilter: str,
         progress,
         alpha: float | None = None,
+        max_iter: int = SEARCH_MAX_ITER,
     ):
         self.grid, self.n, self.m, self.ic, self.prefilter = grid, n, m, ic, prefilter
         self.progress = progress
         # what is searched: α (alpha None) or the delay of u at this fixed α
         self.alpha = alpha
         self.label = "α" if alpha is None else "τ"
+        self.max_iter = max_iter  # srivc's iterations at a profile point
         self.fits: dict[float, Estimate | None] = {}
         self.costs: dict[float, float] = {}
         self.errors: list[str] = []
@@ -165,8 +167,9 @@ class _Profile:
             return self.grid, ModelStructure(x, self.n, self.m)
         return self.grid.with_delay(x), ModelStructure(self.alpha, self.n, self.m)
 
-    def cost(self, alpha: float, max_iter: int = SEARCH_MAX_ITER, again: bool = False) -> float:
+    def cost(self, alpha: float, max_iter: int | None = None, again: bool = False) -> float:
         alpha = float(alpha)  # the searched value (α, or τ)
+        max_iter = self.max_iter if max_iter is None else max_iter
         if alpha in self.costs and not again:
             return self.costs[alpha]
         if self.progress:
@@ -188,7 +191,7 @@ class _Profile:
             e, c = None, math.inf
             self.errors.append(f"{self.label}={alpha:.3g}: {exc}")
         self.fits[alpha], self.costs[alpha] = e, c
-        if max_iter >= SEARCH_MAX_ITER or (e is not None and e.converged):
+        if max_iter >= self.max_iter or (e is not None and e.converged):
             self.full.add(alpha)
         return c
 
@@ -293,20 +296,22 @@ def _refine(
     *,
     bounds: tuple[float, float] | None = None,
     xatol: float = XATOL,
-    near: float = NEAR,
+    near: float | None = NEAR,
 ) -> tuple[float, float]:
     """Safeguarded successive parabolic interpolation in the scan's bracket [lo, hi] of its
     best point (returned): each step inside the bracket, at least xatol/2 from its points; a
     best point at a bracket end (a bound of the range, [ALPHA_MIN, 1] for α) is approached by
     halving; it stops when the parabola's step is ≤ xatol and the costs at x̂ ± xatol confirm
-    the minimum."""
+    the minimum. ``near`` None: the parabola starts from the bracket itself."""
     from ..estimate import ALPHA_MIN
 
     low, high = (ALPHA_MIN, 1.0) if bounds is None else bounds
     lo = grid_pts[j - 1] if j > 0 else low
     hi = grid_pts[j + 1] if j + 1 < len(grid_pts) else high
     # the scan's neighbours only bracket: the parabola starts from converged points at ±near
-    near_pts = [v for v in (grid_pts[j] - near, grid_pts[j] + near) if lo < v < hi]
+    near_pts = (
+        [] if near is None else [v for v in (grid_pts[j] - near, grid_pts[j] + near) if lo < v < hi]
+    )
     with warnings.catch_warnings():  # inf costs (unstable fits) in the parabola's arithmetic
         warnings.simplefilter("ignore", RuntimeWarning)
         pts = {a: prof.cost(a) for a in {lo, grid_pts[j], hi, *near_pts}}
