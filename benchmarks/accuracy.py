@@ -17,6 +17,10 @@ Cramér–Rao bound, seeds 100–199 1.2×), which decides a 90–98 % coverage 
 
     python benchmarks/accuracy.py [--seeds 50] [--quick] [--out bench_out/accuracy.json]
                                   [--fleet-seeds 20] [--only-fleet]
+                                  [--delay-seeds 60] [--only-delay]
+
+The dead-time study (``benchmarks/accuracy_delay.py``, after the band study) fits the plant
+with a transport delay τ = 0.37 s and 0.437 s, given and estimated, and α and τ together.
 
 The fleet study (``fleet_study``, after the Monte Carlo above) draws the fleet demo of
 ``make fleet-demo`` (fid/batch/_demo.py: 30 logs, 3 units shifted, 1 drifting) at each seed,
@@ -380,6 +384,30 @@ def fleet_study(seeds: int) -> dict:
     return res
 
 
+def delay_section(seeds: int) -> tuple[dict, list]:
+    """The dead-time study (benchmarks/accuracy_delay.py) on 2 worker processes."""
+    from accuracy_delay import delay_jobs, run_delay, summarize_delay
+
+    jobs = delay_jobs(seeds)
+    t0 = time.perf_counter()
+    ctx = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(max_workers=2, mp_context=ctx) as pool:
+        futs = {pool.submit(run_delay, c, s): (c[0], s) for c, s in jobs}
+        for i, _ in enumerate(as_completed(futs), 1):
+            if i % max(len(jobs) // 10, 1) == 0 or i == len(jobs):
+                print(
+                    f"  {i}/{len(jobs)} delay fits, {time.perf_counter() - t0:.0f} s",
+                    file=sys.stderr,
+                )
+    runs = [outcome(f, *futs[f]) for f in futs]
+    rec, checks = summarize_delay(runs, print_table, fnum)
+    for name, c in rec.items():
+        for seed, err in c["failed"].items():
+            print(f"  {name}: seed {seed} failed: {err}")
+    rec["wall_s"] = time.perf_counter() - t0
+    return rec, checks
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -390,7 +418,23 @@ def main() -> None:
     ap.add_argument("--band-only", action="store_true", help="only the frequency-band study")
     ap.add_argument("--fleet-seeds", type=int, default=20, help="fleet demo seeds (default 20)")
     ap.add_argument("--only-fleet", action="store_true", help="only the fleet study")
+    ap.add_argument("--delay-seeds", type=int, default=60, help="dead-time seeds (default 60)")
+    ap.add_argument("--only-delay", action="store_true", help="only the dead-time study")
     a = ap.parse_args()
+    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ.setdefault(var, "1")  # one BLAS thread per worker: 2 workers on 2 cores
+    if a.only_delay:
+        rec, dchecks = delay_section(6 if a.quick else a.delay_seeds)
+        w = max((len(c[0]) for c in dchecks), default=0)
+        for desc, val, passed in dchecks:
+            print(f"  {'PASS' if passed else 'FAIL'}  {desc.ljust(w)}  {val}")
+        print(f"{sum(c[2] for c in dchecks)}/{len(dchecks)} checks pass")
+        rec["checks"] = [{"check": d, "value": v, "pass": bool(p)} for d, v, p in dchecks]
+        out = Path(a.out).with_name("delay_accuracy.json")
+        out.parent.mkdir(parents=True, exist_ok=True)
+        out.write_text(json.dumps(rec, indent=1, default=float))
+        print(f"results: {out}")
+        return
     if a.band_only:
         rows, bchecks = band_study(8 if a.quick else a.seeds)
         print_band(rows, bchecks)
@@ -473,6 +517,8 @@ def main() -> None:
     band_rows, band_checks = band_study(k)
     print_band(band_rows, [])
     checks += band_checks
+    result["delay"], delay_checks = delay_section(6 if a.quick else a.delay_seeds)
+    checks += delay_checks
     w = max((len(c[0]) for c in checks), default=0)
     for desc, val, passed in checks:
         print(f"  {'PASS' if passed else 'FAIL'}  {desc.ljust(w)}  {val}")

@@ -44,11 +44,15 @@ MAX_DELAY_FRACTION = 0.25
 SCAN_LAGS = (-1, 0, 1)
 EXTEND_MAX = 8
 #: τ tolerance of the refinement, in samples (oe refines τ to its noise level afterwards)
-XATOL_SAMPLES = 0.02
+XATOL_SAMPLES = 1e-3
 #: srivc's iterations at a τ profile point: warm-started from its neighbours' fits, a few
 #: steps leave an output-error cost whose error is second order in θ's (the α search's 12
 #: are needed where α's neighbours are far apart)
 PROFILE_MAX_ITER = 5
+#: the τ tolerance (samples) of the profiles at the coarse α when α is searched too
+COARSE_XATOL = 0.05
+#: oe refines (θ, α, τ) jointly from this many of the best coarse starts
+JOINT_STARTS = 2
 #: the parabola starts from converged points this far (in samples) either side of the best
 #: lag; None: from the scan's neighbours (a few iterations each)
 NEAR = 0.5
@@ -257,6 +261,46 @@ def best_lag(
     return lag
 
 
+def _delay_profile(
+    grid: Grid,
+    n: int,
+    m: int,
+    alpha: float,
+    *,
+    lag: int,
+    max_delay: float,
+    ic: bool,
+    prefilter: str,
+    progress,
+    xatol: float,
+) -> tuple[_Profile, list[float], float, float]:
+    """srivc's output-error profile over τ at α: the lags around ``lag`` (extended while the
+    best is at an end), then safeguarded parabolic interpolation to ``xatol`` s. Returns the
+    profile, the scanned points and the refinement's bracket."""
+    from .search import COARSE_MAX_ITER
+
+    dt = grid.dt
+    prof = _Profile(
+        grid, n, m, ic=ic, prefilter=prefilter, progress=progress, alpha=alpha,
+        max_iter=PROFILE_MAX_ITER,
+    )  # fmt: skip
+    top = int(math.floor(max_delay / dt + 1e-9))
+    lags = sorted({min(max(lag + k, 0), top) for k in SCAN_LAGS})
+    for _ in range(EXTEND_MAX):  # the lag scan's best may be a lag or two off srivc's
+        costs = {q: prof.cost(q * dt, COARSE_MAX_ITER) for q in lags}
+        best = min(lags, key=lambda q: costs[q])
+        if best == lags[0] and lags[0] > 0:
+            lags.insert(0, lags[0] - 1)
+        elif best == lags[-1] and lags[-1] < top:
+            lags.append(lags[-1] + 1)
+        else:
+            break
+    grid_pts, j = _scan(prof, tuple(q * dt for q in lags), below=None)
+    near = None if NEAR is None else NEAR * dt
+    lo, hi = _refine(prof, grid_pts, j, bounds=(0.0, max_delay), xatol=xatol, near=near)
+    return prof, grid_pts, lo, hi
+
+
 def search_delay(
     grid: Grid,
     n: int,
@@ -307,34 +351,12 @@ def search_delay(
     IdentifiabilityError
         srivc fails at every τ tried.
     """
-    from .search import COARSE_MAX_ITER
-
     dt = grid.dt
-    prof = _Profile(
-        grid, n, m, ic=ic, prefilter=prefilter, progress=progress, alpha=alpha,
-        max_iter=PROFILE_MAX_ITER,
+    prof, grid_pts, lo, hi = _delay_profile(
+        grid, n, m, alpha, lag=lag, max_delay=max_delay, ic=ic, prefilter=prefilter,
+        progress=progress, xatol=XATOL_SAMPLES * dt,
     )  # fmt: skip
-    top = int(math.floor(max_delay / dt + 1e-9))
-    lags = sorted({min(max(lag + k, 0), top) for k in SCAN_LAGS})
-    for _ in range(EXTEND_MAX):  # the lag scan's best may be a lag or two off srivc's
-        costs = {q: prof.cost(q * dt, COARSE_MAX_ITER) for q in lags}
-        best = min(lags, key=lambda q: costs[q])
-        if best == lags[0] and lags[0] > 0:
-            lags.insert(0, lags[0] - 1)
-        elif best == lags[-1] and lags[-1] < top:
-            lags.append(lags[-1] + 1)
-        else:
-            break
-    grid_pts, j = _scan(prof, tuple(q * dt for q in lags), below=None)
     xatol = XATOL_SAMPLES * dt
-    lo, hi = _refine(
-        prof,
-        grid_pts,
-        j,
-        bounds=(0.0, max_delay),
-        xatol=xatol,
-        near=None if NEAR is None else NEAR * dt,
-    )
     tau = prof.best()
     est, std, corr = _final_estimate(prof, tau, tol=tol, max_iter=max_iter, alpha_free=alpha_free)
     hit = "lower" if tau <= 2 * xatol else ("upper" if tau >= max_delay - 2 * xatol else None)
@@ -352,6 +374,18 @@ def search_delay(
     return DelaySearch(tau, std, corr, profile, hit, est, note, max_delay, lag * dt, done)
 
 
+def _output_error(est: Estimate, grid: Grid) -> float:
+    """The simulated output-error mean square of ``est`` on ``grid`` (inf when unstable):
+    srivc's residuals are its equation error, the output error only at convergence (a
+    diverging iterate can look better than the noise)."""
+    from ..estimate import predict
+
+    y_hat = predict(est, grid)
+    if y_hat is None:
+        return math.inf
+    return float(np.mean((grid.y_samples - grid.at_samples(y_hat)) ** 2))
+
+
 def search_alpha_delay(
     grid: Grid,
     n: int,
@@ -367,13 +401,15 @@ def search_alpha_delay(
     """α and τ both unknown: they trade off (both add phase lag), so a profile of one at a
     wrong value of the other is biased. The search (documented in docs/delay.md):
 
-    1. every coarse α (``search.COARSE``) with its best whole-sample lag (:func:`best_lag`),
-       srivc there with a few iterations: the best (α, lag) pair;
-    2. the τ profile at that α (:func:`search_delay`);
-    3. oe from there with θ, α and τ free: the joint minimum (α*, τ*);
-    4. the α profile at τ* (``search.search_alpha``: its minimum is α*, the slice through the
-       joint minimum) and the τ profile at that α̂ (reported, with the joint covariance of
-       (θ, α, τ) at the final estimate).
+    1. at every coarse α (``search.COARSE``): its best whole-sample lag (:func:`best_lag`),
+       then srivc's τ profile there to COARSE_XATOL samples; the lowest simulated output
+       error at the profile minima gives the start (α_c, τ_c) (a lag alone does not rank the
+       α: a lag above the true τ costs far more than one below, whatever α);
+    2. oe with θ, α and τ free from the JOINT_STARTS best starts (the joint cost has more
+       than one valley): the lowest minimum (α*, τ*);
+    3. the α profile at τ* around α* (``search.search_alpha(near=α*)``: its minimum is α*,
+       the slice through the joint minimum) and the τ profile at that α̂ (reported, with the
+       joint covariance of (θ, α, τ) at the final estimate).
 
     Returns
     -------
@@ -386,52 +422,54 @@ def search_alpha_delay(
     """
     from ..errors import FidError
     from ..estimate import output_error, stabilise
-    from .search import COARSE, COARSE_MAX_ITER, search_alpha, srivc_at
+    from .search import COARSE, search_alpha
 
     dt = grid.dt
-    best: tuple[float, float, int] | None = None
+    starts: list[tuple[float, float, float, Estimate]] = []
     for a in COARSE:
-        st = ModelStructure(a, n, m)
-        if progress:
-            progress(f"α = {a:g}, lag scan")
         try:
-            q = best_lag(grid, [st], prefilter=prefilter, ic=ic, max_delay=max_delay)
-            e = srivc_at(
-                grid.with_delay(q * dt), st, ic=ic, prefilter=prefilter, tol=1e-6,
-                max_iter=COARSE_MAX_ITER,
+            q = best_lag(grid, [ModelStructure(a, n, m)], prefilter=prefilter, ic=ic,
+                         max_delay=max_delay)  # fmt: skip
+            prof, *_ = _delay_profile(
+                grid, n, m, a, lag=q, max_delay=max_delay, ic=ic, prefilter=prefilter,
+                progress=progress, xatol=COARSE_XATOL * dt,
             )  # fmt: skip
+            tau = prof.best()
         except FidError:
             continue
-        c = float(np.mean(e.residuals**2)) if e.tf().is_stable() else math.inf
-        if math.isfinite(c) and (best is None or c < best[0]):
-            best = (c, a, q)
-    if best is None:
+        fit = prof.fits[tau]
+        cost = _output_error(fit, grid.with_delay(tau)) if fit is not None else math.inf
+        if math.isfinite(cost):
+            starts.append((cost, a, tau, fit))
+    if not starts:
         raise IdentifiabilityError(
-            f"α and delay search: srivc found no stable model at any α in {COARSE[0]}…1 with "
+            f"α and delay search: srivc found no stable model at any α in {COARSE[0]}…1 near "
             "its best lag; check n/m and the input"
         )
-    _, alpha_c, lag_c = best
+    # oe with θ, α, τ free from the JOINT_STARTS best starts: the joint cost has more than one
+    # valley (α and τ trade off), so the lowest of these minima is taken
+    best: tuple[float, float, float] | None = None
+    for _, alpha_c, tau_c, e in sorted(starts, key=lambda s: s[0])[:JOINT_STARTS]:
+        if progress:
+            progress(f"oe from α = {alpha_c:g}, τ = {tau_c:.4g}")
+        try:
+            a0, _ = stabilise(e.a, alpha_c)
+            joint = output_error(
+                grid.with_delay(tau_c), ModelStructure(alpha_c, n, m), a0, e.b, x0_start=e.x0,
+                ic=ic, alpha_free=True, delay_free=True, max_delay=max_delay,
+            )  # fmt: skip
+            found = (float(np.mean(joint.residuals**2)), joint.structure.alpha, joint.delay)
+        except FidError:  # the start itself, then
+            found = (_output_error(e, grid.with_delay(tau_c)), alpha_c, tau_c)
+        if best is None or found[0] < best[0]:
+            best = found
+    assert best is not None  # starts is not empty
+    _, alpha_star, tau_star = best
     common = dict(ic=ic, prefilter=prefilter, progress=progress)
-    first = search_delay(grid, n, m, alpha_c, lag=lag_c, max_delay=max_delay, **common)
-    e = first.estimate
-    tau_star = first.delay
-    try:
-        a0, _ = stabilise(e.a, alpha_c)
-        joint = output_error(
-            grid.with_delay(first.delay),
-            ModelStructure(alpha_c, n, m),
-            a0,
-            e.b,
-            x0_start=e.x0,
-            ic=ic,
-            alpha_free=True,
-            delay_free=True,
-            max_delay=max_delay,
-        )
-        tau_star = joint.delay
-    except FidError:
-        pass  # the profiles below start from the τ profile's minimum instead
-    a_search = search_alpha(grid.with_delay(tau_star), n, m, tol=tol, max_iter=max_iter, **common)
+    # the α profile at τ*, local to α* (its minimum is α*: the slice through the minimum)
+    a_search = search_alpha(
+        grid.with_delay(tau_star), n, m, tol=tol, max_iter=max_iter, near=alpha_star, **common
+    )
     lag = int(math.floor(tau_star / dt + 1e-9))
     d_search = search_delay(
         grid, n, m, a_search.alpha, lag=lag, max_delay=max_delay, alpha_free=True, tol=tol,

@@ -211,6 +211,7 @@ def search_alpha(
     tol: float = 1e-9,
     max_iter: int = 30,
     progress: Callable[[str], None] | None = None,
+    near: float | None = None,
 ) -> AlphaSearch:
     """Estimate α in [ALPHA_MIN, 1] with the coefficients (see the module docstring).
 
@@ -228,6 +229,9 @@ def search_alpha(
         The stopping rule of the final srivc fit at α̂.
     progress : callable, optional
         ``progress(label)`` at every srivc fit.
+    near : float, optional
+        Search only around this α (its ±0.1, a local minimum: e.g. the joint minimum of α
+        and a dead time) instead of the coarse scan of the whole range.
 
     Returns
     -------
@@ -238,8 +242,14 @@ def search_alpha(
     IdentifiabilityError
         srivc fails at every α tried.
     """
+    from ..estimate import ALPHA_MIN
+
     prof = _Profile(grid, n, m, ic=ic, prefilter=prefilter, progress=progress)
-    grid_pts, j = _scan(prof)
+    if near is None:
+        grid_pts, j = _scan(prof)
+    else:
+        local = (max(near - 2 * NEAR, ALPHA_MIN), near, min(near + 2 * NEAR, 1.0))
+        grid_pts, j = _scan(prof, tuple(sorted(set(local))), below=None)
     lo, hi = _refine(prof, grid_pts, j)
     alpha = prof.best()
     est, std, corr = _final_estimate(prof, alpha, tol=tol, max_iter=max_iter)
