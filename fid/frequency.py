@@ -232,7 +232,7 @@ def log_gradient(model: _Model, omega, *, alpha: bool = False, delay: bool = Fal
     s = 1j * w
     z = np.power(s, model.alpha)
     N, D = np.polyval(num, z), np.polyval(den, z)
-    cols = [-(z ** (n - i)) / D for i in range(1, n + 1)]
+    cols: list[np.ndarray] = [-(z ** (n - i)) / D for i in range(1, n + 1)]
     cols += [z ** (m - j) / N for j in range(1, m + 1)]
     if alpha:
         dN = np.polyval(np.polyder(num), z) if m > 1 else np.zeros_like(z)

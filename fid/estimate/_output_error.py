@@ -94,7 +94,8 @@ class OutputErrorModel:
 
     def output(self, x) -> np.ndarray:
         """ŷ on the grid."""
-        return self._simulate(*self.split(x), delay=self.delay(x))
+        a, b, x0, alpha = self.split(x)
+        return self._simulate(a, b, x0, alpha, delay=self.delay(x))
 
     def jacobian(self, x) -> tuple[np.ndarray, np.ndarray]:
         """ŷ and ∂ŷ/∂θ on the grid, (N_grid,) and (N_grid, p)."""

@@ -20,6 +20,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 
@@ -438,7 +439,9 @@ def search_alpha_delay(
         except FidError:
             continue
         fit = prof.fits[tau]
-        cost = _output_error(fit, grid.with_delay(tau)) if fit is not None else math.inf
+        if fit is None:
+            continue
+        cost = _output_error(fit, grid.with_delay(tau))
         if math.isfinite(cost):
             starts.append((cost, a, tau, fit))
     if not starts:
@@ -465,7 +468,7 @@ def search_alpha_delay(
             best = found
     assert best is not None  # starts is not empty
     _, alpha_star, tau_star = best
-    common = dict(ic=ic, prefilter=prefilter, progress=progress)
+    common: dict[str, Any] = dict(ic=ic, prefilter=prefilter, progress=progress)
     # the α profile at τ*, local to α* (its minimum is α*: the slice through the minimum)
     a_search = search_alpha(
         grid.with_delay(tau_star), n, m, tol=tol, max_iter=max_iter, near=alpha_star, **common

@@ -109,7 +109,7 @@ def profile_schema(key: str) -> dict:
         "type": "object",
         "properties": {
             key: _NUMS,
-            **{k: v for k, v in ALPHA_SCHEMA["properties"].items() if k != "alpha"},
+            **{k: v for k, v in _ALPHA_PROPERTIES.items() if k != "alpha"},
         },
         "required": [key, "mean_square_error", "estimate"],
     }
@@ -134,6 +134,9 @@ ALPHA_SCHEMA = {
     },
     "required": ["alpha", "mean_square_error", "estimate"],
 }
+
+
+_ALPHA_PROPERTIES: dict = ALPHA_SCHEMA["properties"]  # type: ignore[assignment]
 
 
 def _validation_summary(doc: dict) -> dict:
