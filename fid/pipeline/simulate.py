@@ -149,7 +149,8 @@ def simulate_run(
             "noise_std": noise_std,
             "seed": int(seed),
             "intersample": intersample,
-            "delay": float(delay),
         }
     )
+    if delay:  # recorded only when there is one: records without stay as they were
+        meta["delay"] = float(delay)
     return SimulationRun(columns=columns, model=G, meta=meta)

@@ -87,7 +87,7 @@ def fit_json(rec, *, version: str) -> dict:
             "x0": _num(sel.estimate.x0),
             "inputs": model_inputs(
                 [G.num],
-                names=[s.names.get("u", "u")],
+                names=["u"],  # the role: its column or topic is input.columns["u"]
                 delays=[sel.estimate.delay],
                 intersample=[rec.spec.intersample],
             ),
