@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
-__all__ = ["CHUNK_SIZE", "JSON_SCHEMA_DRAFT", "library", "mcap_writer"]
+import contextlib
+import threading
+
+__all__ = ["CHUNK_SIZE", "JSON_SCHEMA_DRAFT", "dense_zstd", "library", "mcap_writer"]
 
 # one draft for every jsonschema schema fid writes (ajv: Ajv2020; python: Draft202012Validator)
 JSON_SCHEMA_DRAFT = "https://json-schema.org/draft/2020-12/schema"
@@ -18,6 +21,54 @@ def library() -> str:
     from .. import __version__
 
     return f"fid/{__version__} {LIBRARY_IDENTIFIER}"
+
+
+_DENSE = threading.local()
+
+
+class _Zstd:
+    """Stands in for the ``zstandard`` module inside ``mcap.writer``, whose one call is
+    ``zstandard.compress(chunk)``: inside :func:`dense_zstd` (this thread only) a chunk is
+    compressed with optimal parsing and 3-byte matches, otherwise as zstandard does.
+
+    mcap's Writer has no compression-level setting. The dense parameters matter for float
+    arrays: on report.mcap's float64 blocks at 1e5 samples zstd's default level gives
+    10.5 MB, these 9.6 MB, in ~0.7 s (level 19 gives 9.4 MB in ~6 s).
+    """
+
+    def __init__(self, module):
+        self._zstd = module
+        self._params = module.ZstdCompressionParameters(
+            compression_level=19,
+            strategy=module.STRATEGY_BTOPT,
+            min_match=3,
+            search_log=1,
+            window_log=17,
+            chain_log=16,
+            hash_log=17,
+        )
+
+    def compress(self, data: bytes) -> bytes:
+        if getattr(_DENSE, "on", False):
+            # a compressor per chunk: ZstdCompressor objects are not thread-safe
+            return self._zstd.ZstdCompressor(compression_params=self._params).compress(data)
+        return self._zstd.compress(data)
+
+
+@contextlib.contextmanager
+def dense_zstd():
+    """mcap Writers in this block (this thread) compress their chunks with :class:`_Zstd`'s
+    dense parameters. The output is ordinary zstd, read by every zstd decoder."""
+    import mcap.writer as mw
+
+    if not isinstance(mw.zstandard, _Zstd) and mw.zstandard is not None:
+        mw.zstandard = _Zstd(mw.zstandard)  # type: ignore[assignment]
+    before = getattr(_DENSE, "on", False)
+    _DENSE.on = True
+    try:
+        yield
+    finally:
+        _DENSE.on = before
 
 
 def mcap_writer(f, *, profile: str = ""):

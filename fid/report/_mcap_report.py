@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import struct
 from pathlib import Path
 
 import numpy as np
@@ -11,13 +10,14 @@ import numpy as np
 from ._atomic import atomic_file
 from ._bode import FREQUENCY_SCHEMA, bode_messages
 from ._doc import alpha_info, residual_summary, validation_text
-from ._mcap_common import JSON_SCHEMA_DRAFT, mcap_writer
+from ._mcap_blocks import BLOCK, SCHEMA_NAME, cdr_block, ros2msg_schema, signal_fields
+from ._mcap_common import JSON_SCHEMA_DRAFT, dense_zstd, mcap_writer
 from ._summary import summary_markdown
 
 __all__ = ["write_report_mcap", "REPORT_TOPICS", "VALIDATION_TOPICS"]
 
-# /fid/signals: one message per sample with every series (Foxglove plots nested fields by
-# message path, /fid/signals.y_hat.rls); /fid/summary: one message
+# /fid/signals: blocks of samples, CDR arrays of every series (_mcap_blocks); /fid/summary:
+# one message
 REPORT_TOPICS = ("/fid/signals", "/fid/summary")
 # one message per estimate with a residual test; one α-search message when α was searched
 VALIDATION_TOPICS = ("/fid/residual_test", "/fid/alpha_profile")
@@ -190,161 +190,31 @@ def _alpha_message(doc: dict) -> dict | None:
     }
 
 
-_NUMBER = {"type": ["number", "null"]}
-
-
-def signal_groups(doc: dict, cols: dict) -> dict[str, object]:
-    """The fields of a /fid/signals message: a name → signals column, or a name → {field →
-    column} for the nested groups (``y_hat`` per method, ``theta``, ``x_hat``)."""
-    fields: dict[str, object] = {"t": "t"}
-    if doc["input"]["format"] != "mcap":
-        # an MCAP log holds u and y already; the report opens beside it in Foxglove
-        fields["u"], fields["y"] = "u", "y"
-    groups = {
-        "y_hat": {
-            m: f"y_hat_{m.replace('-', '_')}"
-            for m in doc["estimates"]
-            if f"y_hat_{m.replace('-', '_')}" in cols
-        },
-        "theta": {k[len("theta_") :]: k for k in cols if k.startswith("theta_")},
-        "x_hat": {k: k for k in cols if k.startswith("x_hat") and not k.startswith("x_hat_fixed")},
-    }
-    fields.update({k: v for k, v in groups.items() if v})
-    if "innovation" in cols:
-        fields["innovation"] = "innovation"
-    return fields
-
-
-def _signals_schema(fields: dict) -> bytes:
-    props: dict[str, object] = {}
-    for name, col in fields.items():
-        if isinstance(col, dict):
-            props[name] = {
-                "type": "object",
-                "properties": {k: _NUMBER for k in col},
-                "required": list(col),
-            }
-        else:
-            props[name] = _NUMBER
-    doc = {
-        "$schema": JSON_SCHEMA_DRAFT,
-        "title": "fid.signals",
-        "description": "one sample of the run: t in s from the log's start, the input u and "
-        "output y (logs that were not MCAP), the simulated output y_hat of each estimate, the "
-        "recursive estimate theta(t), the observer's states x_hat and its innovation y - y_hat; "
-        "null where a value is not finite",
-        "type": "object",
-        "properties": props,
-        "required": list(fields),
-    }
-    return json.dumps(doc).encode()
-
-
-def _key(name: str) -> bytes:
-    """A JSON object key, quoted and escaped, with % doubled for the %-format."""
-    return json.dumps(name).replace("%", "%%").encode()
-
-
-def _signal_messages(fields: dict, cols: dict, rows: slice) -> list[bytes]:
-    """The /fid/signals messages of ``rows``. orjson writes the numbers: the shortest
-    round-trip repr of each float64 (what ``repr`` gives), null where not finite, ten times
-    faster than ``repr`` one value at a time."""
-    import orjson
-
-    parts, columns = [], []
-    for name, col in fields.items():
-        if isinstance(col, dict):
-            inner = b", ".join(_key(k) + b": %s" for k in col)
-            parts.append(_key(name) + b": {" + inner + b"}")
-            columns += list(col.values())
-        else:
-            parts.append(_key(name) + b": %s")
-            columns.append(col)
-    fmt = b"{" + b", ".join(parts) + b"}"
-    block = np.column_stack([np.asarray(cols[c][rows], dtype=float) for c in columns])
-    text = orjson.dumps(block, option=orjson.OPT_SERIALIZE_NUMPY)  # [[a,b,…],[…],…]
-    return [fmt % tuple(row.split(b",")) for row in text[2:-2].split(b"],[")]
-
-
-_HEAD = struct.Struct("<BQHIQQ")  # a Message record: opcode, length, channel, sequence, times
-
-
-def _add_messages(w, channel: int, times: list[int], datas: list[bytes], first_seq: int):
-    """Add messages of one channel as the mcap Writer would, a block at a time.
-
-    ``Writer.add_message`` costs ~7 µs a message in Python (a Message object, five packed
-    writes, the index). When the Writer's chunk builder is where mcap 1.x keeps it, the
-    records are packed here in one pass and appended to the open chunk with their message
-    index entries and statistics; otherwise (another mcap) ``add_message`` is called."""
-    cb = getattr(w, "_Writer__chunk_builder", None)
-    stats = getattr(w, "_Writer__statistics", None)
-    finalize = getattr(w, "_Writer__maybe_finalize_chunk", None)
-    fast = all(
-        hasattr(o, a)
-        for o, a in (
-            (cb, "record_writer"),
-            (cb, "message_indices"),
-            (cb, "num_messages"),
-            (stats, "channel_message_counts"),
-        )
-    )
-    if not fast or cb is None or stats is None or finalize is None:
-        for k, (ts, data) in enumerate(zip(times, datas, strict=True), first_seq):
-            w.add_message(channel, log_time=ts, publish_time=ts, sequence=k, data=data)
-        return
-    from mcap.records import MessageIndex
-
-    step = 2000
-    for start in range(0, len(datas), step):
-        ts_block, data_block = times[start : start + step], datas[start : start + step]
-        records = [
-            _HEAD.pack(5, 22 + len(d), channel, first_seq + start + k, t, t) + d
-            for k, (t, d) in enumerate(zip(ts_block, data_block, strict=True))
-        ]
-        base = cb.count
-        offsets = np.cumsum([0] + [len(r) for r in records[:-1]]) + base
-        cb.record_writer.write(b"".join(records))
-        index = cb.message_indices.get(channel)
-        if index is None:
-            index = cb.message_indices[channel] = MessageIndex(channel_id=channel, records=[])
-        index.records.extend(zip(ts_block, offsets.tolist(), strict=True))
-        lo, hi = min(ts_block), max(ts_block)
-        if cb.num_messages == 0:
-            cb.message_start_time = lo
-        cb.message_start_time = min(cb.message_start_time, lo)
-        cb.message_end_time = max(cb.message_end_time, hi)
-        cb.num_messages += len(records)
-        if stats.message_count == 0:
-            stats.message_start_time = lo
-        stats.message_start_time = min(stats.message_start_time, lo)
-        stats.message_end_time = max(stats.message_end_time, hi)
-        stats.channel_message_counts[channel] += len(records)
-        stats.message_count += len(records)
-        finalize()
-
-
 def write_report_mcap(path: Path, doc: dict, cols: dict, *, force: bool, progress=None) -> Path:
-    """Write /fid/signals (one message per sample, see ``signal_groups``), /fid/summary (one
-    message: markdown, the whole fit.json, a flat ``validation`` object), /fid/residual_test
-    (one message per estimate that has a residual test) and /fid/alpha_profile (one message,
-    when α was searched).
+    """Write /fid/signals (CDR messages of ``BLOCK`` samples of every series, see
+    ``_mcap_blocks``), /fid/summary (one message: markdown, the whole fit.json, a flat
+    ``validation`` object), /fid/residual_test (one message per estimate that has a residual
+    test), /fid/alpha_profile (one message, when α was searched) and
+    /fid/frequency_response.
 
-    Log and publish times are the sample times in integer nanoseconds from the log's t0
-    (clamped at 0: MCAP times are unsigned). ``progress(done, total)`` is called as samples
-    are written.
+    A block's log and publish time is the time of its first sample in integer nanoseconds
+    from the log's t0 (clamped at 0: MCAP times are unsigned); the single messages are at the
+    first sample's time. ``progress(done, total)`` is called as samples are written.
     """
     t = np.asarray(cols["t"], dtype=float)
     t0 = doc["input"].get("t0") or 0.0
     stamps = np.round((t + max(t0, 0.0)) * 1e9).astype(np.int64)
     stamps = np.maximum(stamps, 0)
-    fields = signal_groups(doc, cols)
+    fields = signal_fields(doc, cols)
     tick = progress or (lambda done, total: None)
-    with atomic_file(Path(path), force=force, kind="report") as tmp, open(tmp, "wb") as f:
+    with (
+        atomic_file(Path(path), force=force, kind="report") as tmp,
+        open(tmp, "wb") as f,
+        dense_zstd(),
+    ):
         w = mcap_writer(f)
-        sid = w.register_schema(
-            name="fid.signals", encoding="jsonschema", data=_signals_schema(fields)
-        )
-        signals = w.register_channel(topic="/fid/signals", message_encoding="json", schema_id=sid)
+        sid = w.register_schema(name=SCHEMA_NAME, encoding="ros2msg", data=ros2msg_schema(fields))
+        signals = w.register_channel(topic="/fid/signals", message_encoding="cdr", schema_id=sid)
         single = [
             (
                 "/fid/summary",
@@ -378,11 +248,13 @@ def write_report_mcap(path: Path, doc: dict, cols: dict, *, force: bool, progres
                     sequence=k,
                     data=json.dumps(m).encode(),
                 )
-        n, step = t.size, 20_000
-        for start in range(0, n, step):
-            rows = slice(start, min(start + step, n))
-            datas = _signal_messages(fields, cols, rows)
-            _add_messages(w, signals, stamps[rows].tolist(), datas, start)
-            tick(rows.stop, n)
+        n = t.size
+        for k, start in enumerate(range(0, n, BLOCK)):
+            rows = slice(start, min(start + BLOCK, n))
+            ts = int(stamps[start])
+            data = cdr_block(fields, cols, rows)
+            w.add_message(signals, log_time=ts, publish_time=ts, sequence=k, data=data)
+            if k % 10 == 9 or rows.stop == n:
+                tick(rows.stop, n)
         w.finish()
     return Path(path)

@@ -84,7 +84,7 @@ def test_one_library_string_and_one_schema_draft(written):
                 doc = json.loads(s.data)
                 assert doc.get("$schema") == JSON_SCHEMA_DRAFT, (path, s.name)
     assert names and not [n for n in names if n.startswith("fid.fid.")]
-    assert "fid.signals" in names and "fid.Float64" in names
+    assert "fid_msgs/msg/Signals" in names and "fid.Float64" in names
 
 
 def test_bool_fields_are_not_signals_unless_named(tmp_path):

@@ -25,7 +25,13 @@ from tests.conftest import ROOT
 
 SAMPLE = ROOT / "sample_data"
 SCRIPT = ROOT / "tests" / "io" / "js" / "read_indexed.mjs"
-PACKAGES = ("@mcap/core@2.2.2", "fzstd@0.1.1", "lz4js@0.2.0")
+PACKAGES = (
+    "@mcap/core@2.2.2",
+    "fzstd@0.1.1",
+    "lz4js@0.2.0",
+    "@foxglove/rosmsg@5.0.5",  # Foxglove's ros2msg parser and CDR decoder, for report.mcap
+    "@foxglove/rosmsg2-serialization@3.1.0",
+)
 
 
 @pytest.fixture(scope="session")
@@ -148,9 +154,7 @@ def test_report_mcap_reads_indexed(node_modules, report_run):
     _agree(doc, path)
     sig = pd.read_parquet(report_run / "signals.parquet")
     values = doc["topics"]["/fid/signals"]["values"]
-    np.testing.assert_array_equal(values["t"], sig["t"])
-    np.testing.assert_array_equal(values["u"], sig["u"])
-    np.testing.assert_array_equal(values["y_hat.rls"], sig["y_hat_rls"])
-    np.testing.assert_array_equal(values["theta.a1"], sig["theta_a1"])
-    np.testing.assert_array_equal(values["x_hat.x_hat2"], sig["x_hat2"])
-    np.testing.assert_array_equal(values["innovation"], sig["innovation"])
+    # float64 arrays: bit for bit; the innovation is float32 (a derived, display-only series)
+    for col in ("t", "u", "y", "y_hat_rls", "y_hat_nc_ls", "theta_a1", "theta_c2", "x_hat2"):
+        np.testing.assert_array_equal(values[col], sig[col], err_msg=col)
+    np.testing.assert_array_equal(values["innovation"], sig["innovation"].astype(np.float32))

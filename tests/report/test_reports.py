@@ -121,8 +121,29 @@ def test_rrd_content_through_rerun_reader(run_dir):
     assert verify.returncode == 0, verify.stderr
 
 
+def read_signal_blocks(path) -> tuple[str, dict[str, np.ndarray]]:
+    """(schema text, {field: values over the whole record}) of report.mcap's /fid/signals,
+    decoded by the MCAP project's ROS 2 decoder (mcap-ros2-support), not by fid."""
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    parts: dict[str, list] = {}
+    with open(path, "rb") as f:
+        r = make_reader(f, decoder_factories=[DecoderFactory()])
+        summary = r.get_summary()
+        (ch,) = [c for c in summary.channels.values() if c.topic == "/fid/signals"]
+        schema = summary.schemas[ch.schema_id]
+        assert (ch.message_encoding, schema.encoding) == ("cdr", "ros2msg")
+        for _, _, _, msg in r.iter_decoded_messages(topics=["/fid/signals"]):
+            for k in msg.__slots__:
+                parts.setdefault(k, []).append(np.asarray(getattr(msg, k)))
+    return schema.data.decode(), {k: np.concatenate(v) for k, v in parts.items()}
+
+
 def test_mcap_report_content(run_dir):
     from mcap.reader import make_reader
+
+    from fid.report._mcap_blocks import BLOCK
 
     sig = pd.read_parquet(run_dir / "signals.parquet")
     with open(run_dir / "report.mcap", "rb") as f:
@@ -131,27 +152,28 @@ def test_mcap_report_content(run_dir):
         topics = {c.topic: c for c in summary.channels.values()}
         assert set(REPORT_TOPICS) <= set(topics)
         for c in topics.values():
-            assert c.message_encoding == "json"
-            assert summary.schemas[c.schema_id].encoding == "jsonschema"
+            if c.topic != "/fid/signals":
+                assert c.message_encoding == "json"
+                assert summary.schemas[c.schema_id].encoding == "jsonschema"
         counts = summary.statistics.channel_message_counts
-        assert counts[topics["/fid/signals"].id] == len(sig)
+        assert counts[topics["/fid/signals"].id] == -(-len(sig) // BLOCK)
         assert counts[topics["/fid/summary"].id] == 1
-        schema = json.loads(summary.schemas[topics["/fid/signals"].schema_id].data)
-        rows = [json.loads(m.data) for _, _, m in r.iter_messages(topics=["/fid/signals"])]
-    assert (
-        set(schema["required"])
-        == set(rows[0])
-        == {"t", "u", "y", "y_hat", "theta"}
-        | {
-            "x_hat",
-            "innovation",
-        }
-    )
-    assert set(rows[0]["y_hat"]) == {"ls", "nc-ls", "rls"}
-    np.testing.assert_array_equal([m["theta"]["a1"] for m in rows], sig["theta_a1"].to_numpy())
-    np.testing.assert_array_equal([m["y_hat"]["nc-ls"] for m in rows], sig["y_hat_nc_ls"])
-    np.testing.assert_array_equal([m["x_hat"]["x_hat2"] for m in rows], sig["x_hat2"])
-    np.testing.assert_array_equal([m["t"] for m in rows], sig["t"].to_numpy())
+        # a block is logged at its first sample's time
+        stamps = [m.log_time for _, _, m in r.iter_messages(topics=["/fid/signals"])]
+    assert stamps == [round(t * 1e9) for t in sig["t"].to_numpy()[::BLOCK]]
+    text, values = read_signal_blocks(run_dir / "report.mcap")
+    fields = ["t", "u", "y", "y_hat_ls", "y_hat_nc_ls", "y_hat_rls"]
+    fields += ["theta_a1", "theta_a2", "theta_b1", "theta_b2", "theta_c1", "theta_c2"]
+    fields += ["x_hat1", "x_hat2", "innovation"]
+    assert list(values) == fields
+    assert "float32[] innovation" in text and "float64[] y_hat_rls" in text
+    for k in fields[:-1]:  # float64: bit for bit
+        np.testing.assert_array_equal(values[k], sig[k].to_numpy(), err_msg=k)
+    # the innovation y − x̂1 is display-only and derived: float32, each value the float32
+    # nearest to signals.parquet's (exact; not merely within float32's 6e-8 relative step)
+    inn = sig["innovation"].to_numpy()
+    np.testing.assert_array_equal(values["innovation"], inn.astype(np.float32))
+    assert not np.array_equal(values["innovation"], inn)  # float32 indeed
     exe = rerun_cli()
     if exe is None:
         pytest.skip("no rerun CLI (rerun-sdk installs one) next to python or on PATH")

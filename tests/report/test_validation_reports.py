@@ -162,6 +162,9 @@ def _mcap(path):
         summary = r.get_summary()
         for c in summary.channels.values():
             s = summary.schemas[c.schema_id]
+            if c.topic == "/fid/signals":  # CDR blocks (tests/report/test_reports.py)
+                out[c.topic] = (s.data.decode(), [])
+                continue
             assert c.message_encoding == "json" and s.encoding == "jsonschema"
             out[c.topic] = (json.loads(s.data), [])
         for _, ch, m in r.iter_messages(topics=list(VALIDATION_TOPICS) + ["/fid/summary"]):
@@ -340,9 +343,11 @@ def test_auto_run_mcap(auto_run):
     run, _, doc = auto_run
     topics = _mcap(run / "report.mcap")
     assert set(REPORT_TOPICS) <= set(topics)
-    assert "theta" not in topics["/fid/signals"][0]["properties"]  # no rls: no θ̂(t)
+    assert "theta_" not in topics["/fid/signals"][0]  # no rls: no θ̂(t)
     assert set(VALIDATION_TOPICS) <= set(topics)
     for topic, (schema, messages) in topics.items():
+        if topic == "/fid/signals":
+            continue  # a ros2msg schema, decoded in tests/report/test_reports.py
         assert schema["type"] == "object" and "properties" in schema, topic
         for m in messages:
             _conforms(m, schema)

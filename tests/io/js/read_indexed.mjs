@@ -3,9 +3,12 @@
 // per file, what it found as one JSON line: per topic the message count, first and last log
 // time, a sha256 of the message bytes in read order, and the decoded values of the scalar
 // fields (`data` of JSON {"data": v} and of CDR std_msgs/msg/Float64, every numeric top-level
-// field of other JSON messages, nested objects as dotted keys `y_hat.ls`).
+// field of other JSON messages, nested objects as dotted keys `y_hat.ls`; every numeric array
+// field of other CDR messages, decoded by Foxglove's own ROS 2 decoder from the ros2msg schema
+// in the file and concatenated over the messages).
 //
-// usage: node read_indexed.mjs NODE_MODULES FILE...   (NODE_MODULES holds @mcap/core, fzstd, lz4js)
+// usage: node read_indexed.mjs NODE_MODULES FILE...
+// (NODE_MODULES holds @mcap/core, fzstd, lz4js, @foxglove/rosmsg, @foxglove/rosmsg2-serialization)
 import { createHash } from "node:crypto";
 import { open } from "node:fs/promises";
 import { createRequire } from "node:module";
@@ -16,6 +19,9 @@ const require = createRequire(path.join(modules, "noop.js"));
 const { McapIndexedReader } = require("@mcap/core");
 const fzstd = require("fzstd");
 const lz4 = require("lz4js");
+const { parse: parseRosmsg } = require("@foxglove/rosmsg");
+const { MessageReader } = require("@foxglove/rosmsg2-serialization");
+const rosReaders = new Map(); // schema id → MessageReader
 
 const decompressHandlers = {
   zstd: (buf, size) => fzstd.decompress(buf, new Uint8Array(Number(size))),
@@ -60,6 +66,16 @@ async function readOne(file) {
         // 4-byte encapsulation header (0x00 0x01: little-endian CDR), then the float64
         const view = new DataView(msg.data.buffer, msg.data.byteOffset, msg.data.byteLength);
         push("data", view.getFloat64(4, true));
+      } else if (ch.messageEncoding === "cdr" && schema?.encoding === "ros2msg") {
+        let rd = rosReaders.get(schema.id);
+        if (rd === undefined) {
+          const text = new TextDecoder().decode(schema.data);
+          rd = new MessageReader(parseRosmsg(text, { ros2: true }));
+          rosReaders.set(schema.id, rd);
+        }
+        for (const [k, v] of Object.entries(rd.readMessage(msg.data))) {
+          if (ArrayBuffer.isView(v) || Array.isArray(v)) for (const x of v) push(k, x);
+        }
       }
     }
     for (const t of Object.values(topics)) t.hash = t.hash.digest("hex");
