@@ -16,37 +16,105 @@ DPI = 110  # CSS pixels per inch of a figure: a 10-inch figure is 1100 px wide o
 SCALE = 2  # PNGs are rendered at SCALE × DPI, sharp on high-density screens
 
 
-# points per line (a panel is at most 2200 px wide at 2×); longer signals are min/max-decimated
-# so peaks survive
-_MAX_POINTS = 3000
+def _columns(fig, share: float = 1.0) -> int:
+    """An upper bound on the pixel columns of an axes that takes ``share`` of the figure's
+    width, in the PNG (SCALE × DPI): the whole width, margins not subtracted, so that the
+    envelope is never coarser than a pixel."""
+    return max(1, int(np.ceil(fig.get_figwidth() * DPI * SCALE * share)))
 
 
-def _decimate(t, y):
-    n = t.size
-    if n <= _MAX_POINTS:
-        return t, y
-    k = int(np.ceil(n / (_MAX_POINTS // 2)))
-    m = (n // k) * k
-    tt = t[:m].reshape(-1, k)
-    yy = y[:m].reshape(-1, k)
-    lo, hi = yy.argmin(axis=1), yy.argmax(axis=1)
-    rows = np.arange(tt.shape[0])
-    first = np.minimum(lo, hi)
-    second = np.maximum(lo, hi)
-    ti = np.column_stack([tt[rows, first], tt[rows, second]]).ravel()
-    yi = np.column_stack([yy[rows, first], yy[rows, second]]).ravel()
-    return ti, yi
+def _column_starts(t: np.ndarray, columns: int) -> np.ndarray:
+    """Index of the first sample of each non-empty one of ``columns`` equal spans of t."""
+    edges = np.linspace(t[0], t[-1], columns + 1)
+    start = np.searchsorted(t, edges[:-1], side="left")  # t is sorted
+    return start[start < np.r_[start[1:], t.size]]
+
+
+def m4(t, y, columns: int) -> np.ndarray:
+    """The indices of the first, last, minimum and maximum sample of each pixel column, in
+    time order (M4, Jugel et al. 2014, "M4: a visualization-oriented time series data
+    aggregation", PVLDB 7(10)): a line through them draws the pixels of the line through all
+    samples (a continuous line covers each column from its min to its max, and enters and
+    leaves it at the first and last sample)."""
+    starts = _column_starts(t, columns)
+    ends = np.r_[starts[1:], t.size]
+    counts = ends - starts
+    keep = [starts, ends - 1]
+    for extreme in (np.fmin, np.fmax):  # fmin/fmax skip NaN
+        value = np.repeat(extreme.reduceat(y, starts), counts)
+        hits = np.flatnonzero(y == value)  # never for a column of NaN only
+        first = np.searchsorted(hits, starts)
+        ok = first < hits.size
+        at = hits[first[ok]]
+        keep.append(at[at < ends[ok]])
+    return np.unique(np.concatenate(keep))
+
+
+def band(t, y, columns: int):
+    """(tc, lo, hi): each pixel column's centre, minimum and maximum (NaN skipped; columns
+    without a finite sample dropped)."""
+    starts = _column_starts(t, columns)
+    lo = np.fmin.reduceat(y, starts)
+    hi = np.fmax.reduceat(y, starts)
+    ends = np.r_[starts[1:], t.size] - 1
+    tc = 0.5 * (t[starts] + t[ends])
+    ok = np.isfinite(lo) & np.isfinite(hi)
+    return tc[ok], lo[ok], hi[ok]
+
+
+def trace(ax, t, y, style: str, *, columns: int, label=None, color=None, lw: float = 1.0):
+    """Draw ``y(t)`` as ``ax.plot(t, y, style)`` would, at a fraction of the cost when there
+    are more than 4 samples per pixel column.
+
+    A smooth series (a column's span is about the step to the next column) or a dashed one
+    is drawn through its M4 samples (:func:`m4`), pixel for pixel the full line. A noisy
+    solid one is drawn as the filled min–max band of its columns with the edge stroked at
+    ``lw``: the pixels a continuous line of width lw covers in each column (from the min to
+    the max, widened by lw/2), for half the time of drawing its zigzag.
+    ``tests/report/test_figures_envelope.py`` compares the PNGs with the full line's.
+    """
+    t, y = np.asarray(t, dtype=float), np.asarray(y, dtype=float)
+    if t.size <= 4 * columns or not t[-1] > t[0]:
+        return ax.plot(t, y, style, label=label, color=color, lw=lw)[0]
+    (line,) = ax.plot([], [], style, label=label, color=color, lw=lw)
+    tc, lo, hi = band(t, y, columns)
+    # noise fills its columns: their spans dwarf the steps between neighbouring columns; a
+    # smooth series' span is its step (a band would draw it as thick as one step)
+    steps = np.abs(np.diff(0.5 * (lo + hi)))
+    noisy = steps.size > 0 and float(np.median(hi - lo)) > 3 * float(np.median(steps))
+    if line.get_linestyle() == "-" and noisy:
+        c = line.get_color()
+        ax.fill_between(tc, lo, hi, facecolor=c, edgecolor=c, lw=lw, zorder=line.get_zorder())
+    else:
+        keep = m4(t, y, columns)
+        line.set_data(t[keep], y[keep])
+    return line
 
 
 def png(fig) -> tuple[str, int]:
     """The figure as base64 PNG at SCALE × DPI, and its width in CSS pixels (the page shows it
-    at that width: 2 image pixels per CSS pixel)."""
-    buf = io.BytesIO()
+    at that width: 2 image pixels per CSS pixel).
+
+    Drawn by Agg as ``savefig`` does, and encoded as RGB (the figures are opaque) at zlib
+    level 3: 40 % less encoding time than matplotlib's RGBA at level 6, for PNGs ~10 %
+    larger.
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from PIL import Image
+
     # every figure is tight_layout-ed already: bbox_inches="tight" would draw it twice
-    fig.savefig(buf, format="png", dpi=DPI * SCALE)
-    data = buf.getvalue()
-    width = int.from_bytes(data[16:20], "big")  # the IHDR width
-    return base64.b64encode(data).decode(), max(1, round(width / SCALE))
+    dpi = fig.get_dpi()
+    canvas = fig.canvas if isinstance(fig.canvas, FigureCanvasAgg) else FigureCanvasAgg(fig)
+    try:
+        fig.set_dpi(DPI * SCALE)
+        canvas.draw()
+        rgba = np.asarray(canvas.buffer_rgba())
+    finally:
+        fig.set_dpi(dpi)
+    buf = io.BytesIO()
+    Image.fromarray(rgba[..., :3]).save(buf, format="png", compress_level=3)
+    width = rgba.shape[1]
+    return base64.b64encode(buf.getvalue()).decode(), max(1, round(width / SCALE))
 
 
 def zoom_window(doc: dict, t: np.ndarray) -> tuple[float, float] | None:
@@ -103,11 +171,12 @@ def time_panels(doc: dict, cols: dict) -> list[tuple[str, tuple[str, int]]]:
 
     zoom = zoom_window(doc, t)
 
-    def draw(ax, series, rng=None):
-        for label, y, style in series:
+    def draw(ax, series, columns, rng=None, colors=None):
+        for k, (label, y, style) in enumerate(series):
             y = np.asarray(y, dtype=float)
             tt, yy = (t, y) if rng is None else (t[rng], y[rng])
-            ax.plot(*_decimate(tt, yy), style, label=label, lw=1)
+            color = f"C{k}" if colors is None else colors[k]
+            trace(ax, tt, yy, style, columns=columns, label=label, color=color)
         ax.grid(alpha=0.3)
 
     def panel(title, series, ylabel="", *, zoomed=True):
@@ -120,12 +189,13 @@ def time_panels(doc: dict, cols: dict) -> list[tuple[str, tuple[str, int]]]:
             fig, axes = plt.subplots(
                 1, 2, figsize=(10, 3.2), gridspec_kw={"width_ratios": [1, 1.4]}
             )
-        draw(axes[0], series)
+        shares = [1.0] if win is None else [1 / 2.4, 1.4 / 2.4]
+        draw(axes[0], series, _columns(fig, shares[0]))
         mark_split(axes[0], label=len(axes) == 1)
         axes[0].set_title(title if len(axes) == 1 else f"{title}: whole record", fontsize=10)
         if win is not None:
             rng = (t >= win[0]) & (t <= win[1])
-            draw(axes[1], series, rng)
+            draw(axes[1], series, _columns(fig, shares[1]), rng)
             axes[1].set_title(f"last {win[1] - win[0]:.3g} s", fontsize=10)
         for ax in axes:
             ax.set_xlabel("t [s]")
@@ -142,8 +212,7 @@ def time_panels(doc: dict, cols: dict) -> list[tuple[str, tuple[str, int]]]:
             rows, 1, figsize=(10, 1.2 + 1.3 * rows), sharex=True, squeeze=False
         )
         for k, (ax, (label, y, _)) in enumerate(zip(axes[:, 0], series, strict=True)):
-            draw(ax, [(label, y, "-")])
-            ax.lines[0].set_color(f"C{k}")
+            draw(ax, [(label, y, "-")], _columns(fig), colors=[f"C{k}"])
             mark_split(ax, label=False)
             ax.set_ylabel(label, fontsize=8)
             ax.axhline(0, color="k", lw=0.5)
@@ -168,7 +237,9 @@ def time_panels(doc: dict, cols: dict) -> list[tuple[str, tuple[str, int]]]:
         fig, axes = plt.subplots(1, len(names), figsize=(10, 2.8), squeeze=False)
         for ax, name in zip(axes[0], names, strict=True):
             if f"theta_{name}" in cols:
-                ax.plot(*_decimate(t, cols[f"theta_{name}"]), lw=1, label=str(recursive))
+                share = 1 / len(names)
+                th = cols[f"theta_{name}"]
+                trace(ax, t, th, "-", columns=_columns(fig, share), label=str(recursive))
             for r in rows:
                 if r["name"] == name and r["method"] != recursive:
                     ax.axhline(

@@ -32,8 +32,10 @@ class _Zstd:
     compressed with optimal parsing and 3-byte matches, otherwise as zstandard does.
 
     mcap's Writer has no compression-level setting. The dense parameters matter for float
-    arrays: on report.mcap's float64 blocks at 1e5 samples zstd's default level gives
-    10.5 MB, these 9.6 MB, in ~0.7 s (level 19 gives 9.4 MB in ~6 s).
+    arrays: on report.mcap's blocks at 1e5 samples (11.6 MB of floats) zstd's default level
+    gives 10.15 MB, these 9.28 MB in 0.42 s of CPU; level 19 gives about 9.1 MB in ~6 s, and
+    the same parameters with 4-byte matches 9.8 MB (the gain is the 3-byte matches of the
+    optimal parser, on the sign, exponent and leading mantissa bytes of smooth series).
     """
 
     def __init__(self, module):
@@ -43,9 +45,9 @@ class _Zstd:
             strategy=module.STRATEGY_BTOPT,
             min_match=3,
             search_log=1,
-            window_log=17,
-            chain_log=16,
-            hash_log=17,
+            window_log=15,
+            chain_log=12,
+            hash_log=15,
         )
 
     def compress(self, data: bytes) -> bytes:
