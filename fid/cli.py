@@ -322,6 +322,14 @@ def report(
     quiet: Annotated[
         bool, typer.Option("--quiet", "-q", help="No progress bars, no summary table.")
     ] = False,
+    zoom: Annotated[
+        str | None,
+        typer.Option(
+            metavar="START:END",
+            help="The HTML report's zoomed window, in s from the log's start "
+            "[default: the last few time constants].",
+        ),
+    ] = None,
 ) -> None:
     """Write a run's reports (Rerun .rrd, MCAP, HTML) and print its summary table."""
     from .pipeline.commands import report_dir
@@ -329,7 +337,7 @@ def report(
 
     with report_progress(None, quiet=quiet) as bar:  # one bar per report, as it is written
         doc, written = report_dir(
-            run_dir, only=only, rrd=rrd, mcap=mcap, html=html, force=force, progress=bar
+            run_dir, only=only, rrd=rrd, mcap=mcap, html=html, force=force, progress=bar, zoom=zoom
         )
     if not quiet:
         print_summary(printable_tree(doc))  # fit.json's strings came from files: escaped

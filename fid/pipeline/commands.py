@@ -183,6 +183,7 @@ def report_dir(
     html=None,
     force: bool = False,
     progress: Progress | None = None,
+    zoom: str | tuple[float, float] | None = None,
 ) -> tuple[dict, dict[str, Path]]:
     """``fid report``: read a run directory and write its reports.
 
@@ -199,6 +200,9 @@ def report_dir(
     progress : callable, optional
         ``progress(kind, done, total)`` as each report is written (``kind`` one of
         :data:`REPORT_KINDS`; ``fid.report.report_progress`` draws it).
+    zoom : str or (float, float), optional
+        report.html's zoomed window, ``"START:END"`` or (START, END) in seconds from the
+        log's start [default: the last few time constants of the selected model].
 
     Returns
     -------
@@ -208,7 +212,8 @@ def report_dir(
     Raises
     ------
     SpecError
-        ``only`` names no known kind.
+        ``only`` names no known kind, or ``zoom`` is not START < END or holds fewer than 2
+        samples.
     DataError
         The run directory is missing or unreadable.
     OutputError
@@ -217,6 +222,7 @@ def report_dir(
     from ..errors import SpecError
     from ..io import read_run
     from ..report import default_report_paths, write_reports
+    from ..report._figures import parse_zoom
 
     wanted = (
         REPORT_KINDS if only is None else tuple(k.strip() for k in only.split(",") if k.strip())
@@ -224,11 +230,16 @@ def report_dir(
     bad = [k for k in wanted if k not in REPORT_KINDS]
     if bad or not wanted:
         raise SpecError(f"--only takes {', '.join(REPORT_KINDS)}, got {only!r}")
+    span = parse_zoom(zoom) if isinstance(zoom, str) else zoom
+    if span is not None:
+        span = parse_zoom(f"{span[0]!r}:{span[1]!r}")  # the same checks for a pair
     doc, cols = read_run(Path(run_dir))
     paths = default_report_paths(Path(run_dir))
     given = {"rrd": rrd, "mcap": mcap, "html": html}
     targets = {k: (given[k] or paths[k]) if k in wanted else None for k in REPORT_KINDS}
-    written = write_reports(Path(run_dir), doc, cols, force=force, progress=progress, **targets)
+    written = write_reports(
+        Path(run_dir), doc, cols, force=force, progress=progress, zoom=span, **targets
+    )
     return doc, written
 
 

@@ -10,7 +10,15 @@ import numpy as np
 
 from ._doc import alpha_info, param_rows, recursive_method, residual_summary
 
-__all__ = ["alpha_panel", "png", "residual_panel", "split_time", "time_panels", "zoom_window"]
+__all__ = [
+    "alpha_panel",
+    "parse_zoom",
+    "png",
+    "residual_panel",
+    "split_time",
+    "time_panels",
+    "zoom_window",
+]
 
 DPI = 110  # CSS pixels per inch of a figure: a 10-inch figure is 1100 px wide on the page
 SCALE = 2  # PNGs are rendered at SCALE × DPI, sharp on high-density screens
@@ -117,11 +125,59 @@ def png(fig) -> tuple[str, int]:
     return base64.b64encode(buf.getvalue()).decode(), max(1, round(width / SCALE))
 
 
-def zoom_window(doc: dict, t: np.ndarray) -> tuple[float, float] | None:
-    """The last few time constants of the record: [t_end − 25 τ, t_end], τ = |λ|^(−1/α) of the
-    slowest root λ of the selected model's denominator in s^α (at least 50 samples, at most a
-    fifth of the record); None when the record is short enough to read whole."""
+def parse_zoom(text: str) -> tuple[float, float]:
+    """``--zoom START:END`` (seconds on the plots' time axis, from the log's start) as a pair.
+
+    Raises
+    ------
+    SpecError
+        Not two finite numbers with START < END.
+    """
+    import math
+
+    from ..errors import SpecError, printable
+
+    parts = str(text).split(":")
+    try:
+        if len(parts) != 2:
+            raise ValueError
+        lo, hi = float(parts[0]), float(parts[1])
+    except ValueError:
+        raise SpecError(
+            f"--zoom must be START:END in seconds (e.g. 90:100), got '{printable(str(text))}'"
+        ) from None
+    if not (math.isfinite(lo) and math.isfinite(hi)) or not lo < hi:
+        raise SpecError(f"--zoom START:END needs finite START < END, got {lo:g}:{hi:g}")
+    return lo, hi
+
+
+def zoom_window(
+    doc: dict, t: np.ndarray, span: tuple[float, float] | None = None
+) -> tuple[float, float] | None:
+    """The zoomed window of the time panels.
+
+    ``span`` (``fid report --zoom START:END``) when given: it must hold 2 samples or more.
+    Otherwise the last few time constants of the record: [t_end − 25 τ, t_end], τ =
+    |λ|^(−1/α) of the slowest root λ of the selected model's denominator in s^α (at least 50
+    samples, at most a fifth of the record); None when the record is short enough to read
+    whole.
+
+    Raises
+    ------
+    SpecError
+        ``span`` holds fewer than 2 samples of the record.
+    """
     n = t.size
+    if span is not None:
+        from ..errors import SpecError
+
+        inside = int(np.count_nonzero((t >= span[0]) & (t <= span[1])))
+        if inside < 2:
+            raise SpecError(
+                f"--zoom {span[0]:g}:{span[1]:g} must hold 2 samples or more, holds {inside}: "
+                f"the record runs from t = {t[0]:g} s to {t[-1]:g} s"
+            )
+        return float(span[0]), float(span[1])
     if n < 1000:
         return None
     model = doc.get("model") or {}
@@ -134,12 +190,16 @@ def zoom_window(doc: dict, t: np.ndarray) -> tuple[float, float] | None:
         if mags.size:
             tau = float(np.max(mags ** (-1.0 / alpha)))
     dt = float(np.median(np.diff(t[: min(n, 1000)])))
-    span = 25 * tau if tau and np.isfinite(tau) else 0.05 * (t[-1] - t[0])
-    span = float(np.clip(span, 50 * dt, 0.2 * (t[-1] - t[0])))
-    return float(t[-1] - span), float(t[-1])
+    width = 25 * tau if tau and np.isfinite(tau) else 0.05 * (t[-1] - t[0])
+    width = float(np.clip(width, 50 * dt, 0.2 * (t[-1] - t[0])))
+    return float(t[-1] - width), float(t[-1])
 
 
-def time_panels(doc: dict, cols: dict) -> list[tuple[str, tuple[str, int]]]:
+def time_panels(
+    doc: dict, cols: dict, *, zoom: tuple[float, float] | None = None
+) -> list[tuple[str, tuple[str, int]]]:
+    """The time-series figures of report.html; ``zoom`` a user-set zoomed window (see
+    :func:`zoom_window`)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -169,7 +229,8 @@ def time_panels(doc: dict, cols: dict) -> list[tuple[str, tuple[str, int]]]:
                     bbox={"facecolor": "white", "alpha": 0.7, "lw": 0, "pad": 1},
                 )
 
-    zoom = zoom_window(doc, t)
+    user_zoom = zoom is not None
+    zoom = zoom_window(doc, t, zoom)
 
     def draw(ax, series, columns, rng=None, colors=None):
         for k, (label, y, style) in enumerate(series):
@@ -196,7 +257,12 @@ def time_panels(doc: dict, cols: dict) -> list[tuple[str, tuple[str, int]]]:
         if win is not None:
             rng = (t >= win[0]) & (t <= win[1])
             draw(axes[1], series, _columns(fig, shares[1]), rng)
-            axes[1].set_title(f"last {win[1] - win[0]:.3g} s", fontsize=10)
+            axes[1].set_title(
+                f"t = {win[0]:g} … {win[1]:g} s" if user_zoom else f"last {win[1] - win[0]:.3g} s",
+                fontsize=10,
+            )
+            if user_zoom:
+                axes[1].set_xlim(*win)
         for ax in axes:
             ax.set_xlabel("t [s]")
             ax.set_ylabel(ylabel)

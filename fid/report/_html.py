@@ -23,7 +23,7 @@ from ._doc import (
     validated,
     validation_text,
 )
-from ._figures import alpha_panel, residual_panel, split_time, time_panels
+from ._figures import alpha_panel, residual_panel, split_time, time_panels, zoom_window
 from ._term_table import format_sig
 
 __all__ = ["write_html"]
@@ -234,18 +234,35 @@ def _order_section(doc: dict) -> str:
     )
 
 
-def write_html(path: Path, doc: dict, cols: dict, *, force: bool, progress=None) -> Path:
+def write_html(
+    path: Path,
+    doc: dict,
+    cols: dict,
+    *,
+    force: bool,
+    progress=None,
+    zoom: tuple[float, float] | None = None,
+) -> Path:
     """Write RUN_DIR/report.html (self-contained: no external files or scripts).
 
-    ``progress(done, total)`` is called once the figures are drawn."""
+    ``progress(done, total)`` is called once the figures are drawn; ``zoom`` (START, END) in
+    seconds sets the time panels' zoomed window (default: the last few time constants)."""
     tick = progress or (lambda done, total: None)
     st = doc["structure"]
     warn = "".join(f"<li>{html.escape(w)}</li>" for w in doc["warnings"])
     obs = doc.get("observer") or {}
-    figs = "".join(
-        f"<h2>{html.escape(title)}</h2>{_img(title, png)}" for title, png in time_panels(doc, cols)
-    )
+    panels = time_panels(doc, cols, zoom=zoom)
+    figs = "".join(f"<h2>{html.escape(title)}</h2>{_img(title, png)}" for title, png in panels)
     tick(3, 4)
+    import numpy as np
+
+    win = zoom_window(doc, np.asarray(cols["t"], dtype=float), zoom)
+    if win is not None:
+        why = "set by --zoom" if zoom is not None else "the last 25 time constants of the model"
+        figs = (
+            f"<p class='zoom'>The output plot shows the whole record and, on the "
+            f"right, t = {win[0]:g} … {win[1]:g} s ({why}).</p>" + figs
+        )
     t_split = split_time(doc)
     if t_split is not None:
         figs = (

@@ -29,18 +29,26 @@ def write_reports(
     html: Path | None,
     force: bool,
     progress=None,
+    zoom: tuple[float, float] | None = None,
 ) -> dict[str, Path]:
     """Write the requested reports (each atomically) and return their paths.
 
     Reports inside RUN_DIR are derived from it and are regenerated in place; a report written
     elsewhere replaces an existing file only with ``force``. ``progress(kind, done, total)``,
-    when given, is called as each report is written (``report_progress`` draws it).
+    when given, is called as each report is written (``report_progress`` draws it). ``zoom``
+    (START, END) in seconds is report.html's zoomed window; it is checked against the record
+    before anything is written.
     """
     from ._atomic import check_not_input
+    from ._figures import zoom_window
     from ._html import write_html
     from ._mcap_report import write_report_mcap
     from ._rerun import write_rrd
 
+    if zoom is not None and html is not None:
+        import numpy as np
+
+        zoom_window(doc, np.asarray(cols["t"], dtype=float), zoom)  # SpecError when outside
     step = progress or (lambda kind, done, total: None)
     run_dir = Path(run_dir).resolve()
     written = {}
@@ -59,7 +67,9 @@ def write_reports(
         path = Path(path)
         check_not_input(path, [run_dir / "fit.json", run_dir / "signals.parquet"], kind="report")
         inside = path.resolve().parent == run_dir
-        kw = {"recording_id": rid} if kind == "rrd" else {}
+        kw: dict = {"recording_id": rid} if kind == "rrd" else {}
+        if kind == "html" and zoom is not None:
+            kw["zoom"] = zoom
 
         def tick(done, total, kind=kind):
             step(kind, done, total)

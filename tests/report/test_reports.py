@@ -490,3 +490,41 @@ def test_html_wide_table_fits_the_page(run_dir, tmp_path):
     )
     assert p.returncode == 0, p.stderr[-500:]
     assert 'data-fits="true"' in p.stdout
+
+
+def test_zoom_sets_the_html_zoomed_window(run_dir, tmp_path):
+    import re
+
+    out = tmp_path / "z.html"
+    _run("report", run_dir, "--only", "html", "--html", out, "--zoom", "5:7.5", "-q")
+    page = out.read_text()
+    assert "right, t = 5 … 7.5 s (set by --zoom)" in page
+    default = (run_dir / "report.html").read_text()
+    assert "(the last 25 time constants of the model)" in default
+    img = "Output and model fits (simulated from u)"
+
+    def panel(p):
+        return re.search(rf"<img alt='{re.escape(img)}' width='\d+' src='([^']+)'", p)[1]
+
+    assert panel(page) != panel(default)
+
+
+@pytest.mark.parametrize(
+    "zoom, message",
+    [
+        ("5", "--zoom must be START:END in seconds (e.g. 90:100), got '5'"),
+        ("a:b", "--zoom must be START:END in seconds (e.g. 90:100), got 'a:b'"),
+        ("7:5", "--zoom START:END needs finite START < END, got 7:5"),
+        ("nan:5", "--zoom START:END needs finite START < END, got nan:5"),
+        ("500:600", "--zoom 500:600 must hold 2 samples or more, holds 0: the record runs"),
+    ],
+)
+def test_bad_zoom_is_one_line_exit_3_and_writes_nothing(run_dir, tmp_path, zoom, message):
+    rrd = tmp_path / "x.rrd"
+    r = run_in_process(
+        "report", run_dir, "--rrd", rrd, "--html", tmp_path / "x.html", "--zoom", zoom
+    )
+    assert r.rc == 3
+    assert r.err.strip().splitlines() == [r.err.strip()] and message in r.err, r.err
+    assert "Traceback" not in r.err
+    assert not rrd.exists() and not (tmp_path / "x.html").exists()  # checked before writing
