@@ -145,20 +145,20 @@ def _fits(doc: dict, cols: dict) -> list[tuple[str, str]]:
 def entities(doc: dict, cols: dict) -> dict[str, list[str]]:
     """The time-series entities of the recording and the series each one holds, in order.
 
-    Series drawn together share one entity (one row of k scalars per sample: one time column
-    and one row id for all k, a third of the size of k entities), named per instance with
-    SeriesLines. The blueprint selects these paths exactly: rerun's entity queries take a
-    trailing ``/**`` only, never ``*`` inside a path.
+    Series drawn in one view share one entity, named per instance with SeriesLines: one row
+    of k scalars per sample. An entity's time column and row ids cost 1.4 MB at 1e5 samples
+    after rerun's LZ4, more than a series' own 0.8 MB of float64: u, y and the fits are one
+    entity, the residuals and the innovation another. The blueprint selects these paths
+    exactly: rerun's entity queries take a trailing ``/**`` only, never ``*`` inside a path.
     """
     fits = [m for m, _ in _fits(doc, cols)]
     rec, rls = _trajectory(doc)
     out = {
-        "signals": ["u", "y"],
-        "fit/y_hat": [f"ŷ {m}" for m in fits],
-        "fit/residual": [f"y − ŷ {m}" for m in fits],
+        "signals": ["u", "y"] + [f"ŷ {m}" for m in fits],
+        "residuals": [f"y − ŷ {m}" for m in fits]
+        + (["innovation y − ŷ"] if "innovation" in cols else []),
         f"params/{rec}": [f"{n} {rec}" for n in rls if f"theta_{n}" in cols],
         "observer/x_hat": [],
-        "observer/innovation": ["innovation y − ŷ"] if "innovation" in cols else [],
     }
     i = 1
     while f"x_hat{i}" in cols:
@@ -178,12 +178,11 @@ def _series_values(doc: dict, cols: dict) -> dict[str, list[np.ndarray]]:
     rec, rls = _trajectory(doc)
     y = np.asarray(cols["y"], dtype=float)
     values = {
-        "signals": [cols["u"], cols["y"]],
-        "fit/y_hat": [cols[k] for _, k in fits],
-        "fit/residual": [y - cols[k] for _, k in fits],
+        "signals": [cols["u"], cols["y"]] + [cols[k] for _, k in fits],
+        "residuals": [y - cols[k] for _, k in fits]
+        + ([cols["innovation"]] if "innovation" in cols else []),
         f"params/{rec}": [cols[f"theta_{n}"] for n in rls if f"theta_{n}" in cols],
         "observer/x_hat": [],
-        "observer/innovation": [cols["innovation"]] if "innovation" in cols else [],
     }
     i = 1
     while f"x_hat{i}" in cols:
@@ -197,14 +196,14 @@ def blueprint_views(doc: dict, cols: dict, *, selected_test: bool, has_alpha: bo
     ents = entities(doc, cols)
     sel = doc.get("selected")
     views = [
-        ("TimeSeriesView", "Input and output, with fits", "/", ["signals", "fit/y_hat"]),
+        ("TimeSeriesView", "Input and output, with fits", "/", ["signals"]),
         ("TimeSeriesView", "Parameter convergence", "params", None),
         ("TimeSeriesView", "Pseudo-states x̂", "observer/x_hat", None),
         (
             "TimeSeriesView",
             "Residuals and innovation",
             "/",
-            [e for e in ("fit/residual", "observer/innovation") if e in ents],
+            [e for e in ("residuals",) if e in ents],
         ),
         ("TextDocumentView", "Summary", "summary", None),
     ]

@@ -88,7 +88,7 @@ def test_rrd_content_through_rerun_reader(run_dir):
     np.testing.assert_array_equal(t, np.round(sig["t"].to_numpy() * 1e9).astype(np.int64))
     np.testing.assert_array_equal(s[:, 0], sig["u"].to_numpy())
     np.testing.assert_array_equal(s[:, 1], sig["y"].to_numpy())
-    assert names("/signals") == ["u", "y"]
+    assert names("/signals") == ["u", "y", "ŷ ls", "ŷ nc-ls", "ŷ rls"]
     _, rls = scalars("/params/rls")
     assert names("/params/rls") == ["a1 rls", "a2 rls", "b1 rls", "b2 rls"]
     np.testing.assert_array_equal(rls[:, 0], sig["theta_a1"].to_numpy())
@@ -98,13 +98,13 @@ def test_rrd_content_through_rerun_reader(run_dir):
     assert truth[:, 0] == pytest.approx([2.0, 2.0])
     _, x = scalars("/observer/x_hat")
     np.testing.assert_array_equal(x[:, 1], sig["x_hat2"].to_numpy())
-    _, fits = scalars("/fit/y_hat")
-    _, res = scalars("/fit/residual")
-    assert names("/fit/y_hat") == ["ŷ ls", "ŷ nc-ls", "ŷ rls"]
+    _, res = scalars("/residuals")
+    assert names("/residuals") == ["y − ŷ ls", "y − ŷ nc-ls", "y − ŷ rls", "innovation y − ŷ"]
     for k, m in enumerate(("ls", "nc_ls", "rls")):
-        np.testing.assert_array_equal(fits[:, k], sig[f"y_hat_{m}"].to_numpy())
+        np.testing.assert_array_equal(s[:, 2 + k], sig[f"y_hat_{m}"].to_numpy())
         np.testing.assert_array_equal(res[:, k], (sig["y"] - sig[f"y_hat_{m}"]).to_numpy())
-    for e in ("/observer/innovation", "/summary", "/estimates/ls"):
+    np.testing.assert_array_equal(res[:, 3], sig["innovation"].to_numpy())
+    for e in ("/summary", "/estimates/ls"):
         assert e in chunks, e
     text = chunks["/summary"][0].column("TextDocument:text").to_pylist()[0]
     assert "fit %" in str(text) and "truth" in str(text)
@@ -281,8 +281,8 @@ def test_every_blueprint_view_selects_its_entities(run_dir):
 
     views = _blueprint_views(run_dir / "report.rrd")
     expected = {
-        "Input and output, with fits": {"/signals", "/fit/y_hat"},
-        "Residuals and innovation": {"/fit/residual", "/observer/innovation"},
+        "Input and output, with fits": {"/signals"},
+        "Residuals and innovation": {"/residuals"},
         "Pseudo-states x̂": {"/observer/x_hat"},
         "Summary": {"/summary"},
         "Parameter convergence": {"/params/rls"}
