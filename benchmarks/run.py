@@ -340,10 +340,23 @@ def bench_cli(quick):
     table("start-up", ["command", "median", "bare python"], [["fid --help", fmt_s(t), fmt_s(base)]])
 
 
+def _median_wall_cpu(fn, repeats):
+    """(median wall time, median CPU time of this process, all threads) of fn()."""
+    walls, cpus = [], []
+    for _ in range(repeats):
+        w0, c0 = time.perf_counter(), time.process_time()
+        fn()
+        walls.append(time.perf_counter() - w0)
+        cpus.append(time.process_time() - c0)
+    return statistics.median(walls), statistics.median(cpus)
+
+
 @section("report-files")
 def bench_report_files(quick):
-    """`fid report` at 1e4 / 1e5 samples: each writer's time (median) and file size, their
-    total, against the data itself (the signals' float64 bytes and writing them as Parquet)."""
+    """`fid report` at 1e4 / 1e5 samples: each writer's time (median of 3, wall and CPU) and
+    file size, their total, against the data itself in the same run: the signals' float64
+    bytes, written as Parquet (pyarrow, snappy). CPU time is the steadier figure on a shared
+    machine; the targets at 1e5 are each file <= 10 MB and all three within ~3 s."""
     import os
     import tempfile
 
@@ -365,26 +378,34 @@ def bench_report_files(quick):
             doc, cols = read_run(run)
             raw = sum(np.asarray(v).nbytes for v in cols.values())
             table_ = pa.table(cols)
-            base = median_time(lambda t=table_, d=d: pq.write_table(t, f"{d}/b.parquet"), 3)
-            cells, total = [], 0.0
+            wall, cpu = _median_wall_cpu(
+                lambda t=table_, d=d: pq.write_table(t, f"{d}/b.parquet"), 3
+            )
+            size = os.path.getsize(f"{d}/b.parquet")
+            base = [f"{N:.0e}", "parquet (baseline)", fmt_s(wall), fmt_s(cpu)]
+            base.append(f"{size / 1e6:.2f} MB (float64: {raw / 1e6:.1f} MB)")
+            total_w = total_c = 0.0
             for kind in ("rrd", "mcap", "html"):
                 kw = {k: None for k in ("rrd", "mcap", "html")}
                 kw[kind] = f"{run}/report.{kind}"
-                t = median_time(
+                wall, cpu = _median_wall_cpu(
                     lambda kw=kw, run=run, doc=doc, cols=cols: write_reports(
                         run, doc, cols, force=True, **kw
                     ),
                     3,
                 )
-                total += t
+                total_w, total_c = total_w + wall, total_c + cpu
                 size = os.path.getsize(f"{run}/report.{kind}") / 1e6
-                cells.append(f"{fmt_s(t)} {size:.1f} MB")
-        rows.append([f"{N:.0e}", *cells, fmt_s(total), f"{fmt_s(base)} {raw / 1e6:.1f} MB"])
+                cell = [fmt_s(wall), fmt_s(cpu), f"{size:.2f} MB"]
+                rows.append([f"{N:.0e}", f"report.{kind}", *cell])
+            rows.append([f"{N:.0e}", "all three", fmt_s(total_w), fmt_s(total_c), ""])
+            rows.append(base)
     table(
         "fid report files: time (median of 3) and size",
-        ["N", ".rrd", ".mcap", ".html", "total", "parquet of the columns"],
+        ["N", "file", "wall", "cpu", "size"],
         rows,
     )
+    print(f"load average during the run: {os.getloadavg()[0]:.1f} ({os.cpu_count()} cores)")
 
 
 def _peak_rss(cmd) -> tuple[float, float]:
