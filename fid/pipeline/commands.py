@@ -232,7 +232,7 @@ def report_dir(
         raise SpecError(f"--only takes {', '.join(REPORT_KINDS)}, got {only!r}")
     span = parse_zoom(zoom) if isinstance(zoom, str) else zoom
     if span is not None:
-        span = parse_zoom(f"{span[0]!r}:{span[1]!r}")  # the same checks for a pair
+        span = parse_zoom(f"{float(span[0])!r}:{float(span[1])!r}")  # the checks of a string
     doc, cols = read_run(Path(run_dir))
     paths = default_report_paths(Path(run_dir))
     given = {"rrd": rrd, "mcap": mcap, "html": html}
