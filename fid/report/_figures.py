@@ -104,8 +104,8 @@ def png(fig) -> tuple[str, int]:
     at that width: 2 image pixels per CSS pixel).
 
     Drawn by Agg as ``savefig`` does, and encoded as RGB (the figures are opaque) at zlib
-    level 3: 40 % less encoding time than matplotlib's RGBA at level 6, for PNGs ~10 %
-    larger.
+    level 3: 40 % less encoding time than matplotlib's RGBA at level 6, for a page about
+    10 % larger.
     """
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from PIL import Image
