@@ -62,9 +62,13 @@ def test_a_given_delay_is_recorded_as_given(tmp_path, fid):
 def test_the_reports_show_the_tau_profile(delayed, fid):
     from mcap.reader import make_reader
 
+    from tests.report.test_reports import _blueprint_views
+
     _, _, out, _ = delayed
-    r = fid("report", out, "--only", "html,mcap", "--quiet")
+    r = fid("report", out, "--quiet")
     assert r.rc == 0, r.err
+    views = _blueprint_views(out / "report.rrd")
+    assert any(name.startswith("τ profile") for name in views), list(views)
     html = (out / "report.html").read_text()
     assert "τ search" in html and "alt='τ profile'" in html.replace('"', "'")
     with open(out / "report.mcap", "rb") as f:
