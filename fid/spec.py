@@ -27,13 +27,15 @@ class PipelineSpec:
     alpha : float or "auto"
         The commensurate order, or estimated.
     n, m : int or "auto"
-        Denominator and numerator coefficients (m ≤ n), or searched up to ``max_order``.
+        Denominator and numerator coefficients (m ≤ n), or searched up to ``max_order``; with
+        several inputs ``m`` may list one value per input (a tuple; one value applies to all).
     prefilter : str
         ``auto``, ``svf:F1,..,Fn``, ``svf:omega=W`` or ``gpmf:omega=W,kappa=K``.
     methods : tuple of str
         The estimators to run (names of :data:`fid.pipeline.METHODS`).
     intersample : str
-        How u moves between samples: ``zoh`` or ``foh`` (y is always linear).
+        How u moves between samples: ``zoh`` or ``foh`` (y is always linear); with several
+        inputs one value for all or one per input, comma-separated (``foh,zoh``).
     ao : tuple of float or None
         The observer polynomial a_o (None: every root at -max|λ̂|).
     theta0, p0, v0, forgetting : float
@@ -41,11 +43,11 @@ class PipelineSpec:
     nc_tol, nc_max_iter : float, int
         nc-ls stopping rule.
     t_col, u_col, y_col : str
-        Table columns.
+        Table columns; ``u_col`` may name several inputs, comma-separated (``a,b``).
     drop_nonfinite : bool
         Skip non-finite rows instead of refusing them.
     u, y : str or None
-        MCAP signals ``TOPIC[:FIELD]``.
+        MCAP signals ``TOPIC[:FIELD]``; ``u`` a tuple of them for several inputs.
     time, align, resample, recover
         MCAP time source, alignment of u to y, resampling step, recovery of damaged files.
     ic : bool
@@ -68,7 +70,7 @@ class PipelineSpec:
 
     alpha: float | str  # or "auto"
     n: int | str  # or "auto"
-    m: int | str  # or "auto"
+    m: int | str | tuple[int, ...]  # or "auto", or one per input
     prefilter: str = "auto"
     methods: tuple[str, ...] = METHODS
     intersample: str = "zoh"
@@ -104,18 +106,21 @@ class PipelineSpec:
     def __post_init__(self) -> None:
         from .types import ModelStructure
 
+        _several_inputs(self)
         _check_types(self)
         if int(self.max_order) != self.max_order or not 1 <= self.max_order <= 6:
             raise SpecError(f"max-order must be an integer from 1 to 6, got {self.max_order}")
         for name in ("alpha", "n", "m"):
             v = getattr(self, name)
+            if isinstance(v, tuple):  # m per input, checked by _several_inputs
+                continue
             if isinstance(v, str) and v != "auto":
                 try:
                     object.__setattr__(self, name, (float if name == "alpha" else int)(v))
                 except ValueError:
                     raise SpecError(f"{name} must be a number or 'auto', got {v!r}") from None
-        # each of α, n, m is now a number or "auto" (the only string left)
-        alpha, n, m = self.alpha, self.n, self.m
+        # each of α, n, m is now a number or "auto" (the only string left); m may be one per input
+        alpha, n, m = self.alpha, self.n, self.m_first
         # a given m beyond the orders the search may try says so (before the structure check,
         # which would word it as m > n with n = max-order standing in for "auto")
         if isinstance(n, str) and not isinstance(m, str) and m > self.max_order:
@@ -125,6 +130,7 @@ class PipelineSpec:
             0.5 if isinstance(alpha, str) else alpha,
             self.max_order if isinstance(n, str) else n,
             (1 if isinstance(n, str) else n) if isinstance(m, str) else m,
+            self.m_extra,
         )
         if self.validate is not None and not (0 < self.validate < 1):
             raise SpecError(
@@ -145,8 +151,12 @@ class PipelineSpec:
             )
         if len(set(self.methods)) != len(self.methods):
             raise SpecError(f"methods are listed twice: {', '.join(self.methods)}")
-        if self.intersample not in ("zoh", "foh"):
-            raise SpecError(f"intersample must be zoh or foh, got {self.intersample!r}")
+        bad_is = [v for v in self.intersample.split(",") if v not in ("zoh", "foh")]
+        if bad_is or not self.intersample:
+            raise SpecError(
+                f"intersample must be zoh or foh, got {self.intersample!r} (one value, or one "
+                "per input: foh,zoh)"
+            )
         if self.ao is not None and not all(math.isfinite(a) for a in self.ao):
             raise SpecError(f"ao must be finite numbers, got {', '.join(map(repr, self.ao))}")
         if self.ao is not None and self.n != "auto" and len(self.ao) != self.n:
@@ -170,6 +180,43 @@ class PipelineSpec:
             )
         _check_rls(self)
         _check_unused(self)
+
+    @property
+    def m_first(self) -> int | str:
+        """m of the first input (``m`` itself unless it lists one per input)."""
+        return self.m[0] if isinstance(self.m, tuple) else self.m
+
+    @property
+    def m_extra(self) -> tuple[int, ...]:
+        """m of the second, third … inputs when ``m`` lists one per input, else ()."""
+        return self.m[1:] if isinstance(self.m, tuple) else ()
+
+    def m_per_input(self, k: int) -> tuple[int, ...]:
+        """m of each of ``k`` inputs (one given m applies to all); m must not be "auto".
+
+        Parameters
+        ----------
+        k : int
+            The number of inputs.
+
+        Returns
+        -------
+        tuple of int
+
+        Raises
+        ------
+        SpecError
+            ``m`` lists a number of values other than 1 or ``k``.
+        """
+        ms = self.m if isinstance(self.m, tuple) else (self.m,)
+        if len(ms) == 1:
+            return tuple(int(ms[0]) for _ in range(k))
+        if len(ms) != k:
+            raise SpecError(
+                f"m must be one value or one per input ({k} inputs), got {len(ms)}: "
+                f"{','.join(map(str, ms))}"
+            )
+        return tuple(int(v) for v in ms)
 
     def to_dict(self) -> dict:
         d = asdict(self)
@@ -209,6 +256,8 @@ def _check_types(spec: PipelineSpec) -> None:
 
     for name in ("alpha", "n", "m"):
         v = getattr(spec, name)
+        if name == "m" and isinstance(v, tuple):
+            continue
         if not (isinstance(v, str) or is_num(v)):
             raise SpecError(f"{name} must be a number or 'auto', got {describe_value(v)}")
     for name in ("n", "m"):
@@ -241,6 +290,8 @@ def _check_types(spec: PipelineSpec) -> None:
             raise SpecError(f"{name} must be a string, got {describe_value(v)}")
     for name in _OPTIONAL_STRINGS:
         v = getattr(spec, name)
+        if name == "u" and isinstance(v, tuple):  # several inputs (_several_inputs)
+            continue
         if v is not None and not isinstance(v, str):
             raise SpecError(f"{name} must be a string, got {describe_value(v)}")
     if not all(isinstance(m, str) for m in spec.methods):
@@ -251,6 +302,56 @@ def _check_types(spec: PipelineSpec) -> None:
     if not all(is_num(v) and math.isfinite(v) for v in th):
         bad = next(v for v in th if not (is_num(v) and math.isfinite(v)))
         raise SpecError(f"theta0 must be finite numbers, got {describe_value(bad)}")
+
+
+def _several_inputs(spec: PipelineSpec) -> None:
+    """Normalise the per-input settings (docs/several-inputs.md): ``u_col`` and
+    ``intersample`` as comma-separated strings, ``u`` a string or a tuple of several, ``m`` an
+    int, "auto" or a tuple of one m per input (no input named twice)."""
+    from .errors import describe_value
+    from .inputs import split_list
+
+    for name in ("u_col", "intersample"):
+        v = getattr(spec, name)
+        if isinstance(v, (list, tuple)):
+            if not all(isinstance(x, str) for x in v):
+                raise SpecError(
+                    f"{name} must be a string or a list of strings, got {describe_value(v)}"
+                )
+            object.__setattr__(spec, name, ",".join(split_list(v)))
+    u_cols = split_list(spec.u_col) if isinstance(spec.u_col, str) else ()
+    twice = next((c for i, c in enumerate(u_cols) if c in u_cols[:i]), None)
+    if twice is not None:
+        raise SpecError(f"input {twice!r} is named twice in --u-col {spec.u_col}: each input once")
+    if isinstance(spec.u, (list, tuple)):
+        if not all(isinstance(x, str) for x in spec.u) or not spec.u:
+            raise SpecError(
+                f"u must be TOPIC[:FIELD] or a list of them, got {describe_value(spec.u)}"
+            )
+        us = tuple(spec.u)
+        twice = next((c for i, c in enumerate(us) if c in us[:i]), None)
+        if twice is not None:
+            raise SpecError(f"input {twice!r} is named twice in --u: each input once")
+        object.__setattr__(spec, "u", us[0] if len(us) == 1 else us)
+    m = spec.m
+    if isinstance(m, str) and "," in m:
+        m = tuple(v.strip() for v in m.split(",") if v.strip())
+    if isinstance(m, list):
+        m = tuple(m)
+    if isinstance(m, tuple):
+        try:
+            if any(isinstance(v, bool) for v in m):
+                raise TypeError
+            ms = tuple(int(v) for v in m)
+            if any(float(v) != int(v) for v in m):
+                raise ValueError
+        except (TypeError, ValueError):
+            raise SpecError(
+                f"m must be integers, one per input, got {describe_value(spec.m)}"
+            ) from None
+        if not ms:
+            raise SpecError("m must list at least one value")
+        object.__setattr__(spec, "m", ms[0] if len(ms) == 1 else ms)
 
 
 def _check_rls(spec: PipelineSpec) -> None:

@@ -36,6 +36,7 @@ __all__ = [
     "SimulatedTruth",
     "Source",
     "check_alpha",
+    "numerator_names",
     "readonly",
 ]
 
@@ -183,6 +184,11 @@ class Signals:
         What loading did (rows dropped, alignment), for the run record.
     truth : SimulatedTruth or None
         The model that simulated the log, when the file records one.
+    u_extra : tuple of ndarray, shape (N,) each
+        The second, third … inputs of a several-input log (empty for one input: ``u`` is
+        always the first input, so single-input code never looks here).
+    u_extra_names : tuple of str
+        Their columns (or topic:field), one per entry of ``u_extra``.
     """
 
     t: np.ndarray
@@ -194,25 +200,55 @@ class Signals:
     t0: float = 0.0
     notes: tuple[str, ...] = ()
     truth: SimulatedTruth | None = None
+    u_extra: tuple[np.ndarray, ...] = ()
+    u_extra_names: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         for name in ("t", "u", "y"):
             v = getattr(self, name)
             if v is not None:
                 object.__setattr__(self, name, readonly(v))
+        object.__setattr__(self, "u_extra", tuple(readonly(v) for v in self.u_extra))
+        object.__setattr__(self, "u_extra_names", tuple(self.u_extra_names))
+        if len(self.u_extra) != len(self.u_extra_names):
+            raise ValueError("u_extra and u_extra_names must have one entry per extra input")
+        if any(v.shape != self.u.shape for v in self.u_extra):
+            raise ValueError("every input must have one value per sample, as u")
 
     @property
     def n_samples(self) -> int:
         return int(self.t.size)
 
+    @property
+    def n_inputs(self) -> int:
+        """The number of inputs (1 + len(u_extra))."""
+        return 1 + len(self.u_extra)
+
+    @property
+    def inputs(self) -> tuple[np.ndarray, ...]:
+        """Every input in order, ``u`` first."""
+        return (self.u, *self.u_extra)
+
+    @property
+    def input_names(self) -> tuple[str, ...]:
+        """The name of every input in order (``names["u"]`` first)."""
+        return (str(self.names.get("u")), *self.u_extra_names)
+
 
 @dataclass(frozen=True)
 class ModelStructure:
-    """Commensurate order α and degrees: n denominator coefficients, m numerator (eq. (1))."""
+    """Commensurate order α and degrees: n denominator coefficients, m numerator (eq. (1)).
+
+    A model of several inputs, y = Σ_i N_i(p^α)/D(p^α) u_i with the common denominator D, has
+    ``m`` numerator coefficients for the first input and ``m_extra`` (one entry per further
+    input) for the others; θ holds them in input order, the first input's named b1…bm and
+    input i's (i ≥ 2) ``b1_u{i}`` … (see :func:`numerator_names`).
+    """
 
     alpha: float
     n: int
     m: int
+    m_extra: tuple[int, ...] = ()
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "alpha", check_alpha(self.alpha))
@@ -221,20 +257,56 @@ class ModelStructure:
             if int(v) != v or v < 1:
                 raise SpecError(f"{name} must be a positive integer, got {v}")
             object.__setattr__(self, name, int(v))
+        extra = []
+        for v in self.m_extra:
+            if int(v) != v or v < 1:
+                raise SpecError(f"m must be a positive integer for every input, got {v}")
+            extra.append(int(v))
+        object.__setattr__(self, "m_extra", tuple(extra))
         if self.m > self.n:
             raise SpecError(
                 f"m must be ≤ n (numerator degree m-1 below n), got m={self.m} > n={self.n}"
             )
+        for i, v in enumerate(extra, start=2):
+            if v > self.n:
+                raise SpecError(
+                    f"m of input {i} must be ≤ n (numerator degree m-1 below n), got "
+                    f"m={v} > n={self.n}"
+                )
+
+    @property
+    def n_inputs(self) -> int:
+        return 1 + len(self.m_extra)
+
+    @property
+    def ms(self) -> tuple[int, ...]:
+        """The numerator sizes of every input, the first one's (``m``) first."""
+        return (self.m, *self.m_extra)
 
     @property
     def n_params(self) -> int:
-        return self.n + self.m
+        return self.n + sum(self.ms)
+
+    def with_alpha(self, alpha: float) -> ModelStructure:
+        """The same degrees at another α."""
+        return ModelStructure(alpha, self.n, self.m, self.m_extra)
 
     def param_names(self, noise: bool = False) -> list[str]:
-        names = [f"a{i}" for i in range(1, self.n + 1)] + [f"b{j}" for j in range(1, self.m + 1)]
+        names = [f"a{i}" for i in range(1, self.n + 1)] + numerator_names(self.ms)
         if noise:
             names += [f"c{i}" for i in range(1, self.n + 1)]
         return names
+
+
+def numerator_names(ms) -> list[str]:
+    """θ names of the numerators: b1…bm of the first input, ``b{j}_u{i}`` of input i ≥ 2.
+
+    The first input keeps its single-input names, so a one-input run is unchanged.
+    """
+    names = [f"b{j}" for j in range(1, ms[0] + 1)]
+    for i, m in enumerate(ms[1:], start=2):
+        names += [f"b{j}_u{i}" for j in range(1, m + 1)]
+    return names
 
 
 @dataclass(frozen=True)
@@ -309,14 +381,34 @@ class Grid:
     intersample: str
     rows: np.ndarray | None = None
     max_shift: float = 0.0
+    u_extra: tuple[np.ndarray, ...] = ()
+    intersample_extra: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         for name in ("u", "y"):
             object.__setattr__(self, name, readonly(getattr(self, name)))
+        object.__setattr__(self, "u_extra", tuple(readonly(v) for v in self.u_extra))
+        object.__setattr__(self, "intersample_extra", tuple(self.intersample_extra))
+        if len(self.u_extra) != len(self.intersample_extra):
+            raise ValueError("u_extra and intersample_extra must have one entry per extra input")
         if self.rows is not None:
             r = np.array(self.rows, dtype=np.int64)
             r.setflags(write=False)
             object.__setattr__(self, "rows", r)
+
+    @property
+    def n_inputs(self) -> int:
+        return 1 + len(self.u_extra)
+
+    @property
+    def inputs(self) -> tuple[np.ndarray, ...]:
+        """Every input on the grid, ``u`` first."""
+        return (self.u, *self.u_extra)
+
+    @property
+    def intersamples(self) -> tuple[str, ...]:
+        """Every input's inter-sample assumption, ``intersample`` first."""
+        return (self.intersample, *self.intersample_extra)
 
     @property
     def n_grid(self) -> int:
@@ -338,7 +430,11 @@ class Grid:
         """The grid up to and including the sample ``n_samples - 1`` (an estimation part)."""
         if self.rows is None:
             k = int(n_samples)
-            return Grid(self.dt, self.u[:k], self.y[:k], self.intersample, None, 0.0)
+            extra = tuple(v[:k] for v in self.u_extra)
+            return Grid(
+                self.dt, self.u[:k], self.y[:k], self.intersample, None, 0.0, extra,
+                self.intersample_extra,
+            )  # fmt: skip
         end = int(self.rows[n_samples - 1]) + 1
         return Grid(
             self.dt,
@@ -347,6 +443,8 @@ class Grid:
             self.intersample,
             self.rows[:n_samples],
             self.max_shift,
+            tuple(v[:end] for v in self.u_extra),
+            self.intersample_extra,
         )
 
 
@@ -368,6 +466,8 @@ class Filtered:
         initial pseudo-state x(0) (observable canonical form: D y = N u + Σ x0_i p^{(n-i)α}
         s^{α-1})
     rows : grid indices of the samples the regression uses (None: all)
+    u_extra_cols : tuple of (N, m_i) arrays: the columns of the second, third … inputs, each
+        filtered with its own inter-sample assumption (empty for one input)
     """
 
     spec: FilterSpec
@@ -382,17 +482,19 @@ class Filtered:
     filter_den: np.ndarray
     ic_cols: np.ndarray | None = None
     rows: np.ndarray | None = None
+    u_extra_cols: tuple[np.ndarray, ...] = ()
 
     def __post_init__(self) -> None:
         for name in ("target", "y_cols", "u_cols", "noise_hat", "noise_hat_first", "filter_den"):
             object.__setattr__(self, name, readonly(getattr(self, name)))
         if self.ic_cols is not None:
             object.__setattr__(self, "ic_cols", readonly(self.ic_cols))
+        object.__setattr__(self, "u_extra_cols", tuple(readonly(c) for c in self.u_extra_cols))
 
     @property
     def regressors(self) -> np.ndarray:
-        """Φ = [y_cols, u_cols], shape (N, n + m)."""
-        return np.hstack([self.y_cols, self.u_cols])
+        """Φ = [y_cols, u_cols, u_extra_cols…], shape (N, n + Σ m_i)."""
+        return np.hstack([self.y_cols, self.u_cols, *self.u_extra_cols])
 
     def design(self, ic: bool = False) -> tuple[np.ndarray, np.ndarray]:
         """(Φ, z) at the regression's samples, with the x(0) columns appended when ``ic``."""
@@ -449,6 +551,9 @@ class Estimate:
         What the estimator noticed (stabilised iterates, stalled steps …).
     x0 : ndarray or None
         The estimated initial pseudo-state (observable canonical form), when estimated.
+    b_extra : tuple of ndarray
+        The numerators of the second, third … inputs (``structure.m_extra`` entries each);
+        empty for one input (``b`` is always the first input's).
     """
 
     method: str
@@ -468,6 +573,7 @@ class Estimate:
     converged: bool = True
     notes: tuple[str, ...] = ()
     x0: np.ndarray | None = None
+    b_extra: tuple[np.ndarray, ...] = ()
 
     def __post_init__(self) -> None:
         for name in ("theta", "cov", "residuals", "a", "b", "cov_ab"):
@@ -475,11 +581,48 @@ class Estimate:
         for name in ("c", "x0"):
             if getattr(self, name) is not None:
                 object.__setattr__(self, name, readonly(getattr(self, name)))
+        object.__setattr__(self, "b_extra", tuple(readonly(b) for b in self.b_extra))
         if self.a.size != self.structure.n or self.b.size != self.structure.m:
             raise ValueError(
                 f"a and b must have n={self.structure.n} and m={self.structure.m} entries, "
                 f"got {self.a.size} and {self.b.size}"
             )
+        if tuple(b.size for b in self.b_extra) != self.structure.m_extra:
+            raise ValueError(
+                f"b_extra must have {self.structure.m_extra} entries, got "
+                f"{tuple(b.size for b in self.b_extra)}"
+            )
+
+    @property
+    def n_inputs(self) -> int:
+        return 1 + len(self.b_extra)
+
+    @property
+    def numerators(self) -> tuple[np.ndarray, ...]:
+        """Every input's numerator in order, ``b`` first."""
+        return (self.b, *self.b_extra)
+
+    @property
+    def b_all(self) -> np.ndarray:
+        """Every numerator concatenated in input order (θ's layout after a)."""
+        return np.concatenate(self.numerators)
+
+    @property
+    def models(self) -> tuple[CommensurateTF, ...]:
+        """N_i(s^α)/D(s^α) for every input, ``model`` first (the common denominator)."""
+        G = self.model
+        return (G, *(type(G)(b, G.den, G.alpha) for b in self.b_extra))
+
+    @property
+    def std_numerators(self) -> tuple[np.ndarray, ...]:
+        """Standard errors of every input's numerator (``std_b`` first)."""
+        names = numerator_names(self.structure.ms)
+        out, k = [self.std_b], self.structure.m
+        for m in self.structure.m_extra:
+            s = self._std_of(names[k : k + m])
+            out.append(np.full(m, np.nan) if s is None else s)
+            k += m
+        return tuple(out)
 
     def _std_of(self, names) -> np.ndarray | None:
         idx = [self.theta_names.index(k) for k in names if k in self.theta_names]

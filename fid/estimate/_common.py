@@ -6,7 +6,7 @@ import numpy as np
 
 from ..errors import IdentifiabilityError
 from ..fractional import Convolver
-from ..types import Estimate, Filtered
+from ..types import Estimate, Filtered, numerator_names
 
 __all__ = [
     "make_estimate",
@@ -30,13 +30,13 @@ COND_WARN = 1e8
 
 
 def theta_names(f: Filtered, noise: bool) -> tuple[str, ...]:
-    n, m = f.structure.n, f.structure.m
+    n = f.structure.n
     first = (
         [f"f{i}-a{i}" for i in range(1, n + 1)]
         if f.spec.kind == "svf"
         else [f"a{i}" for i in range(1, n + 1)]
     )
-    names = first + [f"b{j}" for j in range(1, m + 1)]
+    names = first + numerator_names(f.structure.ms)
     if noise:
         names += [f"c{i}" for i in range(1, n + 1)]
     return tuple(names)
@@ -63,12 +63,23 @@ def to_physical(f: Filtered, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray,
         Noise-column coefficients, shape (…, n), when θ has them.
     """
     n, m = f.structure.n, f.structure.m
+    k = f.structure.n_params
     theta = np.asarray(theta)
     first = theta[..., :n]
     a = (f.filter_den[1:] - first) if f.spec.kind == "svf" else first
     b = theta[..., n : n + m]
-    c = theta[..., n + m : n + m + n] if theta.shape[-1] > n + m else None
+    c = theta[..., k : k + n] if theta.shape[-1] > k else None
     return a, b, c
+
+
+def split_numerators(structure, theta) -> tuple[np.ndarray, ...]:
+    """The numerators of the second, third … inputs from θ = [a; b; b_2; …; (…)]."""
+    theta = np.asarray(theta)
+    out, k = [], structure.n + structure.m
+    for m in structure.m_extra:
+        out.append(theta[..., k : k + m])
+        k += m
+    return tuple(out)
 
 
 def equilibrated_cond(phi: np.ndarray) -> float:
@@ -162,6 +173,7 @@ def make_estimate(f: Filtered, method, theta, resid, sigma2, cov, cond, noise, *
     """An Estimate from a solved regression on ``f``."""
     a, b, c = to_physical(f, theta)
     k = f.structure.n + f.structure.m
+    extra.setdefault("b_extra", split_numerators(f.structure, theta))
     return Estimate(
         method=method,
         structure=f.structure,
@@ -201,13 +213,17 @@ def predict(est: Estimate, grid) -> np.ndarray | None:
     G = est.tf()
     if not G.is_stable():
         return None
-    return simulate(G, grid.u, grid.dt, x0=est.x0, intersample=grid.intersample).y
+    y = simulate(G, grid.u, grid.dt, x0=est.x0, intersample=grid.intersample).y
+    for Gi, ui, si in zip(est.models[1:], grid.u_extra, grid.intersample_extra, strict=True):
+        y = y + simulate(Gi, ui, grid.dt, intersample=si).y
+    return y
 
 
 def model_estimate(method, structure, theta, names, cov, sigma2, resid, cond, *, ic, **extra):
     """An Estimate in the physical parameterisation θ = [a; b; (x0); (α)] (srivc, oe)."""
     n, k = structure.n, structure.n_params
     theta = np.asarray(theta, dtype=float)
+    k1 = n + structure.m  # [a; b] of the first input: cov_ab, model
     return Estimate(
         method=method,
         structure=structure,
@@ -218,10 +234,11 @@ def model_estimate(method, structure, theta, names, cov, sigma2, resid, cond, *,
         residuals=resid,
         cond=cond,
         a=theta[:n],
-        b=theta[n:k],
+        b=theta[n:k1],
         c=None,
-        cov_ab=cov[:k, :k],
-        model=implied_model(structure, theta[:n], theta[n:k]),
+        cov_ab=cov[:k1, :k1],
+        model=implied_model(structure, theta[:n], theta[n:k1]),
         x0=theta[k : k + n] if ic else None,
+        b_extra=split_numerators(structure, theta),
         **extra,
     )

@@ -41,11 +41,19 @@ class OutputErrorModel:
         self._last: tuple = (None, None)  # the optimiser asks for ŷ, then ∂ŷ/∂θ, at one θ
 
     def split(self, x):
-        n, m = self.st.n, self.st.m
-        a, b = x[:n], x[n : n + m]
-        x0 = x[n + m : 2 * n + m] if self.ic else None
+        """(a, b, x0, α) with b every input's numerator concatenated (Σ m_i entries)."""
+        n, k = self.st.n, self.st.n_params
+        a, b = x[:n], x[n:k]
+        x0 = x[k : k + n] if self.ic else None
         alpha = float(x[-1]) if self.alpha_free else self.st.alpha
         return a, b, x0, alpha
+
+    def _numerators(self, b) -> list[np.ndarray]:
+        out, k = [], 0
+        for m in self.st.ms:
+            out.append(b[k : k + m])
+            k += m
+        return out
 
     def stable(self, x) -> bool:
         a, _, _, alpha = self.split(x)
@@ -56,10 +64,16 @@ class OutputErrorModel:
         if self._last[0] == key:
             out = self._last[1]
         else:
-            n, m = self.st.n, self.st.m
+            n, g = self.st.n, self.grid
+            top = max(self.st.ms)
             den = np.concatenate([[1.0], a])
-            bank = FilterBank(powers(m - 1, n), den, alpha, self.grid.dt, self.grid.n_grid)
-            cols_u = bank.apply(self.grid.u, self.grid.intersample)  # p^{kα}/D u, k = m-1 … 0
+            bank = FilterBank(powers(top - 1, n), den, alpha, g.dt, g.n_grid)
+            # p^{kα}/D u_i, k = m_i-1 … 0, each input with its own inter-sample assumption
+            parts = [
+                bank.apply(ui, how, slice(top - mi, top))
+                for ui, how, mi in zip(g.inputs, g.intersamples, self.st.ms, strict=True)
+            ]
+            cols_u = parts[0] if len(parts) == 1 else np.hstack(parts)
             y = cols_u @ b
             cols_x = None
             if x0 is not None:
@@ -92,14 +106,20 @@ class OutputErrorModel:
             return out
 
         den2 = np.polymul(den, den)
+        g = self.grid
+        bs = self._numerators(b)
+        # one bank over D² for every input: rows λ^{n-i} N_j, input j's n rows in a block
         bank2 = FilterBank(
-            shifted(b), den2, alpha, self.grid.dt, self.grid.n_grid, roots=p2.all_roots()
-        )
-        da = -bank2.apply(self.grid.u, self.grid.intersample)
+            np.vstack([shifted(bj) for bj in bs]), den2, alpha, g.dt, g.n_grid,
+            roots=p2.all_roots(),
+        )  # fmt: skip
+        da = 0.0
+        for j, (uj, how) in enumerate(zip(g.inputs, g.intersamples, strict=True)):
+            da = da - bank2.apply(uj, how, slice(j * n, (j + 1) * n))
         if x0 is not None:
             fx = rational_response(shifted(x0), p2, alpha, 1 - alpha, self.t)
             da = da - np.atleast_2d(fx.T).T
-        J = [da, cols_u]
+        J = [np.asarray(da), cols_u]
         if x0 is not None:
             J.append(cols_x)
         if self.alpha_free:
@@ -141,7 +161,7 @@ def output_error(
         α, n, m (α the start when ``alpha_free``).
     a0, b0 : array_like
         The starting denominator (n,) and numerator (m,) coefficients; the start must be
-        stable.
+        stable. With several inputs ``b0`` holds every numerator in order (Σ m_i entries).
     x0_start : array_like, optional
         The starting x(0), shape (n,), used with ``ic`` (zeros when None).
     ic : bool, optional
@@ -237,7 +257,7 @@ def output_error(
             f"{method}: α reached the bound {alpha:g} of [{ALPHA_MIN}, 1]; its standard error "
             "is not meaningful there"
         )
-    st = ModelStructure(alpha, structure.n, structure.m)
+    st = structure.with_alpha(alpha)
     return model_estimate(
         method,
         st,

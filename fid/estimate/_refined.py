@@ -62,13 +62,23 @@ def stabilise(a: np.ndarray, alpha: float) -> tuple[np.ndarray, bool]:
     return np.real(np.poly(r))[1:], True
 
 
-def _bank_rows(n: int, b: np.ndarray) -> np.ndarray:
-    """Numerators λ^n … λ^0 and N̂(λ) over Â, degree n."""
-    rows = np.zeros((n + 2, n + 1))
+def _bank_rows(n: int, *bs: np.ndarray) -> np.ndarray:
+    """Numerators λ^n … λ^0 and N̂_i(λ) of every input over Â, degree n."""
+    rows = np.zeros((n + 1 + len(bs), n + 1))
     for i, k in enumerate(range(n, -1, -1)):
         rows[i, n - k] = 1.0
-    rows[n + 1, n + 1 - b.size :] = b
+    for i, b in enumerate(bs):
+        rows[n + 1 + i, n + 1 - b.size :] = b
     return rows
+
+
+def _split_b(b: np.ndarray, ms) -> list[np.ndarray]:
+    """[b_1; b_2; …] (concatenated in input order) → one numerator per input."""
+    out, k = [], 0
+    for m in ms:
+        out.append(b[k : k + m])
+        k += m
+    return out
 
 
 def _iv_solve(Phi, Z, z, what):
@@ -130,7 +140,8 @@ def srivc(
         α, n, m.
     a0, b0 : array_like
         The starting denominator (n,) and numerator (m,) coefficients, e.g. the ls estimate's;
-        an unstable start is mirrored stable.
+        an unstable start is mirrored stable. With several inputs ``b0`` holds every input's
+        numerator in order (``Estimate.b_all``), Σ m_i entries.
     x0_start : array_like, optional
         The starting x(0), shape (n,), used with ``ic`` (zeros when None).
     ic : bool, optional
@@ -152,7 +163,7 @@ def srivc(
     IdentifiabilityError
         Fewer samples than parameters, or a singular instrument matrix.
     """
-    n, m, alpha = structure.n, structure.m, structure.alpha
+    n, alpha = structure.n, structure.alpha
     N = grid.n_samples
     names = model_names(structure, ic)
     p = len(names)
@@ -160,9 +171,15 @@ def srivc(
         raise IdentifiabilityError(
             f"{method} needs more samples than parameters: {N} samples for {p} parameters"
         )
-    u, y = np.asarray(grid.u), np.asarray(grid.y)
+    y = np.asarray(grid.y)
+    ms = structure.ms
+    if grid.n_inputs != len(ms):
+        raise IdentifiabilityError(
+            f"{method}: the model has {len(ms)} inputs and the data {grid.n_inputs}"
+        )
     a = np.asarray(a0, dtype=float)
     b = np.asarray(b0, dtype=float)
+    nb = sum(ms)
     x0 = np.zeros(n) if x0_start is None or not ic else np.asarray(x0_start, dtype=float)
     notes: list[str] = []
     a, moved = stabilise(a, alpha)
@@ -172,24 +189,29 @@ def srivc(
         )
     theta_prev = np.concatenate([a, b, x0 if ic else []])
     converged, step = False, np.inf
-    fy = fu = fx = Phi = Z = None
+    fy = fu = fus = fx = Phi = Z = None
     for it in range(1, max_iter + 1):
-        fy = fu = fx = Phi = Z = None  # noqa: F841 (the last iteration's columns: freed first)
+        fy = fu = fus = fx = Phi = Z = None  # noqa: F841 (the last iteration's columns: freed)
         den = np.concatenate([[1.0], a])
-        bank = FilterBank(_bank_rows(n, b), den, alpha, grid.dt, grid.n_grid)
-        # only the columns used: y through λ^n … λ^1 (the target and Φ's y part), u through
-        # λ^{m-1} … λ^0 and N̂ (the simulated output), x̂ through λ^{n-1} … λ^0
+        bank = FilterBank(_bank_rows(n, *_split_b(b, ms)), den, alpha, grid.dt, grid.n_grid)
+        # only the columns used: y through λ^n … λ^1 (the target and Φ's y part), each u_i
+        # through λ^{m_i-1} … λ^0 and N̂_i (its share of the simulated output), x̂ through
+        # λ^{n-1} … λ^0
         fy = bank.apply(y, "foh", slice(0, n + 1))
-        fu = bank.apply(u, grid.intersample, slice(n + 1 - m, n + 2))
-        x_hat = fu[:, m]
+        fus, x_hat = [], 0.0
+        for i, (ui, how, mi) in enumerate(zip(grid.inputs, grid.intersamples, ms, strict=True)):
+            cols = list(range(n + 1 - mi, n + 1)) + [n + 1 + i]
+            fu = bank.apply(ui, how, cols)
+            fus.append(fu[:, :mi])
+            x_hat = x_hat + fu[:, mi]
         cols_ic = None
         if ic:
             cols_ic = free_response_columns(bank.poles, alpha, grid.dt, grid.n_grid, n)
             x_hat = x_hat + cols_ic @ x0
-        fx = bank.apply(x_hat, "foh", slice(1, n + 1))
+        fx = bank.apply(np.asarray(x_hat), "foh", slice(1, n + 1))
         z = fy[:, 0]
-        phi_cols = [-fy[:, 1 : n + 1], fu[:, :m]]
-        z_cols = [-fx, fu[:, :m]]
+        phi_cols = [-fy[:, 1 : n + 1], *fus]
+        z_cols = [-fx, *fus]
         if cols_ic is not None:
             phi_cols.append(cols_ic)
             z_cols.append(cols_ic)
@@ -208,7 +230,7 @@ def srivc(
             step = min(step, tol)
         theta_prev = theta
         a_new = theta[:n]
-        b, x0 = theta[n : n + m], (theta[n + m :] if ic else x0)
+        b, x0 = theta[n : n + nb], (theta[n + nb :] if ic else x0)
         a, moved = stabilise(a_new, alpha)
         if moved:
             notes.append(

@@ -27,9 +27,9 @@ def load(
     path,
     *,
     t_col: str | None = None,
-    u_col: str | None = None,
+    u_col: str | list[str] | tuple[str, ...] | None = None,
     y_col: str | None = None,
-    u: str | None = None,
+    u: str | list[str] | tuple[str, ...] | None = None,
     y: str | None = None,
     time: str | None = None,
     align: str | None = None,
@@ -48,9 +48,11 @@ def load(
     path : str or Path
         The log.
     t_col, u_col, y_col : str, optional
-        Table columns of time (s), input and output [default: t, u, y].
+        Table columns of time (s), input and output [default: t, u, y]; ``u_col`` may name
+        several inputs (``"a,b"`` or a list; docs/several-inputs.md).
     u, y : str
-        MCAP signals as ``TOPIC[:FIELD]`` (required for an MCAP log).
+        MCAP signals as ``TOPIC[:FIELD]`` (required for an MCAP log); ``u`` may be a list of
+        several inputs.
     time : str, optional
         MCAP time stamps: ``log``, ``publish`` or ``header`` [default: log].
     align : str, optional
@@ -99,7 +101,7 @@ def load(
             )
         return load_mcap(
             path,
-            u=str(u),
+            u=u if isinstance(u, (list, tuple)) else str(u),
             y=str(y),
             time=time or "log",
             align=align or "zoh",

@@ -86,7 +86,7 @@ def _check_settings(time, align, resample, reader) -> float | None:
 def load_mcap(
     path,
     *,
-    u: str,
+    u: str | list[str] | tuple[str, ...],
     y: str,
     time: str = "log",
     align: str = "zoh",
@@ -113,7 +113,9 @@ def load_mcap(
     path : str or os.PathLike
         The MCAP file.
     u, y : str
-        The input and output signals, ``TOPIC[:FIELD]``; they must differ.
+        The input and output signals, ``TOPIC[:FIELD]``; they must differ. ``u`` may be a
+        list of several inputs (repeated ``--u``), each aligned to y's stamps as one is; the
+        y samples kept are those every input covers.
     time : str, optional
         The time stamp: ``log``, ``publish`` or ``header``.
     align : str, optional
@@ -146,11 +148,19 @@ def load_mcap(
         missing or not numeric, too few messages, a time source going backwards, repeated y
         stamps, non-finite values, a constant u or y, or u and y not overlapping.
     """
+    from ._signals import input_columns
+
     path = Path(path)
     dt_resample = _check_settings(time, align, resample, reader)
-    req_u, req_y = parse_signal(u, "--u"), parse_signal(y, "--y")
-    if req_u == req_y:
-        raise SpecError(f"u and y must be different signals, both are {u!r}")
+    req_us = [
+        parse_signal(v, "--u") for v in input_columns([u] if isinstance(u, str) else u, "--u")
+    ]
+    req_y = parse_signal(y, "--y")
+    if len(set(req_us)) != len(req_us):
+        twice = next(r for i, r in enumerate(req_us) if r in req_us[:i])
+        raise SpecError(f"input {twice!r} is named twice in --u: each input once")
+    if req_y in req_us:
+        raise SpecError(f"u and y must be different signals, both are {y!r}")
     check_mcap_file(path)
     header = time == "header"
     series, used, notes = None, "python", []
@@ -160,7 +170,7 @@ def load_mcap(
             from ._mcap_rerun import Unsupported, read_rerun
 
             try:
-                series, used = read_rerun(path, [req_u, req_y], header=header), "rerun"
+                series, used = read_rerun(path, [*req_us, req_y], header=header), "rerun"
             except (DataError, SpecError):
                 raise
             except Exception as exc:  # Unsupported, or anything rerun/pyarrow raise: a fast path
@@ -170,25 +180,34 @@ def load_mcap(
                 if reader == "rerun":
                     raise DataError(f"the rerun reader cannot read {path.name}: {reason}") from None
     if series is None:
-        series, scan = read_python(path, [req_u, req_y], header=header, recover=recover)
+        series, scan = read_python(path, [*req_us, req_y], header=header, recover=recover)
         if scan.recovery_note():
             notes.append(scan.recovery_note())
-    su, sy = series
-    tu, vu, nu = _prepare(su, time, path.name, drop_nonfinite, is_input=True)
+    *sus, sy = series
+    su = sus[0]
+    prepared = [_prepare(si, time, path.name, drop_nonfinite, is_input=True) for si in sus]
     ty, vy, ny = _prepare(sy, time, path.name, drop_nonfinite, is_input=False)
-    notes += nu + ny
-    if dt_resample is None:
+    tu, vu, _ = prepared[0]
+    notes += [n for p in prepared for n in p[2]] + ny
+    if len(sus) > 1:
+        t_ns, uus, yy, note = _align_inputs(prepared, sus, ty, vy, sy, align, dt_resample, time)
+        uu = uus[0]
+    elif dt_resample is None:
         t_ns, uu, yy, note = _align(tu, vu, ty, vy, align, su, sy, time)
+        uus = [uu]
     else:
         t_ns, uu, yy, note = _resample(tu, vu, ty, vy, dt_resample, su, sy, time)
+        uus = [uu]
     notes.append(note)
     name_u, name_y = f"{su.topic}:{su.field}", f"{sy.topic}:{sy.field}"
+    names_u = [f"{si.topic}:{si.field}" for si in sus]
     if t_ns.size < 2:
         raise DataError(
             f"{name_u} and {name_y} in {path.name} share {t_ns.size} sample(s) after alignment; "
             "need at least 2"
         )
-    for what, name, v in (("input", name_u, uu), ("output", name_y, yy)):
+    checks = [("input", nm, v) for nm, v in zip(names_u, uus, strict=True)]
+    for what, name, v in checks + [("output", name_y, yy)]:
         if np.ptp(v) == 0:
             raise DataError(
                 f"{what} {name} in {path.name} is constant ({v[0]:g} in all {v.size} samples); "
@@ -208,6 +227,21 @@ def load_mcap(
         )
     selection = {
         "u": {"topic": su.topic, "field": su.field, "encoding": su.encoding, "schema": su.schema},
+        **(
+            {
+                "u_extra": [
+                    {
+                        "topic": si.topic,
+                        "field": si.field,
+                        "encoding": si.encoding,
+                        "schema": si.schema,
+                    }
+                    for si in sus[1:]
+                ]
+            }
+            if len(sus) > 1
+            else {}
+        ),  # fmt: skip
         "y": {"topic": sy.topic, "field": sy.field, "encoding": sy.encoding, "schema": sy.schema},
         "time": time,
         "align": None if dt_resample is not None else align,
@@ -224,7 +258,51 @@ def load_mcap(
         dt=dt,
         t0=float(t_ns[0]) / 1e9,
         notes=tuple(notes),
+        u_extra=tuple(uus[1:]),
+        u_extra_names=tuple(names_u[1:]),
     )
+
+
+def _align_inputs(prepared, sus, ty, vy, sy, align, dt_resample, time):
+    """Several inputs, each aligned to y's stamps (or resampled) as one input is; the y
+    samples kept are those every input covers (resampling: the span all share)."""
+    if dt_resample is not None:
+        starts = [t[0] for t, _, _ in prepared] + [ty[0]]
+        ends = [t[-1] for t, _, _ in prepared] + [ty[-1]]
+        start, end = max(starts), min(ends)
+        step = round(dt_resample * 1e9)
+        if end - start < step:
+            raise DataError(
+                f"the inputs and y share less than one resampling interval ({dt_resample:g} s)"
+            )
+        n = int((end - start) // step) + 1
+        grid = start + step * np.arange(n, dtype=np.int64)
+        x = (grid - start).astype(float)
+        uus = [np.interp(x, (t - start).astype(float), v) for t, v, _ in prepared]
+        yy = np.interp(x, (ty - start).astype(float), vy)
+        note = (
+            f"{len(sus)} inputs and y interpolated linearly onto a uniform grid of "
+            f"{dt_resample:g} s ({n} samples) over the {_TIME_NAMES[time]} span they all share"
+        )
+        return grid, uus, yy, note
+    aligned = [
+        _align(t, v, ty, vy, align, si, sy, time)
+        for (t, v, _), si in zip(prepared, sus, strict=True)
+    ]
+    common = aligned[0][0]
+    for t_ns, *_ in aligned[1:]:
+        common = np.intersect1d(common, t_ns, assume_unique=True)
+    if common.size == 0:
+        raise DataError(f"no {sy.topic}:{sy.field} sample lies within the span of every input")
+    uus = [uu[np.isin(t_ns, common, assume_unique=True)] for t_ns, uu, _, _ in aligned]
+    keep = np.isin(ty, common, assume_unique=True)
+    dropped = int(ty.size - common.size)
+    note = f"{len(sus)} inputs, each sampled at y's {_TIME_NAMES[time]}s by {align}; " + (
+        f"dropped {dropped} y samples outside some input's span"
+        if dropped
+        else "no y samples dropped"
+    )
+    return ty[keep], uus, vy[keep], note
 
 
 def _prepare(s: Series, time: str, where: str, drop_nonfinite: bool, is_input: bool):

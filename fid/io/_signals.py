@@ -86,6 +86,8 @@ def load_table(
         A ``.csv``, ``.parquet`` or ``.pq`` file.
     t_col, u_col, y_col : str
         The columns of time (s), input and output; ``y_col`` None for an input-only file.
+        ``u_col`` may name several inputs, ``"a,b"`` or a list (the first is ``Signals.u``,
+        the others ``Signals.u_extra``).
     drop_nonfinite : bool
         Skip rows holding NaN/inf instead of refusing them.
     min_samples : int
@@ -110,7 +112,8 @@ def load_table(
             "(fid fit LOG.mcap --u TOPIC[:FIELD] --y TOPIC[:FIELD])"
         )
     fmt = check_input_file(path, TABLE_READERS)
-    names = [t_col, u_col] + ([y_col] if y_col else [])
+    u_cols = input_columns(u_col, "--u-col")
+    names = [t_col, *u_cols] + ([y_col] if y_col else [])
     if len(set(names)) != len(names):
         raise DataError(f"t, u and y must be different columns, got {', '.join(names)}")
     cols, _ = read_columns(path, names)
@@ -124,15 +127,51 @@ def load_table(
     rel = t - t0
     return Signals(
         t=rel,
-        u=cols[u_col],
+        u=cols[u_cols[0]],
         y=cols[y_col] if y_col else None,
-        names={"t": t_col, "u": u_col, "y": y_col},
+        names={"t": t_col, "u": u_cols[0], "y": y_col},
         source=Source(str(path), file_sha256(path), fmt),
         dt=uniform_dt(rel),
         t0=t0,
         notes=notes,
         truth=SimulatedTruth.from_meta(read_metadata(path)),
+        u_extra=tuple(cols[c] for c in u_cols[1:]),
+        u_extra_names=u_cols[1:],
     )
+
+
+def input_columns(value, flag: str) -> tuple[str, ...]:
+    """The input columns (or signals) of ``--u-col a,b`` / repeated ``--u``: one or more,
+    none named twice.
+
+    Parameters
+    ----------
+    value : str or sequence of str
+        ``"u"``, ``"a,b"`` or a list.
+    flag : str
+        How the message names the option.
+
+    Returns
+    -------
+    tuple of str
+
+    Raises
+    ------
+    SpecError
+        No name, or a name given twice.
+    """
+    from ..errors import SpecError
+    from ..inputs import split_list
+
+    names = split_list(value)
+    if not names:
+        raise SpecError(f"{flag} must name at least one input, got {value!r}")
+    twice = next((c for i, c in enumerate(names) if c in names[:i]), None)
+    if twice is not None:
+        raise SpecError(
+            f"input {twice!r} is named twice in {flag} {','.join(names)}: each input once"
+        )
+    return names
 
 
 def load_input(path) -> Signals:

@@ -125,7 +125,7 @@ def expected_stages(plan: RunPlan, spec: PipelineSpec) -> int:
     total = 1 + 2 * len(plan.methods) + 2 + 1  # … + frequency
     if spec.n == "auto" or spec.m == "auto":  # one step per structure tried (m ≤ n)
         k = spec.max_order
-        total += 1 + ((k * (k + 1)) // 2 if spec.n == spec.m else k)
+        total += 1 + ((k * (k + 1)) // 2 if spec.n == spec.m_first else k)
     elif spec.alpha == "auto":  # one step per srivc fit of the α search
         total += 1 + ALPHA_SEARCH_STEPS
     return total

@@ -90,6 +90,9 @@ class MethodInfo:
         Its estimate can drive the fixed (non-adaptive) observer.
     settings : tuple of str
         The pipeline settings only this method reads (refused when it does not run).
+    multi_input : bool
+        It fits several inputs through a common denominator (``--u-col a,b``); the others
+        are skipped on a several-input log.
     fit : callable
         ``fit(inputs: FitInputs) -> Estimate | RecursiveEstimate``.
     """
@@ -106,6 +109,7 @@ class MethodInfo:
     fixed_observer: bool
     settings: tuple[str, ...]
     fit: Callable[[FitInputs], Estimate | RecursiveEstimate]
+    multi_input: bool = False
 
 
 def _ls(x: FitInputs) -> Estimate:
@@ -150,7 +154,7 @@ def _srivc(x: FitInputs) -> Estimate:
         x.grid,
         x.structure,
         start.a,
-        start.b,
+        start.b_all,
         x0_start=start.x0,
         ic=x.ic,
         tol=s.srivc_tol,
@@ -167,7 +171,7 @@ def _oe(x: FitInputs) -> Estimate:
         x.grid,
         x.structure,
         a0,
-        start.b,
+        start.b_all,
         x0_start=start.x0,
         ic=x.ic,
         alpha_free=x.alpha_free,
@@ -189,6 +193,7 @@ METHODS: tuple[MethodInfo, ...] = (
         fixed_observer=True,
         settings=(),
         fit=_ls,
+        multi_input=True,
     ),
     MethodInfo(
         "nc-ls",
@@ -231,6 +236,7 @@ METHODS: tuple[MethodInfo, ...] = (
         fixed_observer=True,
         settings=(),
         fit=_srivc,
+        multi_input=True,
     ),
     MethodInfo(
         "oe",
@@ -245,6 +251,7 @@ METHODS: tuple[MethodInfo, ...] = (
         fixed_observer=True,
         settings=(),
         fit=_oe,
+        multi_input=True,
     ),
 )
 

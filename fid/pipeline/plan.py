@@ -97,13 +97,15 @@ def plan_run(signals: Signals, spec: PipelineSpec, validation: Signals | None = 
     """
     from ..prefilter import describe_grid, make_grid
 
-    if np.ptp(np.asarray(signals.u)) == 0:
-        raise IdentifiabilityError(
-            f"input {signals.names.get('u')!r} is constant: it does not excite the model"
-        )
+    for name, u in zip(signals.input_names, signals.inputs, strict=True):
+        if np.ptp(np.asarray(u)) == 0:
+            raise IdentifiabilityError(f"input {name!r} is constant: it does not excite the model")
     warnings: list[str] = []
     grid = make_grid(signals, spec.intersample)
     methods = list(spec.methods)
+    if signals.n_inputs > 1:
+        methods, dropped = _multi_input_only(methods, signals.n_inputs)
+        warnings += dropped
     if grid.rows is not None:
         methods, dropped = _uniform_only(methods)
         warnings += dropped
@@ -157,6 +159,22 @@ def _uniform_only(methods: list[str]) -> tuple[list[str], list[str]]:
         f"{m}: skipped — it needs uniform sampling and this log is non-uniform "
         f"({_listed('needs_uniform', False)} fit it exactly; --resample DT would allow all "
         "methods)"
+        for m in skipped
+    ]
+    return [m for m in methods if m not in skipped], notes
+
+
+def _multi_input_only(methods: list[str], k: int) -> tuple[list[str], list[str]]:
+    """Drop the methods that fit one input only (the log has ``k``)."""
+    skipped = names_where(methods, "multi_input", False)
+    if skipped and len(skipped) == len(methods):
+        raise SpecError(
+            f"{', '.join(skipped)} fit{'s' if len(skipped) == 1 else ''} a single input; this "
+            f"log has {k}: use {_listed('multi_input', True, 'or')}"
+        )
+    notes = [
+        f"{m}: skipped — it fits a single input and this log has {k} "
+        f"({_listed('multi_input', True)} fit several)"
         for m in skipped
     ]
     return [m for m in methods if m not in skipped], notes

@@ -15,8 +15,9 @@ def predict_output(model, grid: Grid, *, x0=None) -> np.ndarray:
 
     Parameters
     ----------
-    model : CommensurateTF
-        A stable model.
+    model : CommensurateTF or sequence of CommensurateTF
+        A stable model, or one per input of the grid (``Estimate.models``: a common
+        denominator), whose outputs add.
     grid : Grid
         The log on its uniform grid (u held or linear between samples, as ``grid.intersample``).
     x0 : array_like, optional
@@ -31,10 +32,22 @@ def predict_output(model, grid: Grid, *, x0=None) -> np.ndarray:
     ------
     UnstableError
         The model is not stable.
+    SpecError
+        The number of models is not the grid's number of inputs.
     """
+    from ..errors import SpecError
     from ..fractional import simulate
 
-    return grid.at_samples(simulate(model, grid.u, grid.dt, x0=x0, intersample=grid.intersample).y)
+    models = tuple(model) if isinstance(model, (tuple, list)) else (model,)
+    if len(models) != grid.n_inputs:
+        raise SpecError(
+            f"the model has {len(models)} input{'s' if len(models) > 1 else ''} and the log "
+            f"{grid.n_inputs}: give one input column per numerator (--u-col a,b)"
+        )
+    y = simulate(models[0], grid.u, grid.dt, x0=x0, intersample=grid.intersample).y
+    for G, u, how in zip(models[1:], grid.u_extra, grid.intersample_extra, strict=True):
+        y = y + simulate(G, u, grid.dt, intersample=how).y
+    return grid.at_samples(y)
 
 
 def estimate_initial_state(model, grid: Grid, y) -> tuple[np.ndarray, np.ndarray]:
@@ -63,8 +76,9 @@ def estimate_initial_state(model, grid: Grid, y) -> tuple[np.ndarray, np.ndarray
 
     y = np.asarray(y, dtype=float)
     rest = predict_output(model, grid)
+    G = model[0] if isinstance(model, (tuple, list)) else model
     cols = grid.at_samples(
-        free_response_columns(poles_of(model.den), model.alpha, grid.dt, grid.n_grid, model.n)
+        free_response_columns(poles_of(G.den), G.alpha, grid.dt, grid.n_grid, G.n)
     )
     x0, *_ = np.linalg.lstsq(cols, y - rest, rcond=None)
     return x0, rest + cols @ x0

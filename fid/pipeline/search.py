@@ -100,7 +100,7 @@ def srivc_at(
         a0, b0, x0_start = start
     else:
         e = _ls_start(grid, st, prefilter, ic)
-        a0, b0, x0_start = e.a, e.b, e.x0
+        a0, b0, x0_start = e.a, e.b_all, e.x0
     return srivc(grid, st, a0, b0, x0_start=x0_start, ic=ic, tol=tol, max_iter=max_iter)
 
 
@@ -112,8 +112,11 @@ class _Profile:
     scan's few steps.
     """
 
-    def __init__(self, grid: Grid, n: int, m: int, *, ic: bool, prefilter: str, progress):
+    def __init__(
+        self, grid: Grid, n: int, m: int, *, ic: bool, prefilter: str, progress, m_extra=()
+    ):
         self.grid, self.n, self.m, self.ic, self.prefilter = grid, n, m, ic, prefilter
+        self.m_extra = tuple(m_extra)
         self.progress = progress
         self.fits: dict[float, Estimate | None] = {}
         self.costs: dict[float, float] = {}
@@ -128,7 +131,7 @@ class _Profile:
         # this α's own iterate when refining it, else the nearest α's
         e = self.fits[near[0][1]]
         assert e is not None  # near holds only the α with a fit
-        start = (e.a, e.b, e.x0)
+        start = (e.a, e.b_all, e.x0)
         if len(near) >= 2 and near[0][0] > 0:
             # θ moves smoothly with α: the line through the two nearest fits, when it is
             # close (within twice their spacing) — reuse across nearby α
@@ -139,7 +142,7 @@ class _Profile:
                     w = (alpha - a1) / (a2 - a1)
                     lin = [
                         None if (u is None or v is None) else u + w * (v - u)
-                        for u, v in ((e1.a, e2.a), (e1.b, e2.b), (e1.x0, e2.x0))
+                        for u, v in ((e1.a, e2.a), (e1.b_all, e2.b_all), (e1.x0, e2.x0))
                     ]
                     if lin[0] is not None and lin[1] is not None:
                         start = (lin[0], lin[1], lin[2])
@@ -155,7 +158,7 @@ class _Profile:
         try:
             e = srivc_at(
                 self.grid,
-                ModelStructure(alpha, self.n, self.m),
+                ModelStructure(alpha, self.n, self.m, self.m_extra),
                 ic=self.ic,
                 prefilter=self.prefilter,
                 start=self.warm_start(alpha),
@@ -187,6 +190,7 @@ def search_alpha(
     tol: float = 1e-9,
     max_iter: int = 30,
     progress: Callable[[str], None] | None = None,
+    m_extra: tuple[int, ...] = (),
 ) -> AlphaSearch:
     """Estimate α in [ALPHA_MIN, 1] with the coefficients (see the module docstring).
 
@@ -196,6 +200,8 @@ def search_alpha(
         The estimation data on the filters' grid.
     n, m : int
         The structure's degrees.
+    m_extra : tuple of int
+        The numerator sizes of the second, third … inputs (several-input grids).
     ic : bool
         Estimate x(0) in every srivc fit.
     prefilter : str
@@ -214,7 +220,7 @@ def search_alpha(
     IdentifiabilityError
         srivc fails at every α tried.
     """
-    prof = _Profile(grid, n, m, ic=ic, prefilter=prefilter, progress=progress)
+    prof = _Profile(grid, n, m, ic=ic, prefilter=prefilter, progress=progress, m_extra=m_extra)
     grid_pts, j = _scan(prof)
     lo, hi = _refine(prof, grid_pts, j)
     alpha = prof.best()
@@ -326,18 +332,18 @@ def _final_estimate(
 
     e = prof.fits[alpha]
     assert e is not None  # α̂ has the lowest finite cost: it has a fit
-    st = ModelStructure(alpha, prof.n, prof.m)
+    st = ModelStructure(alpha, prof.n, prof.m, prof.m_extra)
     est = srivc_at(
         prof.grid,
         st,
         ic=prof.ic,
         prefilter=prof.prefilter,
-        start=(e.a, e.b, e.x0),
+        start=(e.a, e.b_all, e.x0),
         tol=tol,
         max_iter=max_iter,
     )
     try:
-        names, cov, _ = gauss_newton_covariance(prof.grid, st, est.a, est.b, x0=est.x0)
+        names, cov, _ = gauss_newton_covariance(prof.grid, st, est.a, est.b_all, x0=est.x0)
     except (FidError, np.linalg.LinAlgError):
         return est, None, None
     i = names.index("alpha")

@@ -77,9 +77,10 @@ def resolve_structure(
     SpecError
         ``ao`` does not have n coefficients.
     """
-    n, m, alpha = spec.n, spec.m, spec.alpha
+    n, m, alpha = spec.n, spec.m_first, spec.alpha
     order = a_search = prior = None
     grid = plan.estimation_grid
+    m_extra = _m_extra(plan, spec)
     common = dict(
         ic=plan.ic,
         prefilter=spec.prefilter,
@@ -102,16 +103,40 @@ def resolve_structure(
         prior = order.estimates.get((n, m))
     if alpha == "auto" and a_search is None:
         with clock.stage("alpha search"):
-            a_search = search_alpha(grid, int(n), int(m), **common)  # type: ignore[arg-type]
+            a_search = search_alpha(
+                grid,
+                int(n),
+                int(m),
+                m_extra=m_extra,
+                **common,  # type: ignore[arg-type]
+            )
     warnings: list[str] = []
     if a_search is not None:
         alpha = a_search.alpha
         prior = a_search.estimate  # with the joint (θ, α) covariance
         if a_search.hit_bound:
             warnings.append(f"alpha: {a_search.note.split('; ')[-1]}")
-    structure = ModelStructure(float(alpha), int(n), int(m))
+    structure = ModelStructure(float(alpha), int(n), int(m), m_extra)
     _check_sizes(plan, spec, structure)
     return StructureChoice(structure, a_search, order, prior, tuple(warnings))
+
+
+def _m_extra(plan: RunPlan, spec: PipelineSpec) -> tuple[int, ...]:
+    """m of the second, third … inputs (one given m applies to every input)."""
+    k = plan.signals.n_inputs
+    if k == 1:
+        if spec.m_extra:
+            raise SpecError(
+                f"m lists {1 + len(spec.m_extra)} values (one per input) but the log has one "
+                "input; give one m, or name every input (--u-col a,b or repeated --u)"
+            )
+        return ()
+    if spec.n == "auto" or spec.m == "auto":
+        raise SpecError(
+            f"--n auto and --m auto (the order search) fit one input; this log has {k}: give n "
+            "and m (one m, or one per input: --m 2,1)"
+        )
+    return spec.m_per_input(k)[1:]
 
 
 def _check_sizes(plan: RunPlan, spec: PipelineSpec, structure: ModelStructure) -> None:

@@ -6,6 +6,7 @@ import numpy as np
 
 from ..errors import DataError
 from ..fractional import INTERSAMPLE, FilterBank, free_response_columns, powers
+from ..inputs import per_input
 from ..types import Filtered, FilterSpec, Grid, ModelStructure, Signals
 from ._spec import check_filter, default_omega
 
@@ -102,7 +103,8 @@ def prefilter(
         The filter: ``svf`` (F(p^α), method 1) or ``gpmf`` ((p^α+ω)^κ, method 2), checked
         (:func:`resolve_filter`).
     intersample : str, optional
-        How u moves between samples: ``zoh`` (held) or ``foh`` (linear).
+        How u moves between samples: ``zoh`` (held) or ``foh`` (linear); for several inputs
+        one value for all or one per input (``"foh,zoh"``). A Grid carries its own.
     ic : bool, optional
         Also compute the x(0) regressors.
 
@@ -118,12 +120,22 @@ def prefilter(
         Non-uniform sampling passed as Signals (make a Grid first), or an unknown
         ``intersample``.
     """
-    if intersample not in INTERSAMPLE:
-        raise DataError(f"intersample must be one of {', '.join(INTERSAMPLE)}, got {intersample!r}")
     if isinstance(signals, Signals):
         dt, sample_rows = require_uniform(signals), None
+        extra = tuple(
+            zip(signals.u_extra, per_input(intersample, signals.n_inputs)[1:], strict=True)
+        )
     else:
         dt, sample_rows = signals.dt, signals.rows
+        extra = tuple(zip(signals.u_extra, signals.intersample_extra, strict=True))
+    intersample = per_input(intersample, 1 + len(extra))[0]
+    for how in [intersample] + [h for _, h in extra]:
+        if how not in INTERSAMPLE:
+            raise DataError(f"intersample must be one of {', '.join(INTERSAMPLE)}, got {how!r}")
+    if len(extra) != len(structure.m_extra):
+        raise DataError(
+            f"the model has {structure.n_inputs} inputs (one m each) and the data {1 + len(extra)}"
+        )
     n, m, alpha = structure.n, structure.m, structure.alpha
     y, u = np.asarray(signals.y), np.asarray(signals.u)
     den = spec.denominator(n)
@@ -134,6 +146,10 @@ def prefilter(
     rows = slice(first, first + n)
     fy = bank.apply(y, "foh")
     u_cols = bank.apply(u, intersample, slice(first + n - m, first + n))  # only the m used
+    u_extra_cols = tuple(
+        bank.apply(np.asarray(ui), how, slice(first + n - mi, first + n))
+        for (ui, how), mi in zip(extra, structure.m_extra, strict=True)
+    )
     if spec.kind == "svf":
         target, y_cols = y.copy(), fy[:, rows]
     else:
@@ -152,6 +168,7 @@ def prefilter(
         filter_den=den,
         ic_cols=ic_cols,
         rows=sample_rows,
+        u_extra_cols=u_extra_cols,
     )
 
 
@@ -176,7 +193,8 @@ def make_grid(signals: Signals, intersample: str = "zoh") -> Grid:
     signals : Signals
         The log.
     intersample : str, optional
-        How u moves between samples: ``zoh`` (held) or ``foh`` (linear).
+        How u moves between samples: ``zoh`` (held) or ``foh`` (linear); for several inputs
+        one value for all or one per input (``"foh,zoh"``).
 
     Returns
     -------
@@ -191,8 +209,10 @@ def make_grid(signals: Signals, intersample: str = "zoh") -> Grid:
         closer than h/2 (they would share a grid point).
     """
     u, y = np.asarray(signals.u), np.asarray(signals.y)
+    hows = per_input(intersample, signals.n_inputs)
+    intersample = hows[0]
     if signals.dt is not None:
-        return Grid(signals.dt, u, y, intersample)
+        return Grid(signals.dt, u, y, intersample, None, 0.0, signals.u_extra, hows[1:])
     t = np.asarray(signals.t) - signals.t[0]
     d = np.diff(t)
     h = float(np.median(d)) / GRID_OVERSAMPLE
@@ -212,13 +232,17 @@ def make_grid(signals: Signals, intersample: str = "zoh") -> Grid:
             "--resample DT"
         )
     g = np.arange(K)
-    if intersample == "zoh":
-        ug = u[np.searchsorted(rows, g, side="right") - 1]
-    else:
-        ug = np.interp(g, rows, u)
+
+    def on_grid(v, how):
+        if how == "zoh":
+            return np.asarray(v)[np.searchsorted(rows, g, side="right") - 1]
+        return np.interp(g, rows, v)
+
+    ug = on_grid(u, intersample)
+    extra = tuple(on_grid(v, how) for v, how in zip(signals.u_extra, hows[1:], strict=True))
     yg = np.interp(g, rows, y)
     shift = float(np.max(np.abs(rows * h - t)))
-    return Grid(h, ug, yg, intersample, rows, shift)
+    return Grid(h, ug, yg, intersample, rows, shift, extra, hows[1:])
 
 
 def describe_grid(signals: Signals, grid: Grid) -> str | None:
