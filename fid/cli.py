@@ -30,7 +30,10 @@ app = typer.Typer(
 
 
 # the MCAP selection options, shared by the commands that load a log (fit, predict)
-McapU = Annotated[str | None, typer.Option("--u", help="MCAP input signal TOPIC[:FIELD].")]
+McapU = Annotated[
+    list[str] | None,
+    typer.Option("--u", help="MCAP input signal TOPIC[:FIELD]; repeat it for several inputs."),
+]
 McapY = Annotated[str | None, typer.Option("--y", help="MCAP output signal TOPIC[:FIELD].")]
 McapTime = Annotated[
     str | None,
@@ -47,6 +50,19 @@ McapResample = Annotated[
 McapRecover = Annotated[
     bool, typer.Option("--recover", help="MCAP: use what can be read of a damaged file.")
 ]
+
+
+def _inputs(values: list[str] | None) -> str | tuple[str, ...] | None:
+    """Repeated ``--u``: one signal as a string, several as a tuple (docs/several-inputs.md)."""
+    if not values:
+        return None
+    return values[0] if len(values) == 1 else tuple(values)
+
+
+def _numerators(values: list[str]) -> list[float] | list[list[float]]:
+    """Repeated ``--num``: one numerator as a list, several as a list of lists."""
+    nums = [_floats(v, "--num") or [] for v in values]
+    return nums[0] if len(nums) == 1 else nums
 
 
 def _floats(text: str | None, name: str) -> list[float] | None:
@@ -82,15 +98,26 @@ def _root(
 @app.command()
 def simulate(
     out: Annotated[Path, typer.Option("-o", "--out", help="Output file: .csv, .parquet or .mcap.")],
-    num: Annotated[str, typer.Option(help="Numerator b1,…,bm in powers of s^α, highest first.")],
+    num: Annotated[
+        list[str],
+        typer.Option(
+            help="Numerator b1,…,bm in powers of s^α, highest first; repeat it for several "
+            "inputs (one numerator each over the common --den)."
+        ),
+    ],
     den: Annotated[str, typer.Option(help="Denominator 1,a1,…,an (normalised to monic).")],
     alpha: Annotated[float, typer.Option(help="Commensurate order α in (0, 1].")],
     x0: Annotated[
         str | None, typer.Option(help="Initial pseudo-state x1,…,xn (observable canonical form).")
     ] = None,
     input: Annotated[
-        str, typer.Option("--input", help="step | multisine | prbs | chirp | FILE.csv (t,u).")
-    ] = "multisine",
+        list[str] | None,
+        typer.Option(
+            "--input",
+            help="step | multisine | prbs | chirp | FILE.csv (t,u); one for every input or "
+            "repeated, one per input [default: multisine].",
+        ),
+    ] = None,
     dt: Annotated[float | None, typer.Option(help="Sample interval in s [default: 0.01].")] = None,
     duration: Annotated[
         float | None, typer.Option(help="Record length in s [default: 100].")
@@ -98,7 +125,10 @@ def simulate(
     noise_std: Annotated[float, typer.Option(help="Std of white noise added to y.")] = 0.0,
     seed: Annotated[int, typer.Option(help="Seed of the input and noise generators.")] = 0,
     intersample: Annotated[
-        str, typer.Option(help="How u moves between samples: zoh (held) or foh (linear).")
+        str,
+        typer.Option(
+            help="How u moves between samples: zoh (held) or foh (linear); one per input: zoh,foh."
+        ),
     ] = "zoh",
     force: Annotated[bool, typer.Option("--force", help="Replace an existing output.")] = False,
     encoding: Annotated[
@@ -113,11 +143,11 @@ def simulate(
         out,
         force=force,
         encoding=encoding,
-        num=_floats(num, "--num"),
+        num=_numerators(num),
         den=_floats(den, "--den"),
         alpha=alpha,
         x0=_floats(x0, "--x0"),
-        input=input,
+        input="multisine" if not input else (input[0] if len(input) == 1 else input),
         dt=dt,
         duration=duration,
         noise_std=noise_std,
@@ -164,7 +194,8 @@ def fit(
         typer.Option("--n", help="Denominator degree n (in s^α), or auto (order search)."),
     ] = None,
     m: Annotated[
-        str | None, typer.Option("--m", help="Numerator coefficients m ≤ n, or auto.")
+        str | None,
+        typer.Option("--m", help="Numerator coefficients m ≤ n, or auto; one per input: 2,1."),
     ] = None,
     max_order: Annotated[
         int | None, typer.Option(help="Largest n tried by --n/--m auto [default: 3].")
@@ -202,8 +233,8 @@ def fit(
     intersample: Annotated[
         str | None,
         typer.Option(
-            help="How u moves between samples: zoh (held) or foh (linear) [default: zoh]; y is "
-            "always linear."
+            help="How u moves between samples: zoh (held) or foh (linear), one per input: "
+            "foh,zoh [default: zoh]; y is always linear."
         ),
     ] = None,
     ao: Annotated[
@@ -219,7 +250,9 @@ def fit(
         float | None, typer.Option(help="RLS forgetting factor λ in (0, 1] [default: 1].")
     ] = None,
     t_col: Annotated[str | None, typer.Option(help="Time column [default: t].")] = None,
-    u_col: Annotated[str | None, typer.Option(help="Input column [default: u].")] = None,
+    u_col: Annotated[
+        str | None, typer.Option(help="Input column, or several: a,b [default: u].")
+    ] = None,
     y_col: Annotated[str | None, typer.Option(help="Output column [default: y].")] = None,
     pipeline: Annotated[
         Path | None,
@@ -270,7 +303,7 @@ def fit(
         u_col=u_col,
         y_col=y_col,
         drop_nonfinite=drop_nonfinite or None,
-        u=mcap_u,
+        u=_inputs(mcap_u),
         y=mcap_y,
         time=time_source,
         align=align,
@@ -480,7 +513,9 @@ def predict(
         typer.Option("--ic", help="Estimate the log's x(0) with θ fixed [default: from rest]."),
     ] = False,
     t_col: Annotated[str | None, typer.Option(help="Time column [default: t].")] = None,
-    u_col: Annotated[str | None, typer.Option(help="Input column [default: u].")] = None,
+    u_col: Annotated[
+        str | None, typer.Option(help="Input column, or several: a,b [default: u].")
+    ] = None,
     y_col: Annotated[str | None, typer.Option(help="Output column [default: y, if any].")] = None,
     mcap_u: McapU = None,
     mcap_y: McapY = None,
@@ -518,7 +553,7 @@ def predict(
         t_col=t_col,
         u_col=u_col,
         y_col=y_col,
-        u=mcap_u,
+        u=_inputs(mcap_u),
         y=mcap_y,
         time=time_source,
         align=align,

@@ -39,6 +39,8 @@ class ModelEstimate:
         The estimated initial pseudo-state of the fitted log.
     stable : bool
     fit_percent, validation_fit_percent : float or None
+    extra_models : tuple of CommensurateTF
+        The models of the second, third … inputs of a several-input run (same denominator).
     """
 
     method: str
@@ -50,6 +52,12 @@ class ModelEstimate:
     stable: bool
     fit_percent: float | None = None
     validation_fit_percent: float | None = None
+    extra_models: tuple[CommensurateTF, ...] = ()
+
+    @property
+    def models(self) -> tuple[CommensurateTF, ...]:
+        """N_i(s^α)/D(s^α) of every input, ``model`` first (several-input runs)."""
+        return (self.model, *self.extra_models)
 
 
 @dataclass(frozen=True)
@@ -113,11 +121,12 @@ class FittedRun:
 
         Parameters
         ----------
-        u : array_like, shape (N,)
+        u : array_like, shape (N,) or (N, k)
+            The input, or one column per input of a several-input model.
         dt : float
             s.
         intersample : {"zoh", "foh"}, optional
-            [default: the fitted log's].
+            [default: the fitted log's]; one per input as ``"foh,zoh"``.
         method : str, optional
             [default: the selected one].
         x0 : array_like, optional
@@ -129,14 +138,36 @@ class FittedRun:
         """
         from .fractional import simulate
 
-        G = self.estimate(method).model
-        return simulate(G, u, dt, x0=x0, intersample=intersample or self.intersample).y
+        from .inputs import per_input
+
+        models = self.estimate(method).models
+        u = np.asarray(u, dtype=float)
+        us = [u] if u.ndim == 1 else [u[:, i] for i in range(u.shape[1])]
+        if len(us) != len(models):
+            raise SpecError(
+                f"u must have one column per input of the model ({len(models)}), got {len(us)}"
+            )
+        hows = per_input(intersample or self.intersample, len(models))
+        y = simulate(models[0], us[0], dt, x0=x0, intersample=hows[0]).y
+        for G, ui, how in zip(models[1:], us[1:], hows[1:], strict=True):
+            y = y + simulate(G, ui, dt, intersample=how).y
+        return y
 
     def frequency_response(self, omega, *, method: str | None = None) -> ModelResponse:
         """G(jω) with its delta-method 95 % band (:func:`fid.frequency.model_response`)."""
         from .frequency import model_response
 
         return model_response(self.estimate(method), omega)
+
+    def _single_input(self, method: str | None, what: str) -> None:
+        """Refuse ``what`` (a rational approximation) for a several-input model."""
+        k = len(self.estimate(method).models)
+        if k > 1:
+            raise SpecError(
+                f"{what} approximates one transfer function; this run's model has {k} inputs "
+                "(one numerator each over a common denominator): use fid.load_run(...)."
+                "estimate().models for N_i/D, or fit one input at a time"
+            )
 
     def rational(
         self,
@@ -163,6 +194,7 @@ class FittedRun:
         """
         from .rational import rational_approximation
 
+        self._single_input(method, "the rational approximation (fid export, to_control)")
         return rational_approximation(
             self.estimate(method).model, band or self.default_band(), order, margin=margin
         )

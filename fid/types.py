@@ -790,6 +790,8 @@ class MethodResult:
         Whiteness and independence of the residuals (validation data when there are some).
     recursive : RecursiveEstimate or None
         The whole trajectory, for a recursive estimator.
+    contributions : tuple of ndarray
+        With several inputs, each input's share N_i/D u_i of ŷ at the samples; empty for one.
     """
 
     estimate: Estimate
@@ -800,6 +802,7 @@ class MethodResult:
     validation_fit_percent: float | None = None
     residual_test: ResidualTest | None = None
     recursive: RecursiveEstimate | None = None
+    contributions: tuple[np.ndarray, ...] = ()
 
 
 @dataclass(frozen=True)

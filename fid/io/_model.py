@@ -71,6 +71,10 @@ def run_from_doc(doc: dict, path: str = "") -> FittedRun:
             b = [0.0 if v is None else v for v in e["b"]]
             a = [0.0 if v is None else v for v in e["a"]]
             model = CommensurateTF(b, [1.0, *a], e["alpha"])
+            extra = tuple(
+                CommensurateTF([0.0 if v is None else v for v in i["num"]], [1.0, *a], e["alpha"])
+                for i in (e.get("inputs") or [])[1:]
+            )
             x0 = e.get("x0")
             estimates[m] = ModelEstimate(
                 method=m,
@@ -82,6 +86,7 @@ def run_from_doc(doc: dict, path: str = "") -> FittedRun:
                 stable=bool(e.get("stable", True)),
                 fit_percent=e.get("fit_percent"),
                 validation_fit_percent=e.get("validation_fit_percent"),
+                extra_models=extra,
             )
     except (KeyError, TypeError, ValueError, FidError) as exc:
         raise DataError(f"{path!r}: fit.json estimates are damaged ({exc})") from None

@@ -164,7 +164,8 @@ def simulate_to_file(
     from ..report import check_simulation_target, write_simulation
 
     source = settings.get("input")
-    inputs = [source] if isinstance(source, str) and os.path.exists(source) else []
+    sources = [source] if isinstance(source, str) else list(source or [])
+    inputs = [v for v in sources if isinstance(v, str) and os.path.exists(v)]
     check_simulation_target(Path(out), encoding=encoding, force=force, inputs=inputs)
     run = simulate_run(**settings)
     write_simulation(Path(out), run.columns, run.meta, encoding=encoding, force=force)
@@ -354,6 +355,12 @@ def predict_signals(run, signals: Signals, *, method: str | None = None, ic: boo
 
     est = run.estimate(method)
     G = est.model.check_stable(f"the {est.method} model's denominator")
+    models = est.models if len(est.models) > 1 else G  # one model per input
+    if len(est.models) != signals.n_inputs:
+        raise SpecError(
+            f"the {est.method} model has {len(est.models)} input(s) and the log "
+            f"{signals.n_inputs}: name one input per numerator (--u-col a,b or repeated --u)"
+        )
     has_y = signals.y is not None
     y = np.asarray(signals.y) if has_y else np.zeros(signals.n_samples)
     grid = make_grid(replace(signals, y=y), run.intersample)
@@ -361,10 +368,12 @@ def predict_signals(run, signals: Signals, *, method: str | None = None, ic: boo
     if ic:
         if not has_y:
             raise SpecError("--ic needs the log's output y to estimate x(0) from")
-        x0, y_hat = estimate_initial_state(G, grid, y)
+        x0, y_hat = estimate_initial_state(models, grid, y)
     else:
-        y_hat = predict_output(G, grid)
-    cols = {"t": np.asarray(signals.t), "u": np.asarray(signals.u), "y_hat": y_hat}
+        y_hat = predict_output(models, grid)
+    cols = {"t": np.asarray(signals.t), "u": np.asarray(signals.u)}
+    cols |= {f"u{i}": np.asarray(v) for i, v in enumerate(signals.u_extra, start=2)}
+    cols["y_hat"] = y_hat
     fp = None
     if has_y:
         cols |= {"y": y, "residual": y - y_hat}
@@ -450,6 +459,11 @@ def predict_to_file(
                 "num": run.estimate(method).model.num.tolist(),
                 "den": run.estimate(method).model.den.tolist(),
                 "alpha": run.estimate(method).model.alpha,
+                **(
+                    {"inputs": [{"num": G.num.tolist()} for G in run.estimate(method).models]}
+                    if len(run.estimate(method).models) > 1
+                    else {}
+                ),
             },
             "input": {"path": signals.source.path, "sha256": signals.source.sha256},
             "intersample": run.intersample,

@@ -162,6 +162,7 @@ def judge(
             sc.validation_fit_percent,
             test,
             recursive,
+            sc.contributions,
         ),
         notes,
     )

@@ -50,6 +50,9 @@ class Score:
         The model's output at the log's samples, the whole record.
     y_hat_validation : ndarray or None
         Its output on the validation record.
+    contributions : tuple of ndarray, shape (N,)
+        With several inputs, each input's share N_i/D u_i of ŷ at the samples (from rest; ŷ
+        is their sum plus the free response); empty for one input.
     """
 
     fit_percent: float
@@ -57,6 +60,7 @@ class Score:
     sigma2: float
     y_hat: np.ndarray
     y_hat_validation: np.ndarray | None
+    contributions: tuple[np.ndarray, ...] = ()
 
 
 class Scorer:
@@ -87,4 +91,12 @@ class Scorer:
             # another record: its initial state is unknown, so it is simulated from rest
             yv = predict_output(est.models, p.validation_grid)
             vfp = fit_percent(np.asarray(p.validation_signals.y), yv)
-        return Score(fp, vfp, s2, y_hat, yv)
+        parts: tuple[np.ndarray, ...] = ()
+        if p.grid.n_inputs > 1:
+            from ..inputs import contributions
+
+            g = p.grid
+            parts = tuple(
+                g.at_samples(c) for c in contributions(est.models, g.inputs, g.dt, g.intersamples)
+            )
+        return Score(fp, vfp, s2, y_hat, yv, parts)

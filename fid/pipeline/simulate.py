@@ -58,19 +58,25 @@ def simulate_run(
 ) -> SimulationRun:
     """Simulate ``fid simulate``'s record: t, u, y, y_clean, x1…xn.
 
+    Several inputs (docs/several-inputs.md): ``num`` a list of numerators, one per input, over
+    the common ``den``; ``input`` one kind (or file) for all or one per input (each input its
+    own seed stream, so two random inputs differ); ``intersample`` one value or one per input
+    (``"zoh,foh"``). y = Σ_i N_i/D u_i (+ the free response of ``x0``); the columns are then
+    ``u1, u2, …`` instead of ``u``.
+
     Parameters
     ----------
-    num : sequence of float
-        b1…bm, highest power of s^α first.
+    num : sequence of float, or sequence of sequences
+        b1…bm, highest power of s^α first; or one such numerator per input.
     den : sequence of float
         1, a1…an (normalised to monic).
     alpha : float
         The commensurate order in (0, 1].
     x0 : sequence of float, optional
         The initial pseudo-state (observable canonical form) [default: at rest].
-    input : str
+    input : str or sequence of str
         One of :data:`fid.excitation.KINDS` or a CSV/Parquet file with columns t, u (uniformly
-        sampled; its grid replaces ``dt``/``duration``).
+        sampled; its grid replaces ``dt``/``duration``); or one per input.
     dt : float, optional
         Sample interval, s [default: 0.01].
     duration : float, optional
@@ -81,7 +87,7 @@ def simulate_run(
         Seed of the input and noise generators: independent streams of
         ``numpy.random.SeedSequence(seed)``.
     intersample : str
-        How u moves between samples: ``zoh`` or ``foh``.
+        How u moves between samples: ``zoh`` or ``foh``; or one per input (``"zoh,foh"``).
 
     Returns
     -------
@@ -94,18 +100,107 @@ def simulate_run(
     UnstableError
         The model is not stable.
     """
-    from ..excitation import KINDS, check_finite_output, check_sample_count, excitation
-    from ..fractional import CommensurateTF, check_grid, simulate
+    from ..excitation import check_finite_output
+    from ..fractional import CommensurateTF, simulate
+    from ..inputs import per_input
 
-    G = CommensurateTF(num, den, alpha).check_stable()
+    nums = _numerators(num)
+    k = len(nums)
+    G = CommensurateTF(nums[0], den, alpha).check_stable()
+    models = [G] + [CommensurateTF(b, den, alpha) for b in nums[1:]]
     noise_std = _check_nonneg(noise_std, "noise-std")
     if int(seed) != seed or seed < 0:
         raise SpecError(f"seed must be a non-negative integer, got {seed}")
-    input_seed, noise_seed = np.random.SeedSequence(int(seed)).spawn(2)
+    # the first input and the noise keep their single-input streams; input i ≥ 2 takes
+    # child i of the same SeedSequence
+    seeds = np.random.SeedSequence(int(seed)).spawn(k + 1)
+    input_seeds = [seeds[0], *seeds[2:]]
+    noise_seed = seeds[1]
+    kinds = [input] if isinstance(input, str) else list(input)
+    if len(kinds) == 1:
+        kinds = kinds * k
+    if len(kinds) != k:
+        raise SpecError(
+            f"input must be one kind or one per input ({k} numerators), got {len(kinds)}"
+        )
+    hows = per_input(intersample, k)
     meta: dict[str, Any] = {
         "model": {"num": G.num.tolist(), "den": G.den.tolist(), "alpha": G.alpha}
     }
-    if input in KINDS:
+    if k > 1:
+        meta["model"]["inputs"] = [{"num": Gi.num.tolist()} for Gi in models]
+    t, us, dt, input_meta = _inputs(kinds, models, input_seeds, dt, duration)
+    meta["input"] = input_meta[0]
+    if k > 1:
+        meta["inputs"] = input_meta
+    r = simulate(G, us[0], dt, x0=x0, intersample=hows[0])
+    y_clean = np.asarray(r.y)
+    for Gi, ui, how in zip(models[1:], us[1:], hows[1:], strict=True):
+        y_clean = y_clean + simulate(Gi, ui, dt, intersample=how).y
+    noise = np.random.default_rng(noise_seed).standard_normal(t.size) * noise_std
+    columns = {"t": t}
+    if k == 1:
+        columns["u"] = us[0]
+    else:
+        columns |= {f"u{i + 1}": ui for i, ui in enumerate(us)}
+    columns |= {"y": y_clean + noise, "y_clean": y_clean}
+    if k == 1:  # the pseudo-state of the realisation of one input
+        for i in range(G.n):
+            columns[f"x{i + 1}"] = r.x[:, i]
+    check_finite_output(columns)
+    meta.update(
+        {
+            "dt": dt,
+            "n_samples": int(t.size),
+            "x0": None if x0 is None else [float(v) for v in x0],
+            "noise_std": noise_std,
+            "seed": int(seed),
+            "intersample": ",".join(hows) if k > 1 else hows[0],
+        }
+    )
+    return SimulationRun(columns=columns, model=G, meta=meta)
+
+
+def _numerators(num) -> list[list[float]]:
+    """One numerator, or a list of them (one per input)."""
+    items = list(num)
+    if items and all(isinstance(v, (list, tuple, np.ndarray)) for v in items):
+        if not items:
+            raise SpecError("num must list at least one numerator")
+        return [list(v) for v in items]
+    return [items]
+
+
+def _inputs(kinds, models, input_seeds, dt, duration):
+    """The time grid and every input: generated kinds on the grid of ``dt``/``duration``, or
+    read from files (the first file's t sets the grid; every file must share it)."""
+    from ..excitation import KINDS, check_sample_count, excitation
+    from ..fractional import check_grid
+
+    files = [k for k in kinds if k not in KINDS]
+    if files:
+        from ..io import load_input
+
+        if dt is not None or duration is not None:
+            raise SpecError(
+                "--dt and --duration cannot be combined with an input file: "
+                "the file's t sets the grid"
+            )
+        loaded = {}
+        for f in files:
+            sig = load_input(f)
+            if sig.dt is None:
+                raise SpecError(f"input file {f!r} must be uniformly sampled (t = k·dt)")
+            loaded[f] = sig
+        first = loaded[files[0]]
+        dt, t = first.dt, np.asarray(first.t)
+        for f, sig in loaded.items():
+            if sig.n_samples != t.size or not np.allclose(sig.t, t, rtol=0, atol=1e-9 * dt):
+                raise SpecError(
+                    f"input file {f!r} is not on the grid of {files[0]!r}: every input file "
+                    "must share one t"
+                )
+    else:
         dt = 0.01 if dt is None else dt
         duration = 100.0 if duration is None else float(duration)
         dt = check_grid(dt, 2)
@@ -116,36 +211,15 @@ def simulate_run(
         n = int(math.floor(duration / dt + 1e-9)) + 1
         check_sample_count(n, dt=dt, duration=duration)
         t = dt * np.arange(n)
-        wb = G.bandwidth()
-        u = excitation(input, t, wb, seed=int(np.random.default_rng(input_seed).integers(2**63)))
-        meta["input"] = {"kind": input, "bandwidth_rad_s": wb}
-    else:
-        from ..io import load_input
-
-        if dt is not None or duration is not None:
-            raise SpecError(
-                "--dt and --duration cannot be combined with an input file: "
-                "the file's t sets the grid"
-            )
-        sig = load_input(input)
-        if sig.dt is None:
-            raise SpecError(f"input file {input!r} must be uniformly sampled (t = k·dt)")
-        dt, t, u = sig.dt, np.asarray(sig.t), np.asarray(sig.u)
-        meta["input"] = {"kind": "file", "path": input, "sha256": sig.source.sha256}
-    r = simulate(G, u, dt, x0=x0, intersample=intersample)
-    noise = np.random.default_rng(noise_seed).standard_normal(t.size) * noise_std
-    columns = {"t": t, "u": u, "y": r.y + noise, "y_clean": r.y}
-    for i in range(G.n):
-        columns[f"x{i + 1}"] = r.x[:, i]
-    check_finite_output(columns)
-    meta.update(
-        {
-            "dt": dt,
-            "n_samples": int(t.size),
-            "x0": None if x0 is None else [float(v) for v in x0],
-            "noise_std": noise_std,
-            "seed": int(seed),
-            "intersample": intersample,
-        }
-    )
-    return SimulationRun(columns=columns, model=G, meta=meta)
+    us, metas = [], []
+    for kind, Gi, ss in zip(kinds, models, input_seeds, strict=True):
+        if kind in KINDS:
+            wb = models[0].bandwidth()  # the common denominator's band
+            seed = int(np.random.default_rng(ss).integers(2**63))
+            us.append(excitation(kind, t, wb, seed=seed))
+            metas.append({"kind": kind, "bandwidth_rad_s": wb})
+        else:
+            sig = loaded[kind]
+            us.append(np.asarray(sig.u))
+            metas.append({"kind": "file", "path": kind, "sha256": sig.source.sha256})
+    return t, us, dt, metas

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-__all__ = ["json_num"]
+__all__ = ["estimate_inputs", "json_num", "model_inputs"]
 
 
 def json_num(x):
@@ -18,3 +18,41 @@ def json_num(x):
         return [json_num(v) for v in np.asarray(x).tolist()]
     x = float(x)
     return x if math.isfinite(x) else None
+
+
+def model_inputs(rec, est) -> list[dict]:
+    """fit.json ``model.inputs``: one entry per input, in order, ``{name, num, delay, u0,
+    intersample}`` (``model.num`` stays the first input's numerator).
+
+    Parameters
+    ----------
+    rec : RunRecord
+        The run (its signals name the inputs; its grid's inter-sample assumptions).
+    est : Estimate
+        The selected estimate (one numerator per input).
+
+    Returns
+    -------
+    list of dict
+        ``delay`` is 0 (no dead time) and ``u0`` 0 (the input's rest level: signals are zero
+        before t₀) unless a run sets them.
+    """
+    from ..inputs import per_input
+
+    names = rec.signals.input_names
+    hows = per_input(rec.spec.intersample, len(names))
+    return [
+        {"name": name, "num": json_num(G.num), "delay": 0.0, "u0": 0.0, "intersample": how}
+        for name, G, how in zip(names, est.models, hows, strict=True)
+    ]
+
+
+def estimate_inputs(rec, est) -> list[dict]:
+    """An estimate's ``inputs`` in fit.json: each input's name, numerator b and its standard
+    errors (``num``/``std_num``, highest power of s^α first), in order."""
+    return [
+        {"name": name, "num": json_num(b), "std_num": json_num(sb)}
+        for name, b, sb in zip(
+            rec.signals.input_names, est.numerators, est.std_numerators, strict=True
+        )
+    ]

@@ -11,6 +11,7 @@ import numpy as np
 
 from ._atomic import atomic_dir
 from ._bode import frequency_json
+from ._json import estimate_inputs, model_inputs
 from ._json import json_num as _num
 
 if TYPE_CHECKING:
@@ -26,7 +27,7 @@ def column_name(method: str) -> str:
     return method.replace("-", "_")
 
 
-def _estimate_dict(res, spec) -> dict:
+def _estimate_dict(res, spec, rec=None) -> dict:
     e = res.estimate
     d = {
         "a": _num(e.a),
@@ -56,6 +57,8 @@ def _estimate_dict(res, spec) -> dict:
         "residual_test": None if res.residual_test is None else res.residual_test.to_dict(),
         "notes": list(e.notes),
     }
+    if rec is not None:
+        d["inputs"] = estimate_inputs(rec, e)
     if res.recursive is not None:
         d.update(
             {
@@ -81,6 +84,7 @@ def fit_json(rec, *, version: str) -> dict:
             "num": _num(G.num),
             "den": _num(G.den),
             "x0": _num(sel.estimate.x0),
+            "inputs": model_inputs(rec, sel.estimate),
         }
     obs = rec.observer or rec.observer_fixed
     out = {
@@ -113,7 +117,7 @@ def fit_json(rec, *, version: str) -> dict:
             "note": rec.filter_note,
         },
         "intersample": {"u": rec.spec.intersample, "y": "foh"},
-        "estimates": {m: _estimate_dict(r, rec.spec) for m, r in rec.results.items()},
+        "estimates": {m: _estimate_dict(r, rec.spec, rec) for m, r in rec.results.items()},
         "selected": rec.selected,
         "selection_rule": rec.selection_rule,
         "selection_reason": rec.selection_reason,
@@ -185,9 +189,13 @@ def signals_columns(rec) -> dict:
     """The columns of signals.parquet (documented in docs/formats.md)."""
     s = rec.signals
     cols = {"t": np.asarray(s.t), "u": np.asarray(s.u), "y": np.asarray(s.y)}
+    for i, v in enumerate(s.u_extra, start=2):  # several inputs: u is the first
+        cols[f"u{i}"] = np.asarray(v)
     for m, r in rec.results.items():
         if r.y_hat is not None:
             cols[f"y_hat_{column_name(m)}"] = r.y_hat
+        for i, c in enumerate(r.contributions, start=1):  # N_i/D u_i, several inputs only
+            cols[f"y_u{i}_{column_name(m)}"] = c
     rls = next((r.recursive for r in rec.results.values() if r.recursive is not None), None)
     if rls is not None:
         e = rls
