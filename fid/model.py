@@ -137,7 +137,6 @@ class FittedRun:
         ndarray, shape (N,)
         """
         from .fractional import simulate
-
         from .inputs import per_input
 
         models = self.estimate(method).models

@@ -212,7 +212,7 @@ def _inputs(kinds, models, input_seeds, dt, duration):
         check_sample_count(n, dt=dt, duration=duration)
         t = dt * np.arange(n)
     us, metas = [], []
-    for kind, Gi, ss in zip(kinds, models, input_seeds, strict=True):
+    for kind, ss in zip(kinds, input_seeds, strict=True):
         if kind in KINDS:
             wb = models[0].bandwidth()  # the common denominator's band
             seed = int(np.random.default_rng(ss).integers(2**63))
