@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ._doc import extra_input_params
 from ._tables import write_table
 
 __all__ = ["write_summary"]
@@ -42,7 +43,14 @@ def write_summary(path: Path, runs: list[dict], *, force: bool, extra: dict | No
         d = r["doc"]
         if d:
             st = d["structure"]
-            for nm in [f"a{i + 1}" for i in range(st["n"])] + [f"b{j + 1}" for j in range(st["m"])]:
+            extra = [
+                nm for e in d["estimates"].values() for nm, _, _ in extra_input_params(e)
+            ]  # the numerators of a several-input run's second, third … inputs
+            for nm in (
+                [f"a{i + 1}" for i in range(st["n"])]
+                + [f"b{j + 1}" for j in range(st["m"])]
+                + extra
+            ):
                 if nm not in names:
                     names.append(nm)
     cols: dict[str, list] = {k: [] for k in ("log", "status", "input", "method", "alpha")}
@@ -71,6 +79,7 @@ def write_summary(path: Path, runs: list[dict], *, force: bool, extra: dict | No
             if est
             else {}
         )
+        values |= {nm: (v, sd) for nm, v, sd in (extra_input_params(est) if est else [])}
         for nm in names:
             v, s = values.get(nm, (np.nan, np.nan))
             cols[nm].append(v)

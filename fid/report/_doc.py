@@ -23,6 +23,11 @@ __all__ = [
     "knows_validation",
     "method_columns",
     "order_columns",
+    "contribution_series",
+    "extra_input_params",
+    "extra_input_series",
+    "input_names",
+    "param_key",
     "param_rows",
     "residual_summary",
     "residual_verdict",
@@ -62,7 +67,59 @@ def param_rows(doc: dict) -> list[dict]:
             rows.append(
                 {"method": method, "name": name, "value": v, "std": s, "truth": truth.get(name)}
             )
+        for name, v, s in extra_input_params(est):
+            rows.append(
+                {"method": method, "name": name, "value": v, "std": s, "truth": truth.get(name)}
+            )
     return rows
+
+
+def extra_input_params(est: dict) -> list[tuple[str, float | None, float | None]]:
+    """(name, value, std) of the numerators of the second, third … inputs of a fit.json
+    estimate (``b{j}_u{i}``, the θ names; docs/several-inputs.md); [] for one input."""
+    out = []
+    for i, inp in enumerate((est.get("inputs") or [])[1:], start=2):
+        std = inp.get("std_num") or [None] * len(inp["num"])
+        for j, (v, s) in enumerate(zip(inp["num"], std, strict=True), start=1):
+            out.append((f"b{j}_u{i}", v, s))
+    return out
+
+
+def input_names(doc: dict) -> list[str]:
+    """Every input's name, in order (fit.json ``model.inputs``; one ``u`` for an older run)."""
+    inputs = (doc.get("model") or {}).get("inputs") or []
+    return [str(i.get("name")) for i in inputs] or [str(doc["input"]["columns"].get("u"))]
+
+
+def extra_input_series(doc: dict, cols: dict) -> list[tuple[str, str]]:
+    """(label, signals column) of the second, third … inputs (``u2`` …) of a several-input run."""
+    names = input_names(doc)
+    return [
+        (names[i - 1] if i <= len(names) else f"u{i}", f"u{i}")
+        for i in range(2, 1 + len(names))
+        if f"u{i}" in cols
+    ]
+
+
+def contribution_series(doc: dict, cols: dict) -> list[tuple[str, str]]:
+    """(label, signals column) of each input's share N_i/D u_i of the selected model's ŷ (a
+    several-input run; [] otherwise)."""
+    sel = doc.get("selected")
+    if not sel:
+        return []
+    col = sel.replace("-", "_")
+    names = input_names(doc)
+    return [
+        (f"N{i}/D · {name} ({sel})", f"y_u{i}_{col}")
+        for i, name in enumerate(names, start=1)
+        if f"y_u{i}_{col}" in cols
+    ]
+
+
+def param_key(name: str) -> tuple:
+    """Sort key of parameter names: a1…an, b1…bm, then b1_u2 … (input by input)."""
+    head, _, inp = name.partition("_u")
+    return (head[0], int(inp or 1), int(head[1:]))
 
 
 # --- the fields added with validation, residual tests and the searches ---------------------

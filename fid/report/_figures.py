@@ -8,7 +8,16 @@ import io
 
 import numpy as np
 
-from ._doc import alpha_info, param_rows, recursive_method, residual_summary
+from ._doc import (
+    alpha_info,
+    contribution_series,
+    extra_input_series,
+    input_names,
+    param_key,
+    param_rows,
+    recursive_method,
+    residual_summary,
+)
 
 __all__ = ["alpha_panel", "png", "residual_panel", "split_time", "time_panels", "zoom_window"]
 
@@ -153,7 +162,14 @@ def time_panels(doc: dict, cols: dict) -> list[tuple[str, tuple[str, int]]]:
         out.append((title, png(fig)))
         plt.close(fig)
 
-    panel("Input", [("u", cols["u"], "-")], "u", zoomed=False)
+    more = extra_input_series(doc, cols)  # several inputs: u2 … beside u
+    first = input_names(doc)[0] if more else "u"
+    panel(
+        "Input" if not more else "Inputs",
+        [(first, cols["u"], "-")] + [(n, cols[c], "-") for n, c in more],
+        "u",
+        zoomed=False,
+    )
     fits = [("y (measured)", cols["y"], "-")]
     fits += [
         (f"ŷ {m}", cols[f"y_hat_{m.replace('-', '_')}"], "--")
@@ -161,9 +177,16 @@ def time_panels(doc: dict, cols: dict) -> list[tuple[str, tuple[str, int]]]:
         if f"y_hat_{m.replace('-', '_')}" in cols
     ]
     panel("Output and model fits (simulated from u)", fits, "y")
+    parts = contribution_series(doc, cols)
+    if parts:  # each input's share of the selected ŷ
+        panel(
+            "Each input's contribution N_i/D u_i to ŷ",
+            [(n, cols[c], "-") for n, c in parts],
+            "y",
+        )
     rows = param_rows(doc)
     recursive = recursive_method(doc)
-    names = sorted({r["name"] for r in rows}, key=lambda s: (s[0], int(s[1:])))
+    names = sorted({r["name"] for r in rows}, key=param_key)
     if any(f"theta_{n}" in cols for n in names):
         fig, axes = plt.subplots(1, len(names), figsize=(10, 2.8), squeeze=False)
         for ax, name in zip(axes[0], names, strict=True):

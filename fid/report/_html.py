@@ -17,6 +17,7 @@ from ._doc import (
     knows_validation,
     method_columns,
     order_columns,
+    param_key,
     param_rows,
     residual_summary,
     sampling_note,
@@ -52,7 +53,7 @@ def _est(v, s) -> str:
 
 def _table(doc: dict) -> str:
     rows = param_rows(doc)
-    names = sorted({r["name"] for r in rows}, key=lambda s: (s[0], int(s[1:])))
+    names = sorted({r["name"] for r in rows}, key=param_key)
     extra = [(h, c) for h, c in method_columns(doc) if h != "x(0)"]
     n_x0 = max((len(e.get("x0") or []) for e in doc["estimates"].values()), default=0)
     fit_head = "fit % (estimation)" if validated(doc) else "fit %"

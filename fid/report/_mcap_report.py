@@ -10,7 +10,13 @@ import numpy as np
 
 from ._atomic import atomic_file
 from ._bode import FREQUENCY_SCHEMA, bode_messages
-from ._doc import alpha_info, residual_summary, validation_text
+from ._doc import (
+    alpha_info,
+    contribution_series,
+    extra_input_series,
+    residual_summary,
+    validation_text,
+)
 from ._mcap_common import JSON_SCHEMA_DRAFT, mcap_writer
 from ._summary import summary_markdown
 
@@ -200,6 +206,7 @@ def signal_groups(doc: dict, cols: dict) -> dict[str, object]:
     if doc["input"]["format"] != "mcap":
         # an MCAP log holds u and y already; the report opens beside it in Foxglove
         fields["u"], fields["y"] = "u", "y"
+        fields.update({c: c for _, c in extra_input_series(doc, cols)})  # u2 … (several inputs)
     groups = {
         "y_hat": {
             m: f"y_hat_{m.replace('-', '_')}"
@@ -208,6 +215,8 @@ def signal_groups(doc: dict, cols: dict) -> dict[str, object]:
         },
         "theta": {k[len("theta_") :]: k for k in cols if k.startswith("theta_")},
         "x_hat": {k: k for k in cols if k.startswith("x_hat") and not k.startswith("x_hat_fixed")},
+        # several inputs: each input's share N_i/D u_i of the selected ŷ, by input (u1, u2 …)
+        "y_contribution": {c.split("_")[1]: c for _, c in contribution_series(doc, cols)},
     }
     fields.update({k: v for k, v in groups.items() if v})
     if "innovation" in cols:

@@ -12,7 +12,14 @@ import numpy as np
 
 from ._atomic import atomic_file
 from ._bode import log_bode_rerun, rerun_bode_views
-from ._doc import alpha_info, param_rows, recursive_method
+from ._doc import (
+    alpha_info,
+    contribution_series,
+    extra_input_params,
+    extra_input_series,
+    param_rows,
+    recursive_method,
+)
 from ._summary import summary_markdown
 
 __all__ = ["write_rrd"]
@@ -153,8 +160,9 @@ def entities(doc: dict, cols: dict) -> dict[str, list[str]]:
     fits = [m for m, _ in _fits(doc, cols)]
     rec, rls = _trajectory(doc)
     out = {
-        "signals": ["u", "y"],
+        "signals": ["u", "y"] + [n for n, _ in extra_input_series(doc, cols)],
         "fit/y_hat": [f"ŷ {m}" for m in fits],
+        "fit/contributions": [n for n, _ in contribution_series(doc, cols)],
         "fit/residual": [f"y − ŷ {m}" for m in fits],
         f"params/{rec}": [f"{n} {rec}" for n in rls if f"theta_{n}" in cols],
         "observer/x_hat": [],
@@ -178,8 +186,9 @@ def _series_values(doc: dict, cols: dict) -> dict[str, list[np.ndarray]]:
     rec, rls = _trajectory(doc)
     y = np.asarray(cols["y"], dtype=float)
     values = {
-        "signals": [cols["u"], cols["y"]],
+        "signals": [cols["u"], cols["y"]] + [cols[c] for _, c in extra_input_series(doc, cols)],
         "fit/y_hat": [cols[k] for _, k in fits],
+        "fit/contributions": [cols[c] for _, c in contribution_series(doc, cols)],
         "fit/residual": [y - cols[k] for _, k in fits],
         f"params/{rec}": [cols[f"theta_{n}"] for n in rls if f"theta_{n}" in cols],
         "observer/x_hat": [],
@@ -197,7 +206,13 @@ def blueprint_views(doc: dict, cols: dict, *, selected_test: bool, has_alpha: bo
     ents = entities(doc, cols)
     sel = doc.get("selected")
     views = [
-        ("TimeSeriesView", "Input and output, with fits", "/", ["signals", "fit/y_hat"]),
+        (
+            "TimeSeriesView",
+            "Input and output, with fits",
+            "/",
+            ["signals", "fit/y_hat"]
+            + (["fit/contributions"] if "fit/contributions" in ents else []),
+        ),
         ("TimeSeriesView", "Parameter convergence", "params", None),
         ("TimeSeriesView", "Pseudo-states x̂", "observer/x_hat", None),
         (
@@ -279,7 +294,7 @@ def write_rrd(
                 f"{p}": v
                 for p, v in zip(
                     [r["name"] for r in param_rows(doc) if r["method"] == method],
-                    est["a"] + est["b"],
+                    est["a"] + est["b"] + [v for _, v, _ in extra_input_params(est)],
                     strict=True,
                 )
             }

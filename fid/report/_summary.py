@@ -15,6 +15,7 @@ from ._doc import (
     knows_validation,
     method_columns,
     order_columns,
+    param_key,
     param_rows,
     residual_summary,
     residual_verdict,
@@ -73,8 +74,18 @@ def summary_markdown(doc: dict) -> str:
             f"den = {[round(v, 5) for v in m['den']]}",
             "",
         ]
+        if len(m.get("inputs") or []) > 1:  # several inputs: one numerator each over den
+            lines += [
+                "**Inputs** "
+                + "; ".join(
+                    f"{md_code(i['name'])}: num = {[round(v, 5) for v in i['num']]} "
+                    f"({i['intersample']})"
+                    for i in m["inputs"]
+                ),
+                "",
+            ]
     rows = param_rows(doc)
-    names = sorted({r["name"] for r in rows}, key=lambda s: (s[0], int(s[1:])))
+    names = sorted({r["name"] for r in rows}, key=param_key)
     truth = doc.get("truth") or {}
     extra = method_columns(doc)
     head = (

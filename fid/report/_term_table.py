@@ -11,7 +11,14 @@ from __future__ import annotations
 
 import math
 
-from ._doc import alpha_estimated, has_residual_tests, param_rows, residual_verdict, validated
+from ._doc import (
+    alpha_estimated,
+    has_residual_tests,
+    param_key,
+    param_rows,
+    residual_verdict,
+    validated,
+)
 
 __all__ = ["estimate_table_rows", "format_sig", "split_columns"]
 
@@ -37,7 +44,7 @@ def _pm(v, s) -> str:
 def estimate_table_rows(doc: dict) -> tuple[list[str], list[list[str]], set[int]]:
     """(headers, rows of cell texts, indexes of the rows that are the selected estimate)."""
     rows = param_rows(doc)
-    names = sorted({r["name"] for r in rows}, key=lambda s: (s[0], int(s[1:])))
+    names = sorted({r["name"] for r in rows}, key=param_key)
     heads = ["method", *names, "fit %"]
     alpha = alpha_estimated(doc)
     x0_len = max((len(e.get("x0") or []) for e in doc["estimates"].values()), default=0)
