@@ -333,7 +333,7 @@ def _several_inputs(spec: PipelineSpec) -> None:
         if twice is not None:
             raise SpecError(f"input {twice!r} is named twice in --u: each input once")
         object.__setattr__(spec, "u", us[0] if len(us) == 1 else us)
-    m = spec.m
+    m: object = spec.m
     if isinstance(m, str) and "," in m:
         m = tuple(v.strip() for v in m.split(",") if v.strip())
     if isinstance(m, list):

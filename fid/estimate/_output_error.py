@@ -113,13 +113,13 @@ class OutputErrorModel:
             np.vstack([shifted(bj) for bj in bs]), den2, alpha, g.dt, g.n_grid,
             roots=p2.all_roots(),
         )  # fmt: skip
-        da = 0.0
+        da = np.zeros((g.n_grid, n))
         for j, (uj, how) in enumerate(zip(g.inputs, g.intersamples, strict=True)):
-            da = da - bank2.apply(uj, how, slice(j * n, (j + 1) * n))
+            da -= bank2.apply(uj, how, slice(j * n, (j + 1) * n))
         if x0 is not None:
             fx = rational_response(shifted(x0), p2, alpha, 1 - alpha, self.t)
             da = da - np.atleast_2d(fx.T).T
-        J = [np.asarray(da), cols_u]
+        J = [da, cols_u]
         if x0 is not None:
             J.append(cols_x)
         if self.alpha_free:

@@ -189,16 +189,17 @@ def srivc(
         )
     theta_prev = np.concatenate([a, b, x0 if ic else []])
     converged, step = False, np.inf
-    fy = fu = fus = fx = Phi = Z = None
+    fy = fu = fx = Phi = Z = None
     for it in range(1, max_iter + 1):
-        fy = fu = fus = fx = Phi = Z = None  # noqa: F841 (the last iteration's columns: freed)
+        fy = fu = fx = Phi = Z = None  # noqa: F841 (the last iteration's columns: freed first)
         den = np.concatenate([[1.0], a])
         bank = FilterBank(_bank_rows(n, *_split_b(b, ms)), den, alpha, grid.dt, grid.n_grid)
         # only the columns used: y through λ^n … λ^1 (the target and Φ's y part), each u_i
         # through λ^{m_i-1} … λ^0 and N̂_i (its share of the simulated output), x̂ through
         # λ^{n-1} … λ^0
         fy = bank.apply(y, "foh", slice(0, n + 1))
-        fus, x_hat = [], 0.0
+        fus: list[np.ndarray] = []
+        x_hat = np.zeros(grid.n_grid)
         for i, (ui, how, mi) in enumerate(zip(grid.inputs, grid.intersamples, ms, strict=True)):
             cols = list(range(n + 1 - mi, n + 1)) + [n + 1 + i]
             fu = bank.apply(ui, how, cols)

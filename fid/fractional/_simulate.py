@@ -414,7 +414,9 @@ class FilterBank:
             self._convs[kind] = Convolver(getattr(self, kernels))
         return self._convs[kind]
 
-    def apply(self, x: np.ndarray, intersample: str, cols: slice = slice(None)) -> np.ndarray:
+    def apply(
+        self, x: np.ndarray, intersample: str, cols: slice | list[int] = slice(None)
+    ) -> np.ndarray:
         """Filter x (N,) through every numerator, or those of ``cols``: (N, k), exact for the
         stated interpolation (only the columns asked for are transformed back).
 
@@ -424,7 +426,7 @@ class FilterBank:
             The samples, shape (N,); zero before t_0.
         intersample : str
             ``zoh`` (x held between samples) or ``foh`` (x linear between samples).
-        cols : slice, optional
+        cols : slice or list of int, optional
             The numerators to apply [default: all].
 
         Returns

@@ -73,7 +73,7 @@ def load_table(
     path,
     *,
     t_col: str = "t",
-    u_col: str = "u",
+    u_col: str | list[str] | tuple[str, ...] = "u",
     y_col: str | None = "y",
     drop_nonfinite: bool = False,
     min_samples: int = 2,

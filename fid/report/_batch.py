@@ -43,13 +43,11 @@ def write_summary(path: Path, runs: list[dict], *, force: bool, extra: dict | No
         d = r["doc"]
         if d:
             st = d["structure"]
-            extra = [
+            more = [
                 nm for e in d["estimates"].values() for nm, _, _ in extra_input_params(e)
             ]  # the numerators of a several-input run's second, third … inputs
             for nm in (
-                [f"a{i + 1}" for i in range(st["n"])]
-                + [f"b{j + 1}" for j in range(st["m"])]
-                + extra
+                [f"a{i + 1}" for i in range(st["n"])] + [f"b{j + 1}" for j in range(st["m"])] + more
             ):
                 if nm not in names:
                     names.append(nm)

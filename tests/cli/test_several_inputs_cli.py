@@ -1,0 +1,157 @@
+"""Several inputs from the command line: fid simulate → fid fit from CSV, Parquet and MCAP (and
+a pipeline file), fit.json / signals.parquet / summary.csv / the reports, fid predict, fid
+export's refusal, and the one-line errors (an input named twice, single-input methods only,
+m or intersample of the wrong length, the order search)."""
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import fid as fidlib
+from fid.io import read_run
+
+MODEL = ["--num", "1,2", "--num", "0.5", "--den", "1,3,2.5", "--alpha", "0.7"]
+INPUTS = ["--input", "prbs", "--input", "multisine", "--intersample", "zoh,foh"]
+FIT = ["--alpha", "0.7", "--n", "2", "--m", "2,1", "--intersample", "zoh,foh"]
+TRUE = {"a": [3.0, 2.5], "b1": [1.0, 2.0], "b2": [0.5]}
+# noise-free records: srivc and oe recover θ to round-off (~1e-12); 1e-6 is the issue's bound
+TOL = 1e-6
+
+
+@pytest.fixture(scope="module")
+def logs(tmp_path_factory):
+    from fid import cli
+
+    d = tmp_path_factory.mktemp("miso")
+    for ext in ("csv", "parquet", "mcap"):
+        rc = cli.main(
+            ["simulate", "-o", str(d / f"two.{ext}"), *MODEL, *INPUTS, "--duration", "30",
+             "--seed", "4"]
+        )  # fmt: skip
+        assert rc == 0
+    return d
+
+
+def _check_model(doc, methods=("srivc", "oe")):
+    for m in methods:
+        e = doc["estimates"][m]
+        assert e["theta_names"][:5] == ["a1", "a2", "b1", "b2", "b1_u2"]
+        np.testing.assert_allclose(e["a"], TRUE["a"], atol=TOL)
+        np.testing.assert_allclose(e["inputs"][0]["num"], TRUE["b1"], atol=TOL)
+        np.testing.assert_allclose(e["inputs"][1]["num"], TRUE["b2"], atol=TOL)
+        assert e["b"] == e["inputs"][0]["num"]  # b stays the first input's
+        assert len(e["inputs"][1]["std_num"]) == 1
+    inputs = doc["model"]["inputs"]
+    assert [i["intersample"] for i in inputs] == ["zoh", "foh"]
+    assert doc["model"]["num"] == inputs[0]["num"]
+
+
+def test_simulate_writes_the_sum_of_the_inputs_responses(logs):
+    df = pd.read_csv(logs / "two.csv")
+    assert list(df.columns) == ["t", "u1", "u2", "y", "y_clean"]
+    from fid.fractional import CommensurateTF, simulate
+
+    dt = 0.01
+    y = simulate(CommensurateTF([1, 2], [1, 3, 2.5], 0.7), df.u1, dt, intersample="zoh").y
+    y = y + simulate(CommensurateTF([0.5], [1, 3, 2.5], 0.7), df.u2, dt, intersample="foh").y
+    np.testing.assert_allclose(df.y, y, rtol=0, atol=1e-12)  # the same exact simulations
+    assert np.ptp(df.u1) > 0 and np.ptp(df.u2) > 0 and not np.allclose(df.u1, df.u2)
+
+
+@pytest.mark.parametrize("ext", ["csv", "parquet"])
+def test_fit_tables_two_inputs(fid, logs, tmp_path, ext):
+    out = tmp_path / "run"
+    r = fid("fit", logs / f"two.{ext}", "-o", out, *FIT, "--u-col", "u1,u2")
+    assert r.rc == 0, r.err
+    assert "nc-ls: skipped" in r.err and "rls: skipped" in r.err
+    doc, cols = read_run(out)  # validated against fit.schema.json
+    _check_model(doc)
+    assert [i["name"] for i in doc["model"]["inputs"]] == ["u1", "u2"]
+    assert {"u", "u2", "y_u1_oe", "y_u2_oe"} <= set(cols)
+    np.testing.assert_allclose(cols["y_u1_oe"] + cols["y_u2_oe"], cols["y_hat_oe"], atol=1e-12)
+
+
+def test_fit_mcap_repeated_u(fid, logs, tmp_path):
+    out = tmp_path / "run"
+    r = fid("fit", logs / "two.mcap", "-o", out, *FIT, "--u", "/u1", "--u", "/u2", "--y", "/y")
+    assert r.rc == 0, r.err
+    doc, _ = read_run(out)
+    _check_model(doc)
+    assert [i["name"] for i in doc["model"]["inputs"]] == ["/u1:data", "/u2:data"]
+    assert doc["input"]["selection"]["u_extra"][0]["topic"] == "/u2"
+
+
+def test_pipeline_file_lists(fid, logs, tmp_path):
+    p = tmp_path / "two.toml"
+    p.write_text(
+        'alpha = 0.7\nn = 2\nm = [2, 1]\nu_col = ["u1", "u2"]\nintersample = ["zoh", "foh"]\n'
+        'methods = ["srivc"]\n'
+    )
+    out = tmp_path / "run"
+    r = fid("fit", logs / "two.csv", "-o", out, "--pipeline", p, "--quiet")
+    assert r.rc == 0, r.err
+    doc, _ = read_run(out)
+    _check_model(doc, methods=("srivc",))
+    assert doc["pipeline"]["u_col"] == "u1,u2" and doc["pipeline"]["m"] == [2, 1]
+
+
+def test_library_load_several_inputs(logs):
+    s = fidlib.load(logs / "two.parquet", u_col="u1,u2")
+    assert s.n_inputs == 2 and s.input_names == ("u1", "u2")
+    m = fidlib.load(logs / "two.mcap", u=["/u1", "/u2"], y="/y")
+    np.testing.assert_array_equal(m.u_extra[0], s.u_extra[0])
+
+
+def test_reports_summary_predict_and_export(fid, logs, tmp_path):
+    out = tmp_path / "run"
+    assert fid("fit", logs / "two.csv", "-o", out, *FIT, "--u-col", "u1,u2", "-q").rc == 0
+    r = fid("report", out, "--quiet")
+    assert r.rc == 0, r.err
+    html = (out / "report.html").read_text()
+    assert "b1_u2" in html and "contribution" in html
+    from mcap.reader import make_reader
+
+    with open(out / "report.mcap", "rb") as f:
+        msg = next(m for _, _, m in make_reader(f).iter_messages(topics=["/fid/signals"]))
+    assert set(json.loads(msg.data)["y_contribution"]) == {"u1", "u2"}
+    # summary.csv: the second input's numerator as its own columns
+    summ = tmp_path / "summary.csv"
+    assert fid("summary", tmp_path, "-o", summ).rc == 0
+    row = pd.read_csv(summ).iloc[0]
+    assert abs(row["b1_u2"] - 0.5) < TOL and row["std_b1_u2"] >= 0
+    # predict on another two-input record (seed 4 → same inputs: exact)
+    pred = tmp_path / "pred.csv"
+    r = fid("predict", out, logs / "two.parquet", "-o", pred, "--u-col", "u1,u2")
+    assert r.rc == 0, r.err
+    p = pd.read_csv(pred)
+    assert "u2" in p and np.max(np.abs(p.residual)) < 1e-6 * np.max(np.abs(p.y))
+    fid(
+        "predict", out, logs / "two.parquet", "-o", pred, "--u-col", "u1", "--force"
+    ).assert_clean_error(3, "2 input(s) and the log 1")
+    fid("export", out, "-o", tmp_path / "m.json").assert_clean_error(3, "2 inputs")
+
+
+BAD = [
+    (["--u-col", "u1,u1", *FIT], "'u1' is named twice"),
+    (["--u-col", "u1,u2", *FIT, "--method", "rls"], "rls fits a single input"),
+    (["--u-col", "u1,u2", *FIT[:4], "--m", "2,1,1"], "m must be one value or one per input"),
+    (
+        ["--u-col", "u1,u2", *FIT[:6], "--intersample", "zoh,foh,zoh"],
+        "intersample must be one value or one per input",
+    ),
+    (["--u-col", "u1,u2", "--alpha", "0.7", "--n", "auto", "--m", "1"], "order search"),
+    (["--u-col", "u1", *FIT[:6]], "one input"),
+]
+
+
+@pytest.mark.parametrize(("args", "needle"), BAD)
+def test_errors_are_one_line(fid, logs, tmp_path, args, needle):
+    fid("fit", logs / "two.csv", "-o", tmp_path / "run", *args).assert_clean_error(3, needle)
+
+
+def test_mcap_input_named_twice(fid, logs, tmp_path):
+    args = ["--u", "/u1", "--u", "/u1", "--y", "/y"]
+    r = fid("fit", logs / "two.mcap", "-o", tmp_path / "run", *FIT, *args)
+    r.assert_clean_error(3, "'/u1' is named twice")
