@@ -17,6 +17,10 @@ Cramér–Rao bound, seeds 100–199 1.2×), which decides a 90–98 % coverage 
 
     python benchmarks/accuracy.py [--seeds 50] [--quick] [--out bench_out/accuracy.json]
                                   [--fleet-seeds 20] [--only-fleet]
+                                  [--miso-seeds 200] [--only-miso]
+
+The several-input study (benchmarks/accuracy_miso.py, last) fits a two-input plant with a
+common denominator at 30 dB with srivc and oe and checks bias and 95 % coverage.
 
 The fleet study (``fleet_study``, after the Monte Carlo above) draws the fleet demo of
 ``make fleet-demo`` (fid/batch/_demo.py: 30 logs, 3 units shifted, 1 drifting) at each seed,
@@ -390,7 +394,18 @@ def main() -> None:
     ap.add_argument("--band-only", action="store_true", help="only the frequency-band study")
     ap.add_argument("--fleet-seeds", type=int, default=20, help="fleet demo seeds (default 20)")
     ap.add_argument("--only-fleet", action="store_true", help="only the fleet study")
+    ap.add_argument("--miso-seeds", type=int, default=200, help="several-input seeds (200)")
+    ap.add_argument("--only-miso", action="store_true", help="only the several-input study")
     a = ap.parse_args()
+    if a.only_miso:
+        from accuracy_miso import miso_study
+
+        res = miso_study(8 if a.quick else a.miso_seeds)
+        out = Path(a.out).with_name("miso.json")
+        out.parent.mkdir(parents=True, exist_ok=True)
+        out.write_text(json.dumps(res, indent=1, default=float))
+        print(f"results: {out}")
+        return
     if a.band_only:
         rows, bchecks = band_study(8 if a.quick else a.seeds)
         print_band(rows, bchecks)
@@ -481,6 +496,9 @@ def main() -> None:
     print(f"{n_pass}/{len(checks)} checks pass; {n_failed} seeds failed; wall {wall:.0f} s")
     result["checks"] = [{"check": d, "value": v, "pass": bool(p)} for d, v, p in checks]
     result["fleet"] = fleet_study(4 if a.quick else a.fleet_seeds)
+    from accuracy_miso import miso_study  # the several-input section (benchmarks/accuracy_miso.py)
+
+    result["miso"] = miso_study(8 if a.quick else a.miso_seeds)
     out = Path(a.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(result, indent=1, default=float))

@@ -155,7 +155,7 @@ def simulate(
         intersample=intersample,
     )
     n = run.meta["n_samples"]
-    print(f"wrote {out} ({n} samples, model {run.model})", file=sys.stderr)
+    print(f"wrote {out} ({n} samples, model {run.describe()})", file=sys.stderr)
 
 
 @app.command("inspect")

@@ -122,12 +122,15 @@ class SimulatedTruth:
         The commensurate order.
     x0 : tuple of float or None
         The initial pseudo-state (observable canonical form), None when at rest.
+    num_extra : tuple of tuple of float
+        The numerators of the second, third … inputs of a several-input simulation.
     """
 
     num: tuple[float, ...]
     den: tuple[float, ...]
     alpha: float
     x0: tuple[float, ...] | None = None
+    num_extra: tuple[tuple[float, ...], ...] = ()
 
     @classmethod
     def from_meta(cls, meta: dict) -> SimulatedTruth | None:
@@ -146,11 +149,18 @@ class SimulatedTruth:
         if not 0 < alpha <= 1:
             return None
         x0 = meta.get("x0")
+        inputs = model.get("inputs")
+        extra: tuple[tuple[float, ...], ...] = ()
+        if isinstance(inputs, list) and 1 < len(inputs) <= 64:
+            nums = [i.get("num") if isinstance(i, dict) else None for i in inputs[1:]]
+            if all(_finite_list(v) for v in nums):
+                extra = tuple(tuple(float(x) for x in v) for v in nums)  # type: ignore[union-attr]
         return cls(
             num=tuple(float(v) for v in num),
             den=tuple(float(v) for v in den),
             alpha=float(alpha),
             x0=tuple(float(v) for v in x0) if _finite_list(x0) else None,
+            num_extra=extra,
         )
 
     def to_dict(self) -> dict:
@@ -159,6 +169,7 @@ class SimulatedTruth:
             "den": list(self.den),
             "alpha": self.alpha,
             "x0": None if self.x0 is None else list(self.x0),
+            **({"num_extra": [list(v) for v in self.num_extra]} if self.num_extra else {}),
         }
 
 

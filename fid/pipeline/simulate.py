@@ -29,11 +29,23 @@ class SimulationRun:
     meta : dict
         The settings (model, input, dt, samples, x0, noise, seed, inter-sample), JSON-ready:
         written into the file's ``fid`` metadata.
+    extra_models : tuple of CommensurateTF
+        The models of the second, third … inputs (``columns`` then has ``u1, u2, …`` and no
+        pseudo-state).
     """
 
     columns: dict[str, np.ndarray]
     model: CommensurateTF
     meta: dict
+    extra_models: tuple[CommensurateTF, ...] = ()
+
+    def describe(self) -> str:
+        """The model as text: G, or G1·u1 + G2·u2 + … for several inputs."""
+        if not self.extra_models:
+            return str(self.model)
+        return " + ".join(
+            f"{G}·u{i}" for i, G in enumerate((self.model, *self.extra_models), start=1)
+        )
 
 
 def _check_nonneg(value: float, name: str) -> float:
@@ -158,7 +170,7 @@ def simulate_run(
             "intersample": ",".join(hows) if k > 1 else hows[0],
         }
     )
-    return SimulationRun(columns=columns, model=G, meta=meta)
+    return SimulationRun(columns=columns, model=G, meta=meta, extra_models=tuple(models[1:]))
 
 
 def _numerators(num) -> list[list[float]]:
