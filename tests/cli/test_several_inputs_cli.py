@@ -69,6 +69,8 @@ def test_fit_tables_two_inputs(fid, logs, tmp_path, ext):
     doc, cols = read_run(out)  # validated against fit.schema.json
     _check_model(doc)
     assert [i["name"] for i in doc["model"]["inputs"]] == ["u1", "u2"]
+    if ext == "parquet":  # fid simulate's metadata: the truth of every input
+        assert doc["truth"]["b1_u2"] == 0.5 and doc["truth"]["b2"] == 2.0
     assert {"u", "u2", "y_u1_oe", "y_u2_oe"} <= set(cols)
     np.testing.assert_allclose(cols["y_u1_oe"] + cols["y_u2_oe"], cols["y_hat_oe"], atol=1e-12)
 

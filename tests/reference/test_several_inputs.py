@@ -110,3 +110,39 @@ def test_noisy_two_inputs_within_their_standard_errors():
         est = rec.results[m].estimate
         std = np.concatenate([est.std_a, *est.std_numerators])
         assert np.all(np.abs(_theta(est) - TRUE) < 4 * std), (m, _theta(est), std)
+
+
+def test_non_uniform_two_inputs_exact():
+    # a non-uniform log consistent with the assumptions: u1 held and u2 linear between the
+    # kept samples, simulated exactly on the 1 ms grid they lie on, y read at the samples.
+    # fid's grid (median interval / 10 = 1 ms here) holds each input as stated, so srivc
+    # recovers θ to the 1e-6 (measured 5e-13 relative: at convergence its equation
+    # error is the output error, zero here, whatever y does between samples)
+    h, n_fine = 0.001, 20001
+    rng = np.random.default_rng(5)
+    steps = rng.integers(7, 14, size=n_fine // 7)  # intervals of 7 … 13 ms
+    rows = np.concatenate([[0], np.cumsum(steps)])
+    rows = rows[rows < n_fine]
+    g = np.arange(rows[-1] + 1)
+    t = h * g
+    u1_s = np.repeat(rng.choice([-1.0, 1.0], rows.size // 30 + 1), 30)[: rows.size]
+    u2_s = np.sin(0.9 * t[rows]) + 0.5 * np.sin(2.3 * t[rows] + 0.3)
+    u1_g = u1_s[np.searchsorted(rows, g, side="right") - 1]
+    u2_g = np.interp(g, rows, u2_s)
+    y_g = simulate(CommensurateTF(NUM1, DEN, ALPHA), u1_g, h, intersample="zoh").y
+    y_g = y_g + simulate(CommensurateTF(NUM2, DEN, ALPHA), u2_g, h, intersample="foh").y
+    sig = Signals(
+        t=t[rows],
+        u=u1_s,
+        y=y_g[rows],
+        names={"t": "t", "u": "u1", "y": "y"},
+        source=Source("mem", "0", "csv"),
+        dt=None,
+        u_extra=(u2_s,),
+        u_extra_names=("u2",),
+    )
+    spec = build_spec(alpha=ALPHA, n=2, m="2,1", intersample="zoh,foh", methods="srivc")
+    rec = fit_run(sig, spec)
+    assert "non-uniform" in rec.grid_note
+    err = np.max(np.abs(_theta(rec.results["srivc"].estimate) / TRUE - 1))
+    assert err < 1e-6, err
