@@ -768,6 +768,74 @@ def bench_memory(quick):
     )
 
 
+@section("inputs")
+def bench_inputs(quick):
+    """Several inputs: srivc and oe with 1, 2 and 3 inputs through one denominator (N = 1e5),
+    per fit and per iteration; the cost should grow linearly with the inputs (each input is
+    filtered once per iteration), ratios against the one-input fit of this run."""
+    from fid.estimate import least_squares, output_error, srivc
+    from fid.excitation import excitation
+    from fid.fractional import CommensurateTF, simulate
+    from fid.prefilter import make_grid, prefilter
+    from fid.types import FilterSpec, ModelStructure, Signals, Source
+
+    N = 2 * 10**4 if quick else 10**5
+    dt, alpha, den = 0.01, 0.7, [1.0, 3.0, 2.5]
+    nums = [[1.0, 2.0], [0.5], [1.0, -0.5]]
+    t = dt * np.arange(N)
+    wb = CommensurateTF(nums[0], den, alpha).bandwidth()
+    us = [excitation(k, t, wb, seed=i) for i, k in enumerate(("prbs", "multisine", "chirp"))]
+    hows = ["zoh", "foh", "zoh"]
+    spec = FilterSpec("svf", omega=2.0)
+    rows, base = [], None
+    for k in (1, 2, 3):
+        y = sum(
+            simulate(CommensurateTF(nums[i], den, alpha), us[i], dt, intersample=hows[i]).y
+            for i in range(k)
+        )
+        y = y + 0.01 * np.random.default_rng(0).standard_normal(N)
+        sig = Signals(
+            t=t, u=us[0], y=y, names={"t": "t", "u": "u1", "y": "y"},
+            source=Source("bench", "", "csv"), dt=dt, u_extra=tuple(us[1:k]),
+            u_extra_names=tuple(f"u{i + 1}" for i in range(1, k)),
+        )  # fmt: skip
+        g = make_grid(sig, ",".join(hows[:k]))
+        st = ModelStructure(alpha, 2, 2, tuple(len(b) for b in nums[1:k]))
+        box: dict = {}
+
+        def run_ls(g=g, st=st, box=box):
+            box["ls"] = least_squares(prefilter(g, st, spec))
+
+        def run_iv(g=g, st=st, box=box):
+            box["iv"] = srivc(g, st, box["ls"].a, box["ls"].b_all)
+
+        def run_oe(g=g, st=st, box=box):
+            box["oe"] = output_error(g, st, box["iv"].a, box["iv"].b_all)
+
+        t_ls, t_iv, t_oe = median_time(run_ls, 5), median_time(run_iv, 5), median_time(run_oe, 3)
+        per_iv, per_oe = t_iv / box["iv"].n_iter, t_oe / box["oe"].n_iter
+        base = base or (t_ls, per_iv, per_oe)
+        rows.append(
+            [
+                k,
+                fmt_s(t_ls),
+                f"{t_ls / base[0]:.2f}",
+                fmt_s(t_iv),
+                box["iv"].n_iter,
+                f"{per_iv / base[1]:.2f}",
+                fmt_s(t_oe),
+                box["oe"].n_iter,
+                f"{per_oe / base[2]:.2f}",
+            ]
+        )
+    table(
+        f"several inputs, N = {N:.0e}: ls, srivc, oe; 'x 1' = time (per iteration for srivc "
+        "and oe) against one input",
+        ["inputs", "ls", "x 1", "srivc", "iter", "x 1 /iter", "oe", "evals", "x 1 /eval"],
+        rows,
+    )
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__)
     p.add_argument("--only", nargs="*", choices=sorted(SECTIONS))
