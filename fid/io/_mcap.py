@@ -152,9 +152,8 @@ def load_mcap(
 
     path = Path(path)
     dt_resample = _check_settings(time, align, resample, reader)
-    req_us = [
-        parse_signal(v, "--u") for v in input_columns([u] if isinstance(u, str) else u, "--u")
-    ]
+    wanted = [u] if isinstance(u, str) else list(input_columns(u, "--u"))
+    req_us = [parse_signal(v, "--u") for v in wanted]
     req_y = parse_signal(y, "--y")
     if len(set(req_us)) != len(req_us):
         twice = next(r for i, r in enumerate(req_us) if r in req_us[:i])

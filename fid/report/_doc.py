@@ -88,7 +88,8 @@ def extra_input_params(est: dict) -> list[tuple[str, float | None, float | None]
 def input_names(doc: dict) -> list[str]:
     """Every input's name, in order (fit.json ``model.inputs``; one ``u`` for an older run)."""
     inputs = (doc.get("model") or {}).get("inputs") or []
-    return [str(i.get("name")) for i in inputs] or [str(doc["input"]["columns"].get("u"))]
+    first = ((doc.get("input") or {}).get("columns") or {}).get("u") or "u"
+    return [str(i.get("name")) for i in inputs] or [str(first)]
 
 
 def extra_input_series(doc: dict, cols: dict) -> list[tuple[str, str]]:

@@ -48,11 +48,10 @@ def model_inputs(rec, est) -> list[dict]:
 
 
 def estimate_inputs(rec, est) -> list[dict]:
-    """An estimate's ``inputs`` in fit.json: each input's name, numerator b and its standard
-    errors (``num``/``std_num``, highest power of s^α first), in order."""
+    """An estimate's ``inputs`` in fit.json: each input's numerator b and its standard errors
+    (``num``/``std_num``, highest power of s^α first), in the order of ``model.inputs`` (which
+    names them: an estimate is the same whatever the log calls its columns)."""
     return [
-        {"name": name, "num": json_num(b), "std_num": json_num(sb)}
-        for name, b, sb in zip(
-            rec.signals.input_names, est.numerators, est.std_numerators, strict=True
-        )
+        {"num": json_num(b), "std_num": json_num(sb)}
+        for b, sb in zip(est.numerators, est.std_numerators, strict=True)
     ]

@@ -56,6 +56,10 @@ def test_fit_mcap_equals_fit_csv(fid, tmp_path):
     assert da["input"]["format"] == "mcap" and da["input"]["n_samples"] == 10001
     cols = {"t": "header stamp", "u": "/u_stamped:data", "y": "/y_stamped:data"}
     assert da["input"]["columns"] == cols
+    # model.inputs names each input as the log does (the topic:field, the column): the rest of
+    # the model is the same
+    assert [i.pop("name") for i in da["model"]["inputs"]] == ["/u_stamped:data"]
+    assert [i.pop("name") for i in db["model"]["inputs"]] == ["u"]
     assert da["estimates"] == db["estimates"] and da["model"] == db["model"]
 
 
