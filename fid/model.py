@@ -165,7 +165,7 @@ class FittedRun:
             raise SpecError(
                 f"{what} approximates one transfer function; this run's model has {k} inputs "
                 "(one numerator each over a common denominator): use fid.load_run(...)."
-                "estimate().models for N_i/D, or fit one input at a time"
+                "to_control() for a 1×k python-control system, or .estimate().models for N_i/D"
             )
 
     def rational(
@@ -193,7 +193,7 @@ class FittedRun:
         """
         from .rational import rational_approximation
 
-        self._single_input(method, "the rational approximation (fid export, to_control)")
+        self._single_input(method, "the rational approximation (fid export)")
         return rational_approximation(
             self.estimate(method).model, band or self.default_band(), order, margin=margin
         )
@@ -213,8 +213,35 @@ class FittedRun:
         ``max_phase_error_deg``. ``form="tf"`` gives a ``control.TransferFunction``,
         ``form="ss"`` a cascade ``control.StateSpace`` of the same model, well conditioned for
         time responses (see :meth:`fid.rational.RationalModel.to_control`).
+
+        A several-input model gives a 1 × k system (one column per input): ``tf`` combines
+        each input's approximation of N_i/D; ``ss`` stacks their realisations (block-diagonal
+        A and B, C and D side by side: each input keeps its own copy of D's states, so the
+        realisation is not minimal).
         """
-        return self.rational(band, order, method=method, margin=margin).to_control(form)
+        est = self.estimate(method)
+        if len(est.models) == 1:
+            return self.rational(band, order, method=method, margin=margin).to_control(form)
+        from .rational import rational_approximation
+
+        parts = [
+            rational_approximation(G, band or self.default_band(), order, margin=margin).to_control(
+                form
+            )
+            for G in est.models
+        ]
+        import control
+
+        if form == "tf":
+            return control.combine_tf([parts])
+        from scipy.linalg import block_diag
+
+        return control.ss(
+            block_diag(*(p.A for p in parts)),
+            block_diag(*(p.B for p in parts)),
+            np.hstack([p.C for p in parts]),
+            np.hstack([p.D for p in parts]),
+        )
 
     def default_band(self) -> tuple[float, float]:
         """The run's frequency grid's span, else 1e-2…1e2 rad/s."""

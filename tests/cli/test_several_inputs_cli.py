@@ -157,3 +157,24 @@ def test_mcap_input_named_twice(fid, logs, tmp_path):
     args = ["--u", "/u1", "--u", "/u1", "--y", "/y"]
     r = fid("fit", logs / "two.mcap", "-o", tmp_path / "run", *FIT, *args)
     r.assert_clean_error(3, "'/u1' is named twice")
+
+
+def test_to_control_is_one_by_k(fid, logs, tmp_path):
+    pytest.importorskip("control", reason="python-control (fid[control]) is not installed")
+    from fid.rational import rational_approximation
+
+    out = tmp_path / "run"
+    assert fid("fit", logs / "two.csv", "-o", out, *FIT, "--u-col", "u1,u2", "-q").rc == 0
+    run = fidlib.load_run(out)
+    models = run.estimate().models
+    band = run.default_band()
+    w = np.geomspace(band[0] * 10, band[1] / 10, 7)  # inside the band the error is stated for
+    for form in ("tf", "ss"):
+        sys_ = run.to_control(form=form)
+        assert (sys_.noutputs, sys_.ninputs) == (1, 2)
+        fr = np.asarray(sys_(1j * w)).reshape(2, -1)
+        for i, G in enumerate(models):
+            # each column is input i's rational approximation: within its own stated error
+            stated = rational_approximation(G, band, 6).max_magnitude_error_db
+            err_db = np.abs(20 * np.log10(np.abs(fr[i] / G(1j * w))))
+            assert np.all(err_db <= stated + 1e-9), (form, i, err_db.max(), stated)
