@@ -173,14 +173,30 @@ def _residual_test(est: Estimate, sc: Score, plan: RunPlan):
     from ..validation import residual_test
 
     y, u, k = np.asarray(plan.signals.y), np.asarray(plan.signals.u), plan.n_estimation
+    more = plan.signals.u_extra  # several inputs: the first one is the test's u
     if sc.y_hat_validation is not None and plan.validation_signals is not None:
         v = plan.validation_signals
         e, uu = np.asarray(v.y) - sc.y_hat_validation, np.asarray(v.u)
+        more = v.u_extra
     elif plan.held_out:
         e, uu = y[k:] - sc.y_hat[k:], u[k:]
+        more = tuple(np.asarray(x)[k:] for x in more)
     else:
         e, uu = y - sc.y_hat, u
     try:
-        return residual_test(e, uu), []
+        test = residual_test(e, uu)
     except FidError as exc:
         return None, [f"{est.method}: no residual test — {exc}"]
+    notes = []
+    for name, ui in zip(plan.signals.u_extra_names, more, strict=False):
+        try:
+            other = residual_test(e, np.asarray(ui))
+        except FidError:
+            continue
+        if not other.independent:  # the model misses what this input drives
+            notes.append(
+                f"{est.method}: the residuals correlate with input {name!r} "
+                f"({other.cross_outside} of {other.cross.size} lags outside the bounds): its "
+                "numerator may need another m, or the inputs another n"
+            )
+    return test, notes
