@@ -16,7 +16,7 @@ import numpy as np
 
 from .errors import SpecError
 
-__all__ = ["contributions", "per_input", "split_list"]
+__all__ = ["contributions", "normalise_spec_inputs", "per_input", "split_list"]
 
 
 def split_list(value) -> tuple[str, ...]:
@@ -96,3 +96,63 @@ def contributions(models: Sequence, inputs: Sequence, dt: float, intersamples: S
         np.asarray(simulate(G, u, dt, intersample=how).y)
         for G, u, how in zip(models, inputs, intersamples, strict=True)
     ]
+
+
+def normalise_spec_inputs(spec) -> None:
+    """Normalise a PipelineSpec's per-input settings in place (its ``__post_init__``):
+    ``u_col`` and ``intersample`` as comma-separated strings, ``u`` a string or a tuple of
+    several, ``m`` an int, "auto" or a tuple of one m per input.
+
+    Parameters
+    ----------
+    spec : PipelineSpec
+        The settings being built.
+
+    Raises
+    ------
+    SpecError
+        An input named twice, or ``m``/``u``/``u_col``/``intersample`` of the wrong type.
+    """
+    from .errors import describe_value
+
+    for name in ("u_col", "intersample"):
+        v = getattr(spec, name)
+        if isinstance(v, (list, tuple)):
+            if not all(isinstance(x, str) for x in v):
+                raise SpecError(
+                    f"{name} must be a string or a list of strings, got {describe_value(v)}"
+                )
+            object.__setattr__(spec, name, ",".join(split_list(v)))
+    u_cols = split_list(spec.u_col) if isinstance(spec.u_col, str) else ()
+    twice = next((c for i, c in enumerate(u_cols) if c in u_cols[:i]), None)
+    if twice is not None:
+        raise SpecError(f"input {twice!r} is named twice in --u-col {spec.u_col}: each input once")
+    if isinstance(spec.u, (list, tuple)):
+        if not all(isinstance(x, str) for x in spec.u) or not spec.u:
+            raise SpecError(
+                f"u must be TOPIC[:FIELD] or a list of them, got {describe_value(spec.u)}"
+            )
+        us = tuple(spec.u)
+        twice = next((c for i, c in enumerate(us) if c in us[:i]), None)
+        if twice is not None:
+            raise SpecError(f"input {twice!r} is named twice in --u: each input once")
+        object.__setattr__(spec, "u", us[0] if len(us) == 1 else us)
+    m: object = spec.m
+    if isinstance(m, str) and "," in m:
+        m = tuple(v.strip() for v in m.split(",") if v.strip())
+    if isinstance(m, list):
+        m = tuple(m)
+    if isinstance(m, tuple):
+        try:
+            if any(isinstance(v, bool) for v in m):
+                raise TypeError
+            ms = tuple(int(v) for v in m)
+            if any(float(v) != int(v) for v in m):
+                raise ValueError
+        except (TypeError, ValueError):
+            raise SpecError(
+                f"m must be integers, one per input, got {describe_value(spec.m)}"
+            ) from None
+        if not ms:
+            raise SpecError("m must list at least one value")
+        object.__setattr__(spec, "m", ms[0] if len(ms) == 1 else ms)

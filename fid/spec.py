@@ -104,9 +104,10 @@ class PipelineSpec:
     source: str | None = field(default=None, compare=False)
 
     def __post_init__(self) -> None:
+        from .inputs import normalise_spec_inputs
         from .types import ModelStructure
 
-        _several_inputs(self)
+        normalise_spec_inputs(self)
         _check_types(self)
         if int(self.max_order) != self.max_order or not 1 <= self.max_order <= 6:
             raise SpecError(f"max-order must be an integer from 1 to 6, got {self.max_order}")
@@ -302,56 +303,6 @@ def _check_types(spec: PipelineSpec) -> None:
     if not all(is_num(v) and math.isfinite(v) for v in th):
         bad = next(v for v in th if not (is_num(v) and math.isfinite(v)))
         raise SpecError(f"theta0 must be finite numbers, got {describe_value(bad)}")
-
-
-def _several_inputs(spec: PipelineSpec) -> None:
-    """Normalise the per-input settings (docs/several-inputs.md): ``u_col`` and
-    ``intersample`` as comma-separated strings, ``u`` a string or a tuple of several, ``m`` an
-    int, "auto" or a tuple of one m per input (no input named twice)."""
-    from .errors import describe_value
-    from .inputs import split_list
-
-    for name in ("u_col", "intersample"):
-        v = getattr(spec, name)
-        if isinstance(v, (list, tuple)):
-            if not all(isinstance(x, str) for x in v):
-                raise SpecError(
-                    f"{name} must be a string or a list of strings, got {describe_value(v)}"
-                )
-            object.__setattr__(spec, name, ",".join(split_list(v)))
-    u_cols = split_list(spec.u_col) if isinstance(spec.u_col, str) else ()
-    twice = next((c for i, c in enumerate(u_cols) if c in u_cols[:i]), None)
-    if twice is not None:
-        raise SpecError(f"input {twice!r} is named twice in --u-col {spec.u_col}: each input once")
-    if isinstance(spec.u, (list, tuple)):
-        if not all(isinstance(x, str) for x in spec.u) or not spec.u:
-            raise SpecError(
-                f"u must be TOPIC[:FIELD] or a list of them, got {describe_value(spec.u)}"
-            )
-        us = tuple(spec.u)
-        twice = next((c for i, c in enumerate(us) if c in us[:i]), None)
-        if twice is not None:
-            raise SpecError(f"input {twice!r} is named twice in --u: each input once")
-        object.__setattr__(spec, "u", us[0] if len(us) == 1 else us)
-    m: object = spec.m
-    if isinstance(m, str) and "," in m:
-        m = tuple(v.strip() for v in m.split(",") if v.strip())
-    if isinstance(m, list):
-        m = tuple(m)
-    if isinstance(m, tuple):
-        try:
-            if any(isinstance(v, bool) for v in m):
-                raise TypeError
-            ms = tuple(int(v) for v in m)
-            if any(float(v) != int(v) for v in m):
-                raise ValueError
-        except (TypeError, ValueError):
-            raise SpecError(
-                f"m must be integers, one per input, got {describe_value(spec.m)}"
-            ) from None
-        if not ms:
-            raise SpecError("m must list at least one value")
-        object.__setattr__(spec, "m", ms[0] if len(ms) == 1 else ms)
 
 
 def _check_rls(spec: PipelineSpec) -> None:
