@@ -78,7 +78,11 @@ def log_parameters(run: dict) -> tuple[list[str], list[float], list[list[float]]
     names = [f"a{i + 1}" for i in range(len(sel["a"]))] + [
         f"b{j + 1}" for j in range(len(sel["b"]))
     ]
+    from ..report._doc import extra_input_params
+
     value, std = list(sel["a"]) + list(sel["b"]), list(sel["std_a"]) + list(sel["std_b"])
+    for nm, v, s in extra_input_params(sel):  # several inputs: b1_u2 …
+        names, value, std = names + [nm], value + [v], std + [s]
     if (d.get("alpha") or {}).get("mode") == "auto" and sel.get("std_alpha") is not None:
         names, value, std = names + ["alpha"], value + [sel["alpha"]], std + [sel["std_alpha"]]
     if any(v is None for v in value + std):

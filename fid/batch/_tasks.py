@@ -40,6 +40,8 @@ def selected_estimate(record) -> dict | None:
     full covariance, for the fleet statistics (fit.json keeps only standard errors)."""
     import numpy as np
 
+    from ..types import numerator_names
+
     res = record.results.get(record.selected) if record.selected else None
     if res is None:
         return None
@@ -48,6 +50,12 @@ def selected_estimate(record) -> dict | None:
     value = list(np.concatenate([e.a, e.b]))
     cov = np.asarray(e.cov_ab, dtype=float)
     tn = list(e.theta_names)
+    extra = numerator_names(e.structure.ms)[e.structure.m :]  # several inputs: b1_u2 …
+    if extra and all(k in tn for k in extra):
+        k = e.structure.n + e.structure.m  # [a; b] lead θ, in cov_ab's order
+        idx = list(range(k)) + [tn.index(x) for x in extra]
+        names, value = names + extra, value + [float(v) for b in e.b_extra for v in b]
+        cov = np.asarray(e.cov, dtype=float)[np.ix_(idx, idx)]
     if "alpha" in tn and all(k in tn for k in names):
         idx = [tn.index(k) for k in names + ["alpha"]]
         names, value = names + ["alpha"], value + [float(e.structure.alpha)]

@@ -178,3 +178,15 @@ def test_to_control_is_one_by_k(fid, logs, tmp_path):
             stated = rational_approximation(G, band, 6).max_magnitude_error_db
             err_db = np.abs(20 * np.log10(np.abs(fr[i] / G(1j * w))))
             assert np.all(err_db <= stated + 1e-9), (form, i, err_db.max(), stated)
+
+
+def test_batch_fleet_parameters_include_every_input(logs, tmp_path):
+    from fid.batch._tasks import selected_estimate
+    from fid.pipeline.fit import fit_run
+    from fid.spec import build_spec
+
+    sig = fidlib.load(logs / "two.parquet", u_col="u1,u2")
+    rec = fit_run(sig, build_spec(alpha=0.7, n=2, m="2,1", intersample="zoh,foh"))
+    est = selected_estimate(rec)
+    assert est["names"] == ["a1", "a2", "b1", "b2", "b1_u2"]
+    assert abs(est["value"][-1] - 0.5) < TOL and np.shape(est["cov"]) == (5, 5)
