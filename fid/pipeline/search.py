@@ -450,9 +450,12 @@ def search_order(
     tol: float = 1e-9,
     max_iter: int = 30,
     progress: Callable[[str], None] | None = None,
+    m_extra_of: Callable[[int], tuple[int, ...]] | None = None,
 ) -> OrderSearch:
     """srivc for every (n, m) with m ≤ n; ``score(est)`` gives the :class:`Score` (fit %,
-    validation fit %, σ̂²) of a stable estimate.
+    validation fit %, σ̂²) of a stable estimate. ``m_extra_of(m)`` gives the numerator sizes
+    of the second, third … inputs of a several-input grid for a first-input m (a structure
+    where one of them exceeds n is skipped).
 
     Raises
     ------
@@ -464,13 +467,14 @@ def search_order(
     estimates: dict[tuple[int, int], Estimate] = {}
     for n in n_values:
         for m in m_values:
-            if m > n:
+            m_extra = m_extra_of(m) if m_extra_of is not None else ()
+            if m > n or any(v > n for v in m_extra):
                 continue
             if progress:
                 progress(f"order n={n}, m={m}")
             row, est, search = _order_row(
                 grid, n, m, alpha=alpha, ic=ic, prefilter=prefilter, score=score, tol=tol,
-                max_iter=max_iter,
+                max_iter=max_iter, m_extra=m_extra,
             )  # fmt: skip
             rows.append(row)
             if est is not None:
@@ -500,6 +504,7 @@ def _order_row(
     score: Callable[[Estimate], Score],
     tol: float,
     max_iter: int,
+    m_extra: tuple[int, ...] = (),
 ) -> tuple[dict, Estimate | None, AlphaSearch | None]:
     """One structure of the order search: its table row, its srivc fit and its α search."""
     N = grid.n_samples
@@ -507,7 +512,7 @@ def _order_row(
         "n": n,
         "m": m,
         "alpha": None,
-        "p": n + m + (n if ic else 0) + (1 if alpha == "auto" else 0),
+        "p": n + m + sum(m_extra) + (n if ic else 0) + (1 if alpha == "auto" else 0),
         "fit_percent": None,
         "validation_fit_percent": None,
         "sigma2": None,
@@ -521,11 +526,12 @@ def _order_row(
     try:
         if alpha == "auto":
             search = search_alpha(
-                grid, n, m, ic=ic, prefilter=prefilter, tol=tol, max_iter=max_iter
-            )
+                grid, n, m, ic=ic, prefilter=prefilter, tol=tol, max_iter=max_iter,
+                m_extra=m_extra,
+            )  # fmt: skip
             est = search.estimate
         else:
-            st = ModelStructure(float(alpha), n, m)
+            st = ModelStructure(float(alpha), n, m, m_extra)
             est = srivc_at(grid, st, ic=ic, prefilter=prefilter, tol=tol, max_iter=max_iter)
     except FidError as exc:
         row["note"] = str(exc).split(";")[0]

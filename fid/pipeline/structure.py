@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -80,7 +81,7 @@ def resolve_structure(
     n, m, alpha = spec.n, spec.m_first, spec.alpha
     order = a_search = prior = None
     grid = plan.estimation_grid
-    m_extra = _m_extra(plan, spec)
+    m_extra_of = _m_extra(plan, spec)
     common = dict(
         ic=plan.ic,
         prefilter=spec.prefilter,
@@ -96,6 +97,7 @@ def resolve_structure(
                 n_values=range(1, spec.max_order + 1) if n == "auto" else [int(n)],
                 m_values=range(1, spec.max_order + 1) if m == "auto" else [int(m)],
                 score=scorer,
+                m_extra_of=m_extra_of,
                 **common,  # type: ignore[arg-type]
             )
         n, m = order.chosen
@@ -107,7 +109,7 @@ def resolve_structure(
                 grid,
                 int(n),
                 int(m),
-                m_extra=m_extra,
+                m_extra=m_extra_of(int(m)),
                 **common,  # type: ignore[arg-type]
             )
     warnings: list[str] = []
@@ -116,13 +118,14 @@ def resolve_structure(
         prior = a_search.estimate  # with the joint (θ, α) covariance
         if a_search.hit_bound:
             warnings.append(f"alpha: {a_search.note.split('; ')[-1]}")
-    structure = ModelStructure(float(alpha), int(n), int(m), m_extra)
+    structure = ModelStructure(float(alpha), int(n), int(m), m_extra_of(int(m)))
     _check_sizes(plan, spec, structure)
     return StructureChoice(structure, a_search, order, prior, tuple(warnings))
 
 
-def _m_extra(plan: RunPlan, spec: PipelineSpec) -> tuple[int, ...]:
-    """m of the second, third … inputs (one given m applies to every input)."""
+def _m_extra(plan: RunPlan, spec: PipelineSpec) -> Callable[[int], tuple[int, ...]]:
+    """m of the second, third … inputs for a first-input m: one m (given, or searched with
+    ``--m auto``) applies to every input; a list gives each input its own."""
     k = plan.signals.n_inputs
     if k == 1:
         if spec.m_extra:
@@ -130,13 +133,11 @@ def _m_extra(plan: RunPlan, spec: PipelineSpec) -> tuple[int, ...]:
                 f"m lists {1 + len(spec.m_extra)} values (one per input) but the log has one "
                 "input; give one m, or name every input (--u-col a,b or repeated --u)"
             )
-        return ()
-    if spec.n == "auto" or spec.m == "auto":
-        raise SpecError(
-            f"--n auto and --m auto (the order search) fit one input; this log has {k}: give n "
-            "and m (one m, or one per input: --m 2,1)"
-        )
-    return spec.m_per_input(k)[1:]
+        return lambda m: ()
+    if spec.m == "auto" or not spec.m_extra:
+        return lambda m: (m,) * (k - 1)
+    fixed = spec.m_per_input(k)[1:]
+    return lambda m: fixed
 
 
 def _check_sizes(plan: RunPlan, spec: PipelineSpec, structure: ModelStructure) -> None:

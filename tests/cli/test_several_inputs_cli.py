@@ -143,7 +143,6 @@ BAD = [
         ["--u-col", "u1,u2", *FIT[:6], "--intersample", "zoh,foh,zoh"],
         "intersample must be one value or one per input",
     ),
-    (["--u-col", "u1,u2", "--alpha", "0.7", "--n", "auto", "--m", "1"], "order search"),
     (["--u-col", "u1", *FIT[:6]], "one input"),
 ]
 
@@ -190,3 +189,16 @@ def test_batch_fleet_parameters_include_every_input(logs, tmp_path):
     est = selected_estimate(rec)
     assert est["names"] == ["a1", "a2", "b1", "b2", "b1_u2"]
     assert abs(est["value"][-1] - 0.5) < TOL and np.shape(est["cov"]) == (5, 5)
+
+
+def test_order_search_with_several_inputs(fid, logs, tmp_path):
+    # --n auto with one m per input: only n is searched (n = 1 is skipped: m = 2 > n);
+    # noise-free, so BIC picks the true n = 2 and θ is exact
+    out = tmp_path / "run"
+    args = ["--alpha", "0.7", "--n", "auto", "--m", "2,1", "--intersample", "zoh,foh"]
+    r = fid("fit", logs / "two.csv", "-o", out, "--u-col", "u1,u2", *args, "--method", "srivc")
+    assert r.rc == 0, r.err
+    doc, _ = read_run(out)
+    assert doc["structure_search"]["chosen"] == {"n": 2, "m": 2}
+    assert all(row["m"] == 2 for row in doc["structure_search"]["table"])
+    _check_model(doc, methods=("srivc",))
