@@ -3,8 +3,6 @@ a pipeline file), fit.json / signals.parquet / summary.csv / the reports, fid pr
 export's refusal, and the one-line errors (an input named twice, single-input methods only,
 m or intersample of the wrong length, the order search)."""
 
-import json
-
 import numpy as np
 import pandas as pd
 import pytest
@@ -111,13 +109,18 @@ def test_reports_summary_predict_and_export(fid, logs, tmp_path):
     assert fid("fit", logs / "two.csv", "-o", out, *FIT, "--u-col", "u1,u2", "-q").rc == 0
     r = fid("report", out, "--quiet")
     assert r.rc == 0, r.err
+    _, cols = read_run(out)
     html = (out / "report.html").read_text()
     assert "b1_u2" in html and "contribution" in html
     from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
 
     with open(out / "report.mcap", "rb") as f:
-        msg = next(m for _, _, m in make_reader(f).iter_messages(topics=["/fid/signals"]))
-    assert set(json.loads(msg.data)["y_contribution"]) == {"u1", "u2"}
+        schema, _, msg = next(make_reader(f).iter_messages(topics=["/fid/signals"]))
+    block = DecoderFactory().decoder_for("cdr", schema)(msg.data)  # the first samples
+    np.testing.assert_array_equal(block.u2, cols["u2"][: len(block.u2)])
+    share = np.asarray(block.y_u1_oe) + np.asarray(block.y_u2_oe)
+    np.testing.assert_allclose(share, np.asarray(block.y_hat_oe), rtol=0, atol=1e-12)
     # summary.csv: the second input's numerator as its own columns
     summ = tmp_path / "summary.csv"
     assert fid("summary", tmp_path, "-o", summ).rc == 0
