@@ -21,6 +21,10 @@ Cramér–Rao bound, seeds 100–199 1.2×), which decides a 90–98 % coverage 
 
 The dead-time study (``benchmarks/accuracy_delay.py``, after the band study) fits the plant
 with a transport delay τ = 0.37 s and 0.437 s, given and estimated, and α and τ together.
+                                  [--miso-seeds 200] [--only-miso]
+
+The several-input study (benchmarks/accuracy_miso.py, last) fits a two-input plant with a
+common denominator at 30 dB with srivc and oe and checks bias and 95 % coverage.
 
 The fleet study (``fleet_study``, after the Monte Carlo above) draws the fleet demo of
 ``make fleet-demo`` (fid/batch/_demo.py: 30 logs, 3 units shifted, 1 drifting) at each seed,
@@ -420,6 +424,8 @@ def main() -> None:
     ap.add_argument("--only-fleet", action="store_true", help="only the fleet study")
     ap.add_argument("--delay-seeds", type=int, default=60, help="dead-time seeds (default 60)")
     ap.add_argument("--only-delay", action="store_true", help="only the dead-time study")
+    ap.add_argument("--miso-seeds", type=int, default=200, help="several-input seeds (200)")
+    ap.add_argument("--only-miso", action="store_true", help="only the several-input study")
     a = ap.parse_args()
     for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
         os.environ.setdefault(var, "1")  # one BLAS thread per worker: 2 workers on 2 cores
@@ -433,6 +439,15 @@ def main() -> None:
         out = Path(a.out).with_name("delay_accuracy.json")
         out.parent.mkdir(parents=True, exist_ok=True)
         out.write_text(json.dumps(rec, indent=1, default=float))
+        print(f"results: {out}")
+        return
+    if a.only_miso:
+        from accuracy_miso import miso_study
+
+        res = miso_study(8 if a.quick else a.miso_seeds)
+        out = Path(a.out).with_name("miso.json")
+        out.parent.mkdir(parents=True, exist_ok=True)
+        out.write_text(json.dumps(res, indent=1, default=float))
         print(f"results: {out}")
         return
     if a.band_only:
@@ -527,6 +542,9 @@ def main() -> None:
     print(f"{n_pass}/{len(checks)} checks pass; {n_failed} seeds failed; wall {wall:.0f} s")
     result["checks"] = [{"check": d, "value": v, "pass": bool(p)} for d, v, p in checks]
     result["fleet"] = fleet_study(4 if a.quick else a.fleet_seeds)
+    from accuracy_miso import miso_study  # the several-input section (benchmarks/accuracy_miso.py)
+
+    result["miso"] = miso_study(8 if a.quick else a.miso_seeds)
     out = Path(a.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(result, indent=1, default=float))

@@ -430,11 +430,11 @@ class FilterBank:
             self._convs[kind] = Convolver(getattr(self, kernels))
         return self._convs[kind]
 
-    def _delayed_kernel(self, kind: str, r: float, cols: slice) -> np.ndarray:
+    def _delayed_kernel(self, kind: str, r: float, cols: slice | list[int]) -> np.ndarray:
         """A kernel of the numerators ``cols`` on the grid t_j − r (0 < r < dt): ``step``,
         ``hat``, ``hat_first`` or ``impulse`` (for :meth:`rate`); each computed when first
         asked for and kept for the last (r, cols)."""
-        key = (r, cols.start, cols.stop, cols.step)
+        key = (r, str(cols))
         if self._shifted_key != key:
             self._shifted, self._shifted_key = {}, key
         k = self._shifted
@@ -454,7 +454,9 @@ class FilterBank:
                 self.nums = keep
         return k[kind]
 
-    def _apply_delayed(self, x: np.ndarray, intersample: str, cols: slice, delay: float):
+    def _apply_delayed(
+        self, x: np.ndarray, intersample: str, cols: slice | list[int], delay: float
+    ):
         """``apply`` of x delayed by ``delay`` s: the output of the sub-sample shift r shifted
         by q samples (τ = q·dt + r; x is zero before t_0, so its delay delays the output)."""
         q, r = split_delay(delay, self.dt)
@@ -520,7 +522,11 @@ class FilterBank:
         return _lag(out, q)
 
     def apply(
-        self, x: np.ndarray, intersample: str, cols: slice = slice(None), delay: float = 0.0
+        self,
+        x: np.ndarray,
+        intersample: str,
+        cols: slice | list[int] = slice(None),
+        delay: float = 0.0,
     ) -> np.ndarray:
         """Filter x (N,) through every numerator, or those of ``cols``: (N, k), exact for the
         stated interpolation (only the columns asked for are transformed back).
@@ -531,7 +537,7 @@ class FilterBank:
             The samples, shape (N,); zero before t_0.
         intersample : str
             ``zoh`` (x held between samples) or ``foh`` (x linear between samples).
-        cols : slice, optional
+        cols : slice or list of int, optional
             The numerators to apply [default: all].
         delay : float, optional
             Filter x(t − τ), τ = ``delay`` ≥ 0 s (x at rest, zero, before t_0 + τ): with

@@ -98,6 +98,9 @@ def run_observers(
         return out.at_rows(grid.rows)
 
     fixed = adaptive = None
+    if plan.signals.n_inputs > 1:  # the observer (8)+(10) is single-input
+        note += "; no observer: the adaptive observer is single-input and this log has several"
+        return Observers(None, None, None, note)
     if grid.delay:  # the observers filter u sample by sample, undelayed
         return Observers(
             None, None, None, note + "; no observer: they do not model a dead time (docs/delay.md)"

@@ -100,7 +100,7 @@ def srivc_at(
         a0, b0, x0_start = start
     else:
         e = _ls_start(grid, st, prefilter, ic)
-        a0, b0, x0_start = e.a, e.b, e.x0
+        a0, b0, x0_start = e.a, e.b_all, e.x0
     return srivc(grid, st, a0, b0, x0_start=x0_start, ic=ic, tol=tol, max_iter=max_iter)
 
 
@@ -124,8 +124,10 @@ class _Profile:
         progress,
         alpha: float | None = None,
         max_iter: int = SEARCH_MAX_ITER,
+        m_extra=(),
     ):
         self.grid, self.n, self.m, self.ic, self.prefilter = grid, n, m, ic, prefilter
+        self.m_extra = tuple(m_extra)
         self.progress = progress
         # what is searched: α (alpha None) or the delay of u at this fixed α
         self.alpha = alpha
@@ -144,7 +146,7 @@ class _Profile:
         # this α's own iterate when refining it, else the nearest α's
         e = self.fits[near[0][1]]
         assert e is not None  # near holds only the α with a fit
-        start = (e.a, e.b, e.x0)
+        start = (e.a, e.b_all, e.x0)
         if len(near) >= 2 and near[0][0] > 0:
             # θ moves smoothly with α: the line through the two nearest fits, when it is
             # close (within twice their spacing) — reuse across nearby α
@@ -155,7 +157,7 @@ class _Profile:
                     w = (alpha - a1) / (a2 - a1)
                     lin = [
                         None if (u is None or v is None) else u + w * (v - u)
-                        for u, v in ((e1.a, e2.a), (e1.b, e2.b), (e1.x0, e2.x0))
+                        for u, v in ((e1.a, e2.a), (e1.b_all, e2.b_all), (e1.x0, e2.x0))
                     ]
                     if lin[0] is not None and lin[1] is not None:
                         start = (lin[0], lin[1], lin[2])
@@ -164,8 +166,8 @@ class _Profile:
     def at(self, x: float) -> tuple[Grid, ModelStructure]:
         """The data and structure of srivc at the searched value x."""
         if self.alpha is None:
-            return self.grid, ModelStructure(x, self.n, self.m)
-        return self.grid.with_delay(x), ModelStructure(self.alpha, self.n, self.m)
+            return self.grid, ModelStructure(x, self.n, self.m, self.m_extra)
+        return self.grid.with_delay(x), ModelStructure(self.alpha, self.n, self.m, self.m_extra)
 
     def cost(self, alpha: float, max_iter: int | None = None, again: bool = False) -> float:
         alpha = float(alpha)  # the searched value (α, or τ)
@@ -212,6 +214,7 @@ def search_alpha(
     max_iter: int = 30,
     progress: Callable[[str], None] | None = None,
     near: float | None = None,
+    m_extra: tuple[int, ...] = (),
 ) -> AlphaSearch:
     """Estimate α in [ALPHA_MIN, 1] with the coefficients (see the module docstring).
 
@@ -221,6 +224,8 @@ def search_alpha(
         The estimation data on the filters' grid.
     n, m : int
         The structure's degrees.
+    m_extra : tuple of int
+        The numerator sizes of the second, third … inputs (several-input grids).
     ic : bool
         Estimate x(0) in every srivc fit.
     prefilter : str
@@ -244,7 +249,7 @@ def search_alpha(
     """
     from ..estimate import ALPHA_MIN
 
-    prof = _Profile(grid, n, m, ic=ic, prefilter=prefilter, progress=progress)
+    prof = _Profile(grid, n, m, ic=ic, prefilter=prefilter, progress=progress, m_extra=m_extra)
     if near is None:
         grid_pts, j = _scan(prof)
     else:
@@ -389,14 +394,14 @@ def _final_estimate(
         st,
         ic=prof.ic,
         prefilter=prof.prefilter,
-        start=(e.a, e.b, e.x0),
+        start=(e.a, e.b_all, e.x0),
         tol=tol,
         max_iter=max_iter,
     )
     alpha_free = alpha_free or not delay_free
     try:
         names, cov, _ = gauss_newton_covariance(
-            grid, st, est.a, est.b, x0=est.x0, alpha_free=alpha_free, delay_free=delay_free
+            grid, st, est.a, est.b_all, x0=est.x0, alpha_free=alpha_free, delay_free=delay_free
         )
     except (FidError, np.linalg.LinAlgError):
         return est, None, None
@@ -505,9 +510,12 @@ def search_order(
     tol: float = 1e-9,
     max_iter: int = 30,
     progress: Callable[[str], None] | None = None,
+    m_extra_of: Callable[[int], tuple[int, ...]] | None = None,
 ) -> OrderSearch:
     """srivc for every (n, m) with m ≤ n; ``score(est)`` gives the :class:`Score` (fit %,
-    validation fit %, σ̂²) of a stable estimate.
+    validation fit %, σ̂²) of a stable estimate. ``m_extra_of(m)`` gives the numerator sizes
+    of the second, third … inputs of a several-input grid for a first-input m (a structure
+    where one of them exceeds n is skipped).
 
     Raises
     ------
@@ -519,13 +527,14 @@ def search_order(
     estimates: dict[tuple[int, int], Estimate] = {}
     for n in n_values:
         for m in m_values:
-            if m > n:
+            m_extra = m_extra_of(m) if m_extra_of is not None else ()
+            if m > n or any(v > n for v in m_extra):
                 continue
             if progress:
                 progress(f"order n={n}, m={m}")
             row, est, search = _order_row(
                 grid, n, m, alpha=alpha, ic=ic, prefilter=prefilter, score=score, tol=tol,
-                max_iter=max_iter,
+                max_iter=max_iter, m_extra=m_extra,
             )  # fmt: skip
             rows.append(row)
             if est is not None:
@@ -555,6 +564,7 @@ def _order_row(
     score: Callable[[Estimate], Score],
     tol: float,
     max_iter: int,
+    m_extra: tuple[int, ...] = (),
 ) -> tuple[dict, Estimate | None, AlphaSearch | None]:
     """One structure of the order search: its table row, its srivc fit and its α search."""
     N = grid.n_samples
@@ -562,7 +572,7 @@ def _order_row(
         "n": n,
         "m": m,
         "alpha": None,
-        "p": n + m + (n if ic else 0) + (1 if alpha == "auto" else 0),
+        "p": n + m + sum(m_extra) + (n if ic else 0) + (1 if alpha == "auto" else 0),
         "fit_percent": None,
         "validation_fit_percent": None,
         "sigma2": None,
@@ -576,11 +586,12 @@ def _order_row(
     try:
         if alpha == "auto":
             search = search_alpha(
-                grid, n, m, ic=ic, prefilter=prefilter, tol=tol, max_iter=max_iter
-            )
+                grid, n, m, ic=ic, prefilter=prefilter, tol=tol, max_iter=max_iter,
+                m_extra=m_extra,
+            )  # fmt: skip
             est = search.estimate
         else:
-            st = ModelStructure(float(alpha), n, m)
+            st = ModelStructure(float(alpha), n, m, m_extra)
             est = srivc_at(grid, st, ic=ic, prefilter=prefilter, tol=tol, max_iter=max_iter)
     except FidError as exc:
         row["note"] = str(exc).split(";")[0]

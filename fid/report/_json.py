@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-__all__ = ["json_num", "model_inputs"]
+__all__ = ["estimate_inputs", "json_num", "model_inputs"]
 
 
 def json_num(x):
@@ -20,29 +20,45 @@ def json_num(x):
     return x if math.isfinite(x) else None
 
 
-def model_inputs(nums, *, names, delays, intersample, u0=None) -> list[dict]:
-    """fit.json's ``model.inputs``: one entry per input, in order, ``{name, num, delay, u0,
+def model_inputs(rec, est) -> list[dict]:
+    """fit.json ``model.inputs``: one entry per input, in order, ``{name, num, delay, u0,
     intersample}`` (``model.num`` stays the first input's numerator).
 
     Parameters
     ----------
-    nums : sequence of array_like
-        Each input's numerator, highest power first.
-    names : sequence of str
-        The input signals' names.
-    delays : sequence of float
-        Each input's dead time τ, s.
-    intersample : sequence of str
-        Each input's inter-sample assumption.
-    u0 : sequence of float, optional
-        Each input's rest level [default: 0].
+    rec : RunRecord
+        The run (its signals name the inputs; its grid's inter-sample assumptions).
+    est : Estimate
+        The selected estimate (one numerator per input).
 
     Returns
     -------
     list of dict
+        ``delay`` is the estimate's dead time for the first input (0 for the others: several
+        inputs with a delay are refused) and ``u0`` 0 (the input's rest level: signals are
+        zero before t₀) unless a run sets them.
     """
-    u0 = [0.0] * len(nums) if u0 is None else list(u0)
+    from ..inputs import per_input
+
+    names = rec.signals.input_names
+    hows = per_input(rec.spec.intersample, len(names))
     return [
-        {"name": n, "num": json_num(b), "delay": json_num(d), "u0": json_num(z), "intersample": i}
-        for n, b, d, z, i in zip(names, nums, delays, u0, intersample, strict=True)
+        {
+            "name": name,
+            "num": json_num(G.num),
+            "delay": json_num(est.delay if i == 0 else 0.0),
+            "u0": 0.0,
+            "intersample": how,
+        }
+        for i, (name, G, how) in enumerate(zip(names, est.models, hows, strict=True))
+    ]
+
+
+def estimate_inputs(rec, est) -> list[dict]:
+    """An estimate's ``inputs`` in fit.json: each input's numerator b and its standard errors
+    (``num``/``std_num``, highest power of s^α first), in the order of ``model.inputs`` (which
+    names them: an estimate is the same whatever the log calls its columns)."""
+    return [
+        {"num": json_num(b), "std_num": json_num(sb)}
+        for b, sb in zip(est.numerators, est.std_numerators, strict=True)
     ]

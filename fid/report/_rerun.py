@@ -12,7 +12,15 @@ import numpy as np
 
 from ._atomic import atomic_file
 from ._bode import log_bode_rerun, rerun_bode_views
-from ._doc import SEARCHES, param_rows, recursive_method, search_info
+from ._doc import (
+    SEARCHES,
+    contribution_series,
+    extra_input_params,
+    extra_input_series,
+    param_rows,
+    recursive_method,
+    search_info,
+)
 from ._summary import summary_markdown
 
 __all__ = ["write_rrd"]
@@ -154,7 +162,10 @@ def entities(doc: dict, cols: dict) -> dict[str, list[str]]:
     fits = [m for m, _ in _fits(doc, cols)]
     rec, rls = _trajectory(doc)
     out = {
-        "signals": ["u", "y"] + [f"ŷ {m}" for m in fits],
+        "signals": ["u", "y"]
+        + [n for n, _ in extra_input_series(doc, cols)]
+        + [f"ŷ {m}" for m in fits]
+        + [n for n, _ in contribution_series(doc, cols)],
         "residuals": [f"y − ŷ {m}" for m in fits]
         + (["innovation y − ŷ"] if "innovation" in cols else []),
         f"params/{rec}": [f"{n} {rec}" for n in rls if f"theta_{n}" in cols],
@@ -178,7 +189,10 @@ def _series_values(doc: dict, cols: dict) -> dict[str, list[np.ndarray]]:
     rec, rls = _trajectory(doc)
     y = np.asarray(cols["y"], dtype=float)
     values = {
-        "signals": [cols["u"], cols["y"]] + [cols[k] for _, k in fits],
+        "signals": [cols["u"], cols["y"]]
+        + [cols[c] for _, c in extra_input_series(doc, cols)]
+        + [cols[k] for _, k in fits]
+        + [cols[c] for _, c in contribution_series(doc, cols)],
         "residuals": [y - cols[k] for _, k in fits]
         + ([cols["innovation"]] if "innovation" in cols else []),
         f"params/{rec}": [cols[f"theta_{n}"] for n in rls if f"theta_{n}" in cols],
@@ -282,7 +296,7 @@ def write_rrd(
                 f"{p}": v
                 for p, v in zip(
                     [r["name"] for r in param_rows(doc) if r["method"] == method],
-                    est["a"] + est["b"],
+                    est["a"] + est["b"] + [v for _, v, _ in extra_input_params(est)],
                     strict=True,
                 )
             }

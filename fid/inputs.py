@@ -1,0 +1,158 @@
+"""Several inputs: y = Σ_i N_i(p^α)/D(p^α) u_i with one common denominator D.
+
+The convention, written once: the first input is ``u`` everywhere (``Signals.u``, ``Grid.u``,
+``Estimate.b``, ``ModelStructure.m``), so single-input code never sees the others; the second,
+third … inputs are the ``*_extra`` tuples beside them (``Signals.u_extra``, ``Grid.u_extra``,
+``Estimate.b_extra``, ``ModelStructure.m_extra``). Settings that have one value per input
+(``--u-col a,b``, ``--m 2,1``, ``--intersample foh,zoh``) are comma-separated lists; one value
+applies to every input. This module parses them; no I/O and no numerics beyond the sum.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from .errors import SpecError
+
+__all__ = ["contributions", "normalise_spec_inputs", "per_input", "split_list"]
+
+
+def split_list(value) -> tuple[str, ...]:
+    """``"a,b"``, ``["a", "b"]`` or ``"a"`` → a tuple of the non-empty, stripped items.
+
+    Parameters
+    ----------
+    value : str or sequence of str
+        A comma-separated string or a list (a pipeline file's TOML list).
+
+    Returns
+    -------
+    tuple of str
+    """
+    if isinstance(value, str):
+        items = value.split(",")
+    else:
+        items = [str(v) for v in value]
+    return tuple(v.strip() for v in items if v.strip())
+
+
+def per_input(value, k: int, name: str = "intersample") -> tuple[str, ...]:
+    """One setting per input: a single value applies to all ``k`` inputs.
+
+    Parameters
+    ----------
+    value : str or sequence of str
+        ``"foh"``, ``"foh,zoh"`` or a list.
+    k : int
+        The number of inputs.
+    name : str
+        How an error names the setting.
+
+    Returns
+    -------
+    tuple of str
+        ``k`` values.
+
+    Raises
+    ------
+    SpecError
+        Neither one value nor one per input.
+    """
+    items = split_list(value)
+    if len(items) == 1:
+        return items * k
+    if len(items) != k:
+        raise SpecError(
+            f"{name} must be one value or one per input ({k} input{'s' if k > 1 else ''}), "
+            f"got {len(items)}: {','.join(items)}"
+        )
+    return items
+
+
+def contributions(models: Sequence, inputs: Sequence, dt: float, intersamples: Sequence[str]):
+    """Each input's share of ŷ: N_i(p^α)/D(p^α) u_i simulated exactly from rest.
+
+    Parameters
+    ----------
+    models : sequence of CommensurateTF
+        One stable model per input (``Estimate.models``).
+    inputs : sequence of ndarray, shape (N,)
+        The inputs on the uniform grid (``Grid.inputs``).
+    dt : float
+        The grid step.
+    intersamples : sequence of str
+        Each input's inter-sample assumption (``Grid.intersamples``).
+
+    Returns
+    -------
+    list of ndarray, shape (N,)
+        One series per input; their sum plus the free response is ŷ.
+    """
+    from .fractional import simulate
+
+    return [
+        np.asarray(simulate(G, u, dt, intersample=how).y)
+        for G, u, how in zip(models, inputs, intersamples, strict=True)
+    ]
+
+
+def normalise_spec_inputs(spec) -> None:
+    """Normalise a PipelineSpec's per-input settings in place (its ``__post_init__``):
+    ``u_col`` and ``intersample`` as comma-separated strings, ``u`` a string or a tuple of
+    several, ``m`` an int, "auto" or a tuple of one m per input.
+
+    Parameters
+    ----------
+    spec : PipelineSpec
+        The settings being built.
+
+    Raises
+    ------
+    SpecError
+        An input named twice, or ``m``/``u``/``u_col``/``intersample`` of the wrong type.
+    """
+    from .errors import describe_value
+
+    for name in ("u_col", "intersample"):
+        v = getattr(spec, name)
+        if isinstance(v, (list, tuple)):
+            if not all(isinstance(x, str) for x in v):
+                raise SpecError(
+                    f"{name} must be a string or a list of strings, got {describe_value(v)}"
+                )
+            object.__setattr__(spec, name, ",".join(split_list(v)))
+    u_cols = split_list(spec.u_col) if isinstance(spec.u_col, str) else ()
+    twice = next((c for i, c in enumerate(u_cols) if c in u_cols[:i]), None)
+    if twice is not None:
+        raise SpecError(f"input {twice!r} is named twice in --u-col {spec.u_col}: each input once")
+    if isinstance(spec.u, (list, tuple)):
+        if not all(isinstance(x, str) for x in spec.u) or not spec.u:
+            raise SpecError(
+                f"u must be TOPIC[:FIELD] or a list of them, got {describe_value(spec.u)}"
+            )
+        us = tuple(spec.u)
+        twice = next((c for i, c in enumerate(us) if c in us[:i]), None)
+        if twice is not None:
+            raise SpecError(f"input {twice!r} is named twice in --u: each input once")
+        object.__setattr__(spec, "u", us[0] if len(us) == 1 else us)
+    m: object = spec.m
+    if isinstance(m, str) and "," in m:
+        m = tuple(v.strip() for v in m.split(",") if v.strip())
+    if isinstance(m, list):
+        m = tuple(m)
+    if isinstance(m, tuple):
+        try:
+            if any(isinstance(v, bool) for v in m):
+                raise TypeError
+            ms = tuple(int(v) for v in m)
+            if any(float(v) != int(v) for v in m):
+                raise ValueError
+        except (TypeError, ValueError):
+            raise SpecError(
+                f"m must be integers, one per input, got {describe_value(spec.m)}"
+            ) from None
+        if not ms:
+            raise SpecError("m must list at least one value")
+        object.__setattr__(spec, "m", ms[0] if len(ms) == 1 else ms)
