@@ -127,3 +127,16 @@ def test_simulate_refuses_a_delay_longer_than_the_record(tmp_path, fid):
         r.rc == 3 and r.err == "fid: error: delay must be shorter than the record (1 s), got 2 s\n"
     )
     assert not (tmp_path / "x.csv").exists()
+
+
+def test_several_inputs_with_a_delay_are_refused(tmp_path, fid):
+    # per-input dead times are not done: refused with one line, not silently given to one
+    log = tmp_path / "two.csv"
+    two = ["--num", "1,2", "--num", "1", "--den", "1,5,10", "--alpha", "0.6", "--duration", "5"]
+    r = fid("simulate", "-o", tmp_path / "x.csv", *two, "--delay", "0.1")
+    assert r.rc == 3 and r.err.startswith("fid: error: --delay is for one input")
+    assert fid("simulate", "-o", log, *two).rc == 0
+    r = fid("fit", log, "-o", tmp_path / "run", "--u-col", "u1,u2", *STRUCT, "--m", "2,1",
+            "--delay", "auto")  # fmt: skip
+    assert r.rc == 3 and r.err.count("\n") == 1, r.err
+    assert r.err.startswith("fid: error: --delay is for one input")
