@@ -41,6 +41,24 @@ def median_time(fn, repeats):
     return statistics.median(times)
 
 
+def median_times(fn, repeats):
+    """(median wall time, median CPU time) of ``fn``; CPU is this process's user + system time,
+    all threads (the FFTs use both cores), steadier than wall time on a shared machine."""
+    walls, cpus = [], []
+    for _ in range(repeats):
+        c0, t0 = time.process_time(), time.perf_counter()
+        fn()
+        walls.append(time.perf_counter() - t0)
+        cpus.append(time.process_time() - c0)
+    return statistics.median(walls), statistics.median(cpus)
+
+
+def load_note():
+    import os
+
+    return f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores"
+
+
 def table(title, header, rows):
     widths = [max(len(str(h)), *(len(str(r[i])) for r in rows)) for i, h in enumerate(header)]
     print(f"\n{title}")
@@ -388,7 +406,14 @@ def bench_report_files(quick):
 
 
 def _peak_rss(cmd) -> tuple[float, float]:
-    """(peak resident set in MB, wall time in s) of one child process.
+    """(peak resident set in MB, wall time in s) of one child process (:func:`_measure`)."""
+    rss, wall, _ = _measure(cmd)
+    return rss, wall
+
+
+def _measure(cmd) -> tuple[float, float, float]:
+    """(peak resident set in MB, wall time in s, CPU time user + system in s) of one child
+    process.
 
     A child forked from this (large) benchmark process inherits its resident high-water mark
     across exec, so its own rusage over-reports; GNU time, a small process, forks the command
@@ -403,7 +428,7 @@ def _peak_rss(cmd) -> tuple[float, float]:
     t0 = time.perf_counter()
     if gnu_time:
         p = subprocess.run(
-            [gnu_time, "-f", "fid-bench-maxrss %M", *map(str, cmd)],
+            [gnu_time, "-f", "fid-bench-maxrss %M %U %S", *map(str, cmd)],
             stdout=subprocess.DEVNULL,
             stderr=subprocess.PIPE,
             text=True,
@@ -411,8 +436,9 @@ def _peak_rss(cmd) -> tuple[float, float]:
         wall = time.perf_counter() - t0
         if p.returncode != 0:
             raise RuntimeError(f"{' '.join(map(str, cmd))} exited {p.returncode}: {p.stderr}")
-        kib = [ln for ln in p.stderr.splitlines() if ln.startswith("fid-bench-maxrss ")][-1]
-        return int(kib.split()[1]) / 1024, wall
+        line = [ln for ln in p.stderr.splitlines() if ln.startswith("fid-bench-maxrss ")][-1]
+        kib, user, sys_ = line.split()[1:4]
+        return int(kib) / 1024, wall, float(user) + float(sys_)
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     _, status, ru = os.wait4(proc.pid, 0)
     wall = time.perf_counter() - t0
@@ -420,7 +446,7 @@ def _peak_rss(cmd) -> tuple[float, float]:
     proc.returncode = os.waitstatus_to_exitcode(status)
     if proc.returncode != 0:
         raise RuntimeError(f"{' '.join(map(str, cmd))} exited {proc.returncode}: {err}")
-    return ru.ru_maxrss / 1024, wall  # Linux reports KiB
+    return ru.ru_maxrss / 1024, wall, ru.ru_utime + ru.ru_stime  # Linux reports KiB
 
 
 @section("resources")
@@ -652,31 +678,33 @@ def bench_search(quick):
     for N in [10**4] if quick else [10**4, 10**5]:
         g = _paper_grid(N)
         ls = least_squares(prefilter(g, st, FilterSpec("svf", coefficients=(4.0, 4.0))))
-        t_iv = median_time(lambda g=g, ls=ls: srivc(g, st, ls.a, ls.b), 3)
+        t_iv, c_iv = median_times(lambda g=g, ls=ls: srivc(g, st, ls.a, ls.b), 3)
         box = {}
-        t_a = median_time(lambda g=g, box=box: box.update(a=search_alpha(g, 2, 2)), 1)
+        t_a, c_a = median_times(lambda g=g, box=box: box.update(a=search_alpha(g, 2, 2)), 1)
         a = box["a"]
         rows.append(
             [
                 f"{N:.0e}",
-                fmt_s(t_iv),
-                fmt_s(t_a),
+                f"{fmt_s(t_iv)} / {fmt_s(c_iv)}",
+                f"{fmt_s(t_a)} / {fmt_s(c_a)}",
                 f"{t_a / t_iv:.1f}",
+                f"{c_a / c_iv:.1f}",
                 f"{len(a.profile)}",
                 f"{a.alpha:.4f} ± {a.std:.4f}",
             ]
         )
     table(
-        "--alpha auto vs one srivc fit (paper example, σ = 0.01)",
-        ["N", "srivc", "search", "x srivc", "α points", "α̂ ± std"],
+        f"--alpha auto vs one srivc fit (paper example, σ = 0.01); wall / CPU; {load_note()}",
+        ["N", "srivc", "search", "x srivc", "x srivc CPU", "α points", "α̂ ± std"],
         rows,
     )
 
 
 def _run_process(cmd):
-    """Wall time and peak RSS (MB) of one child process (see :func:`_peak_rss`)."""
-    rss, wall = _peak_rss(cmd)
-    return wall, rss
+    """Wall time, peak RSS (MB) and CPU time (user + system) of one child process (see
+    :func:`_measure`)."""
+    rss, wall, cpu = _measure(cmd)
+    return wall, rss, cpu
 
 
 def _fid_cmd():
@@ -713,7 +741,9 @@ def bench_fit_process(quick):
                 "-c",
                 f"import fid.pipeline, fid.io; fid.io.load({path!r})",
             ]
-            t_base = statistics.median(_run_process(base)[0] for _ in range(3))
+            base_runs = [_run_process(base) for _ in range(3)]
+            t_base = statistics.median(r[0] for r in base_runs)
+            c_base = statistics.median(r[2] for r in base_runs)
             fit = [
                 *_fid_cmd(),
                 *("fit", path, "-o", f"{d}/run", "--force", "--alpha", "0.6", "--n", "2"),
@@ -722,10 +752,23 @@ def bench_fit_process(quick):
             ]
             runs = [_run_process(fit) for _ in range(1 if N >= 10**6 else 3)]
             t = statistics.median(r[0] for r in runs)
-            rows.append([f"{N:.0e}", fmt_s(t), fmt_s(t_base), f"{t / t_base:.1f}"])
+            c = statistics.median(r[2] for r in runs)
+            rss = statistics.median(r[1] for r in runs)
+            rows.append(
+                [
+                    f"{N:.0e}",
+                    fmt_s(t),
+                    fmt_s(c),
+                    f"{rss:.0f} MB",
+                    f"{fmt_s(t_base)} / {fmt_s(c_base)}",
+                    f"{t / t_base:.1f}",
+                    f"{c / c_base:.1f}",
+                ]
+            )
     table(
-        "fid fit process, paper pipeline (ls, nc-ls, rls, both observers)",
-        ["N", "wall", "import + load", "x baseline"],
+        "fid fit process, paper pipeline (ls, nc-ls, rls, both observers); CPU = user + system "
+        f"(both cores); {load_note()}",
+        ["N", "wall", "CPU", "peak RSS", "import + load (wall / CPU)", "x base", "x base CPU"],
         rows,
     )
 
@@ -740,7 +783,7 @@ def bench_memory(quick):
     with tempfile.TemporaryDirectory() as d:
         for N in [10**4, 10**5] if quick else [10**4, 10**5, 10**6]:
             path = _paper_log(d, N)
-            _, base = _run_process(
+            _, base, _ = _run_process(
                 [sys.executable, "-c", f"import fid.pipeline, fid.io; fid.io.load({path!r})"]
             )
             fit = [
@@ -748,7 +791,7 @@ def bench_memory(quick):
                 *("fit", path, "-o", f"{d}/run", "--force", "--alpha", "0.6", "--n", "2"),
                 *("--m", "2"),
             ]
-            wall, peak = _run_process(fit)
+            wall, peak, _ = _run_process(fit)
             growth = f"{peak / prev:.2f}" if prev else "-"
             prev = peak
             rows.append(

@@ -36,6 +36,7 @@ __all__ = [
     "SimulatedTruth",
     "Source",
     "check_alpha",
+    "handover",
     "readonly",
 ]
 
@@ -70,10 +71,53 @@ def check_alpha(alpha: float, *, name: str = "alpha") -> float:
 
 
 def readonly(a) -> np.ndarray:
-    """A read-only float64 copy of ``a`` (a copy, so the caller's array is never aliased)."""
+    """``a`` as a read-only float64 array.
+
+    An array nobody can write to any more — read-only, float64, and its memory owned by
+    read-only numpy arrays all the way down (e.g. one a stage handed over with
+    :func:`handover`, or another result type's array) — is taken as it is; anything else is
+    copied, so the caller's array is never aliased.
+    """
+    if isinstance(a, np.ndarray) and a.dtype == np.float64 and _frozen(a):
+        return a
     arr = np.array(a, dtype=float)
     arr.setflags(write=False)
     return arr
+
+
+def _frozen(a: np.ndarray) -> bool:
+    """Whether ``a`` and every array its memory comes from are read-only numpy arrays."""
+    while True:
+        if a.flags.writeable:
+            return False
+        base = a.base
+        if base is None:
+            return True
+        if not isinstance(base, np.ndarray):  # a foreign buffer (bytes, Arrow, mmap): copy
+            return False
+        a = base
+
+
+def handover(a: np.ndarray) -> np.ndarray:
+    """Make ``a`` (and the numpy arrays its memory comes from) read-only in place and return
+    it: the caller hands it over to a result type without a copy (:func:`readonly` keeps it as
+    it is). Only for an array the caller made and no one else holds a writable view of.
+
+    Parameters
+    ----------
+    a : numpy.ndarray
+        A float64 array the caller owns.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``a`` itself, now read-only.
+    """
+    x = a
+    while isinstance(x, np.ndarray):
+        x.setflags(write=False)
+        x = x.base
+    return a
 
 
 @dataclass(frozen=True)
@@ -544,14 +588,15 @@ class RecursiveEstimate:
     ----------
     final : Estimate
         θ̂ at the last sample, with σ̂²·P as its covariance.
-    trajectory : ndarray, shape (N, p)
-        θ̂(t_k) in the regression's parameterisation.
+    trajectory : ndarray, shape (N, p), or None
+        θ̂(t_k) in the regression's parameterisation (None in a run record: see
+        :meth:`for_report`).
     trajectory_ab : ndarray, shape (N, n + m)
         [a(t_k); b(t_k)], the physical parameters along the run.
     trajectory_c : ndarray, shape (N, n) or None
         c(t_k) when the noise columns were used.
-    p_diag : ndarray, shape (N, p)
-        diag P(t_k).
+    p_diag : ndarray, shape (N, p), or None
+        diag P(t_k) (None in a run record).
     v_hat : ndarray, shape (N,)
         The noise estimate v̂(t_k) of (25).
     noise_cols : ndarray, shape (N, n) or None
@@ -561,22 +606,38 @@ class RecursiveEstimate:
     """
 
     final: Estimate
-    trajectory: np.ndarray
+    trajectory: np.ndarray | None
     trajectory_ab: np.ndarray
     trajectory_c: np.ndarray | None
-    p_diag: np.ndarray
+    p_diag: np.ndarray | None
     v_hat: np.ndarray
     noise_cols: np.ndarray | None
     forgetting: float
 
     def __post_init__(self) -> None:
-        for name in ("trajectory", "trajectory_ab", "p_diag", "v_hat"):
+        for name in ("trajectory_ab", "v_hat"):
             object.__setattr__(self, name, readonly(getattr(self, name)))
-        for name in ("trajectory_c", "noise_cols"):
+        for name in ("trajectory", "trajectory_c", "p_diag", "noise_cols"):
             if getattr(self, name) is not None:
                 object.__setattr__(self, name, readonly(getattr(self, name)))
-        if self.trajectory.shape[0] != self.v_hat.size:
+        if self.trajectory_ab.shape[0] != self.v_hat.size:
             raise ValueError("the trajectory and v̂ must have one row per sample")
+
+    def for_report(self) -> RecursiveEstimate:
+        """This run without what no report reads: θ̂(t_k) in the regression's terms, diag P
+        and the v̂ columns (~110 B per sample for n = m = 2) become None; [a; b](t_k), c(t_k),
+        v̂ and the final estimate stay. What :func:`fid.fit_run` keeps in its record.
+
+        Returns
+        -------
+        RecursiveEstimate
+        """
+        c = self.trajectory_c
+        if c is not None and c.base is not None:  # a view of θ̂(t_k): its own array instead
+            c = handover(np.array(c))
+        return RecursiveEstimate(
+            self.final, None, self.trajectory_ab, c, None, self.v_hat, None, self.forgetting
+        )
 
 
 @dataclass(frozen=True)

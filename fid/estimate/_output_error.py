@@ -58,7 +58,9 @@ class OutputErrorModel:
         else:
             n, m = self.st.n, self.st.m
             den = np.concatenate([[1.0], a])
-            bank = FilterBank(powers(m - 1, n), den, alpha, self.grid.dt, self.grid.n_grid)
+            bank = FilterBank(
+                powers(m - 1, n), den, alpha, self.grid.dt, self.grid.n_grid, keep_kernels=False
+            )
             cols_u = bank.apply(self.grid.u, self.grid.intersample)  # p^{kα}/D u, k = m-1 … 0
             y = cols_u @ b
             cols_x = None
@@ -93,9 +95,12 @@ class OutputErrorModel:
 
         den2 = np.polymul(den, den)
         bank2 = FilterBank(
-            shifted(b), den2, alpha, self.grid.dt, self.grid.n_grid, roots=p2.all_roots()
-        )
-        da = -bank2.apply(self.grid.u, self.grid.intersample)
+            shifted(b), den2, alpha, self.grid.dt, self.grid.n_grid, roots=p2.all_roots(),
+            keep_kernels=False,
+        )  # fmt: skip
+        da = bank2.apply(self.grid.u, self.grid.intersample)
+        np.negative(da, out=da)  # in place: no second (N, n) array
+        del bank2
         if x0 is not None:
             fx = rational_response(shifted(x0), p2, alpha, 1 - alpha, self.t)
             da = da - np.atleast_2d(fx.T).T
@@ -195,7 +200,8 @@ def output_error(
 
     def jac(x):
         _, J = model.jacobian(x)
-        return -grid.at_samples(J)
+        J = grid.at_samples(J)  # a new array (the model keeps none): negated in place
+        return np.negative(J, out=J)
 
     lo = np.full(p, -np.inf)
     hi = np.full(p, np.inf)

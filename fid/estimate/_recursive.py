@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import SpecError
-from ..types import Filtered, RecursiveEstimate
+from ..types import Filtered, RecursiveEstimate, handover
 from ._common import equilibrated_cond, make_estimate, theta_names, to_physical
 from ._online import LEAF, OnlineConvolver
 
@@ -139,15 +139,19 @@ def recursive_ls(
     resid = z - full @ th
     sigma2 = float(resid @ resid / max(N - p, 1))
     cov = sigma2 * P
-    ta, tb, tc = to_physical(f, traj)
-    final = make_estimate(f, "rls", th, resid, sigma2, cov, equilibrated_cond(full), noise)
+    cond = equilibrated_cond(full)
+    del full
+    # the trajectories are handed over to the result as they are (no read-only copies); c is
+    # a view of the frozen θ̂ trajectory
+    ta, tb, tc = to_physical(f, handover(traj))
+    final = make_estimate(f, "rls", th, handover(resid), sigma2, cov, cond, noise)
     return RecursiveEstimate(
         final=final,
         trajectory=traj,
-        trajectory_ab=np.hstack([ta, tb]),
+        trajectory_ab=handover(np.hstack([ta, tb])),
         trajectory_c=tc,
-        p_diag=pdiag,
-        v_hat=vhat,
-        noise_cols=vcols if noise else None,
+        p_diag=handover(pdiag),
+        v_hat=handover(vhat),
+        noise_cols=handover(vcols) if noise else None,
         forgetting=float(forgetting),
     )

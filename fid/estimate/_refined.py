@@ -172,21 +172,24 @@ def srivc(
         )
     theta_prev = np.concatenate([a, b, x0 if ic else []])
     converged, step = False, np.inf
-    fy = fu = fx = Phi = Z = None
+    fy = fu = fx = Phi = Z = z = x_hat = None
     for it in range(1, max_iter + 1):
-        fy = fu = fx = Phi = Z = None  # noqa: F841 (the last iteration's columns: freed first)
+        # the last iteration's columns (and z, x̂: views of them) freed first
+        fy = fu = fx = Phi = Z = z = x_hat = None  # noqa: F841
         den = np.concatenate([[1.0], a])
-        bank = FilterBank(_bank_rows(n, b), den, alpha, grid.dt, grid.n_grid)
+        bank = FilterBank(_bank_rows(n, b), den, alpha, grid.dt, grid.n_grid, keep_kernels=False)
         # only the columns used: y through λ^n … λ^1 (the target and Φ's y part), u through
         # λ^{m-1} … λ^0 and N̂ (the simulated output), x̂ through λ^{n-1} … λ^0
-        fy = bank.apply(y, "foh", slice(0, n + 1))
         fu = bank.apply(u, grid.intersample, slice(n + 1 - m, n + 2))
+        bank.release_spectra("zoh")  # u's (held u) done: one set of kernel FFTs at a time
+        fy = bank.apply(y, "foh", slice(0, n + 1))
         x_hat = fu[:, m]
         cols_ic = None
         if ic:
             cols_ic = free_response_columns(bank.poles, alpha, grid.dt, grid.n_grid, n)
             x_hat = x_hat + cols_ic @ x0
         fx = bank.apply(x_hat, "foh", slice(1, n + 1))
+        del bank  # its kernel FFTs: freed before the solve's (N, p) arrays
         z = fy[:, 0]
         phi_cols = [-fy[:, 1 : n + 1], fu[:, :m]]
         z_cols = [-fx, fu[:, :m]]
@@ -194,6 +197,7 @@ def srivc(
             phi_cols.append(cols_ic)
             z_cols.append(cols_ic)
         Phi, Z = np.hstack(phi_cols), np.hstack(z_cols)
+        del phi_cols, z_cols  # they hold -fy, -fx and views of fu
         if grid.rows is not None:
             Phi, Z, z = Phi[grid.rows], Z[grid.rows], z[grid.rows]
         theta, cond = _iv_solve(Phi, Z, z, method)

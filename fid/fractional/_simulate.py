@@ -114,7 +114,11 @@ class Convolver:
         K = K[:, None] if self.single else K
         self.N = K.shape[0]
         self.nfft = fft.next_fast_len(2 * self.N - 1, real=True)
-        self._K = fft.rfft(K, self.nfft, axis=0, workers=-1)
+        # a column at a time into a Fortran-ordered array (contiguous columns): no zero-padded
+        # (nfft, k) copy of the kernels, and each product below reads one contiguous column
+        self._K = np.empty((self.nfft // 2 + 1, K.shape[1]), dtype=complex, order="F")
+        for j in range(K.shape[1]):
+            self._K[:, j] = fft.rfft(K[:, j], self.nfft, workers=-1)
 
     def __call__(self, x: np.ndarray, cols=None) -> np.ndarray:
         """x convolved with every kernel, or with the kernels ``cols`` (indices): (N, k)."""
@@ -213,6 +217,10 @@ class FilterBank:
     roots : list of (complex, int), optional
         The roots of ``den`` with their multiplicities, when known exactly (e.g. (p^α+ω)^κ);
         computed from ``den`` when None.
+    keep_kernels : bool, optional
+        Keep the (N, k) step and hat kernels once their FFTs exist [default]; False releases
+        each as soon as its FFT is made (``apply`` needs only the FFTs and ``hat_first``; the
+        kernels are recomputed if asked for again): a bank used for filtering only.
 
     Attributes
     ----------
@@ -236,6 +244,8 @@ class FilterBank:
         dt: float,
         n_samples: int,
         roots: list[tuple[complex, int]] | None = None,
+        *,
+        keep_kernels: bool = True,
     ) -> None:
         den = np.asarray(den, dtype=float)
         self.den = den / den[0]
@@ -255,6 +265,8 @@ class FilterBank:
         self._tooth: np.ndarray | None = None
         self._ml_cache: dict = {}  # E_{α,β}(λ_i t^α) shared by the step and ramp kernels
         self._convs: dict = {}  # kernel FFTs by kind
+        self._keep = bool(keep_kernels)
+        self._made: set[str] = set()  # the kinds whose FFTs were made (kept or released since)
 
     @property
     def t(self) -> np.ndarray:
@@ -305,17 +317,21 @@ class FilterBank:
     def _hats(self) -> tuple[np.ndarray, np.ndarray]:
         """Compute and keep ``hat`` and ``hat_first``; return them."""
         R = self.ramp
-        H = np.empty((self.N, R.shape[1]))
-        H[0] = R[1]
-        H[1:] = R[2:] - 2.0 * R[1:-1] + R[:-2]
-        hat = H / self.dt
-        Q = np.zeros((self.N, R.shape[1]))  # R(τ) - R(τ - h)
-        Q[1:] = R[1:-1] - R[:-2]
-        Q /= self.dt
-        Q += hat
-        hat_first = self.step - Q
-        del Q
+        # in place (the same operations in the same order as R[2:] - 2R[1:-1] + R[:-2] and
+        # step - ((R[1:-1] - R[:-2])/h + hat): bit for bit, without (N, k) temporaries)
+        hat = np.empty((self.N, R.shape[1]))
+        hat[0] = R[1]
+        np.multiply(R[1:-1], -2.0, out=hat[1:])
+        hat[1:] += R[2:]
+        hat[1:] += R[:-2]
+        hat /= self.dt
+        hat_first = np.zeros((self.N, R.shape[1]))  # R(τ) - R(τ - h)
+        np.subtract(R[1:-1], R[:-2], out=hat_first[1:])
+        hat_first /= self.dt
+        hat_first += hat
+        np.subtract(self.step, hat_first, out=hat_first)
         self._hat, self._hat_first = hat, hat_first
+        self._release()
         # (N+1, k) released: only the tooth needs it again, and ``ramp`` recomputes it (cheap:
         # the kernels are interpolated in log t)
         self._ramp = None
@@ -401,18 +417,51 @@ class FilterBank:
                 acc[:, i] += ks[:, i] * X
                 if D is not None:
                     acc[:, i] += kt[:, i] * D
-            direct = direct + c[:, None] * self.direct[None, cols]
+            if np.any(self.direct[cols]):  # (a strictly proper bank has none)
+                direct = direct + c[:, None] * self.direct[None, cols]
+            del c, d, X, D  # this part's signals and spectra, before the next part is made
         if acc is None:
             raise ValueError("apply_piecewise_linear_sum needs at least one part")
-        return step.finish(acc) + direct
+        out = step.finish(acc)
+        del acc
+        if isinstance(direct, np.ndarray):
+            out += direct
+        return out
 
     def _convolver(self, kind: str) -> Convolver:
         """The kernel FFTs, computed once per kernel kind (zoh: step, foh: hat, tooth) and
         shared by every signal."""
         if kind not in self._convs:
             kernels = {"zoh": "step", "foh": "hat", "tooth": "tooth"}[kind]
+            if kind == "foh":
+                self.hat_first  # noqa: B018 (made with the hat, from the step: before either goes)
             self._convs[kind] = Convolver(getattr(self, kernels))
+            self._made.add(kind)
+            self._release()
         return self._convs[kind]
+
+    def _release(self) -> None:
+        """Without ``keep_kernels``: drop each (N, k) kernel whose FFT exists and that nothing
+        still needs (the step until ``hat_first``, made from it, exists)."""
+        if self._keep:
+            return
+        if "foh" in self._made:
+            self._hat = None
+        if "zoh" in self._made and self._hat_first is not None:
+            self._step = None
+        if "tooth" in self._made:
+            self._tooth = None
+
+    def release_spectra(self, kind: str) -> None:
+        """Forget the kernel FFTs of one kind (``zoh``, ``foh`` or ``tooth``) once no more
+        signals go through them (recomputed if they do).
+
+        Parameters
+        ----------
+        kind : str
+            The kernel kind.
+        """
+        self._convs.pop(kind, None)
 
     def apply(self, x: np.ndarray, intersample: str, cols: slice = slice(None)) -> np.ndarray:
         """Filter x (N,) through every numerator, or those of ``cols``: (N, k), exact for the
@@ -438,7 +487,8 @@ class FilterBank:
         else:
             out = self._convolver("foh")(x, cols)
             out += x[0] * self.hat_first[:, cols]
-        out += x[:, None] * self.direct[None, cols]
+        if np.any(self.direct[cols]):  # (strictly proper numerators have none: no (N, k) pass)
+            out += x[:, None] * self.direct[None, cols]
         return out
 
 

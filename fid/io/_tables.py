@@ -104,6 +104,8 @@ def read_columns(path: Path, wanted: list[str]) -> tuple[dict[str, np.ndarray], 
     DataError
         A missing, unreadable or unsupported file, a missing column, or a non-numeric value.
     """
+    import pyarrow as pa
+
     path = Path(path)
     fmt = check_input_file(path, TABLE_READERS)
     try:
@@ -111,15 +113,32 @@ def read_columns(path: Path, wanted: list[str]) -> tuple[dict[str, np.ndarray], 
             import pyarrow.csv as pacsv
 
             table = pacsv.read_csv(path)
+            found = list(table.column_names)
         else:
             import pyarrow.parquet as pq
 
-            table = pq.read_table(path)
+            # ParquetFile, not pq.read_table: only the wanted columns are read, and pandas
+            # (which read_table's dataset layer imports, ~60 MB) is not
+            pf = pq.ParquetFile(path)
+            found = list(pf.schema_arrow.names)
+            _check_wanted(wanted, found, path)
+            table = pf.read(columns=list(dict.fromkeys(wanted)))
+    except DataError:
+        raise
     except Exception as exc:  # pyarrow raises several types; all mean "not readable as fmt"
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         raise DataError(f"cannot read {str(path)!r} as {fmt.upper()}: {first}") from None
-    found = list(table.column_names)
-    out = {}
+    _check_wanted(wanted, found, path)
+    # float64 copies of our own, so the Arrow table can go and its memory pool return the
+    # pages it read into (mimalloc keeps them otherwise: ~100 MB at 1e6 rows)
+    out = {name: np.array(_numeric(table.column(name), name, path)) for name in wanted}
+    del table
+    pa.default_memory_pool().release_unused()
+    return out, found
+
+
+def _check_wanted(wanted: list[str], found: list[str], path: Path) -> None:
+    """Raise :class:`DataError` unless every wanted column is in ``found`` exactly once."""
     for name in wanted:
         if name not in found:
             raise DataError(f"column {name!r} not in {path.name}; found: {', '.join(found)}")
@@ -128,8 +147,22 @@ def read_columns(path: Path, wanted: list[str]) -> tuple[dict[str, np.ndarray], 
                 f"column {name!r} appears {found.count(name)} times in {path.name}; "
                 "which one is meant is ambiguous: rename the others"
             )
-        out[name] = _numeric(table.column(name), name, path)
-    return out, found
+
+
+def _to_float(arr) -> np.ndarray:
+    """A numeric pyarrow Array as float64: its values buffer read directly when it has no
+    nulls (pyarrow's ``to_numpy`` imports pandas, ~50 MB of a run's memory), else to_numpy."""
+    import pyarrow as pa
+
+    t = arr.type
+    if arr.null_count == 0 and (pa.types.is_floating(t) or pa.types.is_integer(t)):
+        kind = "f" if pa.types.is_floating(t) else ("i" if pa.types.is_signed_integer(t) else "u")
+        dtype = np.dtype(f"{kind}{t.bit_width // 8}")
+        data = arr.buffers()[1]
+        if data is not None:
+            off = arr.offset * dtype.itemsize
+            return np.asarray(np.frombuffer(data, dtype, len(arr), off), dtype=float)
+    return np.asarray(arr.to_numpy(zero_copy_only=False), dtype=float)
 
 
 def _numeric(col, name: str, path: Path) -> np.ndarray:
@@ -138,9 +171,7 @@ def _numeric(col, name: str, path: Path) -> np.ndarray:
 
     typ = col.type
     if pa.types.is_floating(typ) or pa.types.is_integer(typ) or pa.types.is_boolean(typ):
-        arr = col.to_numpy(zero_copy_only=False)
-        arr = np.asarray(arr, dtype=float)
-        return arr
+        return _to_float(col.combine_chunks())
     if pa.types.is_null(typ):
         raise DataError(f"column {name!r} in {path.name} is empty (no values)")
     if pa.types.is_binary(typ) or pa.types.is_large_binary(typ):

@@ -19,7 +19,7 @@ from ..fractional import (
     check_stable_poly,
     rational_response,
 )
-from ..types import ObserverResult
+from ..types import ObserverResult, handover
 
 __all__ = ["default_ao", "observer_bank", "run_observer"]
 
@@ -151,15 +151,22 @@ def run_observer(
     du = np.zeros(N)
     if intersample == "foh":
         du[:-1] = np.diff(u) / dt
-    parts = [
+    parts = (  # made one at a time as the sum consumes them
         (L[:, j] * y + B[:, j] * u, L[:, j] * dy + B[:, j] * du, slice(j * n, (j + 1) * n))
         for j in range(n)
-    ]
+    )
     x_hat = bank.apply_piecewise_linear_sum(parts)
     if x0 is not None and np.any(np.asarray(x0) != 0):
         free = canonical_state_numerators(den_o, np.asarray(x0, dtype=float))
         x_hat += rational_response(free, bank.poles, alpha, 1.0 - alpha, t)
     y_hat = x_hat[:, 0].copy()
+    del parts, B, dy, du
+    # handed over as they are (no read-only copies)
     return ObserverResult(
-        x_hat=x_hat, y_hat=y_hat, innovation=y - y_hat, ao=ao, gains=L, adaptive=adaptive
+        x_hat=handover(x_hat),
+        y_hat=handover(y_hat),
+        innovation=handover(y - y_hat),
+        ao=ao,
+        gains=handover(L),
+        adaptive=adaptive,
     )

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
 
@@ -44,7 +44,7 @@ class MethodFits:
 
 def fit_methods(
     plan: RunPlan,
-    filtered: Filtered,
+    filtered: Filtered | list[Filtered],
     choice: StructureChoice,
     spec: PipelineSpec,
     scorer: Scorer,
@@ -56,8 +56,10 @@ def fit_methods(
     ----------
     plan : RunPlan
         The methods, the grids and the validation data.
-    filtered : Filtered
-        The prefiltered estimation part.
+    filtered : Filtered, or a list holding it
+        The prefiltered estimation part. Handed over in a list (the caller keeping no other
+        reference), it is taken out and let go as soon as no method left reads it (its
+        columns are ~80 B per sample).
     choice : StructureChoice
         The structure and what the searches left (a prior srivc fit, α free or not).
     spec : PipelineSpec
@@ -80,10 +82,12 @@ def fit_methods(
     failures: dict[str, str] = {}
     estimates: dict[str, Estimate] = {}
     warnings: list[str] = []
-    for name in plan.methods:
+    box = filtered if isinstance(filtered, list) else [filtered]
+    del filtered
+    for i, name in enumerate(plan.methods):
         row = method(name)
         inputs = FitInputs(
-            filtered=filtered,
+            filtered=box[0] if box else cast(Filtered, None),  # None: no method left reads it
             grid=plan.estimation_grid,
             structure=choice.structure,
             spec=spec,
@@ -96,14 +100,19 @@ def fit_methods(
             with clock.stage(name):
                 out = row.fit(inputs)
         except IdentifiabilityError as exc:
+            del inputs
             if len(plan.methods) == 1:
                 raise
             failures[name] = str(exc)
             warnings.append(f"{name}: failed — {exc}")
             continue
-        recursive = out if isinstance(out, RecursiveEstimate) else None
+        # a trajectory keeps only what the reports read
+        recursive = out.for_report() if isinstance(out, RecursiveEstimate) else None
         est = out.final if isinstance(out, RecursiveEstimate) else out
+        del out, inputs
         estimates[name] = est
+        if box and not _reads_filtered(plan.methods[i + 1 :], estimates):
+            box.clear()  # no method left reads it (a list handed over: its last reference)
         warnings.extend(w if w.startswith(name) else f"{name}: {w}" for w in est.notes)
         if row.regression_cond and est.cond >= COND_WARN:
             warnings.append(
@@ -120,6 +129,20 @@ def fit_methods(
             "every method failed: " + "; ".join(f"{k}: {v}" for k, v in failures.items())
         )
     return MethodFits(results, failures, tuple(warnings))
+
+
+def _reads_filtered(rest, done: dict[str, Estimate]) -> bool:
+    """Whether any of the methods ``rest`` reads the prefiltered regression, itself or through
+    a start not yet in ``done`` (which it would fit first)."""
+    for name in rest:
+        row = method(name)
+        while True:
+            if row.reads_filtered:
+                return True
+            if row.starts_from is None or row.starts_from in done:
+                break
+            row = method(row.starts_from)
+    return False
 
 
 def judge(

@@ -77,7 +77,9 @@ def fit_run(
     scorer = Scorer(plan)
     choice = resolve_structure(plan, spec, scorer, clock)
     pre = prefilter_step(plan, choice.structure, spec, clock)
-    fits = fit_methods(plan, pre.filtered, choice, spec, scorer, clock)
+    filter_spec, filter_note, box = pre.spec, pre.note, [pre.filtered]
+    del pre  # the filtered columns (~80 B per sample) go once no method left reads them
+    fits = fit_methods(plan, box, choice, spec, scorer, clock)
     chosen = select(fits.results, validated=plan.validation is not None)
     freq = frequency_step(plan, fits.results, clock)
     obs = run_observers(plan, fits.results, chosen.selected, choice.structure, spec, clock)
@@ -86,8 +88,8 @@ def fit_run(
         spec=spec,
         signals=signals,
         structure=choice.structure,
-        filter_spec=pre.spec,
-        filter_note=pre.note,
+        filter_spec=filter_spec,
+        filter_note=filter_note,
         results=fits.results,
         selected=chosen.selected,
         selection_rule=SELECTION_RULE,

@@ -92,6 +92,9 @@ class MethodInfo:
         The pipeline settings only this method reads (refused when it does not run).
     fit : callable
         ``fit(inputs: FitInputs) -> Estimate | RecursiveEstimate``.
+    reads_filtered : bool
+        Its ``fit`` reads ``inputs.filtered`` (the prefiltered regression); the run lets the
+        filtered columns go once no method left (or the start it needs) reads them.
     """
 
     name: str
@@ -106,6 +109,7 @@ class MethodInfo:
     fixed_observer: bool
     settings: tuple[str, ...]
     fit: Callable[[FitInputs], Estimate | RecursiveEstimate]
+    reads_filtered: bool = True
 
 
 def _ls(x: FitInputs) -> Estimate:
@@ -231,6 +235,7 @@ METHODS: tuple[MethodInfo, ...] = (
         fixed_observer=True,
         settings=(),
         fit=_srivc,
+        reads_filtered=False,  # the grid (its start, ls, reads it)
     ),
     MethodInfo(
         "oe",
@@ -245,6 +250,7 @@ METHODS: tuple[MethodInfo, ...] = (
         fixed_observer=True,
         settings=(),
         fit=_oe,
+        reads_filtered=False,
     ),
 )
 

@@ -35,9 +35,11 @@ COARSE_MAX_ITER = 3  # the scan only has to rank the points
 # the refinement: safeguarded successive parabolic interpolation on converged points; the
 # profile is smooth and close to quadratic near its minimum, so a few steps reach XATOL
 REFINE_MAX = 10
-# the best scan point is converged (SEARCH_MAX_ITER), then two converged points this far either
-# side of it start the parabola (the scan's neighbours, few iterations, only bracket it)
+# the best scan point is converged (SEARCH_MAX_ITER), then two points this far either side of
+# it start the parabola (the scan's neighbours, few iterations, only bracket it); they only seed
+# its first step, which lands between them and is converged, so they take a few steps only
 NEAR = 0.05
+NEAR_MAX_ITER = 3
 
 
 @dataclass(frozen=True)
@@ -270,7 +272,9 @@ def _refine(prof: _Profile, grid_pts: list[float], j: int) -> tuple[float, float
     near_pts = [v for v in (grid_pts[j] - NEAR, grid_pts[j] + NEAR) if lo < v < hi]
     with warnings.catch_warnings():  # inf costs (unstable fits) in the parabola's arithmetic
         warnings.simplefilter("ignore", RuntimeWarning)
-        pts = {a: prof.cost(a) for a in {lo, grid_pts[j], hi, *near_pts}}
+        pts = {a: prof.cost(a) for a in {lo, grid_pts[j], hi}}
+        # the ±NEAR points only seed the parabola (its steps land between them): a few steps
+        pts.update({a: prof.cost(a, NEAR_MAX_ITER) for a in near_pts})
         for _ in range(REFINE_MAX):
             kind, x, side = _parabola_step(pts)
             if kind == "stop":

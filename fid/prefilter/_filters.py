@@ -6,7 +6,7 @@ import numpy as np
 
 from ..errors import DataError
 from ..fractional import INTERSAMPLE, FilterBank, free_response_columns, powers
-from ..types import Filtered, FilterSpec, Grid, ModelStructure, Signals
+from ..types import Filtered, FilterSpec, Grid, ModelStructure, Signals, handover
 from ._spec import check_filter, default_omega
 
 __all__ = ["describe_grid", "make_grid", "prefilter", "resolve_filter"]
@@ -132,12 +132,13 @@ def prefilter(
     bank = FilterBank(powers(top, q + 1), den, alpha, dt, y.size, roots=spec.roots(n))
     first = 0 if spec.kind == "svf" else 1  # row of λ^{n-1}
     rows = slice(first, first + n)
-    fy = bank.apply(y, "foh")
-    u_cols = bank.apply(u, intersample, slice(first + n - m, first + n))  # only the m used
+    # every array below is new (or a view of one) and handed over to Filtered without a copy
+    fy = handover(bank.apply(y, "foh"))
+    u_cols = handover(bank.apply(u, intersample, slice(first + n - m, first + n)))  # the m used
     if spec.kind == "svf":
-        target, y_cols = y.copy(), fy[:, rows]
+        target, y_cols = handover(y.copy()), fy[:, rows]
     else:
-        target, y_cols = fy[:, 0], -fy[:, rows]
+        target, y_cols = fy[:, 0], handover(-fy[:, rows])
     ic_cols = free_response_columns(bank.poles, alpha, dt, y.size, n) if ic else None
     return Filtered(
         spec=spec,
@@ -147,8 +148,8 @@ def prefilter(
         target=target,
         y_cols=y_cols,
         u_cols=u_cols,
-        noise_hat=bank.hat[:, rows],
-        noise_hat_first=bank.hat_first[:, rows],
+        noise_hat=handover(bank.hat)[:, rows],
+        noise_hat_first=handover(bank.hat_first)[:, rows],
         filter_den=den,
         ic_cols=ic_cols,
         rows=sample_rows,

@@ -43,3 +43,26 @@ def test_piecewise_linear_sum_equals_the_sum_of_its_parts():
     np.testing.assert_allclose(got, ref, rtol=0, atol=1e-13 * np.abs(ref).max())
     # the kernels it released are recomputed on demand, identical
     np.testing.assert_array_equal(bank.step, ref_bank.step)
+
+
+@pytest.mark.parametrize("u_kind", ["zoh", "foh"])
+def test_a_bank_that_releases_its_kernels_filters_bit_for_bit_the_same(u_kind):
+    """``keep_kernels=False`` (srivc, oe) drops each (N, k) kernel once its FFT exists and
+    ``release_spectra`` forgets FFTs: the same operations on the same numbers, so the outputs
+    are identical (not merely close), in any order, and a kernel asked for again is recomputed
+    equal."""
+    args = (powers(2, 4), [1.0, 6.0, 11.0, 6.0], 0.7, DT, N)
+    rng = np.random.default_rng(5)
+    u, y = rng.standard_normal(N), rng.standard_normal(N)
+    keep = FilterBank(*args)
+    ref = [keep.apply(u, u_kind, slice(1, 3)), keep.apply(y, "foh"), keep.apply(u, "zoh")]
+    lean = FilterBank(*args, keep_kernels=False)
+    got = [lean.apply(u, u_kind, slice(1, 3))]
+    lean.release_spectra("zoh")
+    got += [lean.apply(y, "foh"), lean.apply(u, "zoh")]
+    for g, r in zip(got, ref, strict=True):
+        np.testing.assert_array_equal(g, r)
+    assert lean._hat is None and lean._step is None  # released once their FFTs were made
+    np.testing.assert_array_equal(lean.hat, keep.hat)
+    np.testing.assert_array_equal(lean.step, keep.step)
+    np.testing.assert_array_equal(lean.hat_first, keep.hat_first)
