@@ -113,7 +113,7 @@ def handover(a: np.ndarray) -> np.ndarray:
     numpy.ndarray
         ``a`` itself, now read-only.
     """
-    x = a
+    x: object = a
     while isinstance(x, np.ndarray):
         x.setflags(write=False)
         x = x.base
