@@ -31,15 +31,17 @@ XATOL = 5e-4
 # srivc inside the search: the cost is the output error of the last iterate, whose error is
 # second order in that of θ, so a looser tolerance and fewer iterations lose nothing
 SEARCH_TOL, SEARCH_MAX_ITER = 1e-6, 12
-COARSE_MAX_ITER = 3  # the scan only has to rank the points
+COARSE_MAX_ITER = 2  # the scan only has to rank the points
 # the refinement: safeguarded successive parabolic interpolation on converged points; the
 # profile is smooth and close to quadratic near its minimum, so a few steps reach XATOL
 REFINE_MAX = 10
 # the best scan point is converged (SEARCH_MAX_ITER), then two points this far either side of
 # it start the parabola (the scan's neighbours, few iterations, only bracket it); they only seed
 # its first step, which lands between them and is converged, so they take a few steps only
+# (2, like the scan: 34 srivc iterations instead of 49 on the paper example at N = 1e5, α̂
+# within XATOL/3 of the search with converged ±NEAR points)
 NEAR = 0.05
-NEAR_MAX_ITER = 3
+NEAR_MAX_ITER = 2
 
 
 @dataclass(frozen=True)
