@@ -56,6 +56,7 @@ class OutputErrorModel:
         if self._last[0] == key:
             out = self._last[1]
         else:
+            self._last = (None, None)  # the previous point's ŷ and columns: freed first
             n, m = self.st.n, self.st.m
             den = np.concatenate([[1.0], a])
             bank = FilterBank(
