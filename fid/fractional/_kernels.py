@@ -203,10 +203,10 @@ def rational_response(
     t = np.asarray(t, dtype=float)
     res = [residues(p, poles) for p in nums]
     out = np.zeros((t.size, nums.shape[0]))
-    ta = t**alpha
     # long sorted grids: the kernels are interpolated in log t (``_loginterp``: each panel checked
     # against the exact evaluation); short or unsorted ones are evaluated point by point
     smooth = t.size >= _INTERP_MIN and bool(np.all(t[1:] >= t[:-1]))
+    ta = None if smooth else t**alpha  # only the point-by-point path needs t^α on the grid
     for i, (lam, m, paired) in enumerate(zip(poles.roots, poles.mult, poles.paired, strict=True)):
         lam_z = lam if paired else lam.real
         memo = cache if cache is not None else {}
