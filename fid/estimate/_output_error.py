@@ -64,10 +64,11 @@ class OutputErrorModel:
         if self._last[0] == key:
             out = self._last[1]
         else:
+            self._last = (None, None)  # the previous point's ŷ and columns: freed first
             n, g = self.st.n, self.grid
             top = max(self.st.ms)
             den = np.concatenate([[1.0], a])
-            bank = FilterBank(powers(top - 1, n), den, alpha, g.dt, g.n_grid)
+            bank = FilterBank(powers(top - 1, n), den, alpha, g.dt, g.n_grid, keep_kernels=False)
             # p^{kα}/D u_i, k = m_i-1 … 0, each input with its own inter-sample assumption
             parts = [
                 bank.apply(ui, how, slice(top - mi, top))
@@ -112,10 +113,12 @@ class OutputErrorModel:
         bank2 = FilterBank(
             np.vstack([shifted(bj) for bj in bs]), den2, alpha, g.dt, g.n_grid,
             roots=p2.all_roots(),
+            keep_kernels=False,
         )  # fmt: skip
         da = np.zeros((g.n_grid, n))
         for j, (uj, how) in enumerate(zip(g.inputs, g.intersamples, strict=True)):
             da -= bank2.apply(uj, how, slice(j * n, (j + 1) * n))
+        del bank2
         if x0 is not None:
             fx = rational_response(shifted(x0), p2, alpha, 1 - alpha, self.t)
             da = da - np.atleast_2d(fx.T).T
@@ -215,7 +218,8 @@ def output_error(
 
     def jac(x):
         _, J = model.jacobian(x)
-        return -grid.at_samples(J)
+        J = grid.at_samples(J)  # a new array (the model keeps none): negated in place
+        return np.negative(J, out=J)
 
     lo = np.full(p, -np.inf)
     hi = np.full(p, np.inf)

@@ -95,6 +95,9 @@ class MethodInfo:
         are skipped on a several-input log.
     fit : callable
         ``fit(inputs: FitInputs) -> Estimate | RecursiveEstimate``.
+    reads_filtered : bool
+        Its ``fit`` reads ``inputs.filtered`` (the prefiltered regression); the run lets the
+        filtered columns go once no method left (or the start it needs) reads them.
     """
 
     name: str
@@ -110,6 +113,7 @@ class MethodInfo:
     settings: tuple[str, ...]
     fit: Callable[[FitInputs], Estimate | RecursiveEstimate]
     multi_input: bool = False
+    reads_filtered: bool = True
 
 
 def _ls(x: FitInputs) -> Estimate:
@@ -237,6 +241,7 @@ METHODS: tuple[MethodInfo, ...] = (
         settings=(),
         fit=_srivc,
         multi_input=True,
+        reads_filtered=False,  # the grid (its start, ls, reads it)
     ),
     MethodInfo(
         "oe",
@@ -252,6 +257,7 @@ METHODS: tuple[MethodInfo, ...] = (
         settings=(),
         fit=_oe,
         multi_input=True,
+        reads_filtered=False,
     ),
 )
 
