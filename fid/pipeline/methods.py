@@ -102,6 +102,9 @@ class MethodInfo:
         are skipped on a several-input log.
     fit : callable
         ``fit(inputs: FitInputs) -> Estimate | RecursiveEstimate``.
+    reads_filtered : bool
+        Its ``fit`` reads ``inputs.filtered`` (the prefiltered regression); the run lets the
+        filtered columns go once no method left (or the start it needs) reads them.
     """
 
     name: str
@@ -118,6 +121,7 @@ class MethodInfo:
     settings: tuple[str, ...]
     fit: Callable[[FitInputs], Estimate | RecursiveEstimate]
     multi_input: bool = False
+    reads_filtered: bool = True
 
 
 def _ls(x: FitInputs) -> Estimate:
@@ -255,6 +259,7 @@ METHODS: tuple[MethodInfo, ...] = (
         settings=(),
         fit=_srivc,
         multi_input=True,
+        reads_filtered=False,  # the grid (its start, ls, reads it)
     ),
     MethodInfo(
         "oe",
@@ -271,6 +276,7 @@ METHODS: tuple[MethodInfo, ...] = (
         settings=(),
         fit=_oe,
         multi_input=True,
+        reads_filtered=False,
     ),
 )
 
