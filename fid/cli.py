@@ -100,6 +100,18 @@ def simulate(
     intersample: Annotated[
         str, typer.Option(help="How u moves between samples: zoh (held) or foh (linear).")
     ] = "zoh",
+    u0: Annotated[
+        float,
+        typer.Option(
+            "--u0",
+            help="Rest level of u before t0: a generated input is u0 + the excitation "
+            "[default: 0].",
+        ),
+    ] = 0.0,
+    y0: Annotated[
+        float,
+        typer.Option("--y0", help="Rest level of y: y = y0 + G(p)[u − u0] [default: 0]."),
+    ] = 0.0,
     force: Annotated[bool, typer.Option("--force", help="Replace an existing output.")] = False,
     encoding: Annotated[
         str | None,
@@ -123,6 +135,8 @@ def simulate(
         noise_std=noise_std,
         seed=seed,
         intersample=intersample,
+        u0=u0,
+        y0=y0,
     )
     n = run.meta["n_samples"]
     print(f"wrote {out} ({n} samples, model {run.model})", file=sys.stderr)
@@ -170,13 +184,36 @@ def fit(
         int | None, typer.Option(help="Largest n tried by --n/--m auto [default: 3].")
     ] = None,
     ic: Annotated[
-        bool,
+        str | None,
         typer.Option(
             "--ic",
-            help="Estimate the initial pseudo-state x(0) too "
-            f"({', '.join(names_where(METHOD_NAMES, 'estimates_x0'))}).",
+            is_flag=False,
+            flag_value="on",
+            metavar="[auto|on|off]",
+            help="The initial pseudo-state x(0) "
+            f"({', '.join(names_where(METHOD_NAMES, 'estimates_x0'))}): auto (estimated when "
+            "BIC supports it), on (a bare --ic) or off [default: auto].",
         ),
-    ] = False,
+    ] = None,
+    u0: Annotated[
+        str | None,
+        typer.Option(
+            "--u0",
+            metavar="VALUE|first|estimate",
+            help="Rest level of u before t0 (y = y0 + G(p)[u − u0]): a value, first (u's first "
+            "sample) or estimate "
+            f"({', '.join(names_where(METHOD_NAMES, 'estimates_offsets'))}) [default: 0].",
+        ),
+    ] = None,
+    y0: Annotated[
+        str | None,
+        typer.Option(
+            "--y0",
+            metavar="VALUE|first|estimate",
+            help="Rest level of y: a value, first (the mean of y before u first changes) or "
+            "estimate [default: 0].",
+        ),
+    ] = None,
     validate: Annotated[
         float | None,
         typer.Option(help="Hold out this fraction at the end of the log for validation."),
@@ -277,7 +314,9 @@ def fit(
         resample=resample,
         recover=recover or None,
         max_order=max_order,
-        ic=ic or None,
+        ic=ic,
+        u0=u0,
+        y0=y0,
         validate=validate,
         validate_data=None if validate_data is None else str(validate_data),
     )
@@ -593,7 +632,8 @@ def _open_viewer(path: Path) -> None:
 def main(argv: list[str] | None = None) -> int:
     """Run the CLI; every FidError becomes one line on stderr and its exit code."""
     try:
-        app(args=argv, prog_name="fid", standalone_mode=False)
+        app(args=_bare_ic(sys.argv[1:] if argv is None else argv), prog_name="fid",
+            standalone_mode=False)  # fmt: skip
     except FidError as exc:
         print(f"fid: error: {printable(str(exc))}", file=sys.stderr)  # names from files: escaped
         return exc.exit_code
@@ -619,6 +659,21 @@ def main(argv: list[str] | None = None) -> int:
         )
         return 1
     return 0
+
+
+def _bare_ic(argv: list[str]) -> list[str]:
+    """``fid fit … --ic`` without a mode means ``--ic on`` (the flag before --ic auto|on|off):
+    spelled out, so that the token after it is never taken as its value."""
+    from .spec import IC_MODES
+
+    args = [str(a) for a in argv]
+    if "fit" not in args[:1]:
+        return args
+    out = []
+    for i, a in enumerate(args):
+        nxt = args[i + 1] if i + 1 < len(args) else None
+        out.append("--ic=on" if a == "--ic" and nxt not in IC_MODES else a)
+    return out
 
 
 def entry() -> None:

@@ -39,6 +39,9 @@ class ModelEstimate:
         The estimated initial pseudo-state of the fitted log.
     stable : bool
     fit_percent, validation_fit_percent : float or None
+    u0, y0 : float
+        The rest levels of u and y (y = y0 + G(p)[u − u0]; 0 in a run written before fid
+        recorded them).
     """
 
     method: str
@@ -50,6 +53,8 @@ class ModelEstimate:
     stable: bool
     fit_percent: float | None = None
     validation_fit_percent: float | None = None
+    u0: float = 0.0
+    y0: float = 0.0
 
 
 @dataclass(frozen=True)

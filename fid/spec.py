@@ -48,8 +48,12 @@ class PipelineSpec:
         MCAP signals ``TOPIC[:FIELD]``.
     time, align, resample, recover
         MCAP time source, alignment of u to y, resampling step, recovery of damaged files.
-    ic : bool
-        Estimate x(0) with the methods that can.
+    ic : str
+        x(0) with the methods that can: ``auto`` (estimated and kept when BIC says so, see
+        docs/step-tests.md), ``on`` or ``off`` (a TOML bool means on/off).
+    u0, y0 : float or str
+        The rest levels of u and y (the plant at rest at (u0, y0) before t0): a value,
+        ``first`` (the log's first samples) or ``estimate`` (a parameter of ls, srivc, oe).
     validate : float or None
         Fraction held out at the end of the log.
     validate_data : str or None
@@ -91,7 +95,9 @@ class PipelineSpec:
     resample: float | None = None
     recover: bool = False
     # beyond the paper: x(0), validation, structure search
-    ic: bool = False
+    ic: str = "auto"
+    u0: float | str = 0.0
+    y0: float | str = 0.0
     validate: float | None = None
     validate_data: str | None = None
     max_order: int = 3
@@ -105,6 +111,7 @@ class PipelineSpec:
         from .types import ModelStructure
 
         _check_types(self)
+        _check_offsets(self)
         if int(self.max_order) != self.max_order or not 1 <= self.max_order <= 6:
             raise SpecError(f"max-order must be an integer from 1 to 6, got {self.max_order}")
         for name in ("alpha", "n", "m"):
@@ -192,7 +199,7 @@ MAX_THETA0 = 18
 P0_MAX, FORGETTING_MIN = 1e12, 0.5
 _NUMBERS = ("p0", "v0", "forgetting", "nc_tol", "srivc_tol")
 _INTEGERS = ("max_order", "nc_max_iter", "srivc_max_iter")
-_FLAGS = ("drop_nonfinite", "recover", "ic")
+_FLAGS = ("drop_nonfinite", "recover")
 _STRINGS = ("prefilter", "intersample", "t_col", "u_col", "y_col", "time", "align", "description")
 _OPTIONAL_STRINGS = ("u", "y", "validate_data")
 # settings that only one estimator reads (the method table's ``settings``): given while it
@@ -251,6 +258,35 @@ def _check_types(spec: PipelineSpec) -> None:
     if not all(is_num(v) and math.isfinite(v) for v in th):
         bad = next(v for v in th if not (is_num(v) and math.isfinite(v)))
         raise SpecError(f"theta0 must be finite numbers, got {describe_value(bad)}")
+
+
+IC_MODES = ("auto", "on", "off")
+OFFSET_MODES = ("first", "estimate")
+
+
+def _check_offsets(spec: PipelineSpec) -> None:
+    """``ic`` is auto|on|off (a bool is on/off); ``u0``/``y0`` a number, first or estimate."""
+    from .errors import describe_value
+
+    ic = spec.ic
+    if isinstance(ic, bool):
+        object.__setattr__(spec, "ic", "on" if ic else "off")
+    elif ic not in IC_MODES:
+        raise SpecError(f"ic must be one of {', '.join(IC_MODES)}, got {describe_value(ic)}")
+    for name in ("u0", "y0"):
+        v = getattr(spec, name)
+        if isinstance(v, str) and v not in OFFSET_MODES:
+            try:
+                v = float(v)
+            except ValueError:
+                raise SpecError(f"{name} must be a number, first or estimate, got {v!r}") from None
+        if isinstance(v, bool) or not isinstance(v, (int, float, str)):
+            raise SpecError(f"{name} must be a number, first or estimate, got {describe_value(v)}")
+        if not isinstance(v, str):
+            if not math.isfinite(v):
+                raise SpecError(f"{name} must be a finite number, got {v}")
+            v = float(v)
+        object.__setattr__(spec, name, v)
 
 
 def _check_rls(spec: PipelineSpec) -> None:

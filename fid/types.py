@@ -368,6 +368,8 @@ class Filtered:
         initial pseudo-state x(0) (observable canonical form: D y = N u + Σ x0_i p^{(n-i)α}
         s^{α-1})
     rows : grid indices of the samples the regression uses (None: all)
+    step_col : (N,) or None: s^{-1}/F, the response of 1/F to a unit step at t0 (with the
+        ``ic_cols``, the regressors of a constant rest level y0, u0)
     """
 
     spec: FilterSpec
@@ -382,6 +384,7 @@ class Filtered:
     filter_den: np.ndarray
     ic_cols: np.ndarray | None = None
     rows: np.ndarray | None = None
+    step_col: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         for name in ("target", "y_cols", "u_cols", "noise_hat", "noise_hat_first", "filter_den"):
@@ -449,6 +452,10 @@ class Estimate:
         What the estimator noticed (stabilised iterates, stalled steps …).
     x0 : ndarray or None
         The estimated initial pseudo-state (observable canonical form), when estimated.
+    y0, u0 : float or None
+        The rest levels of y and u (y = y0 + G(p)[u - u0], the plant at rest at (u0, y0)
+        before t0): estimated when ``"y0"``/``"u0"`` are in ``theta_names``, else the known
+        level the run used (None from an estimator that was not told one: 0).
     """
 
     method: str
@@ -468,6 +475,8 @@ class Estimate:
     converged: bool = True
     notes: tuple[str, ...] = ()
     x0: np.ndarray | None = None
+    y0: float | None = None
+    u0: float | None = None
 
     def __post_init__(self) -> None:
         for name in ("theta", "cov", "residuals", "a", "b", "cov_ab"):
@@ -493,6 +502,18 @@ class Estimate:
         if self.x0 is None:
             return None
         return self._std_of([f"x0_{i}" for i in range(1, self.structure.n + 1)])
+
+    @property
+    def std_y0(self) -> float | None:
+        """Standard error of y0 when it was estimated, else None."""
+        s = self._std_of(["y0"])
+        return None if s is None else float(s[0])
+
+    @property
+    def std_u0(self) -> float | None:
+        """Standard error of u0 when it was estimated, else None."""
+        s = self._std_of(["u0"])
+        return None if s is None else float(s[0])
 
     @property
     def alpha_estimated(self) -> bool:
@@ -744,6 +765,10 @@ class RunRecord:
         The order search, when n or m was searched.
     frequency : FrequencyResponses or None
         Each stable estimate's G(jω) with its 95 % band, the data's estimate, the truth.
+    operating_point : dict or None
+        The rest levels u0, y0: each ``{"mode", "value"}`` (fid.pipeline.offsets).
+    initial_state : dict or None
+        How x(0) was decided (``--ic``): mode, decision, rule and the criteria.
     """
 
     spec: PipelineSpec
@@ -767,3 +792,5 @@ class RunRecord:
     order_search: OrderSearch | None = None
     observer_source: str | None = None
     frequency: FrequencyResponses | None = None
+    operating_point: dict | None = None
+    initial_state: dict | None = None

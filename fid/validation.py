@@ -9,6 +9,12 @@ For the output error e = y - ŷ and the input u (Ljung, *System Identification*,
 Each of the L lags (M, resp. 2M + 1) is outside w.p. 1 - level; a test fails when more than
 ``binom.ppf(level, L, 1 - level)`` are, or one is outside the Bonferroni bound (z_{1-(1-level)/(2L)}
 for z), as the count alone passes one large peak (a missed delay). Correlations by FFT, O(N log N).
+
+A start transient — a decaying residual at the beginning of the record, the signature of a log
+that does not start at rest (an unestimated x(0) or rest level) — is flagged when the first
+``START_FRACTION`` of e carries a mean square beyond the F-distribution's ``START_LEVEL``
+quantile (and at least ``START_RATIO``) times that of the rest, and more than the next stretch
+of the same length (it decays); the advice then names the initial state, not the order.
 """
 
 from __future__ import annotations
@@ -22,6 +28,8 @@ from scipy import fft, stats
 from .errors import DataError, SpecError
 
 __all__ = ["ResidualTest", "residual_test"]
+
+START_FRACTION, START_LEVEL, START_RATIO = 0.1, 0.999, 2.0
 
 
 @dataclass(frozen=True)
@@ -58,6 +66,10 @@ class ResidualTest:
         The cross-correlation test passed (count and peak).
     auto_peak_bound, cross_peak_bound : float
         The Bonferroni bounds that no single lag may exceed.
+    start_ratio : float
+        Mean square of the first ``START_FRACTION`` of e over that of the rest.
+    start_transient : bool
+        The start of the record carries a decaying transient (module docstring).
     """
 
     lags: int
@@ -77,6 +89,8 @@ class ResidualTest:
     independent: bool
     auto_peak_bound: float  # Bonferroni bound on any single lag
     cross_peak_bound: float
+    start_ratio: float = 1.0
+    start_transient: bool = False
 
     @property
     def passed(self) -> bool:
@@ -108,6 +122,14 @@ class ResidualTest:
             i = f"NOT independent of u {i}; lag {self.cross_lags[kc]:+d} at {c[kc]:.1f}"
             i += "× the bound): the model misses dynamics — try a higher n/m or another α"
         sep = " and " if self.passed else " but " if self.white else "; "
+        if not self.passed and self.start_transient:
+            return (
+                f"residuals {w.split(':')[0]}{sep}{i.split(':')[0]}: a transient at the start "
+                f"of the record (its first {100 * START_FRACTION:g} % carry "
+                f"{self.start_ratio:.1f}× the mean square of the rest) — the log does not "
+                "start at rest: estimate the initial state (--ic on) or give the rest "
+                "levels (--u0, --y0), rather than raising n/m"
+            )
         return f"residuals {w}{sep}{i}"
 
     def to_dict(self) -> dict:
@@ -175,14 +197,29 @@ def residual_test(e, u, *, lags: int = 25, level: float = 0.99) -> ResidualTest:
     var = max(1.0 + 2.0 * float(np.dot(rho_ee[1 : K + 1], rho_uu[1 : K + 1])), 1.0)
     ab, apb, ao, aa, white = _count_rule(np.abs(auto[1:]), 1 / math.sqrt(N), M, level)
     cb, cpb, co, ca, independent = _count_rule(np.abs(cross), math.sqrt(var / N), 2 * M + 1, level)
+    ratio, transient = _start_transient(e)
     for a in (auto_lags, auto, cross_lags, cross):
         a.setflags(write=False)
     return ResidualTest(
         lags=M, level=level, n_samples=N, auto_lags=auto_lags, auto=auto, auto_bound=ab,
         cross_lags=cross_lags, cross=cross, cross_bound=cb, auto_outside=ao, cross_outside=co,
         max_allowed_auto=aa, max_allowed_cross=ca, white=white, independent=independent,
-        auto_peak_bound=apb, cross_peak_bound=cpb,
+        auto_peak_bound=apb, cross_peak_bound=cpb, start_ratio=ratio, start_transient=transient,
     )  # fmt: skip
+
+
+def _start_transient(e: np.ndarray) -> tuple[float, bool]:
+    """(mean square of the first part / the rest, whether it is a decaying start transient)."""
+    N = e.size
+    k = max(int(N * START_FRACTION), 1)
+    rest = e[2 * k :] if N > 3 * k else e[k:]
+    ms_rest = float(np.mean(rest**2))
+    if not ms_rest > 0:
+        return 1.0, False
+    first, second = float(np.mean(e[:k] ** 2)), float(np.mean(e[k : 2 * k] ** 2))
+    ratio = first / ms_rest
+    limit = max(float(stats.f.ppf(START_LEVEL, k, rest.size)), START_RATIO)
+    return ratio, bool(ratio > limit and first > second)
 
 
 def _count_rule(r: np.ndarray, sd: float, n_lags: int, level: float):

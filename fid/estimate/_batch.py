@@ -7,7 +7,7 @@ from dataclasses import replace
 import numpy as np
 
 from ..types import Estimate, Filtered
-from ._common import make_estimate, noise_convolver, solve_ls
+from ._common import make_estimate, noise_convolver, solve_ls, to_physical
 
 __all__ = ["NCLS_PATIENCE", "least_squares", "noise_compensated_ls"]
 
@@ -19,7 +19,7 @@ __all__ = ["NCLS_PATIENCE", "least_squares", "noise_compensated_ls"]
 NCLS_PATIENCE = 5
 
 
-def least_squares(f: Filtered, *, ic: bool = False) -> Estimate:
+def least_squares(f: Filtered, *, ic: bool = False, y0: bool = False, u0: bool = False) -> Estimate:
     """Batch least squares (21) on the regression (16) or (19).
 
     Biased under output noise (φ is correlated with v); see :func:`noise_compensated_ls`.
@@ -34,6 +34,9 @@ def least_squares(f: Filtered, *, ic: bool = False) -> Estimate:
     ic : bool, optional
         Also estimate x(0) from the free-response columns; ``f`` must have been made with
         ``ic=True``.
+    y0, u0 : bool, optional
+        Also estimate the rest level of y / u (``f`` made with ``offsets=True``); see
+        :func:`_offsets_ls`.
 
     Returns
     -------
@@ -46,6 +49,8 @@ def least_squares(f: Filtered, *, ic: bool = False) -> Estimate:
     IdentifiabilityError
         Fewer samples than parameters, or a rank-deficient regression.
     """
+    if y0 or u0:
+        return _offsets_ls(f, ic=ic, y0=y0, u0=u0)
     phi, z = f.design(ic)
     theta, resid, sigma2, cov, cond = solve_ls(phi, z, "ls")
     if not ic:
@@ -54,6 +59,73 @@ def least_squares(f: Filtered, *, ic: bool = False) -> Estimate:
     e = make_estimate(f, "ls", theta[:k], resid, sigma2, cov[:k, :k], cond, False)
     names = e.theta_names + tuple(f"x0_{i}" for i in range(1, f.structure.n + 1))
     return replace(e, theta=theta, theta_names=names, cov=cov, x0=theta[k:])
+
+
+# ls with rest levels is pseudo-linear (the level columns carry the current D̂, N̂): iterate
+# until every parameter moves by less than this fraction of its standard error
+OFFSETS_STD_TOL, OFFSETS_MAX_ITER = 1e-4, 30
+
+
+def _offsets_ls(f: Filtered, *, ic: bool, y0: bool, u0: bool) -> Estimate:
+    """ls with rest levels: y = y0 + N/D (u − u0) (+ free response).
+
+    D(p)[y0·H]/F and N(p)[u0·H]/F are bilinear in (a, b) and the levels; with the current
+    estimate D̂, N̂ the level columns are D̂(p)H/F and −N̂(p)H/F (sums of the columns s^{kα−1}/F:
+    the x(0) columns for k ≥ 1, the step column for k = 0), the levels their coefficients.
+    Solved again with the new D̂, N̂ until θ settles (pseudo-linear, like srivc; exact at the
+    fixed point). The first D̂ is F (the y0 column is 1), the first N̂ that of plain ls.
+    """
+    if f.ic_cols is None or f.step_col is None:
+        raise ValueError("prefilter was run without offsets=True")
+    n, m = f.structure.n, f.structure.m
+    k = n + m
+    phi, z = f.design(ic)
+    # basis[:, j] = s^{jα−1}/F, j = 0 … n (ic column i ↔ s^{(n−i)α−1}·… : reversed)
+    basis = np.column_stack([f.step_col, f.ic_cols[:, ::-1]])
+    if f.rows is not None:
+        basis = basis[f.rows]
+    a, b = np.asarray(f.filter_den[1:], dtype=float), None
+    if u0:
+        b = least_squares(f, ic=ic).b
+    prev, std = None, None
+    notes: tuple[str, ...] = ()
+    for it in range(1, OFFSETS_MAX_ITER + 1):  # noqa: B007 (it is reported after the loop)
+        cols = []
+        if y0:
+            D = np.concatenate([[1.0], a])[::-1]  # D[j]: coefficient of λ^j
+            cols.append(basis @ D)
+        if u0:
+            assert b is not None
+            cols.append(-(basis[:, :m] @ np.asarray(b)[::-1]))
+        theta, resid, sigma2, cov, cond = solve_ls(np.column_stack([phi, *cols]), z, "ls")
+        a, b, _ = to_physical(f, theta[:k])
+        std = np.sqrt(np.maximum(np.diag(cov), 1e-300))
+        if prev is not None and np.max(np.abs(theta - prev) / std) <= OFFSETS_STD_TOL:
+            break
+        prev = theta
+    else:
+        notes = (
+            f"ls: the rest-level iteration did not settle in {OFFSETS_MAX_ITER} iterations; "
+            "the estimate is the last iterate",
+        )
+    e = make_estimate(f, "ls", theta[:k], resid, sigma2, cov[:k, :k], cond, False)
+    names = e.theta_names
+    if ic:
+        names += tuple(f"x0_{i}" for i in range(1, n + 1))
+    names += (("y0",) if y0 else ()) + (("u0",) if u0 else ())
+    i = k + (n if ic else 0)
+    return replace(
+        e,
+        theta=theta,
+        theta_names=names,
+        cov=cov,
+        x0=theta[k : k + n] if ic else None,
+        y0=float(theta[i]) if y0 else None,
+        u0=float(theta[i + (1 if y0 else 0)]) if u0 else None,
+        n_iter=it,
+        converged=not notes,
+        notes=notes,
+    )
 
 
 def noise_compensated_ls(f: Filtered, *, tol: float = 1e-8, max_iter: int = 20) -> Estimate:

@@ -205,9 +205,14 @@ def predict(est: Estimate, grid) -> np.ndarray | None:
 
 
 def model_estimate(method, structure, theta, names, cov, sigma2, resid, cond, *, ic, **extra):
-    """An Estimate in the physical parameterisation θ = [a; b; (x0); (α)] (srivc, oe)."""
+    """An Estimate in the physical parameterisation θ = [a; b; (x0); (y0); (u0); (α)] (srivc,
+    oe)."""
     n, k = structure.n, structure.n_params
     theta = np.asarray(theta, dtype=float)
+    names = tuple(names)
+    for level in ("y0", "u0"):
+        if level in names:
+            extra[level] = float(theta[names.index(level)])
     return Estimate(
         method=method,
         structure=structure,

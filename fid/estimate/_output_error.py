@@ -32,41 +32,65 @@ _DALPHA = 1e-5  # step of the α difference: truncation ~δ² and round-off ~1e-
 
 
 class OutputErrorModel:
-    """ŷ(θ) and ∂ŷ/∂θ on a grid for one structure; θ = [a; b; (x0); (α)]."""
+    """ŷ(θ) and ∂ŷ/∂θ on a grid for one structure; θ = [a; b; (x0); (y0); (u0); (α)].
 
-    def __init__(self, grid: Grid, structure: ModelStructure, *, ic: bool, alpha_free: bool):
+    With the rest levels, ŷ = y0 + N/D (u − u0) (+ free response): ∂ŷ/∂y0 = 1 and
+    ∂ŷ/∂u0 = −(N/D applied to a unit step), the model's step response.
+    """
+
+    def __init__(
+        self,
+        grid: Grid,
+        structure: ModelStructure,
+        *,
+        ic: bool,
+        alpha_free: bool,
+        y0: bool = False,
+        u0: bool = False,
+    ):
         self.grid, self.st, self.ic, self.alpha_free = grid, structure, ic, alpha_free
-        self.names = model_names(structure, ic) + (("alpha",) if alpha_free else ())
+        self.fit_y0, self.fit_u0 = y0, u0
+        self.names = model_names(structure, ic, y0=y0, u0=u0) + (("alpha",) if alpha_free else ())
         self.t = grid.dt * np.arange(grid.n_grid)
         self._last: tuple = (None, None)  # the optimiser asks for ŷ, then ∂ŷ/∂θ, at one θ
 
     def split(self, x):
         n, m = self.st.n, self.st.m
         a, b = x[:n], x[n : n + m]
-        x0 = x[n + m : 2 * n + m] if self.ic else None
+        k = n + m
+        x0 = x[k : k + n] if self.ic else None
+        k += n if self.ic else 0
+        y0 = float(x[k]) if self.fit_y0 else 0.0
+        k += 1 if self.fit_y0 else 0
+        u0 = float(x[k]) if self.fit_u0 else 0.0
         alpha = float(x[-1]) if self.alpha_free else self.st.alpha
-        return a, b, x0, alpha
+        return a, b, x0, (u0, y0), alpha
 
     def stable(self, x) -> bool:
-        a, _, _, alpha = self.split(x)
+        a, *_, alpha = self.split(x)
         return stability_margin(np.concatenate([[1.0], a]), alpha)[0] > 0
 
-    def _simulate(self, a, b, x0, alpha, with_columns=False):
-        key = np.concatenate([a, b, [] if x0 is None else x0, [alpha]]).tobytes()
+    def _simulate(self, a, b, x0, levels, alpha, with_columns=False):
+        u0, y0 = levels
+        key = np.concatenate([a, b, [] if x0 is None else x0, levels, [alpha]]).tobytes()
         if self._last[0] == key:
             out = self._last[1]
         else:
             n, m = self.st.n, self.st.m
             den = np.concatenate([[1.0], a])
             bank = FilterBank(powers(m - 1, n), den, alpha, self.grid.dt, self.grid.n_grid)
-            cols_u = bank.apply(self.grid.u, self.grid.intersample)  # p^{kα}/D u, k = m-1 … 0
-            y = cols_u @ b
+            u = self.grid.u if u0 == 0 else self.grid.u - u0
+            cols_u = bank.apply(u, self.grid.intersample)  # p^{kα}/D (u − u0), k = m-1 … 0
+            y = cols_u @ b + y0
             cols_x = None
             if x0 is not None:
                 g = self.grid
                 cols_x = free_response_columns(bank.poles, alpha, g.dt, g.n_grid, n)
                 y = y + cols_x @ x0
-            out = (y, cols_u, cols_x, bank.poles)
+            step = None
+            if self.fit_u0:  # N/D applied to a unit step at t0
+                step = (bank.step + bank.direct[None, :]) @ b
+            out = (y, cols_u, cols_x, bank.poles, step)
             self._last = (key, out)
         return out if with_columns else out[0]
 
@@ -76,9 +100,9 @@ class OutputErrorModel:
 
     def jacobian(self, x) -> tuple[np.ndarray, np.ndarray]:
         """ŷ and ∂ŷ/∂θ on the grid, (N_grid,) and (N_grid, p)."""
-        a, b, x0, alpha = self.split(x)
+        a, b, x0, levels, alpha = self.split(x)
         n = self.st.n
-        y, cols_u, cols_x, poles = self._simulate(a, b, x0, alpha, with_columns=True)
+        y, cols_u, cols_x, poles, step = self._simulate(a, b, x0, levels, alpha, with_columns=True)
         # ∂ŷ/∂a_i = -λ^{n-i} N / D² u - λ^{n-i} Q / D² s^{α-1}
         den = np.concatenate([[1.0], a])
         p2 = PoleSet(poles.roots, tuple(2 * k for k in poles.mult), poles.paired)
@@ -95,22 +119,27 @@ class OutputErrorModel:
         bank2 = FilterBank(
             shifted(b), den2, alpha, self.grid.dt, self.grid.n_grid, roots=p2.all_roots()
         )
-        da = -bank2.apply(self.grid.u, self.grid.intersample)
+        u = self.grid.u if levels[0] == 0 else self.grid.u - levels[0]
+        da = -bank2.apply(u, self.grid.intersample)
         if x0 is not None:
             fx = rational_response(shifted(x0), p2, alpha, 1 - alpha, self.t)
             da = da - np.atleast_2d(fx.T).T
         J = [da, cols_u]
         if x0 is not None:
             J.append(cols_x)
+        if self.fit_y0:
+            J.append(np.ones((y.size, 1)))
+        if self.fit_u0:
+            J.append(-step[:, None])
         if self.alpha_free:
             d = _DALPHA
             if alpha + d <= 1.0:
-                yp = self._simulate(a, b, x0, alpha + d)
-                ym = self._simulate(a, b, x0, alpha - d)
+                yp = self._simulate(a, b, x0, levels, alpha + d)
+                ym = self._simulate(a, b, x0, levels, alpha - d)
                 J.append(((yp - ym) / (2 * d))[:, None])
             else:  # at α = 1: one-sided, second order
-                y1 = self._simulate(a, b, x0, alpha - d)
-                y2 = self._simulate(a, b, x0, alpha - 2 * d)
+                y1 = self._simulate(a, b, x0, levels, alpha - d)
+                y2 = self._simulate(a, b, x0, levels, alpha - 2 * d)
                 J.append(((3 * y - 4 * y1 + y2) / (2 * d))[:, None])
         return y, np.hstack(J)
 
@@ -123,6 +152,9 @@ def output_error(
     *,
     x0_start=None,
     ic: bool = False,
+    y0: bool = False,
+    u0: bool = False,
+    offsets_start=(None, None),
     alpha_free: bool = False,
     max_nfev: int = 60,
     method: str = "oe",
@@ -146,6 +178,10 @@ def output_error(
         The starting x(0), shape (n,), used with ``ic`` (zeros when None).
     ic : bool, optional
         Estimate the initial pseudo-state x(0) too.
+    y0, u0 : bool, optional
+        Estimate the rest level of y / u too (ŷ = y0 + N/D (u − u0)).
+    offsets_start : (float or None, float or None)
+        The starting (u0, y0) (0 when None).
     alpha_free : bool, optional
         Refine α jointly, bounded to [``ALPHA_MIN``, 1].
     max_nfev : int, optional
@@ -156,8 +192,8 @@ def output_error(
     Returns
     -------
     Estimate
-        θ = [a; b; (x0); (α)] with the Gauss–Newton covariance, ``n_iter`` (evaluations),
-        ``converged``, and notes (not converged, α at a bound).
+        θ = [a; b; (x0); (y0); (u0); (α)] with the Gauss–Newton covariance, ``n_iter``
+        (evaluations), ``converged``, and notes (not converged, α at a bound).
 
     Raises
     ------
@@ -166,14 +202,17 @@ def output_error(
     """
     from scipy.optimize import least_squares
 
-    model = OutputErrorModel(grid, structure, ic=ic, alpha_free=alpha_free)
+    model = OutputErrorModel(grid, structure, ic=ic, alpha_free=alpha_free, y0=y0, u0=u0)
     n = structure.n
     x0s = np.zeros(n) if (x0_start is None or not ic) else np.asarray(x0_start, dtype=float)
+    u0s, y0s = (0.0 if v is None else float(v) for v in offsets_start)
     x = np.concatenate(
         [
             np.asarray(a0, float),
             np.asarray(b0, float),
             x0s if ic else [],
+            [y0s] if y0 else [],
+            [u0s] if u0 else [],
             [structure.alpha] if alpha_free else [],
         ]
     )
@@ -255,7 +294,15 @@ def output_error(
 
 
 def gauss_newton_covariance(
-    grid: Grid, structure: ModelStructure, a, b, *, x0=None, alpha_free: bool = True
+    grid: Grid,
+    structure: ModelStructure,
+    a,
+    b,
+    *,
+    x0=None,
+    u0=None,
+    y0=None,
+    alpha_free: bool = True,
 ):
     """(names, cov, σ̂²) of the output-error problem at a given estimate (e.g. srivc's): the
     uncertainty of α jointly with θ without running the refinement.
@@ -270,6 +317,8 @@ def gauss_newton_covariance(
         The estimate's denominator (n,) and numerator (m,) coefficients.
     x0 : array_like, optional
         Its initial pseudo-state (n,); when given, x(0) is a parameter too.
+    u0, y0 : float, optional
+        Its rest levels; each given is a parameter too.
     alpha_free : bool, optional
         Include α as a parameter (the point of this function); False gives θ's covariance at
         fixed α.
@@ -284,8 +333,11 @@ def gauss_newton_covariance(
         σ̂² = ‖y − ŷ‖²/(N − p).
     """
     ic = x0 is not None
-    model = OutputErrorModel(grid, structure, ic=ic, alpha_free=alpha_free)
-    x = np.concatenate([a, b, x0 if ic else [], [structure.alpha] if alpha_free else []])
+    model = OutputErrorModel(
+        grid, structure, ic=ic, alpha_free=alpha_free, y0=y0 is not None, u0=u0 is not None
+    )
+    levels = [v for v in (y0, u0) if v is not None]
+    x = np.concatenate([a, b, x0 if ic else [], levels, [structure.alpha] if alpha_free else []])
     y_hat, J = model.jacobian(x)
     r = grid.y_samples - grid.at_samples(y_hat)
     cov, sigma2, _ = _gauss_newton(grid.at_samples(J), r)

@@ -23,11 +23,14 @@ from ._common import COND_LIMIT, model_estimate
 __all__ = ["model_names", "srivc", "stabilise"]
 
 
-def model_names(structure: ModelStructure, ic: bool) -> tuple[str, ...]:
+def model_names(
+    structure: ModelStructure, ic: bool, *, y0: bool = False, u0: bool = False
+) -> tuple[str, ...]:
+    """The names of θ = [a; b; (x0); (y0); (u0)]."""
     names = structure.param_names()
     if ic:
         names += [f"x0_{i}" for i in range(1, structure.n + 1)]
-    return tuple(names)
+    return tuple(names) + (("y0",) if y0 else ()) + (("u0",) if u0 else ())
 
 
 def stabilise(a: np.ndarray, alpha: float) -> tuple[np.ndarray, bool]:
@@ -110,6 +113,9 @@ def srivc(
     *,
     x0_start=None,
     ic: bool = False,
+    y0: bool = False,
+    u0: bool = False,
+    offsets_start=(None, None),
     tol: float = 1e-9,
     max_iter: int = 30,
     method: str = "srivc",
@@ -135,6 +141,12 @@ def srivc(
         The starting x(0), shape (n,), used with ``ic`` (zeros when None).
     ic : bool, optional
         Estimate the initial pseudo-state x(0) too.
+    y0, u0 : bool, optional
+        Estimate the rest level of y / u too (y = y0 + N/D (u − u0)): with the current Â the
+        y0 column is Â(p)H/Â(p) = 1 and the u0 column −N̂(p)H/Â(p), the current model's step
+        response (pseudo-linear like the rest of the iteration, exact at convergence).
+    offsets_start : (float or None, float or None)
+        The starting (u0, y0) (0 when None).
     tol : float, optional
         Relative change of θ below which the iteration has converged.
     max_iter : int, optional
@@ -145,7 +157,8 @@ def srivc(
     Returns
     -------
     Estimate
-        θ = [a; b; (x0)] with the IV covariance, ``n_iter``, ``converged`` and notes.
+        θ = [a; b; (x0); (y0); (u0)] with the IV covariance, ``n_iter``, ``converged`` and
+        notes.
 
     Raises
     ------
@@ -154,7 +167,7 @@ def srivc(
     """
     n, m, alpha = structure.n, structure.m, structure.alpha
     N = grid.n_samples
-    names = model_names(structure, ic)
+    names = model_names(structure, ic, y0=y0, u0=u0)
     p = len(names)
     if N <= p:
         raise IdentifiabilityError(
@@ -164,13 +177,16 @@ def srivc(
     a = np.asarray(a0, dtype=float)
     b = np.asarray(b0, dtype=float)
     x0 = np.zeros(n) if x0_start is None or not ic else np.asarray(x0_start, dtype=float)
+    u0_hat, y0_hat = (float(v) if v is not None else 0.0 for v in offsets_start)
+    offsets = [v for v, on in ((y0_hat, y0), (u0_hat, u0)) if on]
+    ones = np.ones(grid.n_grid)
     notes: list[str] = []
     a, moved = stabilise(a, alpha)
     if moved:
         notes.append(
             f"{method}: the starting estimate was unstable; its unstable roots were mirrored"
         )
-    theta_prev = np.concatenate([a, b, x0 if ic else []])
+    theta_prev = np.concatenate([a, b, x0 if ic else [], offsets])
     converged, step = False, np.inf
     fy = fu = fx = Phi = Z = None
     for it in range(1, max_iter + 1):
@@ -186,6 +202,14 @@ def srivc(
         if ic:
             cols_ic = free_response_columns(bank.poles, alpha, grid.dt, grid.n_grid, n)
             x_hat = x_hat + cols_ic @ x0
+        extra = []  # the offset columns, each its own instrument
+        if y0:
+            extra.append(ones)
+            x_hat = x_hat + y0_hat
+        if u0:
+            step = bank.step[:, n + 1] + bank.direct[n + 1]  # N̂/Â applied to H
+            extra.append(-step)
+            x_hat = x_hat - u0_hat * step
         fx = bank.apply(x_hat, "foh", slice(1, n + 1))
         z = fy[:, 0]
         phi_cols = [-fy[:, 1 : n + 1], fu[:, :m]]
@@ -193,6 +217,9 @@ def srivc(
         if cols_ic is not None:
             phi_cols.append(cols_ic)
             z_cols.append(cols_ic)
+        for c in extra:
+            phi_cols.append(c[:, None])
+            z_cols.append(c[:, None])
         Phi, Z = np.hstack(phi_cols), np.hstack(z_cols)
         if grid.rows is not None:
             Phi, Z, z = Phi[grid.rows], Z[grid.rows], z[grid.rows]
@@ -208,7 +235,12 @@ def srivc(
             step = min(step, tol)
         theta_prev = theta
         a_new = theta[:n]
-        b, x0 = theta[n : n + m], (theta[n + m :] if ic else x0)
+        b, x0 = theta[n : n + m], (theta[n + m : 2 * n + m] if ic else x0)
+        k = n + m + (n if ic else 0)
+        if y0:
+            y0_hat, k = float(theta[k]), k + 1
+        if u0:
+            u0_hat = float(theta[k])
         a, moved = stabilise(a_new, alpha)
         if moved:
             notes.append(

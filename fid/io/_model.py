@@ -82,6 +82,8 @@ def run_from_doc(doc: dict, path: str = "") -> FittedRun:
                 stable=bool(e.get("stable", True)),
                 fit_percent=e.get("fit_percent"),
                 validation_fit_percent=e.get("validation_fit_percent"),
+                u0=float(e.get("u0") or 0.0),
+                y0=float(e.get("y0") or 0.0),
             )
     except (KeyError, TypeError, ValueError, FidError) as exc:
         raise DataError(f"{path!r}: fit.json estimates are damaged ({exc})") from None

@@ -361,9 +361,9 @@ def predict_signals(run, signals: Signals, *, method: str | None = None, ic: boo
     if ic:
         if not has_y:
             raise SpecError("--ic needs the log's output y to estimate x(0) from")
-        x0, y_hat = estimate_initial_state(G, grid, y)
+        x0, y_hat = estimate_initial_state(G, grid, y, u0=est.u0, y0=est.y0)
     else:
-        y_hat = predict_output(G, grid)
+        y_hat = predict_output(G, grid, u0=est.u0, y0=est.y0)
     cols = {"t": np.asarray(signals.t), "u": np.asarray(signals.u), "y_hat": y_hat}
     fp = None
     if has_y:

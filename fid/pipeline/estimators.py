@@ -80,6 +80,7 @@ def fit_methods(
     failures: dict[str, str] = {}
     estimates: dict[str, Estimate] = {}
     warnings: list[str] = []
+    op = plan.operating_point
     for name in plan.methods:
         row = method(name)
         inputs = FitInputs(
@@ -91,6 +92,8 @@ def fit_methods(
             earlier=dict(estimates),
             prior=choice.prior,
             alpha_free=choice.alpha_free and row.refines_alpha,
+            fit_u0=op.fit_u0 and row.estimates_offsets,
+            fit_y0=op.fit_y0 and row.estimates_offsets,
         )
         try:
             with clock.stage(name):
@@ -102,7 +105,7 @@ def fit_methods(
             warnings.append(f"{name}: failed — {exc}")
             continue
         recursive = out if isinstance(out, RecursiveEstimate) else None
-        est = out.final if isinstance(out, RecursiveEstimate) else out
+        est = op.complete(out.final if isinstance(out, RecursiveEstimate) else out)
         estimates[name] = est
         warnings.extend(w if w.startswith(name) else f"{name}: {w}" for w in est.notes)
         if row.regression_cond and est.cond >= COND_WARN:

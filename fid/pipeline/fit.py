@@ -4,6 +4,7 @@ Each step is a function of its own module that returns a typed result with its w
 
 1. :func:`~fid.pipeline.plan.plan_run` — which methods may run, the validation split, grids;
 2. :func:`~fid.pipeline.structure.resolve_structure` — α, n, m as given or searched;
+   :func:`~fid.pipeline.initial_state.decide_initial_state` — x(0) or not (``--ic``);
 3. :func:`prefilter_step` — the prefilter of the structure, filtered once;
 4. :func:`~fid.pipeline.estimators.fit_methods` — each method estimated, simulated, scored;
 5. :func:`~fid.pipeline.selection.select` — the selected model;
@@ -20,6 +21,7 @@ from ..types import Filtered, FilterSpec, Grid, ModelStructure, RunRecord, Signa
 from .clock import Progress, StageClock
 from .estimators import fit_methods
 from .frequency import frequency_step
+from .initial_state import decide_initial_state
 from .methods import names_where
 from .observe import run_observers
 from .plan import RunPlan, plan_run
@@ -76,6 +78,8 @@ def fit_run(
     clock = StageClock(expected_stages(plan, spec), progress)
     scorer = Scorer(plan)
     choice = resolve_structure(plan, spec, scorer, clock)
+    ic_decision, plan, choice = decide_initial_state(plan, choice, spec, scorer, clock)
+    scorer = Scorer(plan)
     pre = prefilter_step(plan, choice.structure, spec, clock)
     fits = fit_methods(plan, pre.filtered, choice, spec, scorer, clock)
     chosen = select(fits.results, validated=plan.validation is not None)
@@ -104,6 +108,8 @@ def fit_run(
         order_search=choice.order_search,
         observer_source=obs.source,
         frequency=freq,
+        operating_point=plan.operating_point.to_dict(),
+        initial_state=ic_decision.to_dict(),
     )
 
 
@@ -123,6 +129,8 @@ def expected_stages(plan: RunPlan, spec: PipelineSpec) -> int:
         Prefilter, estimate and simulate per method, two observers, and the searches' steps.
     """
     total = 1 + 2 * len(plan.methods) + 2 + 1  # … + frequency
+    if plan.ic_mode == "auto" and names_where(plan.methods, "estimates_x0"):
+        total += 1  # the x(0) decision
     if spec.n == "auto" or spec.m == "auto":  # one step per structure tried (m ≤ n)
         k = spec.max_order
         total += 1 + ((k * (k + 1)) // 2 if spec.n == spec.m else k)
@@ -171,12 +179,22 @@ def prefilter_step(
     Prefiltered
     """
     ic = plan.ic and bool(names_where(plan.methods, "estimates_x0"))
+    op = plan.operating_point
+    offsets = (op.fit_u0 or op.fit_y0) and bool(names_where(plan.methods, "estimates_offsets"))
     with clock.stage("prefilter"):
-        return prefilter_grid(plan.estimation_grid, structure, spec.prefilter, ic=ic)
+        return prefilter_grid(
+            plan.estimation_grid, structure, spec.prefilter, ic=ic, offsets=offsets
+        )
 
 
 def prefilter_grid(
-    grid: Grid, structure: ModelStructure, prefilter: str, *, ic: bool, fallback: bool = False
+    grid: Grid,
+    structure: ModelStructure,
+    prefilter: str,
+    *,
+    ic: bool,
+    fallback: bool = False,
+    offsets: bool = False,
 ) -> Prefiltered:
     """Resolve ``prefilter`` for ``structure`` on ``grid`` and filter it.
 
@@ -190,6 +208,8 @@ def prefilter_grid(
         ``auto``, ``svf:…`` or ``gpmf:…`` (see ``fid fit --prefilter``).
     ic : bool
         Compute the x(0) regressors too.
+    offsets : bool
+        Compute the rest-level regressors too (``--u0/--y0 estimate``).
     fallback : bool
         When the given filter is not stable at this α, use the data's default instead of
         raising (the α search tries α values the user's filter was not meant for).
@@ -208,5 +228,7 @@ def prefilter_grid(
         if not fallback:
             raise
         fspec, note = resolve_filter("auto", grid, structure)
-    filt = run_prefilter(grid, structure, fspec, intersample=grid.intersample, ic=ic)
+    filt = run_prefilter(
+        grid, structure, fspec, intersample=grid.intersample, ic=ic, offsets=offsets
+    )
     return Prefiltered(filt, fspec, note)

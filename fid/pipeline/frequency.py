@@ -39,17 +39,29 @@ def frequency_step(
     -------
     FrequencyResponses
     """
+    import math
+
+    import numpy as np
+
     from ..fractional import CommensurateTF
+    from ..frequency import FrequencyGrid
 
     g = plan.estimation_grid
+    step = float(np.ptp(np.asarray(g.u))) == 0  # a step test: u − u0 is a step at t0
     with clock.stage("frequency"):
-        grid = frequency_grid(g.u, g.dt)
+        if step:  # a step excites every ω; the record sees 2π/T … π/dt
+            lo, hi = 2 * math.pi / (g.dt * g.n_grid), math.pi / g.dt
+            k = max(int(math.ceil(40 * math.log10(hi / lo))), 2) + 1
+            grid = FrequencyGrid(np.logspace(math.log10(lo), math.log10(hi), k), (lo, hi))
+        else:
+            grid = frequency_grid(g.u, g.dt)
         methods = {
             name: model_response(r.estimate, grid.omega)
             for name, r in results.items()
             if r.fit_percent is not None
         }
-        data = data_response(g.u, g.y, g.dt, intersample=g.intersample)
+        # Welch's estimate needs a persistently exciting input, not a step
+        data = None if step else data_response(g.u, g.y, g.dt, intersample=g.intersample)
         truth = plan.signals.truth
         true = None
         if truth is not None:

@@ -49,6 +49,8 @@ class FitInputs:
         A srivc estimate of this structure that a search already made (converged or not).
     alpha_free : bool
         α was searched, so a row with ``refines_alpha`` refines it jointly.
+    fit_u0, fit_y0 : bool
+        Estimate the rest level u0 / y0 (only rows with ``estimates_offsets`` see True).
     """
 
     filtered: Filtered
@@ -59,6 +61,8 @@ class FitInputs:
     earlier: dict[str, Estimate]
     prior: Estimate | None
     alpha_free: bool
+    fit_u0: bool = False
+    fit_y0: bool = False
 
 
 @dataclass(frozen=True)
@@ -73,6 +77,8 @@ class MethodInfo:
         One line for the docs and ``fid fit --help``.
     estimates_x0 : bool
         It can estimate the initial pseudo-state x(0) (``--ic``).
+    estimates_offsets : bool
+        It can estimate the rest levels u0, y0 as parameters (``--u0/--y0 estimate``).
     needs_uniform : bool
         It needs uniform sampling (it filters v̂ sample by sample), so it is skipped on a
         non-uniform log.
@@ -97,6 +103,7 @@ class MethodInfo:
     name: str
     summary: str
     estimates_x0: bool
+    estimates_offsets: bool
     needs_uniform: bool
     recursive: bool
     noise_params: bool
@@ -111,7 +118,7 @@ class MethodInfo:
 def _ls(x: FitInputs) -> Estimate:
     from ..estimate import least_squares
 
-    return least_squares(x.filtered, ic=x.ic)
+    return least_squares(x.filtered, ic=x.ic, y0=x.fit_y0, u0=x.fit_u0)
 
 
 def _nc_ls(x: FitInputs) -> Estimate:
@@ -153,6 +160,9 @@ def _srivc(x: FitInputs) -> Estimate:
         start.b,
         x0_start=start.x0,
         ic=x.ic,
+        y0=x.fit_y0,
+        u0=x.fit_u0,
+        offsets_start=(start.u0, start.y0),
         tol=s.srivc_tol,
         max_iter=s.srivc_max_iter,
     )
@@ -170,6 +180,9 @@ def _oe(x: FitInputs) -> Estimate:
         start.b,
         x0_start=start.x0,
         ic=x.ic,
+        y0=x.fit_y0,
+        u0=x.fit_u0,
+        offsets_start=(start.u0, start.y0),
         alpha_free=x.alpha_free,
     )
 
@@ -180,6 +193,7 @@ METHODS: tuple[MethodInfo, ...] = (
         "ls",
         "least squares (21) on the prefiltered regression",
         estimates_x0=True,
+        estimates_offsets=True,
         needs_uniform=False,
         recursive=False,
         noise_params=False,
@@ -194,6 +208,7 @@ METHODS: tuple[MethodInfo, ...] = (
         "nc-ls",
         "noise-compensated least squares (22)-(24), batch iteration",
         estimates_x0=False,
+        estimates_offsets=False,
         needs_uniform=True,
         recursive=False,
         noise_params=True,
@@ -208,6 +223,7 @@ METHODS: tuple[MethodInfo, ...] = (
         "rls",
         "recursive least squares with noise compensation (25)",
         estimates_x0=False,
+        estimates_offsets=False,
         needs_uniform=True,
         recursive=True,
         noise_params=True,
@@ -222,6 +238,7 @@ METHODS: tuple[MethodInfo, ...] = (
         "srivc",
         "refined instrumental variables on the exact 1/Â(p^α) filters",
         estimates_x0=True,
+        estimates_offsets=True,
         needs_uniform=False,
         recursive=False,
         noise_params=False,
@@ -236,6 +253,7 @@ METHODS: tuple[MethodInfo, ...] = (
         "oe",
         "output-error least squares with exact sensitivities",
         estimates_x0=True,
+        estimates_offsets=True,
         needs_uniform=False,
         recursive=False,
         noise_params=False,

@@ -14,6 +14,7 @@ import numpy as np
 from ..errors import IdentifiabilityError, SpecError
 from ..types import Grid, Signals, Validation
 from .methods import names_where
+from .offsets import OperatingPoint, operating_point
 
 if TYPE_CHECKING:
     from ..spec import PipelineSpec
@@ -47,7 +48,12 @@ class RunPlan:
     validation_grid : Grid or None
         That record on its grid.
     ic : bool
-        x(0) is estimated by the methods that can.
+        x(0) is estimated by the methods that can (with ``--ic auto``: as decided, False
+        until then).
+    operating_point : OperatingPoint
+        The rest levels u0, y0; the grids hold the data minus the known ones.
+    ic_mode : str
+        ``--ic``: auto, on or off.
     grid_note : str or None
         What was done for a non-uniform log.
     warnings : tuple of str
@@ -65,6 +71,8 @@ class RunPlan:
     ic: bool
     grid_note: str | None
     warnings: tuple[str, ...]
+    operating_point: OperatingPoint = OperatingPoint("value", "value", 0.0, 0.0)
+    ic_mode: str = "off"
 
     @property
     def held_out(self) -> bool:
@@ -91,19 +99,24 @@ def plan_run(signals: Signals, spec: PipelineSpec, validation: Signals | None = 
     Raises
     ------
     IdentifiabilityError
-        The input is constant.
+        The input is constant at its rest level (or u0 is estimated on a step test).
     SpecError
         No requested method can fit this log, or a validation part is too short.
     """
     from ..prefilter import describe_grid, make_grid
 
-    if np.ptp(np.asarray(signals.u)) == 0:
+    op = operating_point(signals, spec)
+    if op.fit_y0 and spec.ic == "on" and np.ptp(np.asarray(signals.u)) == 0:
         raise IdentifiabilityError(
-            f"input {signals.names.get('u')!r} is constant: it does not excite the model"
+            "a step test with y0 estimated cannot determine x(0) too (the free response, "
+            "y0 and the gain trade off): give --y0 VALUE|first, or --ic off|auto"
         )
     warnings: list[str] = []
-    grid = make_grid(signals, spec.intersample)
+    grid = make_grid(op.deviations(signals), spec.intersample)
     methods = list(spec.methods)
+    if op.fit_u0 or op.fit_y0:
+        methods, dropped = _offsets_only(methods, op)
+        warnings += dropped
     if grid.rows is not None:
         methods, dropped = _uniform_only(methods)
         warnings += dropped
@@ -111,8 +124,8 @@ def plan_run(signals: Signals, spec: PipelineSpec, validation: Signals | None = 
     val_grid = None
     if validation is not None:
         split = _validation_record(signals, validation)
-        val_grid = make_grid(validation, spec.intersample)
-    ic = bool(spec.ic)
+        val_grid = make_grid(op.deviations(validation), spec.intersample)
+    ic = spec.ic == "on"
     if ic:
         no_ic = names_where(methods, "estimates_x0", False)
         if no_ic:
@@ -133,7 +146,27 @@ def plan_run(signals: Signals, spec: PipelineSpec, validation: Signals | None = 
         ic=ic,
         grid_note=describe_grid(signals, grid),
         warnings=tuple(warnings),
+        operating_point=op,
+        ic_mode=spec.ic,
     )
+
+
+def _offsets_only(methods: list[str], op: OperatingPoint) -> tuple[list[str], list[str]]:
+    """Drop the methods that cannot estimate u0/y0 (``--u0/--y0 estimate``)."""
+    which = " and ".join(n for n, f in (("u0", op.fit_u0), ("y0", op.fit_y0)) if f)
+    skipped = names_where(methods, "estimates_offsets", False)
+    if skipped and len(skipped) == len(methods):
+        raise SpecError(
+            f"--{which.split()[0]} estimate: {', '.join(skipped)} cannot estimate a rest level; "
+            f"use {_listed('estimates_offsets', True, 'or')}, or give the level as a value or "
+            "first"
+        )
+    notes = [
+        f"{m}: skipped — it cannot estimate {which} ({_listed('estimates_offsets')} can; "
+        "give a value or first to run it)"
+        for m in skipped
+    ]
+    return [m for m in methods if m not in skipped], notes
 
 
 def _listed(ability: str, value: bool = True, last: str = "and") -> str:

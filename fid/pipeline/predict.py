@@ -10,8 +10,10 @@ from ..types import Grid
 __all__ = ["estimate_initial_state", "predict_output"]
 
 
-def predict_output(model, grid: Grid, *, x0=None) -> np.ndarray:
-    """The output of ``model`` driven by the grid's input, at the log's samples.
+def predict_output(model, grid: Grid, *, x0=None, u0: float = 0.0, y0: float = 0.0) -> np.ndarray:
+    """The output of ``model`` driven by the grid's input, at the log's samples:
+    ŷ = y0 + G(p)[u − u0] (+ the free response of x0), the plant at rest at (u0, y0) before
+    t0 (so u − u0 is a step at t0 when the log starts away from u0).
 
     Parameters
     ----------
@@ -21,6 +23,8 @@ def predict_output(model, grid: Grid, *, x0=None) -> np.ndarray:
         The log on its uniform grid (u held or linear between samples, as ``grid.intersample``).
     x0 : array_like, optional
         The initial pseudo-state (observable canonical form) [default: at rest].
+    u0, y0 : float, optional
+        The rest levels of u and y [default: 0].
 
     Returns
     -------
@@ -34,10 +38,14 @@ def predict_output(model, grid: Grid, *, x0=None) -> np.ndarray:
     """
     from ..fractional import simulate
 
-    return grid.at_samples(simulate(model, grid.u, grid.dt, x0=x0, intersample=grid.intersample).y)
+    u = np.asarray(grid.u) - u0 if u0 else grid.u
+    r = simulate(model, u, grid.dt, x0=x0, intersample=grid.intersample)
+    return grid.at_samples(r.y) + y0
 
 
-def estimate_initial_state(model, grid: Grid, y) -> tuple[np.ndarray, np.ndarray]:
+def estimate_initial_state(
+    model, grid: Grid, y, *, u0: float = 0.0, y0: float = 0.0
+) -> tuple[np.ndarray, np.ndarray]:
     """The log's initial pseudo-state x(0) with the model's θ fixed, and the resulting ŷ.
 
     y − ŷ_rest is linear in x(0) (Caputo: the free response is C E_α(A t^α) x(0), whose
@@ -52,6 +60,8 @@ def estimate_initial_state(model, grid: Grid, y) -> tuple[np.ndarray, np.ndarray
         The log on its grid.
     y : array_like, shape (N,)
         The measured output at the samples.
+    u0, y0 : float, optional
+        The model's rest levels (see :func:`predict_output`).
 
     Returns
     -------
@@ -62,7 +72,7 @@ def estimate_initial_state(model, grid: Grid, y) -> tuple[np.ndarray, np.ndarray
     from ..fractional import free_response_columns, poles_of
 
     y = np.asarray(y, dtype=float)
-    rest = predict_output(model, grid)
+    rest = predict_output(model, grid, u0=u0, y0=y0)
     cols = grid.at_samples(
         free_response_columns(poles_of(model.den), model.alpha, grid.dt, grid.n_grid, model.n)
     )

@@ -75,8 +75,11 @@ class Scorer:
         """The :class:`Score` of ``est``, which must be stable."""
         p = self.plan
         k = p.n_estimation
-        # the estimate's own x(0) on its record, from rest on another (fid predict's code)
-        y_hat = predict_output(est.model, p.grid, x0=est.x0)
+        # the estimate's own x(0) on its record, from rest on another (fid predict's code);
+        # the grids hold u − u0, y − y0 of the known levels, y_hat is the raw log's
+        op = p.operating_point
+        u0, y0 = op.levels(est)
+        y_hat = predict_output(est.model, p.grid, x0=est.x0, u0=u0 - op.u0, y0=y0)
         y = np.asarray(p.signals.y)
         fp = fit_percent(y[:k], y_hat[:k])
         s2 = float(np.mean((y[:k] - y_hat[:k]) ** 2))
@@ -85,6 +88,6 @@ class Scorer:
             vfp = fit_percent(y[k:], y_hat[k:])
         elif p.validation_grid is not None and p.validation_signals is not None:
             # another record: its initial state is unknown, so it is simulated from rest
-            yv = predict_output(est.model, p.validation_grid)
+            yv = predict_output(est.model, p.validation_grid, u0=u0 - op.u0, y0=y0)
             vfp = fit_percent(np.asarray(p.validation_signals.y), yv)
         return Score(fp, vfp, s2, y_hat, yv)

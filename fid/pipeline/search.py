@@ -71,14 +71,17 @@ class AlphaSearch:
         }
 
 
-def _ls_start(grid: Grid, st: ModelStructure, prefilter: str, ic: bool) -> Estimate:
+def _ls_start(
+    grid: Grid, st: ModelStructure, prefilter: str, ic: bool, levels=(False, False)
+) -> Estimate:
     """ls on the run's prefilter at this structure (the data's default filter when the given
     one is not stable at this α): the start of srivc where no stable warm start exists."""
     from ..estimate import least_squares
     from .fit import prefilter_grid
 
-    f = prefilter_grid(grid, st, prefilter, ic=ic, fallback=True).filtered
-    return least_squares(f, ic=ic)
+    u0, y0 = levels
+    f = prefilter_grid(grid, st, prefilter, ic=ic, fallback=True, offsets=u0 or y0).filtered
+    return least_squares(f, ic=ic, u0=u0, y0=y0)
 
 
 def srivc_at(
@@ -90,18 +93,25 @@ def srivc_at(
     start=None,
     tol: float = 1e-9,
     max_iter: int = 30,
+    levels=(False, False),
 ) -> Estimate:
     """srivc at a fixed structure, started from ``start`` (a, b, x0) when it is stable at this
-    α, else from ``ls`` with ``prefilter``."""
+    α, else from ``ls`` with ``prefilter``; ``levels`` = (u0, y0) says which rest levels are
+    parameters."""
     from ..estimate import srivc
     from ..fractional import stability_margin
 
     if start is not None and stability_margin(np.concatenate([[1.0], start[0]]), st.alpha)[0] > 0:
         a0, b0, x0_start = start
+        offsets: tuple[float | None, float | None] = (None, None)
     else:
-        e = _ls_start(grid, st, prefilter, ic)
-        a0, b0, x0_start = e.a, e.b, e.x0
-    return srivc(grid, st, a0, b0, x0_start=x0_start, ic=ic, tol=tol, max_iter=max_iter)
+        e = _ls_start(grid, st, prefilter, ic, levels)
+        a0, b0, x0_start, offsets = e.a, e.b, e.x0, (e.u0, e.y0)
+    u0, y0 = levels
+    return srivc(
+        grid, st, a0, b0, x0_start=x0_start, ic=ic, u0=u0, y0=y0, offsets_start=offsets,
+        tol=tol, max_iter=max_iter,
+    )  # fmt: skip
 
 
 class _Profile:
@@ -112,8 +122,9 @@ class _Profile:
     scan's few steps.
     """
 
-    def __init__(self, grid: Grid, n: int, m: int, *, ic: bool, prefilter: str, progress):
+    def __init__(self, grid: Grid, n: int, m: int, *, ic: bool, prefilter: str, progress, levels):
         self.grid, self.n, self.m, self.ic, self.prefilter = grid, n, m, ic, prefilter
+        self.levels = levels
         self.progress = progress
         self.fits: dict[float, Estimate | None] = {}
         self.costs: dict[float, float] = {}
@@ -159,6 +170,7 @@ class _Profile:
                 ic=self.ic,
                 prefilter=self.prefilter,
                 start=self.warm_start(alpha),
+                levels=self.levels,
                 tol=SEARCH_TOL,
                 max_iter=max_iter,
             )
@@ -187,6 +199,7 @@ def search_alpha(
     tol: float = 1e-9,
     max_iter: int = 30,
     progress: Callable[[str], None] | None = None,
+    levels=(False, False),
 ) -> AlphaSearch:
     """Estimate α in [ALPHA_MIN, 1] with the coefficients (see the module docstring).
 
@@ -204,6 +217,8 @@ def search_alpha(
         The stopping rule of the final srivc fit at α̂.
     progress : callable, optional
         ``progress(label)`` at every srivc fit.
+    levels : (bool, bool)
+        Estimate the rest levels (u0, y0) in every srivc fit.
 
     Returns
     -------
@@ -214,7 +229,7 @@ def search_alpha(
     IdentifiabilityError
         srivc fails at every α tried.
     """
-    prof = _Profile(grid, n, m, ic=ic, prefilter=prefilter, progress=progress)
+    prof = _Profile(grid, n, m, ic=ic, prefilter=prefilter, progress=progress, levels=levels)
     grid_pts, j = _scan(prof)
     lo, hi = _refine(prof, grid_pts, j)
     alpha = prof.best()
@@ -335,9 +350,12 @@ def _final_estimate(
         start=(e.a, e.b, e.x0),
         tol=tol,
         max_iter=max_iter,
+        levels=prof.levels,
     )
     try:
-        names, cov, _ = gauss_newton_covariance(prof.grid, st, est.a, est.b, x0=est.x0)
+        names, cov, _ = gauss_newton_covariance(
+            prof.grid, st, est.a, est.b, x0=est.x0, u0=est.u0, y0=est.y0
+        )
     except (FidError, np.linalg.LinAlgError):
         return est, None, None
     i = names.index("alpha")
@@ -444,6 +462,7 @@ def search_order(
     tol: float = 1e-9,
     max_iter: int = 30,
     progress: Callable[[str], None] | None = None,
+    levels=(False, False),
 ) -> OrderSearch:
     """srivc for every (n, m) with m ≤ n; ``score(est)`` gives the :class:`Score` (fit %,
     validation fit %, σ̂²) of a stable estimate.
@@ -464,7 +483,7 @@ def search_order(
                 progress(f"order n={n}, m={m}")
             row, est, search = _order_row(
                 grid, n, m, alpha=alpha, ic=ic, prefilter=prefilter, score=score, tol=tol,
-                max_iter=max_iter,
+                max_iter=max_iter, levels=levels,
             )  # fmt: skip
             rows.append(row)
             if est is not None:
@@ -494,6 +513,7 @@ def _order_row(
     score: Callable[[Estimate], Score],
     tol: float,
     max_iter: int,
+    levels=(False, False),
 ) -> tuple[dict, Estimate | None, AlphaSearch | None]:
     """One structure of the order search: its table row, its srivc fit and its α search."""
     N = grid.n_samples
@@ -501,7 +521,7 @@ def _order_row(
         "n": n,
         "m": m,
         "alpha": None,
-        "p": n + m + (n if ic else 0) + (1 if alpha == "auto" else 0),
+        "p": n + m + (n if ic else 0) + sum(levels) + (1 if alpha == "auto" else 0),
         "fit_percent": None,
         "validation_fit_percent": None,
         "sigma2": None,
@@ -515,12 +535,15 @@ def _order_row(
     try:
         if alpha == "auto":
             search = search_alpha(
-                grid, n, m, ic=ic, prefilter=prefilter, tol=tol, max_iter=max_iter
-            )
+                grid, n, m, ic=ic, prefilter=prefilter, tol=tol, max_iter=max_iter,
+                levels=levels,
+            )  # fmt: skip
             est = search.estimate
         else:
             st = ModelStructure(float(alpha), n, m)
-            est = srivc_at(grid, st, ic=ic, prefilter=prefilter, tol=tol, max_iter=max_iter)
+            est = srivc_at(
+                grid, st, ic=ic, prefilter=prefilter, tol=tol, max_iter=max_iter, levels=levels
+            )
     except FidError as exc:
         row["note"] = str(exc).split(";")[0]
         return row, None, None

@@ -55,6 +55,8 @@ def simulate_run(
     noise_std: float = 0.0,
     seed: int = 0,
     intersample: str = "zoh",
+    u0: float = 0.0,
+    y0: float = 0.0,
 ) -> SimulationRun:
     """Simulate ``fid simulate``'s record: t, u, y, y_clean, x1…xn.
 
@@ -82,6 +84,9 @@ def simulate_run(
         ``numpy.random.SeedSequence(seed)``.
     intersample : str
         How u moves between samples: ``zoh`` or ``foh``.
+    u0, y0 : float
+        The rest levels (the plant at rest at (u0, y0) before t0): y = y0 + G(p)[u − u0]. A
+        generated input is written as u0 + the excitation; an input file's u is taken as is.
 
     Returns
     -------
@@ -99,6 +104,10 @@ def simulate_run(
 
     G = CommensurateTF(num, den, alpha).check_stable()
     noise_std = _check_nonneg(noise_std, "noise-std")
+    for name, v in (("u0", u0), ("y0", y0)):
+        if not math.isfinite(float(v)):
+            raise SpecError(f"{name} must be a finite number, got {v}")
+    u0, y0 = float(u0), float(y0)
     if int(seed) != seed or seed < 0:
         raise SpecError(f"seed must be a non-negative integer, got {seed}")
     input_seed, noise_seed = np.random.SeedSequence(int(seed)).spawn(2)
@@ -117,7 +126,9 @@ def simulate_run(
         check_sample_count(n, dt=dt, duration=duration)
         t = dt * np.arange(n)
         wb = G.bandwidth()
-        u = excitation(input, t, wb, seed=int(np.random.default_rng(input_seed).integers(2**63)))
+        u = u0 + excitation(
+            input, t, wb, seed=int(np.random.default_rng(input_seed).integers(2**63))
+        )
         meta["input"] = {"kind": input, "bandwidth_rad_s": wb}
     else:
         from ..io import load_input
@@ -132,9 +143,10 @@ def simulate_run(
             raise SpecError(f"input file {input!r} must be uniformly sampled (t = k·dt)")
         dt, t, u = sig.dt, np.asarray(sig.t), np.asarray(sig.u)
         meta["input"] = {"kind": "file", "path": input, "sha256": sig.source.sha256}
-    r = simulate(G, u, dt, x0=x0, intersample=intersample)
+    r = simulate(G, u - u0 if u0 else u, dt, x0=x0, intersample=intersample)
+    y_clean = r.y + y0
     noise = np.random.default_rng(noise_seed).standard_normal(t.size) * noise_std
-    columns = {"t": t, "u": u, "y": r.y + noise, "y_clean": r.y}
+    columns = {"t": t, "u": u, "y": y_clean + noise, "y_clean": y_clean}
     for i in range(G.n):
         columns[f"x{i + 1}"] = r.x[:, i]
     check_finite_output(columns)
@@ -146,6 +158,8 @@ def simulate_run(
             "noise_std": noise_std,
             "seed": int(seed),
             "intersample": intersample,
+            "u0": u0,
+            "y0": y0,
         }
     )
     return SimulationRun(columns=columns, model=G, meta=meta)

@@ -86,6 +86,7 @@ def resolve_structure(
         tol=spec.srivc_tol,
         max_iter=spec.srivc_max_iter,
         progress=clock.step,
+        levels=(plan.operating_point.fit_u0, plan.operating_point.fit_y0),
     )
     if n == "auto" or m == "auto":
         with clock.stage("order search"):

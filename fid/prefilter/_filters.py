@@ -82,6 +82,7 @@ def prefilter(
     *,
     intersample: str = "zoh",
     ic: bool = False,
+    offsets: bool = False,
 ) -> Filtered:
     """Filter u and y into the regression of method 1 (svf) or method 2 (gpmf).
 
@@ -105,6 +106,9 @@ def prefilter(
         How u moves between samples: ``zoh`` (held) or ``foh`` (linear).
     ic : bool, optional
         Also compute the x(0) regressors.
+    offsets : bool, optional
+        Also compute the regressors of a rest level (u0, y0 estimated): the x(0) columns
+        and the step column s^{-1}/F.
 
     Returns
     -------
@@ -138,7 +142,8 @@ def prefilter(
         target, y_cols = y.copy(), fy[:, rows]
     else:
         target, y_cols = fy[:, 0], -fy[:, rows]
-    ic_cols = free_response_columns(bank.poles, alpha, dt, y.size, n) if ic else None
+    ic_cols = free_response_columns(bank.poles, alpha, dt, y.size, n) if ic or offsets else None
+    step_col = bank.step[:, -1] + bank.direct[-1] if offsets else None  # 1/F applied to H
     return Filtered(
         spec=spec,
         structure=structure,
@@ -152,6 +157,7 @@ def prefilter(
         filter_den=den,
         ic_cols=ic_cols,
         rows=sample_rows,
+        step_col=step_col,
     )
 
 

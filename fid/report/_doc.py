@@ -19,6 +19,7 @@ __all__ = [
     "alpha_text",
     "alpha_warning",
     "has_residual_tests",
+    "initial_state_text",
     "is_chosen",
     "knows_validation",
     "method_columns",
@@ -121,6 +122,14 @@ def _x0_cell(est: dict, compact: bool = False) -> str:
     return ", ".join(_pm(v, s, 3) for v, s in zip(x0, std, strict=False))
 
 
+def _level_cell(k: str) -> Callable[[dict], str]:
+    def cell(e: dict) -> str:
+        s = e.get(f"std_{k}")
+        return "—" if s is None else _pm(e.get(k), s, 5)
+
+    return cell
+
+
 def method_columns(doc: dict, compact: bool = False) -> list[tuple[str, Callable[[dict], str]]]:
     """The per-method columns that follow the parameters and fit %, as (header, cell(est))
     pairs, only those that apply to this run: validation fit %, α, x(0), residual test.
@@ -132,6 +141,9 @@ def method_columns(doc: dict, compact: bool = False) -> list[tuple[str, Callable
         cols.append(("α", lambda e: _pm(e.get("alpha"), e.get("std_alpha"))))
     if x0_estimated(doc):
         cols.append(("x(0)", lambda e: _x0_cell(e, compact)))
+    for lvl in ("y0", "u0"):  # estimated rest levels (--y0/--u0 estimate)
+        if any(e.get(f"std_{lvl}") is not None for e in doc["estimates"].values()):
+            cols.append((lvl, _level_cell(lvl)))
     if has_residual_tests(doc):
         cols.append(
             (
@@ -155,6 +167,26 @@ def alpha_text(doc: dict) -> str | None:
         txt += f", corr(α, a1) = {a['corr_a1']:.3f}"
     if a.get("evaluations") is not None:
         txt += f", {a['evaluations']} evaluations"
+    return txt
+
+
+def initial_state_text(doc: dict) -> str | None:
+    """One line on x(0) (``--ic``) and the rest levels, None for an older fit.json."""
+    ic = doc.get("initial_state")
+    if not ic:
+        return None
+    txt = f"x(0) {'estimated' if ic.get('estimated') else 'not estimated'} (--ic {ic['mode']}"
+    txt += f": {ic['note'].split(': ', 1)[-1]})" if ic.get("mode") == "auto" else ")"
+    op = doc.get("operating_point") or {}
+    parts = []
+    for k in ("u0", "y0"):
+        lvl = op.get(k) or {}
+        if lvl.get("mode") == "estimate":
+            parts.append(f"{k} estimated")
+        elif lvl.get("mode") == "first" or lvl.get("value"):
+            parts.append(f"{k} = {_fmt(lvl.get('value'), 6)} ({lvl.get('mode')})")
+    if parts:
+        txt += "; rest levels " + ", ".join(parts)
     return txt
 
 

@@ -13,6 +13,7 @@ from ._doc import (
     alpha_info,
     alpha_text,
     alpha_warning,
+    initial_state_text,
     is_chosen,
     knows_validation,
     method_columns,
@@ -197,6 +198,11 @@ def _md_code(text: str) -> str:
     return "".join(f"<code>{p}</code>" if i % 2 else p for i, p in enumerate(out))
 
 
+def _initial_state(doc: dict) -> str:
+    txt = initial_state_text(doc)
+    return f"<p><b>Initial state</b> {html.escape(txt)}</p>" if txt else ""
+
+
 def _alpha_section(doc: dict) -> str:
     txt = alpha_text(doc)
     if not txt:
@@ -319,6 +325,7 @@ linear; selected <b>{html.escape(str(doc["selected"]))}</b>
 ({html.escape(doc["selection_rule"])})</p>
 {model_txt}
 {_table(doc)}
+{_initial_state(doc)}
 <p><b>Observer</b> {html.escape(str(obs.get("mode", "—")))}, a_o = {_round(obs.get("ao"))},
 innovation RMS {_round(obs.get("innovation_rms"))}</p>
 {"<h2>Warnings</h2><ul class='warn'>" + warn + "</ul>" if warn else ""}

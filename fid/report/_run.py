@@ -12,6 +12,7 @@ import numpy as np
 from ._atomic import atomic_dir
 from ._bode import frequency_json
 from ._json import json_num as _num
+from ._json import model_inputs
 
 if TYPE_CHECKING:
     from ..types import RunRecord
@@ -53,6 +54,10 @@ def _estimate_dict(res, spec) -> dict:
         "corr_alpha_a1": _num(e.correlation("alpha", "a1")),
         "x0": _num(e.x0),
         "std_x0": _num(e.std_x0),
+        "y0": _num(e.y0),
+        "std_y0": _num(e.std_y0),
+        "u0": _num(e.u0),
+        "std_u0": _num(e.std_u0),
         "residual_test": None if res.residual_test is None else res.residual_test.to_dict(),
         "notes": list(e.notes),
     }
@@ -81,6 +86,10 @@ def fit_json(rec, *, version: str) -> dict:
             "num": _num(G.num),
             "den": _num(G.den),
             "x0": _num(sel.estimate.x0),
+            "y0": _num(0.0 if sel.estimate.y0 is None else sel.estimate.y0),
+            "inputs": model_inputs(
+                sel.estimate, names=dict(s.names), intersample=rec.spec.intersample
+            ),
         }
     obs = rec.observer or rec.observer_fixed
     out = {
@@ -113,6 +122,8 @@ def fit_json(rec, *, version: str) -> dict:
             "note": rec.filter_note,
         },
         "intersample": {"u": rec.spec.intersample, "y": "foh"},
+        "operating_point": rec.operating_point,
+        "initial_state": rec.initial_state,
         "estimates": {m: _estimate_dict(r, rec.spec) for m, r in rec.results.items()},
         "selected": rec.selected,
         "selection_rule": rec.selection_rule,

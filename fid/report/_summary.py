@@ -11,6 +11,7 @@ from ._doc import (
     alpha_info,
     alpha_text,
     alpha_warning,
+    initial_state_text,
     is_chosen,
     knows_validation,
     method_columns,
@@ -127,6 +128,9 @@ def summary_markdown(doc: dict) -> str:
             other = est.get("residual_test")
             if method != sel and other:
                 lines.append(f"- {method}: {other.get('summary', residual_verdict(est))}")
+    ic_txt = initial_state_text(doc)
+    if ic_txt:
+        lines += ["", f"**Initial state** {ic_txt}"]
     a_txt = alpha_text(doc)
     if a_txt:
         lines += ["", f"**α search** {a_txt}"]
@@ -210,6 +214,9 @@ def print_summary(doc: dict, file=None, *, width: int | None = None) -> None:
             f"residual test [{colour}]{verdict}[/{colour}] ({escape(str(sel))}, on the "
             f"{rt.get('on', 'estimation')} data): {escape(rt.get('summary', ''))}"
         )
+    ic_txt = initial_state_text(doc)
+    if ic_txt:
+        console.print(f"initial state: {escape(ic_txt)}")
     a_txt = alpha_text(doc)
     if a_txt:
         console.print(f"α search: {escape(a_txt)}")

@@ -46,6 +46,12 @@ def estimate_table_rows(doc: dict) -> tuple[list[str], list[list[str]], set[int]
     if alpha:
         heads.append("α")
     heads += [f"x{i + 1}(0)" for i in range(x0_len)]
+    levels = [
+        k
+        for k in ("y0", "u0")
+        if any(e.get(f"std_{k}") is not None for e in doc["estimates"].values())
+    ]
+    heads += levels
     resid = has_residual_tests(doc)
     if resid:
         heads.append("resid.")
@@ -59,6 +65,7 @@ def estimate_table_rows(doc: dict) -> tuple[list[str], list[list[str]], set[int]
             row.append(format_sig(truth.get("alpha"), VALUE_DIGITS))
         x0 = truth.get("x0") or []
         row += [format_sig(x0[i], VALUE_DIGITS) if i < len(x0) else "" for i in range(x0_len)]
+        row += [""] * len(levels)
         if resid:
             row.append("")
         out.append(row)
@@ -73,6 +80,10 @@ def estimate_table_rows(doc: dict) -> tuple[list[str], list[list[str]], set[int]
         x0 = est.get("x0") or []
         sx = est.get("std_x0") or [None] * len(x0)
         row += [_pm(x0[i], sx[i]) if i < len(x0) else "—" for i in range(x0_len)]
+        row += [
+            _pm(est.get(k), est.get(f"std_{k}")) if est.get(f"std_{k}") is not None else "—"
+            for k in levels
+        ]
         if resid:
             row.append(residual_verdict(est).split(" ")[0])
         if method == doc["selected"]:
