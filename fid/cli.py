@@ -187,8 +187,6 @@ def fit(
         str | None,
         typer.Option(
             "--ic",
-            is_flag=False,
-            flag_value="on",
             metavar="[auto|on|off]",
             help="The initial pseudo-state x(0) "
             f"({', '.join(names_where(METHOD_NAMES, 'estimates_x0'))}): auto (estimated when "

@@ -150,7 +150,7 @@ def decide_initial_state(
         start = None if without is None else (without.a, without.b, None)
         try:
             with_x0 = srivc_at(grid, st, ic=True, start=start, **common)  # type: ignore[arg-type]
-        except FidError:
+        except FidError:  # e.g. a step test with y0 estimated: x(0) is not determined
             with_x0 = None
         b_with, b_without = _bic(with_x0, scorer, N), _bic(without, scorer, N)
     return _decided(plan, choice, spec, scorer, clock, b_with, b_without, with_x0, without)
@@ -191,7 +191,7 @@ def _decided(plan, choice, spec, scorer, clock, b_with, b_without, with_x0, with
             + (
                 f"BIC {b_without:.1f} without it, {b_with:.1f} with"
                 if b_with is not None and b_without is not None
-                else "no stable fit with it"
+                else "with it the fit fails or is unstable (x(0) not determined)"
             )
         )
     )

@@ -161,7 +161,11 @@ def test_bad_data(fid, tmp_path, good):
     tn = t.copy()
     tn[100:] += 1000.0  # a gap of 1000 s in a 0.01 s log: the exact-filter grid would be huge
     cases.append((_csv(tmp_path / "gap.csv", t=tn, u=u, y=y), [], 4, "too uneven"))
-    cases.append((_csv(tmp_path / "const.csv", t=t, u=np.ones_like(t), y=y), [], 6, "constant"))
+    # constant at its rest level (issue 10: constant away from u0 is a step test, accepted)
+    cases.append((_csv(tmp_path / "const.csv", t=t, u=np.zeros_like(t), y=y), [], 6, "constant"))
+    cases.append(
+        (_csv(tmp_path / "c1.csv", t=t, u=np.ones_like(t), y=y), ["--u0", "1"], 6, "rest level")
+    )
     # y = u with both linear between samples: the y and u columns coincide exactly
     cases.append(
         (

@@ -68,13 +68,21 @@ def test_plan_splits_a_held_out_fraction_and_refuses_a_tiny_one():
         plan_run(_signals(), build_spec(alpha=0.6, n=2, m=2, validate=0.1))
 
 
-def test_plan_refuses_a_constant_input():
+def test_plan_refuses_an_input_constant_at_its_rest_level():
+    # issue 10: u constant AND equal to u0 does not excite the model; u constant away from u0
+    # is a step test from rest (u − u0 is a step at t0) and is planned
     s = _signals()
     flat = Signals(
         t=s.t, u=np.ones(s.n_samples), y=s.y, names={"u": "Q1"}, source=s.source, dt=s.dt
     )
-    with pytest.raises(IdentifiabilityError, match="input 'Q1' is constant"):
-        plan_run(flat, build_spec(alpha=0.6, n=2, m=2))
+    with pytest.raises(IdentifiabilityError, match="input 'Q1' is constant at its rest level"):
+        plan_run(flat, build_spec(alpha=0.6, n=2, m=2, u0=1.0))
+    with pytest.raises(IdentifiabilityError, match="input 'Q1' is constant at its rest level"):
+        plan_run(flat, build_spec(alpha=0.6, n=2, m=2, u0="first"))
+    with pytest.raises(IdentifiabilityError, match=r"only \(U − u0\)·b"):
+        plan_run(flat, build_spec(alpha=0.6, n=2, m=2, u0="estimate"))
+    step = plan_run(flat, build_spec(alpha=0.6, n=2, m=2))  # u0 = 0: a step test from rest
+    assert np.all(step.grid.u == 1.0)
 
 
 class _E:
@@ -116,7 +124,7 @@ def test_stage_clock_reports_done_and_total_and_grows_the_total():
 
 
 def test_expected_stages_counts_methods_observers_and_searches():
-    p = plan_run(_signals(), build_spec(alpha=0.6, n=2, m=2, methods="ls,srivc"))
+    p = plan_run(_signals(), build_spec(alpha=0.6, n=2, m=2, methods="ls,srivc", ic="off"))
     assert (
         expected_stages(p, build_spec(alpha=0.6, n=2, m=2, methods="ls,srivc")) == 8
     )  # + frequency
@@ -124,3 +132,8 @@ def test_expected_stages_counts_methods_observers_and_searches():
     assert expected_stages(p, spec) == 8 + 1 + 20
     spec = build_spec(alpha=0.6, n="auto", m="auto", max_order=3, methods="ls,srivc")
     assert expected_stages(p, spec) == 8 + 1 + 6
+    # --ic auto (the default) decides x(0) in one more stage; --ic on|off do not
+    auto = plan_run(_signals(), build_spec(alpha=0.6, n=2, m=2, methods="ls,srivc", ic="auto"))
+    assert expected_stages(auto, build_spec(alpha=0.6, n=2, m=2, methods="ls,srivc")) == 9
+    rls = plan_run(_signals(), build_spec(alpha=0.6, n=2, m=2, methods="rls", ic="auto"))
+    assert expected_stages(rls, build_spec(alpha=0.6, n=2, m=2, methods="rls")) == 6
