@@ -7,7 +7,15 @@ from dataclasses import replace
 import numpy as np
 
 from ..types import Estimate, Filtered
-from ._common import make_estimate, noise_convolver, solve_ls, to_physical
+from ._common import (
+    delta_method,
+    level_basis,
+    make_estimate,
+    map_levels,
+    noise_convolver,
+    solve_ls,
+    to_physical,
+)
 
 __all__ = ["NCLS_PATIENCE", "least_squares", "noise_compensated_ls"]
 
@@ -61,70 +69,54 @@ def least_squares(f: Filtered, *, ic: bool = False, y0: bool = False, u0: bool =
     return replace(e, theta=theta, theta_names=names, cov=cov, x0=theta[k:])
 
 
-# ls with rest levels is pseudo-linear (the level columns carry the current D̂, N̂): iterate
-# until every parameter moves by less than this fraction of its standard error
-OFFSETS_STD_TOL, OFFSETS_MAX_ITER = 1e-4, 30
-
-
 def _offsets_ls(f: Filtered, *, ic: bool, y0: bool, u0: bool) -> Estimate:
-    """ls with rest levels: y = y0 + N/D (u − u0) (+ free response).
+    """ls with rest levels: y = y0 + N/D (u − u0) (+ the free response of x(0)).
 
-    D(p)[y0·H]/F and N(p)[u0·H]/F are bilinear in (a, b) and the levels; with the current
-    estimate D̂, N̂ the level columns are D̂(p)H/F and −N̂(p)H/F (sums of the columns s^{kα−1}/F:
-    the x(0) columns for k ≥ 1, the step column for k = 0), the levels their coefficients.
-    Solved again with the new D̂, N̂ until θ settles (pseudo-linear, like srivc; exact at the
-    fixed point). The first D̂ is F (the y0 column is 1), the first N̂ that of plain ls.
+    The level columns s^{kα−1}/F get free coefficients (:func:`level_basis`, exact and linear)
+    and the levels, x(0) and (for a step test) b are read off them (:func:`map_levels`); with
+    x(0) and both levels, ls's regression holds them only together (left to srivc and oe,
+    noted). Standard errors by the delta method.
     """
     if f.ic_cols is None or f.step_col is None:
         raise ValueError("prefilter was run without offsets=True")
     n, m = f.structure.n, f.structure.m
-    k = n + m
-    phi, z = f.design(ic)
-    # basis[:, j] = s^{jα−1}/F, j = 0 … n (ic column i ↔ s^{(n−i)α−1}·… : reversed)
-    basis = np.column_stack([f.step_col, f.ic_cols[:, ::-1]])
+    k0 = n + m
+    phi, z = f.design(False)
+    basis = np.column_stack([f.step_col, f.ic_cols[:, ::-1]])  # s^{kα−1}/F, k = 0 … n
     if f.rows is not None:
         basis = basis[f.rows]
-    a, b = np.asarray(f.filter_den[1:], dtype=float), None
-    if u0:
-        b = least_squares(f, ic=ic).b
-    prev, std = None, None
-    notes: tuple[str, ...] = ()
-    for it in range(1, OFFSETS_MAX_ITER + 1):  # noqa: B007 (it is reported after the loop)
-        cols = []
-        if y0:
-            D = np.concatenate([[1.0], a])[::-1]  # D[j]: coefficient of λ^j
-            cols.append(basis @ D)
-        if u0:
-            assert b is not None
-            cols.append(-(basis[:, :m] @ np.asarray(b)[::-1]))
-        theta, resid, sigma2, cov, cond = solve_ls(np.column_stack([phi, *cols]), z, "ls")
-        a, b, _ = to_physical(f, theta[:k])
-        std = np.sqrt(np.maximum(np.diag(cov), 1e-300))
-        if prev is not None and np.max(np.abs(theta - prev) / std) <= OFFSETS_STD_TOL:
-            break
-        prev = theta
-    else:
-        notes = (
-            f"ls: the rest-level iteration did not settle in {OFFSETS_MAX_ITER} iterations; "
-            "the estimate is the last iterate",
+    flags = dict(ic=ic, y0=y0, u0=u0)
+    keep, U = level_basis(basis, phi[:, k0 - 1], n, m, **flags)
+    theta, resid, sigma2, cov, cond = solve_ls(np.hstack([phi, basis[:, keep]]), z, "ls")
+    if ic and y0 and u0:
+        base = make_estimate(f, "ls", theta[:k0], resid, sigma2, cov[:k0, :k0], cond, False)
+        note = (
+            "ls: with x(0) estimated, u0 and y0 enter ls's regression only together "
+            "(y0·a_n − u0·b_m); they are left to srivc and oe"
         )
-    e = make_estimate(f, "ls", theta[:k], resid, sigma2, cov[:k, :k], cond, False)
+        return replace(base, notes=(note,))
+
+    def levels(th):
+        a, b, _ = to_physical(f, th[:k0])
+        b, x0, yy, uu = map_levels(a, b, th[k0:], keep, n, m, U=U, **flags)
+        out = [th[:n], b, x0, [yy] if y0 else [], [uu] if u0 else []]
+        return np.concatenate([np.asarray(v, dtype=float) for v in out])
+
+    g, cov_g = delta_method(levels, theta, cov)
+    e = make_estimate(f, "ls", g[:k0], resid, sigma2, cov_g[:k0, :k0], cond, False)
     names = e.theta_names
     if ic:
         names += tuple(f"x0_{i}" for i in range(1, n + 1))
     names += (("y0",) if y0 else ()) + (("u0",) if u0 else ())
-    i = k + (n if ic else 0)
+    at = k0 + (n if ic else 0)
     return replace(
         e,
-        theta=theta,
+        theta=g,
         theta_names=names,
-        cov=cov,
-        x0=theta[k : k + n] if ic else None,
-        y0=float(theta[i]) if y0 else None,
-        u0=float(theta[i + (1 if y0 else 0)]) if u0 else None,
-        n_iter=it,
-        converged=not notes,
-        notes=notes,
+        cov=cov_g,
+        x0=g[k0 : k0 + n] if ic else None,
+        y0=float(g[at]) if y0 else None,
+        u0=float(g[at + (1 if y0 else 0)]) if u0 else None,
     )
 
 

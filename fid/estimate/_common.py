@@ -9,6 +9,9 @@ from ..fractional import Convolver
 from ..types import Estimate, Filtered
 
 __all__ = [
+    "delta_method",
+    "level_basis",
+    "map_levels",
     "make_estimate",
     "model_estimate",
     "COND_LIMIT",
@@ -230,3 +233,82 @@ def model_estimate(method, structure, theta, names, cov, sigma2, resid, cond, *,
         x0=theta[k : k + n] if ic else None,
         **extra,
     )
+
+
+def level_basis(basis: np.ndarray, u_last: np.ndarray, n: int, m: int, *, ic, y0, u0):
+    """The columns s^{kα−1}/Q (k = 0 … n, ``basis``) a regression with rest levels needs.
+
+    D(p)[y0·H]/Q − N(p)[u0·H]/Q = Σ_k (y0 D_k − u0 N_k) s^{kα−1}/Q (D_k, N_k the coefficients
+    of λ^k): bilinear in (a, b) and the levels, so each column gets a free coefficient c_k
+    (linear and exact; the k ≥ 1 columns are also the x(0) columns). A step test (u = U·H:
+    ``u_last`` = u/Q is U times the k = 0 column) makes the u columns U·s^{kα−1}/Q, k < m: those
+    c_k are left out, merged into b (see :func:`map_levels`).
+
+    Returns
+    -------
+    keep : list of int
+        The k whose columns are regressors.
+    U : float or None
+        The step's level (None: not a step test).
+    """
+    ref = basis[:, 0]
+    j = int(np.argmax(np.abs(ref)))
+    U = float(u_last[j] / ref[j]) if ref[j] != 0 else 0.0
+    step = U != 0 and bool(np.allclose(u_last, U * ref, rtol=1e-9, atol=1e-12 * abs(U)))
+    need = set(range(1, n + 1)) if ic else set()
+    need |= set(range(n + 1)) if y0 else set(range(m)) if u0 else set()
+    if step:
+        need -= set(range(m))
+    if ic and (y0 or u0) and 0 not in need:
+        raise IdentifiabilityError(
+            "a step test does not determine x(0) and the rest level together"
+        )
+    return sorted(need), (U if step else None)
+
+
+def map_levels(a, b, c_keep, keep, n: int, m: int, *, ic, y0, u0, U):
+    """b, x0, y0, u0 from the physical a, b and the level columns' coefficients.
+
+    Without x(0): y0 = c_n (D_n = 1, N_n = 0) and u0 the least-squares solution of
+    c_k − y0 D_k = −u0 N_k, k < m. With x(0) only c_0 = y0 a_n − u0 b_m is new (one level),
+    x0_i = c_{n−i+1} − y0 D_{n−i+1} + u0 N_{n−i+1}. A step test's b_j carries y0 D_{m−j}/U.
+    """
+    D = np.concatenate([[1.0], np.asarray(a, dtype=float)])[::-1]  # D[k]: coefficient of λ^k
+    c = np.zeros(n + 1)
+    c[keep] = c_keep
+    b = np.array(b, dtype=float)
+    yy = (c[0] / D[0] if ic else c[n]) if y0 else 0.0
+    if U is not None:  # b_j + y0 D_{m−j}/U merged
+        b = b - yy * D[m - np.arange(1, m + 1)] / U
+    N = np.zeros(n + 1)
+    N[:m] = b[::-1]
+    if ic:
+        uu = -c[0] / N[0] if u0 else 0.0
+        x0 = (c[1:] - yy * D[1:] + uu * N[1:])[::-1]
+    else:
+        uu = -float(N[:m] @ (c[:m] - yy * D[:m])) / float(N[:m] @ N[:m]) if u0 else 0.0
+        x0 = np.zeros(0)
+    return b, x0, yy, uu
+
+
+def delta_method(fun, theta: np.ndarray, cov: np.ndarray):
+    """g = fun(θ) and its covariance J cov Jᵀ (J by central differences, steps 1e-6 of |θ| + σ).
+
+    Raises
+    ------
+    IdentifiabilityError
+        g is not finite (a level cannot be read off: a_n or b_m is 0).
+    """
+    g = fun(theta)
+    if not np.all(np.isfinite(g)):
+        raise IdentifiabilityError(
+            "the rest level cannot be read off the regression (a_n or b_m is 0)"
+        )
+    J = np.empty((g.size, theta.size))
+    std = np.sqrt(np.maximum(np.diag(cov), 0))
+    for i in range(theta.size):
+        h = 1e-6 * (abs(theta[i]) + std[i]) or 1e-12
+        d = np.zeros(theta.size)
+        d[i] = h
+        J[:, i] = (fun(theta + d) - fun(theta - d)) / (2 * h)
+    return g, J @ cov @ J.T

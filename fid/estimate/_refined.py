@@ -18,7 +18,7 @@ import numpy as np
 from ..errors import IdentifiabilityError
 from ..fractional import FilterBank, free_response_columns, stability_margin
 from ..types import Estimate, Grid, ModelStructure
-from ._common import COND_LIMIT, model_estimate
+from ._common import COND_LIMIT, delta_method, level_basis, map_levels, model_estimate
 
 __all__ = ["model_names", "srivc", "stabilise"]
 
@@ -179,7 +179,8 @@ def srivc(
     x0 = np.zeros(n) if x0_start is None or not ic else np.asarray(x0_start, dtype=float)
     u0_hat, y0_hat = (float(v) if v is not None else 0.0 for v in offsets_start)
     offsets = [v for v, on in ((y0_hat, y0), (u0_hat, u0)) if on]
-    ones = np.ones(grid.n_grid)
+    levels = y0 or u0
+    flags = dict(ic=ic, y0=y0, u0=u0)
     notes: list[str] = []
     a, moved = stabilise(a, alpha)
     if moved:
@@ -195,41 +196,52 @@ def srivc(
         bank = FilterBank(_bank_rows(n, b), den, alpha, grid.dt, grid.n_grid)
         # only the columns used: y through λ^n … λ^1 (the target and Φ's y part), u through
         # λ^{m-1} … λ^0 and N̂ (the simulated output), x̂ through λ^{n-1} … λ^0
-        fy = bank.apply(y, "foh", slice(0, n + 1))
-        fu = bank.apply(u, grid.intersample, slice(n + 1 - m, n + 2))
+        # with rest levels, the data less the current levels: the level columns then carry
+        # only the correction (exact either way; the y columns stay apart from them)
+        y_in = y - y0_hat if y0 else y
+        u_in = u - u0_hat if u0 else u
+        fy = bank.apply(y_in, "foh", slice(0, n + 1))
+        fu = bank.apply(u_in, grid.intersample, slice(n + 1 - m, n + 2))
         x_hat = fu[:, m]
         cols_ic = None
-        if ic:
+        if ic or levels:
             cols_ic = free_response_columns(bank.poles, alpha, grid.dt, grid.n_grid, n)
+        if ic:
             x_hat = x_hat + cols_ic @ x0
-        extra = []  # the offset columns, each its own instrument
-        if y0:
-            extra.append(ones)
-            x_hat = x_hat + y0_hat
-        if u0:
-            step = bank.step[:, n + 1] + bank.direct[n + 1]  # N̂/Â applied to H
-            extra.append(-step)
-            x_hat = x_hat - u0_hat * step
+        basis, keep, U = None, [], None
+        if levels:  # s^{kα−1}/Â, k = 0 … n: the level (and x(0)) columns, own instruments
+            basis = np.column_stack([bank.step[:, n] + bank.direct[n], cols_ic[:, ::-1]])
+            keep, U = level_basis(grid.at_samples(basis), grid.at_samples(fu[:, m - 1]), n, m,
+                                  **flags)  # fmt: skip
         fx = bank.apply(x_hat, "foh", slice(1, n + 1))
         z = fy[:, 0]
         phi_cols = [-fy[:, 1 : n + 1], fu[:, :m]]
         z_cols = [-fx, fu[:, :m]]
-        if cols_ic is not None:
+        if basis is not None:
+            phi_cols.append(basis[:, keep])
+            z_cols.append(basis[:, keep])
+        elif cols_ic is not None:
             phi_cols.append(cols_ic)
             z_cols.append(cols_ic)
-        for c in extra:
-            phi_cols.append(c[:, None])
-            z_cols.append(c[:, None])
         Phi, Z = np.hstack(phi_cols), np.hstack(z_cols)
         if grid.rows is not None:
             Phi, Z, z = Phi[grid.rows], Z[grid.rows], z[grid.rows]
         theta, cond = _iv_solve(Phi, Z, z, method)
         resid = z - Phi @ theta
+        sigma2 = float(resid @ resid / (N - p))
+        cov = _iv_cov(Z, sigma2)
+        if levels:  # [a; b; c] → [a; b; (x0); (y0); (u0)]
+
+            def physical(th, keep=keep, U=U, at=(y0_hat, u0_hat)):
+                b_, x0_, yy, uu = map_levels(th[:n], th[n : n + m], th[n + m :], keep, n, m,
+                                             U=U, **flags)  # fmt: skip
+                out = [th[:n], b_, x0_, [at[0] + yy] if y0 else [], [at[1] + uu] if u0 else []]
+                return np.concatenate([np.asarray(v, dtype=float) for v in out])
+
+            theta, cov = delta_method(physical, theta, cov)
         step = float(np.linalg.norm(theta - theta_prev) / max(float(np.linalg.norm(theta)), 1e-300))
         # a change far below the standard errors is converged too: on long records the
         # relative step stalls at the round-off of the long convolutions (~1e-9 at N = 1e6)
-        sigma2 = float(resid @ resid / (N - p))
-        cov = _iv_cov(Z, sigma2)
         std = np.sqrt(np.maximum(np.diag(cov), 1e-300))
         if np.max(np.abs(theta - theta_prev) / std) <= STD_TOL:
             step = min(step, tol)
