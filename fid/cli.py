@@ -660,17 +660,16 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _bare_ic(argv: list[str]) -> list[str]:
-    """``fid fit … --ic`` without a mode means ``--ic on`` (the flag before --ic auto|on|off):
-    spelled out, so that the token after it is never taken as its value."""
-    from .spec import IC_MODES
-
+    """``fid fit … --ic`` without a mode (last, or before another option) means ``--ic on``
+    (the flag before --ic auto|on|off): spelled out, so that the option after it is never
+    taken as its value."""
     args = [str(a) for a in argv]
     if "fit" not in args[:1]:
         return args
     out = []
     for i, a in enumerate(args):
         nxt = args[i + 1] if i + 1 < len(args) else None
-        out.append("--ic=on" if a == "--ic" and nxt not in IC_MODES else a)
+        out.append("--ic=on" if a == "--ic" and (nxt is None or nxt.startswith("-")) else a)
     return out
 
 

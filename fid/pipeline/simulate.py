@@ -158,8 +158,8 @@ def simulate_run(
             "noise_std": noise_std,
             "seed": int(seed),
             "intersample": intersample,
-            "u0": u0,
-            "y0": y0,
         }
     )
+    if u0 or y0:  # only when set: the shipped sample files' metadata stays as it was
+        meta.update({"u0": u0, "y0": y0})
     return SimulationRun(columns=columns, model=G, meta=meta)

@@ -19,8 +19,9 @@ def good_log(path: Path, seed: int, *, a1: float = 5.0) -> Path:
 def broken_logs(folder: Path) -> dict[str, int]:
     """Three logs fid must refuse, by run name -> the exit code expected."""
     (folder / "no_y.csv").write_text("t,u\n" + "".join(f"{i * 0.05},{i % 3}\n" for i in range(50)))
+    # u constant at its rest level 0 (u = 1 from t0 would be a step test from rest: issue 10)
     (folder / "constant.csv").write_text(
-        "t,u,y\n" + "".join(f"{i * 0.05},1,{i * 0.01}\n" for i in range(50))
+        "t,u,y\n" + "".join(f"{i * 0.05},0,{i * 0.01}\n" for i in range(50))
     )
     (folder / "corrupt.parquet").write_bytes(b"PAR1 this is not a parquet file\x00\x01")
     return {"no_y": 4, "constant": 6, "corrupt": 4}

@@ -56,6 +56,9 @@ def test_fit_mcap_equals_fit_csv(fid, tmp_path):
     assert da["input"]["format"] == "mcap" and da["input"]["n_samples"] == 10001
     cols = {"t": "header stamp", "u": "/u_stamped:data", "y": "/y_stamped:data"}
     assert da["input"]["columns"] == cols
+    # the same model; model.inputs names the input as each log does (topic:field, column)
+    name_a, name_b = (d["model"]["inputs"][0].pop("name") for d in (da, db))
+    assert (name_a, name_b) == ("/u_stamped:data", "u")
     assert da["estimates"] == db["estimates"] and da["model"] == db["model"]
 
 

@@ -223,7 +223,7 @@ def test_fifo_and_directory_inputs(fid, tmp_path):
         ("alpha = 0.6\nn = 2\nm = 2\ndescription = 5", "description must be a string, got 5"),
         ("alpha = 0.6\nn = 2\nm = 2\nnc_max_iter = 1e9", "nc_max_iter must be an integer from 1"),
         ("alpha = 0.6\nn = 2\nm = 2\nsrivc_max_iter = 100000", "srivc_max_iter must be"),
-        ("alpha = 0.6\nn = 2\nm = 2\nic = 1", "ic must be true or false, got 1"),
+        ("alpha = 0.6\nn = 2\nm = 2\nic = 1", "ic must be one of auto, on, off, got 1"),
         ("alpha = 0.6\nn = 2\nm = 2\nmax_order = true", "max_order must be an integer, got true"),
         ("alpha = 0.6\nn = 2\nm = 2\ntheta0 = [true]", "theta0 must be a list of numbers"),
         ("alpha = 0.6\nn = 2\nm = 2\nmethods = ['ls']\np0 = 10.0", "p0 is a setting of rls"),
