@@ -17,6 +17,10 @@ Cramér–Rao bound, seeds 100–199 1.2×), which decides a 90–98 % coverage 
 
     python benchmarks/accuracy.py [--seeds 50] [--quick] [--out bench_out/accuracy.json]
                                   [--fleet-seeds 20] [--only-fleet]
+                                  [--offsets-seeds 100] [--only-offsets]
+
+The operating-point study (``benchmarks/accuracy_offsets.py``, after the fleet study): a step
+test from rest with y0 estimated and a log far from rest fitted with the default ``--ic auto``.
 
 The fleet study (``fleet_study``, after the Monte Carlo above) draws the fleet demo of
 ``make fleet-demo`` (fid/batch/_demo.py: 30 logs, 3 units shifted, 1 drifting) at each seed,
@@ -380,6 +384,17 @@ def fleet_study(seeds: int) -> dict:
     return res
 
 
+def offsets(seeds: int) -> tuple[dict, list]:
+    """The operating-point / x(0) study with its PASS/FAIL lines printed."""
+    from accuracy_offsets import offsets_study
+
+    res, checks = offsets_study(seeds, print_table)
+    w = max((len(c[0]) for c in checks), default=0)
+    for desc, val, passed in checks:
+        print(f"  {'PASS' if passed else 'FAIL'}  {desc.ljust(w)}  {val}")
+    return res, [{"check": d, "value": v, "pass": bool(p)} for d, v, p in checks]
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -390,7 +405,20 @@ def main() -> None:
     ap.add_argument("--band-only", action="store_true", help="only the frequency-band study")
     ap.add_argument("--fleet-seeds", type=int, default=20, help="fleet demo seeds (default 20)")
     ap.add_argument("--only-fleet", action="store_true", help="only the fleet study")
+    ap.add_argument(
+        "--offsets-seeds", type=int, default=100, help="operating-point seeds (default 100)"
+    )
+    ap.add_argument(
+        "--only-offsets", action="store_true", help="only the operating-point / x(0) study"
+    )
     a = ap.parse_args()
+    if a.only_offsets:
+        res, ochecks = offsets(8 if a.quick else a.offsets_seeds)
+        out = Path(a.out).with_name("offsets.json")
+        out.parent.mkdir(parents=True, exist_ok=True)
+        out.write_text(json.dumps({**res, "checks": ochecks}, indent=1, default=float))
+        print(f"results: {out}")
+        return
     if a.band_only:
         rows, bchecks = band_study(8 if a.quick else a.seeds)
         print_band(rows, bchecks)
@@ -481,6 +509,7 @@ def main() -> None:
     print(f"{n_pass}/{len(checks)} checks pass; {n_failed} seeds failed; wall {wall:.0f} s")
     result["checks"] = [{"check": d, "value": v, "pass": bool(p)} for d, v, p in checks]
     result["fleet"] = fleet_study(4 if a.quick else a.fleet_seeds)
+    result["offsets"], result["offsets"]["checks"] = offsets(8 if a.quick else a.offsets_seeds)
     out = Path(a.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(result, indent=1, default=float))
