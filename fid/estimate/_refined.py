@@ -206,10 +206,10 @@ def srivc(
         cols_ic = None
         if ic or levels:
             cols_ic = free_response_columns(bank.poles, alpha, grid.dt, grid.n_grid, n)
-        if ic:
-            x_hat = x_hat + cols_ic @ x0
+            if ic:
+                x_hat = x_hat + cols_ic @ x0
         basis, keep, U = None, [], None
-        if levels:  # s^{kα−1}/Â, k = 0 … n: the level (and x(0)) columns, own instruments
+        if levels and cols_ic is not None:  # s^{kα−1}/Â, k = 0 … n: level (and x(0)) columns
             basis = np.column_stack([bank.step[:, n] + bank.direct[n], cols_ic[:, ::-1]])
             keep, U = level_basis(grid.at_samples(basis), grid.at_samples(fu[:, m - 1]), n, m,
                                   **flags)  # fmt: skip

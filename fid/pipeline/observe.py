@@ -76,17 +76,26 @@ def run_observers(
     grid = plan.grid
     tg = grid.dt * np.arange(grid.n_grid)
     banks: dict = {}
+    op = plan.operating_point
 
-    def run(name: str, alpha: float, a_traj, b_traj, adaptive: bool) -> ObserverResult:
+    def run(
+        name: str, alpha: float, a_traj, b_traj, adaptive: bool, est: Estimate | None = None
+    ) -> ObserverResult:
+        from dataclasses import replace
+
         from ..observe import observer_bank, run_observer
 
         if alpha not in banks:
             banks[alpha] = observer_bank(ao, alpha, grid.dt, grid.n_grid)
+        # the grid holds u − u0, y − y0 of the known levels; an estimate's own levels shift it
+        # further, and ŷ goes back to the raw log's level (x̂ stays the deviation's state)
+        u0, y0 = op.levels(est) if est is not None else (op.u0, op.y0)
+        du, dy = u0 - op.u0, y0 - op.y0
         with clock.stage(name):
             out = run_observer(
                 tg,
-                grid.u,
-                grid.y,
+                grid.u - du if du else grid.u,
+                grid.y - dy if dy else grid.y,
                 alpha=alpha,
                 ao=ao,
                 a_traj=a_traj,
@@ -95,12 +104,14 @@ def run_observers(
                 adaptive=adaptive,
                 bank=banks[alpha],
             )
+        if y0:
+            out = replace(out, y_hat=np.asarray(out.y_hat) + y0)
         return out.at_rows(grid.rows)
 
     fixed = adaptive = None
     if src is not None:
         e = results[src].estimate
-        fixed = run("observer (fixed)", e.structure.alpha, e.a, e.b, False)
+        fixed = run("observer (fixed)", e.structure.alpha, e.a, e.b, False, e)
     rec = next((r.recursive for r in results.values() if r.recursive is not None), None)
     if rec is not None:
         traj = np.asarray(rec.trajectory_ab)
