@@ -141,3 +141,26 @@ def test_logs_at_rest_keep_x0_off():
         off = fit_run(s, fid.build_spec(ic="off", **kw))
         for m, r in auto.results.items():
             np.testing.assert_array_equal(r.estimate.theta, off.results[m].estimate.theta)
+
+
+@pytest.mark.parametrize("levels", [dict(y0="estimate"), dict(u0="estimate", y0=12.0)])
+def test_x0_and_a_rest_level_together_are_exact(levels):
+    # a log that starts away from rest AND away from zero: with x(0) estimated only the step
+    # column is new, one level is read off it and x(0) corrected (srivc, oe: round-off, 1e-8)
+    run = simulate_run(num=[1.0, 2.0], den=[1.0, 5.0, 10.0], alpha=0.6, x0=[0.3, -0.2],
+                       input="multisine", dt=0.01, duration=30.0, y0=12.0)  # fmt: skip
+    s = _signals(run.columns, run.columns["y_clean"])
+    rec = fit_run(s, fid.build_spec(alpha=0.6, n=2, m=2, ic="on", methods="ls,srivc,oe",
+                                    **levels))  # fmt: skip
+    for name in ("srivc", "oe"):
+        e = rec.results[name].estimate
+        np.testing.assert_allclose(np.r_[e.a, e.b, e.x0], [5, 10, 1, 2, 0.3, -0.2], atol=1e-8)
+        assert abs(e.y0 - 12) < 1e-8 and abs(e.u0) < 1e-8
+    # ls (equation error with the exact level columns) is within 3 % here: the start srivc
+    # refines from
+    e = rec.results["ls"].estimate
+    np.testing.assert_allclose(np.r_[e.a, e.b], [5, 10, 1, 2], rtol=0.03)
+    assert abs(e.x0[0] - 0.3) < 0.01
+    # and --ic auto keeps x(0) on this log (BIC)
+    auto = fit_run(s, fid.build_spec(alpha=0.6, n=2, m=2, methods="srivc", y0="estimate"))
+    assert auto.initial_state["estimated"] is True
