@@ -768,6 +768,39 @@ def bench_memory(quick):
     )
 
 
+@section("initial-state")
+def bench_initial_state(quick):
+    """``--ic auto`` (the default) against ``--ic off`` and ``on``: what deciding x(0) costs."""
+    from fid.pipeline import fit_run
+    from fid.spec import build_spec
+
+    sizes = [10**4] if quick else [10**4, 10**5]
+    rows = []
+    for label, x0 in (("at rest", None), ("x(0) = [1, -1]", [1.0, -1.0])):
+        for N in sizes:
+            sig = _paper_signals(N, x0=x0)
+            for what, kw in (("α given", dict(alpha=0.6)), ("α auto", dict(alpha="auto"))):
+                if what == "α auto" and N > 10**4 and quick:
+                    continue
+                reps = 5 if N <= 10**4 else 1
+                t, kept = {}, None
+                for ic in ("off", "on", "auto"):
+                    spec = build_spec(n=2, m=2, methods="ls,srivc,oe", ic=ic, **kw)
+                    recs: list = []
+                    t[ic] = median_time(lambda s=sig, sp=spec, r=recs: r.append(fit_run(s, sp)),
+                                        reps)  # fmt: skip
+                    if ic == "auto":
+                        kept = recs[-1].initial_state["estimated"]
+                rows.append([label, f"{N:.0e}", what, fmt_s(t["off"]), fmt_s(t["on"]),
+                             fmt_s(t["auto"]), f"{t['auto'] / t['off']:.2f}",
+                             "on" if kept else "off"])  # fmt: skip
+    table(
+        "fid fit ls,srivc,oe (paper plant, σ = 0.01): --ic off / on / auto, median wall",
+        ["log", "N", "α", "off", "on", "auto", "auto/off", "auto chose"],
+        rows,
+    )
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__)
     p.add_argument("--only", nargs="*", choices=sorted(SECTIONS))

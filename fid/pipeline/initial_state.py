@@ -9,9 +9,10 @@ parameters fitted (a, b, the estimated levels, and x(0)'s n). A log that starts 
 nothing from x(0) but pays n·ln N; a log that starts away from rest has a decaying transient
 only x(0) explains. ``--ic on|off`` force the choice.
 
-Cost: the fit without x(0) is usually already made (the searches run without it); the one
-with x(0) starts from it. When x(0) is kept after a search, the search is redone with x(0)
-(only then: an at-rest log pays one srivc fit).
+Cost: the fit without x(0) is usually already made (the searches run without it) and is handed
+on to the srivc row; the one with x(0) starts from it with the α search's looser stopping rule
+(finished to full tolerance and handed on when x(0) is kept). When x(0) is kept after a
+search, the search is redone with x(0) (only then: an at-rest log pays one short srivc fit).
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ from .clock import StageClock
 from .methods import method, names_where
 from .plan import RunPlan
 from .score import Scorer
-from .search import srivc_at
+from .search import SEARCH_MAX_ITER, SEARCH_TOL, srivc_at
 from .structure import StructureChoice, resolve_structure
 
 if TYPE_CHECKING:
@@ -147,13 +148,29 @@ def decide_initial_state(
                 without = srivc_at(grid, st, ic=False, **common)  # type: ignore[arg-type]
             except FidError:
                 without = None
-        start = None if without is None else (without.a, without.b, None)
+        start = None  # ls with x(0): a better start than the fit without it (biased if kept)
+        # the criterion is an output error, second order in θ's error: the α search's looser
+        # stopping rule ranks as well (the srivc row refits to full tolerance if x(0) is kept)
+        loose = {**common, "tol": SEARCH_TOL, "max_iter": SEARCH_MAX_ITER}
         try:
-            with_x0 = srivc_at(grid, st, ic=True, start=start, **common)  # type: ignore[arg-type]
+            with_x0 = srivc_at(grid, st, ic=True, start=start, **loose)  # type: ignore[arg-type]
         except FidError:  # e.g. a step test with y0 estimated: x(0) is not determined
             with_x0 = None
         b_with, b_without = _bic(with_x0, scorer, N), _bic(without, scorer, N)
+        searched = choice.alpha_search is not None or choice.order_search is not None
+        if with_x0 is not None and _keep(b_with, b_without) and not searched:
+            # kept: finish that fit to full tolerance (a step or two) for the srivc row
+            try:
+                with_x0 = srivc_at(grid, st, ic=True, start=(with_x0.a, with_x0.b, with_x0.x0),
+                                   **common)  # type: ignore[arg-type]  # fmt: skip
+            except FidError:
+                with_x0 = None
     return _decided(plan, choice, spec, scorer, clock, b_with, b_without, with_x0, without)
+
+
+def _keep(b_with: float | None, b_without: float | None) -> bool:
+    """The rule: x(0) is kept when its BIC is lower (or the fit without it failed)."""
+    return b_with is not None and (b_without is None or b_with < b_without)
 
 
 def _ls_pair(plan: RunPlan, st, spec: PipelineSpec):
@@ -181,7 +198,7 @@ def _ls_pair(plan: RunPlan, st, spec: PipelineSpec):
 def _decided(plan, choice, spec, scorer, clock, b_with, b_without, with_x0, without):
     """The decision from the two criteria, and the plan and structure that follow from it."""
     mode = plan.ic_mode
-    keep = b_with is not None and (b_without is None or b_with < b_without)
+    keep = _keep(b_with, b_without)
     note = (
         f"x(0) estimated: BIC {b_with:.1f} with it, "
         + (f"{b_without:.1f} without" if b_without is not None else "no stable fit without")
