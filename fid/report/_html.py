@@ -198,6 +198,15 @@ def _md_code(text: str) -> str:
     return "".join(f"<code>{p}</code>" if i % 2 else p for i, p in enumerate(out))
 
 
+def _levels_txt(model: dict) -> str:
+    """ ", rest levels u0 = …, y0 = …" when either is not 0: ŷ = y0 + G(p)[u − u0]."""
+    y0 = model.get("y0") or 0.0
+    u0 = ((model.get("inputs") or [{}])[0]).get("u0") or 0.0
+    if not (y0 or u0):
+        return ""
+    return f"; rest levels u0 = {u0:.6g}, y0 = {y0:.6g} (ŷ = y0 + G(p)[u − u0])"
+
+
 def _initial_state(doc: dict) -> str:
     txt = initial_state_text(doc)
     return f"<p><b>Initial state</b> {html.escape(txt)}</p>" if txt else ""
@@ -272,6 +281,7 @@ def write_html(path: Path, doc: dict, cols: dict, *, force: bool, progress=None)
                 if model.get("x0") is not None
                 else ""
             )
+            + _levels_txt(model)
             + "</p>"
         )
     )
