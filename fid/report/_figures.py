@@ -10,50 +10,174 @@ import numpy as np
 
 from ._doc import alpha_info, param_rows, recursive_method, residual_summary
 
-__all__ = ["alpha_panel", "png", "residual_panel", "split_time", "time_panels", "zoom_window"]
+__all__ = [
+    "alpha_panel",
+    "parse_zoom",
+    "png",
+    "residual_panel",
+    "split_time",
+    "time_panels",
+    "zoom_window",
+]
 
 DPI = 110  # CSS pixels per inch of a figure: a 10-inch figure is 1100 px wide on the page
 SCALE = 2  # PNGs are rendered at SCALE × DPI, sharp on high-density screens
 
 
-# points per line (a panel is at most 2200 px wide at 2×); longer signals are min/max-decimated
-# so peaks survive
-_MAX_POINTS = 3000
+def _columns(fig, share: float = 1.0) -> int:
+    """An upper bound on the pixel columns of an axes that takes ``share`` of the figure's
+    width, in the PNG (SCALE × DPI): the whole width, margins not subtracted, so that the
+    envelope is never coarser than a pixel."""
+    return max(1, int(np.ceil(fig.get_figwidth() * DPI * SCALE * share)))
 
 
-def _decimate(t, y):
-    n = t.size
-    if n <= _MAX_POINTS:
-        return t, y
-    k = int(np.ceil(n / (_MAX_POINTS // 2)))
-    m = (n // k) * k
-    tt = t[:m].reshape(-1, k)
-    yy = y[:m].reshape(-1, k)
-    lo, hi = yy.argmin(axis=1), yy.argmax(axis=1)
-    rows = np.arange(tt.shape[0])
-    first = np.minimum(lo, hi)
-    second = np.maximum(lo, hi)
-    ti = np.column_stack([tt[rows, first], tt[rows, second]]).ravel()
-    yi = np.column_stack([yy[rows, first], yy[rows, second]]).ravel()
-    return ti, yi
+def _column_starts(t: np.ndarray, columns: int) -> np.ndarray:
+    """Index of the first sample of each non-empty one of ``columns`` equal spans of t."""
+    edges = np.linspace(t[0], t[-1], columns + 1)
+    start = np.searchsorted(t, edges[:-1], side="left")  # t is sorted
+    return start[start < np.r_[start[1:], t.size]]
+
+
+def m4(t, y, columns: int) -> np.ndarray:
+    """The indices of the first, last, minimum and maximum sample of each pixel column, in
+    time order (M4, Jugel et al. 2014, "M4: a visualization-oriented time series data
+    aggregation", PVLDB 7(10)): a line through them draws the pixels of the line through all
+    samples (a continuous line covers each column from its min to its max, and enters and
+    leaves it at the first and last sample)."""
+    starts = _column_starts(t, columns)
+    ends = np.r_[starts[1:], t.size]
+    counts = ends - starts
+    keep = [starts, ends - 1]
+    for extreme in (np.fmin, np.fmax):  # fmin/fmax skip NaN
+        value = np.repeat(extreme.reduceat(y, starts), counts)
+        hits = np.flatnonzero(y == value)  # never for a column of NaN only
+        first = np.searchsorted(hits, starts)
+        ok = first < hits.size
+        at = hits[first[ok]]
+        keep.append(at[at < ends[ok]])
+    return np.unique(np.concatenate(keep))
+
+
+def band(t, y, columns: int):
+    """(tc, lo, hi): each pixel column's centre, minimum and maximum (NaN skipped; columns
+    without a finite sample dropped)."""
+    starts = _column_starts(t, columns)
+    lo = np.fmin.reduceat(y, starts)
+    hi = np.fmax.reduceat(y, starts)
+    ends = np.r_[starts[1:], t.size] - 1
+    tc = 0.5 * (t[starts] + t[ends])
+    ok = np.isfinite(lo) & np.isfinite(hi)
+    return tc[ok], lo[ok], hi[ok]
+
+
+def trace(ax, t, y, style: str, *, columns: int, label=None, color=None, lw: float = 1.0):
+    """Draw ``y(t)`` as ``ax.plot(t, y, style)`` would, at a fraction of the cost when there
+    are more than 4 samples per pixel column.
+
+    A smooth series (a column's span is about the step to the next column) or a dashed one
+    is drawn through its M4 samples (:func:`m4`), pixel for pixel the full line. A noisy
+    solid one is drawn as the filled min–max band of its columns with the edge stroked at
+    ``lw``: the pixels a continuous line of width lw covers in each column (from the min to
+    the max, widened by lw/2), for half the time of drawing its zigzag.
+    ``tests/report/test_figures_envelope.py`` compares the PNGs with the full line's.
+    """
+    t, y = np.asarray(t, dtype=float), np.asarray(y, dtype=float)
+    if t.size <= 4 * columns or not t[-1] > t[0]:
+        return ax.plot(t, y, style, label=label, color=color, lw=lw)[0]
+    (line,) = ax.plot([], [], style, label=label, color=color, lw=lw)
+    tc, lo, hi = band(t, y, columns)
+    # noise fills its columns: their spans dwarf the steps between neighbouring columns; a
+    # smooth series' span is its step (a band would draw it as thick as one step)
+    steps = np.abs(np.diff(0.5 * (lo + hi)))
+    noisy = steps.size > 0 and float(np.median(hi - lo)) > 3 * float(np.median(steps))
+    if line.get_linestyle() == "-" and noisy:
+        c = line.get_color()
+        ax.fill_between(tc, lo, hi, facecolor=c, edgecolor=c, lw=lw, zorder=line.get_zorder())
+    else:
+        keep = m4(t, y, columns)
+        line.set_data(t[keep], y[keep])
+    return line
 
 
 def png(fig) -> tuple[str, int]:
     """The figure as base64 PNG at SCALE × DPI, and its width in CSS pixels (the page shows it
-    at that width: 2 image pixels per CSS pixel)."""
-    buf = io.BytesIO()
+    at that width: 2 image pixels per CSS pixel).
+
+    Drawn by Agg as ``savefig`` does, and encoded as RGB (the figures are opaque) at zlib
+    level 3: 40 % less encoding time than matplotlib's RGBA at level 6, for a page about
+    10 % larger.
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from PIL import Image
+
     # every figure is tight_layout-ed already: bbox_inches="tight" would draw it twice
-    fig.savefig(buf, format="png", dpi=DPI * SCALE)
-    data = buf.getvalue()
-    width = int.from_bytes(data[16:20], "big")  # the IHDR width
-    return base64.b64encode(data).decode(), max(1, round(width / SCALE))
+    dpi = fig.get_dpi()
+    canvas = fig.canvas if isinstance(fig.canvas, FigureCanvasAgg) else FigureCanvasAgg(fig)
+    try:
+        fig.set_dpi(DPI * SCALE)
+        canvas.draw()
+        rgba = np.asarray(canvas.buffer_rgba())
+    finally:
+        fig.set_dpi(dpi)
+    buf = io.BytesIO()
+    Image.fromarray(rgba[..., :3]).save(buf, format="png", compress_level=3)
+    width = rgba.shape[1]
+    return base64.b64encode(buf.getvalue()).decode(), max(1, round(width / SCALE))
 
 
-def zoom_window(doc: dict, t: np.ndarray) -> tuple[float, float] | None:
-    """The last few time constants of the record: [t_end − 25 τ, t_end], τ = |λ|^(−1/α) of the
-    slowest root λ of the selected model's denominator in s^α (at least 50 samples, at most a
-    fifth of the record); None when the record is short enough to read whole."""
+def parse_zoom(text: str) -> tuple[float, float]:
+    """``--zoom START:END`` (seconds on the plots' time axis, from the log's start) as a pair.
+
+    Raises
+    ------
+    SpecError
+        Not two finite numbers with START < END.
+    """
+    import math
+
+    from ..errors import SpecError, printable
+
+    parts = str(text).split(":")
+    try:
+        if len(parts) != 2:
+            raise ValueError
+        lo, hi = float(parts[0]), float(parts[1])
+    except ValueError:
+        raise SpecError(
+            f"--zoom must be START:END in seconds (e.g. 90:100), got '{printable(str(text))}'"
+        ) from None
+    if not (math.isfinite(lo) and math.isfinite(hi)) or not lo < hi:
+        raise SpecError(f"--zoom START:END needs finite START < END, got {lo:g}:{hi:g}")
+    return lo, hi
+
+
+def zoom_window(
+    doc: dict, t: np.ndarray, span: tuple[float, float] | None = None
+) -> tuple[float, float] | None:
+    """The zoomed window of the time panels.
+
+    ``span`` (``fid report --zoom START:END``) when given: it must hold 2 samples or more.
+    Otherwise the last few time constants of the record: [t_end − 25 τ, t_end], τ =
+    |λ|^(−1/α) of the slowest root λ of the selected model's denominator in s^α (at least 50
+    samples, at most a fifth of the record); None when the record is short enough to read
+    whole.
+
+    Raises
+    ------
+    SpecError
+        ``span`` holds fewer than 2 samples of the record.
+    """
     n = t.size
+    if span is not None:
+        from ..errors import SpecError
+
+        inside = int(np.count_nonzero((t >= span[0]) & (t <= span[1])))
+        if inside < 2:
+            raise SpecError(
+                f"--zoom {span[0]:g}:{span[1]:g} must hold 2 samples or more, holds {inside}: "
+                f"the record runs from t = {t[0]:g} s to {t[-1]:g} s"
+            )
+        return float(span[0]), float(span[1])
     if n < 1000:
         return None
     model = doc.get("model") or {}
@@ -66,12 +190,16 @@ def zoom_window(doc: dict, t: np.ndarray) -> tuple[float, float] | None:
         if mags.size:
             tau = float(np.max(mags ** (-1.0 / alpha)))
     dt = float(np.median(np.diff(t[: min(n, 1000)])))
-    span = 25 * tau if tau and np.isfinite(tau) else 0.05 * (t[-1] - t[0])
-    span = float(np.clip(span, 50 * dt, 0.2 * (t[-1] - t[0])))
-    return float(t[-1] - span), float(t[-1])
+    width = 25 * tau if tau and np.isfinite(tau) else 0.05 * (t[-1] - t[0])
+    width = float(np.clip(width, 50 * dt, 0.2 * (t[-1] - t[0])))
+    return float(t[-1] - width), float(t[-1])
 
 
-def time_panels(doc: dict, cols: dict) -> list[tuple[str, tuple[str, int]]]:
+def time_panels(
+    doc: dict, cols: dict, *, zoom: tuple[float, float] | None = None
+) -> list[tuple[str, tuple[str, int]]]:
+    """The time-series figures of report.html; ``zoom`` a user-set zoomed window (see
+    :func:`zoom_window`)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -101,13 +229,15 @@ def time_panels(doc: dict, cols: dict) -> list[tuple[str, tuple[str, int]]]:
                     bbox={"facecolor": "white", "alpha": 0.7, "lw": 0, "pad": 1},
                 )
 
-    zoom = zoom_window(doc, t)
+    user_zoom = zoom is not None
+    zoom = zoom_window(doc, t, zoom)
 
-    def draw(ax, series, rng=None):
-        for label, y, style in series:
+    def draw(ax, series, columns, rng=None, colors=None):
+        for k, (label, y, style) in enumerate(series):
             y = np.asarray(y, dtype=float)
             tt, yy = (t, y) if rng is None else (t[rng], y[rng])
-            ax.plot(*_decimate(tt, yy), style, label=label, lw=1)
+            color = f"C{k}" if colors is None else colors[k]
+            trace(ax, tt, yy, style, columns=columns, label=label, color=color)
         ax.grid(alpha=0.3)
 
     def panel(title, series, ylabel="", *, zoomed=True):
@@ -120,13 +250,19 @@ def time_panels(doc: dict, cols: dict) -> list[tuple[str, tuple[str, int]]]:
             fig, axes = plt.subplots(
                 1, 2, figsize=(10, 3.2), gridspec_kw={"width_ratios": [1, 1.4]}
             )
-        draw(axes[0], series)
+        shares = [1.0] if win is None else [1 / 2.4, 1.4 / 2.4]
+        draw(axes[0], series, _columns(fig, shares[0]))
         mark_split(axes[0], label=len(axes) == 1)
         axes[0].set_title(title if len(axes) == 1 else f"{title}: whole record", fontsize=10)
         if win is not None:
             rng = (t >= win[0]) & (t <= win[1])
-            draw(axes[1], series, rng)
-            axes[1].set_title(f"last {win[1] - win[0]:.3g} s", fontsize=10)
+            draw(axes[1], series, _columns(fig, shares[1]), rng)
+            axes[1].set_title(
+                f"t = {win[0]:g} … {win[1]:g} s" if user_zoom else f"last {win[1] - win[0]:.3g} s",
+                fontsize=10,
+            )
+            if user_zoom:
+                axes[1].set_xlim(*win)
         for ax in axes:
             ax.set_xlabel("t [s]")
             ax.set_ylabel(ylabel)
@@ -142,8 +278,7 @@ def time_panels(doc: dict, cols: dict) -> list[tuple[str, tuple[str, int]]]:
             rows, 1, figsize=(10, 1.2 + 1.3 * rows), sharex=True, squeeze=False
         )
         for k, (ax, (label, y, _)) in enumerate(zip(axes[:, 0], series, strict=True)):
-            draw(ax, [(label, y, "-")])
-            ax.lines[0].set_color(f"C{k}")
+            draw(ax, [(label, y, "-")], _columns(fig), colors=[f"C{k}"])
             mark_split(ax, label=False)
             ax.set_ylabel(label, fontsize=8)
             ax.axhline(0, color="k", lw=0.5)
@@ -168,7 +303,9 @@ def time_panels(doc: dict, cols: dict) -> list[tuple[str, tuple[str, int]]]:
         fig, axes = plt.subplots(1, len(names), figsize=(10, 2.8), squeeze=False)
         for ax, name in zip(axes[0], names, strict=True):
             if f"theta_{name}" in cols:
-                ax.plot(*_decimate(t, cols[f"theta_{name}"]), lw=1, label=str(recursive))
+                share = 1 / len(names)
+                th = cols[f"theta_{name}"]
+                trace(ax, t, th, "-", columns=_columns(fig, share), label=str(recursive))
             for r in rows:
                 if r["name"] == name and r["method"] != recursive:
                     ax.axhline(

@@ -88,7 +88,7 @@ def test_rrd_content_through_rerun_reader(run_dir):
     np.testing.assert_array_equal(t, np.round(sig["t"].to_numpy() * 1e9).astype(np.int64))
     np.testing.assert_array_equal(s[:, 0], sig["u"].to_numpy())
     np.testing.assert_array_equal(s[:, 1], sig["y"].to_numpy())
-    assert names("/signals") == ["u", "y"]
+    assert names("/signals") == ["u", "y", "ŷ ls", "ŷ nc-ls", "ŷ rls"]
     _, rls = scalars("/params/rls")
     assert names("/params/rls") == ["a1 rls", "a2 rls", "b1 rls", "b2 rls"]
     np.testing.assert_array_equal(rls[:, 0], sig["theta_a1"].to_numpy())
@@ -98,13 +98,13 @@ def test_rrd_content_through_rerun_reader(run_dir):
     assert truth[:, 0] == pytest.approx([2.0, 2.0])
     _, x = scalars("/observer/x_hat")
     np.testing.assert_array_equal(x[:, 1], sig["x_hat2"].to_numpy())
-    _, fits = scalars("/fit/y_hat")
-    _, res = scalars("/fit/residual")
-    assert names("/fit/y_hat") == ["ŷ ls", "ŷ nc-ls", "ŷ rls"]
+    _, res = scalars("/residuals")
+    assert names("/residuals") == ["y − ŷ ls", "y − ŷ nc-ls", "y − ŷ rls", "innovation y − ŷ"]
     for k, m in enumerate(("ls", "nc_ls", "rls")):
-        np.testing.assert_array_equal(fits[:, k], sig[f"y_hat_{m}"].to_numpy())
+        np.testing.assert_array_equal(s[:, 2 + k], sig[f"y_hat_{m}"].to_numpy())
         np.testing.assert_array_equal(res[:, k], (sig["y"] - sig[f"y_hat_{m}"]).to_numpy())
-    for e in ("/observer/innovation", "/summary", "/estimates/ls"):
+    np.testing.assert_array_equal(res[:, 3], sig["innovation"].to_numpy())
+    for e in ("/summary", "/estimates/ls"):
         assert e in chunks, e
     text = chunks["/summary"][0].column("TextDocument:text").to_pylist()[0]
     assert "fit %" in str(text) and "truth" in str(text)
@@ -121,8 +121,29 @@ def test_rrd_content_through_rerun_reader(run_dir):
     assert verify.returncode == 0, verify.stderr
 
 
+def read_signal_blocks(path) -> tuple[str, dict[str, np.ndarray]]:
+    """(schema text, {field: values over the whole record}) of report.mcap's /fid/signals,
+    decoded by the MCAP project's ROS 2 decoder (mcap-ros2-support), not by fid."""
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    parts: dict[str, list] = {}
+    with open(path, "rb") as f:
+        r = make_reader(f, decoder_factories=[DecoderFactory()])
+        summary = r.get_summary()
+        (ch,) = [c for c in summary.channels.values() if c.topic == "/fid/signals"]
+        schema = summary.schemas[ch.schema_id]
+        assert (ch.message_encoding, schema.encoding) == ("cdr", "ros2msg")
+        for _, _, _, msg in r.iter_decoded_messages(topics=["/fid/signals"]):
+            for k in msg.__slots__:
+                parts.setdefault(k, []).append(np.asarray(getattr(msg, k)))
+    return schema.data.decode(), {k: np.concatenate(v) for k, v in parts.items()}
+
+
 def test_mcap_report_content(run_dir):
     from mcap.reader import make_reader
+
+    from fid.report._mcap_blocks import BLOCK
 
     sig = pd.read_parquet(run_dir / "signals.parquet")
     with open(run_dir / "report.mcap", "rb") as f:
@@ -131,27 +152,28 @@ def test_mcap_report_content(run_dir):
         topics = {c.topic: c for c in summary.channels.values()}
         assert set(REPORT_TOPICS) <= set(topics)
         for c in topics.values():
-            assert c.message_encoding == "json"
-            assert summary.schemas[c.schema_id].encoding == "jsonschema"
+            if c.topic != "/fid/signals":
+                assert c.message_encoding == "json"
+                assert summary.schemas[c.schema_id].encoding == "jsonschema"
         counts = summary.statistics.channel_message_counts
-        assert counts[topics["/fid/signals"].id] == len(sig)
+        assert counts[topics["/fid/signals"].id] == -(-len(sig) // BLOCK)
         assert counts[topics["/fid/summary"].id] == 1
-        schema = json.loads(summary.schemas[topics["/fid/signals"].schema_id].data)
-        rows = [json.loads(m.data) for _, _, m in r.iter_messages(topics=["/fid/signals"])]
-    assert (
-        set(schema["required"])
-        == set(rows[0])
-        == {"t", "u", "y", "y_hat", "theta"}
-        | {
-            "x_hat",
-            "innovation",
-        }
-    )
-    assert set(rows[0]["y_hat"]) == {"ls", "nc-ls", "rls"}
-    np.testing.assert_array_equal([m["theta"]["a1"] for m in rows], sig["theta_a1"].to_numpy())
-    np.testing.assert_array_equal([m["y_hat"]["nc-ls"] for m in rows], sig["y_hat_nc_ls"])
-    np.testing.assert_array_equal([m["x_hat"]["x_hat2"] for m in rows], sig["x_hat2"])
-    np.testing.assert_array_equal([m["t"] for m in rows], sig["t"].to_numpy())
+        # a block is logged at its first sample's time
+        stamps = [m.log_time for _, _, m in r.iter_messages(topics=["/fid/signals"])]
+    assert stamps == [round(t * 1e9) for t in sig["t"].to_numpy()[::BLOCK]]
+    text, values = read_signal_blocks(run_dir / "report.mcap")
+    fields = ["t", "u", "y", "y_hat_ls", "y_hat_nc_ls", "y_hat_rls"]
+    fields += ["theta_a1", "theta_a2", "theta_b1", "theta_b2", "theta_c1", "theta_c2"]
+    fields += ["x_hat1", "x_hat2", "innovation"]
+    assert list(values) == fields
+    assert "float32[] innovation" in text and "float64[] y_hat_rls" in text
+    for k in fields[:-1]:  # float64: bit for bit
+        np.testing.assert_array_equal(values[k], sig[k].to_numpy(), err_msg=k)
+    # the innovation y − x̂1 is display-only and derived: float32, each value the float32
+    # nearest to signals.parquet's (exact; not merely within float32's 6e-8 relative step)
+    inn = sig["innovation"].to_numpy()
+    np.testing.assert_array_equal(values["innovation"], inn.astype(np.float32))
+    assert not np.array_equal(values["innovation"], inn)  # float32 indeed
     exe = rerun_cli()
     if exe is None:
         pytest.skip("no rerun CLI (rerun-sdk installs one) next to python or on PATH")
@@ -259,8 +281,8 @@ def test_every_blueprint_view_selects_its_entities(run_dir):
 
     views = _blueprint_views(run_dir / "report.rrd")
     expected = {
-        "Input and output, with fits": {"/signals", "/fit/y_hat"},
-        "Residuals and innovation": {"/fit/residual", "/observer/innovation"},
+        "Input and output, with fits": {"/signals"},
+        "Residuals and innovation": {"/residuals"},
         "Pseudo-states x̂": {"/observer/x_hat"},
         "Summary": {"/summary"},
         "Parameter convergence": {"/params/rls"}
@@ -468,3 +490,41 @@ def test_html_wide_table_fits_the_page(run_dir, tmp_path):
     )
     assert p.returncode == 0, p.stderr[-500:]
     assert 'data-fits="true"' in p.stdout
+
+
+def test_zoom_sets_the_html_zoomed_window(run_dir, tmp_path):
+    import re
+
+    out = tmp_path / "z.html"
+    _run("report", run_dir, "--only", "html", "--html", out, "--zoom", "5:7.5", "-q")
+    page = out.read_text()
+    assert "right, t = 5 … 7.5 s (set by --zoom)" in page
+    default = (run_dir / "report.html").read_text()
+    assert "(the last 25 time constants of the model)" in default
+    img = "Output and model fits (simulated from u)"
+
+    def panel(p):
+        return re.search(rf"<img alt='{re.escape(img)}' width='\d+' src='([^']+)'", p)[1]
+
+    assert panel(page) != panel(default)
+
+
+@pytest.mark.parametrize(
+    "zoom, message",
+    [
+        ("5", "--zoom must be START:END in seconds (e.g. 90:100), got '5'"),
+        ("a:b", "--zoom must be START:END in seconds (e.g. 90:100), got 'a:b'"),
+        ("7:5", "--zoom START:END needs finite START < END, got 7:5"),
+        ("nan:5", "--zoom START:END needs finite START < END, got nan:5"),
+        ("500:600", "--zoom 500:600 must hold 2 samples or more, holds 0: the record runs"),
+    ],
+)
+def test_bad_zoom_is_one_line_exit_3_and_writes_nothing(run_dir, tmp_path, zoom, message):
+    rrd = tmp_path / "x.rrd"
+    r = run_in_process(
+        "report", run_dir, "--rrd", rrd, "--html", tmp_path / "x.html", "--zoom", zoom
+    )
+    assert r.rc == 3
+    assert r.err.strip().splitlines() == [r.err.strip()] and message in r.err, r.err
+    assert "Traceback" not in r.err
+    assert not rrd.exists() and not (tmp_path / "x.html").exists()  # checked before writing
