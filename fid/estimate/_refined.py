@@ -142,9 +142,10 @@ def srivc(
     ic : bool, optional
         Estimate the initial pseudo-state x(0) too.
     y0, u0 : bool, optional
-        Estimate the rest level of y / u too (y = y0 + N/D (u − u0)): with the current Â the
-        y0 column is Â(p)H/Â(p) = 1 and the u0 column −N̂(p)H/Â(p), the current model's step
-        response (pseudo-linear like the rest of the iteration, exact at convergence).
+        Estimate the rest level of y / u too (y = y0 + N/D (u − u0)): u and y less the current
+        levels are filtered, and the columns s^{kα−1}/Â (k = 0 … n, each its own instrument)
+        carry the levels' correction with free coefficients, read off by
+        :func:`~fid.estimate._common.map_levels` (exact and linear; delta-method errors).
     offsets_start : (float or None, float or None)
         The starting (u0, y0) (0 when None).
     tol : float, optional
@@ -228,7 +229,7 @@ def srivc(
             Phi, Z, z = Phi[grid.rows], Z[grid.rows], z[grid.rows]
         theta, cond = _iv_solve(Phi, Z, z, method)
         resid = z - Phi @ theta
-        sigma2 = float(resid @ resid / (N - p))
+        sigma2 = float(resid @ resid / (N - Phi.shape[1]))  # the columns solved for
         cov = _iv_cov(Z, sigma2)
         if levels:  # [a; b; c] → [a; b; (x0); (y0); (u0)]
 
