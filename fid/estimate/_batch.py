@@ -73,9 +73,9 @@ def _offsets_ls(f: Filtered, *, ic: bool, y0: bool, u0: bool) -> Estimate:
     """ls with rest levels: y = y0 + N/D (u − u0) (+ the free response of x(0)).
 
     The level columns s^{kα−1}/F get free coefficients (:func:`level_basis`, exact and linear)
-    and the levels, x(0) and (for a step test) b are read off them (:func:`map_levels`); with
-    x(0) and both levels, ls's regression holds them only together (left to srivc and oe,
-    noted). Standard errors by the delta method.
+    and the levels, x(0) and (for a step test) b are read off them (:func:`map_levels`); x(0)
+    with both levels is refused (only y0·a_n − u0·b_m is determined). Standard errors by the
+    delta method.
     """
     if f.ic_cols is None or f.step_col is None:
         raise ValueError("prefilter was run without offsets=True")
@@ -88,13 +88,6 @@ def _offsets_ls(f: Filtered, *, ic: bool, y0: bool, u0: bool) -> Estimate:
     flags = dict(ic=ic, y0=y0, u0=u0)
     keep, U = level_basis(basis, phi[:, k0 - 1], n, m, **flags)
     theta, resid, sigma2, cov, cond = solve_ls(np.hstack([phi, basis[:, keep]]), z, "ls")
-    if ic and y0 and u0:
-        base = make_estimate(f, "ls", theta[:k0], resid, sigma2, cov[:k0, :k0], cond, False)
-        note = (
-            "ls: with x(0) estimated, u0 and y0 enter ls's regression only together "
-            "(y0·a_n − u0·b_m); they are left to srivc and oe"
-        )
-        return replace(base, notes=(note,))
 
     def levels(th):
         a, b, _ = to_physical(f, th[:k0])

@@ -250,7 +250,18 @@ def level_basis(basis: np.ndarray, u_last: np.ndarray, n: int, m: int, *, ic, y0
         The k whose columns are regressors.
     U : float or None
         The step's level (None: not a step test).
+
+    Raises
+    ------
+    IdentifiabilityError
+        x(0) with both levels (only c_0 = y0 a_n − u0 b_m is new), or x(0) with a level on a
+        step test (c_0 merges with b).
     """
+    if ic and y0 and u0:
+        raise IdentifiabilityError(
+            "with x(0) estimated, u0 and y0 are not determined together (only y0·a_n − u0·b_m "
+            "is): give one of them as a value or first"
+        )
     ref = basis[:, 0]
     j = int(np.argmax(np.abs(ref)))
     U = float(u_last[j] / ref[j]) if ref[j] != 0 else 0.0

@@ -123,6 +123,9 @@ def decide_initial_state(
             choice,
         )
     op = plan.operating_point
+    if op.fit_u0 and op.fit_y0:
+        note = "x(0) not estimated: with both rest levels estimated it is not determined"
+        return InitialState(mode, False, note=note), plan, choice
     st, grid = choice.structure, plan.estimation_grid
     common = dict(
         prefilter=spec.prefilter,

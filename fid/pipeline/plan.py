@@ -106,6 +106,11 @@ def plan_run(signals: Signals, spec: PipelineSpec, validation: Signals | None = 
     from ..prefilter import describe_grid, make_grid
 
     op = operating_point(signals, spec)
+    if op.fit_y0 and op.fit_u0 and spec.ic == "on":
+        raise IdentifiabilityError(
+            "with x(0) estimated (--ic on), u0 and y0 are not determined together (only "
+            "y0·a_n − u0·b_m is): give one of them as a value or first, or --ic off|auto"
+        )
     if op.fit_y0 and spec.ic == "on" and np.ptp(np.asarray(signals.u)) == 0:
         raise IdentifiabilityError(
             "a step test with y0 estimated cannot determine x(0) too (the free response, "

@@ -4,9 +4,11 @@ residual test's start-transient flag."""
 import numpy as np
 import pytest
 
-from fid.errors import SpecError
+from fid.errors import IdentifiabilityError, SpecError
 from fid.pipeline.offsets import first_levels
+from fid.pipeline.plan import plan_run
 from fid.spec import build_spec
+from fid.types import Signals, Source
 from fid.validation import residual_test
 
 
@@ -53,3 +55,21 @@ def test_a_decaying_start_transient_is_named():
     # a transient at the end is not one at the start
     late = residual_test(e + 5 * np.exp(-np.arange(N)[::-1] / 60.0), u)
     assert not late.start_transient
+
+
+def test_x0_with_both_levels_is_refused_and_auto_leaves_it_out():
+    # with x(0) free only y0·a_n − u0·b_m is new: the two levels cannot both be estimated
+    from fid.pipeline.simulate import simulate_run
+
+    c = simulate_run(num=[1.0], den=[1.0, 1.0], alpha=0.5, input="prbs", duration=10.0,
+                     u0=1.0, y0=2.0).columns  # fmt: skip
+    s = Signals(t=c["t"], u=c["u"], y=c["y_clean"], names={"u": "u"},
+                source=Source("mem", "", "csv"), dt=0.01)  # fmt: skip
+    both = dict(alpha=0.5, n=1, m=1, u0="estimate", y0="estimate")
+    with pytest.raises(IdentifiabilityError, match="not determined together"):
+        plan_run(s, build_spec(ic="on", **both))
+    from fid.pipeline import fit_run
+
+    rec = fit_run(s, build_spec(methods="srivc", **both))
+    assert rec.initial_state["estimated"] is False
+    assert "both rest levels" in rec.initial_state["note"]
