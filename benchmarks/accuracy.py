@@ -17,7 +17,11 @@ Cramér–Rao bound, seeds 100–199 1.2×), which decides a 90–98 % coverage 
 
     python benchmarks/accuracy.py [--seeds 50] [--quick] [--out bench_out/accuracy.json]
                                   [--fleet-seeds 20] [--only-fleet]
+                                  [--miso-seeds 200] [--only-miso]
                                   [--offsets-seeds 100] [--only-offsets]
+
+The several-input study (benchmarks/accuracy_miso.py, last) fits a two-input plant with a
+common denominator at 30 dB with srivc and oe and checks bias and 95 % coverage.
 
 The operating-point study (``benchmarks/accuracy_offsets.py``, after the fleet study): a step
 test from rest with y0 estimated and a log far from rest fitted with the default ``--ic auto``.
@@ -411,7 +415,18 @@ def main() -> None:
     ap.add_argument(
         "--only-offsets", action="store_true", help="only the operating-point / x(0) study"
     )
+    ap.add_argument("--miso-seeds", type=int, default=200, help="several-input seeds (200)")
+    ap.add_argument("--only-miso", action="store_true", help="only the several-input study")
     a = ap.parse_args()
+    if a.only_miso:
+        from accuracy_miso import miso_study
+
+        res = miso_study(8 if a.quick else a.miso_seeds)
+        out = Path(a.out).with_name("miso.json")
+        out.parent.mkdir(parents=True, exist_ok=True)
+        out.write_text(json.dumps(res, indent=1, default=float))
+        print(f"results: {out}")
+        return
     if a.only_offsets:
         res, ochecks = offsets(8 if a.quick else a.offsets_seeds)
         out = Path(a.out).with_name("offsets.json")
@@ -510,6 +525,9 @@ def main() -> None:
     result["checks"] = [{"check": d, "value": v, "pass": bool(p)} for d, v, p in checks]
     result["fleet"] = fleet_study(4 if a.quick else a.fleet_seeds)
     result["offsets"], result["offsets"]["checks"] = offsets(8 if a.quick else a.offsets_seeds)
+    from accuracy_miso import miso_study  # the several-input section (benchmarks/accuracy_miso.py)
+
+    result["miso"] = miso_study(8 if a.quick else a.miso_seeds)
     out = Path(a.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(result, indent=1, default=float))

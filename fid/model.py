@@ -42,6 +42,8 @@ class ModelEstimate:
     u0, y0 : float
         The rest levels of u and y (y = y0 + G(p)[u − u0]; 0 in a run written before fid
         recorded them).
+    extra_models : tuple of CommensurateTF
+        The models of the second, third … inputs of a several-input run (same denominator).
     """
 
     method: str
@@ -55,6 +57,12 @@ class ModelEstimate:
     validation_fit_percent: float | None = None
     u0: float = 0.0
     y0: float = 0.0
+    extra_models: tuple[CommensurateTF, ...] = ()
+
+    @property
+    def models(self) -> tuple[CommensurateTF, ...]:
+        """N_i(s^α)/D(s^α) of every input, ``model`` first (several-input runs)."""
+        return (self.model, *self.extra_models)
 
 
 @dataclass(frozen=True)
@@ -118,11 +126,12 @@ class FittedRun:
 
         Parameters
         ----------
-        u : array_like, shape (N,)
+        u : array_like, shape (N,) or (N, k)
+            The input, or one column per input of a several-input model.
         dt : float
             s.
         intersample : {"zoh", "foh"}, optional
-            [default: the fitted log's].
+            [default: the fitted log's]; one per input as ``"foh,zoh"``.
         method : str, optional
             [default: the selected one].
         x0 : array_like, optional
@@ -133,15 +142,36 @@ class FittedRun:
         ndarray, shape (N,)
         """
         from .fractional import simulate
+        from .inputs import per_input
 
-        G = self.estimate(method).model
-        return simulate(G, u, dt, x0=x0, intersample=intersample or self.intersample).y
+        models = self.estimate(method).models
+        u = np.asarray(u, dtype=float)
+        us = [u] if u.ndim == 1 else [u[:, i] for i in range(u.shape[1])]
+        if len(us) != len(models):
+            raise SpecError(
+                f"u must have one column per input of the model ({len(models)}), got {len(us)}"
+            )
+        hows = per_input(intersample or self.intersample, len(models))
+        y = simulate(models[0], us[0], dt, x0=x0, intersample=hows[0]).y
+        for G, ui, how in zip(models[1:], us[1:], hows[1:], strict=True):
+            y = y + simulate(G, ui, dt, intersample=how).y
+        return y
 
     def frequency_response(self, omega, *, method: str | None = None) -> ModelResponse:
         """G(jω) with its delta-method 95 % band (:func:`fid.frequency.model_response`)."""
         from .frequency import model_response
 
         return model_response(self.estimate(method), omega)
+
+    def _single_input(self, method: str | None, what: str) -> None:
+        """Refuse ``what`` (a rational approximation) for a several-input model."""
+        k = len(self.estimate(method).models)
+        if k > 1:
+            raise SpecError(
+                f"{what} approximates one transfer function; this run's model has {k} inputs "
+                "(one numerator each over a common denominator): use fid.load_run(...)."
+                "to_control() for a 1×k python-control system, or .estimate().models for N_i/D"
+            )
 
     def rational(
         self,
@@ -168,6 +198,7 @@ class FittedRun:
         """
         from .rational import rational_approximation
 
+        self._single_input(method, "the rational approximation (fid export)")
         return rational_approximation(
             self.estimate(method).model, band or self.default_band(), order, margin=margin
         )
@@ -187,8 +218,35 @@ class FittedRun:
         ``max_phase_error_deg``. ``form="tf"`` gives a ``control.TransferFunction``,
         ``form="ss"`` a cascade ``control.StateSpace`` of the same model, well conditioned for
         time responses (see :meth:`fid.rational.RationalModel.to_control`).
+
+        A several-input model gives a 1 × k system (one column per input): ``tf`` combines
+        each input's approximation of N_i/D; ``ss`` stacks their realisations (block-diagonal
+        A and B, C and D side by side: each input keeps its own copy of D's states, so the
+        realisation is not minimal).
         """
-        return self.rational(band, order, method=method, margin=margin).to_control(form)
+        est = self.estimate(method)
+        if len(est.models) == 1:
+            return self.rational(band, order, method=method, margin=margin).to_control(form)
+        from .rational import rational_approximation
+
+        parts = [
+            rational_approximation(G, band or self.default_band(), order, margin=margin).to_control(
+                form
+            )
+            for G in est.models
+        ]
+        import control
+
+        if form == "tf":
+            return control.combine_tf([parts])
+        from scipy.linalg import block_diag
+
+        return control.ss(
+            block_diag(*(p.A for p in parts)),
+            block_diag(*(p.B for p in parts)),
+            np.hstack([p.C for p in parts]),
+            np.hstack([p.D for p in parts]),
+        )
 
     def default_band(self) -> tuple[float, float]:
         """The run's frequency grid's span, else 1e-2…1e2 rad/s."""

@@ -55,9 +55,9 @@ class OutputErrorModel:
         self._last: tuple = (None, None)  # the optimiser asks for ŷ, then ∂ŷ/∂θ, at one θ
 
     def split(self, x):
-        n, m = self.st.n, self.st.m
-        a, b = x[:n], x[n : n + m]
-        k = n + m
+        """(a, b, x0, (u0, y0), α) with b every input's numerator concatenated (Σ m_i)."""
+        n, k = self.st.n, self.st.n_params
+        a, b = x[:n], x[n:k]
         x0 = x[k : k + n] if self.ic else None
         k += n if self.ic else 0
         y0 = float(x[k]) if self.fit_y0 else 0.0
@@ -65,6 +65,13 @@ class OutputErrorModel:
         u0 = float(x[k]) if self.fit_u0 else 0.0
         alpha = float(x[-1]) if self.alpha_free else self.st.alpha
         return a, b, x0, (u0, y0), alpha
+
+    def _numerators(self, b) -> list[np.ndarray]:
+        out, k = [], 0
+        for m in self.st.ms:
+            out.append(b[k : k + m])
+            k += m
+        return out
 
     def stable(self, x) -> bool:
         a, *_, alpha = self.split(x)
@@ -76,11 +83,18 @@ class OutputErrorModel:
         if self._last[0] == key:
             out = self._last[1]
         else:
-            n, m = self.st.n, self.st.m
+            n, g = self.st.n, self.grid
+            top = max(self.st.ms)
             den = np.concatenate([[1.0], a])
-            bank = FilterBank(powers(m - 1, n), den, alpha, self.grid.dt, self.grid.n_grid)
-            u = self.grid.u if u0 == 0 else self.grid.u - u0
-            cols_u = bank.apply(u, self.grid.intersample)  # p^{kα}/D (u − u0), k = m-1 … 0
+            bank = FilterBank(powers(top - 1, n), den, alpha, g.dt, g.n_grid)
+            # p^{kα}/D u_i, k = m_i-1 … 0, each input with its own inter-sample assumption;
+            # the first input less its rest level u0
+            ins = [g.inputs[0] - u0 if u0 else g.inputs[0], *g.inputs[1:]]
+            parts = [
+                bank.apply(ui, how, slice(top - mi, top))
+                for ui, how, mi in zip(ins, g.intersamples, self.st.ms, strict=True)
+            ]
+            cols_u = parts[0] if len(parts) == 1 else np.hstack(parts)
             y = cols_u @ b + y0
             cols_x = None
             if x0 is not None:
@@ -88,8 +102,10 @@ class OutputErrorModel:
                 cols_x = free_response_columns(bank.poles, alpha, g.dt, g.n_grid, n)
                 y = y + cols_x @ x0
             step = None
-            if self.fit_u0:  # N/D applied to a unit step at t0
-                step = (bank.step + bank.direct[None, :]) @ b
+            if self.fit_u0:  # N_1/D applied to a unit step at t0 (the first input's level)
+                m1 = self.st.ms[0]
+                sl = slice(top - m1, top)
+                step = (bank.step[:, sl] + bank.direct[None, sl]) @ b[:m1]
             out = (y, cols_u, cols_x, bank.poles, step)
             self._last = (key, out)
         return out if with_columns else out[0]
@@ -116,11 +132,17 @@ class OutputErrorModel:
             return out
 
         den2 = np.polymul(den, den)
+        g = self.grid
+        bs = self._numerators(b)
+        # one bank over D² for every input: rows λ^{n-i} N_j, input j's n rows in a block
         bank2 = FilterBank(
-            shifted(b), den2, alpha, self.grid.dt, self.grid.n_grid, roots=p2.all_roots()
-        )
-        u = self.grid.u if levels[0] == 0 else self.grid.u - levels[0]
-        da = -bank2.apply(u, self.grid.intersample)
+            np.vstack([shifted(bj) for bj in bs]), den2, alpha, g.dt, g.n_grid,
+            roots=p2.all_roots(),
+        )  # fmt: skip
+        da = np.zeros((g.n_grid, n))
+        ins = [g.inputs[0] - levels[0] if levels[0] else g.inputs[0], *g.inputs[1:]]
+        for j, (uj, how) in enumerate(zip(ins, g.intersamples, strict=True)):
+            da -= bank2.apply(uj, how, slice(j * n, (j + 1) * n))
         if x0 is not None:
             fx = rational_response(shifted(x0), p2, alpha, 1 - alpha, self.t)
             da = da - np.atleast_2d(fx.T).T
@@ -173,7 +195,7 @@ def output_error(
         α, n, m (α the start when ``alpha_free``).
     a0, b0 : array_like
         The starting denominator (n,) and numerator (m,) coefficients; the start must be
-        stable.
+        stable. With several inputs ``b0`` holds every numerator in order (Σ m_i entries).
     x0_start : array_like, optional
         The starting x(0), shape (n,), used with ``ic`` (zeros when None).
     ic : bool, optional
@@ -276,7 +298,7 @@ def output_error(
             f"{method}: α reached the bound {alpha:g} of [{ALPHA_MIN}, 1]; its standard error "
             "is not meaningful there"
         )
-    st = ModelStructure(alpha, structure.n, structure.m)
+    st = structure.with_alpha(alpha)
     return model_estimate(
         method,
         st,

@@ -65,13 +65,23 @@ def stabilise(a: np.ndarray, alpha: float) -> tuple[np.ndarray, bool]:
     return np.real(np.poly(r))[1:], True
 
 
-def _bank_rows(n: int, b: np.ndarray) -> np.ndarray:
-    """Numerators λ^n … λ^0 and N̂(λ) over Â, degree n."""
-    rows = np.zeros((n + 2, n + 1))
+def _bank_rows(n: int, *bs: np.ndarray) -> np.ndarray:
+    """Numerators λ^n … λ^0 and N̂_i(λ) of every input over Â, degree n."""
+    rows = np.zeros((n + 1 + len(bs), n + 1))
     for i, k in enumerate(range(n, -1, -1)):
         rows[i, n - k] = 1.0
-    rows[n + 1, n + 1 - b.size :] = b
+    for i, b in enumerate(bs):
+        rows[n + 1 + i, n + 1 - b.size :] = b
     return rows
+
+
+def _split_b(b: np.ndarray, ms) -> list[np.ndarray]:
+    """[b_1; b_2; …] (concatenated in input order) → one numerator per input."""
+    out, k = [], 0
+    for m in ms:
+        out.append(b[k : k + m])
+        k += m
+    return out
 
 
 def _iv_solve(Phi, Z, z, what):
@@ -136,7 +146,8 @@ def srivc(
         α, n, m.
     a0, b0 : array_like
         The starting denominator (n,) and numerator (m,) coefficients, e.g. the ls estimate's;
-        an unstable start is mirrored stable.
+        an unstable start is mirrored stable. With several inputs ``b0`` holds every input's
+        numerator in order (``Estimate.b_all``), Σ m_i entries.
     x0_start : array_like, optional
         The starting x(0), shape (n,), used with ``ic`` (zeros when None).
     ic : bool, optional
@@ -166,7 +177,7 @@ def srivc(
     IdentifiabilityError
         Fewer samples than parameters, or a singular instrument matrix.
     """
-    n, m, alpha = structure.n, structure.m, structure.alpha
+    n, alpha = structure.n, structure.alpha
     N = grid.n_samples
     names = model_names(structure, ic, y0=y0, u0=u0)
     p = len(names)
@@ -174,9 +185,15 @@ def srivc(
         raise IdentifiabilityError(
             f"{method} needs more samples than parameters: {N} samples for {p} parameters"
         )
-    u, y = np.asarray(grid.u), np.asarray(grid.y)
+    y = np.asarray(grid.y)
+    ms = structure.ms
+    if grid.n_inputs != len(ms):
+        raise IdentifiabilityError(
+            f"{method}: the model has {len(ms)} inputs and the data {grid.n_inputs}"
+        )
     a = np.asarray(a0, dtype=float)
     b = np.asarray(b0, dtype=float)
+    nb = sum(ms)
     x0 = np.zeros(n) if x0_start is None or not ic else np.asarray(x0_start, dtype=float)
     u0_hat, y0_hat = (float(v) if v is not None else 0.0 for v in offsets_start)
     offsets = [v for v, on in ((y0_hat, y0), (u0_hat, u0)) if on]
@@ -191,33 +208,46 @@ def srivc(
     theta_prev = np.concatenate([a, b, x0 if ic else [], offsets])
     converged, step = False, np.inf
     fy = fu = fx = Phi = Z = None
+    if levels and len(ms) > 1:
+        raise IdentifiabilityError(
+            f"{method}: rest levels are estimated for one input only; give them as values"
+        )
     for it in range(1, max_iter + 1):
         fy = fu = fx = Phi = Z = None  # noqa: F841 (the last iteration's columns: freed first)
         den = np.concatenate([[1.0], a])
-        bank = FilterBank(_bank_rows(n, b), den, alpha, grid.dt, grid.n_grid)
-        # only the columns used: y through λ^n … λ^1 (the target and Φ's y part), u through
-        # λ^{m-1} … λ^0 and N̂ (the simulated output), x̂ through λ^{n-1} … λ^0
-        # with rest levels, the data less the current levels: the level columns then carry
-        # only the correction (exact either way; the y columns stay apart from them)
+        bank = FilterBank(_bank_rows(n, *_split_b(b, ms)), den, alpha, grid.dt, grid.n_grid)
+        # only the columns used: y through λ^n … λ^1 (the target and Φ's y part), each u_i
+        # through λ^{m_i-1} … λ^0 and N̂_i (its share of the simulated output), x̂ through
+        # λ^{n-1} … λ^0. With rest levels, the data less the current levels: the level
+        # columns then carry only the correction (exact either way)
         y_in = y - y0_hat if y0 else y
-        u_in = u - u0_hat if u0 else u
         fy = bank.apply(y_in, "foh", slice(0, n + 1))
-        fu = bank.apply(u_in, grid.intersample, slice(n + 1 - m, n + 2))
-        x_hat = fu[:, m]
+        fus: list[np.ndarray] = []
+        x_hat = np.zeros(grid.n_grid)
+        u_first = None
+        for i, (ui, how, mi) in enumerate(zip(grid.inputs, grid.intersamples, ms, strict=True)):
+            cols = list(range(n + 1 - mi, n + 1)) + [n + 1 + i]
+            fu = bank.apply(ui - u0_hat if (u0 and i == 0) else ui, how, cols)
+            fus.append(fu[:, :mi])
+            x_hat = x_hat + fu[:, mi]
+            if i == 0:
+                u_first = fu[:, mi - 1]  # u/Â: a step test's u columns are U·s^{kα−1}/Â
         cols_ic = None
         if ic or levels:
             cols_ic = free_response_columns(bank.poles, alpha, grid.dt, grid.n_grid, n)
             if ic:
                 x_hat = x_hat + cols_ic @ x0
         basis, keep, U = None, [], None
-        if levels and cols_ic is not None:  # s^{kα−1}/Â, k = 0 … n: level (and x(0)) columns
+        if levels and cols_ic is not None and u_first is not None:
+            # s^{kα−1}/Â, k = 0 … n: the level (and x(0)) columns, each its own instrument
             basis = np.column_stack([bank.step[:, n] + bank.direct[n], cols_ic[:, ::-1]])
-            keep, U = level_basis(grid.at_samples(basis), grid.at_samples(fu[:, m - 1]), n, m,
+            keep, U = level_basis(grid.at_samples(basis), grid.at_samples(u_first), n, ms[0],
                                   **flags)  # fmt: skip
-        fx = bank.apply(x_hat, "foh", slice(1, n + 1))
+        fx = bank.apply(np.asarray(x_hat), "foh", slice(1, n + 1))
+        del bank
         z = fy[:, 0]
-        phi_cols = [-fy[:, 1 : n + 1], fu[:, :m]]
-        z_cols = [-fx, fu[:, :m]]
+        phi_cols = [-fy[:, 1 : n + 1], *fus]
+        z_cols = [-fx, *fus]
         if basis is not None:
             phi_cols.append(basis[:, keep])
             z_cols.append(basis[:, keep])
@@ -225,6 +255,7 @@ def srivc(
             phi_cols.append(cols_ic)
             z_cols.append(cols_ic)
         Phi, Z = np.hstack(phi_cols), np.hstack(z_cols)
+        del phi_cols, z_cols
         if grid.rows is not None:
             Phi, Z, z = Phi[grid.rows], Z[grid.rows], z[grid.rows]
         theta, cond = _iv_solve(Phi, Z, z, method)
@@ -232,8 +263,9 @@ def srivc(
         sigma2 = float(resid @ resid / (N - Phi.shape[1]))  # the columns solved for
         cov = _iv_cov(Z, sigma2)
         if levels:  # [a; b; c] → [a; b; (x0); (y0); (u0)]
+            m = ms[0]
 
-            def physical(th, keep=keep, U=U, at=(y0_hat, u0_hat)):
+            def physical(th, keep=keep, U=U, at=(y0_hat, u0_hat), m=m):
                 b_, x0_, yy, uu = map_levels(th[:n], th[n : n + m], th[n + m :], keep, n, m,
                                              U=U, **flags)  # fmt: skip
                 out = [th[:n], b_, x0_, [at[0] + yy] if y0 else [], [at[1] + uu] if u0 else []]
@@ -248,8 +280,8 @@ def srivc(
             step = min(step, tol)
         theta_prev = theta
         a_new = theta[:n]
-        b, x0 = theta[n : n + m], (theta[n + m : 2 * n + m] if ic else x0)
-        k = n + m + (n if ic else 0)
+        b, x0 = theta[n : n + nb], (theta[n + nb : 2 * n + nb] if ic else x0)
+        k = n + nb + (n if ic else 0)
         if y0:
             y0_hat, k = float(theta[k]), k + 1
         if u0:

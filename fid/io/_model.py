@@ -71,6 +71,10 @@ def run_from_doc(doc: dict, path: str = "") -> FittedRun:
             b = [0.0 if v is None else v for v in e["b"]]
             a = [0.0 if v is None else v for v in e["a"]]
             model = CommensurateTF(b, [1.0, *a], e["alpha"])
+            extra = tuple(
+                CommensurateTF([0.0 if v is None else v for v in i["num"]], [1.0, *a], e["alpha"])
+                for i in (e.get("inputs") or [])[1:]
+            )
             x0 = e.get("x0")
             estimates[m] = ModelEstimate(
                 method=m,
@@ -84,6 +88,7 @@ def run_from_doc(doc: dict, path: str = "") -> FittedRun:
                 validation_fit_percent=e.get("validation_fit_percent"),
                 u0=float(e.get("u0") or 0.0),
                 y0=float(e.get("y0") or 0.0),
+                extra_models=extra,
             )
     except (KeyError, TypeError, ValueError, FidError) as exc:
         raise DataError(f"{path!r}: fit.json estimates are damaged ({exc})") from None

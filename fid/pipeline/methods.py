@@ -96,6 +96,9 @@ class MethodInfo:
         Its estimate can drive the fixed (non-adaptive) observer.
     settings : tuple of str
         The pipeline settings only this method reads (refused when it does not run).
+    multi_input : bool
+        It fits several inputs through a common denominator (``--u-col a,b``); the others
+        are skipped on a several-input log.
     fit : callable
         ``fit(inputs: FitInputs) -> Estimate | RecursiveEstimate``.
     """
@@ -113,6 +116,7 @@ class MethodInfo:
     fixed_observer: bool
     settings: tuple[str, ...]
     fit: Callable[[FitInputs], Estimate | RecursiveEstimate]
+    multi_input: bool = False
 
 
 def _ls(x: FitInputs) -> Estimate:
@@ -157,7 +161,7 @@ def _srivc(x: FitInputs) -> Estimate:
         x.grid,
         x.structure,
         start.a,
-        start.b,
+        start.b_all,
         x0_start=start.x0,
         ic=x.ic,
         y0=x.fit_y0,
@@ -177,7 +181,7 @@ def _oe(x: FitInputs) -> Estimate:
         x.grid,
         x.structure,
         a0,
-        start.b,
+        start.b_all,
         x0_start=start.x0,
         ic=x.ic,
         y0=x.fit_y0,
@@ -203,6 +207,7 @@ METHODS: tuple[MethodInfo, ...] = (
         fixed_observer=True,
         settings=(),
         fit=_ls,
+        multi_input=True,
     ),
     MethodInfo(
         "nc-ls",
@@ -248,6 +253,7 @@ METHODS: tuple[MethodInfo, ...] = (
         fixed_observer=True,
         settings=(),
         fit=_srivc,
+        multi_input=True,
     ),
     MethodInfo(
         "oe",
@@ -263,6 +269,7 @@ METHODS: tuple[MethodInfo, ...] = (
         fixed_observer=True,
         settings=(),
         fit=_oe,
+        multi_input=True,
     ),
 )
 

@@ -116,11 +116,24 @@ def plan_run(signals: Signals, spec: PipelineSpec, validation: Signals | None = 
             "a step test with y0 estimated cannot determine x(0) too (the free response, "
             "y0 and the gain trade off): give --y0 VALUE|first, or --ic off|auto"
         )
+    if (op.fit_u0 or op.fit_y0) and signals.n_inputs > 1:
+        raise SpecError(
+            "--u0/--y0 estimate: rest levels are estimated for one input only; give them as "
+            "values or first with several inputs"
+        )
+    # the first input's excitation is judged against its rest level (a step test is one);
+    # the others' must vary
+    for name, u in list(zip(signals.input_names, signals.inputs, strict=True))[1:]:
+        if np.ptp(np.asarray(u)) == 0:
+            raise IdentifiabilityError(f"input {name!r} is constant: it does not excite the model")
     warnings: list[str] = []
     grid = make_grid(op.deviations(signals), spec.intersample)
     methods = list(spec.methods)
     if op.fit_u0 or op.fit_y0:
         methods, dropped = _offsets_only(methods, op)
+        warnings += dropped
+    if signals.n_inputs > 1:
+        methods, dropped = _multi_input_only(methods, signals.n_inputs)
         warnings += dropped
     if grid.rows is not None:
         methods, dropped = _uniform_only(methods)
@@ -195,6 +208,22 @@ def _uniform_only(methods: list[str]) -> tuple[list[str], list[str]]:
         f"{m}: skipped — it needs uniform sampling and this log is non-uniform "
         f"({_listed('needs_uniform', False)} fit it exactly; --resample DT would allow all "
         "methods)"
+        for m in skipped
+    ]
+    return [m for m in methods if m not in skipped], notes
+
+
+def _multi_input_only(methods: list[str], k: int) -> tuple[list[str], list[str]]:
+    """Drop the methods that fit one input only (the log has ``k``)."""
+    skipped = names_where(methods, "multi_input", False)
+    if skipped and len(skipped) == len(methods):
+        raise SpecError(
+            f"{', '.join(skipped)} fit{'s' if len(skipped) == 1 else ''} a single input; this "
+            f"log has {k}: use {_listed('multi_input', True, 'or')}"
+        )
+    notes = [
+        f"{m}: skipped — it fits a single input and this log has {k} "
+        f"({_listed('multi_input', True)} fit several)"
         for m in skipped
     ]
     return [m for m in methods if m not in skipped], notes

@@ -106,7 +106,7 @@ def srivc_at(
         offsets: tuple[float | None, float | None] = (None, None)
     else:
         e = _ls_start(grid, st, prefilter, ic, levels)
-        a0, b0, x0_start, offsets = e.a, e.b, e.x0, (e.u0, e.y0)
+        a0, b0, x0_start, offsets = e.a, e.b_all, e.x0, (e.u0, e.y0)
     u0, y0 = levels
     return srivc(
         grid, st, a0, b0, x0_start=x0_start, ic=ic, u0=u0, y0=y0, offsets_start=offsets,
@@ -122,8 +122,12 @@ class _Profile:
     scan's few steps.
     """
 
-    def __init__(self, grid: Grid, n: int, m: int, *, ic: bool, prefilter: str, progress, levels):
+    def __init__(
+        self, grid: Grid, n: int, m: int, *, ic: bool, prefilter: str, progress, m_extra=(),
+        levels=(False, False),
+    ):  # fmt: skip
         self.grid, self.n, self.m, self.ic, self.prefilter = grid, n, m, ic, prefilter
+        self.m_extra = tuple(m_extra)
         self.levels = levels
         self.progress = progress
         self.fits: dict[float, Estimate | None] = {}
@@ -139,7 +143,7 @@ class _Profile:
         # this α's own iterate when refining it, else the nearest α's
         e = self.fits[near[0][1]]
         assert e is not None  # near holds only the α with a fit
-        start = (e.a, e.b, e.x0)
+        start = (e.a, e.b_all, e.x0)
         if len(near) >= 2 and near[0][0] > 0:
             # θ moves smoothly with α: the line through the two nearest fits, when it is
             # close (within twice their spacing) — reuse across nearby α
@@ -150,7 +154,7 @@ class _Profile:
                     w = (alpha - a1) / (a2 - a1)
                     lin = [
                         None if (u is None or v is None) else u + w * (v - u)
-                        for u, v in ((e1.a, e2.a), (e1.b, e2.b), (e1.x0, e2.x0))
+                        for u, v in ((e1.a, e2.a), (e1.b_all, e2.b_all), (e1.x0, e2.x0))
                     ]
                     if lin[0] is not None and lin[1] is not None:
                         start = (lin[0], lin[1], lin[2])
@@ -166,7 +170,7 @@ class _Profile:
         try:
             e = srivc_at(
                 self.grid,
-                ModelStructure(alpha, self.n, self.m),
+                ModelStructure(alpha, self.n, self.m, self.m_extra),
                 ic=self.ic,
                 prefilter=self.prefilter,
                 start=self.warm_start(alpha),
@@ -199,6 +203,7 @@ def search_alpha(
     tol: float = 1e-9,
     max_iter: int = 30,
     progress: Callable[[str], None] | None = None,
+    m_extra: tuple[int, ...] = (),
     levels=(False, False),
 ) -> AlphaSearch:
     """Estimate α in [ALPHA_MIN, 1] with the coefficients (see the module docstring).
@@ -209,6 +214,8 @@ def search_alpha(
         The estimation data on the filters' grid.
     n, m : int
         The structure's degrees.
+    m_extra : tuple of int
+        The numerator sizes of the second, third … inputs (several-input grids).
     ic : bool
         Estimate x(0) in every srivc fit.
     prefilter : str
@@ -229,7 +236,8 @@ def search_alpha(
     IdentifiabilityError
         srivc fails at every α tried.
     """
-    prof = _Profile(grid, n, m, ic=ic, prefilter=prefilter, progress=progress, levels=levels)
+    prof = _Profile(grid, n, m, ic=ic, prefilter=prefilter, progress=progress, m_extra=m_extra,
+                    levels=levels)  # fmt: skip
     grid_pts, j = _scan(prof)
     lo, hi = _refine(prof, grid_pts, j)
     alpha = prof.best()
@@ -341,20 +349,20 @@ def _final_estimate(
 
     e = prof.fits[alpha]
     assert e is not None  # α̂ has the lowest finite cost: it has a fit
-    st = ModelStructure(alpha, prof.n, prof.m)
+    st = ModelStructure(alpha, prof.n, prof.m, prof.m_extra)
     est = srivc_at(
         prof.grid,
         st,
         ic=prof.ic,
         prefilter=prof.prefilter,
-        start=(e.a, e.b, e.x0),
+        start=(e.a, e.b_all, e.x0),
         tol=tol,
         max_iter=max_iter,
         levels=prof.levels,
     )
     try:
         names, cov, _ = gauss_newton_covariance(
-            prof.grid, st, est.a, est.b, x0=est.x0, u0=est.u0, y0=est.y0
+            prof.grid, st, est.a, est.b_all, x0=est.x0, u0=est.u0, y0=est.y0
         )
     except (FidError, np.linalg.LinAlgError):
         return est, None, None
@@ -462,10 +470,13 @@ def search_order(
     tol: float = 1e-9,
     max_iter: int = 30,
     progress: Callable[[str], None] | None = None,
+    m_extra_of: Callable[[int], tuple[int, ...]] | None = None,
     levels=(False, False),
 ) -> OrderSearch:
     """srivc for every (n, m) with m ≤ n; ``score(est)`` gives the :class:`Score` (fit %,
-    validation fit %, σ̂²) of a stable estimate.
+    validation fit %, σ̂²) of a stable estimate. ``m_extra_of(m)`` gives the numerator sizes
+    of the second, third … inputs of a several-input grid for a first-input m (a structure
+    where one of them exceeds n is skipped).
 
     Raises
     ------
@@ -477,13 +488,14 @@ def search_order(
     estimates: dict[tuple[int, int], Estimate] = {}
     for n in n_values:
         for m in m_values:
-            if m > n:
+            m_extra = m_extra_of(m) if m_extra_of is not None else ()
+            if m > n or any(v > n for v in m_extra):
                 continue
             if progress:
                 progress(f"order n={n}, m={m}")
             row, est, search = _order_row(
                 grid, n, m, alpha=alpha, ic=ic, prefilter=prefilter, score=score, tol=tol,
-                max_iter=max_iter, levels=levels,
+                max_iter=max_iter, m_extra=m_extra, levels=levels,
             )  # fmt: skip
             rows.append(row)
             if est is not None:
@@ -513,6 +525,7 @@ def _order_row(
     score: Callable[[Estimate], Score],
     tol: float,
     max_iter: int,
+    m_extra: tuple[int, ...] = (),
     levels=(False, False),
 ) -> tuple[dict, Estimate | None, AlphaSearch | None]:
     """One structure of the order search: its table row, its srivc fit and its α search."""
@@ -521,7 +534,7 @@ def _order_row(
         "n": n,
         "m": m,
         "alpha": None,
-        "p": n + m + (n if ic else 0) + sum(levels) + (1 if alpha == "auto" else 0),
+        "p": n + m + sum(m_extra) + (n if ic else 0) + sum(levels) + (1 if alpha == "auto" else 0),
         "fit_percent": None,
         "validation_fit_percent": None,
         "sigma2": None,
@@ -536,11 +549,11 @@ def _order_row(
         if alpha == "auto":
             search = search_alpha(
                 grid, n, m, ic=ic, prefilter=prefilter, tol=tol, max_iter=max_iter,
-                levels=levels,
+                m_extra=m_extra, levels=levels,
             )  # fmt: skip
             est = search.estimate
         else:
-            st = ModelStructure(float(alpha), n, m)
+            st = ModelStructure(float(alpha), n, m, m_extra)
             est = srivc_at(
                 grid, st, ic=ic, prefilter=prefilter, tol=tol, max_iter=max_iter, levels=levels
             )

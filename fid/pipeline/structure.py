@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -77,9 +78,10 @@ def resolve_structure(
     SpecError
         ``ao`` does not have n coefficients.
     """
-    n, m, alpha = spec.n, spec.m, spec.alpha
+    n, m, alpha = spec.n, spec.m_first, spec.alpha
     order = a_search = prior = None
     grid = plan.estimation_grid
+    m_extra_of = _m_extra(plan, spec)
     common = dict(
         ic=plan.ic,
         prefilter=spec.prefilter,
@@ -96,6 +98,7 @@ def resolve_structure(
                 n_values=range(1, spec.max_order + 1) if n == "auto" else [int(n)],
                 m_values=range(1, spec.max_order + 1) if m == "auto" else [int(m)],
                 score=scorer,
+                m_extra_of=m_extra_of,
                 **common,  # type: ignore[arg-type]
             )
         n, m = order.chosen
@@ -103,16 +106,39 @@ def resolve_structure(
         prior = order.estimates.get((n, m))
     if alpha == "auto" and a_search is None:
         with clock.stage("alpha search"):
-            a_search = search_alpha(grid, int(n), int(m), **common)  # type: ignore[arg-type]
+            a_search = search_alpha(
+                grid,
+                int(n),
+                int(m),
+                m_extra=m_extra_of(int(m)),
+                **common,  # type: ignore[arg-type]
+            )
     warnings: list[str] = []
     if a_search is not None:
         alpha = a_search.alpha
         prior = a_search.estimate  # with the joint (θ, α) covariance
         if a_search.hit_bound:
             warnings.append(f"alpha: {a_search.note.split('; ')[-1]}")
-    structure = ModelStructure(float(alpha), int(n), int(m))
+    structure = ModelStructure(float(alpha), int(n), int(m), m_extra_of(int(m)))
     _check_sizes(plan, spec, structure)
     return StructureChoice(structure, a_search, order, prior, tuple(warnings))
+
+
+def _m_extra(plan: RunPlan, spec: PipelineSpec) -> Callable[[int], tuple[int, ...]]:
+    """m of the second, third … inputs for a first-input m: one m (given, or searched with
+    ``--m auto``) applies to every input; a list gives each input its own."""
+    k = plan.signals.n_inputs
+    if k == 1:
+        if spec.m_extra:
+            raise SpecError(
+                f"m lists {1 + len(spec.m_extra)} values (one per input) but the log has one "
+                "input; give one m, or name every input (--u-col a,b or repeated --u)"
+            )
+        return lambda m: ()
+    if spec.m == "auto" or not spec.m_extra:
+        return lambda m: (m,) * (k - 1)
+    fixed = spec.m_per_input(k)[1:]
+    return lambda m: fixed
 
 
 def _check_sizes(plan: RunPlan, spec: PipelineSpec, structure: ModelStructure) -> None:

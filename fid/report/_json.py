@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-__all__ = ["json_num", "model_inputs"]
+__all__ = ["estimate_inputs", "json_num", "model_inputs"]
 
 
 def json_num(x):
@@ -20,29 +20,45 @@ def json_num(x):
     return x if math.isfinite(x) else None
 
 
-def model_inputs(estimate, *, names: dict, intersample: str) -> list[dict]:
-    """fit.json ``model.inputs``: one entry per input, in order — ``name``, ``num`` (its
-    numerator b1…bm), ``delay`` (s), ``u0`` (its rest level) and ``intersample``.
+def model_inputs(rec, est) -> list[dict]:
+    """fit.json ``model.inputs``: one entry per input, in order, ``{name, num, delay, u0,
+    intersample}`` (``model.num`` stays the first input's numerator).
 
     Parameters
     ----------
-    estimate : Estimate
-        The selected estimate (its ``u0`` is the rest level the run used or estimated).
-    names : dict
-        The log's signal names (``Signals.names``).
-    intersample : str
-        How the input moves between samples.
+    rec : RunRecord
+        The run (its signals name the inputs; its grid's inter-sample assumptions).
+    est : Estimate
+        The selected estimate (one numerator per input).
 
     Returns
     -------
     list of dict
+        ``delay`` is 0 (no dead time) and ``u0`` 0 (the input's rest level: signals are zero
+        before t₀) unless a run sets them.
     """
+    from ..inputs import per_input
+
+    names = rec.signals.input_names
+    hows = per_input(rec.spec.intersample, len(names))
     return [
         {
-            "name": names.get("u"),
-            "num": json_num(estimate.tf().num),
+            "name": name,
+            "num": json_num(G.num),
             "delay": 0.0,
-            "u0": json_num(0.0 if estimate.u0 is None else estimate.u0),
-            "intersample": intersample,
+            # the first input's rest level (the run's known or estimated u0); the others' 0
+            "u0": json_num(0.0 if (i or est.u0 is None) else est.u0),
+            "intersample": how,
         }
+        for i, (name, G, how) in enumerate(zip(names, est.models, hows, strict=True))
+    ]
+
+
+def estimate_inputs(rec, est) -> list[dict]:
+    """An estimate's ``inputs`` in fit.json: each input's numerator b and its standard errors
+    (``num``/``std_num``, highest power of s^α first), in the order of ``model.inputs`` (which
+    names them: an estimate is the same whatever the log calls its columns)."""
+    return [
+        {"num": json_num(b), "std_num": json_num(sb)}
+        for b, sb in zip(est.numerators, est.std_numerators, strict=True)
     ]

@@ -34,13 +34,17 @@ def signal_fields(doc: dict, cols: dict) -> dict[str, str]:
     """The fields of a /fid/signals message, in order: field name → signals column.
 
     ``t`` (s from the log's start); ``u`` and ``y`` unless the log is MCAP (it holds them
-    already, and the report opens beside it); ``y_hat_METHOD`` of each estimate;
+    already, and the report opens beside it), with a several-input log's ``u2 …``;
+    ``y_hat_METHOD`` of each estimate and each input's share ``y_uI_METHOD`` of it;
     ``theta_NAME`` (the recursive estimate θ̂(t)); ``x_hatI`` (the observer's states);
     ``innovation``. A field is named after its column (lowercase, ``[a-z0-9_]``).
     """
     names = ["t"] if doc["input"]["format"] == "mcap" else ["t", "u", "y"]
+    if doc["input"]["format"] != "mcap":  # several inputs: u2, u3 … (u is the first)
+        names += [k for k in cols if re.fullmatch(r"u\d+", k)]
     for m in doc["estimates"]:
         names.append(f"y_hat_{m.replace('-', '_')}")
+    names += [k for k in cols if re.fullmatch(r"y_u\d+_\w+", k)]  # each input's share of ŷ
     names += [k for k in cols if k.startswith("theta_")]
     names += [k for k in cols if re.fullmatch(r"x_hat\d+", k)]
     names.append("innovation")
