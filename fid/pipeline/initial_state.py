@@ -164,7 +164,7 @@ def decide_initial_state(
         if with_x0 is not None and _keep(b_with, b_without) and not searched:
             # kept: finish that fit to full tolerance (a step or two) for the srivc row
             try:
-                with_x0 = srivc_at(grid, st, ic=True, start=(with_x0.a, with_x0.b, with_x0.x0),
+                with_x0 = srivc_at(grid, st, ic=True, start=(with_x0.a, with_x0.b_all, with_x0.x0),
                                    **common)  # type: ignore[arg-type]  # fmt: skip
             except FidError:
                 with_x0 = None
