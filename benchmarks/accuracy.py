@@ -22,9 +22,13 @@ Cramér–Rao bound, seeds 100–199 1.2×), which decides a 90–98 % coverage 
 The dead-time study (``benchmarks/accuracy_delay.py``, after the band study) fits the plant
 with a transport delay τ = 0.37 s and 0.437 s, given and estimated, and α and τ together.
                                   [--miso-seeds 200] [--only-miso]
+                                  [--offsets-seeds 100] [--only-offsets]
 
 The several-input study (benchmarks/accuracy_miso.py, last) fits a two-input plant with a
 common denominator at 30 dB with srivc and oe and checks bias and 95 % coverage.
+
+The operating-point study (``benchmarks/accuracy_offsets.py``, after the fleet study): a step
+test from rest with y0 estimated and a log far from rest fitted with the default ``--ic auto``.
 
 The fleet study (``fleet_study``, after the Monte Carlo above) draws the fleet demo of
 ``make fleet-demo`` (fid/batch/_demo.py: 30 logs, 3 units shifted, 1 drifting) at each seed,
@@ -412,6 +416,17 @@ def delay_section(seeds: int) -> tuple[dict, list]:
     return rec, checks
 
 
+def offsets(seeds: int) -> tuple[dict, list]:
+    """The operating-point / x(0) study with its PASS/FAIL lines printed."""
+    from accuracy_offsets import offsets_study
+
+    res, checks = offsets_study(seeds, print_table)
+    w = max((len(c[0]) for c in checks), default=0)
+    for desc, val, passed in checks:
+        print(f"  {'PASS' if passed else 'FAIL'}  {desc.ljust(w)}  {val}")
+    return res, [{"check": d, "value": v, "pass": bool(p)} for d, v, p in checks]
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -424,6 +439,12 @@ def main() -> None:
     ap.add_argument("--only-fleet", action="store_true", help="only the fleet study")
     ap.add_argument("--delay-seeds", type=int, default=60, help="dead-time seeds (default 60)")
     ap.add_argument("--only-delay", action="store_true", help="only the dead-time study")
+    ap.add_argument(
+        "--offsets-seeds", type=int, default=100, help="operating-point seeds (default 100)"
+    )
+    ap.add_argument(
+        "--only-offsets", action="store_true", help="only the operating-point / x(0) study"
+    )
     ap.add_argument("--miso-seeds", type=int, default=200, help="several-input seeds (200)")
     ap.add_argument("--only-miso", action="store_true", help="only the several-input study")
     a = ap.parse_args()
@@ -448,6 +469,13 @@ def main() -> None:
         out = Path(a.out).with_name("miso.json")
         out.parent.mkdir(parents=True, exist_ok=True)
         out.write_text(json.dumps(res, indent=1, default=float))
+        print(f"results: {out}")
+        return
+    if a.only_offsets:
+        res, ochecks = offsets(8 if a.quick else a.offsets_seeds)
+        out = Path(a.out).with_name("offsets.json")
+        out.parent.mkdir(parents=True, exist_ok=True)
+        out.write_text(json.dumps({**res, "checks": ochecks}, indent=1, default=float))
         print(f"results: {out}")
         return
     if a.band_only:
@@ -542,6 +570,7 @@ def main() -> None:
     print(f"{n_pass}/{len(checks)} checks pass; {n_failed} seeds failed; wall {wall:.0f} s")
     result["checks"] = [{"check": d, "value": v, "pass": bool(p)} for d, v, p in checks]
     result["fleet"] = fleet_study(4 if a.quick else a.fleet_seeds)
+    result["offsets"], result["offsets"]["checks"] = offsets(8 if a.quick else a.offsets_seeds)
     from accuracy_miso import miso_study  # the several-input section (benchmarks/accuracy_miso.py)
 
     result["miso"] = miso_study(8 if a.quick else a.miso_seeds)

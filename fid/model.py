@@ -41,6 +41,9 @@ class ModelEstimate:
     fit_percent, validation_fit_percent : float or None
     delay : float
         The dead time τ of u in s (G(s)e^{-τs}; 0 in a run written before fid recorded it).
+    u0, y0 : float
+        The rest levels of u and y (y = y0 + G(p)[u − u0]; 0 in a run written before fid
+        recorded them).
     extra_models : tuple of CommensurateTF
         The models of the second, third … inputs of a several-input run (same denominator).
     """
@@ -55,6 +58,8 @@ class ModelEstimate:
     fit_percent: float | None = None
     validation_fit_percent: float | None = None
     delay: float = 0.0
+    u0: float = 0.0
+    y0: float = 0.0
     extra_models: tuple[CommensurateTF, ...] = ()
 
     @property

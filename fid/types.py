@@ -554,6 +554,8 @@ class Filtered:
         initial pseudo-state x(0) (observable canonical form: D y = N u + Σ x0_i p^{(n-i)α}
         s^{α-1})
     rows : grid indices of the samples the regression uses (None: all)
+    step_col : (N,) or None: s^{-1}/F, the response of 1/F to a unit step at t0 (with the
+        ``ic_cols``, the regressors of a constant rest level y0, u0)
     u_extra_cols : tuple of (N, m_i) arrays: the columns of the second, third … inputs, each
         filtered with its own inter-sample assumption (empty for one input)
     """
@@ -570,6 +572,7 @@ class Filtered:
     filter_den: np.ndarray
     ic_cols: np.ndarray | None = None
     rows: np.ndarray | None = None
+    step_col: np.ndarray | None = None
     u_extra_cols: tuple[np.ndarray, ...] = ()
 
     def __post_init__(self) -> None:
@@ -642,6 +645,10 @@ class Estimate:
     delay : float
         The model's dead time τ in s (G(s)e^{-τs}): given, or estimated when ``"delay"`` is
         in ``theta_names``.
+    y0, u0 : float or None
+        The rest levels of y and u (y = y0 + G(p)[u - u0], the plant at rest at (u0, y0)
+        before t0): estimated when ``"y0"``/``"u0"`` are in ``theta_names``, else the known
+        level the run used (None from an estimator that was not told one: 0).
     b_extra : tuple of ndarray
         The numerators of the second, third … inputs (``structure.m_extra`` entries each);
         empty for one input (``b`` is always the first input's).
@@ -664,6 +671,8 @@ class Estimate:
     converged: bool = True
     notes: tuple[str, ...] = ()
     x0: np.ndarray | None = None
+    y0: float | None = None
+    u0: float | None = None
     b_extra: tuple[np.ndarray, ...] = ()
     delay: float = 0.0  # the dead time τ of the model (s); a parameter when "delay" in theta
 
@@ -728,6 +737,18 @@ class Estimate:
         if self.x0 is None:
             return None
         return self._std_of([f"x0_{i}" for i in range(1, self.structure.n + 1)])
+
+    @property
+    def std_y0(self) -> float | None:
+        """Standard error of y0 when it was estimated, else None."""
+        s = self._std_of(["y0"])
+        return None if s is None else float(s[0])
+
+    @property
+    def std_u0(self) -> float | None:
+        """Standard error of u0 when it was estimated, else None."""
+        s = self._std_of(["u0"])
+        return None if s is None else float(s[0])
 
     @property
     def alpha_estimated(self) -> bool:
@@ -1007,6 +1028,10 @@ class RunRecord:
         Each stable estimate's G(jω) with its 95 % band, the data's estimate, the truth.
     delay_search : DelaySearch or None
         The dead-time search, when τ was estimated.
+    operating_point : dict or None
+        The rest levels u0, y0: each ``{"mode", "value"}`` (fid.pipeline.offsets).
+    initial_state : dict or None
+        How x(0) was decided (``--ic``): mode, decision, rule and the criteria.
     """
 
     spec: PipelineSpec
@@ -1031,3 +1056,5 @@ class RunRecord:
     observer_source: str | None = None
     frequency: FrequencyResponses | None = None
     delay_search: DelaySearch | None = None
+    operating_point: dict | None = None
+    initial_state: dict | None = None

@@ -7,7 +7,15 @@ from dataclasses import replace
 import numpy as np
 
 from ..types import Estimate, Filtered
-from ._common import make_estimate, noise_convolver, solve_ls
+from ._common import (
+    delta_method,
+    level_basis,
+    make_estimate,
+    map_levels,
+    noise_convolver,
+    solve_ls,
+    to_physical,
+)
 
 __all__ = ["NCLS_PATIENCE", "least_squares", "noise_compensated_ls"]
 
@@ -19,7 +27,7 @@ __all__ = ["NCLS_PATIENCE", "least_squares", "noise_compensated_ls"]
 NCLS_PATIENCE = 5
 
 
-def least_squares(f: Filtered, *, ic: bool = False) -> Estimate:
+def least_squares(f: Filtered, *, ic: bool = False, y0: bool = False, u0: bool = False) -> Estimate:
     """Batch least squares (21) on the regression (16) or (19).
 
     Biased under output noise (φ is correlated with v); see :func:`noise_compensated_ls`.
@@ -34,6 +42,9 @@ def least_squares(f: Filtered, *, ic: bool = False) -> Estimate:
     ic : bool, optional
         Also estimate x(0) from the free-response columns; ``f`` must have been made with
         ``ic=True``.
+    y0, u0 : bool, optional
+        Also estimate the rest level of y / u (``f`` made with ``offsets=True``); see
+        :func:`_offsets_ls`.
 
     Returns
     -------
@@ -46,6 +57,8 @@ def least_squares(f: Filtered, *, ic: bool = False) -> Estimate:
     IdentifiabilityError
         Fewer samples than parameters, or a rank-deficient regression.
     """
+    if y0 or u0:
+        return _offsets_ls(f, ic=ic, y0=y0, u0=u0)
     phi, z = f.design(ic)
     theta, resid, sigma2, cov, cond = solve_ls(phi, z, "ls")
     if not ic:
@@ -54,6 +67,50 @@ def least_squares(f: Filtered, *, ic: bool = False) -> Estimate:
     e = make_estimate(f, "ls", theta[:k], resid, sigma2, cov[:k, :k], cond, False)
     names = e.theta_names + tuple(f"x0_{i}" for i in range(1, f.structure.n + 1))
     return replace(e, theta=theta, theta_names=names, cov=cov, x0=theta[k:])
+
+
+def _offsets_ls(f: Filtered, *, ic: bool, y0: bool, u0: bool) -> Estimate:
+    """ls with rest levels: y = y0 + N/D (u − u0) (+ the free response of x(0)).
+
+    The level columns s^{kα−1}/F get free coefficients (:func:`level_basis`, exact and linear)
+    and the levels, x(0) and (for a step test) b are read off them (:func:`map_levels`); x(0)
+    with both levels is refused (only y0·a_n − u0·b_m is determined). Standard errors by the
+    delta method.
+    """
+    if f.ic_cols is None or f.step_col is None:
+        raise ValueError("prefilter was run without offsets=True")
+    n, m = f.structure.n, f.structure.m
+    k0 = n + m
+    phi, z = f.design(False)
+    basis = np.column_stack([f.step_col, f.ic_cols[:, ::-1]])  # s^{kα−1}/F, k = 0 … n
+    if f.rows is not None:
+        basis = basis[f.rows]
+    flags = dict(ic=ic, y0=y0, u0=u0)
+    keep, U = level_basis(basis, phi[:, k0 - 1], n, m, **flags)
+    theta, resid, sigma2, cov, cond = solve_ls(np.hstack([phi, basis[:, keep]]), z, "ls")
+
+    def levels(th):
+        a, b, _ = to_physical(f, th[:k0])
+        b, x0, yy, uu = map_levels(a, b, th[k0:], keep, n, m, U=U, **flags)
+        out = [th[:n], b, x0, [yy] if y0 else [], [uu] if u0 else []]
+        return np.concatenate([np.asarray(v, dtype=float) for v in out])
+
+    g, cov_g = delta_method(levels, theta, cov)
+    e = make_estimate(f, "ls", g[:k0], resid, sigma2, cov_g[:k0, :k0], cond, False)
+    names = e.theta_names
+    if ic:
+        names += tuple(f"x0_{i}" for i in range(1, n + 1))
+    names += (("y0",) if y0 else ()) + (("u0",) if u0 else ())
+    at = k0 + (n if ic else 0)
+    return replace(
+        e,
+        theta=g,
+        theta_names=names,
+        cov=cov_g,
+        x0=g[k0 : k0 + n] if ic else None,
+        y0=float(g[at]) if y0 else None,
+        u0=float(g[at + (1 if y0 else 0)]) if u0 else None,
+    )
 
 
 def noise_compensated_ls(f: Filtered, *, tol: float = 1e-8, max_iter: int = 20) -> Estimate:

@@ -33,8 +33,12 @@ _DALPHA = 1e-5  # step of the α difference: truncation ~δ² and round-off ~1e-
 
 
 class OutputErrorModel:
-    """ŷ(θ) and ∂ŷ/∂θ on a grid for one structure; θ = [a; b; (x0); (α); (τ)], τ the dead
-    time of u (``grid.delay`` when it is not free)."""
+    """ŷ(θ) and ∂ŷ/∂θ on a grid for one structure; θ = [a; b; (x0); (y0); (u0); (α); (τ)], τ
+    the dead time of u (``grid.delay`` when it is not free).
+
+    With the rest levels, ŷ = y0 + N/D e^{-τp}(u − u0) (+ free response): ∂ŷ/∂y0 = 1 and
+    ∂ŷ/∂u0 = −(N/D applied to a unit step at t0 + τ), the model's delayed step response.
+    """
 
     def __init__(
         self,
@@ -44,11 +48,14 @@ class OutputErrorModel:
         ic: bool,
         alpha_free: bool,
         delay_free: bool = False,
+        y0: bool = False,
+        u0: bool = False,
     ):
         self.grid, self.st, self.ic, self.alpha_free = grid, structure, ic, alpha_free
         self.delay_free = delay_free
+        self.fit_y0, self.fit_u0 = y0, u0
         self.names = (
-            model_names(structure, ic)
+            model_names(structure, ic, y0=y0, u0=u0)
             + (("alpha",) if alpha_free else ())
             + (("delay",) if delay_free else ())
         )
@@ -56,13 +63,17 @@ class OutputErrorModel:
         self._last: tuple = (None, None)  # the optimiser asks for ŷ, then ∂ŷ/∂θ, at one θ
 
     def split(self, x):
-        """(a, b, x0, α) with b every input's numerator concatenated (Σ m_i entries)."""
+        """(a, b, x0, (u0, y0), α) with b every input's numerator concatenated (Σ m_i)."""
         n, k = self.st.n, self.st.n_params
         a, b = x[:n], x[n:k]
         x0 = x[k : k + n] if self.ic else None
-        i = k + n if self.ic else k  # α follows x0; τ, when free, is last
-        alpha = float(x[i]) if self.alpha_free else self.st.alpha
-        return a, b, x0, alpha
+        k += n if self.ic else 0
+        y0 = float(x[k]) if self.fit_y0 else 0.0
+        k += 1 if self.fit_y0 else 0
+        u0 = float(x[k]) if self.fit_u0 else 0.0
+        k += 1 if self.fit_u0 else 0
+        alpha = float(x[k]) if self.alpha_free else self.st.alpha  # α follows the levels
+        return a, b, x0, (u0, y0), alpha
 
     def delay(self, x) -> float:
         """τ of θ (the grid's when it is not a parameter)."""
@@ -76,12 +87,13 @@ class OutputErrorModel:
         return out
 
     def stable(self, x) -> bool:
-        a, _, _, alpha = self.split(x)
+        a, *_, alpha = self.split(x)
         return stability_margin(np.concatenate([[1.0], a]), alpha)[0] > 0
 
-    def _simulate(self, a, b, x0, alpha, with_columns=False, delay=None):
+    def _simulate(self, a, b, x0, levels, alpha, with_columns=False, delay=None):
         delay = self.grid.delay if delay is None else delay
-        key = np.concatenate([a, b, [] if x0 is None else x0, [alpha, delay]]).tobytes()
+        u0, y0 = levels
+        key = np.concatenate([a, b, [] if x0 is None else x0, levels, [alpha, delay]]).tobytes()
         if self._last[0] == key:
             out = self._last[1]
         else:
@@ -91,36 +103,45 @@ class OutputErrorModel:
             den = np.concatenate([[1.0], a])
             bank = FilterBank(powers(top - 1, n), den, alpha, g.dt, g.n_grid, keep_kernels=False)
             # p^{kα}/D u_i, k = m_i-1 … 0, each input with its own inter-sample assumption; the
-            # first delayed by τ (several inputs with a delay are refused)
+            # first delayed by τ (several inputs with a delay are refused) and less its rest
+            # level u0
+            ins = [g.inputs[0] - u0 if u0 else g.inputs[0], *g.inputs[1:]]
             parts = [
                 bank.apply(ui, how, slice(top - mi, top), delay=delay if i == 0 else 0.0)
-                for i, (ui, how, mi) in enumerate(
-                    zip(g.inputs, g.intersamples, self.st.ms, strict=True)
-                )
+                for i, (ui, how, mi) in enumerate(zip(ins, g.intersamples, self.st.ms, strict=True))
             ]
             cols_u = parts[0] if len(parts) == 1 else np.hstack(parts)
-            y = cols_u @ b
+            y = cols_u @ b + y0
             cols_x = None
             if x0 is not None:
                 g = self.grid
                 cols_x = free_response_columns(bank.poles, alpha, g.dt, g.n_grid, n)
                 y = y + cols_x @ x0
-            out = (y, cols_u, cols_x, bank.poles, bank)
+            step = None
+            if self.fit_u0:  # N_1/D applied to a unit step at t0 + τ (the first input's level)
+                m1 = self.st.ms[0]
+                sl = slice(top - m1, top)
+                if delay:  # the step delayed by τ, exact like the input's columns
+                    ones = np.ones(self.grid.n_grid)
+                    step = bank.apply(ones, self.grid.intersample, sl, delay=delay) @ b[:m1]
+                else:
+                    step = (bank.step[:, sl] + bank.direct[None, sl]) @ b[:m1]
+            out = (y, cols_u, cols_x, bank.poles, bank, step)
             self._last = (key, out)
         return out if with_columns else out[0]
 
     def output(self, x) -> np.ndarray:
         """ŷ on the grid."""
-        a, b, x0, alpha = self.split(x)
-        return self._simulate(a, b, x0, alpha, delay=self.delay(x))
+        a, b, x0, levels, alpha = self.split(x)
+        return self._simulate(a, b, x0, levels, alpha, delay=self.delay(x))
 
     def jacobian(self, x) -> tuple[np.ndarray, np.ndarray]:
         """ŷ and ∂ŷ/∂θ on the grid, (N_grid,) and (N_grid, p)."""
-        a, b, x0, alpha = self.split(x)
+        a, b, x0, levels, alpha = self.split(x)
         tau = self.delay(x)
         n = self.st.n
-        y, cols_u, cols_x, poles, bank = self._simulate(
-            a, b, x0, alpha, with_columns=True, delay=tau
+        y, cols_u, cols_x, poles, bank, step = self._simulate(
+            a, b, x0, levels, alpha, with_columns=True, delay=tau
         )
         # ∂ŷ/∂a_i = -λ^{n-i} N / D² u - λ^{n-i} Q / D² s^{α-1}
         den = np.concatenate([[1.0], a])
@@ -144,7 +165,8 @@ class OutputErrorModel:
             keep_kernels=False,
         )  # fmt: skip
         da = np.zeros((g.n_grid, n))
-        for j, (uj, how) in enumerate(zip(g.inputs, g.intersamples, strict=True)):
+        ins = [g.inputs[0] - levels[0] if levels[0] else g.inputs[0], *g.inputs[1:]]
+        for j, (uj, how) in enumerate(zip(ins, g.intersamples, strict=True)):
             da -= bank2.apply(uj, how, slice(j * n, (j + 1) * n), delay=tau if j == 0 else 0.0)
         del bank2
         if x0 is not None:
@@ -153,19 +175,24 @@ class OutputErrorModel:
         J = [da, cols_u]
         if x0 is not None:
             J.append(cols_x)
+        if self.fit_y0:
+            J.append(np.ones((y.size, 1)))
+        if self.fit_u0:
+            J.append(-step[:, None])
         if self.alpha_free:
             d = _DALPHA
             if alpha + d <= 1.0:
-                yp = self._simulate(a, b, x0, alpha + d, delay=tau)
-                ym = self._simulate(a, b, x0, alpha - d, delay=tau)
+                yp = self._simulate(a, b, x0, levels, alpha + d, delay=tau)
+                ym = self._simulate(a, b, x0, levels, alpha - d, delay=tau)
                 J.append(((yp - ym) / (2 * d))[:, None])
             else:  # at α = 1: one-sided, second order
-                y1 = self._simulate(a, b, x0, alpha - d, delay=tau)
-                y2 = self._simulate(a, b, x0, alpha - 2 * d, delay=tau)
+                y1 = self._simulate(a, b, x0, levels, alpha - d, delay=tau)
+                y2 = self._simulate(a, b, x0, levels, alpha - 2 * d, delay=tau)
                 J.append(((3 * y - 4 * y1 + y2) / (2 * d))[:, None])
         if self.delay_free:  # ∂ŷ/∂τ = −N/D u̇(t − τ) of the (delayed) first input, exact
             top, m0 = max(self.st.ms), self.st.ms[0]
-            rate = bank.rate(self.grid.u, self.grid.intersample, delay=tau)[:, top - m0 : top]
+            # of u − u0: the rest level's step at t0 is part of the first input
+            rate = bank.rate(ins[0], self.grid.intersample, delay=tau)[:, top - m0 : top]
             J.append(-(rate @ b[:m0])[:, None])
         return y, np.hstack(J)
 
@@ -178,6 +205,9 @@ def output_error(
     *,
     x0_start=None,
     ic: bool = False,
+    y0: bool = False,
+    u0: bool = False,
+    offsets_start=(None, None),
     alpha_free: bool = False,
     delay_free: bool = False,
     max_delay: float | None = None,
@@ -203,6 +233,10 @@ def output_error(
         The starting x(0), shape (n,), used with ``ic`` (zeros when None).
     ic : bool, optional
         Estimate the initial pseudo-state x(0) too.
+    y0, u0 : bool, optional
+        Estimate the rest level of y / u too (ŷ = y0 + N/D (u − u0)).
+    offsets_start : (float or None, float or None)
+        The starting (u0, y0) (0 when None).
     alpha_free : bool, optional
         Refine α jointly, bounded to [``ALPHA_MIN``, 1].
     delay_free : bool, optional
@@ -217,8 +251,8 @@ def output_error(
     Returns
     -------
     Estimate
-        θ = [a; b; (x0); (α)] with the Gauss–Newton covariance, ``n_iter`` (evaluations),
-        ``converged``, and notes (not converged, α at a bound).
+        θ = [a; b; (x0); (y0); (u0); (α); (τ)] with the Gauss–Newton covariance, ``n_iter``
+        (evaluations), ``converged``, and notes (not converged, α at a bound).
 
     Raises
     ------
@@ -227,14 +261,25 @@ def output_error(
     """
     from scipy.optimize import least_squares
 
-    model = OutputErrorModel(grid, structure, ic=ic, alpha_free=alpha_free, delay_free=delay_free)
+    model = OutputErrorModel(
+        grid,
+        structure,
+        ic=ic,
+        alpha_free=alpha_free,
+        delay_free=delay_free,
+        y0=y0,
+        u0=u0,
+    )
     n = structure.n
     x0s = np.zeros(n) if (x0_start is None or not ic) else np.asarray(x0_start, dtype=float)
+    u0s, y0s = (0.0 if v is None else float(v) for v in offsets_start)
     x = np.concatenate(
         [
             np.asarray(a0, float),
             np.asarray(b0, float),
             x0s if ic else [],
+            [y0s] if y0 else [],
+            [u0s] if u0 else [],
             [structure.alpha] if alpha_free else [],
             [grid.delay] if delay_free else [],
         ]
@@ -299,7 +344,7 @@ def output_error(
             f"{method} did not converge in {res.nfev} evaluations; the estimate is the last "
             "iterate — try a better start (srivc), a richer input or lower n/m"
         )
-    _, _, _, alpha = model.split(x)
+    *_, alpha = model.split(x)
     if alpha_free and (alpha >= 1.0 - 1e-9 or alpha <= ALPHA_MIN + 1e-9):
         notes.append(
             f"{method}: α reached the bound {alpha:g} of [{ALPHA_MIN}, 1]; its standard error "
@@ -330,6 +375,8 @@ def gauss_newton_covariance(
     b,
     *,
     x0=None,
+    u0=None,
+    y0=None,
     alpha_free: bool = True,
     delay_free: bool = False,
 ):
@@ -346,6 +393,8 @@ def gauss_newton_covariance(
         The estimate's denominator (n,) and numerator (m,) coefficients.
     x0 : array_like, optional
         Its initial pseudo-state (n,); when given, x(0) is a parameter too.
+    u0, y0 : float, optional
+        Its rest levels; each given is a parameter too.
     alpha_free : bool, optional
         Include α as a parameter (the point of this function); False gives θ's covariance at
         fixed α.
@@ -355,19 +404,29 @@ def gauss_newton_covariance(
     Returns
     -------
     names : tuple of str
-        The parameter names, ``a1…, b1…, (x0_1…), (alpha), (delay)``.
+        The parameter names, ``a1…, b1…, (x0_1…), (y0), (u0), (alpha), (delay)``.
     cov : numpy.ndarray
         σ̂²(JᵀJ)⁻¹, shape (p, p), in the order of ``names``.
     sigma2 : float
         σ̂² = ‖y − ŷ‖²/(N − p).
     """
     ic = x0 is not None
-    model = OutputErrorModel(grid, structure, ic=ic, alpha_free=alpha_free, delay_free=delay_free)
+    model = OutputErrorModel(
+        grid,
+        structure,
+        ic=ic,
+        alpha_free=alpha_free,
+        delay_free=delay_free,
+        y0=y0 is not None,
+        u0=u0 is not None,
+    )
+    levels = [v for v in (y0, u0) if v is not None]
     x = np.concatenate(
         [
             a,
             b,
             x0 if ic else [],
+            levels,
             [structure.alpha] if alpha_free else [],
             [grid.delay] if delay_free else [],
         ]

@@ -18,16 +18,19 @@ import numpy as np
 from ..errors import IdentifiabilityError
 from ..fractional import FilterBank, free_response_columns, stability_margin
 from ..types import Estimate, Grid, ModelStructure
-from ._common import COND_LIMIT, model_estimate
+from ._common import COND_LIMIT, delta_method, level_basis, map_levels, model_estimate
 
 __all__ = ["model_names", "srivc", "stabilise"]
 
 
-def model_names(structure: ModelStructure, ic: bool) -> tuple[str, ...]:
+def model_names(
+    structure: ModelStructure, ic: bool, *, y0: bool = False, u0: bool = False
+) -> tuple[str, ...]:
+    """The names of θ = [a; b; (x0); (y0); (u0)]."""
     names = structure.param_names()
     if ic:
         names += [f"x0_{i}" for i in range(1, structure.n + 1)]
-    return tuple(names)
+    return tuple(names) + (("y0",) if y0 else ()) + (("u0",) if u0 else ())
 
 
 def stabilise(a: np.ndarray, alpha: float) -> tuple[np.ndarray, bool]:
@@ -120,6 +123,9 @@ def srivc(
     *,
     x0_start=None,
     ic: bool = False,
+    y0: bool = False,
+    u0: bool = False,
+    offsets_start=(None, None),
     tol: float = 1e-9,
     max_iter: int = 30,
     method: str = "srivc",
@@ -146,6 +152,13 @@ def srivc(
         The starting x(0), shape (n,), used with ``ic`` (zeros when None).
     ic : bool, optional
         Estimate the initial pseudo-state x(0) too.
+    y0, u0 : bool, optional
+        Estimate the rest level of y / u too (y = y0 + N/D (u − u0)): u and y less the current
+        levels are filtered, and the columns s^{kα−1}/Â (k = 0 … n, each its own instrument)
+        carry the levels' correction with free coefficients, read off by
+        :func:`~fid.estimate._common.map_levels` (exact and linear; delta-method errors).
+    offsets_start : (float or None, float or None)
+        The starting (u0, y0) (0 when None).
     tol : float, optional
         Relative change of θ below which the iteration has converged.
     max_iter : int, optional
@@ -156,7 +169,8 @@ def srivc(
     Returns
     -------
     Estimate
-        θ = [a; b; (x0)] with the IV covariance, ``n_iter``, ``converged`` and notes.
+        θ = [a; b; (x0); (y0); (u0)] with the IV covariance, ``n_iter``, ``converged`` and
+        notes.
 
     Raises
     ------
@@ -165,7 +179,7 @@ def srivc(
     """
     n, alpha = structure.n, structure.alpha
     N = grid.n_samples
-    names = model_names(structure, ic)
+    names = model_names(structure, ic, y0=y0, u0=u0)
     p = len(names)
     if N <= p:
         raise IdentifiabilityError(
@@ -181,15 +195,23 @@ def srivc(
     b = np.asarray(b0, dtype=float)
     nb = sum(ms)
     x0 = np.zeros(n) if x0_start is None or not ic else np.asarray(x0_start, dtype=float)
+    u0_hat, y0_hat = (float(v) if v is not None else 0.0 for v in offsets_start)
+    offsets = [v for v, on in ((y0_hat, y0), (u0_hat, u0)) if on]
+    levels = y0 or u0
+    flags = dict(ic=ic, y0=y0, u0=u0)
     notes: list[str] = []
     a, moved = stabilise(a, alpha)
     if moved:
         notes.append(
             f"{method}: the starting estimate was unstable; its unstable roots were mirrored"
         )
-    theta_prev = np.concatenate([a, b, x0 if ic else []])
+    theta_prev = np.concatenate([a, b, x0 if ic else [], offsets])
     converged, step = False, np.inf
     fy = fu = fx = Phi = Z = z = x_hat = None
+    if levels and len(ms) > 1:
+        raise IdentifiabilityError(
+            f"{method}: rest levels are estimated for one input only; give them as values"
+        )
     for it in range(1, max_iter + 1):
         # the last iteration's columns (and z, x̂: views of them) freed first
         fy = fu = fx = Phi = Z = z = x_hat = None  # noqa: F841
@@ -199,27 +221,47 @@ def srivc(
         )
         # only the columns used: y through λ^n … λ^1 (the target and Φ's y part), each u_i
         # through λ^{m_i-1} … λ^0 and N̂_i (its share of the simulated output), x̂ through
-        # λ^{n-1} … λ^0
+        # λ^{n-1} … λ^0. With rest levels, the data less the current levels: the level
+        # columns then carry only the correction (exact either way)
         fus: list[np.ndarray] = []
         x_hat = np.zeros(grid.n_grid)
+        u_first = None
         for i, (ui, how, mi) in enumerate(zip(grid.inputs, grid.intersamples, ms, strict=True)):
             cols = list(range(n + 1 - mi, n + 1)) + [n + 1 + i]
             # the dead time is the first input's (several inputs with a delay are refused)
-            fu = bank.apply(ui, how, cols, delay=grid.delay if i == 0 else 0.0)
+            fu = bank.apply(
+                ui - u0_hat if (u0 and i == 0) else ui,
+                how,
+                cols,
+                delay=grid.delay if i == 0 else 0.0,
+            )
             fus.append(fu[:, :mi])
             x_hat = x_hat + fu[:, mi]
+            if i == 0:
+                u_first = fu[:, mi - 1]  # u/Â: a step test's u columns are U·s^{kα−1}/Â
         bank.release_spectra("zoh")  # the held inputs done: one set of kernel FFTs at a time
-        fy = bank.apply(y, "foh", slice(0, n + 1))
+        y_in = y - y0_hat if y0 else y
+        fy = bank.apply(y_in, "foh", slice(0, n + 1))
         cols_ic = None
-        if ic:
+        if ic or levels:
             cols_ic = free_response_columns(bank.poles, alpha, grid.dt, grid.n_grid, n)
-            x_hat = x_hat + cols_ic @ x0
+            if ic:
+                x_hat = x_hat + cols_ic @ x0
+        basis, keep, U = None, [], None
+        if levels and cols_ic is not None and u_first is not None:
+            # s^{kα−1}/Â, k = 0 … n: the level (and x(0)) columns, each its own instrument
+            basis = np.column_stack([bank.step[:, n] + bank.direct[n], cols_ic[:, ::-1]])
+            keep, U = level_basis(grid.at_samples(basis), grid.at_samples(u_first), n, ms[0],
+                                  **flags)  # fmt: skip
         fx = bank.apply(np.asarray(x_hat), "foh", slice(1, n + 1))
         del bank  # its kernel FFTs: freed before the solve's (N, p) arrays
         z = fy[:, 0]
         phi_cols = [-fy[:, 1 : n + 1], *fus]
         z_cols = [-fx, *fus]
-        if cols_ic is not None:
+        if basis is not None:
+            phi_cols.append(basis[:, keep])
+            z_cols.append(basis[:, keep])
+        elif cols_ic is not None:
             phi_cols.append(cols_ic)
             z_cols.append(cols_ic)
         Phi, Z = np.hstack(phi_cols), np.hstack(z_cols)
@@ -228,17 +270,32 @@ def srivc(
             Phi, Z, z = Phi[grid.rows], Z[grid.rows], z[grid.rows]
         theta, cond = _iv_solve(Phi, Z, z, method)
         resid = z - Phi @ theta
+        sigma2 = float(resid @ resid / (N - Phi.shape[1]))  # the columns solved for
+        cov = _iv_cov(Z, sigma2)
+        if levels:  # [a; b; c] → [a; b; (x0); (y0); (u0)]
+            m = ms[0]
+
+            def physical(th, keep=keep, U=U, at=(y0_hat, u0_hat), m=m):
+                b_, x0_, yy, uu = map_levels(th[:n], th[n : n + m], th[n + m :], keep, n, m,
+                                             U=U, **flags)  # fmt: skip
+                out = [th[:n], b_, x0_, [at[0] + yy] if y0 else [], [at[1] + uu] if u0 else []]
+                return np.concatenate([np.asarray(v, dtype=float) for v in out])
+
+            theta, cov = delta_method(physical, theta, cov)
         step = float(np.linalg.norm(theta - theta_prev) / max(float(np.linalg.norm(theta)), 1e-300))
         # a change far below the standard errors is converged too: on long records the
         # relative step stalls at the round-off of the long convolutions (~1e-9 at N = 1e6)
-        sigma2 = float(resid @ resid / (N - p))
-        cov = _iv_cov(Z, sigma2)
         std = np.sqrt(np.maximum(np.diag(cov), 1e-300))
         if np.max(np.abs(theta - theta_prev) / std) <= STD_TOL:
             step = min(step, tol)
         theta_prev = theta
         a_new = theta[:n]
-        b, x0 = theta[n : n + nb], (theta[n + nb :] if ic else x0)
+        b, x0 = theta[n : n + nb], (theta[n + nb : 2 * n + nb] if ic else x0)
+        k = n + nb + (n if ic else 0)
+        if y0:
+            y0_hat, k = float(theta[k]), k + 1
+        if u0:
+            u0_hat = float(theta[k])
         a, moved = stabilise(a_new, alpha)
         if moved:
             notes.append(

@@ -96,6 +96,8 @@ def run_from_doc(doc: dict, path: str = "") -> FittedRun:
                 fit_percent=e.get("fit_percent"),
                 validation_fit_percent=e.get("validation_fit_percent"),
                 delay=_delay(e.get("delay", 0.0)),
+                u0=float(e.get("u0") or 0.0),
+                y0=float(e.get("y0") or 0.0),
                 extra_models=extra,
             )
     except (KeyError, TypeError, ValueError, FidError) as exc:

@@ -150,7 +150,13 @@ def _xcorr(x: np.ndarray, v: np.ndarray, lags: int, nfft: int) -> np.ndarray:
 
 
 def lag_scan(
-    grid: Grid, structure: ModelStructure, *, prefilter: str, ic: bool, max_lag: int
+    grid: Grid,
+    structure: ModelStructure,
+    *,
+    prefilter: str,
+    ic: bool,
+    max_lag: int,
+    const: bool = False,
 ) -> np.ndarray:
     """The output error of B(p^α)/F(p^α) u delayed by q samples (F the prefilter's
     denominator, B of degree deg F − 1 fitted at each lag), q = 0 … max_lag, relative to ‖y‖².
@@ -167,6 +173,9 @@ def lag_scan(
         Include the x(0) regressors (they are not delayed).
     max_lag : int
         The largest lag in samples.
+    const : bool, optional
+        Include a constant regressor (not delayed): a rest level estimated by the run, whose
+        offset would otherwise bias the scan.
 
     Returns
     -------
@@ -194,6 +203,8 @@ def lag_scan(
         if ic
         else np.zeros((z.size, 0))
     )
+    if const:
+        F = np.hstack([F, np.ones((z.size, 1))])
     w = np.zeros(z.size)
     w[grid.rows if grid.rows is not None else slice(None)] = 1.0
     # equilibrated columns: the solves below are well scaled whatever the units
@@ -238,6 +249,7 @@ def best_lag(
     prefilter: str,
     ic: bool,
     max_delay: float,
+    const: bool = False,
 ) -> int:
     """The whole-sample lag of the lowest relative ls cost over ``structures`` (e.g. the
     coarse α values when α is searched too).
@@ -250,7 +262,7 @@ def best_lag(
     max_lag = int(math.floor(max_delay / grid.dt + 1e-9))
     best, lag = math.inf, None
     for st in structures:
-        cost = lag_scan(grid, st, prefilter=prefilter, ic=ic, max_lag=max_lag)
+        cost = lag_scan(grid, st, prefilter=prefilter, ic=ic, max_lag=max_lag, const=const)
         q = int(np.argmin(cost))
         if cost[q] < best:
             best, lag = float(cost[q]), q
@@ -274,6 +286,7 @@ def _delay_profile(
     prefilter: str,
     progress,
     xatol: float,
+    levels=(False, False),
 ) -> tuple[_Profile, list[float], float, float]:
     """srivc's output-error profile over τ at α: the lags around ``lag`` (extended while the
     best is at an end), then safeguarded parabolic interpolation to ``xatol`` s. Returns the
@@ -283,7 +296,7 @@ def _delay_profile(
     dt = grid.dt
     prof = _Profile(
         grid, n, m, ic=ic, prefilter=prefilter, progress=progress, alpha=alpha,
-        max_iter=PROFILE_MAX_ITER,
+        max_iter=PROFILE_MAX_ITER, levels=levels,
     )  # fmt: skip
     top = int(math.floor(max_delay / dt + 1e-9))
     lags = sorted({min(max(lag + k, 0), top) for k in SCAN_LAGS})
@@ -316,6 +329,7 @@ def search_delay(
     tol: float = 1e-9,
     max_iter: int = 30,
     progress: Callable[[str], None] | None = None,
+    levels=(False, False),
 ) -> DelaySearch:
     """Estimate τ in [0, max_delay] with the coefficients at α (see the module docstring).
 
@@ -342,6 +356,8 @@ def search_delay(
         The stopping rule of the final srivc fit at τ̂.
     progress : callable, optional
         ``progress(label)`` at every srivc fit.
+    levels : (bool, bool)
+        Estimate the rest levels (u0, y0) in every srivc fit.
 
     Returns
     -------
@@ -355,7 +371,7 @@ def search_delay(
     dt = grid.dt
     prof, grid_pts, lo, hi = _delay_profile(
         grid, n, m, alpha, lag=lag, max_delay=max_delay, ic=ic, prefilter=prefilter,
-        progress=progress, xatol=XATOL_SAMPLES * dt,
+        progress=progress, xatol=XATOL_SAMPLES * dt, levels=levels,
     )  # fmt: skip
     xatol = XATOL_SAMPLES * dt
     tau = prof.best()
@@ -384,6 +400,8 @@ def _output_error(est: Estimate, grid: Grid) -> float:
     y_hat = predict(est, grid)
     if y_hat is None:
         return math.inf
+    if est.y0 is not None:  # an estimated rest level of y (u0 with a delay is refused)
+        y_hat = y_hat + est.y0
     return float(np.mean((grid.y_samples - grid.at_samples(y_hat)) ** 2))
 
 
@@ -398,6 +416,7 @@ def search_alpha_delay(
     tol: float = 1e-9,
     max_iter: int = 30,
     progress: Callable[[str], None] | None = None,
+    levels=(False, False),
 ):
     """α and τ both unknown: they trade off (both add phase lag), so a profile of one at a
     wrong value of the other is biased. The search (documented in docs/delay.md):
@@ -430,10 +449,10 @@ def search_alpha_delay(
     for a in COARSE:
         try:
             q = best_lag(grid, [ModelStructure(a, n, m)], prefilter=prefilter, ic=ic,
-                         max_delay=max_delay)  # fmt: skip
+                         max_delay=max_delay, const=any(levels))  # fmt: skip
             prof, *_ = _delay_profile(
                 grid, n, m, a, lag=q, max_delay=max_delay, ic=ic, prefilter=prefilter,
-                progress=progress, xatol=COARSE_XATOL * dt,
+                progress=progress, xatol=COARSE_XATOL * dt, levels=levels,
             )  # fmt: skip
             tau = prof.best()
         except FidError:
@@ -460,6 +479,7 @@ def search_alpha_delay(
             joint = output_error(
                 grid.with_delay(tau_c), ModelStructure(alpha_c, n, m), a0, e.b, x0_start=e.x0,
                 ic=ic, alpha_free=True, delay_free=True, max_delay=max_delay,
+                u0=levels[0], y0=levels[1], offsets_start=(e.u0, e.y0),
             )  # fmt: skip
             found = (float(np.mean(joint.residuals**2)), joint.structure.alpha, joint.delay)
         except FidError:  # the start itself, then
@@ -468,7 +488,7 @@ def search_alpha_delay(
             best = found
     assert best is not None  # starts is not empty
     _, alpha_star, tau_star = best
-    common: dict[str, Any] = dict(ic=ic, prefilter=prefilter, progress=progress)
+    common: dict[str, Any] = dict(ic=ic, prefilter=prefilter, progress=progress, levels=levels)
     # the α profile at τ*, local to α* (its minimum is α*: the slice through the minimum)
     a_search = search_alpha(
         grid.with_delay(tau_star), n, m, tol=tol, max_iter=max_iter, near=alpha_star, **common

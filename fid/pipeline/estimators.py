@@ -82,6 +82,7 @@ def fit_methods(
     failures: dict[str, str] = {}
     estimates: dict[str, Estimate] = {}
     warnings: list[str] = []
+    op = plan.operating_point
     box = filtered if isinstance(filtered, list) else [filtered]
     del filtered
     for i, name in enumerate(plan.methods):
@@ -96,6 +97,8 @@ def fit_methods(
             prior=choice.prior,
             alpha_free=choice.alpha_free and row.refines_alpha,
             delay_free=choice.delay_free and row.refines_delay,
+            fit_u0=op.fit_u0 and row.estimates_offsets,
+            fit_y0=op.fit_y0 and row.estimates_offsets,
         )
         try:
             with clock.stage(name):
@@ -109,7 +112,7 @@ def fit_methods(
             continue
         # a trajectory keeps only what the reports read
         recursive = out.for_report() if isinstance(out, RecursiveEstimate) else None
-        est = out.final if isinstance(out, RecursiveEstimate) else out
+        est = op.complete(out.final if isinstance(out, RecursiveEstimate) else out)
         if "delay" not in est.theta_names and est.delay != inputs.grid.delay:
             est = replace(est, delay=inputs.grid.delay)  # the dead time it was fitted with
         del out, inputs

@@ -52,6 +52,8 @@ class FitInputs:
     delay_free : bool
         The dead time was searched, so a row with ``refines_delay`` refines it jointly (every
         row fits a known dead time: ``grid.delay`` delays u in every filter).
+    fit_u0, fit_y0 : bool
+        Estimate the rest level u0 / y0 (only rows with ``estimates_offsets`` see True).
     """
 
     filtered: Filtered
@@ -63,6 +65,8 @@ class FitInputs:
     prior: Estimate | None
     alpha_free: bool
     delay_free: bool = False
+    fit_u0: bool = False
+    fit_y0: bool = False
 
 
 @dataclass(frozen=True)
@@ -77,6 +81,8 @@ class MethodInfo:
         One line for the docs and ``fid fit --help``.
     estimates_x0 : bool
         It can estimate the initial pseudo-state x(0) (``--ic``).
+    estimates_offsets : bool
+        It can estimate the rest levels u0, y0 as parameters (``--u0/--y0 estimate``).
     needs_uniform : bool
         It needs uniform sampling (it filters v̂ sample by sample), so it is skipped on a
         non-uniform log.
@@ -110,6 +116,7 @@ class MethodInfo:
     name: str
     summary: str
     estimates_x0: bool
+    estimates_offsets: bool
     needs_uniform: bool
     recursive: bool
     noise_params: bool
@@ -127,7 +134,7 @@ class MethodInfo:
 def _ls(x: FitInputs) -> Estimate:
     from ..estimate import least_squares
 
-    return least_squares(x.filtered, ic=x.ic)
+    return least_squares(x.filtered, ic=x.ic, y0=x.fit_y0, u0=x.fit_u0)
 
 
 def _nc_ls(x: FitInputs) -> Estimate:
@@ -174,6 +181,9 @@ def _srivc(x: FitInputs) -> Estimate:
         start.b_all,
         x0_start=start.x0,
         ic=x.ic,
+        y0=x.fit_y0,
+        u0=x.fit_u0,
+        offsets_start=(start.u0, start.y0),
         tol=s.srivc_tol,
         max_iter=s.srivc_max_iter,
     )
@@ -191,6 +201,9 @@ def _oe(x: FitInputs) -> Estimate:
         start.b_all,
         x0_start=start.x0,
         ic=x.ic,
+        y0=x.fit_y0,
+        u0=x.fit_u0,
+        offsets_start=(start.u0, start.y0),
         alpha_free=x.alpha_free,
         delay_free=x.delay_free,
     )
@@ -202,6 +215,7 @@ METHODS: tuple[MethodInfo, ...] = (
         "ls",
         "least squares (21) on the prefiltered regression",
         estimates_x0=True,
+        estimates_offsets=True,
         needs_uniform=False,
         recursive=False,
         noise_params=False,
@@ -218,6 +232,7 @@ METHODS: tuple[MethodInfo, ...] = (
         "nc-ls",
         "noise-compensated least squares (22)-(24), batch iteration",
         estimates_x0=False,
+        estimates_offsets=False,
         needs_uniform=True,
         recursive=False,
         noise_params=True,
@@ -233,6 +248,7 @@ METHODS: tuple[MethodInfo, ...] = (
         "rls",
         "recursive least squares with noise compensation (25)",
         estimates_x0=False,
+        estimates_offsets=False,
         needs_uniform=True,
         recursive=True,
         noise_params=True,
@@ -248,6 +264,7 @@ METHODS: tuple[MethodInfo, ...] = (
         "srivc",
         "refined instrumental variables on the exact 1/Â(p^α) filters",
         estimates_x0=True,
+        estimates_offsets=True,
         needs_uniform=False,
         recursive=False,
         noise_params=False,
@@ -265,6 +282,7 @@ METHODS: tuple[MethodInfo, ...] = (
         "oe",
         "output-error least squares with exact sensitivities",
         estimates_x0=True,
+        estimates_offsets=True,
         needs_uniform=False,
         recursive=False,
         noise_params=False,

@@ -14,6 +14,7 @@ import numpy as np
 from ..errors import IdentifiabilityError, SpecError
 from ..types import Grid, Signals, Validation
 from .methods import names_where
+from .offsets import OperatingPoint, operating_point
 
 if TYPE_CHECKING:
     from ..spec import PipelineSpec
@@ -47,7 +48,12 @@ class RunPlan:
     validation_grid : Grid or None
         That record on its grid.
     ic : bool
-        x(0) is estimated by the methods that can.
+        x(0) is estimated by the methods that can (with ``--ic auto``: as decided, False
+        until then).
+    operating_point : OperatingPoint
+        The rest levels u0, y0; the grids hold the data minus the known ones.
+    ic_mode : str
+        ``--ic``: auto, on or off.
     grid_note : str or None
         What was done for a non-uniform log.
     warnings : tuple of str
@@ -65,6 +71,8 @@ class RunPlan:
     ic: bool
     grid_note: str | None
     warnings: tuple[str, ...]
+    operating_point: OperatingPoint = OperatingPoint("value", "value", 0.0, 0.0)
+    ic_mode: str = "off"
 
     def with_delay(self, delay: float) -> RunPlan:
         """The plan with u's dead time on every grid.
@@ -113,21 +121,44 @@ def plan_run(signals: Signals, spec: PipelineSpec, validation: Signals | None = 
     Raises
     ------
     IdentifiabilityError
-        The input is constant.
+        The input is constant at its rest level (or u0 is estimated on a step test).
     SpecError
         No requested method can fit this log, or a validation part is too short.
     """
     from ..prefilter import describe_grid, make_grid
 
-    for name, u in zip(signals.input_names, signals.inputs, strict=True):
+    op = operating_point(signals, spec)
+    if op.fit_y0 and op.fit_u0 and spec.ic == "on":
+        raise IdentifiabilityError(
+            "with x(0) estimated (--ic on), u0 and y0 are not determined together (only "
+            "y0·a_n − u0·b_m is): give one of them as a value or first, or --ic off|auto"
+        )
+    if op.fit_y0 and spec.ic == "on" and np.ptp(np.asarray(signals.u)) == 0:
+        raise IdentifiabilityError(
+            "a step test with y0 estimated cannot determine x(0) too (the free response, "
+            "y0 and the gain trade off): give --y0 VALUE|first, or --ic off|auto"
+        )
+    if (op.fit_u0 or op.fit_y0) and signals.n_inputs > 1:
+        raise SpecError(
+            "--u0/--y0 estimate: rest levels are estimated for one input only; give them as "
+            "values or first with several inputs"
+        )
+    # the first input's excitation is judged against its rest level (a step test is one);
+    # the others' must vary
+    for name, u in list(zip(signals.input_names, signals.inputs, strict=True))[1:]:
         if np.ptp(np.asarray(u)) == 0:
             raise IdentifiabilityError(f"input {name!r} is constant: it does not excite the model")
     warnings: list[str] = []
-    grid = make_grid(signals, spec.intersample)
+    grid = make_grid(op.deviations(signals), spec.intersample)
     if spec.delay != 0 and signals.n_inputs > 1:
         raise SpecError(
             "--delay is for one input: several inputs with dead times are not done yet "
             "(docs/delay.md)"
+        )
+    if spec.delay != 0 and op.fit_u0:
+        raise SpecError(
+            "--u0 estimate with --delay is not done yet (the level's columns would be delayed "
+            "too): give u0 as a value or first (docs/delay.md)"
         )
     if spec.delay != "auto" and spec.delay:
         from .delay import check_delay
@@ -135,6 +166,9 @@ def plan_run(signals: Signals, spec: PipelineSpec, validation: Signals | None = 
         check_delay(float(spec.delay), float(signals.t[-1] - signals.t[0]))
         grid = grid.with_delay(float(spec.delay))
     methods = list(spec.methods)
+    if op.fit_u0 or op.fit_y0:
+        methods, dropped = _offsets_only(methods, op)
+        warnings += dropped
     if signals.n_inputs > 1:
         methods, dropped = _multi_input_only(methods, signals.n_inputs)
         warnings += dropped
@@ -145,8 +179,8 @@ def plan_run(signals: Signals, spec: PipelineSpec, validation: Signals | None = 
     val_grid = None
     if validation is not None:
         split = _validation_record(signals, validation)
-        val_grid = make_grid(validation, spec.intersample).with_delay(grid.delay)
-    ic = bool(spec.ic)
+        val_grid = make_grid(op.deviations(validation), spec.intersample).with_delay(grid.delay)
+    ic = spec.ic == "on"
     if ic:
         no_ic = names_where(methods, "estimates_x0", False)
         if no_ic:
@@ -167,7 +201,27 @@ def plan_run(signals: Signals, spec: PipelineSpec, validation: Signals | None = 
         ic=ic,
         grid_note=describe_grid(signals, grid),
         warnings=tuple(warnings),
+        operating_point=op,
+        ic_mode=spec.ic,
     )
+
+
+def _offsets_only(methods: list[str], op: OperatingPoint) -> tuple[list[str], list[str]]:
+    """Drop the methods that cannot estimate u0/y0 (``--u0/--y0 estimate``)."""
+    which = " and ".join(n for n, f in (("u0", op.fit_u0), ("y0", op.fit_y0)) if f)
+    skipped = names_where(methods, "estimates_offsets", False)
+    if skipped and len(skipped) == len(methods):
+        raise SpecError(
+            f"--{which.split()[0]} estimate: {', '.join(skipped)} cannot estimate a rest level; "
+            f"use {_listed('estimates_offsets', True, 'or')}, or give the level as a value or "
+            "first"
+        )
+    notes = [
+        f"{m}: skipped — it cannot estimate {which} ({_listed('estimates_offsets')} can; "
+        "give a value or first to run it)"
+        for m in skipped
+    ]
+    return [m for m in methods if m not in skipped], notes
 
 
 def _listed(ability: str, value: bool = True, last: str = "and") -> str:

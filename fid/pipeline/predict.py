@@ -10,8 +10,12 @@ from ..types import Grid
 __all__ = ["estimate_initial_state", "predict_output"]
 
 
-def predict_output(model, grid: Grid, *, x0=None, delay: float = 0.0) -> np.ndarray:
-    """The output of ``model`` driven by the grid's input, at the log's samples.
+def predict_output(
+    model, grid: Grid, *, x0=None, delay: float = 0.0, u0: float = 0.0, y0: float = 0.0
+) -> np.ndarray:
+    """The output of ``model`` driven by the grid's input, at the log's samples:
+    ŷ = y0 + G(p)e^{-τp}[u − u0] (+ the free response of x0), the plant at rest at (u0, y0)
+    before t0 (so u − u0 is a step at t0 when the log starts away from u0).
 
     Parameters
     ----------
@@ -24,6 +28,8 @@ def predict_output(model, grid: Grid, *, x0=None, delay: float = 0.0) -> np.ndar
         The initial pseudo-state (observable canonical form) [default: at rest].
     delay : float, optional
         The model's dead time τ in s (u at rest before t_0 + τ).
+    u0, y0 : float, optional
+        The rest levels of u and y [default: 0].
 
     Returns
     -------
@@ -46,14 +52,15 @@ def predict_output(model, grid: Grid, *, x0=None, delay: float = 0.0) -> np.ndar
             f"the model has {len(models)} input{'s' if len(models) > 1 else ''} and the log "
             f"{grid.n_inputs}: give one input column per numerator (--u-col a,b)"
         )
-    y = simulate(models[0], grid.u, grid.dt, x0=x0, intersample=grid.intersample, delay=delay).y
+    u = np.asarray(grid.u) - u0 if u0 else grid.u  # the first input less its rest level
+    y = simulate(models[0], u, grid.dt, x0=x0, intersample=grid.intersample, delay=delay).y
     for G, u, how in zip(models[1:], grid.u_extra, grid.intersample_extra, strict=True):
         y = y + simulate(G, u, grid.dt, intersample=how).y
-    return grid.at_samples(y)
+    return grid.at_samples(y) + y0
 
 
 def estimate_initial_state(
-    model, grid: Grid, y, *, delay: float = 0.0
+    model, grid: Grid, y, *, delay: float = 0.0, u0: float = 0.0, y0: float = 0.0
 ) -> tuple[np.ndarray, np.ndarray]:
     """The log's initial pseudo-state x(0) with the model's θ fixed, and the resulting ŷ.
 
@@ -71,6 +78,8 @@ def estimate_initial_state(
         The measured output at the samples.
     delay : float, optional
         The model's dead time τ in s.
+    u0, y0 : float, optional
+        The model's rest levels (see :func:`predict_output`).
 
     Returns
     -------
@@ -81,7 +90,7 @@ def estimate_initial_state(
     from ..fractional import free_response_columns, poles_of
 
     y = np.asarray(y, dtype=float)
-    rest = predict_output(model, grid, delay=delay)
+    rest = predict_output(model, grid, delay=delay, u0=u0, y0=y0)
     G = model[0] if isinstance(model, (tuple, list)) else model
     cols = grid.at_samples(
         free_response_columns(poles_of(G.den), G.alpha, grid.dt, grid.n_grid, G.n)

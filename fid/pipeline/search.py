@@ -75,14 +75,17 @@ class AlphaSearch:
         }
 
 
-def _ls_start(grid: Grid, st: ModelStructure, prefilter: str, ic: bool) -> Estimate:
+def _ls_start(
+    grid: Grid, st: ModelStructure, prefilter: str, ic: bool, levels=(False, False)
+) -> Estimate:
     """ls on the run's prefilter at this structure (the data's default filter when the given
     one is not stable at this α): the start of srivc where no stable warm start exists."""
     from ..estimate import least_squares
     from .fit import prefilter_grid
 
-    f = prefilter_grid(grid, st, prefilter, ic=ic, fallback=True).filtered
-    return least_squares(f, ic=ic)
+    u0, y0 = levels
+    f = prefilter_grid(grid, st, prefilter, ic=ic, fallback=True, offsets=u0 or y0).filtered
+    return least_squares(f, ic=ic, u0=u0, y0=y0)
 
 
 def srivc_at(
@@ -94,18 +97,25 @@ def srivc_at(
     start=None,
     tol: float = 1e-9,
     max_iter: int = 30,
+    levels=(False, False),
 ) -> Estimate:
     """srivc at a fixed structure, started from ``start`` (a, b, x0) when it is stable at this
-    α, else from ``ls`` with ``prefilter``."""
+    α, else from ``ls`` with ``prefilter``; ``levels`` = (u0, y0) says which rest levels are
+    parameters."""
     from ..estimate import srivc
     from ..fractional import stability_margin
 
     if start is not None and stability_margin(np.concatenate([[1.0], start[0]]), st.alpha)[0] > 0:
         a0, b0, x0_start = start
+        offsets: tuple[float | None, float | None] = (None, None)
     else:
-        e = _ls_start(grid, st, prefilter, ic)
-        a0, b0, x0_start = e.a, e.b_all, e.x0
-    return srivc(grid, st, a0, b0, x0_start=x0_start, ic=ic, tol=tol, max_iter=max_iter)
+        e = _ls_start(grid, st, prefilter, ic, levels)
+        a0, b0, x0_start, offsets = e.a, e.b_all, e.x0, (e.u0, e.y0)
+    u0, y0 = levels
+    return srivc(
+        grid, st, a0, b0, x0_start=x0_start, ic=ic, u0=u0, y0=y0, offsets_start=offsets,
+        tol=tol, max_iter=max_iter,
+    )  # fmt: skip
 
 
 class _Profile:
@@ -129,9 +139,11 @@ class _Profile:
         alpha: float | None = None,
         max_iter: int = SEARCH_MAX_ITER,
         m_extra=(),
+        levels=(False, False),
     ):
         self.grid, self.n, self.m, self.ic, self.prefilter = grid, n, m, ic, prefilter
         self.m_extra = tuple(m_extra)
+        self.levels = levels
         self.progress = progress
         # what is searched: α (alpha None) or the delay of u at this fixed α
         self.alpha = alpha
@@ -189,6 +201,7 @@ class _Profile:
                 ic=self.ic,
                 prefilter=self.prefilter,
                 start=self.warm_start(alpha),
+                levels=self.levels,
                 tol=SEARCH_TOL,
                 max_iter=max_iter,
             )
@@ -219,6 +232,7 @@ def search_alpha(
     progress: Callable[[str], None] | None = None,
     near: float | None = None,
     m_extra: tuple[int, ...] = (),
+    levels=(False, False),
 ) -> AlphaSearch:
     """Estimate α in [ALPHA_MIN, 1] with the coefficients (see the module docstring).
 
@@ -241,6 +255,8 @@ def search_alpha(
     near : float, optional
         Search only around this α (its ±0.1, a local minimum: e.g. the joint minimum of α
         and a dead time) instead of the coarse scan of the whole range.
+    levels : (bool, bool)
+        Estimate the rest levels (u0, y0) in every srivc fit.
 
     Returns
     -------
@@ -253,7 +269,8 @@ def search_alpha(
     """
     from ..estimate import ALPHA_MIN
 
-    prof = _Profile(grid, n, m, ic=ic, prefilter=prefilter, progress=progress, m_extra=m_extra)
+    prof = _Profile(grid, n, m, ic=ic, prefilter=prefilter, progress=progress, m_extra=m_extra,
+                    levels=levels)  # fmt: skip
     if near is None:
         grid_pts, j = _scan(prof)
     else:
@@ -403,11 +420,20 @@ def _final_estimate(
         start=(e.a, e.b_all, e.x0),
         tol=tol,
         max_iter=max_iter,
+        levels=prof.levels,
     )
     alpha_free = alpha_free or not delay_free
     try:
         names, cov, _ = gauss_newton_covariance(
-            grid, st, est.a, est.b_all, x0=est.x0, alpha_free=alpha_free, delay_free=delay_free
+            grid,
+            st,
+            est.a,
+            est.b_all,
+            x0=est.x0,
+            alpha_free=alpha_free,
+            delay_free=delay_free,
+            u0=est.u0,
+            y0=est.y0,
         )
     except (FidError, np.linalg.LinAlgError):
         return est, None, None
@@ -517,6 +543,7 @@ def search_order(
     max_iter: int = 30,
     progress: Callable[[str], None] | None = None,
     m_extra_of: Callable[[int], tuple[int, ...]] | None = None,
+    levels=(False, False),
 ) -> OrderSearch:
     """srivc for every (n, m) with m ≤ n; ``score(est)`` gives the :class:`Score` (fit %,
     validation fit %, σ̂²) of a stable estimate. ``m_extra_of(m)`` gives the numerator sizes
@@ -540,7 +567,7 @@ def search_order(
                 progress(f"order n={n}, m={m}")
             row, est, search = _order_row(
                 grid, n, m, alpha=alpha, ic=ic, prefilter=prefilter, score=score, tol=tol,
-                max_iter=max_iter, m_extra=m_extra,
+                max_iter=max_iter, m_extra=m_extra, levels=levels,
             )  # fmt: skip
             rows.append(row)
             if est is not None:
@@ -571,6 +598,7 @@ def _order_row(
     tol: float,
     max_iter: int,
     m_extra: tuple[int, ...] = (),
+    levels=(False, False),
 ) -> tuple[dict, Estimate | None, AlphaSearch | None]:
     """One structure of the order search: its table row, its srivc fit and its α search."""
     N = grid.n_samples
@@ -578,7 +606,7 @@ def _order_row(
         "n": n,
         "m": m,
         "alpha": None,
-        "p": n + m + sum(m_extra) + (n if ic else 0) + (1 if alpha == "auto" else 0),
+        "p": n + m + sum(m_extra) + (n if ic else 0) + sum(levels) + (1 if alpha == "auto" else 0),
         "fit_percent": None,
         "validation_fit_percent": None,
         "sigma2": None,
@@ -593,12 +621,14 @@ def _order_row(
         if alpha == "auto":
             search = search_alpha(
                 grid, n, m, ic=ic, prefilter=prefilter, tol=tol, max_iter=max_iter,
-                m_extra=m_extra,
+                m_extra=m_extra, levels=levels,
             )  # fmt: skip
             est = search.estimate
         else:
             st = ModelStructure(float(alpha), n, m, m_extra)
-            est = srivc_at(grid, st, ic=ic, prefilter=prefilter, tol=tol, max_iter=max_iter)
+            est = srivc_at(
+                grid, st, ic=ic, prefilter=prefilter, tol=tol, max_iter=max_iter, levels=levels
+            )
     except FidError as exc:
         row["note"] = str(exc).split(";")[0]
         return row, None, None

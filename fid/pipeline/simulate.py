@@ -68,6 +68,8 @@ def simulate_run(
     seed: int = 0,
     intersample: str = "zoh",
     delay: float = 0.0,
+    u0: float = 0.0,
+    y0: float = 0.0,
 ) -> SimulationRun:
     """Simulate ``fid simulate``'s record: t, u, y, y_clean, x1…xn.
 
@@ -104,6 +106,10 @@ def simulate_run(
     delay : float
         Dead time τ ≥ 0 of u in s (G(s)e^{-τs}, exact for any τ; shorter than the record); one
         input only.
+    u0, y0 : float
+        The rest levels (the plant at rest at (u0, y0) before t0): y = y0 + G(p)[u − u0]. A
+        generated (first) input is written as u0 + the excitation; an input file's u is taken
+        as is.
 
     Returns
     -------
@@ -125,6 +131,10 @@ def simulate_run(
     G = CommensurateTF(nums[0], den, alpha).check_stable()
     models = [G] + [CommensurateTF(b, den, alpha) for b in nums[1:]]
     noise_std = _check_nonneg(noise_std, "noise-std")
+    for name, v in (("u0", u0), ("y0", y0)):
+        if not math.isfinite(float(v)):
+            raise SpecError(f"{name} must be a finite number, got {v}")
+    u0, y0 = float(u0), float(y0)
     if int(seed) != seed or seed < 0:
         raise SpecError(f"seed must be a non-negative integer, got {seed}")
     # the first input and the noise keep their single-input streams; input i ≥ 2 takes
@@ -151,8 +161,12 @@ def simulate_run(
         meta["inputs"] = input_meta
     if delay and k > 1:
         raise SpecError("--delay is for one input: several inputs with dead times are not done yet")
-    r = simulate(G, us[0], dt, x0=x0, intersample=hows[0], delay=delay)
-    y_clean = np.asarray(r.y)
+    from ..excitation import KINDS
+
+    if u0 and kinds[0] in KINDS:  # the excitation is the deviation from the rest level
+        us[0] = u0 + us[0]
+    r = simulate(G, us[0] - u0 if u0 else us[0], dt, x0=x0, intersample=hows[0], delay=delay)
+    y_clean = np.asarray(r.y) + y0
     for Gi, ui, how in zip(models[1:], us[1:], hows[1:], strict=True):
         y_clean = y_clean + simulate(Gi, ui, dt, intersample=how).y
     noise = np.random.default_rng(noise_seed).standard_normal(t.size) * noise_std
@@ -178,6 +192,8 @@ def simulate_run(
     )
     if delay:  # recorded only when there is one: records without stay as they were
         meta["delay"] = float(delay)
+    if u0 or y0:  # only when set: the shipped sample files' metadata stays as it was
+        meta.update({"u0": u0, "y0": y0})
     return SimulationRun(columns=columns, model=G, meta=meta, extra_models=tuple(models[1:]))
 
 

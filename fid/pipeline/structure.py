@@ -104,6 +104,7 @@ def resolve_structure(
         tol=spec.srivc_tol,
         max_iter=spec.srivc_max_iter,
         progress=clock.step,
+        levels=(plan.operating_point.fit_u0, plan.operating_point.fit_y0),
     )
     if n == "auto" or m == "auto":
         with clock.stage("order search"):
@@ -179,7 +180,9 @@ def _coarse_lag(plan: RunPlan, spec: PipelineSpec) -> tuple[int, float]:
     alphas = COARSE if spec.alpha == "auto" else (float(spec.alpha),)
     structures = [ModelStructure(a, n, m) for a in alphas]
     ic = plan.ic
-    lag = best_lag(grid, structures, prefilter=spec.prefilter, ic=ic, max_delay=max_delay)
+    op = plan.operating_point
+    lag = best_lag(grid, structures, prefilter=spec.prefilter, ic=ic, max_delay=max_delay,
+                   const=op.fit_u0 or op.fit_y0)  # fmt: skip
     return lag, float(max_delay)
 
 

@@ -12,6 +12,7 @@ from ._doc import (
     ORDER_COLUMNS,
     SEARCHES,
     alpha_info,
+    initial_state_text,
     is_chosen,
     knows_validation,
     method_columns,
@@ -200,6 +201,20 @@ def _md_code(text: str) -> str:
     return "".join(f"<code>{p}</code>" if i % 2 else p for i, p in enumerate(out))
 
 
+def _levels_txt(model: dict) -> str:
+    """ ", rest levels u0 = …, y0 = …" when either is not 0: ŷ = y0 + G(p)[u − u0]."""
+    y0 = model.get("y0") or 0.0
+    u0 = ((model.get("inputs") or [{}])[0]).get("u0") or 0.0
+    if not (y0 or u0):
+        return ""
+    return f"; rest levels u0 = {u0:.6g}, y0 = {y0:.6g} (ŷ = y0 + G(p)[u − u0])"
+
+
+def _initial_state(doc: dict) -> str:
+    txt = initial_state_text(doc)
+    return f"<p><b>Initial state</b> {html.escape(txt)}</p>" if txt else ""
+
+
 def _alpha_section(doc: dict, key: str = "alpha") -> str:
     """The section of a search (``key``: ``alpha`` or ``delay``): its line, note, warning and
     profile panel."""
@@ -289,6 +304,7 @@ def write_html(
                 if model.get("x0") is not None
                 else ""
             )
+            + _levels_txt(model)
             + "</p>"
         )
     )
@@ -342,6 +358,7 @@ linear; selected <b>{html.escape(str(doc["selected"]))}</b>
 ({html.escape(doc["selection_rule"])})</p>
 {model_txt}
 {_table(doc)}
+{_initial_state(doc)}
 <p><b>Observer</b> {html.escape(str(obs.get("mode", "—")))}, a_o = {_round(obs.get("ao"))},
 innovation RMS {_round(obs.get("innovation_rms"))}</p>
 {"<h2>Warnings</h2><ul class='warn'>" + warn + "</ul>" if warn else ""}

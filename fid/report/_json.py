@@ -47,7 +47,8 @@ def model_inputs(rec, est) -> list[dict]:
             "name": name,
             "num": json_num(G.num),
             "delay": json_num(est.delay if i == 0 else 0.0),
-            "u0": 0.0,
+            # the first input's rest level (the run's known or estimated u0); the others' 0
+            "u0": json_num(0.0 if (i or est.u0 is None) else est.u0),
             "intersample": how,
         }
         for i, (name, G, how) in enumerate(zip(names, est.models, hows, strict=True))

@@ -57,6 +57,10 @@ def _estimate_dict(res, spec, rec=None) -> dict:
         "delay": _num(e.delay),
         "std_delay": _num(e.std_delay),
         "corr_delay_a1": _num(e.correlation("delay", "a1")),
+        "y0": _num(e.y0),
+        "std_y0": _num(e.std_y0),
+        "u0": _num(e.u0),
+        "std_u0": _num(e.std_u0),
         "residual_test": None if res.residual_test is None else res.residual_test.to_dict(),
         "notes": list(e.notes),
     }
@@ -87,6 +91,7 @@ def fit_json(rec, *, version: str) -> dict:
             "num": _num(G.num),
             "den": _num(G.den),
             "x0": _num(sel.estimate.x0),
+            "y0": _num(0.0 if sel.estimate.y0 is None else sel.estimate.y0),
             "inputs": model_inputs(rec, sel.estimate),
         }
     obs = rec.observer or rec.observer_fixed
@@ -123,6 +128,8 @@ def fit_json(rec, *, version: str) -> dict:
             "note": rec.filter_note,
         },
         "intersample": {"u": rec.spec.intersample, "y": "foh"},
+        "operating_point": rec.operating_point,
+        "initial_state": rec.initial_state,
         "estimates": {m: _estimate_dict(r, rec.spec, rec) for m, r in rec.results.items()},
         "selected": rec.selected,
         "selection_rule": rec.selection_rule,

@@ -9,6 +9,7 @@ from ._doc import (
     ORDER_COLUMNS,
     SEARCHES,
     _fmt,
+    initial_state_text,
     is_chosen,
     knows_validation,
     method_columns,
@@ -139,6 +140,9 @@ def summary_markdown(doc: dict) -> str:
             other = est.get("residual_test")
             if method != sel and other:
                 lines.append(f"- {method}: {other.get('summary', residual_verdict(est))}")
+    ic_txt = initial_state_text(doc)
+    if ic_txt:
+        lines += ["", f"**Initial state** {ic_txt}"]
     for key, (sym, _) in SEARCHES.items():  # the α search, the dead-time search
         a_txt = search_text(doc, key)
         if a_txt:
@@ -223,6 +227,9 @@ def print_summary(doc: dict, file=None, *, width: int | None = None) -> None:
             f"residual test [{colour}]{verdict}[/{colour}] ({escape(str(sel))}, on the "
             f"{rt.get('on', 'estimation')} data): {escape(rt.get('summary', ''))}"
         )
+    ic_txt = initial_state_text(doc)
+    if ic_txt:
+        console.print(f"initial state: {escape(ic_txt)}")
     for key, (sym, _) in SEARCHES.items():
         a_txt = search_text(doc, key)
         if a_txt:

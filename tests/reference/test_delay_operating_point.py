@@ -1,0 +1,78 @@
+"""Dead time and rest levels together (the DELAY and operating-point work, merged).
+
+Reference: noise-free logs from fid's exact simulator, y = y0 + G(p)e^{-τp}[u − u0] with a
+sub-sample τ (exact for any τ), so a fit with the right structure recovers the truth to the
+estimators' round-off and stopping rules.
+"""
+
+import numpy as np
+import pytest
+
+import fid
+from fid.errors import SpecError
+from fid.pipeline import fit_run
+from fid.pipeline.simulate import simulate_run
+from fid.types import Signals, Source
+
+TAU, Y0 = 0.437, 20.0  # τ between samples (dt = 0.01 s)
+
+
+def _log(input="step"):
+    # the issue's step test from rest (G = 1/(s^0.8 + 1), ambient 20), u delayed by τ
+    c = simulate_run(num=[1.0], den=[1.0, 1.0], alpha=0.8, input=input, dt=0.01,
+                     duration=10.0, y0=Y0, delay=TAU, seed=1).columns  # fmt: skip
+    return Signals(c["t"], c["u"], c["y_clean"], {"t": "t", "u": "u", "y": "y"},
+                   Source("mem", "", "csv"), 0.01)  # fmt: skip
+
+
+def test_a_delayed_step_test_with_a_rest_level_is_fitted_exactly():
+    # τ given, y0 estimated: srivc's level columns are not delayed (y0 is), u's are; oe has
+    # y0 as a parameter next to the delayed simulation. Noise-free: the truth to 1e-7
+    # (round-off of the long convolutions and the solvers' tolerances)
+    spec = fid.build_spec(alpha=0.8, n=1, m=1, y0="estimate", delay=TAU, methods="srivc,oe")
+    rec = fit_run(_log(), spec)
+    for name in ("srivc", "oe"):
+        e = rec.results[name].estimate
+        np.testing.assert_allclose([e.a[0], e.b[0], e.y0], [1.0, 1.0, Y0], rtol=1e-7)
+        assert e.delay == TAU and "y0" in e.theta_names and e.std_y0 is not None
+        assert rec.results[name].fit_percent > 99.999
+
+
+def test_delay_auto_with_a_rest_level_finds_tau_and_y0():
+    # τ searched (lag scan with a constant column, srivc's τ profile with y0 a parameter),
+    # then oe refines θ, y0 and τ jointly: noise-free, τ to 1e-6 s and θ, y0 to 1e-6
+    spec = fid.build_spec(alpha=0.8, n=1, m=1, y0="estimate", delay="auto", methods="srivc,oe")
+    rec = fit_run(_log(), spec)
+    assert rec.delay_search is not None
+    e = rec.results["oe"].estimate
+    names = e.theta_names
+    # one ordering everywhere: θ = [a; b; (x0); (y0); (u0); (α); (τ)]
+    assert names.index("y0") < names.index("delay") == len(names) - 1
+    assert abs(e.delay - TAU) < 1e-6, e.delay
+    np.testing.assert_allclose([e.a[0], e.b[0], e.y0], [1.0, 1.0, Y0], rtol=1e-6)
+    assert e.std_delay is not None and e.std_y0 is not None
+
+
+def test_u0_estimate_with_a_delay_is_refused_with_one_line():
+    # the u-level columns would have to be delayed too: not done, said plainly (exit 3)
+    spec = fid.build_spec(alpha=0.8, n=1, m=1, u0="estimate", delay=TAU, methods="oe")
+    with pytest.raises(SpecError, match="u0 estimate with --delay"):
+        fit_run(_log("multisine"), spec)
+
+
+def test_delay_auto_with_x0_and_a_rest_level_reruns_the_search_with_x0():
+    # a log that does not start at rest (x(0) = 0.5) with a rest level and a dead time, all
+    # unknown: --ic auto keeps x(0) (BIC), the τ search runs again with it, and oe refines
+    # θ, x(0), y0 and τ jointly; noise-free: the truth to 1e-6
+    c = simulate_run(num=[1.0], den=[1.0, 1.0], alpha=0.8, input="multisine", dt=0.01,
+                     duration=10.0, y0=Y0, delay=TAU, x0=[0.5], seed=1).columns  # fmt: skip
+    sig = Signals(c["t"], c["u"], c["y_clean"], {"t": "t", "u": "u", "y": "y"},
+                  Source("mem", "", "csv"), 0.01)  # fmt: skip
+    spec = fid.build_spec(alpha=0.8, n=1, m=1, y0="estimate", delay="auto", methods="srivc,oe")
+    rec = fit_run(sig, spec)
+    assert rec.initial_state["estimated"] is True
+    e = rec.results["oe"].estimate
+    assert e.theta_names == ("a1", "b1", "x0_1", "y0", "delay")
+    np.testing.assert_allclose([*e.a, *e.b, *e.x0, e.y0, e.delay], [1, 1, 0.5, Y0, TAU], rtol=1e-6)
+    # every method ran at the τ̂ of the search made with x(0)
+    assert rec.results["srivc"].estimate.delay == rec.delay_search.delay
