@@ -14,7 +14,7 @@ Each step is a function of its own module that returns a typed result with its w
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING
 
 from ..types import Filtered, FilterSpec, Grid, ModelStructure, RunRecord, Signals
@@ -84,7 +84,13 @@ def fit_run(
     if choice.delay_free:  # τ̂ again when x(0) was kept and the searches re-ran with it
         plan = plan.with_delay(choice.delay)
     scorer = Scorer(plan)
-    pre = prefilter_step(plan, choice.structure, spec, clock)
+    pre = ic_decision.prefiltered  # the x(0) decision's own prefiltering, when it made one
+    ic_decision = replace(ic_decision, prefiltered=None)
+    if pre is None:
+        pre = prefilter_step(plan, choice.structure, spec, clock)
+    else:
+        with clock.stage("prefilter"):  # already done: the stage still counts for progress
+            pass
     filter_spec, filter_note, box = pre.spec, pre.note, [pre.filtered]
     del pre  # the filtered columns (~80 B per sample) go once no method left reads them
     fits = fit_methods(plan, box, choice, spec, scorer, clock)

@@ -18,7 +18,7 @@ search, the search is redone with x(0) (only then: an at-rest log pays one short
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING
 
 from ..errors import FidError
@@ -32,6 +32,7 @@ from .structure import StructureChoice, resolve_structure
 if TYPE_CHECKING:
     from ..spec import PipelineSpec
     from ..types import Estimate
+    from .fit import Prefiltered
 
 __all__ = ["IC_RULE", "InitialState", "decide_initial_state"]
 
@@ -55,6 +56,9 @@ class InitialState:
         The two criteria (``auto`` only; None where that fit failed or was unstable).
     note : str
         Why.
+    prefiltered : Prefiltered or None
+        The prefiltering (x(0) columns included) the ls-only decision made, for the run's
+        prefilter step to reuse when the structure did not change (not in fit.json).
     """
 
     mode: str
@@ -62,6 +66,7 @@ class InitialState:
     bic_with: float | None = None
     bic_without: float | None = None
     note: str = ""
+    prefiltered: Prefiltered | None = field(default=None, repr=False, compare=False)
 
     def to_dict(self) -> dict:
         """fit.json ``initial_state``."""
@@ -138,10 +143,15 @@ def decide_initial_state(
     capable = names_where(plan.methods, "estimates_x0")
     if not any(method(m).starts_from for m in capable):  # ls only: decide with ls (cheap)
         with clock.stage("initial state"):
-            with_x0, without = _ls_pair(plan, st, spec)
+            with_x0, without, pre = _ls_pair(plan, st, spec)
             b_with, b_without = _bic(with_x0, scorer, N), _bic(without, scorer, N)
         # (ls fits are no srivc prior: nothing to hand on)
-        return _decided(plan, choice, spec, scorer, clock, b_with, b_without, None, None)
+        decision, plan, choice = _decided(
+            plan, choice, spec, scorer, clock, b_with, b_without, None, None
+        )
+        if pre is not None and choice.structure == st:  # its columns serve either decision
+            decision = replace(decision, prefiltered=pre)
+        return decision, plan, choice
     with clock.stage("initial state"):
         prior = choice.prior
         without = None
@@ -179,25 +189,27 @@ def _keep(b_with: float | None, b_without: float | None) -> bool:
 
 
 def _ls_pair(plan: RunPlan, st, spec: PipelineSpec):
-    """ls with and without x(0) on one prefiltering (None where it fails)."""
+    """ls with and without x(0) on one prefiltering (None where it fails), and that
+    prefiltering (the x(0) columns ride along unused when x(0) is not kept)."""
     from ..estimate import least_squares
     from .fit import prefilter_grid
 
     op = plan.operating_point
     levels = dict(u0=op.fit_u0, y0=op.fit_y0)
     try:
-        f = prefilter_grid(
+        pre = prefilter_grid(
             plan.estimation_grid, st, spec.prefilter, ic=True, offsets=op.fit_u0 or op.fit_y0
-        ).filtered
+        )
     except FidError:
-        return None, None
+        return None, None, None
+    f = pre.filtered
     out: list[Estimate | None] = []
     for ic in (True, False):
         try:
             out.append(least_squares(f, ic=ic, **levels))
         except FidError:
             out.append(None)
-    return out[0], out[1]
+    return out[0], out[1], pre
 
 
 def _decided(plan, choice, spec, scorer, clock, b_with, b_without, with_x0, without):
