@@ -131,8 +131,11 @@ def simulate(
         ),
     ] = "zoh",
     delay: Annotated[
-        float, typer.Option(help="Dead time τ of u in s: G(s)e^{-τs}, any τ ≥ 0 (exact).")
-    ] = 0.0,
+        str,
+        typer.Option(
+            help="Dead time τ of u in s: G(s)e^{-τs}, any τ ≥ 0 (exact); one per input: 0.2,0.5."
+        ),
+    ] = "0",
     force: Annotated[bool, typer.Option("--force", help="Replace an existing output.")] = False,
     encoding: Annotated[
         str | None,
@@ -223,7 +226,8 @@ def fit(
     delay: Annotated[
         str | None,
         typer.Option(
-            help="Dead time τ of u in s (G(s)e^{-τs}, any τ), or auto (estimated) [default: 0]."
+            help="Dead time τ of u in s (G(s)e^{-τs}, any τ), one per input (0.2,0.5), or auto "
+            "(estimated) [default: 0]."
         ),
     ] = None,
     max_delay: Annotated[

@@ -16,7 +16,7 @@ import numpy as np
 
 from .errors import SpecError
 
-__all__ = ["contributions", "normalise_spec_inputs", "per_input", "split_list"]
+__all__ = ["contributions", "normalise_spec_inputs", "per_input", "per_input_delays", "split_list"]
 
 
 def split_list(value) -> tuple[str, ...]:
@@ -71,7 +71,54 @@ def per_input(value, k: int, name: str = "intersample") -> tuple[str, ...]:
     return items
 
 
-def contributions(models: Sequence, inputs: Sequence, dt: float, intersamples: Sequence[str]):
+def per_input_delays(value, k: int) -> tuple[float, ...]:
+    """One dead time per input: a single value applies to all ``k`` inputs (like
+    ``intersample``).
+
+    Parameters
+    ----------
+    value : float, str or sequence
+        ``0.3``, ``"0.3,0.5"`` or a list of seconds (a pipeline file's TOML list).
+    k : int
+        The number of inputs.
+
+    Returns
+    -------
+    tuple of float
+        ``k`` dead times in s, each finite and ≥ 0.
+
+    Raises
+    ------
+    SpecError
+        A value that is not a number ≥ 0, or neither one value nor one per input.
+    """
+    import math
+
+    if isinstance(value, bool):
+        raise SpecError(f"delay must be a number of seconds, got {value!r}")
+    items = [value] if isinstance(value, (int, float)) else list(split_list(value))
+    out = []
+    for v in items:
+        try:
+            d = float(v)
+        except (TypeError, ValueError):
+            raise SpecError(f"delay must be a number of seconds, got {str(v)!r}") from None
+        if not (math.isfinite(d) and d >= 0):
+            raise SpecError(f"delay must be a finite number of seconds ≥ 0, got {d:g}")
+        out.append(d)
+    if len(out) == 1:
+        return tuple(out) * k
+    if len(out) != k:
+        raise SpecError(
+            f"delay must be one value or one per input ({k} input{'s' if k > 1 else ''}), "
+            f"got {len(out)}: {','.join(f'{d:g}' for d in out)}"
+        )
+    return tuple(out)
+
+
+def contributions(
+    models: Sequence, inputs: Sequence, dt: float, intersamples: Sequence[str], delays=None
+):
     """Each input's share of ŷ: N_i(p^α)/D(p^α) u_i simulated exactly from rest.
 
     Parameters
@@ -84,6 +131,8 @@ def contributions(models: Sequence, inputs: Sequence, dt: float, intersamples: S
         The grid step.
     intersamples : sequence of str
         Each input's inter-sample assumption (``Grid.intersamples``).
+    delays : sequence of float, optional
+        Each input's dead time τ_i in s (``Estimate.delays``) [default: none].
 
     Returns
     -------
@@ -93,8 +142,10 @@ def contributions(models: Sequence, inputs: Sequence, dt: float, intersamples: S
     from .fractional import simulate
 
     return [
-        np.asarray(simulate(G, u, dt, intersample=how).y)
-        for G, u, how in zip(models, inputs, intersamples, strict=True)
+        np.asarray(simulate(G, u, dt, intersample=how, delay=tau).y)
+        for G, u, how, tau in zip(
+            models, inputs, intersamples, delays or (0.0,) * len(models), strict=True
+        )
     ]
 
 

@@ -43,6 +43,8 @@ class ModelEstimate:
         The dead time τ of u in s (G(s)e^{-τs}; 0 in a run written before fid recorded it).
     extra_models : tuple of CommensurateTF
         The models of the second, third … inputs of a several-input run (same denominator).
+    delay_extra : tuple of float
+        The dead times of the second, third … inputs in s (empty: all zero).
     """
 
     method: str
@@ -56,11 +58,17 @@ class ModelEstimate:
     validation_fit_percent: float | None = None
     delay: float = 0.0
     extra_models: tuple[CommensurateTF, ...] = ()
+    delay_extra: tuple[float, ...] = ()
 
     @property
     def models(self) -> tuple[CommensurateTF, ...]:
         """N_i(s^α)/D(s^α) of every input, ``model`` first (several-input runs)."""
         return (self.model, *self.extra_models)
+
+    @property
+    def delays(self) -> tuple[float, ...]:
+        """Every input's dead time τ_i in s, ``delay`` first."""
+        return (self.delay, *(self.delay_extra or (0.0,) * len(self.extra_models)))
 
 
 @dataclass(frozen=True)
@@ -151,9 +159,10 @@ class FittedRun:
                 f"u must have one column per input of the model ({len(models)}), got {len(us)}"
             )
         hows = per_input(intersample or self.intersample, len(models))
-        y = simulate(models[0], us[0], dt, x0=x0, intersample=hows[0], delay=est.delay).y
-        for G, ui, how in zip(models[1:], us[1:], hows[1:], strict=True):
-            y = y + simulate(G, ui, dt, intersample=how).y
+        taus = est.delays
+        y = simulate(models[0], us[0], dt, x0=x0, intersample=hows[0], delay=taus[0]).y
+        for G, ui, how, tau in zip(models[1:], us[1:], hows[1:], taus[1:], strict=True):
+            y = y + simulate(G, ui, dt, intersample=how, delay=tau).y
         return y
 
     def frequency_response(self, omega, *, method: str | None = None) -> ModelResponse:

@@ -60,8 +60,9 @@ class PipelineSpec:
         Largest n of the order search.
     srivc_tol, srivc_max_iter : float, int
         srivc stopping rule.
-    delay : float or "auto"
-        The dead time τ of u in s (G(s)e^{-τs}), or estimated (docs/delay.md).
+    delay : float, tuple of float or "auto"
+        The dead time τ of u in s (G(s)e^{-τs}), one per input (a single value applies to
+        every input), or estimated (docs/delay.md).
     max_delay : float or None
         The largest τ ``delay = "auto"`` tries [default: a quarter of the record].
     scheduler : str or None
@@ -103,7 +104,7 @@ class PipelineSpec:
     max_order: int = 3
     srivc_tol: float = 1e-9
     srivc_max_iter: int = 30
-    delay: float | str = 0.0  # or "auto"
+    delay: float | str | tuple[float, ...] = 0.0  # or "auto", or one per input
     max_delay: float | None = None
     scheduler: str | None = None
     description: str = ""
@@ -317,13 +318,19 @@ def _check_delay(spec: PipelineSpec) -> None:
     from .errors import describe_value
 
     v = spec.delay
+    if isinstance(v, (list, tuple)) or (isinstance(v, str) and "," in v):  # one per input
+        from .inputs import per_input_delays, split_list
+
+        d = per_input_delays(v, len(split_list(v)))
+        v = d[0] if len(d) == 1 else d
+        object.__setattr__(spec, "delay", v)
     if isinstance(v, str) and v != "auto":
         try:
             v = float(v)
         except ValueError:
             raise SpecError(f"delay must be a number of seconds or 'auto', got {v!r}") from None
         object.__setattr__(spec, "delay", v)
-    if not isinstance(v, str):
+    if not isinstance(v, (str, tuple)):
         if isinstance(v, bool) or not isinstance(v, (int, float)):
             raise SpecError(f"delay must be a number of seconds or 'auto', got {describe_value(v)}")
         if not (math.isfinite(v) and v >= 0):

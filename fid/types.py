@@ -446,6 +446,7 @@ class Grid:
     u_extra: tuple[np.ndarray, ...] = ()
     intersample_extra: tuple[str, ...] = ()
     delay: float = 0.0  # dead time τ of u in s (G(s)e^{-τs}): every filter of u honours it
+    delay_extra: tuple[float, ...] = ()  # the other inputs' dead times (empty: all 0)
 
     def __post_init__(self) -> None:
         for name in ("u", "y"):
@@ -454,6 +455,9 @@ class Grid:
         object.__setattr__(self, "intersample_extra", tuple(self.intersample_extra))
         if len(self.u_extra) != len(self.intersample_extra):
             raise ValueError("u_extra and intersample_extra must have one entry per extra input")
+        object.__setattr__(self, "delay_extra", tuple(float(d) for d in self.delay_extra))
+        if self.delay_extra and len(self.delay_extra) != len(self.u_extra):
+            raise ValueError("delay_extra must be empty or have one entry per extra input")
         if self.rows is not None:
             r = np.array(self.rows, dtype=np.int64)
             r.setflags(write=False)
@@ -472,6 +476,11 @@ class Grid:
     def intersamples(self) -> tuple[str, ...]:
         """Every input's inter-sample assumption, ``intersample`` first."""
         return (self.intersample, *self.intersample_extra)
+
+    @property
+    def delays(self) -> tuple[float, ...]:
+        """Every input's dead time τ_i in s, ``delay`` first."""
+        return (self.delay, *(self.delay_extra or (0.0,) * len(self.u_extra)))
 
     @property
     def n_grid(self) -> int:
@@ -496,7 +505,7 @@ class Grid:
             extra = tuple(v[:k] for v in self.u_extra)
             return Grid(
                 self.dt, self.u[:k], self.y[:k], self.intersample, None, 0.0, extra,
-                self.intersample_extra, self.delay,
+                self.intersample_extra, self.delay, self.delay_extra,
             )  # fmt: skip
         end = int(self.rows[n_samples - 1]) + 1
         return Grid(
@@ -509,10 +518,11 @@ class Grid:
             tuple(v[:end] for v in self.u_extra),
             self.intersample_extra,
             self.delay,
+            self.delay_extra,
         )
 
     def with_delay(self, delay: float) -> Grid:
-        """The same data with u's dead time.
+        """The same data with u's dead time (the other inputs' kept).
 
         Parameters
         ----------
@@ -523,6 +533,23 @@ class Grid:
         -------
         Grid
         """
+        return self.with_delays((float(delay), *self.delays[1:]))
+
+    def with_delays(self, delays) -> Grid:
+        """The same data with every input's dead time.
+
+        Parameters
+        ----------
+        delays : sequence of float
+            τ_i in s, one per input in order (each input's filters delay it by τ_i, exactly).
+
+        Returns
+        -------
+        Grid
+        """
+        d = tuple(float(v) for v in delays)
+        if len(d) != self.n_inputs:
+            raise ValueError(f"delays must have {self.n_inputs} entries, got {len(d)}")
         return Grid(
             self.dt,
             self.u,
@@ -532,7 +559,8 @@ class Grid:
             self.max_shift,
             self.u_extra,
             self.intersample_extra,
-            float(delay),
+            d[0],
+            d[1:] if any(d[1:]) else (),
         )
 
 
@@ -641,7 +669,9 @@ class Estimate:
         The estimated initial pseudo-state (observable canonical form), when estimated.
     delay : float
         The model's dead time τ in s (G(s)e^{-τs}): given, or estimated when ``"delay"`` is
-        in ``theta_names``.
+        in ``theta_names``. It is the first input's; ``delays`` lists every input's.
+    delay_extra : tuple of float
+        The dead times of the second, third … inputs in s (empty: all zero).
     b_extra : tuple of ndarray
         The numerators of the second, third … inputs (``structure.m_extra`` entries each);
         empty for one input (``b`` is always the first input's).
@@ -666,6 +696,7 @@ class Estimate:
     x0: np.ndarray | None = None
     b_extra: tuple[np.ndarray, ...] = ()
     delay: float = 0.0  # the dead time τ of the model (s); a parameter when "delay" in theta
+    delay_extra: tuple[float, ...] = ()  # the other inputs' dead times (empty: all 0)
 
     def __post_init__(self) -> None:
         for name in ("theta", "cov", "residuals", "a", "b", "cov_ab"):
@@ -674,6 +705,9 @@ class Estimate:
             if getattr(self, name) is not None:
                 object.__setattr__(self, name, readonly(getattr(self, name)))
         object.__setattr__(self, "b_extra", tuple(readonly(b) for b in self.b_extra))
+        object.__setattr__(self, "delay_extra", tuple(float(d) for d in self.delay_extra))
+        if self.delay_extra and len(self.delay_extra) != len(self.b_extra):
+            raise ValueError("delay_extra must be empty or have one entry per extra input")
         if self.a.size != self.structure.n or self.b.size != self.structure.m:
             raise ValueError(
                 f"a and b must have n={self.structure.n} and m={self.structure.m} entries, "
@@ -693,6 +727,11 @@ class Estimate:
     def numerators(self) -> tuple[np.ndarray, ...]:
         """Every input's numerator in order, ``b`` first."""
         return (self.b, *self.b_extra)
+
+    @property
+    def delays(self) -> tuple[float, ...]:
+        """Every input's dead time τ_i in s, ``delay`` first."""
+        return (self.delay, *(self.delay_extra or (0.0,) * len(self.b_extra)))
 
     @property
     def b_all(self) -> np.ndarray:

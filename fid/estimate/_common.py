@@ -214,8 +214,9 @@ def predict(est: Estimate, grid) -> np.ndarray | None:
     if not G.is_stable():
         return None
     y = simulate(G, grid.u, grid.dt, x0=est.x0, intersample=grid.intersample, delay=est.delay).y
-    for Gi, ui, si in zip(est.models[1:], grid.u_extra, grid.intersample_extra, strict=True):
-        y = y + simulate(Gi, ui, grid.dt, intersample=si).y
+    extra = zip(est.models[1:], grid.u_extra, grid.intersample_extra, est.delays[1:], strict=True)
+    for Gi, ui, si, di in extra:
+        y = y + simulate(Gi, ui, grid.dt, intersample=si, delay=di).y
     return y
 
 

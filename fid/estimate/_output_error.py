@@ -90,10 +90,11 @@ class OutputErrorModel:
             top = max(self.st.ms)
             den = np.concatenate([[1.0], a])
             bank = FilterBank(powers(top - 1, n), den, alpha, g.dt, g.n_grid, keep_kernels=False)
-            # p^{kα}/D u_i, k = m_i-1 … 0, each input with its own inter-sample assumption; the
-            # first delayed by τ (several inputs with a delay are refused)
+            # p^{kα}/D u_i, k = m_i-1 … 0, each input with its own inter-sample assumption and
+            # dead time (the first's τ may be free)
+            taus = (delay, *g.delays[1:])
             parts = [
-                bank.apply(ui, how, slice(top - mi, top), delay=delay if i == 0 else 0.0)
+                bank.apply(ui, how, slice(top - mi, top), delay=taus[i])
                 for i, (ui, how, mi) in enumerate(
                     zip(g.inputs, g.intersamples, self.st.ms, strict=True)
                 )
@@ -145,7 +146,8 @@ class OutputErrorModel:
         )  # fmt: skip
         da = np.zeros((g.n_grid, n))
         for j, (uj, how) in enumerate(zip(g.inputs, g.intersamples, strict=True)):
-            da -= bank2.apply(uj, how, slice(j * n, (j + 1) * n), delay=tau if j == 0 else 0.0)
+            tj = tau if j == 0 else g.delays[j]
+            da -= bank2.apply(uj, how, slice(j * n, (j + 1) * n), delay=tj)
         del bank2
         if x0 is not None:
             fx = rational_response(shifted(x0), p2, alpha, 1 - alpha, self.t)
@@ -320,6 +322,7 @@ def output_error(
         converged=converged,
         notes=tuple(notes),
         delay=model.delay(x),
+        delay_extra=grid.delay_extra,
     )
 
 

@@ -204,8 +204,7 @@ def srivc(
         x_hat = np.zeros(grid.n_grid)
         for i, (ui, how, mi) in enumerate(zip(grid.inputs, grid.intersamples, ms, strict=True)):
             cols = list(range(n + 1 - mi, n + 1)) + [n + 1 + i]
-            # the dead time is the first input's (several inputs with a delay are refused)
-            fu = bank.apply(ui, how, cols, delay=grid.delay if i == 0 else 0.0)
+            fu = bank.apply(ui, how, cols, delay=grid.delays[i])  # each input its own τ_i
             fus.append(fu[:, :mi])
             x_hat = x_hat + fu[:, mi]
         bank.release_spectra("zoh")  # the held inputs done: one set of kernel FFTs at a time
@@ -267,4 +266,5 @@ def srivc(
         converged=converged,
         notes=tuple(dict.fromkeys(notes)),
         delay=grid.delay,
+        delay_extra=grid.delay_extra,
     )

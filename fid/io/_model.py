@@ -97,6 +97,7 @@ def run_from_doc(doc: dict, path: str = "") -> FittedRun:
                 validation_fit_percent=e.get("validation_fit_percent"),
                 delay=_delay(e.get("delay", 0.0)),
                 extra_models=extra,
+                delay_extra=tuple(_delay(i.get("delay", 0.0)) for i in (e.get("inputs") or [])[1:]),
             )
     except (KeyError, TypeError, ValueError, FidError) as exc:
         raise DataError(f"{path!r}: fit.json estimates are damaged ({exc})") from None

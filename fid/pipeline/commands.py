@@ -379,9 +379,9 @@ def predict_signals(run, signals: Signals, *, method: str | None = None, ic: boo
     if ic:
         if not has_y:
             raise SpecError("--ic needs the log's output y to estimate x(0) from")
-        x0, y_hat = estimate_initial_state(models, grid, y, delay=est.delay)
+        x0, y_hat = estimate_initial_state(models, grid, y, delay=est.delays)
     else:
-        y_hat = predict_output(models, grid, delay=est.delay)
+        y_hat = predict_output(models, grid, delay=est.delays)
     cols = {"t": np.asarray(signals.t), "u": np.asarray(signals.u)}
     cols |= {f"u{i}": np.asarray(v) for i, v in enumerate(signals.u_extra, start=2)}
     cols["y_hat"] = y_hat

@@ -124,16 +124,19 @@ def plan_run(signals: Signals, spec: PipelineSpec, validation: Signals | None = 
             raise IdentifiabilityError(f"input {name!r} is constant: it does not excite the model")
     warnings: list[str] = []
     grid = make_grid(signals, spec.intersample)
-    if spec.delay != 0 and signals.n_inputs > 1:
+    if spec.delay == "auto" and signals.n_inputs > 1:
         raise SpecError(
-            "--delay is for one input: several inputs with dead times are not done yet "
-            "(docs/delay.md)"
+            "--delay auto is for one input: give several inputs their dead times "
+            "(--delay 0.3,0.5; docs/delay.md)"
         )
     if spec.delay != "auto" and spec.delay:
+        from ..inputs import per_input_delays
         from .delay import check_delay
 
-        check_delay(float(spec.delay), float(signals.t[-1] - signals.t[0]))
-        grid = grid.with_delay(float(spec.delay))
+        delays = per_input_delays(spec.delay, signals.n_inputs)
+        for tau in delays:
+            check_delay(tau, float(signals.t[-1] - signals.t[0]))
+        grid = grid.with_delays(delays)
     methods = list(spec.methods)
     if signals.n_inputs > 1:
         methods, dropped = _multi_input_only(methods, signals.n_inputs)
@@ -145,7 +148,7 @@ def plan_run(signals: Signals, spec: PipelineSpec, validation: Signals | None = 
     val_grid = None
     if validation is not None:
         split = _validation_record(signals, validation)
-        val_grid = make_grid(validation, spec.intersample).with_delay(grid.delay)
+        val_grid = make_grid(validation, spec.intersample).with_delays(grid.delays)
     ic = bool(spec.ic)
     if ic:
         no_ic = names_where(methods, "estimates_x0", False)

@@ -10,7 +10,7 @@ from ..types import Grid
 __all__ = ["estimate_initial_state", "predict_output"]
 
 
-def predict_output(model, grid: Grid, *, x0=None, delay: float = 0.0) -> np.ndarray:
+def predict_output(model, grid: Grid, *, x0=None, delay=0.0) -> np.ndarray:
     """The output of ``model`` driven by the grid's input, at the log's samples.
 
     Parameters
@@ -22,8 +22,9 @@ def predict_output(model, grid: Grid, *, x0=None, delay: float = 0.0) -> np.ndar
         The log on its uniform grid (u held or linear between samples, as ``grid.intersample``).
     x0 : array_like, optional
         The initial pseudo-state (observable canonical form) [default: at rest].
-    delay : float, optional
-        The model's dead time τ in s (u at rest before t_0 + τ).
+    delay : float or sequence of float, optional
+        The model's dead time τ in s (u at rest before t_0 + τ): the first input's, or one
+        per input (``Estimate.delays``).
 
     Returns
     -------
@@ -46,15 +47,15 @@ def predict_output(model, grid: Grid, *, x0=None, delay: float = 0.0) -> np.ndar
             f"the model has {len(models)} input{'s' if len(models) > 1 else ''} and the log "
             f"{grid.n_inputs}: give one input column per numerator (--u-col a,b)"
         )
-    y = simulate(models[0], grid.u, grid.dt, x0=x0, intersample=grid.intersample, delay=delay).y
-    for G, u, how in zip(models[1:], grid.u_extra, grid.intersample_extra, strict=True):
-        y = y + simulate(G, u, grid.dt, intersample=how).y
+    taus = input_delays(delay, len(models))
+    y = simulate(models[0], grid.u, grid.dt, x0=x0, intersample=grid.intersample, delay=taus[0]).y
+    extra = zip(models[1:], grid.u_extra, grid.intersample_extra, taus[1:], strict=True)
+    for G, u, how, tau in extra:
+        y = y + simulate(G, u, grid.dt, intersample=how, delay=tau).y
     return grid.at_samples(y)
 
 
-def estimate_initial_state(
-    model, grid: Grid, y, *, delay: float = 0.0
-) -> tuple[np.ndarray, np.ndarray]:
+def estimate_initial_state(model, grid: Grid, y, *, delay=0.0) -> tuple[np.ndarray, np.ndarray]:
     """The log's initial pseudo-state x(0) with the model's θ fixed, and the resulting ŷ.
 
     y − ŷ_rest is linear in x(0) (Caputo: the free response is C E_α(A t^α) x(0), whose
@@ -69,8 +70,8 @@ def estimate_initial_state(
         The log on its grid.
     y : array_like, shape (N,)
         The measured output at the samples.
-    delay : float, optional
-        The model's dead time τ in s.
+    delay : float or sequence of float, optional
+        The model's dead time τ in s (the first input's, or one per input).
 
     Returns
     -------
@@ -88,3 +89,25 @@ def estimate_initial_state(
     )
     x0, *_ = np.linalg.lstsq(cols, y - rest, rcond=None)
     return x0, rest + cols @ x0
+
+
+def input_delays(delay, k: int) -> tuple[float, ...]:
+    """One dead time per input: a number is the first input's (the others 0), a sequence has
+    one per input.
+
+    Parameters
+    ----------
+    delay : float or sequence of float
+    k : int
+        The number of inputs.
+
+    Returns
+    -------
+    tuple of float
+        ``k`` dead times in s.
+    """
+    if isinstance(delay, (tuple, list)):
+        if len(delay) != k:
+            raise ValueError(f"delay must have one entry per input ({k}), got {len(delay)}")
+        return tuple(float(d) for d in delay)
+    return (float(delay),) + (0.0,) * (k - 1)

@@ -80,7 +80,7 @@ class Scorer:
         p = self.plan
         k = p.n_estimation
         # the estimate's own x(0) on its record, from rest on another (fid predict's code)
-        y_hat = predict_output(est.models, p.grid, x0=est.x0, delay=est.delay)
+        y_hat = predict_output(est.models, p.grid, x0=est.x0, delay=est.delays)
         y = np.asarray(p.signals.y)
         fp = fit_percent(y[:k], y_hat[:k])
         s2 = float(np.mean((y[:k] - y_hat[:k]) ** 2))
@@ -89,7 +89,7 @@ class Scorer:
             vfp = fit_percent(y[k:], y_hat[k:])
         elif p.validation_grid is not None and p.validation_signals is not None:
             # another record: its initial state is unknown, so it is simulated from rest
-            yv = predict_output(est.models, p.validation_grid, delay=est.delay)
+            yv = predict_output(est.models, p.validation_grid, delay=est.delays)
             vfp = fit_percent(np.asarray(p.validation_signals.y), yv)
         parts: tuple[np.ndarray, ...] = ()
         if p.grid.n_inputs > 1:
@@ -97,6 +97,7 @@ class Scorer:
 
             g = p.grid
             parts = tuple(
-                g.at_samples(c) for c in contributions(est.models, g.inputs, g.dt, g.intersamples)
+                g.at_samples(c)
+                for c in contributions(est.models, g.inputs, g.dt, g.intersamples, est.delays)
             )
         return Score(fp, vfp, s2, y_hat, yv, parts)

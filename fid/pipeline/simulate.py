@@ -67,7 +67,7 @@ def simulate_run(
     noise_std: float = 0.0,
     seed: int = 0,
     intersample: str = "zoh",
-    delay: float = 0.0,
+    delay=0.0,
 ) -> SimulationRun:
     """Simulate ``fid simulate``'s record: t, u, y, y_clean, x1…xn.
 
@@ -101,9 +101,9 @@ def simulate_run(
         ``numpy.random.SeedSequence(seed)``.
     intersample : str
         How u moves between samples: ``zoh`` or ``foh``; or one per input (``"zoh,foh"``).
-    delay : float
-        Dead time τ ≥ 0 of u in s (G(s)e^{-τs}, exact for any τ; shorter than the record); one
-        input only.
+    delay : float, str or sequence of float
+        Dead time τ ≥ 0 of u in s (G(s)e^{-τs}, exact for any τ; shorter than the record); or
+        one per input (``"0.3,0.5"``: y = Σ_i N_i/D u_i(t − τ_i)).
 
     Returns
     -------
@@ -118,7 +118,7 @@ def simulate_run(
     """
     from ..excitation import check_finite_output
     from ..fractional import CommensurateTF, simulate
-    from ..inputs import per_input
+    from ..inputs import per_input, per_input_delays
 
     nums = _numerators(num)
     k = len(nums)
@@ -149,12 +149,11 @@ def simulate_run(
     meta["input"] = input_meta[0]
     if k > 1:
         meta["inputs"] = input_meta
-    if delay and k > 1:
-        raise SpecError("--delay is for one input: several inputs with dead times are not done yet")
-    r = simulate(G, us[0], dt, x0=x0, intersample=hows[0], delay=delay)
+    taus = per_input_delays(delay, k)
+    r = simulate(G, us[0], dt, x0=x0, intersample=hows[0], delay=taus[0])
     y_clean = np.asarray(r.y)
-    for Gi, ui, how in zip(models[1:], us[1:], hows[1:], strict=True):
-        y_clean = y_clean + simulate(Gi, ui, dt, intersample=how).y
+    for Gi, ui, how, tau in zip(models[1:], us[1:], hows[1:], taus[1:], strict=True):
+        y_clean = y_clean + simulate(Gi, ui, dt, intersample=how, delay=tau).y
     noise = np.random.default_rng(noise_seed).standard_normal(t.size) * noise_std
     columns = {"t": t}
     if k == 1:
@@ -176,8 +175,10 @@ def simulate_run(
             "intersample": ",".join(hows) if k > 1 else hows[0],
         }
     )
-    if delay:  # recorded only when there is one: records without stay as they were
-        meta["delay"] = float(delay)
+    if any(taus):  # recorded only when there is one: records without stay as they were
+        meta["delay"] = taus[0]
+        if k > 1:
+            meta["delays"] = list(taus)
     return SimulationRun(columns=columns, model=G, meta=meta, extra_models=tuple(models[1:]))
 
 

@@ -151,8 +151,8 @@ def prefilter(
         bank.apply(u, intersample, slice(first + n - m, first + n), delay=delay)
     )
     u_extra_cols = tuple(
-        handover(bank.apply(np.asarray(ui), how, slice(first + n - mi, first + n)))
-        for (ui, how), mi in zip(extra, structure.m_extra, strict=True)
+        handover(bank.apply(np.asarray(ui), how, slice(first + n - mi, first + n), delay=di))
+        for (ui, how), mi, di in zip(extra, structure.m_extra, _delays_extra(signals), strict=True)
     )
     if spec.kind == "svf":
         target, y_cols = handover(y.copy()), fy[:, rows]
@@ -274,3 +274,9 @@ def describe_grid(signals: Signals, grid: Grid) -> str | None:
         f"{grid.n_samples} samples, each time rounded to the grid by at most "
         f"{grid.max_shift:.3g} s); estimates, fits and residuals use only the original samples"
     )
+
+
+def _delays_extra(signals) -> tuple[float, ...]:
+    """The dead times of the second, third … inputs (a Grid's; zero for Signals)."""
+    k = len(getattr(signals, "u_extra", ()))
+    return tuple(getattr(signals, "delays", (0.0,) * (k + 1))[1:])

@@ -34,9 +34,8 @@ def model_inputs(rec, est) -> list[dict]:
     Returns
     -------
     list of dict
-        ``delay`` is the estimate's dead time for the first input (0 for the others: several
-        inputs with a delay are refused) and ``u0`` 0 (the input's rest level: signals are
-        zero before t₀) unless a run sets them.
+        ``delay`` is each input's dead time τ_i (``Estimate.delays``) and ``u0`` 0 (the
+        input's rest level: signals are zero before t₀) unless a run sets them.
     """
     from ..inputs import per_input
 
@@ -46,19 +45,25 @@ def model_inputs(rec, est) -> list[dict]:
         {
             "name": name,
             "num": json_num(G.num),
-            "delay": json_num(est.delay if i == 0 else 0.0),
+            "delay": json_num(tau),
             "u0": 0.0,
             "intersample": how,
         }
-        for i, (name, G, how) in enumerate(zip(names, est.models, hows, strict=True))
+        for name, G, how, tau in zip(names, est.models, hows, est.delays, strict=True)
     ]
 
 
 def estimate_inputs(rec, est) -> list[dict]:
     """An estimate's ``inputs`` in fit.json: each input's numerator b and its standard errors
-    (``num``/``std_num``, highest power of s^α first), in the order of ``model.inputs`` (which
-    names them: an estimate is the same whatever the log calls its columns)."""
-    return [
-        {"num": json_num(b), "std_num": json_num(sb)}
-        for b, sb in zip(est.numerators, est.std_numerators, strict=True)
-    ]
+    (``num``/``std_num``, highest power of s^α first) and dead time (``delay``, with
+    ``std_delay`` when it was estimated), in the order of ``model.inputs`` (which names them: an
+    estimate is the same whatever the log calls its columns)."""
+    out = []
+    for i, (b, sb, tau) in enumerate(
+        zip(est.numerators, est.std_numerators, est.delays, strict=True)
+    ):
+        entry = {"num": json_num(b), "std_num": json_num(sb), "delay": json_num(tau)}
+        if i == 0 and est.std_delay is not None:  # only the first input's τ is refined
+            entry["std_delay"] = json_num(est.std_delay)
+        out.append(entry)
+    return out

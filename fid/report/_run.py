@@ -110,7 +110,7 @@ def fit_json(rec, *, version: str) -> dict:
         else {"mode": "given", "estimate": st.alpha},
         "delay": rec.delay_search.to_dict()
         if rec.delay_search is not None
-        else {"mode": "given", "estimate": rec.spec.delay},
+        else _given_delay(rec.spec.delay),
         "structure_search": None if rec.order_search is None else rec.order_search.to_dict(),
         "sampling": {
             "uniform": rec.grid_note is None,
@@ -304,3 +304,11 @@ def fit_summary_line(doc: dict, run_dir) -> str:
         + (")" if fp is not None else "")
         + (f"; {rt['summary']}" if rt else "")
     )
+
+
+def _given_delay(delay) -> dict:
+    """fit.json ``delay`` of a given dead time: the first input's, and ``delays`` (one per
+    input) when several were given."""
+    if isinstance(delay, tuple):
+        return {"mode": "given", "estimate": delay[0], "delays": list(delay)}
+    return {"mode": "given", "estimate": delay}

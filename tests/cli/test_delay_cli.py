@@ -4,6 +4,7 @@ refusals (one line, exit 3)."""
 
 import json
 
+import numpy as np
 import pytest
 
 STRUCT = ["--alpha", "0.6", "--n", "2", "--m", "2"]
@@ -129,14 +130,78 @@ def test_simulate_refuses_a_delay_longer_than_the_record(tmp_path, fid):
     assert not (tmp_path / "x.csv").exists()
 
 
-def test_several_inputs_with_a_delay_are_refused(tmp_path, fid):
-    # per-input dead times are not done: refused with one line, not silently given to one
-    log = tmp_path / "two.csv"
-    two = ["--num", "1,2", "--num", "1", "--den", "1,5,10", "--alpha", "0.6", "--duration", "5"]
-    r = fid("simulate", "-o", tmp_path / "x.csv", *two, "--delay", "0.1")
-    assert r.rc == 3 and r.err.startswith("fid: error: --delay is for one input")
-    assert fid("simulate", "-o", log, *two).rc == 0
-    r = fid("fit", log, "-o", tmp_path / "run", "--u-col", "u1,u2", *STRUCT, "--m", "2,1",
-            "--delay", "auto")  # fmt: skip
+TWO = ["--num", "1,2", "--num", "0.5", "--den", "1,3,2.5", "--alpha", "0.7",
+       "--input", "prbs", "--input", "multisine", "--intersample", "zoh,foh"]  # fmt: skip
+TWO_FIT = ["--alpha", "0.7", "--n", "2", "--m", "2,1", "--intersample", "zoh,foh",
+           "--u-col", "u1,u2"]  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def two_delayed(tmp_path_factory):
+    """Two inputs (held, linear), τ = 0.23 s and 0.51 s, noise-free, 20 s: simulated to CSV
+    and fitted with the delays given."""
+    from tests.conftest import run_in_process
+
+    d = tmp_path_factory.mktemp("delays")
+    log = d / "two.csv"
+    r = run_in_process("simulate", "-o", log, *TWO, "--delay", "0.23,0.51", "--duration", "20",
+                       "--seed", "4")  # fmt: skip
+    assert r.rc == 0, r.err
+    out = d / "run"
+    r = run_in_process("fit", log, "-o", out, *TWO_FIT, "--delay", "0.23,0.51",
+                       "--method", "srivc,oe", "--quiet")  # fmt: skip
+    assert r.rc == 0, r.err
+    return d, log, out, json.loads((out / "fit.json").read_text())
+
+
+def test_several_inputs_with_their_delays_from_csv(two_delayed):
+    # noise-free: srivc and oe recover θ to the issue's 1e-6 (round-off in fact) with the
+    # delays given; fit.json gives every input its delay, in the model and in each estimate
+    from fid.io._schema import first_violation, fit_schema
+
+    _, _, _, doc = two_delayed
+    assert first_violation(doc, fit_schema()) is None
+    assert [i["delay"] for i in doc["model"]["inputs"]] == [0.23, 0.51]
+    assert doc["delay"] == {"mode": "given", "estimate": 0.23, "delays": [0.23, 0.51]}
+    for m in ("srivc", "oe"):
+        e = doc["estimates"][m]
+        np.testing.assert_allclose(e["a"] + e["inputs"][0]["num"] + e["inputs"][1]["num"],
+                                   [3.0, 2.5, 1.0, 2.0, 0.5], rtol=0, atol=1e-6)  # fmt: skip
+        assert [i["delay"] for i in e["inputs"]] == [0.23, 0.51] and e["delay"] == 0.23
+        assert "std_delay" not in e["inputs"][0]  # given, not estimated
+
+
+def test_predict_and_simulate_honour_every_inputs_delay(two_delayed, fid):
+    # another record of the same plant: predicted from rest by the fitted model, exactly
+    d, _, out, _ = two_delayed
+    other = d / "other.csv"
+    r = fid("simulate", "-o", other, *TWO, "--delay", "0.23,0.51", "--duration", "10",
+            "--seed", "9")  # fmt: skip
+    assert r.rc == 0, r.err
+    r = fid("predict", out, other, "-o", d / "pred.csv", "--u-col", "u1,u2")
+    assert r.rc == 0, r.err
+    import pandas as pd
+
+    p = pd.read_csv(d / "pred.csv")
+    assert float(np.max(np.abs(p.residual))) < 1e-6 * float(np.max(np.abs(p.y)))
+
+
+def test_a_wrong_count_of_delays_is_refused(two_delayed, tmp_path, fid):
+    _, log, _, _ = two_delayed
+    r = fid("fit", log, "-o", tmp_path / "run", *TWO_FIT, "--delay", "0.1,0.2,0.3")
     assert r.rc == 3 and r.err.count("\n") == 1, r.err
-    assert r.err.startswith("fid: error: --delay is for one input")
+    assert r.err == (
+        "fid: error: delay must be one value or one per input (2 inputs), got 3: 0.1,0.2,0.3\n"
+    )
+    assert not (tmp_path / "run").exists()
+    r = fid("simulate", "-o", tmp_path / "x.csv", *TWO, "--duration", "5", "--delay", "1,2,3")
+    assert r.rc == 3 and r.err.startswith("fid: error: delay must be one value or one per input")
+    assert not (tmp_path / "x.csv").exists()
+
+
+def test_delay_auto_with_several_inputs_is_refused(two_delayed, tmp_path, fid):
+    # one τ per input estimated is not done: refused with one line, not given to one input
+    _, log, _, _ = two_delayed
+    r = fid("fit", log, "-o", tmp_path / "run", *TWO_FIT, "--delay", "auto")
+    assert r.rc == 3 and r.err.count("\n") == 1, r.err
+    assert r.err.startswith("fid: error: --delay auto is for one input")

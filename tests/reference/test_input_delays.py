@@ -1,0 +1,88 @@
+"""One dead time per input (MISO with delays): y = N1/D u1(t − τ1) + N2/D u2(t − τ2).
+
+The reference is the exact simulation (tests/reference/test_delay.py checks the delayed
+filters against a ten times finer undelayed grid, tests/reference/test_simulate_exact.py the
+undelayed ones against mpmath and scipy). Noise-free, with the delays given, srivc and oe must
+recover θ to ≤ 1e-6 (the issue's bound): at their fixed point the output error is zero on exact
+data. The delays are τ1 = 0.23 s and τ2 = 0.51 s (whole samples at dt = 0.01 s: an index
+shift) and 0.234 s, 0.517 s (between samples: every filter's kernels on the shifted grid).
+"""
+
+import numpy as np
+import pytest
+
+from fid.fractional import CommensurateTF, simulate
+from fid.pipeline.fit import fit_run
+from fid.spec import build_spec
+from fid.types import Signals, Source
+
+ALPHA, DEN = 0.7, [1.0, 3.0, 2.5]
+NUM1, NUM2 = [1.0, 2.0], [0.5]
+TRUE = np.array([3.0, 2.5, 1.0, 2.0, 0.5])  # a1 a2 b1 b2 b1_u2
+DT, N = 0.01, 3001
+
+
+def _signals(taus, hows=("zoh", "foh")):
+    t = DT * np.arange(N)
+    rng = np.random.default_rng(3)
+    u1 = np.repeat(rng.choice([-1.0, 1.0], N // 40 + 1), 40)[:N]  # held
+    u2 = np.sin(0.9 * t) + 0.6 * np.sin(2.7 * t + 0.4) + 0.3 * np.sin(6.1 * t)  # linear
+    y = simulate(CommensurateTF(NUM1, DEN, ALPHA), u1, DT, intersample=hows[0], delay=taus[0]).y
+    y = y + simulate(CommensurateTF(NUM2, DEN, ALPHA), u2, DT, intersample=hows[1],
+                     delay=taus[1]).y  # fmt: skip
+    return Signals(
+        t=t, u=u1, y=y, names={"t": "t", "u": "u1", "y": "y"},
+        source=Source("mem", "0", "csv"), dt=DT, u_extra=(u2,), u_extra_names=("u2",),
+    )  # fmt: skip
+
+
+def _theta(est):
+    return np.concatenate([est.a, est.b, *est.b_extra])
+
+
+@pytest.fixture(scope="module", params=[(0.23, 0.51), (0.234, 0.517)], ids=["grid", "subsample"])
+def fitted(request):
+    taus = request.param
+    spec = build_spec(alpha=ALPHA, n=2, m="2,1", intersample="zoh,foh", methods="ls,srivc,oe",
+                      delay=",".join(map(str, taus)))  # fmt: skip
+    return taus, fit_run(_signals(taus), spec)
+
+
+@pytest.mark.parametrize("method", ["srivc", "oe"])
+def test_noise_free_two_delayed_inputs_exact(fitted, method):
+    taus, rec = fitted
+    est = rec.results[method].estimate
+    np.testing.assert_allclose(_theta(est), TRUE, rtol=0, atol=1e-6)
+    assert est.delays == taus and est.delay == taus[0]
+    # ŷ from the estimate (score/predict's code) is y to the accuracy of θ
+    r = rec.results[method]
+    assert np.max(np.abs(r.y_hat - rec.signals.y)) < 1e-6 * np.max(np.abs(rec.signals.y))
+    np.testing.assert_allclose(sum(r.contributions), r.y_hat, rtol=0, atol=1e-12)
+
+
+def test_ls_honours_the_delays(fitted):
+    # ls is biased without noise (y taken linear between samples): its bound is 1e-3
+    # relative, as in test_several_inputs.py; with the delays dropped it is far off
+    taus, rec = fitted
+    np.testing.assert_allclose(_theta(rec.results["ls"].estimate), TRUE, rtol=1e-3)
+    assert rec.results["ls"].estimate.delays == taus
+
+
+def test_the_delays_matter():
+    # the same log fitted with the first input's delay only: the second input's τ2 unmodelled,
+    # srivc is far from θ (so the test above cannot pass by ignoring τ2)
+    taus = (0.23, 0.51)
+    spec = build_spec(alpha=ALPHA, n=2, m="2,1", intersample="zoh,foh", methods="srivc",
+                      delay="0.23,0")  # fmt: skip
+    est = fit_run(_signals(taus), spec).results["srivc"].estimate
+    assert np.max(np.abs(_theta(est) - TRUE)) > 1e-2
+
+
+def test_wrong_count_of_delays_is_refused():
+    from fid.errors import SpecError
+
+    spec = build_spec(alpha=ALPHA, n=2, m="2,1", intersample="zoh,foh", methods="srivc",
+                      delay="0.1,0.2,0.3")  # fmt: skip
+    with pytest.raises(SpecError, match=r"delay must be one value or one per input \(2 inputs\), "
+                                        r"got 3: 0.1,0.2,0.3"):  # fmt: skip
+        fit_run(_signals((0.0, 0.0)), spec)
