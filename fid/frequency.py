@@ -32,6 +32,7 @@ __all__ = [
     "excited_band",
     "frequency_grid",
     "hold_response",
+    "input_response",
     "log_gradient",
     "model_response",
     "response_covariance",
@@ -307,6 +308,46 @@ def model_response(est: _Estimate | _Model, omega, *, delay: float | None = None
             std_db = DB * np.sqrt(np.maximum(np.einsum("ki,ij,kj->k", gr, C, gr), 0))
             std_deg = DEG * np.sqrt(np.maximum(np.einsum("ki,ij,kj->k", gi, C, gi), 0))
     return ModelResponse(w, G, mag, phase, std_db, std_deg)
+
+
+def input_response(est: _Estimate, omega, i: int) -> ModelResponse:
+    """Input i's N_i(jω)/D(jω)·e^{−jωτ_i} of a several-input estimate, with its 95 % band.
+
+    Parameters
+    ----------
+    est : Estimate or ModelEstimate
+        An estimate with ``models`` and ``delays`` (one per input).
+    omega : array_like, shape (K,)
+        rad/s, > 0.
+    i : int
+        The input, 0 first (0 is :func:`model_response`).
+
+    Returns
+    -------
+    ModelResponse
+        The band is the delta method's over [a; b_i] (θ names ``a1…``, ``b{j}_u{i+1}``, and
+        α when it was estimated) from ``cov``; None when ``cov`` lacks them. τ_i of an input
+        after the first is given, not estimated: it adds phase, no variance.
+    """
+    if i == 0:
+        return model_response(est, omega)
+    w = np.asarray(omega, dtype=float)
+    G = est.models[i]
+    z = np.power(1j * w, G.alpha)
+    H = np.polyval(G.num, z) / np.polyval(G.den, z) * np.exp(-1j * w * est.delays[i])
+    mag, phase = DB * np.log(np.abs(H)), DEG * np.unwrap(np.angle(H))
+    n, m = np.asarray(G.den).size - 1, np.asarray(G.num).size
+    names = tuple(getattr(est, "theta_names", ()) or ())
+    want = [f"a{k}" for k in range(1, n + 1)] + [f"b{j}_u{i + 1}" for j in range(1, m + 1)]
+    want += ["alpha"] if "alpha" in names else []
+    std_db = std_deg = None
+    if est.cov is not None and all(k in names for k in want):
+        idx = [names.index(k) for k in want]
+        C = np.asarray(est.cov, dtype=float)[np.ix_(idx, idx)]
+        g = log_gradient(G, w, alpha="alpha" in want)
+        std_db = DB * np.sqrt(np.maximum(np.einsum("ki,ij,kj->k", g.real, C, g.real), 0))
+        std_deg = DEG * np.sqrt(np.maximum(np.einsum("ki,ij,kj->k", g.imag, C, g.imag), 0))
+    return ModelResponse(w, H, mag, phase, std_db, std_deg)
 
 
 def hold_response(omega, dt: float, intersample: str) -> np.ndarray:

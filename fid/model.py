@@ -165,11 +165,15 @@ class FittedRun:
             y = y + simulate(G, ui, dt, intersample=how, delay=tau).y
         return y
 
-    def frequency_response(self, omega, *, method: str | None = None) -> ModelResponse:
-        """G(jω) with its delta-method 95 % band (:func:`fid.frequency.model_response`)."""
-        from .frequency import model_response
+    def frequency_response(
+        self, omega, *, method: str | None = None, input: int = 0
+    ) -> ModelResponse:
+        """G(jω)e^{−jωτ} with its delta-method 95 % band (:func:`fid.frequency.model_response`);
+        ``input`` i of a several-input model: N_i/D e^{−jωτ_i}
+        (:func:`fid.frequency.input_response`)."""
+        from .frequency import input_response
 
-        return model_response(self.estimate(method), omega)
+        return input_response(self.estimate(method), omega, input)
 
     def _single_input(self, method: str | None, what: str) -> None:
         """Refuse ``what`` (a rational approximation) for a several-input model."""

@@ -171,6 +171,19 @@ def test_several_inputs_with_their_delays_from_csv(two_delayed):
         assert "std_delay" not in e["inputs"][0]  # given, not estimated
 
 
+def test_the_run_read_back_keeps_every_inputs_delay(two_delayed):
+    # fit.json → FittedRun: each input's τ_i, in simulation and in its frequency response
+    import fid as fidlib
+
+    _, _, out, _ = two_delayed
+    run = fidlib.load_run(out)
+    assert run.estimate().delays == (0.23, 0.51)
+    w = np.array([0.5, 2.0, 8.0])
+    z = (1j * w) ** 0.7
+    true = 0.5 / np.polyval([1, 3, 2.5], z) * np.exp(-1j * w * 0.51)
+    np.testing.assert_allclose(run.frequency_response(w, input=1).response, true, rtol=1e-5)
+
+
 def test_predict_and_simulate_honour_every_inputs_delay(two_delayed, fid):
     # another record of the same plant: predicted from rest by the fitted model, exactly
     d, _, out, _ = two_delayed
@@ -184,6 +197,19 @@ def test_predict_and_simulate_honour_every_inputs_delay(two_delayed, fid):
 
     p = pd.read_csv(d / "pred.csv")
     assert float(np.max(np.abs(p.residual))) < 1e-6 * float(np.max(np.abs(p.y)))
+
+
+def test_pipeline_key_delay_is_a_list_per_input(two_delayed, tmp_path, fid):
+    _, log, _, _ = two_delayed
+    p = tmp_path / "p.toml"
+    p.write_text('alpha = 0.7\nn = 2\nm = [2, 1]\nintersample = "zoh,foh"\nu_col = "u1,u2"\n'
+                 'methods = "srivc"\ndelay = [0.23, 0.51]\n')  # fmt: skip
+    out = tmp_path / "run"
+    r = fid("fit", log, "-o", out, "--pipeline", p, "--quiet")
+    assert r.rc == 0, r.err
+    doc = json.loads((out / "fit.json").read_text())
+    assert [i["delay"] for i in doc["model"]["inputs"]] == [0.23, 0.51]
+    np.testing.assert_allclose(doc["estimates"]["srivc"]["inputs"][1]["num"], [0.5], atol=1e-6)
 
 
 def test_a_wrong_count_of_delays_is_refused(two_delayed, tmp_path, fid):

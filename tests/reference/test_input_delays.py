@@ -86,3 +86,23 @@ def test_wrong_count_of_delays_is_refused():
     with pytest.raises(SpecError, match=r"delay must be one value or one per input \(2 inputs\), "
                                         r"got 3: 0.1,0.2,0.3"):  # fmt: skip
         fit_run(_signals((0.0, 0.0)), spec)
+
+
+def test_each_inputs_frequency_response_has_its_own_delay(fitted):
+    # closed form: N_i(jω)/D(jω)·e^{−jωτ_i} of the true plant; the noise-free estimate's is
+    # that to the accuracy of θ (1e-6), and its phase is the undelayed one minus ωτ_i
+    from fid.frequency import input_response, model_response
+
+    taus, rec = fitted
+    est = rec.results["oe"].estimate
+    w = np.logspace(-1, 1.5, 40)
+    z = (1j * w) ** ALPHA
+    for i, num in enumerate((NUM1, NUM2)):
+        true = np.polyval(num, z) / np.polyval(DEN, z) * np.exp(-1j * w * taus[i])
+        r = input_response(est, w, i)
+        np.testing.assert_allclose(r.response, true, rtol=1e-5, atol=0)
+        assert r.std_db is not None and r.std_deg is not None
+        undelayed = model_response(est.models[i], w)
+        np.testing.assert_allclose(
+            np.deg2rad(r.phase_deg - undelayed.phase_deg), -w * taus[i], rtol=0, atol=1e-9
+        )
