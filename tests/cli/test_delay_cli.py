@@ -220,6 +220,15 @@ def test_a_wrong_count_of_delays_is_refused(two_delayed, tmp_path, fid):
         "fid: error: delay must be one value or one per input (2 inputs), got 3: 0.1,0.2,0.3\n"
     )
     assert not (tmp_path / "run").exists()
+    for bad, message in (
+        ("0.1,soon", "delay must be a number of seconds, got 'soon'"),
+        ("0.1,-2", "delay must be a finite number of seconds ≥ 0, got -2"),
+    ):
+        r = fid("fit", log, "-o", tmp_path / "run", *TWO_FIT, "--delay", bad)
+        assert r.rc == 3 and r.err == f"fid: error: {message}\n", r.err
+    r = fid("fit", log, "-o", tmp_path / "run", *TWO_FIT, "--delay", "0.1,30")
+    assert r.rc == 3 and r.err.startswith("fid: error: delay must be shorter than the record")
+    assert not (tmp_path / "run").exists()
     r = fid("simulate", "-o", tmp_path / "x.csv", *TWO, "--duration", "5", "--delay", "1,2,3")
     assert r.rc == 3 and r.err.startswith("fid: error: delay must be one value or one per input")
     assert not (tmp_path / "x.csv").exists()

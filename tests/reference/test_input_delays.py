@@ -106,3 +106,48 @@ def test_each_inputs_frequency_response_has_its_own_delay(fitted):
         np.testing.assert_allclose(
             np.deg2rad(r.phase_deg - undelayed.phase_deg), -w * taus[i], rtol=0, atol=1e-9
         )
+
+
+def test_non_uniform_two_delayed_inputs_exact():
+    # as test_several_inputs.py's non-uniform case, with τ1 = 0.2345 s and τ2 = 0.4567 s (not
+    # multiples of the 1 ms grid): u1 held and u2 linear between the kept samples, simulated
+    # exactly on that grid with the delays, y read at the samples; srivc recovers θ to 1e-6
+    h, n_fine, taus = 0.001, 20001, (0.2345, 0.4567)
+    rng = np.random.default_rng(5)
+    steps = rng.integers(7, 14, size=n_fine // 7)  # intervals of 7 … 13 ms
+    rows = np.concatenate([[0], np.cumsum(steps)])
+    rows = rows[rows < n_fine]
+    g = np.arange(rows[-1] + 1)
+    t = h * g
+    u1_s = np.repeat(rng.choice([-1.0, 1.0], rows.size // 30 + 1), 30)[: rows.size]
+    u2_s = np.sin(0.9 * t[rows]) + 0.5 * np.sin(2.3 * t[rows] + 0.3)
+    u1_g = u1_s[np.searchsorted(rows, g, side="right") - 1]
+    u2_g = np.interp(g, rows, u2_s)
+    y_g = simulate(CommensurateTF(NUM1, DEN, ALPHA), u1_g, h, intersample="zoh", delay=taus[0]).y
+    y_g = y_g + simulate(CommensurateTF(NUM2, DEN, ALPHA), u2_g, h, intersample="foh",
+                         delay=taus[1]).y  # fmt: skip
+    sig = Signals(
+        t=t[rows], u=u1_s, y=y_g[rows], names={"t": "t", "u": "u1", "y": "y"},
+        source=Source("mem", "0", "csv"), dt=None, u_extra=(u2_s,), u_extra_names=("u2",),
+    )  # fmt: skip
+    spec = build_spec(alpha=ALPHA, n=2, m="2,1", intersample="zoh,foh", methods="srivc",
+                      delay="0.2345,0.4567")  # fmt: skip
+    rec = fit_run(sig, spec)
+    assert "non-uniform" in rec.grid_note
+    est = rec.results["srivc"].estimate
+    assert est.delays == taus
+    err = np.max(np.abs(_theta(est) / TRUE - 1))
+    assert err < 1e-6, err
+
+
+def test_one_delay_applies_to_every_input():
+    from fid.inputs import per_input_delays
+
+    assert per_input_delays("0.2", 3) == (0.2, 0.2, 0.2)
+    assert per_input_delays([0.1, 0.2], 2) == (0.1, 0.2)
+    assert per_input_delays(0.0, 2) == (0.0, 0.0)
+    spec = build_spec(alpha=ALPHA, n=2, m="2,1", intersample="zoh,foh", methods="srivc",
+                      delay="0.3")  # fmt: skip
+    est = fit_run(_signals((0.3, 0.3)), spec).results["srivc"].estimate
+    assert est.delays == (0.3, 0.3)
+    np.testing.assert_allclose(_theta(est), TRUE, rtol=0, atol=1e-6)
