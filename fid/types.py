@@ -785,6 +785,13 @@ class Estimate:
         s = self._std_of(["delay"])
         return None if s is None else float(s[0])
 
+    @property
+    def std_delays(self) -> tuple[float | None, ...]:
+        """Every input's dead-time standard error (θ names ``delay``, ``delay_u2`` …), None
+        where it was not estimated."""
+        names = ["delay"] + [f"delay_u{i}" for i in range(2, self.n_inputs + 1)]
+        return tuple(None if (s := self._std_of([k])) is None else float(s[0]) for k in names)
+
     def correlation(self, p: str, q: str) -> float | None:
         """Correlation of two parameters (by θ name) from ``cov``."""
         if p not in self.theta_names or q not in self.theta_names:

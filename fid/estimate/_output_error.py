@@ -47,10 +47,12 @@ class OutputErrorModel:
     ):
         self.grid, self.st, self.ic, self.alpha_free = grid, structure, ic, alpha_free
         self.delay_free = delay_free
+        # free dead times: every input's (``delay`` the first's, ``delay_u{i}`` input i ≥ 2)
+        self.n_delays = structure.n_inputs if delay_free else 0
         self.names = (
             model_names(structure, ic)
             + (("alpha",) if alpha_free else ())
-            + (("delay",) if delay_free else ())
+            + delay_names(self.n_delays)
         )
         self.t = grid.dt * np.arange(grid.n_grid)
         self._last: tuple = (None, None)  # the optimiser asks for ŷ, then ∂ŷ/∂θ, at one θ
@@ -65,8 +67,14 @@ class OutputErrorModel:
         return a, b, x0, alpha
 
     def delay(self, x) -> float:
-        """τ of θ (the grid's when it is not a parameter)."""
-        return float(x[-1]) if self.delay_free else self.grid.delay
+        """The first input's τ of θ (the grid's when it is not a parameter)."""
+        return self.delays(x)[0]
+
+    def delays(self, x) -> tuple[float, ...]:
+        """Every input's τ_i of θ (the grid's when they are not parameters)."""
+        if not self.delay_free:
+            return self.grid.delays
+        return tuple(float(v) for v in x[x.size - self.n_delays :])
 
     def _numerators(self, b) -> list[np.ndarray]:
         out, k = [], 0
@@ -80,8 +88,8 @@ class OutputErrorModel:
         return stability_margin(np.concatenate([[1.0], a]), alpha)[0] > 0
 
     def _simulate(self, a, b, x0, alpha, with_columns=False, delay=None):
-        delay = self.grid.delay if delay is None else delay
-        key = np.concatenate([a, b, [] if x0 is None else x0, [alpha, delay]]).tobytes()
+        taus = self.grid.delays if delay is None else tuple(delay)  # one per input
+        key = np.concatenate([a, b, [] if x0 is None else x0, [alpha, *taus]]).tobytes()
         if self._last[0] == key:
             out = self._last[1]
         else:
@@ -91,8 +99,7 @@ class OutputErrorModel:
             den = np.concatenate([[1.0], a])
             bank = FilterBank(powers(top - 1, n), den, alpha, g.dt, g.n_grid, keep_kernels=False)
             # p^{kα}/D u_i, k = m_i-1 … 0, each input with its own inter-sample assumption and
-            # dead time (the first's τ may be free)
-            taus = (delay, *g.delays[1:])
+            # dead time
             parts = [
                 bank.apply(ui, how, slice(top - mi, top), delay=taus[i])
                 for i, (ui, how, mi) in enumerate(
@@ -113,12 +120,12 @@ class OutputErrorModel:
     def output(self, x) -> np.ndarray:
         """ŷ on the grid."""
         a, b, x0, alpha = self.split(x)
-        return self._simulate(a, b, x0, alpha, delay=self.delay(x))
+        return self._simulate(a, b, x0, alpha, delay=self.delays(x))
 
     def jacobian(self, x) -> tuple[np.ndarray, np.ndarray]:
         """ŷ and ∂ŷ/∂θ on the grid, (N_grid,) and (N_grid, p)."""
         a, b, x0, alpha = self.split(x)
-        tau = self.delay(x)
+        tau = self.delays(x)
         n = self.st.n
         y, cols_u, cols_x, poles, bank = self._simulate(
             a, b, x0, alpha, with_columns=True, delay=tau
@@ -146,8 +153,7 @@ class OutputErrorModel:
         )  # fmt: skip
         da = np.zeros((g.n_grid, n))
         for j, (uj, how) in enumerate(zip(g.inputs, g.intersamples, strict=True)):
-            tj = tau if j == 0 else g.delays[j]
-            da -= bank2.apply(uj, how, slice(j * n, (j + 1) * n), delay=tj)
+            da -= bank2.apply(uj, how, slice(j * n, (j + 1) * n), delay=tau[j])
         del bank2
         if x0 is not None:
             fx = rational_response(shifted(x0), p2, alpha, 1 - alpha, self.t)
@@ -165,10 +171,13 @@ class OutputErrorModel:
                 y1 = self._simulate(a, b, x0, alpha - d, delay=tau)
                 y2 = self._simulate(a, b, x0, alpha - 2 * d, delay=tau)
                 J.append(((3 * y - 4 * y1 + y2) / (2 * d))[:, None])
-        if self.delay_free:  # ∂ŷ/∂τ = −N/D u̇(t − τ) of the (delayed) first input, exact
-            top, m0 = max(self.st.ms), self.st.ms[0]
-            rate = bank.rate(self.grid.u, self.grid.intersample, delay=tau)[:, top - m0 : top]
-            J.append(-(rate @ b[:m0])[:, None])
+        if self.delay_free:  # ∂ŷ/∂τ_i = −N_i/D u̇_i(t − τ_i) of each (delayed) input, exact
+            top = max(self.st.ms)
+            for j, (uj, how, mj, bj) in enumerate(
+                zip(g.inputs, g.intersamples, self.st.ms, bs, strict=True)
+            ):
+                rate = bank.rate(uj, how, delay=tau[j])[:, top - mj : top]
+                J.append(-(rate @ bj)[:, None])
         return y, np.hstack(J)
 
 
@@ -238,7 +247,7 @@ def output_error(
             np.asarray(b0, float),
             x0s if ic else [],
             [structure.alpha] if alpha_free else [],
-            [grid.delay] if delay_free else [],
+            grid.delays if delay_free else [],
         ]
     )
     p = x.size
@@ -264,14 +273,15 @@ def output_error(
 
     lo = np.full(p, -np.inf)
     hi = np.full(p, np.inf)
+    kd = model.n_delays
     if alpha_free:
-        i = p - 1 - int(delay_free)
+        i = p - 1 - kd
         lo[i], hi[i] = ALPHA_MIN, 1.0
         x[i] = min(max(x[i], ALPHA_MIN), 1.0)
     if delay_free:
         top = (grid.n_grid - 2) * grid.dt if max_delay is None else float(max_delay)
-        lo[-1], hi[-1] = 0.0, top
-        x[-1] = min(max(x[-1], 0.0), top)
+        lo[p - kd :], hi[p - kd :] = 0.0, top
+        x[p - kd :] = np.clip(x[p - kd :], 0.0, top)
     res = least_squares(
         fun,
         x,
@@ -322,7 +332,7 @@ def output_error(
         converged=converged,
         notes=tuple(notes),
         delay=model.delay(x),
-        delay_extra=grid.delay_extra,
+        delay_extra=model.delays(x)[1:] if grid.n_inputs > 1 else (),
     )
 
 
@@ -353,7 +363,8 @@ def gauss_newton_covariance(
         Include α as a parameter (the point of this function); False gives θ's covariance at
         fixed α.
     delay_free : bool, optional
-        Include the dead time τ = ``grid.delay`` as a parameter.
+        Include the dead time τ = ``grid.delay`` as a parameter (every input's τ_i,
+        ``grid.delays``, with several inputs).
 
     Returns
     -------
@@ -372,7 +383,7 @@ def gauss_newton_covariance(
             b,
             x0 if ic else [],
             [structure.alpha] if alpha_free else [],
-            [grid.delay] if delay_free else [],
+            grid.delays if delay_free else [],
         ]
     )
     y_hat, J = model.jacobian(x)
@@ -391,3 +402,9 @@ def _gauss_newton(J: np.ndarray, r: np.ndarray):
     cond = float(np.inf if s[-1] == 0 else (s[0] / s[-1]) ** 2)
     sigma2 = float(r @ r / (N - p))
     return sigma2 * np.linalg.pinv(Jn.T @ Jn) / np.outer(norms, norms), sigma2, cond
+
+
+def delay_names(k: int) -> tuple[str, ...]:
+    """θ names of ``k`` free dead times: ``delay`` (the first input's, as with one input),
+    then ``delay_u2``, ``delay_u3`` …"""
+    return ("delay",)[:k] + tuple(f"delay_u{i}" for i in range(2, k + 1))

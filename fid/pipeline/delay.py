@@ -120,6 +120,9 @@ class DelaySearch:
     max_delay: float
     scan_lag: float  # the best whole-sample lag of the ls scan, s
     profile_converged: tuple[bool, ...] = ()
+    # several inputs (input_delays.search_input_delays): every input's τ̂_i and std
+    delays: tuple[float, ...] = ()
+    stds: tuple[float | None, ...] = ()
 
     def to_dict(self) -> dict:
         ci = None
@@ -138,6 +141,7 @@ class DelaySearch:
             "max_delay": self.max_delay,
             "scan_lag": self.scan_lag,
             "note": self.note,
+            **({"delays": list(self.delays), "stds": list(self.stds)} if self.delays else {}),
         }
 
 
@@ -150,7 +154,13 @@ def _xcorr(x: np.ndarray, v: np.ndarray, lags: int, nfft: int) -> np.ndarray:
 
 
 def lag_scan(
-    grid: Grid, structure: ModelStructure, *, prefilter: str, ic: bool, max_lag: int
+    grid: Grid,
+    structure: ModelStructure,
+    *,
+    prefilter: str,
+    ic: bool,
+    max_lag: int,
+    others: tuple = (),
 ) -> np.ndarray:
     """The output error of B(p^α)/F(p^α) u delayed by q samples (F the prefilter's
     denominator, B of degree deg F − 1 fitted at each lag), q = 0 … max_lag, relative to ‖y‖².
@@ -167,6 +177,9 @@ def lag_scan(
         Include the x(0) regressors (they are not delayed).
     max_lag : int
         The largest lag in samples.
+    others : tuple of (u, intersample, delay)
+        Other inputs at fixed dead times (several inputs, coordinate-wise): their B/F
+        columns are regressors that are not shifted, like x(0)'s.
 
     Returns
     -------
@@ -194,6 +207,8 @@ def lag_scan(
         if ic
         else np.zeros((z.size, 0))
     )
+    if others:
+        F = np.hstack([F, *(bank.apply(np.asarray(u), how, delay=d) for u, how, d in others)])
     w = np.zeros(z.size)
     w[grid.rows if grid.rows is not None else slice(None)] = 1.0
     # equilibrated columns: the solves below are well scaled whatever the units
@@ -238,6 +253,7 @@ def best_lag(
     prefilter: str,
     ic: bool,
     max_delay: float,
+    others: tuple = (),
 ) -> int:
     """The whole-sample lag of the lowest relative ls cost over ``structures`` (e.g. the
     coarse α values when α is searched too).
@@ -250,7 +266,7 @@ def best_lag(
     max_lag = int(math.floor(max_delay / grid.dt + 1e-9))
     best, lag = math.inf, None
     for st in structures:
-        cost = lag_scan(grid, st, prefilter=prefilter, ic=ic, max_lag=max_lag)
+        cost = lag_scan(grid, st, prefilter=prefilter, ic=ic, max_lag=max_lag, others=others)
         q = int(np.argmin(cost))
         if cost[q] < best:
             best, lag = float(cost[q]), q

@@ -112,8 +112,8 @@ def fit_methods(
         est = out.final if isinstance(out, RecursiveEstimate) else out
         if "delay" not in est.theta_names and est.delay != inputs.grid.delay:
             est = replace(est, delay=inputs.grid.delay)  # the dead time it was fitted with
-        if est.delay_extra != inputs.grid.delay_extra:  # and the other inputs'
-            est = replace(est, delay_extra=inputs.grid.delay_extra)
+        if "delay" not in est.theta_names and est.delay_extra != inputs.grid.delay_extra:
+            est = replace(est, delay_extra=inputs.grid.delay_extra)  # the other inputs' τ_i
         del out, inputs
         estimates[name] = est
         if box and not _reads_filtered(plan.methods[i + 1 :], estimates):

@@ -76,8 +76,9 @@ def fit_run(
     clock = StageClock(expected_stages(plan, spec), progress)
     scorer = Scorer(plan)
     choice = resolve_structure(plan, spec, scorer, clock)
-    if choice.delay_free:  # every later step fits u delayed by τ̂
-        plan = plan.with_delay(choice.delay)
+    if choice.delay_free:  # every later step fits u delayed by τ̂ (each input by its τ̂_i)
+        ds = choice.delay_search
+        plan = plan.with_delay(ds.delays if ds is not None and ds.delays else choice.delay)
     pre = prefilter_step(plan, choice.structure, spec, clock)
     filter_spec, filter_note, box = pre.spec, pre.note, [pre.filtered]
     del pre  # the filtered columns (~80 B per sample) go once no method left reads them

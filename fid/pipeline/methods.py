@@ -162,7 +162,7 @@ def _srivc(x: FitInputs) -> Estimate:
         x.prior is not None
         and x.prior.structure == x.structure
         and x.prior.converged
-        and x.prior.delay == x.grid.delay
+        and x.prior.delays == x.grid.delays
     ):
         return x.prior
     start = _start(x, "ls")

@@ -66,13 +66,13 @@ class RunPlan:
     grid_note: str | None
     warnings: tuple[str, ...]
 
-    def with_delay(self, delay: float) -> RunPlan:
+    def with_delay(self, delay) -> RunPlan:
         """The plan with u's dead time on every grid.
 
         Parameters
         ----------
-        delay : float
-            τ in s.
+        delay : float or tuple of float
+            τ in s (the first input's), or one per input.
 
         Returns
         -------
@@ -81,11 +81,15 @@ class RunPlan:
         from dataclasses import replace
 
         v = self.validation_grid
+
+        def on(g):
+            return g.with_delays(delay) if isinstance(delay, tuple) else g.with_delay(delay)
+
         return replace(
             self,
-            grid=self.grid.with_delay(delay),
-            estimation_grid=self.estimation_grid.with_delay(delay),
-            validation_grid=None if v is None else v.with_delay(delay),
+            grid=on(self.grid),
+            estimation_grid=on(self.estimation_grid),
+            validation_grid=None if v is None else on(v),
         )
 
     @property
@@ -124,10 +128,10 @@ def plan_run(signals: Signals, spec: PipelineSpec, validation: Signals | None = 
             raise IdentifiabilityError(f"input {name!r} is constant: it does not excite the model")
     warnings: list[str] = []
     grid = make_grid(signals, spec.intersample)
-    if spec.delay == "auto" and signals.n_inputs > 1:
+    if spec.delay == "auto" and signals.n_inputs > 1 and "auto" in (spec.alpha, spec.n, spec.m):
         raise SpecError(
-            "--delay auto is for one input: give several inputs their dead times "
-            "(--delay 0.3,0.5; docs/delay.md)"
+            "--delay auto with several inputs needs α, n and m given (not auto), or give the "
+            "inputs their dead times (--delay 0.3,0.5; docs/delay.md)"
         )
     if spec.delay != "auto" and spec.delay:
         from ..inputs import per_input_delays

@@ -95,6 +95,8 @@ def resolve_structure(
     grid = plan.estimation_grid
     m_extra_of = _m_extra(plan, spec)
     lag = 0
+    if spec.delay == "auto" and grid.n_inputs > 1:  # one τ per input (α, n, m given)
+        return _input_delays(plan, spec, clock, m_extra_of)
     if spec.delay == "auto":  # the best whole-sample lag first: the searches below run at it
         lag, max_delay = _coarse_lag(plan, spec)
         grid = grid.with_delay(lag * grid.dt)
@@ -163,6 +165,27 @@ def resolve_structure(
     structure = ModelStructure(float(alpha), int(n), int(m), m_extra_of(int(m)))
     _check_sizes(plan, spec, structure)
     return StructureChoice(structure, a_search, order, prior, tuple(warnings), delay, d_search)
+
+
+def _input_delays(plan: RunPlan, spec: PipelineSpec, clock: StageClock, m_extra_of):
+    """The choice of a several-input run with ``--delay auto``: every input's τ_i
+    (:func:`.input_delays.search_input_delays`) at the given structure."""
+    from .delay import check_delay, default_max_delay
+    from .input_delays import search_input_delays
+
+    grid = plan.estimation_grid
+    max_delay = spec.max_delay if spec.max_delay is not None else default_max_delay(grid)
+    check_delay(max_delay, (grid.n_grid - 1) * grid.dt, "max-delay")
+    m = int(spec.m_first)
+    structure = ModelStructure(float(spec.alpha), int(spec.n), m, m_extra_of(m))
+    _check_sizes(plan, spec, structure)
+    with clock.stage("delay search"):
+        d_search, taus = search_input_delays(
+            grid, structure, max_delay=max_delay, ic=plan.ic, prefilter=spec.prefilter,
+            tol=spec.srivc_tol, max_iter=spec.srivc_max_iter, progress=clock.step,
+        )  # fmt: skip
+    warnings = (f"delay: {d_search.note.split('; ')[-1]}",) if d_search.hit_bound == "upper" else ()
+    return StructureChoice(structure, None, None, d_search.estimate, warnings, taus[0], d_search)
 
 
 def _coarse_lag(plan: RunPlan, spec: PipelineSpec) -> tuple[int, float]:

@@ -59,11 +59,11 @@ def estimate_inputs(rec, est) -> list[dict]:
     ``std_delay`` when it was estimated), in the order of ``model.inputs`` (which names them: an
     estimate is the same whatever the log calls its columns)."""
     out = []
-    for i, (b, sb, tau) in enumerate(
-        zip(est.numerators, est.std_numerators, est.delays, strict=True)
+    for b, sb, tau, st in zip(
+        est.numerators, est.std_numerators, est.delays, est.std_delays, strict=True
     ):
         entry = {"num": json_num(b), "std_num": json_num(sb), "delay": json_num(tau)}
-        if i == 0 and est.std_delay is not None:  # only the first input's τ is refined
-            entry["std_delay"] = json_num(est.std_delay)
+        if st is not None:  # τ_i estimated (oe refines every input's)
+            entry["std_delay"] = json_num(st)
         out.append(entry)
     return out

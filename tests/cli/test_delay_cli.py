@@ -234,9 +234,30 @@ def test_a_wrong_count_of_delays_is_refused(two_delayed, tmp_path, fid):
     assert not (tmp_path / "x.csv").exists()
 
 
-def test_delay_auto_with_several_inputs_is_refused(two_delayed, tmp_path, fid):
-    # one τ per input estimated is not done: refused with one line, not given to one input
+def test_delay_auto_with_several_inputs_from_csv(two_delayed, tmp_path, fid):
+    # noise-free: every input's τ_i recovered (to 1e-6 s: the exact data's output error is
+    # zero only there), each with its std in fit.json
     _, log, _, _ = two_delayed
-    r = fid("fit", log, "-o", tmp_path / "run", *TWO_FIT, "--delay", "auto")
+    out = tmp_path / "run"
+    r = fid("fit", log, "-o", out, *TWO_FIT, "--delay", "auto", "--max-delay", "1",
+            "--method", "srivc,oe", "--quiet")  # fmt: skip
+    assert r.rc == 0, r.err
+    doc = json.loads((out / "fit.json").read_text())
+    from fid.io._schema import first_violation, fit_schema
+
+    assert first_violation(doc, fit_schema()) is None
+    assert doc["delay"]["mode"] == "auto"
+    np.testing.assert_allclose(doc["delay"]["delays"], [0.23, 0.51], atol=1e-6)
+    oe = doc["estimates"]["oe"]
+    np.testing.assert_allclose([i["delay"] for i in oe["inputs"]], [0.23, 0.51], atol=1e-6)
+    assert all(i["std_delay"] is not None for i in oe["inputs"])
+    np.testing.assert_allclose([i["delay"] for i in doc["model"]["inputs"]], [0.23, 0.51],
+                               atol=1e-6)  # fmt: skip
+
+
+def test_delay_auto_with_several_inputs_needs_the_structure(two_delayed, tmp_path, fid):
+    _, log, _, _ = two_delayed
+    args = [a if a != "0.7" else "auto" for a in TWO_FIT]
+    r = fid("fit", log, "-o", tmp_path / "run", *args, "--delay", "auto")
     assert r.rc == 3 and r.err.count("\n") == 1, r.err
-    assert r.err.startswith("fid: error: --delay auto is for one input")
+    assert r.err.startswith("fid: error: --delay auto with several inputs needs α, n and m given")

@@ -151,3 +151,20 @@ def test_one_delay_applies_to_every_input():
     est = fit_run(_signals((0.3, 0.3)), spec).results["srivc"].estimate
     assert est.delays == (0.3, 0.3)
     np.testing.assert_allclose(_theta(est), TRUE, rtol=0, atol=1e-6)
+
+
+@pytest.mark.parametrize("taus", [(0.234, 0.517), (0.517, 0.0)], ids=["both", "one-zero"])
+def test_delay_auto_recovers_every_inputs_delay(taus):
+    # noise-free: every τ_i to 1e-6 s and θ to 1e-6 — the exact data's output error is zero
+    # only at the truth, and oe's joint refinement reaches it from the lag scan's start
+    spec = build_spec(alpha=ALPHA, n=2, m="2,1", intersample="zoh,foh", methods="srivc,oe",
+                      delay="auto", max_delay=1.0)  # fmt: skip
+    rec = fit_run(_signals(taus), spec)
+    assert rec.delay_search is not None and rec.delay_search.delays == pytest.approx(taus, abs=1e-6)
+    for m in ("srivc", "oe"):
+        est = rec.results[m].estimate
+        np.testing.assert_allclose(est.delays, taus, rtol=0, atol=1e-6)
+        np.testing.assert_allclose(_theta(est), TRUE, rtol=0, atol=1e-6)
+    oe = rec.results["oe"].estimate
+    assert oe.theta_names[-2:] == ("delay", "delay_u2")
+    assert all(s is not None for s in oe.std_delays)
