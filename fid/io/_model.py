@@ -99,6 +99,7 @@ def run_from_doc(doc: dict, path: str = "") -> FittedRun:
                 u0=float(e.get("u0") or 0.0),
                 y0=float(e.get("y0") or 0.0),
                 extra_models=extra,
+                delay_extra=tuple(_delay(i.get("delay", 0.0)) for i in (e.get("inputs") or [])[1:]),
             )
     except (KeyError, TypeError, ValueError, FidError) as exc:
         raise DataError(f"{path!r}: fit.json estimates are damaged ({exc})") from None

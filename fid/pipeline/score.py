@@ -83,7 +83,9 @@ class Scorer:
         # the grids hold u − u0, y − y0 of the known levels, y_hat is the raw log's
         op = p.operating_point
         u0, y0 = op.levels(est)
-        y_hat = predict_output(est.models, p.grid, x0=est.x0, delay=est.delay, u0=u0 - op.u0, y0=y0)
+        y_hat = predict_output(
+            est.models, p.grid, x0=est.x0, delay=est.delays, u0=u0 - op.u0, y0=y0
+        )
         y = np.asarray(p.signals.y)
         fp = fit_percent(y[:k], y_hat[:k])
         s2 = float(np.mean((y[:k] - y_hat[:k]) ** 2))
@@ -93,7 +95,7 @@ class Scorer:
         elif p.validation_grid is not None and p.validation_signals is not None:
             # another record: its initial state is unknown, so it is simulated from rest
             yv = predict_output(
-                est.models, p.validation_grid, delay=est.delay, u0=u0 - op.u0, y0=y0
+                est.models, p.validation_grid, delay=est.delays, u0=u0 - op.u0, y0=y0
             )
             vfp = fit_percent(np.asarray(p.validation_signals.y), yv)
         parts: tuple[np.ndarray, ...] = ()
@@ -102,6 +104,7 @@ class Scorer:
 
             g = p.grid
             parts = tuple(
-                g.at_samples(c) for c in contributions(est.models, g.inputs, g.dt, g.intersamples)
+                g.at_samples(c)
+                for c in contributions(est.models, g.inputs, g.dt, g.intersamples, est.delays)
             )
         return Score(fp, vfp, s2, y_hat, yv, parts)

@@ -34,9 +34,9 @@ def model_inputs(rec, est) -> list[dict]:
     Returns
     -------
     list of dict
-        ``delay`` is the estimate's dead time for the first input (0 for the others: several
-        inputs with a delay are refused) and ``u0`` 0 (the input's rest level: signals are
-        zero before t₀) unless a run sets them.
+        ``delay`` is each input's dead time τ_i (``Estimate.delays``) and ``u0`` the
+        input's rest level (the run's known or estimated u0 for the first input; 0 for the
+        others).
     """
     from ..inputs import per_input
 
@@ -46,20 +46,28 @@ def model_inputs(rec, est) -> list[dict]:
         {
             "name": name,
             "num": json_num(G.num),
-            "delay": json_num(est.delay if i == 0 else 0.0),
+            "delay": json_num(tau),
             # the first input's rest level (the run's known or estimated u0); the others' 0
             "u0": json_num(0.0 if (i or est.u0 is None) else est.u0),
             "intersample": how,
         }
-        for i, (name, G, how) in enumerate(zip(names, est.models, hows, strict=True))
+        for i, (name, G, how, tau) in enumerate(
+            zip(names, est.models, hows, est.delays, strict=True)
+        )
     ]
 
 
 def estimate_inputs(rec, est) -> list[dict]:
     """An estimate's ``inputs`` in fit.json: each input's numerator b and its standard errors
-    (``num``/``std_num``, highest power of s^α first), in the order of ``model.inputs`` (which
-    names them: an estimate is the same whatever the log calls its columns)."""
-    return [
-        {"num": json_num(b), "std_num": json_num(sb)}
-        for b, sb in zip(est.numerators, est.std_numerators, strict=True)
-    ]
+    (``num``/``std_num``, highest power of s^α first) and dead time (``delay``, with
+    ``std_delay`` when it was estimated), in the order of ``model.inputs`` (which names them: an
+    estimate is the same whatever the log calls its columns)."""
+    out = []
+    for b, sb, tau, st in zip(
+        est.numerators, est.std_numerators, est.delays, est.std_delays, strict=True
+    ):
+        entry = {"num": json_num(b), "std_num": json_num(sb), "delay": json_num(tau)}
+        if st is not None:  # τ_i estimated (oe refines every input's)
+            entry["std_delay"] = json_num(st)
+        out.append(entry)
+    return out
