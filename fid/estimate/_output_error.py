@@ -54,10 +54,12 @@ class OutputErrorModel:
         self.grid, self.st, self.ic, self.alpha_free = grid, structure, ic, alpha_free
         self.delay_free = delay_free
         self.fit_y0, self.fit_u0 = y0, u0
+        # free dead times: every input's (``delay`` the first's, ``delay_u{i}`` input i ≥ 2)
+        self.n_delays = structure.n_inputs if delay_free else 0
         self.names = (
             model_names(structure, ic, y0=y0, u0=u0)
             + (("alpha",) if alpha_free else ())
-            + (("delay",) if delay_free else ())
+            + delay_names(self.n_delays)
         )
         self.t = grid.dt * np.arange(grid.n_grid)
         self._last: tuple = (None, None)  # the optimiser asks for ŷ, then ∂ŷ/∂θ, at one θ
@@ -76,8 +78,14 @@ class OutputErrorModel:
         return a, b, x0, (u0, y0), alpha
 
     def delay(self, x) -> float:
-        """τ of θ (the grid's when it is not a parameter)."""
-        return float(x[-1]) if self.delay_free else self.grid.delay
+        """The first input's τ of θ (the grid's when it is not a parameter)."""
+        return self.delays(x)[0]
+
+    def delays(self, x) -> tuple[float, ...]:
+        """Every input's τ_i of θ (the grid's when they are not parameters)."""
+        if not self.delay_free:
+            return self.grid.delays
+        return tuple(float(v) for v in x[x.size - self.n_delays :])
 
     def _numerators(self, b) -> list[np.ndarray]:
         out, k = [], 0
@@ -91,9 +99,9 @@ class OutputErrorModel:
         return stability_margin(np.concatenate([[1.0], a]), alpha)[0] > 0
 
     def _simulate(self, a, b, x0, levels, alpha, with_columns=False, delay=None):
-        delay = self.grid.delay if delay is None else delay
+        taus = self.grid.delays if delay is None else tuple(delay)  # one per input
         u0, y0 = levels
-        key = np.concatenate([a, b, [] if x0 is None else x0, levels, [alpha, delay]]).tobytes()
+        key = np.concatenate([a, b, [] if x0 is None else x0, levels, [alpha, *taus]]).tobytes()
         if self._last[0] == key:
             out = self._last[1]
         else:
@@ -102,12 +110,11 @@ class OutputErrorModel:
             top = max(self.st.ms)
             den = np.concatenate([[1.0], a])
             bank = FilterBank(powers(top - 1, n), den, alpha, g.dt, g.n_grid, keep_kernels=False)
-            # p^{kα}/D u_i, k = m_i-1 … 0, each input with its own inter-sample assumption; the
-            # first delayed by τ (several inputs with a delay are refused) and less its rest
-            # level u0
+            # p^{kα}/D u_i, k = m_i-1 … 0, each input with its own inter-sample assumption and
+            # dead time; the first less its rest level u0
             ins = [g.inputs[0] - u0 if u0 else g.inputs[0], *g.inputs[1:]]
             parts = [
-                bank.apply(ui, how, slice(top - mi, top), delay=delay if i == 0 else 0.0)
+                bank.apply(ui, how, slice(top - mi, top), delay=taus[i])
                 for i, (ui, how, mi) in enumerate(zip(ins, g.intersamples, self.st.ms, strict=True))
             ]
             cols_u = parts[0] if len(parts) == 1 else np.hstack(parts)
@@ -121,9 +128,9 @@ class OutputErrorModel:
             if self.fit_u0:  # N_1/D applied to a unit step at t0 + τ (the first input's level)
                 m1 = self.st.ms[0]
                 sl = slice(top - m1, top)
-                if delay:  # the step delayed by τ, exact like the input's columns
+                if taus[0]:  # the step delayed by τ, exact like the input's columns
                     ones = np.ones(self.grid.n_grid)
-                    step = bank.apply(ones, self.grid.intersample, sl, delay=delay) @ b[:m1]
+                    step = bank.apply(ones, self.grid.intersample, sl, delay=taus[0]) @ b[:m1]
                 else:
                     step = (bank.step[:, sl] + bank.direct[None, sl]) @ b[:m1]
             out = (y, cols_u, cols_x, bank.poles, bank, step)
@@ -133,12 +140,12 @@ class OutputErrorModel:
     def output(self, x) -> np.ndarray:
         """ŷ on the grid."""
         a, b, x0, levels, alpha = self.split(x)
-        return self._simulate(a, b, x0, levels, alpha, delay=self.delay(x))
+        return self._simulate(a, b, x0, levels, alpha, delay=self.delays(x))
 
     def jacobian(self, x) -> tuple[np.ndarray, np.ndarray]:
         """ŷ and ∂ŷ/∂θ on the grid, (N_grid,) and (N_grid, p)."""
         a, b, x0, levels, alpha = self.split(x)
-        tau = self.delay(x)
+        tau = self.delays(x)
         n = self.st.n
         y, cols_u, cols_x, poles, bank, step = self._simulate(
             a, b, x0, levels, alpha, with_columns=True, delay=tau
@@ -167,7 +174,7 @@ class OutputErrorModel:
         da = np.zeros((g.n_grid, n))
         ins = [g.inputs[0] - levels[0] if levels[0] else g.inputs[0], *g.inputs[1:]]
         for j, (uj, how) in enumerate(zip(ins, g.intersamples, strict=True)):
-            da -= bank2.apply(uj, how, slice(j * n, (j + 1) * n), delay=tau if j == 0 else 0.0)
+            da -= bank2.apply(uj, how, slice(j * n, (j + 1) * n), delay=tau[j])
         del bank2
         if x0 is not None:
             fx = rational_response(shifted(x0), p2, alpha, 1 - alpha, self.t)
@@ -189,11 +196,14 @@ class OutputErrorModel:
                 y1 = self._simulate(a, b, x0, levels, alpha - d, delay=tau)
                 y2 = self._simulate(a, b, x0, levels, alpha - 2 * d, delay=tau)
                 J.append(((3 * y - 4 * y1 + y2) / (2 * d))[:, None])
-        if self.delay_free:  # ∂ŷ/∂τ = −N/D u̇(t − τ) of the (delayed) first input, exact
-            top, m0 = max(self.st.ms), self.st.ms[0]
-            # of u − u0: the rest level's step at t0 is part of the first input
-            rate = bank.rate(ins[0], self.grid.intersample, delay=tau)[:, top - m0 : top]
-            J.append(-(rate @ b[:m0])[:, None])
+        if self.delay_free:  # ∂ŷ/∂τ_i = −N_i/D u̇_i(t − τ_i) of each (delayed) input, exact
+            top = max(self.st.ms)
+            # the first of u − u0: the rest level's step at t0 is part of the first input
+            for j, (uj, how, mj, bj) in enumerate(
+                zip(ins, g.intersamples, self.st.ms, bs, strict=True)
+            ):
+                rate = bank.rate(uj, how, delay=tau[j])[:, top - mj : top]
+                J.append(-(rate @ bj)[:, None])
         return y, np.hstack(J)
 
 
@@ -281,7 +291,7 @@ def output_error(
             [y0s] if y0 else [],
             [u0s] if u0 else [],
             [structure.alpha] if alpha_free else [],
-            [grid.delay] if delay_free else [],
+            grid.delays if delay_free else [],
         ]
     )
     p = x.size
@@ -307,14 +317,15 @@ def output_error(
 
     lo = np.full(p, -np.inf)
     hi = np.full(p, np.inf)
+    kd = model.n_delays
     if alpha_free:
-        i = p - 1 - int(delay_free)
+        i = p - 1 - kd
         lo[i], hi[i] = ALPHA_MIN, 1.0
         x[i] = min(max(x[i], ALPHA_MIN), 1.0)
     if delay_free:
         top = (grid.n_grid - 2) * grid.dt if max_delay is None else float(max_delay)
-        lo[-1], hi[-1] = 0.0, top
-        x[-1] = min(max(x[-1], 0.0), top)
+        lo[p - kd :], hi[p - kd :] = 0.0, top
+        x[p - kd :] = np.clip(x[p - kd :], 0.0, top)
     res = least_squares(
         fun,
         x,
@@ -365,6 +376,7 @@ def output_error(
         converged=converged,
         notes=tuple(notes),
         delay=model.delay(x),
+        delay_extra=model.delays(x)[1:] if grid.n_inputs > 1 else (),
     )
 
 
@@ -399,7 +411,8 @@ def gauss_newton_covariance(
         Include α as a parameter (the point of this function); False gives θ's covariance at
         fixed α.
     delay_free : bool, optional
-        Include the dead time τ = ``grid.delay`` as a parameter.
+        Include the dead time τ = ``grid.delay`` as a parameter (every input's τ_i,
+        ``grid.delays``, with several inputs).
 
     Returns
     -------
@@ -428,7 +441,7 @@ def gauss_newton_covariance(
             x0 if ic else [],
             levels,
             [structure.alpha] if alpha_free else [],
-            [grid.delay] if delay_free else [],
+            grid.delays if delay_free else [],
         ]
     )
     y_hat, J = model.jacobian(x)
@@ -447,3 +460,9 @@ def _gauss_newton(J: np.ndarray, r: np.ndarray):
     cond = float(np.inf if s[-1] == 0 else (s[0] / s[-1]) ** 2)
     sigma2 = float(r @ r / (N - p))
     return sigma2 * np.linalg.pinv(Jn.T @ Jn) / np.outer(norms, norms), sigma2, cond
+
+
+def delay_names(k: int) -> tuple[str, ...]:
+    """θ names of ``k`` free dead times: ``delay`` (the first input's, as with one input),
+    then ``delay_u2``, ``delay_u3`` …"""
+    return ("delay",)[:k] + tuple(f"delay_u{i}" for i in range(2, k + 1))

@@ -228,12 +228,8 @@ def srivc(
         u_first = None
         for i, (ui, how, mi) in enumerate(zip(grid.inputs, grid.intersamples, ms, strict=True)):
             cols = list(range(n + 1 - mi, n + 1)) + [n + 1 + i]
-            # the dead time is the first input's (several inputs with a delay are refused)
-            fu = bank.apply(
-                ui - u0_hat if (u0 and i == 0) else ui,
-                how,
-                cols,
-                delay=grid.delay if i == 0 else 0.0,
+            fu = bank.apply(  # each input its own τ_i; the first less its rest level
+                ui - u0_hat if (u0 and i == 0) else ui, how, cols, delay=grid.delays[i]
             )
             fus.append(fu[:, :mi])
             x_hat = x_hat + fu[:, mi]
@@ -324,4 +320,5 @@ def srivc(
         converged=converged,
         notes=tuple(dict.fromkeys(notes)),
         delay=grid.delay,
+        delay_extra=grid.delay_extra,
     )

@@ -120,6 +120,9 @@ class DelaySearch:
     max_delay: float
     scan_lag: float  # the best whole-sample lag of the ls scan, s
     profile_converged: tuple[bool, ...] = ()
+    # several inputs (input_delays.search_input_delays): every input's τ̂_i and std
+    delays: tuple[float, ...] = ()
+    stds: tuple[float | None, ...] = ()
 
     def to_dict(self) -> dict:
         ci = None
@@ -138,6 +141,7 @@ class DelaySearch:
             "max_delay": self.max_delay,
             "scan_lag": self.scan_lag,
             "note": self.note,
+            **({"delays": list(self.delays), "stds": list(self.stds)} if self.delays else {}),
         }
 
 
@@ -157,6 +161,7 @@ def lag_scan(
     ic: bool,
     max_lag: int,
     const: bool = False,
+    others: tuple = (),
 ) -> np.ndarray:
     """The output error of B(p^α)/F(p^α) u delayed by q samples (F the prefilter's
     denominator, B of degree deg F − 1 fitted at each lag), q = 0 … max_lag, relative to ‖y‖².
@@ -176,6 +181,9 @@ def lag_scan(
     const : bool, optional
         Include a constant regressor (not delayed): a rest level estimated by the run, whose
         offset would otherwise bias the scan.
+    others : tuple of (u, intersample, delay)
+        Other inputs at fixed dead times (several inputs, coordinate-wise): their B/F
+        columns are regressors that are not shifted, like x(0)'s.
 
     Returns
     -------
@@ -205,6 +213,8 @@ def lag_scan(
     )
     if const:
         F = np.hstack([F, np.ones((z.size, 1))])
+    if others:
+        F = np.hstack([F, *(bank.apply(np.asarray(u), how, delay=d) for u, how, d in others)])
     w = np.zeros(z.size)
     w[grid.rows if grid.rows is not None else slice(None)] = 1.0
     # equilibrated columns: the solves below are well scaled whatever the units
@@ -250,6 +260,7 @@ def best_lag(
     ic: bool,
     max_delay: float,
     const: bool = False,
+    others: tuple = (),
 ) -> int:
     """The whole-sample lag of the lowest relative ls cost over ``structures`` (e.g. the
     coarse α values when α is searched too).
@@ -262,7 +273,9 @@ def best_lag(
     max_lag = int(math.floor(max_delay / grid.dt + 1e-9))
     best, lag = math.inf, None
     for st in structures:
-        cost = lag_scan(grid, st, prefilter=prefilter, ic=ic, max_lag=max_lag, const=const)
+        cost = lag_scan(
+            grid, st, prefilter=prefilter, ic=ic, max_lag=max_lag, const=const, others=others
+        )
         q = int(np.argmin(cost))
         if cost[q] < best:
             best, lag = float(cost[q]), q

@@ -78,11 +78,11 @@ def fit_run(
     clock = StageClock(expected_stages(plan, spec), progress)
     scorer = Scorer(plan)
     choice = resolve_structure(plan, spec, scorer, clock)
-    if choice.delay_free:  # every later step fits u delayed by τ̂
-        plan = plan.with_delay(choice.delay)
+    if choice.delay_free:  # every later step fits u delayed by τ̂ (each input by its τ̂_i)
+        plan = plan.with_delay(_estimated_delays(choice))
     ic_decision, plan, choice = decide_initial_state(plan, choice, spec, scorer, clock)
     if choice.delay_free:  # τ̂ again when x(0) was kept and the searches re-ran with it
-        plan = plan.with_delay(choice.delay)
+        plan = plan.with_delay(_estimated_delays(choice))
     scorer = Scorer(plan)
     pre = ic_decision.prefiltered  # the x(0) decision's own prefiltering, when it made one
     ic_decision = replace(ic_decision, prefiltered=None)
@@ -124,6 +124,13 @@ def fit_run(
         operating_point=plan.operating_point.to_dict(),
         initial_state=ic_decision.to_dict(),
     )
+
+
+def _estimated_delays(choice):
+    """The run's estimated dead time: each input's τ̂_i (several inputs, ``--delay auto``),
+    else the first input's τ̂."""
+    ds = choice.delay_search
+    return ds.delays if ds is not None and ds.delays else choice.delay
 
 
 def expected_stages(plan: RunPlan, spec: PipelineSpec) -> int:

@@ -87,7 +87,7 @@ def _bic(est: Estimate | None, scorer: Scorer, N: int) -> float | None:
     if not s2 > 0:
         return None
     # α and τ are shared by both fits (a searched prior carries them): not counted
-    p = sum(1 for k in est.theta_names if k not in ("alpha", "delay"))
+    p = sum(1 for k in est.theta_names if k != "alpha" and not k.startswith("delay"))
     return N * math.log(s2) + p * math.log(N)
 
 

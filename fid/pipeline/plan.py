@@ -74,13 +74,13 @@ class RunPlan:
     operating_point: OperatingPoint = OperatingPoint("value", "value", 0.0, 0.0)
     ic_mode: str = "off"
 
-    def with_delay(self, delay: float) -> RunPlan:
+    def with_delay(self, delay) -> RunPlan:
         """The plan with u's dead time on every grid.
 
         Parameters
         ----------
-        delay : float
-            τ in s.
+        delay : float or tuple of float
+            τ in s (the first input's), or one per input.
 
         Returns
         -------
@@ -89,17 +89,28 @@ class RunPlan:
         from dataclasses import replace
 
         v = self.validation_grid
+
+        def on(g):
+            return g.with_delays(delay) if isinstance(delay, tuple) else g.with_delay(delay)
+
         return replace(
             self,
-            grid=self.grid.with_delay(delay),
-            estimation_grid=self.estimation_grid.with_delay(delay),
-            validation_grid=None if v is None else v.with_delay(delay),
+            grid=on(self.grid),
+            estimation_grid=on(self.estimation_grid),
+            validation_grid=None if v is None else on(v),
         )
 
     @property
     def held_out(self) -> bool:
         """The end of the log is held out for validation."""
         return self.n_estimation < self.signals.n_samples
+
+
+def _any_delay(delay, k: int) -> bool:
+    """A given dead time that is not zero for every input."""
+    from ..inputs import per_input_delays
+
+    return bool(delay) and any(per_input_delays(delay, k))
 
 
 def plan_run(signals: Signals, spec: PipelineSpec, validation: Signals | None = None) -> RunPlan:
@@ -150,21 +161,24 @@ def plan_run(signals: Signals, spec: PipelineSpec, validation: Signals | None = 
             raise IdentifiabilityError(f"input {name!r} is constant: it does not excite the model")
     warnings: list[str] = []
     grid = make_grid(op.deviations(signals), spec.intersample)
-    if spec.delay != 0 and signals.n_inputs > 1:
+    if spec.delay == "auto" and signals.n_inputs > 1 and "auto" in (spec.alpha, spec.n, spec.m):
         raise SpecError(
-            "--delay is for one input: several inputs with dead times are not done yet "
-            "(docs/delay.md)"
+            "--delay auto with several inputs needs α, n and m given (not auto), or give the "
+            "inputs their dead times (--delay 0.3,0.5; docs/delay.md)"
         )
-    if spec.delay != 0 and op.fit_u0:
+    if op.fit_u0 and (spec.delay == "auto" or _any_delay(spec.delay, signals.n_inputs)):
         raise SpecError(
             "--u0 estimate with --delay is not done yet (the level's columns would be delayed "
             "too): give u0 as a value or first (docs/delay.md)"
         )
     if spec.delay != "auto" and spec.delay:
+        from ..inputs import per_input_delays
         from .delay import check_delay
 
-        check_delay(float(spec.delay), float(signals.t[-1] - signals.t[0]))
-        grid = grid.with_delay(float(spec.delay))
+        delays = per_input_delays(spec.delay, signals.n_inputs)
+        for tau in delays:
+            check_delay(tau, float(signals.t[-1] - signals.t[0]))
+        grid = grid.with_delays(delays)
     methods = list(spec.methods)
     if op.fit_u0 or op.fit_y0:
         methods, dropped = _offsets_only(methods, op)
@@ -179,7 +193,7 @@ def plan_run(signals: Signals, spec: PipelineSpec, validation: Signals | None = 
     val_grid = None
     if validation is not None:
         split = _validation_record(signals, validation)
-        val_grid = make_grid(op.deviations(validation), spec.intersample).with_delay(grid.delay)
+        val_grid = make_grid(op.deviations(validation), spec.intersample).with_delays(grid.delays)
     ic = spec.ic == "on"
     if ic:
         no_ic = names_where(methods, "estimates_x0", False)

@@ -67,7 +67,7 @@ def simulate_run(
     noise_std: float = 0.0,
     seed: int = 0,
     intersample: str = "zoh",
-    delay: float = 0.0,
+    delay=0.0,
     u0: float = 0.0,
     y0: float = 0.0,
 ) -> SimulationRun:
@@ -103,13 +103,13 @@ def simulate_run(
         ``numpy.random.SeedSequence(seed)``.
     intersample : str
         How u moves between samples: ``zoh`` or ``foh``; or one per input (``"zoh,foh"``).
-    delay : float
-        Dead time τ ≥ 0 of u in s (G(s)e^{-τs}, exact for any τ; shorter than the record); one
-        input only.
+    delay : float, str or sequence of float
+        Dead time τ ≥ 0 of u in s (G(s)e^{-τs}, exact for any τ; shorter than the record); or
+        one per input (``"0.3,0.5"``: y = Σ_i N_i/D u_i(t − τ_i)).
     u0, y0 : float
         The rest levels (the plant at rest at (u0, y0) before t0): y = y0 + G(p)[u − u0]. A
         generated (first) input is written as u0 + the excitation; an input file's u is taken
-        as is.
+        as is. With several inputs, u0 is the first input's (the others rest at 0).
 
     Returns
     -------
@@ -124,7 +124,7 @@ def simulate_run(
     """
     from ..excitation import check_finite_output
     from ..fractional import CommensurateTF, simulate
-    from ..inputs import per_input
+    from ..inputs import per_input, per_input_delays
 
     nums = _numerators(num)
     k = len(nums)
@@ -159,16 +159,15 @@ def simulate_run(
     meta["input"] = input_meta[0]
     if k > 1:
         meta["inputs"] = input_meta
-    if delay and k > 1:
-        raise SpecError("--delay is for one input: several inputs with dead times are not done yet")
+    taus = per_input_delays(delay, k)
     from ..excitation import KINDS
 
     if u0 and kinds[0] in KINDS:  # the excitation is the deviation from the rest level
         us[0] = u0 + us[0]
-    r = simulate(G, us[0] - u0 if u0 else us[0], dt, x0=x0, intersample=hows[0], delay=delay)
+    r = simulate(G, us[0] - u0 if u0 else us[0], dt, x0=x0, intersample=hows[0], delay=taus[0])
     y_clean = np.asarray(r.y) + y0
-    for Gi, ui, how in zip(models[1:], us[1:], hows[1:], strict=True):
-        y_clean = y_clean + simulate(Gi, ui, dt, intersample=how).y
+    for Gi, ui, how, tau in zip(models[1:], us[1:], hows[1:], taus[1:], strict=True):
+        y_clean = y_clean + simulate(Gi, ui, dt, intersample=how, delay=tau).y
     noise = np.random.default_rng(noise_seed).standard_normal(t.size) * noise_std
     columns = {"t": t}
     if k == 1:
@@ -190,8 +189,10 @@ def simulate_run(
             "intersample": ",".join(hows) if k > 1 else hows[0],
         }
     )
-    if delay:  # recorded only when there is one: records without stay as they were
-        meta["delay"] = float(delay)
+    if any(taus):  # recorded only when there is one: records without stay as they were
+        meta["delay"] = taus[0]
+        if k > 1:
+            meta["delays"] = list(taus)
     if u0 or y0:  # only when set: the shipped sample files' metadata stays as it was
         meta.update({"u0": u0, "y0": y0})
     return SimulationRun(columns=columns, model=G, meta=meta, extra_models=tuple(models[1:]))
