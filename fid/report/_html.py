@@ -143,13 +143,37 @@ def _source(doc: dict) -> str:
             f"<p><b>Signals</b> {'; '.join(parts)}; time from the "
             f"{html.escape(time.get(t, t))}{extra}</p>"
         )
-    cols = inp.get("columns") or {}
+    cols = dict(inp.get("columns") or {})
+    inputs = (doc.get("model") or {}).get("inputs") or []
+    if cols and len(inputs) > 1:  # several inputs: name every input column
+        cols["u"] = ", ".join(str(i.get("name")) for i in inputs)
     if cols:
         named = ", ".join(
             f"{k} = <code>{html.escape(str(v))}</code>" for k, v in cols.items() if v is not None
         )
         return f"<p><b>Signals</b> columns {named}</p>"
     return ""
+
+
+def _m_text(doc: dict) -> str:
+    """m, or one m per input (``2,1``) when there are several."""
+    inputs = (doc.get("model") or {}).get("inputs") or []
+    if len(inputs) > 1:
+        return ",".join(str(len(i.get("num") or [])) for i in inputs)
+    return str(doc["structure"]["m"])
+
+
+def _observer_line(doc: dict) -> str:
+    """The observer's mode, a_o and innovation RMS, or why none ran."""
+    obs = doc.get("observer")
+    if not obs:
+        several = len((doc.get("model") or {}).get("inputs") or []) > 1
+        why = " (the observers are single-input)" if several else ""
+        return f"<p><b>Observer</b> not run{why}</p>"
+    return (
+        f"<p><b>Observer</b> {html.escape(str(obs.get('mode', '—')))}, "
+        f"a_o = {_round(obs.get('ao'))}, innovation RMS {_round(obs.get('innovation_rms'))}</p>"
+    )
 
 
 def _validation_section(doc: dict) -> str:
@@ -271,7 +295,6 @@ def write_html(
     tick = progress or (lambda done, total: None)
     st = doc["structure"]
     warn = "".join(f"<li>{html.escape(w)}</li>" for w in doc["warnings"])
-    obs = doc.get("observer") or {}
     panels = time_panels(doc, cols, zoom=zoom)
     figs = "".join(f"<h2>{html.escape(title)}</h2>{_img(title, png)}" for title, png in panels)
     tick(3, 4)
@@ -352,15 +375,14 @@ ul.others {{ font-size: 0.9em; color: #444; }}
 <code>{doc["input"]["sha256"][:16]}…</code></p>
 {_source(doc)}
 {sampling}
-<p><b>Structure</b> α = {st["alpha"]:g}{alpha_mode}, n = {st["n"]}, m = {st["m"]}{order_note};
+<p><b>Structure</b> α = {st["alpha"]:g}{alpha_mode}, n = {st["n"]}, m = {_m_text(doc)}{order_note};
 prefilter <code>{html.escape(doc["prefilter"]["spec"])}</code>; u {doc["intersample"]["u"]}, y
 linear; selected <b>{html.escape(str(doc["selected"]))}</b>
 ({html.escape(doc["selection_rule"])})</p>
 {model_txt}
 {_table(doc)}
 {_initial_state(doc)}
-<p><b>Observer</b> {html.escape(str(obs.get("mode", "—")))}, a_o = {_round(obs.get("ao"))},
-innovation RMS {_round(obs.get("innovation_rms"))}</p>
+{_observer_line(doc)}
 {"<h2>Warnings</h2><ul class='warn'>" + warn + "</ul>" if warn else ""}
 {_validation_section(doc)}
 {_alpha_section(doc)}

@@ -205,3 +205,21 @@ def test_order_search_with_several_inputs(fid, logs, tmp_path):
     assert doc["structure_search"]["chosen"] == {"n": 2, "m": 2}
     assert all(row["m"] == 2 for row in doc["structure_search"]["table"])
     _check_model(doc, methods=("srivc",))
+
+
+def test_html_names_every_input_and_says_why_no_observer_ran(fid, tmp_path):
+    # the page's header lines (not only the tables) know the run has two inputs
+    from fid.report._html import _m_text, _observer_line, _source
+
+    doc = {
+        "input": {"columns": {"t": "t", "u": "u1", "y": "y"}},
+        "model": {"inputs": [{"name": "u1", "num": [1.0, 2.0]}, {"name": "u2", "num": [0.5]}]},
+        "structure": {"m": 2},
+        "observer": None,
+    }
+    assert "u = <code>u1, u2</code>" in _source(doc)
+    assert _m_text(doc) == "2,1"
+    assert "not run (the observers are single-input)" in _observer_line(doc)
+    one = {"model": {"inputs": [{"name": "u", "num": [1.0]}]}, "structure": {"m": 1}}
+    assert _m_text(one) == "1"
+    assert _observer_line({**one, "observer": None}) == "<p><b>Observer</b> not run</p>"
