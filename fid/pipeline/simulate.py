@@ -40,12 +40,21 @@ class SimulationRun:
     extra_models: tuple[CommensurateTF, ...] = ()
 
     def describe(self) -> str:
-        """The model as text: G, or G1·u1 + G2·u2 + … for several inputs."""
-        if not self.extra_models:
-            return str(self.model)
-        return " + ".join(
-            f"{G}·u{i}" for i, G in enumerate((self.model, *self.extra_models), start=1)
-        )
+        """The model as text: G, or G1·u1 + G2·u2 + … for several inputs, with each input's
+        dead time (e^{-τs}) and the rest levels (y = y0 + G·(u − u0)) when there are any."""
+        models = (self.model, *self.extra_models)
+        delays = list(self.meta.get("delays") or [self.meta.get("delay") or 0.0])
+        delays += [0.0] * (len(models) - len(delays))
+        u0, y0 = self.meta.get("u0") or 0.0, self.meta.get("y0") or 0.0
+        terms = []
+        for i, (G, tau) in enumerate(zip(models, delays, strict=False), start=1):
+            u = "u" if len(models) == 1 else f"u{i}"
+            if i == 1 and u0:
+                u = f"({u} − {u0:g})"
+            lag = f"·e^(−{tau:g}s)" if tau else ""
+            terms.append(f"{G}{lag}" if u == "u" and len(models) == 1 else f"{G}{lag}·{u}")
+        text = " + ".join(terms)
+        return f"{y0:g} + {text}" if y0 else text
 
 
 def _check_nonneg(value: float, name: str) -> float:

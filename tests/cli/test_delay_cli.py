@@ -261,3 +261,16 @@ def test_delay_auto_with_several_inputs_needs_the_structure(two_delayed, tmp_pat
     r = fid("fit", log, "-o", tmp_path / "run", *args, "--delay", "auto")
     assert r.rc == 3 and r.err.count("\n") == 1, r.err
     assert r.err.startswith("fid: error: --delay auto with several inputs needs α, n and m given")
+
+
+def test_simulate_message_names_the_delays_and_levels(fid, tmp_path):
+    # fid simulate's one-line summary says what was simulated: each input's e^(−τs), the levels
+    rc = fid(*["simulate", "-o", str(tmp_path / "a.csv"), "--num", "1", "--den", "1,1",
+              "--alpha", "0.5", "--delay", "0.3", "--y0", "2", "--u0", "0.5",
+              "--duration", "5"])  # fmt: skip
+    assert rc.rc == 0, rc.err
+    assert "model 2 + (1) / (s^0.5 + 1)·e^(−0.3s)·(u − 0.5)" in rc.err
+    two = ["--num", "1", "--num", "0.5", "--den", "1,1", "--alpha", "0.5", "--delay", "0.2,0.4"]
+    rc = fid("simulate", "-o", str(tmp_path / "b.csv"), *two, "--duration", "5")
+    assert rc.rc == 0, rc.err
+    assert "e^(−0.2s)·u1 + (0.5) / (s^0.5 + 1)·e^(−0.4s)·u2" in rc.err
