@@ -80,19 +80,19 @@ def _offsets_ls(f: Filtered, *, ic: bool, y0: bool, u0: bool) -> Estimate:
     if f.ic_cols is None or f.step_col is None:
         raise ValueError("prefilter was run without offsets=True")
     n, m = f.structure.n, f.structure.m
-    k0 = n + m
+    k0 = f.structure.n_params  # [a; b; b of the other inputs]; the levels are y0 and u1's u0
     phi, z = f.design(False)
     basis = np.column_stack([f.step_col, f.ic_cols[:, ::-1]])  # s^{kα−1}/F, k = 0 … n
     if f.rows is not None:
         basis = basis[f.rows]
     flags = dict(ic=ic, y0=y0, u0=u0)
-    keep, U = level_basis(basis, phi[:, k0 - 1], n, m, **flags)
+    keep, U = level_basis(basis, phi[:, n + m - 1], n, m, **flags)
     theta, resid, sigma2, cov, cond = solve_ls(np.hstack([phi, basis[:, keep]]), z, "ls")
 
     def levels(th):
         a, b, _ = to_physical(f, th[:k0])
         b, x0, yy, uu = map_levels(a, b, th[k0:], keep, n, m, U=U, **flags)
-        out = [th[:n], b, x0, [yy] if y0 else [], [uu] if u0 else []]
+        out = [th[:n], b, th[n + m : k0], x0, [yy] if y0 else [], [uu] if u0 else []]
         return np.concatenate([np.asarray(v, dtype=float) for v in out])
 
     g, cov_g = delta_method(levels, theta, cov)

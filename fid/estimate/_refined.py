@@ -208,9 +208,9 @@ def srivc(
     theta_prev = np.concatenate([a, b, x0 if ic else [], offsets])
     converged, step = False, np.inf
     fy = fu = fx = Phi = Z = z = x_hat = None
-    if levels and len(ms) > 1:
+    if u0 and len(ms) > 1:
         raise IdentifiabilityError(
-            f"{method}: rest levels are estimated for one input only; give them as values"
+            f"{method}: u0 is estimated with one input only; give it as a value or first"
         )
     for it in range(1, max_iter + 1):
         # the last iteration's columns (and z, x̂: views of them) freed first
@@ -272,9 +272,11 @@ def srivc(
             m = ms[0]
 
             def physical(th, keep=keep, U=U, at=(y0_hat, u0_hat), m=m):
-                b_, x0_, yy, uu = map_levels(th[:n], th[n : n + m], th[n + m :], keep, n, m,
+                # the other inputs' b (th[n + m : n + nb]) pass through; the level is y's
+                b_, x0_, yy, uu = map_levels(th[:n], th[n : n + m], th[n + nb :], keep, n, m,
                                              U=U, **flags)  # fmt: skip
-                out = [th[:n], b_, x0_, [at[0] + yy] if y0 else [], [at[1] + uu] if u0 else []]
+                out = [th[:n], b_, th[n + m : n + nb], x0_, [at[0] + yy] if y0 else [],
+                       [at[1] + uu] if u0 else []]  # fmt: skip
                 return np.concatenate([np.asarray(v, dtype=float) for v in out])
 
             theta, cov = delta_method(physical, theta, cov)

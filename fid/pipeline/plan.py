@@ -149,10 +149,10 @@ def plan_run(signals: Signals, spec: PipelineSpec, validation: Signals | None = 
             "a step test with y0 estimated cannot determine x(0) too (the free response, "
             "y0 and the gain trade off): give --y0 VALUE|first, or --ic off|auto"
         )
-    if (op.fit_u0 or op.fit_y0) and signals.n_inputs > 1:
+    if op.fit_u0 and signals.n_inputs > 1:
         raise SpecError(
-            "--u0/--y0 estimate: rest levels are estimated for one input only; give them as "
-            "values or first with several inputs"
+            "--u0 estimate: an input's rest level is estimated with one input only; give u0 "
+            "as a value or first with several inputs (--y0 estimate is fine)"
         )
     # the first input's excitation is judged against its rest level (a step test is one);
     # the others' must vary

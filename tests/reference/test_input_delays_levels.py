@@ -1,13 +1,14 @@
 """Per-input dead times together with known rest levels (the two merged features):
 y = y0 + N1/D (u1 − u0)(t − τ1) + N2/D u2(t − τ2), the plant at rest at (u0, y0) before t0.
 
-The rest level is the first input's (with several inputs a level is given, not estimated). The
-reference is the exact simulation of the deviations (tests/reference/test_delay.py and
-test_simulate_exact.py check it); the log is u1 = u0 + the excitation, y = y0 + the response.
-Noise-free, srivc and oe must recover θ to ≤ 1e-6 (as test_input_delays.py: at their fixed
-point the output error is zero on exact data), and ŷ (score's code, with the levels) must be
-the log's y: a level dropped or applied to the wrong input, or a delay applied to the level,
-leaves an error of the level's size (u0 = 0.4, y0 = −1.2 against y of order 1).
+The rest level is the first input's (with several inputs u0 is given, not estimated; y0 may be
+estimated: test_multi_input_y0.py). The reference is the exact simulation of the deviations
+(tests/reference/test_delay.py and test_simulate_exact.py check it); the log is u1 = u0 + the
+excitation, y = y0 + the response. Noise-free, srivc and oe must recover θ to ≤ 1e-6 (as
+test_input_delays.py: at their fixed point the output error is zero on exact data), and ŷ
+(score's code, with the levels) must be the log's y: a level dropped or applied to the wrong
+input, or a delay applied to the level, leaves an error of the level's size (u0 = 0.4,
+y0 = −1.2 against y of order 1).
 """
 
 import numpy as np
@@ -84,9 +85,9 @@ def test_the_levels_matter():
     assert np.max(np.abs(_theta(est) - TRUE)) > 1e-2
 
 
-@pytest.mark.parametrize("level", ["u0", "y0"])
-def test_estimating_a_level_with_several_delayed_inputs_is_refused(level):
+def test_estimating_u0_with_several_delayed_inputs_is_refused():
+    # --y0 estimate with several inputs is fitted (tests/reference/test_multi_input_y0.py)
     spec = build_spec(alpha=ALPHA, n=2, m="2,1", intersample="zoh,foh", methods="srivc",
-                      delay=",".join(map(str, TAUS)), **{level: "estimate"})  # fmt: skip
-    with pytest.raises(SpecError, match="rest levels are estimated for one input only"):
+                      delay=",".join(map(str, TAUS)), u0="estimate")  # fmt: skip
+    with pytest.raises(SpecError, match="--u0 estimate: an input's rest level is estimated"):
         fit_run(_signals(), spec)

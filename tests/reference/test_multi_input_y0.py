@@ -1,0 +1,91 @@
+"""``--y0 estimate`` with several inputs: y = y0 + N1/D (u1 − u0)(t − τ1) + N2/D u2(t − τ2).
+
+y0 is one constant of the output, so it does not care how many inputs there are: ls and srivc
+give it the level columns s^{kα−1}/F (the other inputs' numerators pass through unchanged), oe
+has it as a parameter. The reference is the exact simulation of the deviations
+(tests/reference/test_delay.py and test_simulate_exact.py check it); the log is u1 = u0 + the
+excitation, y = 21.5 + the response (the level is ~20× the response: a level that leaked into
+a numerator or was dropped is far outside the tolerances). Noise-free, srivc and oe recover θ
+and y0 to ≤ 1e-6 (at their fixed point the output error is zero on exact data); ls's
+regression on filtered data is biased by the filter's discretisation (1e-3 on θ, as in
+test_input_delays_levels.py's setting), so its tolerance is 5e-3 on θ and 1e-3 on y0.
+"""
+
+import numpy as np
+import pytest
+
+from fid.errors import SpecError
+from fid.fractional import CommensurateTF, simulate
+from fid.pipeline.fit import fit_run
+from fid.spec import build_spec
+from fid.types import Signals, Source
+
+ALPHA, DEN = 0.7, [1.0, 3.0, 2.5]
+NUM1, NUM2 = [1.0, 2.0], [0.5]
+TRUE = np.array([3.0, 2.5, 1.0, 2.0, 0.5])  # a1 a2 b1 b2 b1_u2
+DT, N = 0.01, 3001
+Y0 = 21.5
+TAUS = (0.234, 0.517)
+
+
+def _signals(u0, taus):
+    t = DT * np.arange(N)
+    rng = np.random.default_rng(3)
+    e1 = np.repeat(rng.choice([-1.0, 1.0], N // 40 + 1), 40)[:N]  # held, the deviation u1 − u0
+    u2 = np.sin(0.9 * t) + 0.6 * np.sin(2.7 * t + 0.4) + 0.3 * np.sin(6.1 * t)  # linear
+    y = simulate(CommensurateTF(NUM1, DEN, ALPHA), e1, DT, intersample="zoh", delay=taus[0]).y
+    y = y + simulate(CommensurateTF(NUM2, DEN, ALPHA), u2, DT, intersample="foh",
+                     delay=taus[1]).y  # fmt: skip
+    return Signals(
+        t=t, u=u0 + e1, y=Y0 + y, names={"t": "t", "u": "u1", "y": "y"},
+        source=Source("mem", "0", "csv"), dt=DT, u_extra=(u2,), u_extra_names=("u2",),
+    )  # fmt: skip
+
+
+def _theta(est):
+    return np.concatenate([est.a, est.b, *est.b_extra])
+
+
+@pytest.mark.parametrize("u0", [0.0, 0.4])
+@pytest.mark.parametrize("taus", [(0.0, 0.0), TAUS], ids=["no-delay", "delays"])
+def test_y0_estimated_with_two_inputs(u0, taus):
+    delay = ",".join(map(str, taus)) if any(taus) else 0
+    spec = build_spec(alpha=ALPHA, n=2, m="2,1", intersample="zoh,foh", methods="ls,srivc,oe",
+                      delay=delay, u0=u0, y0="estimate")  # fmt: skip
+    rec = fit_run(_signals(u0, taus), spec)
+    y = np.asarray(rec.signals.y)
+    for m, tol_theta, tol_y0 in (("ls", 5e-3, 1e-3), ("srivc", 1e-6, 1e-6), ("oe", 1e-6, 1e-6)):
+        est = rec.results[m].estimate
+        np.testing.assert_allclose(_theta(est), TRUE, rtol=0, atol=tol_theta, err_msg=m)
+        assert est.y0 == pytest.approx(Y0, abs=tol_y0), m
+        assert est.theta_names[-1] == "y0" and "u0" not in est.theta_names, m
+        assert est.u0 == u0, m  # the known level, filled in
+        se = float(np.sqrt(est.cov[-1, -1]))  # y0's standard error: finite, a parameter's
+        assert np.isfinite(se) and se >= 0, m
+        if m != "ls":
+            assert np.max(np.abs(rec.results[m].y_hat - y)) < 1e-6 * np.max(np.abs(y)), m
+
+
+def test_y0_standard_error_covers_noise():
+    # with output noise the standard error is that of a real parameter: y0's error is within
+    # 4 σ̂ (a 6e-5 chance per method for a Gaussian) and σ̂ is of the noise's order / √N scale
+    sig = _signals(0.4, TAUS)
+    rng = np.random.default_rng(11)
+    noisy = Signals(t=sig.t, u=sig.u, y=np.asarray(sig.y) + 0.05 * rng.standard_normal(N),
+                    names=sig.names, source=sig.source, dt=DT, u_extra=sig.u_extra,
+                    u_extra_names=sig.u_extra_names)  # fmt: skip
+    spec = build_spec(alpha=ALPHA, n=2, m="2,1", intersample="zoh,foh", methods="srivc,oe",
+                      delay=",".join(map(str, TAUS)), u0=0.4, y0="estimate")  # fmt: skip
+    rec = fit_run(noisy, spec)
+    for m in ("srivc", "oe"):
+        est = rec.results[m].estimate
+        se = float(np.sqrt(est.cov[-1, -1]))
+        assert 1e-4 < se < 0.5, m
+        assert abs(est.y0 - Y0) < 4 * se, m
+
+
+def test_u0_estimated_with_two_inputs_is_refused():
+    spec = build_spec(alpha=ALPHA, n=2, m="2,1", intersample="zoh,foh", methods="srivc",
+                      u0="estimate")  # fmt: skip
+    with pytest.raises(SpecError, match="--u0 estimate: an input's rest level is estimated"):
+        fit_run(_signals(0.4, (0.0, 0.0)), spec)
