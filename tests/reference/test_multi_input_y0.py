@@ -66,6 +66,19 @@ def test_y0_estimated_with_two_inputs(u0, taus):
             assert np.max(np.abs(rec.results[m].y_hat - y)) < 1e-6 * np.max(np.abs(y)), m
 
 
+def test_y0_estimated_with_two_inputs_and_x0():
+    # --ic on: x(0) columns beside the level's (the plant starts at rest: x0 = 0)
+    spec = build_spec(alpha=ALPHA, n=2, m="2,1", intersample="zoh,foh", methods="srivc,oe",
+                      delay=",".join(map(str, TAUS)), u0=0.4, y0="estimate", ic="on")  # fmt: skip
+    rec = fit_run(_signals(0.4, TAUS), spec)
+    for m in ("srivc", "oe"):
+        est = rec.results[m].estimate
+        np.testing.assert_allclose(_theta(est), TRUE, rtol=0, atol=1e-6, err_msg=m)
+        np.testing.assert_allclose(est.x0, 0.0, rtol=0, atol=1e-6, err_msg=m)
+        assert est.y0 == pytest.approx(Y0, abs=1e-6), m
+        assert est.theta_names[-3:] == ("x0_1", "x0_2", "y0"), m
+
+
 def test_y0_standard_error_covers_noise():
     # with output noise the standard error is that of a real parameter: y0's error is within
     # 4 σ̂ (a 6e-5 chance per method for a Gaussian) and σ̂ is of the noise's order / √N scale
