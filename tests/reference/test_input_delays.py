@@ -11,33 +11,28 @@ shift) and 0.234 s, 0.517 s (between samples: every filter's kernels on the shif
 import numpy as np
 import pytest
 
-from fid.fractional import CommensurateTF, simulate
 from fid.pipeline.fit import fit_run
 from fid.spec import build_spec
-from fid.types import Signals, Source
+from tests.reference.logs import (
+    TWO_INPUT_ALPHA,
+    TWO_INPUT_DEN,
+    TWO_INPUT_NUMS,
+    TWO_INPUT_TRUTH,
+    nonuniform_two_input_log,
+    theta_all,
+    two_input_log,
+)
 
-ALPHA, DEN = 0.7, [1.0, 3.0, 2.5]
-NUM1, NUM2 = [1.0, 2.0], [0.5]
-TRUE = np.array([3.0, 2.5, 1.0, 2.0, 0.5])  # a1 a2 b1 b2 b1_u2
+ALPHA, DEN, (NUM1, NUM2) = TWO_INPUT_ALPHA, TWO_INPUT_DEN, TWO_INPUT_NUMS
+TRUE = TWO_INPUT_TRUTH  # a1 a2 b1 b2 b1_u2
 DT, N = 0.01, 3001
 
 
 def _signals(taus, hows=("zoh", "foh")):
-    t = DT * np.arange(N)
-    rng = np.random.default_rng(3)
-    u1 = np.repeat(rng.choice([-1.0, 1.0], N // 40 + 1), 40)[:N]  # held
-    u2 = np.sin(0.9 * t) + 0.6 * np.sin(2.7 * t + 0.4) + 0.3 * np.sin(6.1 * t)  # linear
-    y = simulate(CommensurateTF(NUM1, DEN, ALPHA), u1, DT, intersample=hows[0], delay=taus[0]).y
-    y = y + simulate(CommensurateTF(NUM2, DEN, ALPHA), u2, DT, intersample=hows[1],
-                     delay=taus[1]).y  # fmt: skip
-    return Signals(
-        t=t, u=u1, y=y, names={"t": "t", "u": "u1", "y": "y"},
-        source=Source("mem", "0", "csv"), dt=DT, u_extra=(u2,), u_extra_names=("u2",),
-    )  # fmt: skip
+    return two_input_log(taus, hows)
 
 
-def _theta(est):
-    return np.concatenate([est.a, est.b, *est.b_extra])
+_theta = theta_all
 
 
 @pytest.fixture(scope="module", params=[(0.23, 0.51), (0.234, 0.517)], ids=["grid", "subsample"])
@@ -112,24 +107,8 @@ def test_non_uniform_two_delayed_inputs_exact():
     # as test_several_inputs.py's non-uniform case, with τ1 = 0.2345 s and τ2 = 0.4567 s (not
     # multiples of the 1 ms grid): u1 held and u2 linear between the kept samples, simulated
     # exactly on that grid with the delays, y read at the samples; srivc recovers θ to 1e-6
-    h, n_fine, taus = 0.001, 20001, (0.2345, 0.4567)
-    rng = np.random.default_rng(5)
-    steps = rng.integers(7, 14, size=n_fine // 7)  # intervals of 7 … 13 ms
-    rows = np.concatenate([[0], np.cumsum(steps)])
-    rows = rows[rows < n_fine]
-    g = np.arange(rows[-1] + 1)
-    t = h * g
-    u1_s = np.repeat(rng.choice([-1.0, 1.0], rows.size // 30 + 1), 30)[: rows.size]
-    u2_s = np.sin(0.9 * t[rows]) + 0.5 * np.sin(2.3 * t[rows] + 0.3)
-    u1_g = u1_s[np.searchsorted(rows, g, side="right") - 1]
-    u2_g = np.interp(g, rows, u2_s)
-    y_g = simulate(CommensurateTF(NUM1, DEN, ALPHA), u1_g, h, intersample="zoh", delay=taus[0]).y
-    y_g = y_g + simulate(CommensurateTF(NUM2, DEN, ALPHA), u2_g, h, intersample="foh",
-                         delay=taus[1]).y  # fmt: skip
-    sig = Signals(
-        t=t[rows], u=u1_s, y=y_g[rows], names={"t": "t", "u": "u1", "y": "y"},
-        source=Source("mem", "0", "csv"), dt=None, u_extra=(u2_s,), u_extra_names=("u2",),
-    )  # fmt: skip
+    taus = (0.2345, 0.4567)
+    sig = nonuniform_two_input_log(taus)
     spec = build_spec(alpha=ALPHA, n=2, m="2,1", intersample="zoh,foh", methods="srivc",
                       delay="0.2345,0.4567")  # fmt: skip
     rec = fit_run(sig, spec)

@@ -15,35 +15,30 @@ import numpy as np
 import pytest
 
 from fid.errors import SpecError
-from fid.fractional import CommensurateTF, simulate
 from fid.pipeline.fit import fit_run
 from fid.spec import build_spec
-from fid.types import Signals, Source
+from fid.types import Signals
+from tests.reference.logs import (
+    TWO_INPUT_ALPHA,
+    TWO_INPUT_DEN,
+    TWO_INPUT_NUMS,
+    TWO_INPUT_TRUTH,
+    theta_all,
+    two_input_log,
+)
 
-ALPHA, DEN = 0.7, [1.0, 3.0, 2.5]
-NUM1, NUM2 = [1.0, 2.0], [0.5]
-TRUE = np.array([3.0, 2.5, 1.0, 2.0, 0.5])  # a1 a2 b1 b2 b1_u2
+ALPHA, DEN, (NUM1, NUM2) = TWO_INPUT_ALPHA, TWO_INPUT_DEN, TWO_INPUT_NUMS
+TRUE = TWO_INPUT_TRUTH  # a1 a2 b1 b2 b1_u2
 DT, N = 0.01, 3001
 Y0 = 21.5
 TAUS = (0.234, 0.517)
 
 
 def _signals(u0, taus):
-    t = DT * np.arange(N)
-    rng = np.random.default_rng(3)
-    e1 = np.repeat(rng.choice([-1.0, 1.0], N // 40 + 1), 40)[:N]  # held, the deviation u1 − u0
-    u2 = np.sin(0.9 * t) + 0.6 * np.sin(2.7 * t + 0.4) + 0.3 * np.sin(6.1 * t)  # linear
-    y = simulate(CommensurateTF(NUM1, DEN, ALPHA), e1, DT, intersample="zoh", delay=taus[0]).y
-    y = y + simulate(CommensurateTF(NUM2, DEN, ALPHA), u2, DT, intersample="foh",
-                     delay=taus[1]).y  # fmt: skip
-    return Signals(
-        t=t, u=u0 + e1, y=Y0 + y, names={"t": "t", "u": "u1", "y": "y"},
-        source=Source("mem", "0", "csv"), dt=DT, u_extra=(u2,), u_extra_names=("u2",),
-    )  # fmt: skip
+    return two_input_log(taus, u0=u0, y0=Y0)
 
 
-def _theta(est):
-    return np.concatenate([est.a, est.b, *est.b_extra])
+_theta = theta_all
 
 
 @pytest.mark.parametrize("u0", [0.0, 0.4])

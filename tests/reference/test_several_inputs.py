@@ -15,41 +15,31 @@ from fid.fractional import CommensurateTF, simulate
 from fid.pipeline.fit import fit_run
 from fid.pipeline.search import XATOL
 from fid.spec import build_spec
-from fid.types import Signals, Source
+from tests.reference.logs import (
+    TWO_INPUT_ALPHA,
+    TWO_INPUT_DEN,
+    TWO_INPUT_NUMS,
+    TWO_INPUT_TRUTH,
+    nonuniform_two_input_log,
+    theta_all,
+    two_input_log,
+)
 
-ALPHA, DEN = 0.7, [1.0, 3.0, 2.5]
-NUM1, NUM2 = [1.0, 2.0], [0.5]
-TRUE = np.array([3.0, 2.5, 1.0, 2.0, 0.5])  # a1 a2 b1 b2 b1_u2
+ALPHA, DEN, (NUM1, NUM2) = TWO_INPUT_ALPHA, TWO_INPUT_DEN, TWO_INPUT_NUMS
+TRUE = TWO_INPUT_TRUTH  # a1 a2 b1 b2 b1_u2
 DT, N = 0.01, 3001
 
 
 def _inputs():
-    t = DT * np.arange(N)
-    rng = np.random.default_rng(3)
-    held = np.repeat(rng.choice([-1.0, 1.0], N // 40 + 1), 40)[:N]  # piecewise constant
-    linear = np.sin(0.9 * t) + 0.6 * np.sin(2.7 * t + 0.4) + 0.3 * np.sin(6.1 * t)
-    return t, held, linear
+    s = two_input_log()
+    return s.t, s.u, s.u_extra[0]
 
 
 def _signals(y_noise=0.0, seed=0, hows=("zoh", "foh")):
-    t, u1, u2 = _inputs()
-    y = simulate(CommensurateTF(NUM1, DEN, ALPHA), u1, DT, intersample=hows[0]).y
-    y = y + simulate(CommensurateTF(NUM2, DEN, ALPHA), u2, DT, intersample=hows[1]).y
-    y = y + y_noise * np.random.default_rng(seed).standard_normal(N)
-    return Signals(
-        t=t,
-        u=u1,
-        y=y,
-        names={"t": "t", "u": "u1", "y": "y"},
-        source=Source("mem", "0", "csv"),
-        dt=DT,
-        u_extra=(u2,),
-        u_extra_names=("u2",),
-    )
+    return two_input_log(hows=hows, noise=y_noise, seed=seed)
 
 
-def _theta(est):
-    return np.concatenate([est.a, est.b, *est.b_extra])
+_theta = theta_all
 
 
 @pytest.fixture(scope="module")
@@ -118,29 +108,7 @@ def test_non_uniform_two_inputs_exact():
     # fid's grid (median interval / 10 = 1 ms here) holds each input as stated, so srivc
     # recovers θ to the 1e-6 (measured 5e-13 relative: at convergence its equation
     # error is the output error, zero here, whatever y does between samples)
-    h, n_fine = 0.001, 20001
-    rng = np.random.default_rng(5)
-    steps = rng.integers(7, 14, size=n_fine // 7)  # intervals of 7 … 13 ms
-    rows = np.concatenate([[0], np.cumsum(steps)])
-    rows = rows[rows < n_fine]
-    g = np.arange(rows[-1] + 1)
-    t = h * g
-    u1_s = np.repeat(rng.choice([-1.0, 1.0], rows.size // 30 + 1), 30)[: rows.size]
-    u2_s = np.sin(0.9 * t[rows]) + 0.5 * np.sin(2.3 * t[rows] + 0.3)
-    u1_g = u1_s[np.searchsorted(rows, g, side="right") - 1]
-    u2_g = np.interp(g, rows, u2_s)
-    y_g = simulate(CommensurateTF(NUM1, DEN, ALPHA), u1_g, h, intersample="zoh").y
-    y_g = y_g + simulate(CommensurateTF(NUM2, DEN, ALPHA), u2_g, h, intersample="foh").y
-    sig = Signals(
-        t=t[rows],
-        u=u1_s,
-        y=y_g[rows],
-        names={"t": "t", "u": "u1", "y": "y"},
-        source=Source("mem", "0", "csv"),
-        dt=None,
-        u_extra=(u2_s,),
-        u_extra_names=("u2",),
-    )
+    sig = nonuniform_two_input_log()
     spec = build_spec(alpha=ALPHA, n=2, m="2,1", intersample="zoh,foh", methods="srivc")
     rec = fit_run(sig, spec)
     assert "non-uniform" in rec.grid_note
