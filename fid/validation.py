@@ -23,7 +23,7 @@ import math
 from dataclasses import asdict, dataclass
 
 import numpy as np
-from scipy import fft, stats
+from scipy import fft, special  # special, not stats: stats costs ~0.4 s to import
 
 from .errors import DataError, SpecError
 
@@ -218,13 +218,24 @@ def _start_transient(e: np.ndarray) -> tuple[float, bool]:
         return 1.0, False
     first, second = float(np.mean(e[:k] ** 2)), float(np.mean(e[k : 2 * k] ** 2))
     ratio = first / ms_rest
-    limit = max(float(stats.f.ppf(START_LEVEL, k, rest.size)), START_RATIO)
+    limit = max(float(special.fdtri(k, rest.size, START_LEVEL)), START_RATIO)
     return ratio, bool(ratio > limit and first > second)
+
+
+def binom_ppf(q: float, n: int, p: float) -> int:
+    """The q-quantile of Binomial(n, p): the smallest k with P(K ≤ k) ≥ q.
+
+    ``scipy.stats.binom.ppf`` without importing scipy.stats; the CDF is compared with q less a
+    relative 1e-10, as scipy does, so that a CDF landing on q by round-off counts (equal to
+    scipy's for n < 2000 and the levels used, tested).
+    """
+    cdf = special.bdtr(np.arange(n + 1), n, p)
+    return int(np.searchsorted(cdf, q * (1 - 1e-10)))
 
 
 def _count_rule(r: np.ndarray, sd: float, n_lags: int, level: float):
     """Bound, Bonferroni bound, lags outside, lags allowed and the verdict for |r| of sd ``sd``."""
-    bound = float(stats.norm.ppf((1 + level) / 2)) * sd
-    peak_bound = float(stats.norm.ppf(1 - (1 - level) / (2 * n_lags))) * sd
-    outside, allowed = int(np.sum(r > bound)), int(stats.binom.ppf(level, n_lags, 1 - level))
+    bound = float(special.ndtri((1 + level) / 2)) * sd
+    peak_bound = float(special.ndtri(1 - (1 - level) / (2 * n_lags))) * sd
+    outside, allowed = int(np.sum(r > bound)), binom_ppf(level, n_lags, 1 - level)
     return bound, peak_bound, outside, allowed, outside <= allowed and float(r.max()) <= peak_bound

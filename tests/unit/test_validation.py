@@ -181,3 +181,29 @@ def test_to_dict_is_plain_json():
     assert d["passed"] is False and d["summary"] == r.summary()
     with pytest.raises(ValueError):  # the arrays are read-only, like the frozen dataclass
         r.auto[0] = 2.0
+
+
+def test_quantiles_without_scipy_stats_match_scipy_stats():
+    """validation.py uses scipy.special (0.4 s cheaper to import) for the quantiles of its
+    rules; they must be scipy.stats's to the last integer (binomial) and to 1e-12 (normal, F):
+    ndtri and fdtri are the very functions scipy.stats calls."""
+    from scipy import special, stats
+
+    from fid.validation import binom_ppf
+
+    for n in range(1, 2000, 7):
+        for level in (0.8, 0.9, 0.95, 0.975, 0.99, 0.995, 0.999):
+            assert binom_ppf(level, n, 1 - level) == int(stats.binom.ppf(level, n, 1 - level))
+    for q in (0.5, 0.975, 0.99995):
+        assert abs(special.ndtri(q) - stats.norm.ppf(q)) <= 1e-12
+    for k, m in ((1, 3), (250, 9000), (5000, 990000)):
+        assert abs(special.fdtri(k, m, 0.999) - stats.f.ppf(0.999, k, m)) <= 1e-12
+
+
+def test_the_fit_path_does_not_import_scipy_stats():
+    import subprocess
+    import sys
+
+    code = "import sys, fid.validation, fid.pipeline; print('scipy.stats' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
