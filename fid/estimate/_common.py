@@ -85,33 +85,91 @@ def split_numerators(structure, theta) -> tuple[np.ndarray, ...]:
     return tuple(out)
 
 
-def equilibrated_cond(phi: np.ndarray) -> float:
-    norms = np.linalg.norm(phi, axis=0)
+# rows per block of the blocked QR: a (16384, p+1) block stays in cache, and no (N, p) copy
+# is ever made (a fresh 50 MB copy costs more in page faults than the factorisation itself)
+QR_BLOCK = 16384
+
+
+def _equilibrated_qr(phi: np.ndarray, z: np.ndarray | None = None):
+    """(column norms, R) of the QR factorisation of [Φ/norms | z] (z optional).
+
+    Blocked ("tall-skinny") Householder QR: each block of ``QR_BLOCK`` rows is factorised by
+    LAPACK's dgeqrf, their R's are stacked and factorised once more. The result is the R of
+    the whole matrix (up to the signs of its rows) and, like any Householder QR, backward
+    stable: R carries Φ/norms' singular values and the least-squares solution to the accuracy
+    of an SVD, at ~10× less cost on an (N, p) block. Zero columns keep norm 1 (their R column
+    is zero and the condition number infinite).
+    """
+    from scipy.linalg import lapack
+
+    N, p = phi.shape
+    q = p + (z is not None)
+    # Σ φ² by einsum: np.linalg.norm(axis=0) makes an (N, p) square first, 10× slower
+    norms = np.sqrt(np.einsum("ij,ij->j", phi, phi))
     norms[norms == 0] = 1.0
-    s = np.linalg.svd(phi / norms, compute_uv=False)
+    buf = np.empty((min(QR_BLOCK, N), q), order="F")
+    rs = []
+    for i in range(0, N, QR_BLOCK):
+        m = min(QR_BLOCK, N - i)
+        blk = buf if m == buf.shape[0] else np.empty((m, q), order="F")
+        np.divide(phi[i : i + m], norms, out=blk[:, :p])
+        if z is not None:
+            blk[:, p] = z[i : i + m]
+        rs.append(_r_factor(lapack, blk))
+    r = rs[0] if len(rs) == 1 else _r_factor(lapack, np.asfortranarray(np.vstack(rs)))
+    return norms, r
+
+
+def _r_factor(lapack, a: np.ndarray) -> np.ndarray:
+    """The upper-triangular R (min(m, q), q) of the Fortran-ordered a, which is overwritten."""
+    qr, _, _, info = lapack.dgeqrf(a, overwrite_a=True)
+    if info != 0:  # pragma: no cover (only for an illegal argument)
+        raise RuntimeError(f"LAPACK dgeqrf failed (info={info})")
+    return np.triu(qr[: min(a.shape), :])
+
+
+def _cond_of_r(r: np.ndarray) -> float:
+    """cond(ΦᵀΦ) of the equilibrated columns from R (the same singular values as Φ/norms)."""
+    if not np.all(np.isfinite(r)):
+        return float("inf")
+    s = np.linalg.svd(r, compute_uv=False)
     return float(np.inf if s[-1] == 0 else (s[0] / s[-1]) ** 2)
 
 
+def equilibrated_cond(phi: np.ndarray) -> float:
+    """cond(ΦᵀΦ) with Φ's columns scaled to unit norm (through the QR's R)."""
+    _, r = _equilibrated_qr(phi)
+    return _cond_of_r(r)
+
+
 def solve_ls(phi: np.ndarray, z: np.ndarray, what: str):
-    """θ, residuals, σ̂², cov = σ̂²(ΦᵀΦ)⁻¹ and cond(ΦᵀΦ) (columns equilibrated), or raise."""
+    """θ, residuals, σ̂², cov = σ̂²(ΦᵀΦ)⁻¹ and cond(ΦᵀΦ) (columns equilibrated), or raise.
+
+    One QR of [Φ/norms | z] gives all of it: R = [[R₁, q], [0, ρ]] with R₁ (p, p), so
+    θ = R₁⁻¹q / norms, cond from R₁'s singular values and (ΦᵀΦ)⁻¹ = D⁻¹R₁⁻¹R₁⁻ᵀD⁻¹ (never the
+    normal matrix, whose inverse loses cond·ε). The residuals are recomputed as z − Φθ.
+    """
+    from scipy.linalg import solve_triangular
+
     N, p = phi.shape
     if N <= p:
         raise IdentifiabilityError(
             f"{what} needs more samples than parameters: {N} samples for {p} parameters"
         )
-    cond = equilibrated_cond(phi)
+    norms, r = _equilibrated_qr(phi, z)
+    r1 = r[:p, :p]
+    cond = _cond_of_r(r1)
     if not cond < COND_LIMIT:
         raise IdentifiabilityError(
             f"the input does not excite the model: the {what} regression is rank-deficient "
             f"(condition number of ΦᵀΦ {cond:.3g} ≥ {COND_LIMIT:.0e}); "
             "use a richer input or lower n/m"
         )
-    norms = np.linalg.norm(phi, axis=0)
-    theta_s, *_ = np.linalg.lstsq(phi / norms, z, rcond=None)
-    theta = theta_s / norms
+    theta = solve_triangular(r1, r[:p, p]) / norms
     resid = z - phi @ theta
     sigma2 = float(resid @ resid / (N - p))
-    cov = sigma2 * np.linalg.inv(phi.T @ phi)
+    r1_inv = solve_triangular(r1, np.eye(p))
+    cov = sigma2 * (r1_inv @ r1_inv.T) / np.outer(norms, norms)
     return theta, resid, sigma2, cov, cond
 
 
