@@ -9,7 +9,7 @@ import numpy as np
 
 from ..errors import FidError, IdentifiabilityError
 from ..estimate import COND_WARN
-from ..types import Estimate, Filtered, MethodResult, RecursiveEstimate
+from ..types import Estimate, Filtered, Grid, MethodResult, RecursiveEstimate
 from .clock import StageClock
 from .methods import FitInputs, method
 from .plan import RunPlan
@@ -19,7 +19,7 @@ from .structure import StructureChoice
 if TYPE_CHECKING:
     from ..spec import PipelineSpec
 
-__all__ = ["MethodFits", "fit_methods"]
+__all__ = ["MethodFits", "fit_methods", "with_grid_delays"]
 
 
 @dataclass(frozen=True)
@@ -49,6 +49,7 @@ def fit_methods(
     spec: PipelineSpec,
     scorer: Scorer,
     clock: StageClock,
+    made: dict[str, Estimate] | None = None,
 ) -> MethodFits:
     """Fit every planned method on the prefiltered data and score its model.
 
@@ -68,6 +69,9 @@ def fit_methods(
         Simulates and scores each stable model.
     clock : StageClock
         Progress and timings (stages ``<method>`` and ``simulate <method>``).
+    made : dict of str to Estimate, optional
+        Estimates already made on this prefiltering with the plan's x(0) and levels (see
+        :attr:`FitInputs.made`).
 
     Returns
     -------
@@ -99,6 +103,7 @@ def fit_methods(
             delay_free=choice.delay_free and row.refines_delay,
             fit_u0=op.fit_u0 and row.estimates_offsets,
             fit_y0=op.fit_y0 and row.estimates_offsets,
+            made=made or {},
         )
         try:
             with clock.stage(name):
@@ -112,11 +117,9 @@ def fit_methods(
             continue
         # a trajectory keeps only what the reports read
         recursive = out.for_report() if isinstance(out, RecursiveEstimate) else None
-        est = op.complete(out.final if isinstance(out, RecursiveEstimate) else out)
-        if "delay" not in est.theta_names and est.delay != inputs.grid.delay:
-            est = replace(est, delay=inputs.grid.delay)  # the dead time it was fitted with
-        if "delay" not in est.theta_names and est.delay_extra != inputs.grid.delay_extra:
-            est = replace(est, delay_extra=inputs.grid.delay_extra)  # the other inputs' τ_i
+        est = with_grid_delays(
+            op.complete(out.final if isinstance(out, RecursiveEstimate) else out), inputs.grid
+        )
         del out, inputs
         estimates[name] = est
         if box and not _reads_filtered(plan.methods[i + 1 :], estimates):
@@ -137,6 +140,16 @@ def fit_methods(
             "every method failed: " + "; ".join(f"{k}: {v}" for k, v in failures.items())
         )
     return MethodFits(results, failures, tuple(warnings))
+
+
+def with_grid_delays(est: Estimate, grid: Grid) -> Estimate:
+    """``est`` with the dead times it was fitted with (the grid's known τ_i), unless it
+    estimated them (the regressions fit a given τ but do not record it)."""
+    if "delay" not in est.theta_names and est.delay != grid.delay:
+        est = replace(est, delay=grid.delay)
+    if "delay" not in est.theta_names and est.delay_extra != grid.delay_extra:
+        est = replace(est, delay_extra=grid.delay_extra)  # the other inputs' τ_i
+    return est
 
 
 def _reads_filtered(rest, done: dict[str, Estimate]) -> bool:

@@ -83,9 +83,10 @@ def fit_run(
     ic_decision, plan, choice = decide_initial_state(plan, choice, spec, scorer, clock)
     if choice.delay_free:  # τ̂ again when x(0) was kept and the searches re-ran with it
         plan = plan.with_delay(_estimated_delays(choice))
-    scorer = Scorer(plan)
+    scorer = scorer.rebound(plan)  # the decision's scores stay good when only `ic` changed
     pre = ic_decision.prefiltered  # the x(0) decision's own prefiltering, when it made one
-    ic_decision = replace(ic_decision, prefiltered=None)
+    made = ic_decision.made  # … and its ls fit with the choice made, on that prefiltering
+    ic_decision = replace(ic_decision, prefiltered=None, made={})
     if pre is None:
         pre = prefilter_step(plan, choice.structure, spec, clock)
     else:
@@ -93,7 +94,8 @@ def fit_run(
             pass
     filter_spec, filter_note, box = pre.spec, pre.note, [pre.filtered]
     del pre  # the filtered columns (~80 B per sample) go once no method left reads them
-    fits = fit_methods(plan, box, choice, spec, scorer, clock)
+    fits = fit_methods(plan, box, choice, spec, scorer, clock, made)
+    del made
     chosen = select(fits.results, validated=plan.validation is not None)
     freq = frequency_step(plan, fits.results, clock)
     obs = run_observers(plan, fits.results, chosen.selected, choice.structure, spec, clock)

@@ -59,6 +59,9 @@ class InitialState:
     prefiltered : Prefiltered or None
         The prefiltering (x(0) columns included) the ls-only decision made, for the run's
         prefilter step to reuse when the structure did not change (not in fit.json).
+    made : dict of str to Estimate
+        With that prefiltering, the decision's ls fit with the x(0) choice made, for the ls
+        row to return (not in fit.json; its score is the scorer's memo).
     """
 
     mode: str
@@ -67,6 +70,7 @@ class InitialState:
     bic_without: float | None = None
     note: str = ""
     prefiltered: Prefiltered | None = field(default=None, repr=False, compare=False)
+    made: dict[str, Estimate] = field(default_factory=dict, repr=False, compare=False)
 
     def to_dict(self) -> dict:
         """fit.json ``initial_state``."""
@@ -150,7 +154,9 @@ def decide_initial_state(
             plan, choice, spec, scorer, clock, b_with, b_without, None, None
         )
         if pre is not None and choice.structure == st:  # its columns serve either decision
-            decision = replace(decision, prefiltered=pre)
+            kept = with_x0 if decision.estimate else without
+            made = {"ls": kept} if kept is not None else {}
+            decision = replace(decision, prefiltered=pre, made=made)
         return decision, plan, choice
     with clock.stage("initial state"):
         prior = choice.prior
@@ -192,6 +198,7 @@ def _ls_pair(plan: RunPlan, st, spec: PipelineSpec):
     """ls with and without x(0) on one prefiltering (None where it fails), and that
     prefiltering (the x(0) columns ride along unused when x(0) is not kept)."""
     from ..estimate import least_squares
+    from .estimators import with_grid_delays
     from .fit import prefilter_grid
 
     op = plan.operating_point
@@ -205,8 +212,8 @@ def _ls_pair(plan: RunPlan, st, spec: PipelineSpec):
     f = pre.filtered
     out: list[Estimate | None] = []
     for ic in (True, False):
-        try:
-            out.append(least_squares(f, ic=ic, **levels))
+        try:  # scored with the known dead times they were fitted with
+            out.append(with_grid_delays(least_squares(f, ic=ic, **levels), plan.estimation_grid))
         except FidError:
             out.append(None)
     return out[0], out[1], pre

@@ -10,7 +10,7 @@ abilities. Adding an estimator is one row here and one module in :mod:`fid.estim
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
@@ -54,6 +54,10 @@ class FitInputs:
         row fits a known dead time: ``grid.delay`` delays u in every filter).
     fit_u0, fit_y0 : bool
         Estimate the rest level u0 / y0 (only rows with ``estimates_offsets`` see True).
+    made : dict of str to Estimate
+        Estimates the run made before its methods, on this very prefiltering, structure, x(0)
+        choice and levels (the ``--ic auto`` decision's ls fit): a row returns its own instead
+        of fitting again.
     """
 
     filtered: Filtered
@@ -67,6 +71,7 @@ class FitInputs:
     delay_free: bool = False
     fit_u0: bool = False
     fit_y0: bool = False
+    made: dict[str, Estimate] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -134,6 +139,9 @@ class MethodInfo:
 def _ls(x: FitInputs) -> Estimate:
     from ..estimate import least_squares
 
+    done = x.made.get("ls")
+    if done is not None:
+        return done
     return least_squares(x.filtered, ic=x.ic, y0=x.fit_y0, u0=x.fit_u0)
 
 

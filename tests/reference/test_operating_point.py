@@ -164,3 +164,25 @@ def test_x0_and_a_rest_level_together_are_exact(levels):
     # and --ic auto keeps x(0) on this log (BIC)
     auto = fit_run(s, fid.build_spec(alpha=0.6, n=2, m=2, methods="srivc", y0="estimate"))
     assert auto.initial_state["estimated"] is True
+
+
+def test_the_ls_decision_scores_its_fits_with_the_known_dead_time():
+    # --ic auto with ls alone (no srivc) decides on ls's output-error BIC; with a known dead
+    # time the two ls fits must be simulated with it (they were scored without it before:
+    # σ̂²_oe ~2000× the noise's, BIC −15904 instead of −91741 on this log). The criterion
+    # equals the ls row's own σ̂²_oe, whose fit is the decision's (handed on, not refitted)
+    import math
+
+    run = simulate_run(num=[1.0, 2.0], den=[1.0, 5.0, 10.0], alpha=0.6, input="prbs",
+                       dt=0.01, duration=60.0, delay=0.3, seed=4)  # fmt: skip
+    s = _signals(run.columns, _noisy(run, 30, 5))
+    rec = fit_run(s, fid.build_spec(alpha=0.6, n=2, m=2, methods="ls", delay=0.3))
+    st = rec.initial_state
+    assert st["estimated"] is False
+    r = rec.results["ls"]
+    N = s.n_samples
+    s2 = float(np.mean((np.asarray(s.y) - r.y_hat) ** 2))
+    # the same σ̂² from the same simulation: equal to the last digit of the criterion
+    assert st["bic_without_x0"] == pytest.approx(N * math.log(s2) + 4 * math.log(N), rel=1e-12)
+    sd = np.std(run.columns["y_clean"]) / 10**1.5
+    assert s2 < 2 * sd**2  # the delayed model reproduces y to the noise
