@@ -3,8 +3,14 @@
 Tolerances: the simulator is linear and shift-invariant by construction up to floating point; the
 FFT convolution's round-off is ~1e-15·Σ|Δu|·max|S|, so we allow 1e-10 relative to the output's
 scale. α = 1 against scipy's ZOH discretisation of the observable canonical state space: 1e-11 of
-scale (round-off only; measured ≤ 1e-13). scipy's transfer-function route (tf2ss) is avoided: it
-warns of badly conditioned coefficients and is itself off by ~1e-9 on some of these models.
+scale (round-off only; measured ≤ 1e-13) times the partial fractions' cancellation factor
+κ = max(1, Σ|r_ij|/100) (the largest sum over a state's kernel of its residues' moduli). Poles
+that cluster without being multiple have residues ~1/δ^m that cancel, and the denominator's
+coefficients fix such roots to only ~1e-12: hypothesis found (s + 2)²(s + 1.96875), Σ|r| ≈ 8300,
+off by 1.3e-11 of scale (the same through the mpmath matrix exponential: the error is the
+simulator's, scipy's ZOH is exact to 3e-15 there). scipy's transfer-function route (tf2ss) is
+avoided: it warns of badly conditioned coefficients and is itself off by ~1e-9 on some of these
+models.
 """
 
 import numpy as np
@@ -64,7 +70,32 @@ def test_alpha_one_equals_scipy_zoh(G, seed):
     d = signal.cont2discrete((ss.A, ss.B[:, None], ss.C[None, :], np.zeros((1, 1))), DT, "zoh")
     _, yd, xd = signal.dlsim(d, u)
     scale = max(1.0, np.max(np.abs(xd)))
-    assert np.max(np.abs(r.x - xd)) <= 1e-11 * scale
+    assert np.max(np.abs(r.x - xd)) <= 1e-11 * scale * _cancellation(G, ss)
+
+
+def _cancellation(G, ss):
+    """κ = max(1, Σ|r_ij|/100) over the state kernels' partial fractions (see the docstring)."""
+    from fid.fractional._kernels import poles_of, residues
+    from fid.fractional._realization import canonical_state_numerators
+
+    poles = poles_of(G.den)
+    nums = canonical_state_numerators(np.asarray(G.den), np.asarray(ss.B))
+    total = max(sum(float(np.sum(np.abs(r))) for r in residues(p, poles)) for p in nums)
+    return max(1.0, total / 100.0)
+
+
+def test_clustered_poles_at_alpha_one_stay_within_their_conditioning():
+    # the example hypothesis found: a double pole 0.031 from a simple one
+    from fid.fractional import CommensurateTF
+
+    G = CommensurateTF([-1.0], [1.0, 5.96875, 11.875, 7.875], 1.0)
+    u = _signal(0, 1000)
+    ss = observable_canonical(G)
+    d = signal.cont2discrete((ss.A, ss.B[:, None], ss.C[None, :], np.zeros((1, 1))), DT, "zoh")
+    _, _, xd = signal.dlsim(d, u)
+    err = np.max(np.abs(simulate(G, u, DT).x - xd)) / max(1.0, np.max(np.abs(xd)))
+    assert 50 < _cancellation(G, ss) < 150  # Σ|r| ≈ 8300
+    assert err <= 1e-11 * _cancellation(G, ss)  # measured 1.3e-11
 
 
 @SETTINGS
