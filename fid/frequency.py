@@ -122,7 +122,8 @@ class DataResponse:
     Attributes
     ----------
     omega : ndarray, shape (K,)
-        The Welch bins, rad/s (0 and the Nyquist bin excluded).
+        The Welch bins, rad/s (0 and the Nyquist bin excluded), or the mean ω of each
+        log-spaced band of them (see :func:`data_response`).
     response : ndarray of complex
         H(jω).
     magnitude_db, phase_deg : ndarray
@@ -132,6 +133,8 @@ class DataResponse:
         γ²(ω) ∈ [0, 1]: the share of y's power at ω that is linear in u.
     nperseg : int
         Welch segment length (samples).
+    max_bins_per_point : int
+        The most Welch bins averaged into one point (1: none averaged).
     """
 
     omega: np.ndarray
@@ -140,6 +143,7 @@ class DataResponse:
     phase_deg: np.ndarray
     coherence: np.ndarray
     nperseg: int
+    max_bins_per_point: int = 1
 
 
 def excited_band(u, dt: float, *, level: float = 1e-2) -> tuple[float, float]:
@@ -159,11 +163,11 @@ def excited_band(u, dt: float, *, level: float = 1e-2) -> tuple[float, float]:
     tuple of float
         (ω_lo, ω_hi), rad/s.
     """
-    from scipy.signal import welch
+    from .spectra import welch_densities
 
     u = np.asarray(u, dtype=float)
     nper = _nperseg(u.size)
-    f, p = welch(u - u.mean(), fs=1.0 / dt, nperseg=nper)
+    f, p = welch_densities([u - u.mean()], 1.0 / dt, nper)
     w = 2 * math.pi * f[1:]
     p = p[1:]
     if p.size == 0 or not np.any(p > 0):
@@ -384,10 +388,23 @@ def _nperseg(N: int) -> int:
     return int(max(min(N, 16), N // 8))
 
 
+# At most this many points in the nonparametric estimate: above it (logs of more than ~64k
+# samples, whose N/8 Welch segments give N/16 bins) the bins are averaged in log-spaced bands
+MAX_DATA_POINTS = 4000
+
+
 def data_response(
     u, y, dt: float, *, intersample: str = "zoh", nperseg: int | None = None
 ) -> DataResponse:
     """The Welch estimate H = S_uy/S_uu of G, hold-corrected, with the coherence.
+
+    The three spectra S_uu, S_yy and S_uy come from one set of segment transforms
+    (:func:`fid.spectra.welch_densities`: scipy's Welch defaults, Hann window, 50 %
+    overlap). With more than
+    :data:`MAX_DATA_POINTS` bins they are summed in log-spaced bands (relative width
+    (ω_max/ω_min)^{1/MAX_DATA_POINTS}; a band holding one bin is that bin), and H and γ²
+    formed from the sums: frequency smoothing on top of Welch's segment averaging, so the
+    estimate's variance falls where a log axis crowds bins together.
 
     Parameters
     ----------
@@ -404,21 +421,29 @@ def data_response(
     -------
     DataResponse
     """
-    from scipy.signal import coherence, csd, welch
+    from .spectra import welch_densities
 
     u = np.asarray(u, dtype=float)
     y = np.asarray(y, dtype=float)
     nper = _nperseg(u.size) if nperseg is None else int(nperseg)
-    fs = 1.0 / dt
-    f, puu = welch(u, fs=fs, nperseg=nper)
-    _, puy = csd(u, y, fs=fs, nperseg=nper)  # conj(U)·Y averaged: S_uy
-    _, coh = coherence(u, y, fs=fs, nperseg=nper)
+    # S_uy = mean conj(U)·Y
+    f, puu, pyy, puy = welch_densities([u, y], 1.0 / dt, nper, pairs=[(0, 1)])
     keep = slice(1, -1) if nper % 2 == 0 else slice(1, None)
-    w = 2 * math.pi * f[keep]
+    w, puu, pyy, puy = 2 * math.pi * f[keep], puu[keep], pyy[keep], puy[keep]
+    bands = 1
+    if w.size > MAX_DATA_POINTS:
+        edges = np.geomspace(w[0], w[-1], MAX_DATA_POINTS + 1)
+        idx = np.clip(np.searchsorted(edges, w, side="right") - 1, 0, MAX_DATA_POINTS - 1)
+        starts = np.flatnonzero(np.r_[True, idx[1:] != idx[:-1]])
+        counts = np.diff(np.r_[starts, w.size])
+        bands = int(counts.max())
+        w = np.add.reduceat(w, starts) / counts  # the band's mean ω
+        puu, pyy, puy = (np.add.reduceat(x, starts) for x in (puu, pyy, puy))
     with np.errstate(invalid="ignore", divide="ignore"):
-        H = puy[keep] / puu[keep] / hold_response(w, dt, intersample)
+        H = puy / puu / hold_response(w, dt, intersample)
+        coh = np.abs(puy) ** 2 / (puu * pyy)
     ok = np.isfinite(H) & (np.abs(H) > 0)
-    H, coh_k, w = H[ok], np.clip(coh[keep][ok], 0.0, 1.0), w[ok]
+    H, coh_k, w = H[ok], np.clip(np.nan_to_num(coh[ok]), 0.0, 1.0), w[ok]
     return DataResponse(
         omega=w,
         response=H,
@@ -426,6 +451,7 @@ def data_response(
         phase_deg=DEG * np.angle(H),
         coherence=coh_k,
         nperseg=nper,
+        max_bins_per_point=bands,
     )
 
 

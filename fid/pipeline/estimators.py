@@ -143,8 +143,20 @@ def fit_methods(
 
 
 def with_grid_delays(est: Estimate, grid: Grid) -> Estimate:
-    """``est`` with the dead times it was fitted with (the grid's known τ_i), unless it
-    estimated them (the regressions fit a given τ but do not record it)."""
+    """``est`` with the dead times it was fitted with, unless it estimated them.
+
+    Parameters
+    ----------
+    est : Estimate
+        A fit on ``grid`` (the regressions fit the grid's τ_i but do not record them).
+    grid : Grid
+        The grid it was fitted on, with the known dead times.
+
+    Returns
+    -------
+    Estimate
+        ``est`` with ``delay`` and ``delay_extra`` those of the grid.
+    """
     if "delay" not in est.theta_names and est.delay != grid.delay:
         est = replace(est, delay=grid.delay)
     if "delay" not in est.theta_names and est.delay_extra != grid.delay_extra:

@@ -104,7 +104,17 @@ class Scorer:
         self._memo: dict[tuple, Score] = {}
 
     def rebound(self, plan: RunPlan) -> Scorer:
-        """A scorer of ``plan``, sharing this one's memo when ``plan`` holds the same data."""
+        """A scorer of ``plan``, sharing this one's memo when ``plan`` holds the same data.
+
+        Parameters
+        ----------
+        plan : RunPlan
+            The run to score against (``--ic auto`` sets only ``ic``: the memo is shared).
+
+        Returns
+        -------
+        Scorer
+        """
         new = Scorer(plan)
         if all(_same(getattr(plan, k), getattr(self.plan, k)) for k in _READS):
             new._memo = self._memo

@@ -161,11 +161,11 @@ def default_omega(y: np.ndarray, dt: float, alpha: float) -> tuple[float, float]
     SpecError
         y is constant.
     """
-    from scipy.signal import welch
+    from ..spectra import welch_densities
 
     y = np.asarray(y, dtype=float)
     nper = int(min(y.size, max(256, 2 ** int(np.log2(max(y.size // 8, 1))))))
-    f, p = welch(y - y.mean(), fs=1.0 / dt, nperseg=nper)
+    f, p = welch_densities([y - y.mean()], 1.0 / dt, nper)
     c = np.cumsum(p)
     if not c[-1] > 0:
         raise SpecError("output y is constant: nothing to identify (cannot choose a prefilter)")

@@ -46,7 +46,8 @@ def frequency_json(freq) -> dict | None:
     dict or None
         ``omega``, ``band``, ``band_method``, ``methods.<m>`` (``magnitude_db``, ``phase_deg``,
         ``magnitude_db_lo/_hi``, ``phase_deg_lo/_hi``), ``data`` (``omega``, ``magnitude_db``,
-        ``phase_deg``, ``coherence``, ``nperseg``, ``hold_corrected``) and ``truth``.
+        ``phase_deg``, ``coherence``, ``nperseg``, ``max_bins_per_point``, ``method``) and
+        ``truth``.
     """
     if freq is None:
         return None
@@ -64,7 +65,9 @@ def frequency_json(freq) -> dict | None:
             "phase_deg": _num(d.phase_deg),
             "coherence": _num(d.coherence),
             "nperseg": d.nperseg,
-            "method": "welch S_uy/S_uu, divided by the hold's response",
+            "max_bins_per_point": d.max_bins_per_point,
+            "method": "welch S_uy/S_uu, divided by the hold's response"
+            + ("" if d.max_bins_per_point == 1 else "; bins summed in log-spaced bands"),
         },
         "truth": None
         if freq.truth is None

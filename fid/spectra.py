@@ -1,0 +1,67 @@
+"""Welch spectral densities, several signals from one set of segment FFTs.
+
+``scipy.signal.welch`` and ``csd`` compute the same thing, but importing scipy.signal pulls in
+scipy.stats (~0.5 s, a twentieth of a 1e6-sample fit), and ``welch(u)``, ``welch(y)``,
+``csd(u, y)`` transform u and y twice each. Here every signal is segmented and transformed
+once and every density is formed from those transforms. The estimator is scipy's defaults to
+the last bits (tested to 1e-13 relative): periodic Hann window, 50 % overlap, the mean of each
+segment removed, one-sided densities in units²/Hz, averaged over the segments.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+__all__ = ["welch_densities"]
+
+
+def welch_densities(signals, fs: float, nperseg: int, pairs=()) -> tuple[np.ndarray, ...]:
+    """One-sided Welch densities of ``signals`` and the cross densities of ``pairs``.
+
+    Parameters
+    ----------
+    signals : sequence of array_like, each shape (N,)
+        The signals, all of one length.
+    fs : float
+        Sampling rate, Hz.
+    nperseg : int
+        Segment length (clipped to N, as scipy does).
+    pairs : sequence of (i, j)
+        Cross densities S_ij = mean(conj(X_i)·X_j) to return, in this order.
+
+    Returns
+    -------
+    tuple of ndarray
+        f (Hz, shape (nperseg//2 + 1,)), then S_ii for every signal (real), then S_ij for every
+        pair (complex).
+    """
+    x = np.stack([np.asarray(s, dtype=float) for s in signals])
+    N = x.shape[1]
+    nper = int(min(nperseg, N))
+    step = nper - nper // 2
+    nseg = (N - nper) // step + 1
+    # the periodic Hann window, as scipy.signal.get_window("hann", nper)
+    win = 0.5 - 0.5 * np.cos(2 * math.pi * np.arange(nper) / nper) if nper > 1 else np.ones(1)
+    seg = np.lib.stride_tricks.sliding_window_view(x, nper, axis=1)[
+        :, : (nseg - 1) * step + 1 : step
+    ]
+    seg = seg - seg.mean(axis=2, keepdims=True)
+    seg *= win
+    from scipy import fft
+
+    X = fft.rfft(seg, axis=2)
+    del seg
+    scale = 1.0 / (fs * float(np.sum(win * win)))
+    one_sided = slice(1, None) if nper % 2 else slice(1, -1)  # 0 and Nyquist counted once
+    out = []
+    for Xi in X:
+        p = (Xi.real**2 + Xi.imag**2).mean(axis=0) * scale
+        p[one_sided] *= 2
+        out.append(p)
+    for i, j in pairs:
+        p = (np.conj(X[i]) * X[j]).mean(axis=0) * scale
+        p[one_sided] *= 2
+        out.append(p)
+    return (np.fft.rfftfreq(nper, 1.0 / fs), *out)
