@@ -6,7 +6,7 @@ divide-and-conquer ("relaxed") scheme: pairs (j, k) inside the same leaf block o
 are summed directly, as the samples arrive; every other pair is covered exactly once by the
 node of the binary tree over the blocks at which j and k part: when the stream reaches that
 node's middle i, the contribution of x[i-L, i) to y[i, i+L) (L = B·2^s, s the number of
-trailing zeros of i/B) is added by one FFT convolution. Total cost O(N log² N), and the result
+trailing zeros of i/B) is added by one FFT convolution. Total cost O(N log² N) (each node one circular FFT convolution of length 2L), and the result
 equals the offline convolution up to FFT round-off (tested to 1e-9 relative against filtering
 the final sequence offline).
 """
@@ -38,7 +38,10 @@ class OnlineConvolver:
         if L not in self._kernel_fft:
             from scipy import fft
 
-            nfft = fft.next_fast_len(3 * L, real=True)
+            # x[i−L, i) * h[0, 2L) is 3L − 1 long, but only its terms L … 2L − 1 are wanted:
+            # a circular convolution of length 2L wraps the terms 2L … 3L − 2 onto 0 … L − 2,
+            # which are not read, so 2L (a power of two: LEAF is one) is exact
+            nfft = 2 * L
             seg = self.h[: 2 * L]
             self._kernel_fft[L] = (nfft, fft.rfft(seg, nfft, axis=0))
         return self._kernel_fft[L]
