@@ -6,9 +6,10 @@ divide-and-conquer ("relaxed") scheme: pairs (j, k) inside the same leaf block o
 are summed directly, as the samples arrive; every other pair is covered exactly once by the
 node of the binary tree over the blocks at which j and k part: when the stream reaches that
 node's middle i, the contribution of x[i-L, i) to y[i, i+L) (L = B·2^s, s the number of
-trailing zeros of i/B) is added by one FFT convolution. Total cost O(N log² N) (each node one circular FFT convolution of length 2L), and the result
-equals the offline convolution up to FFT round-off (tested to 1e-9 relative against filtering
-the final sequence offline).
+trailing zeros of i/B) is added by one circular FFT convolution of length 2L. Total cost
+O(N log² N), and the result equals the offline convolution up to FFT round-off (tested against
+a direct sum in tests/unit/test_online_convolver.py, and to 1e-9 relative against filtering the
+final sequence offline).
 """
 
 from __future__ import annotations
