@@ -183,13 +183,10 @@ def residual_test(e, u, *, lags: int = 25, level: float = 0.99) -> ResidualTest:
         if np.all(x == x[0]):
             raise DataError(f"residual test needs the {what} to vary; {sym} is constant")
     e, u = e - e.mean(), u - u.mean()
-    n = fft.next_fast_len(2 * N, real=True)  # ≥ 2N - 1: linear, not circular, correlation
-    E, U = fft.rfft(e, n), fft.rfft(u, n)
-    c_ee, c_uu = fft.irfft(E * E.conj(), n), fft.irfft(U * U.conj(), n)
-    c_eu = fft.irfft(E * U.conj(), n)  # c_eu[k] = Σ_t e(t+k) u(t), negative k at n+k
-    rho_ee, rho_uu = c_ee[:N] / c_ee[0], c_uu[:N] / c_uu[0]
-    auto_lags, cross_lags, auto = np.arange(M + 1), np.arange(-M, M + 1), rho_ee[: M + 1].copy()
-    cross = c_eu[cross_lags % n] / math.sqrt(c_ee[0] * c_uu[0])
+    c_ee, c_uu, c_eu = _correlations(e, u, M)
+    rho_ee, rho_uu = c_ee / c_ee[0], c_uu / c_uu[0]
+    auto_lags, cross_lags, auto = np.arange(M + 1), np.arange(-M, M + 1), rho_ee.copy()
+    cross = c_eu / math.sqrt(c_ee[0] * c_uu[0])
     # Σ over the shown lags only: summed to N/4 the sample ρ_ee (±1/√N each) times a slowly
     # decaying ρ_uu (multisines) random-walks and can shrink the bound of a white e by 20 %;
     # never below the white-noise bound 1/N
@@ -206,6 +203,31 @@ def residual_test(e, u, *, lags: int = 25, level: float = 0.99) -> ResidualTest:
         max_allowed_auto=aa, max_allowed_cross=ca, white=white, independent=independent,
         auto_peak_bound=apb, cross_peak_bound=cpb, start_ratio=ratio, start_transient=transient,
     )  # fmt: skip
+
+
+# Up to this many lags the correlations are direct sums (4M + 3 dot products of N terms, ~10 ms
+# per million samples at M = 25); beyond, FFTs of length 2N (five, ~0.15 s at N = 1e6) are
+# cheaper
+DIRECT_LAGS = 64
+
+
+def _correlations(e: np.ndarray, u: np.ndarray, M: int):
+    """Σ_t e(t+k)e(t), Σ_t u(t+k)u(t) for k = 0…M and Σ_t e(t+k)u(t) for k = −M…M."""
+    N = e.size
+    if M <= DIRECT_LAGS:
+
+        def lagged(x, y, k):  # Σ_t x(t+k) y(t)
+            return float(np.dot(x[k:], y[: N - k])) if k >= 0 else float(np.dot(x[: N + k], y[-k:]))
+
+        c_ee = np.array([lagged(e, e, k) for k in range(M + 1)])
+        c_uu = np.array([lagged(u, u, k) for k in range(M + 1)])
+        c_eu = np.array([lagged(e, u, k) for k in range(-M, M + 1)])
+        return c_ee, c_uu, c_eu
+    n = fft.next_fast_len(2 * N, real=True)  # ≥ 2N - 1: linear, not circular, correlation
+    E, U = fft.rfft(e, n), fft.rfft(u, n)
+    c_ee, c_uu = fft.irfft(E * E.conj(), n)[: M + 1], fft.irfft(U * U.conj(), n)[: M + 1]
+    c_eu = fft.irfft(E * U.conj(), n)  # c_eu[k] = Σ_t e(t+k) u(t), negative k at n+k
+    return c_ee, c_uu, c_eu[np.arange(-M, M + 1) % n]
 
 
 def _start_transient(e: np.ndarray) -> tuple[float, bool]:

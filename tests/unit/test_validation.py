@@ -207,3 +207,22 @@ def test_the_fit_path_does_not_import_scipy_stats():
     code = "import sys, fid.validation, fid.pipeline; print('scipy.stats' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
+
+
+def test_direct_and_fft_correlations_agree(monkeypatch):
+    # up to DIRECT_LAGS lags the correlations are dot products, beyond it FFTs: the same test
+    # either way (round-off: 1e-12 of the correlations' scale)
+    import fid.validation as v
+
+    rng = np.random.default_rng(7)
+    N = 5000
+    e = _ar1(0.3, N, rng) + 0.2
+    u = rng.standard_normal(N) ** 2
+    direct = residual_test(e, u, lags=40)
+    monkeypatch.setattr(v, "DIRECT_LAGS", 0)
+    by_fft = residual_test(e, u, lags=40)
+    np.testing.assert_allclose(direct.auto, by_fft.auto, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(direct.cross, by_fft.cross, rtol=0, atol=1e-12)
+    assert direct.auto_bound == pytest.approx(by_fft.auto_bound, rel=1e-12)
+    assert direct.cross_bound == pytest.approx(by_fft.cross_bound, rel=1e-12)
+    assert (direct.white, direct.independent) == (by_fft.white, by_fft.independent)
