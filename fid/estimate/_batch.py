@@ -113,7 +113,9 @@ def _offsets_ls(f: Filtered, *, ic: bool, y0: bool, u0: bool) -> Estimate:
     )
 
 
-def noise_compensated_ls(f: Filtered, *, tol: float = 1e-8, max_iter: int = 20) -> Estimate:
+def noise_compensated_ls(
+    f: Filtered, *, tol: float = 1e-8, max_iter: int = 20, start: Estimate | None = None
+) -> Estimate:
     """Noise-compensated least squares (22)-(24) in batch form.
 
     Start from LS; then repeat: v̂ = z - Φ̂θ̂ (the residual of the current model, (23) at the same
@@ -133,6 +135,10 @@ def noise_compensated_ls(f: Filtered, *, tol: float = 1e-8, max_iter: int = 20) 
         Relative step ‖Δθ‖/‖θ‖ below which the iteration has converged.
     max_iter : int, optional
         Largest number of re-estimations.
+    start : Estimate, optional
+        :func:`least_squares` on this very ``f`` (no x(0), no levels): its θ and residuals are
+        the iteration's start, bit for bit what it would compute (used when they do not fit
+        ``f``'s regressors).
 
     Returns
     -------
@@ -147,7 +153,18 @@ def noise_compensated_ls(f: Filtered, *, tol: float = 1e-8, max_iter: int = 20) 
     """
     phi = f.regressors
     z = np.asarray(f.target)
-    theta, resid, *_ = solve_ls(phi, z, "nc-ls")
+    fits = (
+        start is not None
+        and start.method == "ls"
+        and start.x0 is None
+        and start.theta.shape == (phi.shape[1],)
+        and start.residuals is not None
+        and start.residuals.shape == z.shape
+    )
+    if fits:
+        theta, resid = np.asarray(start.theta), np.asarray(start.residuals)  # type: ignore[union-attr]
+    else:
+        theta, resid, *_ = solve_ls(phi, z, "nc-ls")
     n = f.structure.n
     k0 = phi.shape[1]
     conv = noise_convolver(f)

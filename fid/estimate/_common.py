@@ -180,7 +180,11 @@ def noise_convolver(f: Filtered):
 
     def apply(v: np.ndarray) -> np.ndarray:
         v = np.asarray(v, dtype=float)
-        return conv(v) + v[0] * first
+        out = conv(v)
+        if v[0] != 0:  # (+ v₀·first in place: the same sum, no (N, n) temporaries)
+            for j in range(out.shape[1]):
+                out[:, j] += v[0] * first[:, j]
+        return out
 
     return apply
 

@@ -126,8 +126,10 @@ class Convolver:
         X = self.spectrum(x)
         idx = range(self._K.shape[1]) if cols is None else np.arange(self._K.shape[1])[cols]
         out = np.empty((self.N, len(idx)))
+        buf = np.empty_like(X)  # one product buffer for every column (no fresh 16 MB each)
         for i, j in enumerate(idx):  # a column at a time: no (nfft, k) temporaries
-            out[:, i] = self._inverse(self._K[:, j] * X)
+            np.multiply(self._K[:, j], X, out=buf)
+            out[:, i] = self._inverse(buf, overwrite=True)
         return out[:, 0] if self.single else out
 
     def spectrum(self, x: np.ndarray) -> np.ndarray:
@@ -147,10 +149,10 @@ class Convolver:
 
         return fft.rfft(np.asarray(x, dtype=float), self.nfft, workers=-1)
 
-    def _inverse(self, X: np.ndarray) -> np.ndarray:
+    def _inverse(self, X: np.ndarray, overwrite: bool = False) -> np.ndarray:
         from scipy import fft
 
-        return fft.irfft(X, self.nfft, workers=-1)[: self.N]
+        return fft.irfft(X, self.nfft, workers=-1, overwrite_x=overwrite)[: self.N]
 
     def finish(self, X: np.ndarray) -> np.ndarray:
         """First N samples of the inverse of spectra X (nfft//2+1, c): (N, c), its own array

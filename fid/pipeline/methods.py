@@ -148,7 +148,11 @@ def _ls(x: FitInputs) -> Estimate:
 def _nc_ls(x: FitInputs) -> Estimate:
     from ..estimate import noise_compensated_ls
 
-    return noise_compensated_ls(x.filtered, tol=x.spec.nc_tol, max_iter=x.spec.nc_max_iter)
+    # ls on the same regression, when it ran first: its θ and residuals are nc-ls's start
+    start = x.earlier.get("ls")
+    return noise_compensated_ls(
+        x.filtered, tol=x.spec.nc_tol, max_iter=x.spec.nc_max_iter, start=start
+    )
 
 
 def _rls(x: FitInputs) -> RecursiveEstimate:
