@@ -685,9 +685,8 @@ def bench_kernels(quick):
 @section("search")
 def bench_search(quick):
     """--alpha auto against one srivc fit (from ls) on the same data, measured in the same run;
-    imports warmed first (scipy.signal is imported by the default prefilter)."""
+    imports warmed first (scipy.optimize: the searches' covariance)."""
     import scipy.optimize  # noqa: F401
-    import scipy.signal  # noqa: F401
 
     from fid.estimate import least_squares, srivc
     from fid.pipeline import search_alpha
@@ -725,9 +724,8 @@ def bench_search(quick):
 def _bench_delay_search(quick):
     """--delay auto (α given) against one srivc fit with τ known, on the same delayed record
     (the paper's plant with τ = 0.37 s, σ = 0.01), measured in the same run; imports warmed
-    first (scipy.signal is imported by the default prefilter)."""
+    first (scipy.optimize: oe)."""
     import scipy.optimize  # noqa: F401
-    import scipy.signal  # noqa: F401
 
     from fid.estimate import least_squares, srivc
     from fid.pipeline.delay import best_lag, default_max_delay, search_delay
@@ -825,7 +823,7 @@ def bench_fit_process(quick):
                 *("--m", "2", "--prefilter", "svf:4,4", "--method", "ls,nc-ls,rls"),
                 *("--ao", "6,8"),
             ]
-            runs = [_run_process(fit) for _ in range(1 if N >= 10**6 else 3)]
+            runs = [_run_process(fit) for _ in range(3)]  # the median of three, also at 1e6
             t = statistics.median(r[0] for r in runs)
             c = statistics.median(r[2] for r in runs)
             rss = statistics.median(r[1] for r in runs)
