@@ -10,8 +10,10 @@ nothing from x(0) but pays n·ln N; a log that starts away from rest has a decay
 only x(0) explains. ``--ic on|off`` force the choice.
 
 Cost: the fit without x(0) is usually already made (the searches run without it) and is handed
-on to the srivc row; the one with x(0) starts from it with the α search's looser stopping rule
-(finished to full tolerance and handed on when x(0) is kept). When x(0) is kept after a
+on to the srivc row; the one with x(0) starts from it (x(0) = 0; from ls with x(0) when a rest
+level is estimated) with the α search's looser stopping rule (finished to full tolerance and
+handed on when x(0) is kept): 2 srivc iterations on the paper's plant at rest, where starting
+from ls took 4 and a prefiltering. When x(0) is kept after a
 search, the search is redone with x(0) (only then: an at-rest log pays one short srivc fit).
 """
 
@@ -168,7 +170,12 @@ def decide_initial_state(
                 without = srivc_at(grid, st, ic=False, **common)  # type: ignore[arg-type]
             except FidError:
                 without = None
-        start = None  # ls with x(0): a better start than the fit without it (biased if kept)
+        # the fit without x(0) is the start (x(0) = 0): a log at rest is already there, and one
+        # far from rest gains so much from x(0) that a loosely converged fit shows it. With a
+        # rest level estimated the level needs ls's start (srivc_at takes no level start)
+        start = None
+        if without is not None and not (op.fit_u0 or op.fit_y0):
+            start = (without.a, without.b_all, None)
         # the criterion is an output error, second order in θ's error: the α search's looser
         # stopping rule ranks as well (the srivc row refits to full tolerance if x(0) is kept)
         loose = {**common, "tol": SEARCH_TOL, "max_iter": SEARCH_MAX_ITER}
