@@ -107,6 +107,11 @@ def trace(ax, t, y, style: str, *, columns: int, label=None, color=None, lw: flo
     else:
         keep = m4(t, y, columns)
         line.set_data(t[keep], y[keep])
+        # set_data does not touch the axes' data limits (plot() had added an empty line):
+        # without this the axes autoscale to ±0.05 around 0, as if the line were not there
+        pts = np.column_stack([t[keep], y[keep]])
+        ax.update_datalim(pts[np.isfinite(pts).all(axis=1)])
+        ax.autoscale_view()
     return line
 
 

@@ -113,3 +113,34 @@ def test_short_series_are_drawn_as_they_are():
     line = trace(ax, T[:400], NOISY[:400], "-", columns=100)
     np.testing.assert_array_equal(line.get_ydata(), NOISY[:400])
     plt.close(fig)
+
+
+@pytest.mark.parametrize(
+    "y, style", [(SMOOTH, "-"), (SMOOTH, "--"), (GAPPY, "-"), (NOISY, "-"), (NOISY, "--")]
+)
+def test_autoscaled_limits_are_the_full_lines(y, style):
+    # the figures of report.html autoscale: a decimated line must set the axes' limits as the
+    # full one does (a smooth series once left them at ±0.05 around 0: a blank whole-record
+    # plot in the sample data's report)
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from fid.report._figures import _columns, trace
+
+    limits = []
+    for draw in (
+        lambda fig, ax: ax.plot(T, y, style),
+        lambda fig, ax: trace(ax, T, y, style, columns=_columns(fig)),
+    ):
+        fig, ax = plt.subplots(figsize=(4, 2))
+        draw(fig, ax)
+        limits.append((ax.get_xlim(), ax.get_ylim()))
+        plt.close(fig)
+    (fx, fy), (ex, ey) = limits
+    # M4 keeps the first and last sample: the same x range; the band spans its columns'
+    # centres, half a column (here 1/1600 of the range) inside; both keep every column's min
+    # and max: the same y range, up to the margins' share of it
+    np.testing.assert_allclose(ex, fx, rtol=0, atol=0.01 * (fx[1] - fx[0]))
+    np.testing.assert_allclose(ey, fy, rtol=0, atol=0.02 * (fy[1] - fy[0]))
