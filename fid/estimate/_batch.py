@@ -200,7 +200,7 @@ def noise_compensated_ls(
         elif n_iter - best_at >= NCLS_PATIENCE:
             stalled = True
             break
-    theta, resid, sigma2, cov, cond = solve_ls(np.hstack([phi, vcols]), z, "nc-ls")
+    theta, resid, sigma2, cov, cond = solve_ls([phi, vcols], z, "nc-ls")
     notes: tuple[str, ...]
     if converged:
         notes = ()

@@ -90,8 +90,26 @@ def split_numerators(structure, theta) -> tuple[np.ndarray, ...]:
 QR_BLOCK = 16384
 
 
-def _equilibrated_qr(phi: np.ndarray, z: np.ndarray | None = None):
-    """(column norms, R) of the QR factorisation of [Φ/norms | z] (z optional).
+def _blocks(phi) -> tuple[np.ndarray, ...]:
+    """Φ as its column blocks: one (N, p) array, or a sequence of (N, p_i) arrays side by side
+    (so that [Φ, V] is never concatenated: a 50 MB copy at 1e6 × 6)."""
+    if isinstance(phi, (list, tuple)):
+        return tuple(np.asarray(b) for b in phi)
+    return (np.asarray(phi),)
+
+
+def _times(blocks: tuple[np.ndarray, ...], theta: np.ndarray) -> np.ndarray:
+    """Φθ for Φ given by its column blocks."""
+    out, k = blocks[0] @ theta[: blocks[0].shape[1]], blocks[0].shape[1]
+    for b in blocks[1:]:
+        out = out + b @ theta[k : k + b.shape[1]]
+        k += b.shape[1]
+    return out
+
+
+def _equilibrated_qr(phi, z: np.ndarray | None = None):
+    """(column norms, R) of the QR factorisation of [Φ/norms | z] (z optional); Φ one array
+    or its column blocks (see :func:`_blocks`).
 
     Blocked ("tall-skinny") Householder QR: each block of ``QR_BLOCK`` rows is factorised by
     LAPACK's dgeqrf, their R's are stacked and factorised once more. The result is the R of
@@ -102,17 +120,23 @@ def _equilibrated_qr(phi: np.ndarray, z: np.ndarray | None = None):
     """
     from scipy.linalg import lapack
 
-    N, p = phi.shape
+    blocks = _blocks(phi)
+    N = blocks[0].shape[0]
+    widths = [b.shape[1] for b in blocks]
+    p = sum(widths)
     q = p + (z is not None)
     # Σ φ² by einsum: np.linalg.norm(axis=0) makes an (N, p) square first, 10× slower
-    norms = np.sqrt(np.einsum("ij,ij->j", phi, phi))
+    norms = np.sqrt(np.concatenate([np.einsum("ij,ij->j", b, b) for b in blocks]))
     norms[norms == 0] = 1.0
     buf = np.empty((min(QR_BLOCK, N), q), order="F")
     rs = []
     for i in range(0, N, QR_BLOCK):
         m = min(QR_BLOCK, N - i)
         blk = buf if m == buf.shape[0] else np.empty((m, q), order="F")
-        np.divide(phi[i : i + m], norms, out=blk[:, :p])
+        k = 0
+        for b, w in zip(blocks, widths, strict=True):
+            np.divide(b[i : i + m], norms[k : k + w], out=blk[:, k : k + w])
+            k += w
         if z is not None:
             blk[:, p] = z[i : i + m]
         rs.append(_r_factor(lapack, blk))
@@ -136,14 +160,18 @@ def _cond_of_r(r: np.ndarray) -> float:
     return float(np.inf if s[-1] == 0 else (s[0] / s[-1]) ** 2)
 
 
-def equilibrated_cond(phi: np.ndarray) -> float:
-    """cond(ΦᵀΦ) with Φ's columns scaled to unit norm (through the QR's R)."""
+def equilibrated_cond(phi) -> float:
+    """cond(ΦᵀΦ) with Φ's columns scaled to unit norm (through the QR's R); Φ one array or its
+    column blocks."""
     _, r = _equilibrated_qr(phi)
     return _cond_of_r(r)
 
 
-def solve_ls(phi: np.ndarray, z: np.ndarray, what: str):
+def solve_ls(phi, z: np.ndarray, what: str):
     """θ, residuals, σ̂², cov = σ̂²(ΦᵀΦ)⁻¹ and cond(ΦᵀΦ) (columns equilibrated), or raise.
+
+    Φ is one (N, p) array or a sequence of column blocks [Φ₁, Φ₂, …] (nc-ls's [Φ, V̂]),
+    never concatenated.
 
     One QR of [Φ/norms | z] gives all of it: R = [[R₁, q], [0, ρ]] with R₁ (p, p), so
     θ = R₁⁻¹q / norms, cond from R₁'s singular values and (ΦᵀΦ)⁻¹ = D⁻¹R₁⁻¹R₁⁻ᵀD⁻¹ (never the
@@ -151,12 +179,13 @@ def solve_ls(phi: np.ndarray, z: np.ndarray, what: str):
     """
     from scipy.linalg import solve_triangular
 
-    N, p = phi.shape
+    blocks = _blocks(phi)
+    N, p = blocks[0].shape[0], sum(b.shape[1] for b in blocks)
     if N <= p:
         raise IdentifiabilityError(
             f"{what} needs more samples than parameters: {N} samples for {p} parameters"
         )
-    norms, r = _equilibrated_qr(phi, z)
+    norms, r = _equilibrated_qr(blocks, z)
     r1 = r[:p, :p]
     cond = _cond_of_r(r1)
     if not cond < COND_LIMIT:
@@ -166,7 +195,7 @@ def solve_ls(phi: np.ndarray, z: np.ndarray, what: str):
             "use a richer input or lower n/m"
         )
     theta = solve_triangular(r1, r[:p, p]) / norms
-    resid = z - phi @ theta
+    resid = z - _times(blocks, theta)
     sigma2 = float(resid @ resid / (N - p))
     r1_inv = solve_triangular(r1, np.eye(p))
     cov = sigma2 * (r1_inv @ r1_inv.T) / np.outer(norms, norms)

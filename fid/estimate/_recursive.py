@@ -135,12 +135,11 @@ def recursive_ls(
         )
         if noise:
             conv.advance(vhat, b)
-    full = np.hstack([phi, vcols]) if noise else phi
-    resid = z - full @ th
+    # [Φ, V̂] as two column blocks, never concatenated (48 MB at 1e6)
+    resid = z - phi @ th[:k0] - (vcols @ th[k0:] if noise else 0.0)
     sigma2 = float(resid @ resid / max(N - p, 1))
     cov = sigma2 * P
-    cond = equilibrated_cond(full)
-    del full
+    cond = equilibrated_cond([phi, vcols] if noise else phi)
     # the trajectories are handed over to the result as they are (no read-only copies); c is
     # a view of the frozen θ̂ trajectory
     ta, tb, tc = to_physical(f, handover(traj))

@@ -66,3 +66,15 @@ def test_rank_deficiency_is_refused_with_its_condition_number():
         solve_ls(bad, z, "test")
     with pytest.raises(IdentifiabilityError, match="more samples than parameters"):
         solve_ls(phi[:2], z[:2], "test")
+
+
+def test_column_blocks_solve_the_concatenated_problem():
+    # nc-ls and rls pass [Φ, V̂] as two blocks (never concatenated): the same R, so the same
+    # θ, cov and cond to round-off (the residual's sum runs block by block)
+    N = 2 * QR_BLOCK + 101
+    phi, _, z = _problem(N, [1.0, 10.0, 1e3, 1e-2, 3.0])
+    whole = solve_ls(phi, z, "test")
+    split = solve_ls([phi[:, :3], phi[:, 3:]], z, "test")
+    for a, b in zip(whole, split, strict=True):
+        np.testing.assert_allclose(b, a, rtol=1e-12, atol=1e-14 * np.abs(z).max())
+    assert equilibrated_cond([phi[:, :2], phi[:, 2:]]) == pytest.approx(whole[4], rel=1e-12)
