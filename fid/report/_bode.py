@@ -170,10 +170,19 @@ def bode_section(doc: dict) -> str:
     img, width = png
     fr = doc["frequency_response"]
     lo, hi = fr.get("band") or (float("nan"), float("nan"))
+    data = fr.get("data") or {}
+    k = data.get("max_bins_per_point") or 1
+    summed = (
+        f" (segments of {data.get('nperseg')} samples; up to {int(k)} bins summed in each "
+        "log-spaced band)"
+        if isinstance(k, int | float) and k > 1
+        else ""
+    )
     return (
         "<h2 id='bode'>Frequency response</h2>"
         f"<p>Excited band {lo:.3g}…{hi:.3g} rad/s (shaded). Bands: "
-        f"{html.escape(fr.get('band_method', ''))}. Dots: the data's Welch estimate, opacity = "
+        f"{html.escape(fr.get('band_method', ''))}. Dots: the data's Welch estimate{summed}, "
+        "opacity = "
         f"coherence, drawn where γ² ≥ {COHERENCE_SHOWN} (below it the data do not support any "
         "model); the bottom panel is the coherence itself.</p>"
         f"<img alt='Bode plot' width='{width}' src='data:image/png;base64,{img}'>"

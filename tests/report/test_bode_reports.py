@@ -68,3 +68,38 @@ def test_mcap_has_the_frequency_response(run_dir):
             for _, _, m in make_reader(f).iter_messages(topics=["/fid/frequency_response"])
         ]
     assert msgs == [doc["frequency_response"]]
+
+
+def test_html_says_when_welch_bins_were_summed_in_bands(run_dir):
+    # the sample data (1e4 samples, 625 bins) are not banded; a long log's are, and the
+    # section says so (fit.json's data.max_bins_per_point)
+    from fid.report._bode import bode_section
+
+    doc = json.loads((run_dir / "fit.json").read_text())
+    assert doc["frequency_response"]["data"]["max_bins_per_point"] == 1
+    assert "summed" not in bode_section(doc)
+    doc["frequency_response"]["data"]["max_bins_per_point"] = 7
+    assert "up to 7 bins summed in each log-spaced band" in bode_section(doc)
+
+
+def test_long_logs_welch_estimate_is_at_most_4000_bands():
+    # 2e5 samples: N/8-sample segments give 12499 bins, summed into ≤ 4000 log-spaced bands;
+    # a band of one bin is that bin (the low end), and the coherent band keeps γ² near 1
+    from fid.frequency import MAX_DATA_POINTS, data_response, hold_response
+    from fid.spectra import welch_densities
+
+    rng = np.random.default_rng(3)
+    N = 200_000
+    u = rng.standard_normal(N)
+    y = np.convolve(u, np.exp(-np.arange(400) / 40.0))[:N] + 0.05 * rng.standard_normal(N)
+    d = data_response(u, y, 0.01)
+    assert d.omega.size <= MAX_DATA_POINTS < N // 16
+    assert d.max_bins_per_point > 1
+    # the lowest bins are bands of one: the plain Welch ratio there
+    f, puu, _, puy = welch_densities([u, y], 100.0, N // 8, pairs=[(0, 1)])
+    w = 2 * np.pi * f[1:6]
+    np.testing.assert_allclose(d.omega[:5], w, rtol=1e-15)
+    H = puy[1:6] / puu[1:6] / hold_response(w, 0.01, "zoh")
+    np.testing.assert_allclose(d.response[:5], H, rtol=1e-12)
+    assert np.all(np.diff(d.omega) > 0)
+    assert np.median(d.coherence[d.omega < 10]) > 0.95
