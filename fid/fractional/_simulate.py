@@ -406,11 +406,17 @@ class FilterBank:
         bank's kernel FFTs (computed once, shared by every call), so it costs one inverse FFT
         per output column instead of two per part.
 
+        ``cols`` may instead be a mixing matrix M of shape (k, width): the part then goes
+        through the numerators Σ_k M[k, i] N_k for output column i. A bank of n basis
+        numerators (λ^{n−1} … λ^0 over Q) then serves any n×n family of numerators of degree
+        < n with n kernel transforms instead of n² (the observer, :func:`observer_bank`).
+
         Parameters
         ----------
-        parts : sequence of (array_like, array_like, slice)
+        parts : sequence of (array_like, array_like, slice or ndarray)
             (c, d, cols): the held values c (N,), the slopes d (N,) and the numerators they go
-            through, each group of the same width.
+            through (a slice or list of them, or a (k, width) mixing matrix), each group of the
+            same width.
 
         Returns
         -------
@@ -426,17 +432,32 @@ class FilterBank:
         for c, d, cols in parts:
             c = np.asarray(c, dtype=float)
             d = np.asarray(d, dtype=float)
-            ks, kt = step.kernel_spectra[:, cols], tooth.kernel_spectra[:, cols]
-            if acc is None:
-                acc = np.zeros((ks.shape[0], ks.shape[1]), dtype=complex)
             X = step.spectrum(np.diff(c, prepend=0.0))
             D = tooth.spectrum(self.dt * d) if np.any(d) else None
-            for i in range(ks.shape[1]):  # in place, a column at a time
-                acc[:, i] += ks[:, i] * X
-                if D is not None:
-                    acc[:, i] += kt[:, i] * D
-            if np.any(self.direct[cols]):  # (a strictly proper bank has none)
-                direct = direct + c[:, None] * self.direct[None, cols]
+            if isinstance(cols, np.ndarray) and cols.ndim == 2:  # a mixing matrix (k, width)
+                mix = cols
+                if acc is None:
+                    acc = np.zeros((X.shape[0], mix.shape[1]), dtype=complex)
+                T = np.empty_like(X)
+                for k in range(mix.shape[0]):  # basis response T_k, then its share of each column
+                    np.multiply(step.kernel_spectra[:, k], X, out=T)
+                    if D is not None:
+                        T += tooth.kernel_spectra[:, k] * D
+                    for col in np.flatnonzero(mix[k]):
+                        acc[:, col] += mix[k, col] * T
+                if np.any(self.direct):  # (a strictly proper bank has none)
+                    direct = direct + c[:, None] * (self.direct @ mix)[None, :]
+                del T
+            else:
+                ks, kt = step.kernel_spectra[:, cols], tooth.kernel_spectra[:, cols]
+                if acc is None:
+                    acc = np.zeros((ks.shape[0], ks.shape[1]), dtype=complex)
+                for i in range(ks.shape[1]):  # in place, a column at a time
+                    acc[:, i] += ks[:, i] * X
+                    if D is not None:
+                        acc[:, i] += kt[:, i] * D
+                if np.any(self.direct[cols]):  # (a strictly proper bank has none)
+                    direct = direct + c[:, None] * self.direct[None, cols]
             del c, d, X, D  # this part's signals and spectra, before the next part is made
         if acc is None:
             raise ValueError("apply_piecewise_linear_sum needs at least one part")

@@ -21,12 +21,16 @@ from ..fractional import (
 )
 from ..types import ObserverResult, handover
 
-__all__ = ["default_ao", "observer_bank", "run_observer"]
+__all__ = ["default_ao", "observer_bank", "observer_mixes", "run_observer"]
 
 
 def observer_bank(ao, alpha: float, dt: float, n_samples: int) -> FilterBank:
-    """The kernels of (λI - A_o)^{-1} e_j for every equation j (n² numerators), shareable by
-    several observer runs with the same a_o on the same grid.
+    """The n basis kernels λ^k/D_o(λ), k = n−1 … 0, that every (λI − A_o)^{-1} e_j is made of,
+    shareable by several observer runs with the same a_o on the same grid.
+
+    Each of the n² responses (state i to equation j) has a numerator of degree < n, a
+    combination of the n basis numerators (:func:`observer_mixes`): n kernels and their
+    transforms serve all n² (half the transforms and kernel memory of n² kernels for n = 2).
 
     Parameters
     ----------
@@ -42,7 +46,7 @@ def observer_bank(ao, alpha: float, dt: float, n_samples: int) -> FilterBank:
     Returns
     -------
     FilterBank
-        The n² kernels, rows j·n … (j+1)·n − 1 for equation j.
+        The n basis kernels (numerators: the rows of the identity, highest power first).
 
     Raises
     ------
@@ -52,9 +56,28 @@ def observer_bank(ao, alpha: float, dt: float, n_samples: int) -> FilterBank:
     ao = np.asarray(ao, dtype=float)
     den_o = np.concatenate([[1.0], ao])
     check_stable_poly(den_o, alpha, "observer polynomial (a_o)")
+    return FilterBank(np.eye(ao.size), den_o, alpha, dt, n_samples)
+
+
+def observer_mixes(ao) -> list[np.ndarray]:
+    """For each equation j, the (n, n) matrix M_j with M_j[k, i] the coefficient of λ^{n−1−k}
+    in the numerator of state i's response to equation j (over D_o = λ^n + a_o1 λ^{n−1} + …).
+
+    Parameters
+    ----------
+    ao : array_like
+        a_o, shape (n,).
+
+    Returns
+    -------
+    list of ndarray
+        n matrices (n, n), for :meth:`FilterBank.apply_piecewise_linear_sum` on
+        :func:`observer_bank`.
+    """
+    ao = np.asarray(ao, dtype=float)
+    den_o = np.concatenate([[1.0], ao])
     eye = np.eye(ao.size)
-    nums = np.vstack([canonical_state_numerators(den_o, eye[j]) for j in range(ao.size)])
-    return FilterBank(nums, den_o, alpha, dt, n_samples)
+    return [canonical_state_numerators(den_o, eye[j]).T.copy() for j in range(ao.size)]
 
 
 def default_ao(a_hat: np.ndarray) -> tuple[np.ndarray, float]:
@@ -140,7 +163,8 @@ def run_observer(
     m = b_traj.shape[-1]
     b_traj = np.broadcast_to(b_traj, (N, m))
     den_o = np.concatenate([[1.0], ao])
-    # x̂_i responds to the input of equation j through (λI - A_o)^{-1} e_j: n×n numerators
+    # x̂_i responds to the input of equation j through (λI - A_o)^{-1} e_j: n×n numerators,
+    # each a combination of the bank's n basis kernels (observer_mixes)
     if bank is None:
         bank = observer_bank(ao, alpha, dt, N)
     L = ao[None, :] - a_traj  # (N, n) gains L(t_k) = a_o - â_p(t_k)
@@ -151,9 +175,9 @@ def run_observer(
     du = np.zeros(N)
     if intersample == "foh":
         du[:-1] = np.diff(u) / dt
+    mixes = observer_mixes(ao)
     parts = (  # made one at a time as the sum consumes them
-        (L[:, j] * y + B[:, j] * u, L[:, j] * dy + B[:, j] * du, slice(j * n, (j + 1) * n))
-        for j in range(n)
+        (L[:, j] * y + B[:, j] * u, L[:, j] * dy + B[:, j] * du, mixes[j]) for j in range(n)
     )
     x_hat = bank.apply_piecewise_linear_sum(parts)
     if x0 is not None and np.any(np.asarray(x0) != 0):

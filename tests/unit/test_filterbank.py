@@ -66,3 +66,29 @@ def test_a_bank_that_releases_its_kernels_filters_bit_for_bit_the_same(u_kind):
     np.testing.assert_array_equal(lean.hat, keep.hat)
     np.testing.assert_array_equal(lean.step, keep.step)
     np.testing.assert_array_equal(lean.hat_first, keep.hat_first)
+
+
+def test_a_basis_bank_with_mixing_matrices_equals_the_n_squared_bank():
+    # the observer's n² numerators are combinations of the n basis ones λ^k/Q: the mixed sum
+    # over a bank of n kernels equals the column sum over the bank of all n²
+    from fid.observe import observer_bank
+    from fid.observe._observer import observer_mixes
+
+    ao = np.array([6.0, 8.0])
+    den = np.concatenate([[1.0], ao])
+    eye = np.eye(2)
+    nums = np.vstack([canonical_state_numerators(den, eye[j]) for j in range(2)])
+    rng = np.random.default_rng(6)
+    signals = [(rng.standard_normal(N), rng.standard_normal(N)) for _ in range(2)]
+    full = FilterBank(nums, den, 0.6, DT, N).apply_piecewise_linear_sum(
+        [(c, d, slice(2 * j, 2 * j + 2)) for j, (c, d) in enumerate(signals)]
+    )
+    basis = observer_bank(ao, 0.6, DT, N)
+    assert basis.nums.shape[0] == 2  # n kernels, not n²
+    mixed = basis.apply_piecewise_linear_sum(
+        [(c, d, m) for (c, d), m in zip(signals, observer_mixes(ao), strict=True)]
+    )
+    # the basis responses are combined with a_o's coefficients (Σ|M| = 17 here), which scales
+    # the FFT round-off: 1e-13 of the largest value per unit of Σ|M| (measured 1.1e-13 total)
+    scale = sum(float(np.abs(m).sum()) for m in observer_mixes(ao))
+    np.testing.assert_allclose(mixed, full, rtol=0, atol=1e-13 * scale * np.abs(full).max())
