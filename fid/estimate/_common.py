@@ -90,6 +90,13 @@ def split_numerators(structure, theta) -> tuple[np.ndarray, ...]:
 QR_BLOCK = 16384
 
 
+def column_norms(a: np.ndarray) -> np.ndarray:
+    """The 2-norm of each column of a (N, p) array, by one einsum pass (np.linalg.norm(axis=0)
+    squares an (N, p) copy first: 10× slower at 1e6 × 6, and erratic with the page faults)."""
+    a = np.asarray(a)
+    return np.sqrt(np.einsum("ij,ij->j", a, a))
+
+
 def _blocks(phi) -> tuple[np.ndarray, ...]:
     """Φ as its column blocks: one (N, p) array, or a sequence of (N, p_i) arrays side by side
     (so that [Φ, V] is never concatenated: a 50 MB copy at 1e6 × 6)."""
@@ -125,8 +132,7 @@ def _equilibrated_qr(phi, z: np.ndarray | None = None):
     widths = [b.shape[1] for b in blocks]
     p = sum(widths)
     q = p + (z is not None)
-    # Σ φ² by einsum: np.linalg.norm(axis=0) makes an (N, p) square first, 10× slower
-    norms = np.sqrt(np.concatenate([np.einsum("ij,ij->j", b, b) for b in blocks]))
+    norms = np.concatenate([column_norms(b) for b in blocks])
     norms[norms == 0] = 1.0
     buf = np.empty((min(QR_BLOCK, N), q), order="F")
     rs = []

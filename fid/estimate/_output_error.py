@@ -22,7 +22,7 @@ from ..fractional import (
     stability_margin,
 )
 from ..types import Estimate, Grid, ModelStructure
-from ._common import model_estimate
+from ._common import column_norms, model_estimate
 from ._refined import model_names
 
 __all__ = ["ALPHA_MIN", "OutputErrorModel", "output_error"]
@@ -453,7 +453,7 @@ def gauss_newton_covariance(
 def _gauss_newton(J: np.ndarray, r: np.ndarray):
     """σ̂²(JᵀJ)⁻¹ (columns equilibrated), σ̂² = ‖r‖²/(N - p), and cond(JᵀJ) equilibrated."""
     N, p = J.shape
-    norms = np.linalg.norm(J, axis=0)
+    norms = column_norms(J)
     norms[norms == 0] = 1.0
     Jn = J / norms
     s = np.linalg.svd(Jn, compute_uv=False)

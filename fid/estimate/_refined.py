@@ -18,7 +18,14 @@ import numpy as np
 from ..errors import IdentifiabilityError
 from ..fractional import FilterBank, free_response_columns, stability_margin
 from ..types import Estimate, Grid, ModelStructure
-from ._common import COND_LIMIT, delta_method, level_basis, map_levels, model_estimate
+from ._common import (
+    COND_LIMIT,
+    column_norms,
+    delta_method,
+    level_basis,
+    map_levels,
+    model_estimate,
+)
 
 __all__ = ["model_names", "srivc", "stabilise"]
 
@@ -86,8 +93,8 @@ def _split_b(b: np.ndarray, ms) -> list[np.ndarray]:
 
 def _iv_solve(Phi, Z, z, what):
     """θ with Zᵀ(z - Φθ) = 0, columns equilibrated; cond of the equilibrated ZᵀΦ."""
-    norms = np.linalg.norm(Phi, axis=0)
-    znorm = np.linalg.norm(Z, axis=0)
+    norms = column_norms(Phi)
+    znorm = column_norms(Z)
     norms[norms == 0] = 1.0
     znorm[znorm == 0] = 1.0
     # equilibrated ZᵀΦ scaled after the product: no (N, p) copies of Z and Φ
@@ -105,7 +112,7 @@ def _iv_solve(Phi, Z, z, what):
 
 def _iv_cov(Z: np.ndarray, sigma2: float) -> np.ndarray:
     """σ̂²(ZᵀZ)⁻¹, columns equilibrated."""
-    norms = np.linalg.norm(Z, axis=0)
+    norms = column_norms(Z)
     norms[norms == 0] = 1.0
     scale = np.outer(norms, norms)
     return sigma2 * np.linalg.inv((Z.T @ Z) / scale) / scale
