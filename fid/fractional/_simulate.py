@@ -434,30 +434,23 @@ class FilterBank:
             d = np.asarray(d, dtype=float)
             X = step.spectrum(np.diff(c, prepend=0.0))
             D = tooth.spectrum(self.dt * d) if np.any(d) else None
-            if isinstance(cols, np.ndarray) and cols.ndim == 2:  # a mixing matrix (k, width)
-                mix = cols
-                if acc is None:
-                    acc = np.zeros((X.shape[0], mix.shape[1]), dtype=complex)
-                T = np.empty_like(X)
-                for k in range(mix.shape[0]):  # basis response T_k, then its share of each column
-                    np.multiply(step.kernel_spectra[:, k], X, out=T)
-                    if D is not None:
-                        T += tooth.kernel_spectra[:, k] * D
-                    for col in np.flatnonzero(mix[k]):
+            # a column selection is the mixing matrix that picks those columns
+            mix = _mixing_matrix(cols, len(self.direct))
+            if acc is None:
+                acc = np.zeros((X.shape[0], mix.shape[1]), dtype=complex)
+            T = np.empty_like(X)
+            for k in np.flatnonzero(np.any(mix, axis=1)):  # basis response T_k, then its shares
+                np.multiply(step.kernel_spectra[:, k], X, out=T)
+                if D is not None:
+                    T += tooth.kernel_spectra[:, k] * D
+                for col in np.flatnonzero(mix[k]):
+                    if mix[k, col] == 1.0:
+                        acc[:, col] += T
+                    else:
                         acc[:, col] += mix[k, col] * T
-                if np.any(self.direct):  # (a strictly proper bank has none)
-                    direct = direct + c[:, None] * (self.direct @ mix)[None, :]
-                del T
-            else:
-                ks, kt = step.kernel_spectra[:, cols], tooth.kernel_spectra[:, cols]
-                if acc is None:
-                    acc = np.zeros((ks.shape[0], ks.shape[1]), dtype=complex)
-                for i in range(ks.shape[1]):  # in place, a column at a time
-                    acc[:, i] += ks[:, i] * X
-                    if D is not None:
-                        acc[:, i] += kt[:, i] * D
-                if np.any(self.direct[cols]):  # (a strictly proper bank has none)
-                    direct = direct + c[:, None] * self.direct[None, cols]
+            if np.any(self.direct):  # (a strictly proper bank has none)
+                direct = direct + c[:, None] * (self.direct @ mix)[None, :]
+            del T
             del c, d, X, D  # this part's signals and spectra, before the next part is made
         if acc is None:
             raise ValueError("apply_piecewise_linear_sum needs at least one part")
@@ -632,6 +625,14 @@ class FilterBank:
         if np.any(self.direct[cols]):  # (strictly proper numerators have none: no (N, k) pass)
             out += x[:, None] * self.direct[None, cols]
         return out
+
+
+def _mixing_matrix(cols, k: int) -> np.ndarray:
+    """(k, width) mixing matrix of ``apply_piecewise_linear_sum``'s ``cols``: given as one, or
+    a slice / list of bank columns, which selects them."""
+    if isinstance(cols, np.ndarray) and cols.ndim == 2:
+        return cols
+    return np.eye(k)[:, cols]
 
 
 def split_delay(delay: float, dt: float) -> tuple[int, float]:

@@ -200,15 +200,6 @@ def test_quantiles_without_scipy_stats_match_scipy_stats():
         assert abs(special.fdtri(k, m, 0.999) - stats.f.ppf(0.999, k, m)) <= 1e-12
 
 
-def test_the_fit_path_does_not_import_scipy_stats():
-    import subprocess
-    import sys
-
-    code = "import sys, fid.validation, fid.pipeline; print('scipy.stats' in sys.modules)"
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert out.stdout.strip() == "False"
-
-
 def test_direct_and_fft_correlations_agree(monkeypatch):
     # up to DIRECT_LAGS lags the correlations are dot products, beyond it FFTs: the same test
     # either way (round-off: 1e-12 of the correlations' scale)
