@@ -71,7 +71,7 @@ def fit_methods(
         Progress and timings (stages ``<method>`` and ``simulate <method>``).
     made : dict of str to Estimate, optional
         Estimates already made on this prefiltering with the plan's x(0) and levels (see
-        :attr:`FitInputs.made`).
+        :attr:`FitInputs.made`); ``choice.prior`` joins them as srivc's.
 
     Returns
     -------
@@ -87,6 +87,9 @@ def fit_methods(
     estimates: dict[str, Estimate] = {}
     warnings: list[str] = []
     op = plan.operating_point
+    made = dict(made or {})
+    if choice.prior is not None:  # the searches' (or the x(0) decision's) srivc fit
+        made.setdefault("srivc", choice.prior)
     box = filtered if isinstance(filtered, list) else [filtered]
     del filtered
     for i, name in enumerate(plan.methods):
@@ -98,12 +101,11 @@ def fit_methods(
             spec=spec,
             ic=plan.ic and row.estimates_x0,
             earlier=dict(estimates),
-            prior=choice.prior,
             alpha_free=choice.alpha_free and row.refines_alpha,
             delay_free=choice.delay_free and row.refines_delay,
             fit_u0=op.fit_u0 and row.estimates_offsets,
             fit_y0=op.fit_y0 and row.estimates_offsets,
-            made=made or {},
+            made=made,
         )
         try:
             with clock.stage(name):

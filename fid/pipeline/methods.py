@@ -45,8 +45,6 @@ class FitInputs:
         Estimate x(0) (only rows with ``estimates_x0`` see True).
     earlier : dict of str to Estimate
         The estimates of the methods that ran before this one (a start to reuse).
-    prior : Estimate or None
-        A srivc estimate of this structure that a search already made (converged or not).
     alpha_free : bool
         α was searched, so a row with ``refines_alpha`` refines it jointly.
     delay_free : bool
@@ -55,8 +53,9 @@ class FitInputs:
     fit_u0, fit_y0 : bool
         Estimate the rest level u0 / y0 (only rows with ``estimates_offsets`` see True).
     made : dict of str to Estimate
-        Estimates the run made before its methods, on this very prefiltering, structure, x(0)
-        choice and levels (the ``--ic auto`` decision's ls fit): a row returns its own instead
+        Estimates the run made before its methods, by method: a search's (or the ``--ic auto``
+        decision's) srivc fit, the decision's ls fit on this very prefiltering. A row returns
+        its own (:func:`_made`: this structure, x(0) choice and dead times, converged) instead
         of fitting again.
     """
 
@@ -66,7 +65,6 @@ class FitInputs:
     spec: PipelineSpec
     ic: bool
     earlier: dict[str, Estimate]
-    prior: Estimate | None
     alpha_free: bool
     delay_free: bool = False
     fit_u0: bool = False
@@ -136,10 +134,25 @@ class MethodInfo:
     reads_filtered: bool = True
 
 
+def _made(x: FitInputs, name: str) -> Estimate | None:
+    """The estimate of ``name`` the run already made, when it is the answer to this fit: the
+    same structure, x(0) choice and dead times, and converged."""
+    done = x.made.get(name)
+    if (
+        done is not None
+        and done.structure == x.structure
+        and done.converged
+        and (done.x0 is not None) == x.ic
+        and done.delays == x.grid.delays
+    ):
+        return done
+    return None
+
+
 def _ls(x: FitInputs) -> Estimate:
     from ..estimate import least_squares
 
-    done = x.made.get("ls")
+    done = _made(x, "ls")
     if done is not None:
         return done
     return least_squares(x.filtered, ic=x.ic, y0=x.fit_y0, u0=x.fit_u0)
@@ -177,13 +190,9 @@ def _srivc(x: FitInputs) -> Estimate:
     from ..estimate import srivc
 
     # a search's converged srivc fit of this very structure is the answer: do not fit again
-    if (
-        x.prior is not None
-        and x.prior.structure == x.structure
-        and x.prior.converged
-        and x.prior.delays == x.grid.delays
-    ):
-        return x.prior
+    done = _made(x, "srivc")
+    if done is not None:
+        return done
     start = _start(x, "ls")
     s = x.spec
     return srivc(
