@@ -220,22 +220,30 @@ def plan_run(signals: Signals, spec: PipelineSpec, validation: Signals | None = 
     )
 
 
+def _able_only(
+    methods: list[str], ability: str, value: bool, refusal: str, why: str
+) -> tuple[list[str], list[str]]:
+    """Drop the methods whose row does not have ``ability`` == ``value``, with a note each;
+    when none is left, raise ``refusal`` (``{skipped}`` and ``{verb_s}`` filled in)."""
+    skipped = names_where(methods, ability, not value)
+    if skipped and len(skipped) == len(methods):
+        raise SpecError(
+            refusal.format(skipped=", ".join(skipped), verb_s="s" if len(skipped) == 1 else "")
+        )
+    notes = [f"{m}: skipped — {why}" for m in skipped]
+    return [m for m in methods if m not in skipped], notes
+
+
 def _offsets_only(methods: list[str], op: OperatingPoint) -> tuple[list[str], list[str]]:
     """Drop the methods that cannot estimate u0/y0 (``--u0/--y0 estimate``)."""
     which = " and ".join(n for n, f in (("u0", op.fit_u0), ("y0", op.fit_y0)) if f)
-    skipped = names_where(methods, "estimates_offsets", False)
-    if skipped and len(skipped) == len(methods):
-        raise SpecError(
-            f"--{which.split()[0]} estimate: {', '.join(skipped)} cannot estimate a rest level; "
-            f"use {_listed('estimates_offsets', True, 'or')}, or give the level as a value or "
-            "first"
-        )
-    notes = [
-        f"{m}: skipped — it cannot estimate {which} ({_listed('estimates_offsets')} can; "
-        "give a value or first to run it)"
-        for m in skipped
-    ]
-    return [m for m in methods if m not in skipped], notes
+    return _able_only(
+        methods, "estimates_offsets", True,
+        f"--{which.split()[0]} estimate: {{skipped}} cannot estimate a rest level; use "
+        f"{_listed('estimates_offsets', True, 'or')}, or give the level as a value or first",
+        f"it cannot estimate {which} ({_listed('estimates_offsets')} can; give a value or "
+        "first to run it)",
+    )  # fmt: skip
 
 
 def _listed(ability: str, value: bool = True, last: str = "and") -> str:
@@ -248,36 +256,25 @@ def _listed(ability: str, value: bool = True, last: str = "and") -> str:
 
 def _uniform_only(methods: list[str]) -> tuple[list[str], list[str]]:
     """Drop the methods that need uniform sampling (the log is not uniform)."""
-    skipped = names_where(methods, "needs_uniform")
-    if skipped and len(skipped) == len(methods):
-        raise SpecError(
-            f"{', '.join(skipped)} need uniform sampling (v̂ is filtered sample by sample); "
-            f"this log is non-uniform: use {_listed('needs_uniform', False, 'or')}, or pass "
-            "--resample DT"
-        )
-    notes = [
-        f"{m}: skipped — it needs uniform sampling and this log is non-uniform "
+    return _able_only(
+        methods, "needs_uniform", False,
+        "{skipped} need uniform sampling (v̂ is filtered sample by sample); this log is "
+        f"non-uniform: use {_listed('needs_uniform', False, 'or')}, or pass --resample DT",
+        "it needs uniform sampling and this log is non-uniform "
         f"({_listed('needs_uniform', False)} fit it exactly; --resample DT would allow all "
-        "methods)"
-        for m in skipped
-    ]
-    return [m for m in methods if m not in skipped], notes
+        "methods)",
+    )  # fmt: skip
 
 
 def _multi_input_only(methods: list[str], k: int) -> tuple[list[str], list[str]]:
     """Drop the methods that fit one input only (the log has ``k``)."""
-    skipped = names_where(methods, "multi_input", False)
-    if skipped and len(skipped) == len(methods):
-        raise SpecError(
-            f"{', '.join(skipped)} fit{'s' if len(skipped) == 1 else ''} a single input; this "
-            f"log has {k}: use {_listed('multi_input', True, 'or')}"
-        )
-    notes = [
-        f"{m}: skipped — it fits a single input and this log has {k} "
-        f"({_listed('multi_input', True)} fit several)"
-        for m in skipped
-    ]
-    return [m for m in methods if m not in skipped], notes
+    return _able_only(
+        methods, "multi_input", True,
+        f"{{skipped}} fit{{verb_s}} a single input; this log has {k}: use "
+        f"{_listed('multi_input', True, 'or')}",
+        f"it fits a single input and this log has {k} ({_listed('multi_input', True)} fit "
+        "several)",
+    )  # fmt: skip
 
 
 def _split(signals: Signals, spec: PipelineSpec) -> tuple[int, Validation | None]:
