@@ -95,7 +95,9 @@ def test_clustered_poles_at_alpha_one_stay_within_their_conditioning():
     _, _, xd = signal.dlsim(d, u)
     err = np.max(np.abs(simulate(G, u, DT).x - xd)) / max(1.0, np.max(np.abs(xd)))
     assert 50 < _cancellation(G, ss) < 150  # Σ|r| ≈ 8300
-    assert err <= 1e-11 * _cancellation(G, ss)  # measured 1.3e-11
+    # measured 1.3e-11: pinned at 2.5× that, far inside the property's κ-scaled 8e-10, so
+    # that a simulator change that loses accuracy here shows
+    assert 1e-12 < err <= 3e-11
 
 
 @SETTINGS
