@@ -16,6 +16,11 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 
+# the suite already runs a test file per core (pytest-xdist): a fit's search candidates run
+# one after another here, and in the processes the tests spawn (FID_JOBS is inherited);
+# tests/unit/pipeline/test_parallel.py runs them side by side in processes of its own
+os.environ.setdefault("FID_JOBS", "1")
+
 
 class Result:
     """What a run of the command line left: exit code, stdout, stderr."""

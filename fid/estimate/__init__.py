@@ -3,13 +3,14 @@ paper: refined instrumental variables (srivc) and output-error refinement (oe) -
 
 from ._batch import least_squares, noise_compensated_ls
 from ._common import COND_LIMIT, COND_WARN, filter_noise, implied_model, predict, to_physical
-from ._output_error import ALPHA_MIN, gauss_newton_covariance, output_error
+from ._output_error import ALPHA_MIN, OE_MAX_NFEV, gauss_newton_covariance, output_error
 from ._recursive import recursive_ls
 from ._refined import srivc, stabilise
 
 __all__ = [
     "ALPHA_MIN",
     "COND_LIMIT",
+    "OE_MAX_NFEV",
     "COND_WARN",
     "filter_noise",
     "gauss_newton_covariance",

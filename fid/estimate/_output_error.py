@@ -27,10 +27,12 @@ from ..types import Estimate, Grid, ModelStructure
 from ._common import column_norms, model_estimate
 from ._refined import model_names
 
-__all__ = ["ALPHA_MIN", "OutputErrorModel", "output_error"]
+__all__ = ["ALPHA_MIN", "OE_MAX_NFEV", "OutputErrorModel", "output_error"]
 
 # lower bound of α in the joint refinement and the α search
 ALPHA_MIN = 0.05
+#: oe's model evaluations unless told otherwise (its trust-region solver's max_nfev)
+OE_MAX_NFEV = 60
 _DALPHA = 1e-5  # step of the α difference: truncation ~δ² and round-off ~1e-16/δ both ≲ 1e-10
 
 
@@ -226,7 +228,7 @@ def output_error(
     alpha_free: bool = False,
     delay_free: bool = False,
     max_delay: float | None = None,
-    max_nfev: int = 60,
+    max_nfev: int = OE_MAX_NFEV,
     method: str = "oe",
 ) -> Estimate:
     """Output-error estimate from the start (a0, b0[, x0_start]), typically the ``srivc`` one.

@@ -26,6 +26,7 @@ import numpy as np
 
 from ..errors import IdentifiabilityError, SpecError
 from ..types import Estimate, Grid, ModelStructure
+from .parallel import in_worker, map_candidates
 from .search import _final_estimate, _Profile, _refine, _scan
 
 __all__ = [
@@ -54,6 +55,9 @@ PROFILE_MAX_ITER = 5
 COARSE_XATOL = 0.05
 #: oe refines (θ, α, τ) jointly from this many of the best coarse starts
 JOINT_STARTS = 2
+#: oe's model evaluations from each joint start: it only has to find the valley (α*, τ*)
+#: that the profiles of step 3 then refine (the final oe converges there to its own rule)
+JOINT_MAX_NFEV = 30
 #: the parabola starts from converged points this far (in samples) either side of the best
 #: lag; None: from the scan's neighbours (a few iterations each)
 NEAR = 0.5
@@ -474,24 +478,28 @@ def search_alpha_delay(
     from .search import COARSE, search_alpha
 
     dt = grid.dt
-    starts: list[tuple[float, float, float, Estimate]] = []
-    for a in COARSE:
+
+    def coarse(a: float) -> tuple[float, float, float, Estimate] | None:
+        """The start at α = a: the simulated cost at its τ profile's minimum, α, τ, the fit."""
         try:
             q = best_lag(grid, [ModelStructure(a, n, m)], prefilter=prefilter, ic=ic,
                          max_delay=max_delay, const=any(levels))  # fmt: skip
             prof, *_ = _delay_profile(
                 grid, n, m, a, lag=q, max_delay=max_delay, ic=ic, prefilter=prefilter,
-                progress=progress, xatol=COARSE_XATOL * dt, levels=levels,
+                progress=None if in_worker() else progress, xatol=COARSE_XATOL * dt,
+                levels=levels,
             )  # fmt: skip
             tau = prof.best()
         except FidError:
-            continue
+            return None
         fit = prof.fits[tau]
         if fit is None:
-            continue
+            return None
         cost = _output_error(fit, grid.with_delay(tau))
-        if math.isfinite(cost):
-            starts.append((cost, a, tau, fit))
+        return (cost, a, tau, fit) if math.isfinite(cost) else None
+
+    # the coarse α are independent: side by side (parallel.py)
+    starts = [s for s in map_candidates(coarse, COARSE) if s is not None]
     if not starts:
         raise IdentifiabilityError(
             f"α and delay search: srivc found no stable model at any α in {COARSE[0]}…1 near "
@@ -500,19 +508,26 @@ def search_alpha_delay(
     # oe with θ, α, τ free from the JOINT_STARTS best starts: the joint cost has more than one
     # valley (α and τ trade off), so the lowest of these minima is taken
     best: tuple[float, float, float] | None = None
-    for _, alpha_c, tau_c, e in sorted(starts, key=lambda s: s[0])[:JOINT_STARTS]:
-        if progress:
+    chosen = sorted(starts, key=lambda s: s[0])[:JOINT_STARTS]
+    if progress:
+        for _, alpha_c, tau_c, _e in chosen:
             progress(f"oe from α = {alpha_c:g}, τ = {tau_c:.4g}")
+
+    def joint(start) -> tuple[float, float, float]:
+        _, alpha_c, tau_c, e = start
         try:
             a0, _ = stabilise(e.a, alpha_c)
-            joint = output_error(
+            fit = output_error(
                 grid.with_delay(tau_c), ModelStructure(alpha_c, n, m), a0, e.b, x0_start=e.x0,
                 ic=ic, alpha_free=True, delay_free=True, max_delay=max_delay,
                 u0=levels[0], y0=levels[1], offsets_start=(e.u0, e.y0),
+                max_nfev=JOINT_MAX_NFEV,
             )  # fmt: skip
-            found = (float(np.mean(joint.residuals**2)), joint.structure.alpha, joint.delay)
+            return (float(np.mean(fit.residuals**2)), fit.structure.alpha, fit.delay)
         except FidError:  # the start itself, then
-            found = (_output_error(e, grid.with_delay(tau_c)), alpha_c, tau_c)
+            return (_output_error(e, grid.with_delay(tau_c)), alpha_c, tau_c)
+
+    for found in map_candidates(joint, chosen):
         if best is None or found[0] < best[0]:
             best = found
     assert best is not None  # starts is not empty

@@ -137,10 +137,13 @@ def plan_run(signals: Signals, spec: PipelineSpec, validation: Signals | None = 
     IdentifiabilityError
         The input is constant at its rest level (or u0 is estimated on a step test).
     SpecError
-        No requested method can fit this log, or a validation part is too short.
+        No requested method can fit this log, a validation part is too short, or
+        ``FID_JOBS`` is not a whole number ≥ 1.
     """
     from ..prefilter import describe_grid, make_grid
+    from .parallel import jobs
 
+    jobs()  # FID_JOBS is checked before anything runs (SpecError)
     n_est, split = _split(signals, spec)
     op = operating_point(signals, spec, n_est)
     if op.fit_y0 and op.fit_u0 and spec.ic == "on":

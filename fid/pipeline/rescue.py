@@ -22,14 +22,27 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..estimate import OE_MAX_NFEV
 from ..types import Estimate, Grid, ModelStructure
 from .failures import CANDIDATE_ERRORS, failure_reason
 
-__all__ = ["RESCUE_MAX_NFEV", "Rescue", "Start", "finish_rescue", "pad", "rescue_structure"]
+__all__ = [
+    "FINISH_MAX_NFEV",
+    "RESCUE_MAX_NFEV",
+    "Rescue",
+    "Start",
+    "finish_rescue",
+    "pad",
+    "rescue_structure",
+]
 
 #: oe's model evaluations per start: a start that has not found a stable basin by then is not
 #: the one (oe from srivc, in a run's oe row, converges in 5–15 on the reference logs)
 RESCUE_MAX_NFEV = 30
+#: a rescued structure that could be chosen is finished with the rest of oe's own budget
+#: (OE_MAX_NFEV in all: what an oe row gets); one that has not converged by then is too flat
+#: a valley to choose (TCLab's n = 3 rows: 0.1 % of cost in 60 more evaluations)
+FINISH_MAX_NFEV = OE_MAX_NFEV - RESCUE_MAX_NFEV
 
 
 @dataclass(frozen=True)
@@ -171,12 +184,13 @@ def finish_rescue(
     alpha_free: bool = False,
 ) -> Estimate | None:
     """A rescued fit that stopped at its evaluation budget (RESCUE_MAX_NFEV) taken on to oe's
-    own stopping rule from where it got to; None when that fails or ends unstable or worse.
-    The order search does this only for a rescued structure that could be chosen."""
+    own stopping rule from where it got to, within the rest of oe's budget (FINISH_MAX_NFEV);
+    None when that fails or ends unstable or worse. The order search does this only for a
+    rescued structure that could be chosen."""
     try:
         done = _oe(grid, est.structure, est.a, est.b_all, ic=ic, levels=levels,
-                   alpha_free=alpha_free, x0_start=est.x0,
-                   offsets_start=(est.u0, est.y0))  # fmt: skip
+                   alpha_free=alpha_free, x0_start=est.x0, offsets_start=(est.u0, est.y0),
+                   max_nfev=FINISH_MAX_NFEV)  # fmt: skip
     except CANDIDATE_ERRORS:
         return None
     worse = float(np.mean(done.residuals**2)) > float(np.mean(est.residuals**2))

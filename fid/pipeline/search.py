@@ -21,6 +21,7 @@ import numpy as np
 from ..errors import IdentifiabilityError
 from ..types import Estimate, Grid, ModelStructure
 from .failures import CANDIDATE_ERRORS, failure_reason
+from .parallel import jobs, map_candidates
 
 if TYPE_CHECKING:
     from .score import Score
@@ -442,9 +443,10 @@ def _refine(
 ) -> tuple[float, float]:
     """Safeguarded successive parabolic interpolation in the scan's bracket [lo, hi] of its
     best point (returned): each step inside the bracket, at least xatol/2 from its points; a
-    best point at a bracket end (a bound of the range, [ALPHA_MIN, 1] for α) is approached by
-    halving; it stops when the parabola's step is ≤ xatol and the costs at x̂ ± xatol confirm
-    the minimum. ``near`` None: the parabola starts from the bracket itself."""
+    best point at a bracket end (a bound of the range, [ALPHA_MIN, 1] for α) is confirmed by
+    its neighbour xatol inside, else approached by halving; it stops when the parabola's step
+    is ≤ xatol and the costs at x̂ ± xatol confirm the minimum. ``near`` None: the parabola
+    starts from the bracket itself."""
     from ..estimate import ALPHA_MIN
 
     low, high = (ALPHA_MIN, 1.0) if bounds is None else bounds
@@ -483,13 +485,23 @@ def _refine(
 def _parabola_step(pts: dict[float, float], xatol: float = XATOL) -> tuple[str, float, list[float]]:
     """The next step of :func:`_refine` from the costs so far: ("point", x, []) to evaluate x,
     ("verify", b, [b ± xatol not yet known]) when the parabola's minimum is the best point b,
-    or ("stop", b, []) when a best point at the bracket's end is within xatol of its neighbour."""
+    or ("stop", b, []) when a best point at the bracket's end is within xatol of its neighbour
+    or its neighbour xatol inside (probed first) is worse."""
     xs = sorted(pts)
     k = min(range(len(xs)), key=lambda i: pts[xs[i]])
     b = xs[k]
     if k in (0, len(xs) - 1):
         other = xs[1] if k == 0 else xs[-2]
         if abs(b - other) < xatol:
+            return "stop", b, []
+        # the best is the bracket's end (α = 1 on integer-order data, a direct term's τ
+        # just past a multiple of dt): its neighbour xatol inside first. Worse there, the
+        # profile (unimodal, as the halving assumes) has its minimum within xatol of the end:
+        # one point instead of ~log2(bracket/xatol) halvings that would all come back worse
+        probe = b + xatol if k == 0 else b - xatol
+        if probe not in pts:
+            return "point", probe, []
+        if probe == other:
             return "stop", b, []
         return "point", 0.5 * (b + other), []
     a, c = xs[k - 1], xs[k + 1]  # the bracket
@@ -693,17 +705,22 @@ def search_order(
     estimates: dict[tuple[int, int], Estimate] = {}
     rescued: dict[tuple[int, int], Estimate] = {}
     for n in n_values:
-        for m in m_values:
-            m_extra = m_extra_of(m) if m_extra_of is not None else ()
-            if m > n + 1 or any(v > n + 1 for v in m_extra):
-                continue
-            if progress:
+        # the structures of one n need only the fits of n − 1 (a start to pad): side by side
+        ms = [(m, m_extra_of(m) if m_extra_of is not None else ()) for m in m_values]
+        ms = [(m, me) for m, me in ms if m <= n + 1 and all(v <= n + 1 for v in me)]
+        lower = _best_below(rows, {**estimates, **rescued}, n)
+        if progress:
+            for m, _ in ms:
                 progress(f"order n={n}, m={m}")
-            row, est, search = _order_row(
-                grid, n, m, alpha=alpha, ic=ic, prefilter=prefilter, score=score, tol=tol,
-                max_iter=max_iter, m_extra=m_extra, levels=levels,
-                lower=_best_below(rows, {**estimates, **rescued}, n), validated=validated,
+
+        def one(mm, n=n, lower=lower):
+            return _order_row(
+                grid, n, mm[0], alpha=alpha, ic=ic, prefilter=prefilter, score=score, tol=tol,
+                max_iter=max_iter, m_extra=mm[1], levels=levels, lower=lower,
+                validated=validated,
             )  # fmt: skip
+
+        for (m, _), (row, est, search) in zip(ms, map_candidates(one, ms), strict=True):
             rows.append(row)
             if est is not None and row.get("rescued"):
                 rescued[(n, m)] = est
@@ -713,37 +730,49 @@ def search_order(
                 scans[(n, m)] = search
     # the α searches refined where they can win: the most promising structures by the
     # scan's own criterion (the rest keep their scan point's α, said in their note)
-    for row in _most_promising(rows, scans, validated):
-        key = (row["n"], row["m"])
-        if progress:
-            progress(f"refine α of n={key[0]}, m={key[1]}")
+    top = _most_promising(rows, scans, validated)
+    if progress:
+        for row in top:
+            progress(f"refine α of n={row['n']}, m={row['m']}")
+
+    def refine(row):
         try:
-            refined = finish_alpha(scans[key], tol=tol, max_iter=max_iter)
+            return finish_alpha(scans[(row["n"], row["m"])], tol=tol, max_iter=max_iter)
         except CANDIDATE_ERRORS as exc:
-            row["note"] = f"α refinement failed: {failure_reason(exc).split(';')[0]}"
+            return f"α refinement failed: {failure_reason(exc).split(';')[0]}"
+
+    for row, refined in zip(top, map_candidates(refine, top), strict=True):
+        if isinstance(refined, str):
+            row["note"] = refined
             continue
+        key = (row["n"], row["m"])
         searches[key] = refined
         estimates[key] = refined.estimate
         _fill_row(row, refined.estimate, score, grid.n_samples)
-    for row in rows:
-        key = (row["n"], row["m"])
-        if key in scans and key not in searches and row["stable"]:
-            # converged to the run's tolerance at its scan's α (a few warm steps), so its
-            # "converged" means what the refined rows' does
-            e = scans[key].estimate
-            try:
-                full = srivc_at(grid, e.structure, ic=ic, prefilter=prefilter,
-                                start=(e.a, e.b_all, e.x0, (e.u0, e.y0)), tol=tol,
-                                max_iter=max_iter, levels=levels)  # fmt: skip
-            except CANDIDATE_ERRORS:
-                full = None
-            if full is not None and full.tf().is_stable():
-                estimates[key] = full
-                _fill_row(row, full, score, grid.n_samples)
-            row["note"] = (row["note"] + "; " if row["note"] else "") + (
-                "α from the scan (not refined: not among the "
-                f"{REFINE_TOP} best structures of the scan)"
-            )
+    rest = [
+        r for r in rows if (r["n"], r["m"]) in scans and (r["n"], r["m"]) not in searches
+        and r["stable"]
+    ]  # fmt: skip
+
+    def converge(row):
+        # converged to the run's tolerance at its scan's α (a few warm steps), so its
+        # "converged" means what the refined rows' does
+        e = scans[(row["n"], row["m"])].estimate
+        try:
+            full = srivc_at(grid, e.structure, ic=ic, prefilter=prefilter,
+                            start=(e.a, e.b_all, e.x0, (e.u0, e.y0)), tol=tol,
+                            max_iter=max_iter, levels=levels)  # fmt: skip
+        except CANDIDATE_ERRORS:
+            return None
+        return full if full.tf().is_stable() else None
+
+    for row, full in zip(rest, map_candidates(converge, rest), strict=True):
+        if full is not None:
+            estimates[(row["n"], row["m"])] = full
+            _fill_row(row, full, score, grid.n_samples)
+        row["note"] = (row["note"] + "; " if row["note"] else "") + (
+            f"α from the scan (not refined: not among the {REFINE_TOP} best structures of the scan)"
+        )
     _finish_rescued(rows, rescued, grid, ic=ic, levels=levels, alpha=alpha, score=score)
     ok = [r for r in rows if r["stable"] and r["converged"] and r["bic"] is not None]
     if not ok:
@@ -821,14 +850,25 @@ def _finish_rescued(rows, rescued, grid, *, ic, levels, alpha, score) -> None:
         r for r in rows
         if r.get("rescued") and not r["converged"] and r["stable"] and r["bic"] is not None
     ]  # fmt: skip
-    for r in sorted(todo, key=key, reverse=True):
+    todo.sort(key=key, reverse=True)
+
+    def finish(r):
+        k = (r["n"], r["m"])
+        return finish_rescue(grid, rescued[k], ic=ic, levels=levels, alpha_free=alpha == "auto")
+
+    # side by side, every one that could win now is finished at once (a finish raising the
+    # bar may make the next one's unneeded: it is then not used); one by one, only as needed
+    bar0 = max((key(o) for o in done_ok()), default=-math.inf)
+    could = [r for r in todo if key(r) > bar0]
+    ahead = dict(zip(map(id, could), map_candidates(finish, could), strict=True)) if (
+        jobs() > 1 and len(could) > 1) else {}  # fmt: skip
+    for r in todo:
         bar = max((key(o) for o in done_ok()), default=-math.inf)
         if key(r) <= bar:
             continue
-        k = (r["n"], r["m"])
-        est = finish_rescue(grid, rescued[k], ic=ic, levels=levels, alpha_free=alpha == "auto")
+        est = ahead[id(r)] if id(r) in ahead else finish(r)
         if est is not None:
-            rescued[k] = est
+            rescued[(r["n"], r["m"])] = est
             _fill_row(r, est, score, grid.n_samples)
 
 
