@@ -16,8 +16,12 @@ method that can): fit srivc at the run's structure for each candidate (ls when t
 nothing: no x(0)-capable method of the run starts from another) and keep the one of lowest
 output-error BIC, N·ln σ̂²_oe + p·ln N — σ̂²_oe the mean square of y − ŷ on the estimation part
 (ŷ simulated from u with the fit's x(0) and levels), p the parameters fitted (a, b, the
-estimated levels, and x(0)'s n). ``--ic on|off`` restrict the candidates to those with and
-without x(0).
+estimated levels, and x(0)'s n). A validated run (``--validate``, ``--validate-data``) keeps
+the candidate of highest validation fit instead (ties, within VAL_TIE: the lower BIC), as its
+order and α searches choose: a start that explains the estimation record's first seconds with
+x(0) can beat rest levels estimated with the model on BIC and still generalise worse (the buck
+converter, n = 2: BIC −2348 against −1738, validation 44.6 % against 53.1 %). ``--ic on|off``
+restrict the candidates to those with and without x(0).
 
 Cost: the searches run with the reading the data suggest (at zero when y starts near zero,
 else the levels estimated) and without x(0); their fit is that candidate's and is handed on to
@@ -53,7 +57,8 @@ IC_RULE = (
     "a log that starts at rest has x(0) = 0; otherwise the candidate start (x(0) or not, and, "
     "with --u0/--y0 auto, the rest levels at zero or estimated) of lowest output-error BIC, "
     "N ln(σ̂²_oe) + p ln N (p counts a, b, the estimated rest levels and x(0)), srivc fits (ls "
-    "when the run refines nothing)"
+    "when the run refines nothing); a validated run keeps the one of highest validation fit "
+    "(ties: the lower BIC)"
 )
 
 
@@ -113,6 +118,8 @@ class InitialState:
         Why.
     candidates : tuple of (str, float or None)
         Every candidate start compared, with its BIC (None: its fit failed or was unstable).
+    validation : tuple of (float or None)
+        Each candidate's validation fit % (a validated run: the criterion; else empty).
     prefiltered : Prefiltered or None
         The prefiltering (x(0) columns included) the ls-only decision made, for the run's
         prefilter step to reuse when the structure did not change (not in fit.json).
@@ -127,6 +134,7 @@ class InitialState:
     bic_without: float | None = None
     note: str = ""
     candidates: tuple[tuple[str, float | None], ...] = ()
+    validation: tuple[float | None, ...] = ()
     prefiltered: Prefiltered | None = field(default=None, repr=False, compare=False)
     made: dict[str, Estimate] = field(default_factory=dict, repr=False, compare=False)
 
@@ -141,7 +149,10 @@ class InitialState:
             "note": self.note,
         }
         if self.candidates:
-            out["candidates"] = [{"start": k, "bic": b} for k, b in self.candidates]
+            rows: list[dict] = [{"start": k, "bic": b} for k, b in self.candidates]
+            for row, v in zip(rows, self.validation, strict=False):
+                row["validation_fit_percent"] = v
+            out["candidates"] = rows
         return out
 
 
@@ -151,18 +162,29 @@ EXACT_FIT = 1e-9
 
 
 def _bic(est: Estimate | None, scorer: Scorer, N: int) -> float | None:
+    return _scores(est, scorer, N)[0]
+
+
+def _scores(est: Estimate | None, scorer: Scorer, N: int) -> tuple[float | None, float | None]:
+    """(output-error BIC, validation fit %) of a candidate's fit; None where there is none
+    (no stable fit, or the run is not validated)."""
     if est is None:
-        return None
+        return None, None
     try:
         if not est.tf().is_stable():
-            return None
+            return None, None
         sc = scorer(est)
     except CANDIDATE_ERRORS:
-        return None
+        return None, None
     s2 = sc.sigma2
     if not (s2 > 0 and math.isfinite(s2)):
-        return None
-    rel = 1.0 - sc.fit_percent / 100.0  # ‖y − ŷ‖/‖y − ȳ‖
+        return None, None
+    v = sc.validation_fit_percent
+    return _bic_of(est, s2, sc.fit_percent, N), (v if v is not None and math.isfinite(v) else None)
+
+
+def _bic_of(est: Estimate, s2: float, fit_percent: float, N: int) -> float:
+    rel = 1.0 - fit_percent / 100.0  # ‖y − ŷ‖/‖y − ȳ‖
     if 0 < rel < EXACT_FIT:  # an exact fit: its σ̂² is round-off, which ranks nothing
         s2 *= (EXACT_FIT / rel) ** 2
     # α and τ are shared by every candidate (a searched prior carries them): not counted
@@ -265,9 +287,11 @@ def decide_initial_state(
             fits, pres = _ls_fits(plans, choice.structure, spec, cands)
         else:
             fits, pres = _srivc_fits(plans, choice, spec, cands), [None] * len(cands)
-        bics = [_bic(e, scorer.rebound(p), N) for e, p in zip(fits, plans, strict=True)]
-    best = _best(bics, fits)
-    decision = _decision(mode, cands, bics, best)
+        scores = [_scores(e, scorer.rebound(p), N) for e, p in zip(fits, plans, strict=True)]
+    bics = [b for b, _ in scores]
+    vals = [v if b is not None else None for b, v in scores]
+    best = _best(bics, fits, vals)
+    decision = _decision(mode, cands, bics, best, vals=vals)
     new_plan, kept, pre = plans[best], fits[best], pres[best]
     searched = choice.alpha_search is not None or choice.order_search is not None
     searched = searched or choice.delay_search is not None
@@ -290,18 +314,27 @@ def decide_initial_state(
     return decision, new_plan, _with_prior(choice, kept)
 
 
+#: validation fits closer than this (points) are a tie, decided by BIC: far below what tells
+#: two starts apart on real logs (the buck converter: 53.1 against 44.6), above the round-off
+#: of two exact fits
+VAL_TIE = 0.01
 #: BICs closer than this are one fit reached two ways (for n = 1, the levels estimated and
 #: y0 with x(0) span the same responses): far below any evidence (Kass & Raftery's scale
 #: starts at 2), above the stopping rules' round-off (N·1e-9)
 BIC_TIE = 0.01
 
 
-def _best(bics: list[float | None], fits) -> int:
-    """The candidate of lowest BIC; among ties (``BIC_TIE``) the one of fewest parameters,
-    then without x(0), then the first (the searched start)."""
+def _best(bics: list[float | None], fits, vals: list[float | None] | None = None) -> int:
+    """The candidate of lowest BIC — of highest validation fit when the run is validated
+    (``vals``; within VAL_TIE points, of lowest BIC) —; among ties (``BIC_TIE``) the one of
+    fewest parameters, then without x(0), then the first (the searched start)."""
     ok = [i for i, b in enumerate(bics) if b is not None]
     if not ok:
         return 0
+    scored = [i for i in ok if vals is not None and vals[i] is not None]
+    if scored:  # validated: the start that generalises, as the order and α searches choose
+        top = max(vals[i] for i in scored)  # type: ignore[index, type-var]
+        ok = [i for i in scored if vals[i] >= top - VAL_TIE]  # type: ignore[index, operator]
     low = min(bics[i] for i in ok)  # type: ignore[type-var]
     tied = [i for i in ok if bics[i] <= low + BIC_TIE]  # type: ignore[operator]
 
@@ -327,22 +360,28 @@ def _plan_of(plan: RunPlan, spec: PipelineSpec, cand: Candidate) -> RunPlan:
     return replace(with_levels(plan, spec, cand.op), ic=cand.ic)
 
 
-def _decision(mode, cands, bics, best, note: str | None = None) -> InitialState:
-    """The :class:`InitialState` of keeping candidate ``best``."""
+def _decision(mode, cands, bics, best, note: str | None = None, vals=None) -> InitialState:
+    """The :class:`InitialState` of keeping candidate ``best`` (``vals``: the candidates'
+    validation fit %, named in the note when the run is validated)."""
     c = cands[best]
     with_x0 = [b for k, b in zip(cands, bics, strict=True) if k.ic and b is not None]
     without = [b for k, b in zip(cands, bics, strict=True) if not k.ic and b is not None]
     if note is None:
         b = bics[best]
+        shown = vals if vals is not None and vals[best] is not None else None
+
+        def said(i: int) -> str:
+            if bics[i] is None:
+                return f"{cands[i].label}: no stable fit"
+            v = f", validation fit {shown[i]:.1f} %" if shown and shown[i] is not None else ""
+            return f"{cands[i].label} {bics[i]:.1f}{v}"
+
         if b is None:
             note = "no candidate start gave a stable fit: " + c.label
         else:
-            others = "; ".join(
-                f"{k.label} {v:.1f}" if v is not None else f"{k.label}: no stable fit"
-                for i, (k, v) in enumerate(zip(cands, bics, strict=True))
-                if i != best
-            )
-            note = f"{c.label}: BIC {b:.1f}" + (f" (vs {others})" if others else "")
+            others = "; ".join(said(i) for i in range(len(cands)) if i != best)
+            v = f", validation fit {shown[best]:.1f} %" if shown else ""
+            note = f"{c.label}: BIC {b:.1f}{v}" + (f" (vs {others})" if others else "")
         note = ("x(0) estimated — " if c.ic else "x(0) not estimated — ") + note
     return InitialState(
         mode,
@@ -351,6 +390,7 @@ def _decision(mode, cands, bics, best, note: str | None = None) -> InitialState:
         min(without) if without else None,
         note,
         tuple((k.label, v) for k, v in zip(cands, bics, strict=True)),
+        tuple(vals) if vals is not None and any(v is not None for v in vals) else (),
     )
 
 

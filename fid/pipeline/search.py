@@ -618,6 +618,19 @@ def _note(
     return note
 
 
+#: a validated order search refines by oe (from each one's srivc fit, α jointly when it is
+#: searched) the structures whose validation fit is within this many points of the best, and
+#: chooses by the better of each one's two: the run's model is oe's, and srivc's ranking of
+#: close structures need not be oe's (the buck converter: n = 1, m = 1 leads n = 2, m = 1 by
+#: 0.7 point with srivc; oe from both reverses it)
+OE_CLOSE = 1.5
+#: … at most this many of them (the best by srivc's validation fit), each with this many of
+#: oe's evaluations at its α (from srivc, oe takes most of its way in the first few: the
+#: converter's n = 2, m = 2 from 48.1 % to 53.9 %)
+OE_CLOSE_MAX = 3
+OE_CLOSE_NFEV = 10
+
+
 ORDER_RULE = (
     "among structures whose srivc estimate is stable and converged, the lowest BIC = "
     "N·ln σ̂² + p·ln N (σ̂² the output-error mean square on the estimation data, p the number of "
@@ -625,7 +638,10 @@ ORDER_RULE = (
 )
 ORDER_RULE_VALIDATED = (
     "the run is validated: among structures whose estimate is stable and converged, the highest "
-    "validation fit (the model simulated on the held-out data; ties: the lower BIC); each "
+    "validation fit (the model simulated on the held-out data; for the best "
+    f"{OE_CLOSE_MAX} structures within {OE_CLOSE:g} points of the best, the better of srivc's "
+    "and of oe's refinement from it at its α; "
+    "ties: the lower BIC); each "
     "structure's α search brackets the scan point of best validation fit; BIC = N·ln σ̂² + "
     "p·ln N and AIC are shown for reference"
 )
@@ -774,6 +790,8 @@ def search_order(
             f"α from the scan (not refined: not among the {REFINE_TOP} best structures of the scan)"
         )
     _finish_rescued(rows, rescued, grid, ic=ic, levels=levels, alpha=alpha, score=score)
+    if validated:
+        _oe_decides_close(rows, estimates, grid, ic=ic, levels=levels, alpha=alpha, score=score)
     ok = [r for r in rows if r["stable"] and r["converged"] and r["bic"] is not None]
     if not ok:
         raise IdentifiabilityError(
@@ -804,9 +822,47 @@ def _most_promising(rows: list[dict], scans: dict, validated: bool) -> list[dict
 
 
 def _validation(r: dict) -> float:
-    """A row's validation fit %, -inf when it has none."""
-    v = r["validation_fit_percent"]
-    return float(v) if v is not None and math.isfinite(v) else -math.inf
+    """A row's validation fit % (its oe refinement's when that is higher: OE_CLOSE), -inf
+    when it has none."""
+    vals = [r["validation_fit_percent"], r.get("oe_validation_fit_percent")]
+    ok = [float(v) for v in vals if v is not None and math.isfinite(v)]
+    return max(ok) if ok else -math.inf
+
+
+def _oe_decides_close(rows, estimates, grid, *, ic, levels, alpha, score) -> None:
+    """oe's validation fit (``oe_validation_fit_percent``) for the converged rows within
+    OE_CLOSE of the best validation fit, when there are two or more of them (side by side)."""
+    from .rescue import _oe
+
+    scored = [
+        r for r in rows
+        if r["stable"] and r["converged"] and math.isfinite(_validation(r))
+        and (r["n"], r["m"]) in estimates
+    ]  # fmt: skip
+    if not scored:
+        return
+    top = max(_validation(r) for r in scored)
+    close = sorted(scored, key=_validation, reverse=True)[:OE_CLOSE_MAX]
+    close = [r for r in close if _validation(r) >= top - OE_CLOSE]
+    if len(close) < 2:  # nothing to decide
+        return
+
+    def refine(r) -> float | None:
+        # at the row's α (its search's), a few evaluations: oe only has to say how far it
+        # takes each structure; the chosen one's α, τ and oe are searched in full next
+        e = estimates[(r["n"], r["m"])]
+        try:
+            fit = _oe(grid, e.structure, e.a, e.b_all, ic=ic, levels=levels, alpha_free=False,
+                      x0_start=e.x0, offsets_start=(e.u0, e.y0),
+                      max_nfev=OE_CLOSE_NFEV)  # fmt: skip
+            if not fit.tf().is_stable():
+                return None
+            return score(fit).validation_fit_percent
+        except CANDIDATE_ERRORS:
+            return None
+
+    for r, v in zip(close, map_candidates(refine, close), strict=True):
+        r["oe_validation_fit_percent"] = v
 
 
 def _choose(rows: list[dict], ok: list[dict]) -> tuple[dict, str, tuple[str, ...]]:

@@ -136,3 +136,26 @@ def test_the_tclab_step_test_has_its_physical_gain_and_rest_level():
     # (make bench-accuracy) holds the 1-point criterion against the reference; here 10
     ref = json.loads((DATA / "reference.json").read_text())
     assert best.validation_fit_percent >= ref["tclab_step_t1"]["validation_fit_percent"] - 10
+
+
+@pytest.mark.slow  # the benchmark's automatic command on 1001 samples: ≈ 15 s of CPU
+def test_the_buck_converter_meets_the_reference_through_oe_on_close_structures():
+    # issue 19: srivc ranks n = 1, m = 1 first on validation (48.9 %) and n = 2, m = 2 0.8
+    # point behind; oe turns the order round (53.9 %), and with the start decided by
+    # validation (u0, y0 estimated, not x(0)) the run's model meets the reference's 52.6 %
+    # less 1 point (it reached 51.1 % with n = 1). The benchmark's own command
+    import fid
+
+    log = next(lg for lg in real_logs.LOGS if lg.name == "buck_converter")
+    data, val = log.paths()
+    s = fid.load(data, t_col=log.t, u_col=log.u, y_col=log.y)
+    v = fid.load(val, t_col=log.t, u_col=log.u, y_col=log.y)
+    spec = fid.build_spec(alpha="auto", n="auto", m="auto", delay="auto")
+    rec = fid.fit_run(s, spec, validation=v)
+    table = rec.order_search.rows
+    refined = [r for r in table if "oe_validation_fit_percent" in r]
+    assert 2 <= len(refined) <= 3  # OE_CLOSE_MAX
+    best = rec.results[rec.selected]
+    ref = json.loads((DATA / "reference.json").read_text())
+    assert best.validation_fit_percent >= ref["buck_converter"]["validation_fit_percent"] - 1
+    assert "validation fit" in rec.initial_state["note"]
