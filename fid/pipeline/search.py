@@ -660,6 +660,10 @@ class OrderSearch:
     # oe's fit of each structure srivc gave no stable model of (rescue.py)
     rescued: dict[tuple[int, int], Estimate] = field(default_factory=dict)
     warnings: tuple[str, ...] = ()  # a structure far better on validation than the chosen
+    # the chosen structure's α scan when its α was not refined here (not among REFINE_TOP):
+    # the α search of that structure on the same data finishes it instead of scanning again
+    # (the same result: the scan is the search's first half); let go once used
+    chosen_scan: AlphaScan | None = field(default=None, repr=False, compare=False)
 
     def to_dict(self) -> dict:
         return {
@@ -800,9 +804,10 @@ def search_order(
             + "); try a richer input, a given α, or another --max-order"
         )
     best, rule, warnings = _choose(rows, ok)
+    chosen = (best["n"], best["m"])
     return OrderSearch(
-        tuple(rows), (best["n"], best["m"]), best["alpha"], searches, estimates, rule=rule,
-        rescued=rescued, warnings=warnings,
+        tuple(rows), chosen, best["alpha"], searches, estimates, rule=rule, rescued=rescued,
+        warnings=warnings, chosen_scan=None if chosen in searches else scans.get(chosen),
     )  # fmt: skip
 
 

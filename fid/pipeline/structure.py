@@ -13,7 +13,7 @@ from .failures import CANDIDATE_ERRORS, failure_reason
 from .methods import names_where
 from .plan import RunPlan
 from .score import Scorer
-from .search import COARSE, AlphaSearch, OrderSearch, search_alpha, search_order
+from .search import COARSE, AlphaSearch, OrderSearch, finish_alpha, search_alpha, search_order
 
 if TYPE_CHECKING:
     from ..spec import PipelineSpec
@@ -162,19 +162,25 @@ def resolve_structure(
                 )  # fmt: skip
             except CANDIDATE_ERRORS as exc:  # the α search alone, at the scan's lag
                 warnings.append(_search_failed("α and delay", exc, lag * grid.dt))
+    # the order search's scan of the chosen structure, on these data (not a search redone
+    # with another reading of the start): the α search's first half, already made
+    scan = order.chosen_scan if order is not None and orders is None else None
     if alpha == "auto" and a_search is None:
         with clock.stage("alpha search"):
             try:
-                a_search = search_alpha(
-                    grid,
-                    int(n),
-                    int(m),
-                    m_extra=m_extra_of(int(m)),
-                    validate=(lambda e: scorer(e).validation_fit_percent)
-                    if plan.validation is not None
-                    else None,
-                    **common,  # type: ignore[arg-type]
-                )
+                if scan is not None:
+                    a_search = finish_alpha(scan, tol=spec.srivc_tol, max_iter=spec.srivc_max_iter)
+                else:
+                    a_search = search_alpha(
+                        grid,
+                        int(n),
+                        int(m),
+                        m_extra=m_extra_of(int(m)),
+                        validate=(lambda e: scorer(e).validation_fit_percent)
+                        if plan.validation is not None
+                        else None,
+                        **common,  # type: ignore[arg-type]
+                    )
             except CANDIDATE_ERRORS as exc:  # oe from other starts, α refined jointly
                 rescued = _rescue_alpha(grid, int(n), int(m), m_extra_of(int(m)), exc, common)
                 alpha = rescued.structure.alpha
@@ -203,6 +209,8 @@ def resolve_structure(
             warnings.append(f"delay: {d_search.note.split('; ')[-1]}")
     structure = ModelStructure(float(alpha), int(n), int(m), m_extra_of(int(m)))
     _check_sizes(plan, spec, structure)
+    if order is not None and order.chosen_scan is not None:  # its fits are let go
+        order = replace(order, chosen_scan=None)
     return StructureChoice(
         structure, a_search, order, prior, tuple(warnings), delay, d_search, rescued
     )
