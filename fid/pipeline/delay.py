@@ -507,13 +507,13 @@ def search_alpha_delay(
         )
     # oe with θ, α, τ free from the JOINT_STARTS best starts: the joint cost has more than one
     # valley (α and τ trade off), so the lowest of these minima is taken
-    best: tuple[float, float, float] | None = None
+    best: tuple[float, float, float, Estimate | None] | None = None
     chosen = sorted(starts, key=lambda s: s[0])[:JOINT_STARTS]
     if progress:
         for _, alpha_c, tau_c, _e in chosen:
             progress(f"oe from α = {alpha_c:g}, τ = {tau_c:.4g}")
 
-    def joint(start) -> tuple[float, float, float]:
+    def joint(start) -> tuple[float, float, float, Estimate | None]:
         _, alpha_c, tau_c, e = start
         try:
             a0, _ = stabilise(e.a, alpha_c)
@@ -523,20 +523,24 @@ def search_alpha_delay(
                 u0=levels[0], y0=levels[1], offsets_start=(e.u0, e.y0),
                 max_nfev=JOINT_MAX_NFEV,
             )  # fmt: skip
-            return (float(np.mean(fit.residuals**2)), fit.structure.alpha, fit.delay)
+            ok = fit.tf().is_stable()
+            cost = float(np.mean(fit.residuals**2))
+            return (cost, fit.structure.alpha, fit.delay, fit if ok else None)
         except FidError:  # the start itself, then
-            return (_output_error(e, grid.with_delay(tau_c)), alpha_c, tau_c)
+            return (_output_error(e, grid.with_delay(tau_c)), alpha_c, tau_c, None)
 
     for found in map_candidates(joint, chosen):
         if best is None or found[0] < best[0]:
             best = found
     assert best is not None  # starts is not empty
-    _, alpha_star, tau_star = best
+    _, alpha_star, tau_star, seed = best
     common: dict[str, Any] = dict(ic=ic, prefilter=prefilter, progress=progress, levels=levels)
     # the α profile at τ*, local to α* (its minimum is α*: the slice through the minimum)
+    # warm-started from oe's fit there (srivc from ls can be singular at a scan point)
     a_search = search_alpha(
-        grid.with_delay(tau_star), n, m, tol=tol, max_iter=max_iter, near=alpha_star, **common
-    )
+        grid.with_delay(tau_star), n, m, tol=tol, max_iter=max_iter, near=alpha_star, seed=seed,
+        **common,
+    )  # fmt: skip
     lag = int(math.floor(tau_star / dt + 1e-9))
     d_search = search_delay(
         grid, n, m, a_search.alpha, lag=lag, max_delay=max_delay, alpha_free=True, tol=tol,

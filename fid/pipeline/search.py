@@ -268,6 +268,7 @@ def search_alpha(
     m_extra: tuple[int, ...] = (),
     levels=(False, False),
     validate: Callable[[Estimate], float | None] | None = None,
+    seed: Estimate | None = None,
 ) -> AlphaSearch:
     """Estimate α in [ALPHA_MIN, 1] with the coefficients (see the module docstring).
 
@@ -297,6 +298,10 @@ def search_alpha(
         The scan's bracket is then the one of the best validation fit (a spurious minimum of
         the estimation cost that does not generalise is passed over); α̂ is the estimation
         cost's minimum inside it.
+    seed : Estimate, optional
+        A stable fit of this structure on these data at its own α (oe's joint minimum of α
+        and τ): the warm start of the scan's points (srivc's iterations start there, not
+        from ls, whose regression can be singular at a point).
 
     Returns
     -------
@@ -308,7 +313,7 @@ def search_alpha(
         srivc fails at every α tried.
     """
     scan = scan_alpha(grid, n, m, ic=ic, prefilter=prefilter, progress=progress, near=near,
-                      m_extra=m_extra, levels=levels, validate=validate)  # fmt: skip
+                      m_extra=m_extra, levels=levels, validate=validate, seed=seed)  # fmt: skip
     return finish_alpha(scan, tol=tol, max_iter=max_iter)
 
 
@@ -342,6 +347,7 @@ def scan_alpha(
     m_extra: tuple[int, ...] = (),
     levels=(False, False),
     validate: Callable[[Estimate], float | None] | None = None,
+    seed: Estimate | None = None,
 ) -> AlphaScan:
     """The scan of :func:`search_alpha` (its parameters): the bracket of α, its best point
     converged.
@@ -355,6 +361,8 @@ def scan_alpha(
 
     prof = _Profile(grid, n, m, ic=ic, prefilter=prefilter, progress=progress, m_extra=m_extra,
                     levels=levels)  # fmt: skip
+    if seed is not None:  # a warm start only: a fit without a cost is no profile point
+        prof.fits[float(seed.structure.alpha)] = seed
     if near is None:
         grid_pts, j = _scan(prof, validate=validate)
     else:
