@@ -48,6 +48,9 @@ class ModelEstimate:
         The models of the second, third … inputs of a several-input run (same denominator).
     delay_extra : tuple of float
         The dead times of the second, third … inputs in s (empty: all zero).
+    u0_extra : tuple of float
+        The rest levels of the second, third … inputs (empty: all zero; fit.json
+        ``operating_point.u0_inputs``).
     """
 
     method: str
@@ -64,6 +67,7 @@ class ModelEstimate:
     y0: float = 0.0
     extra_models: tuple[CommensurateTF, ...] = ()
     delay_extra: tuple[float, ...] = ()
+    u0_extra: tuple[float, ...] = ()
 
     @property
     def models(self) -> tuple[CommensurateTF, ...]:
@@ -74,6 +78,11 @@ class ModelEstimate:
     def delays(self) -> tuple[float, ...]:
         """Every input's dead time τ_i in s, ``delay`` first."""
         return (self.delay, *(self.delay_extra or (0.0,) * len(self.extra_models)))
+
+    @property
+    def u0s(self) -> tuple[float, ...]:
+        """Every input's rest level, ``u0`` first (y = y0 + Σ G_i(p)[u_i − u0_i])."""
+        return (self.u0, *(self.u0_extra or (0.0,) * len(self.extra_models)))
 
 
 @dataclass(frozen=True)

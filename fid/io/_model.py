@@ -87,6 +87,10 @@ def _from_valid_doc(doc: dict, path: str) -> FittedRun:
 
     estimates, unusable = {}, {}
     try:
+        # the other inputs' rest levels are given, never estimated: the run's, for every
+        # estimate (the first input's is each estimate's own u0)
+        levels = (doc.get("operating_point") or {}).get("u0_inputs") or []
+        others = tuple(float(v.get("value") or 0.0) for v in levels[1:])
         for m, e in doc["estimates"].items():
             inputs = e.get("inputs") or []
             nums = [e["b"], e["a"], *(i["num"] for i in inputs[1:])]
@@ -111,6 +115,7 @@ def _from_valid_doc(doc: dict, path: str) -> FittedRun:
                 y0=float(e.get("y0") or 0.0),
                 extra_models=extra,
                 delay_extra=tuple(_delay(i.get("delay", 0.0)) for i in inputs[1:]),
+                u0_extra=others,
             )
     except (KeyError, TypeError, ValueError, FidError) as exc:
         raise DataError(f"{path!r}: fit.json estimates are damaged ({exc})") from None

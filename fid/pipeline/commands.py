@@ -480,10 +480,10 @@ def predict_signals(run, signals: Signals, *, method: str | None = None, ic: boo
     with np.errstate(over="ignore", invalid="ignore"):  # an overflow is refused below, in words
         if ic:
             x0, y_hat = estimate_initial_state(
-                models, grid, y, delay=est.delays, u0=est.u0, y0=est.y0
+                models, grid, y, delay=est.delays, u0=est.u0s, y0=est.y0
             )
-        else:
-            y_hat = predict_output(models, grid, delay=est.delays, u0=est.u0, y0=est.y0)
+        else:  # every input less its rest level (the run's, given or estimated)
+            y_hat = predict_output(models, grid, delay=est.delays, u0=est.u0s, y0=est.y0)
     _check_finite_prediction(est.method, np.asarray(signals.t), y_hat)
     cols = {"t": np.asarray(signals.t), "u": np.asarray(signals.u)}
     cols |= {f"u{i}": np.asarray(v) for i, v in enumerate(signals.u_extra, start=2)}
@@ -681,10 +681,10 @@ def export_model(
             "parameters": names + list(extra),
             "cov": [[float(v) if np.isfinite(v) else None for v in row] for row in C],
         },
-        "operating_point": {
-            "u0": 0.0,
-            "y0": 0.0,
-            "note": "fid fits deviations from 0 for now: the model maps u - u0 to y - y0",
+        "operating_point": {  # the estimate's levels, given or estimated (one input)
+            "u0": est.u0,
+            "y0": est.y0,
+            "note": "the plant at rest at (u0, y0) before t0: y = y0 + G(s)[u - u0]",
         },
         "intersample": run.intersample,
         "metrics": run.metrics,

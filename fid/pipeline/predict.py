@@ -10,9 +10,7 @@ from ..types import Grid
 __all__ = ["estimate_initial_state", "predict_output"]
 
 
-def predict_output(
-    model, grid: Grid, *, x0=None, delay=0.0, u0: float = 0.0, y0: float = 0.0
-) -> np.ndarray:
+def predict_output(model, grid: Grid, *, x0=None, delay=0.0, u0=0.0, y0: float = 0.0) -> np.ndarray:
     """The output of ``model`` driven by the grid's input, at the log's samples:
     ŷ = y0 + G(p)e^{-τp}[u − u0] (+ the free response of x0), the plant at rest at (u0, y0)
     before t0 (so u − u0 is a step at t0 when the log starts away from u0).
@@ -29,8 +27,10 @@ def predict_output(
     delay : float or sequence of float, optional
         The model's dead time τ in s (u at rest before t_0 + τ): the first input's, or one
         per input (``Estimate.delays``).
-    u0, y0 : float, optional
-        The rest levels of y and of the first input u [default: 0].
+    u0 : float or sequence of float, optional
+        The rest level of the first input, or one per input [default: 0].
+    y0 : float, optional
+        The rest level of y [default: 0].
 
     Returns
     -------
@@ -54,16 +54,20 @@ def predict_output(
             f"{grid.n_inputs}: give one input column per numerator (--u-col a,b)"
         )
     taus = input_delays(delay, len(models))
-    u = np.asarray(grid.u) - u0 if u0 else grid.u  # the first input less its rest level
+    levels = input_levels(u0, len(models))
+    # each input less its rest level
+    u = np.asarray(grid.u) - levels[0] if levels[0] else grid.u
     y = simulate(models[0], u, grid.dt, x0=x0, intersample=grid.intersample, delay=taus[0]).y
-    extra = zip(models[1:], grid.u_extra, grid.intersample_extra, taus[1:], strict=True)
-    for G, u, how, tau in extra:
+    extra = zip(models[1:], grid.u_extra, grid.intersample_extra, taus[1:], levels[1:],
+                strict=True)  # fmt: skip
+    for G, u, how, tau, level in extra:
+        u = np.asarray(u) - level if level else u
         y = y + simulate(G, u, grid.dt, intersample=how, delay=tau).y
     return grid.at_samples(y) + y0
 
 
 def estimate_initial_state(
-    model, grid: Grid, y, *, delay=0.0, u0: float = 0.0, y0: float = 0.0
+    model, grid: Grid, y, *, delay=0.0, u0=0.0, y0: float = 0.0
 ) -> tuple[np.ndarray, np.ndarray]:
     """The log's initial pseudo-state x(0) with the model's θ fixed, and the resulting ŷ.
 
@@ -81,8 +85,10 @@ def estimate_initial_state(
         The measured output at the samples.
     delay : float or sequence of float, optional
         The model's dead time τ in s (the first input's, or one per input).
-    u0, y0 : float, optional
-        The model's rest levels (see :func:`predict_output`).
+    u0 : float or sequence of float, optional
+        The first input's rest level, or one per input (see :func:`predict_output`).
+    y0 : float, optional
+        y's rest level.
 
     Returns
     -------
@@ -117,8 +123,29 @@ def input_delays(delay, k: int) -> tuple[float, ...]:
     tuple of float
         ``k`` dead times in s.
     """
-    if isinstance(delay, (tuple, list)):
-        if len(delay) != k:
-            raise ValueError(f"delay must have one entry per input ({k}), got {len(delay)}")
-        return tuple(float(d) for d in delay)
-    return (float(delay),) + (0.0,) * (k - 1)
+    return _first_or_each(delay, k, "delay")
+
+
+def input_levels(u0, k: int) -> tuple[float, ...]:
+    """One rest level per input, by :func:`input_delays`'s rule (a number: the first input's).
+
+    Parameters
+    ----------
+    u0 : float or sequence of float
+    k : int
+        The number of inputs.
+
+    Returns
+    -------
+    tuple of float
+        ``k`` levels.
+    """
+    return _first_or_each(u0, k, "u0")
+
+
+def _first_or_each(value, k: int, what: str) -> tuple[float, ...]:
+    if isinstance(value, (tuple, list)):
+        if len(value) != k:
+            raise ValueError(f"{what} must have one entry per input ({k}), got {len(value)}")
+        return tuple(float(d) for d in value)
+    return (float(value),) + (0.0,) * (k - 1)
