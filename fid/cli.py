@@ -787,7 +787,13 @@ def main(argv: list[str] | None = None) -> int:
 
 def _main(args: list[str]) -> int:
     try:
-        app(args=args, prog_name="fid", standalone_mode=False)
+        rv = app(args=args, prog_name="fid", standalone_mode=False)
+        if isinstance(rv, int) and rv:
+            # not standalone, typer returns an Exit's code instead of raising it: Ctrl-C is
+            # Exit(130), which read as 0 made an interrupted run look like a success
+            if rv == 130:
+                print("fid: interrupted", file=sys.stderr)
+            return rv
     except FidError as exc:
         print(_error_line(exc), file=sys.stderr)
         return exc.exit_code

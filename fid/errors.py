@@ -17,6 +17,7 @@ code  meaning
 5     :class:`OutputError` — an output exists (no ``--force``) or cannot be written
 6     :class:`IdentifiabilityError` — the data cannot determine the model
 7     :class:`NoModelError` — the run was written, but no method gave a stable model
+130   interrupted (Ctrl-C); what was being written is removed
 ====  =====================================================================
 """
 

@@ -128,3 +128,34 @@ def test_two_force_writers_at_once(logs, tmp_path):
         assert any(rc == 0 for rc, _ in results), results
         assert _complete(out)
         assert leftovers(tmp_path) == []
+
+
+@pytest.mark.parametrize("jobs", ["1", "2"])
+def test_ctrl_c_during_a_search_exits_130_and_leaves_nothing(tmp_path, jobs):
+    """Ctrl-C (SIGINT to the foreground group: fid and the workers of its searches) ends the
+    run with one line and exit 130 — typer hands back Ctrl-C as an exit code, which fid once
+    read as 0 — and leaves no run, no temporary and no worker process."""
+    import os
+
+    from tests.conftest import ROOT
+
+    log = ROOT / "benchmarks" / "data" / "real" / "tclab_step" / "step_test_data.csv"
+    out = tmp_path / "run"
+    env_jobs = dict(os.environ, FID_JOBS=jobs)
+    p = subprocess.Popen(
+        [sys.executable, "-m", "fid", "fit", str(log), "-o", str(out), "--alpha", "auto",
+         "--n", "auto", "--m", "auto", "--delay", "auto", "--validate", "0.3",
+         "--t-col", "Time", "--u-col", "Q1", "--y-col", "T1", "-q"],
+        env={**env_jobs, "PYTHONPATH": str(ROOT)}, stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE, text=True, start_new_session=True,
+    )  # fmt: skip
+    time.sleep(4.0)  # the order search (about 5 s of a 10 s run)
+    assert p.poll() is None, p.communicate()
+    os.killpg(p.pid, signal.SIGINT)
+    _, err = p.communicate(timeout=30)
+    assert p.returncode == 130, err
+    assert err.strip().splitlines() == ["fid: interrupted"]
+    assert not out.exists() and leftovers(tmp_path) == []
+    time.sleep(0.5)
+    with pytest.raises(ProcessLookupError):  # the group is gone: no worker outlived fid
+        os.killpg(p.pid, 0)
