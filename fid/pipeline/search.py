@@ -876,6 +876,8 @@ def _oe_decides_close(rows, estimates, grid, *, ic, levels, alpha, score) -> Non
 
     for r, v in zip(close, map_candidates(refine, close), strict=True):
         r["oe_validation_fit_percent"] = v
+        said = f"oe from it validates at {v:.1f} %" if v is not None else "oe from it failed"
+        r["note"] = (r["note"] + "; " if r["note"] else "") + said
 
 
 def _choose(rows: list[dict], ok: list[dict]) -> tuple[dict, str, tuple[str, ...]]:

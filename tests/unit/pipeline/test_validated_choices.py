@@ -77,6 +77,7 @@ def test_oe_refines_only_the_best_few_within_the_margin(monkeypatch):
     assert refined == [1, 2, 3]  # OE_CLOSE_MAX of the 4 within OE_CLOSE (1.5 points)
     assert all(not free and nfev == search.OE_CLOSE_NFEV for _, free, nfev in seen)
     assert [rows[i]["oe_validation_fit_percent"] for i in range(3)] == [10.0, 20.0, 30.0]
+    assert rows[1]["note"] == "oe from it validates at 20.0 %" and rows[3]["note"] == ""
     # one structure alone in the margin: nothing to decide
     lone = [_row(1, 1, 50.0), _row(2, 1, 40.0)]
     seen.clear()
@@ -102,4 +103,5 @@ def test_a_failed_or_unstable_oe_leaves_srivcs_figure(monkeypatch, fails):
     search._oe_decides_close(rows, est, None, ic=False, levels=(False, False), alpha="auto",
                              score=lambda f: None)  # fmt: skip
     assert [r["oe_validation_fit_percent"] for r in rows] == [None, None]
+    assert all(r["note"] == "oe from it failed" for r in rows)
     assert [search._validation(r) for r in rows] == [48.9, 48.1]
