@@ -29,6 +29,7 @@ from __future__ import annotations
 import multiprocessing
 import os
 import pickle
+import signal
 import sys
 import threading
 from collections.abc import Callable, Sequence
@@ -94,6 +95,9 @@ def _can_fork() -> bool:
 def _mark_worker() -> None:
     global _IN_WORKER
     _IN_WORKER = True
+    # Ctrl-C reaches the whole process group: the parent stops the workers itself (an idle
+    # worker interrupted would print multiprocessing's traceback on the way out)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def _run(i: int) -> tuple[bool, Any]:
@@ -142,8 +146,12 @@ def map_candidates(fn: Callable[[T], R], items: Sequence[T]) -> list[R]:
     )
     try:
         done = [f.result() for f in [pool.submit(_run, i) for i in range(len(items))]]
+    except BaseException:
+        # an interrupt (Ctrl-C) or a broken pool: the workers go now, nothing queued starts
+        for proc in list((getattr(pool, "_processes", None) or {}).values()):
+            proc.terminate()
+        raise
     finally:
-        # an interrupt (Ctrl-C reaches the workers too) or an error: nothing queued starts
         pool.shutdown(wait=True, cancel_futures=True)
         _TASK = None
     out = []

@@ -732,23 +732,34 @@ def search_order(
     searches: dict[tuple[int, int], AlphaSearch] = {}
     estimates: dict[tuple[int, int], Estimate] = {}
     rescued: dict[tuple[int, int], Estimate] = {}
+    cands = [
+        (n, m, me)
+        for n in n_values
+        for m, me in ((m, m_extra_of(m) if m_extra_of is not None else ()) for m in m_values)
+        if m <= n + 1 and all(v <= n + 1 for v in me)
+    ]  # fmt: skip
+    if progress:
+        for n, m, _ in cands:
+            progress(f"order n={n}, m={m}")
+    common = dict(alpha=alpha, ic=ic, prefilter=prefilter, score=score, tol=tol,
+                  max_iter=max_iter, levels=levels, validated=validated)  # fmt: skip
+    # every structure's srivc fit (its α scan) needs nothing of the others: all side by side;
+    # only a rescue needs the next-lower n's fits (a start to pad), so those wait for them
+    first = map_candidates(
+        lambda c: _order_row(grid, c[0], c[1], m_extra=c[2], defer_rescue=True, **common), cands
+    )
     for n in n_values:
-        # the structures of one n need only the fits of n − 1 (a start to pad): side by side
-        ms = [(m, m_extra_of(m) if m_extra_of is not None else ()) for m in m_values]
-        ms = [(m, me) for m, me in ms if m <= n + 1 and all(v <= n + 1 for v in me)]
+        mine = [(c, r) for c, r in zip(cands, first, strict=True) if c[0] == n]
         lower = _best_below(rows, {**estimates, **rescued}, n)
-        if progress:
-            for m, _ in ms:
-                progress(f"order n={n}, m={m}")
+        pending = [r for _, r in mine if isinstance(r, _Pending)]
 
-        def one(mm, n=n, lower=lower):
-            return _order_row(
-                grid, n, mm[0], alpha=alpha, ic=ic, prefilter=prefilter, score=score, tol=tol,
-                max_iter=max_iter, m_extra=mm[1], levels=levels, lower=lower,
-                validated=validated,
-            )  # fmt: skip
+        def rescue(p: _Pending, lower=lower):
+            return _rescue_row(grid, p, lower=lower, **common)
 
-        for (m, _), (row, est, search) in zip(ms, map_candidates(one, ms), strict=True):
+        saved = dict(zip(map(id, pending), map_candidates(rescue, pending), strict=True))
+        for c, r in mine:
+            row, est, search = saved[id(r)] if isinstance(r, _Pending) else r
+            m = c[1]
             rows.append(row)
             if est is not None and row.get("rescued"):
                 rescued[(n, m)] = est
@@ -958,11 +969,13 @@ def _order_row(
     levels=(False, False),
     lower: Estimate | None = None,
     validated: bool = False,
-) -> tuple[dict, Estimate | None, AlphaScan | None]:
+    defer_rescue: bool = False,
+):
     """One structure of the order search: its table row, its srivc fit (with α searched, at
     the best point of the α scan) and the α scan to refine (or, when srivc gives no stable
     model, oe's fit from the starts of :mod:`.rescue`, ``lower`` the best model of the
-    next-lower n)."""
+    next-lower n). With ``defer_rescue`` a structure to rescue is returned as a
+    :class:`_Pending` for :func:`_rescue_row` (once the next-lower n's fits are known)."""
     row: dict = {
         "n": n,
         "m": m,
@@ -997,24 +1010,51 @@ def _order_row(
         failed = failure_reason(exc).split(";")[0]
     if est is None or not est.tf().is_stable():
         # before the structure is called unstable: oe from other starts (rescue.py)
-        from .rescue import rescue_structure
-
-        st = ModelStructure(0.5 if alpha == "auto" else float(alpha), n, m, m_extra)
-        rescued = rescue_structure(
-            grid, st, _rescue_starts(grid, st, est, lower, ic=ic, prefilter=prefilter,
-                                     levels=levels, alpha_auto=alpha == "auto"),
-            ic=ic, levels=levels, alpha_free=alpha == "auto",
-        )  # fmt: skip
-        why = failed or ("srivc unstable" if est is not None else "srivc failed")
-        if rescued.estimate is None:
-            row["note"] = f"{why}; {rescued.note}"
-            return row, None, None
-        est, search = rescued.estimate, None
-        row["note"] = f"{why}; {rescued.note}"
-        row["rescued"] = True
+        pending = _Pending(row, n, m, m_extra, est, failed)
+        if defer_rescue:
+            return pending
+        return _rescue_row(grid, pending, alpha=alpha, ic=ic, prefilter=prefilter, score=score,
+                           levels=levels, lower=lower)  # fmt: skip
     if not _fill_row(row, est, score, grid.n_samples):
         return row, None, None
     return row, est, search
+
+
+@dataclass(frozen=True)
+class _Pending:
+    """A structure srivc gave no stable model of, waiting for its rescue: its row so far,
+    n, m, the other inputs' m, srivc's last iterate (or None) and why it failed."""
+
+    row: dict
+    n: int
+    m: int
+    m_extra: tuple[int, ...]
+    est: Estimate | None
+    failed: str
+
+
+def _rescue_row(
+    grid: Grid, p: _Pending, *, alpha, ic, prefilter, score, levels, lower, **_
+) -> tuple[dict, Estimate | None, None]:
+    """oe from the starts of :mod:`.rescue` for a structure srivc could not fit (``lower``:
+    the best model of the next-lower n); the row, and its estimate when one was stable."""
+    from .rescue import rescue_structure
+
+    row, n, m, m_extra, est = p.row, p.n, p.m, p.m_extra, p.est
+    st = ModelStructure(0.5 if alpha == "auto" else float(alpha), n, m, m_extra)
+    rescued = rescue_structure(
+        grid, st, _rescue_starts(grid, st, est, lower, ic=ic, prefilter=prefilter,
+                                 levels=levels, alpha_auto=alpha == "auto"),
+        ic=ic, levels=levels, alpha_free=alpha == "auto",
+    )  # fmt: skip
+    why = p.failed or ("srivc unstable" if est is not None else "srivc failed")
+    row["note"] = f"{why}; {rescued.note}"
+    if rescued.estimate is None:
+        return row, None, None
+    row["rescued"] = True
+    if not _fill_row(row, rescued.estimate, score, grid.n_samples):
+        return row, None, None
+    return row, rescued.estimate, None
 
 
 def _fill_row(row: dict, est: Estimate, score, N: int) -> bool:
