@@ -1,8 +1,9 @@
 """Independent candidates of a search, fitted side by side in forked processes.
 
-The searches try candidates that do not depend on one another: the structures of one order
-in the order search (each needs only the order below), the α points whose scans are
-refined, the coarse α of the α–τ search, oe's joint starts. Each is a function of data already
+The searches try candidates that do not depend on one another: every structure's srivc fit
+in the order search (a rescue of one of them needs the order below, so the rescues of one
+order wait for it), the structures whose α scans are refined, the coarse α of the α–τ
+search, oe's joint starts. Each is a function of data already
 in memory, so :func:`map_candidates` forks worker processes that inherit that memory (nothing
 is copied or pickled on the way in) and sends back only the results, pickled. The results are
 those of the same calls one after another, in the same order: each candidate runs the same
