@@ -10,8 +10,8 @@ from ._refined import srivc, stabilise
 __all__ = [
     "ALPHA_MIN",
     "COND_LIMIT",
-    "OE_MAX_NFEV",
     "COND_WARN",
+    "OE_MAX_NFEV",
     "filter_noise",
     "gauss_newton_covariance",
     "implied_model",

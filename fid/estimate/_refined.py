@@ -255,7 +255,8 @@ def srivc(
                 x_hat = x_hat + cols_ic @ x0
         basis, keep, U = None, [], None
         delayed_u0 = u0 and not ic and grid.delays[0] > 0
-        one_column = delayed_u0 or (y0 and not (u0 or ic))  # each level one correction column
+        y0_only = y0 and not (u0 or ic)
+        one_column = delayed_u0 or y0_only  # each level one correction column
         if delayed_u0:
             # u0 with a dead time: its correction −Δu0·N(p)[H(t − τ)]/Â is, at the fixed point
             # N = N̂, D = Â, Δu0 times the current model's response to a unit step at t0 + τ
@@ -264,7 +265,7 @@ def srivc(
             step_u = -bank.apply(ones, grid.intersamples[0], [n + 1], delay=grid.delays[0])[:, 0]
             basis = np.column_stack([ones, step_u]) if y0 else step_u[:, None]
             keep = list(range(basis.shape[1]))
-        elif y0 and not (u0 or ic):
+        elif y0_only:
             # y0 alone: its correction Δy0 enters as Δy0·D(p)[H]/Â, n + 1 columns whose
             # coefficients Δy0·D_k are bilinear; with D = Â (the fixed point, and Δy0 → 0 at
             # it, so the difference is second order) that is Δy0·H, one column: the unit step.

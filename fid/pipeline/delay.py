@@ -523,9 +523,8 @@ def search_alpha_delay(
                 u0=levels[0], y0=levels[1], offsets_start=(e.u0, e.y0),
                 max_nfev=JOINT_MAX_NFEV,
             )  # fmt: skip
-            ok = fit.tf().is_stable()
-            cost = float(np.mean(fit.residuals**2))
-            return (cost, fit.structure.alpha, fit.delay, fit if ok else None)
+            # oe ends at a stable model or raises
+            return (float(np.mean(fit.residuals**2)), fit.structure.alpha, fit.delay, fit)
         except FidError:  # the start itself, then
             return (_output_error(e, grid.with_delay(tau_c)), alpha_c, tau_c, None)
 

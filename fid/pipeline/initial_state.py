@@ -161,10 +161,6 @@ class InitialState:
 EXACT_FIT = 1e-9
 
 
-def _bic(est: Estimate | None, scorer: Scorer, N: int) -> float | None:
-    return _scores(est, scorer, N)[0]
-
-
 def _scores(est: Estimate | None, scorer: Scorer, N: int) -> tuple[float | None, float | None]:
     """(output-error BIC, validation fit %) of a candidate's fit; None where there is none
     (no stable fit, or the run is not validated)."""

@@ -32,6 +32,7 @@ __all__ = [
     "Rescue",
     "Start",
     "finish_rescue",
+    "oe_fit",
     "pad",
     "rescue_structure",
 ]
@@ -157,7 +158,7 @@ def rescue_structure(
         st = ModelStructure(s.alpha, structure.n, structure.m, structure.m_extra)
         try:
             a0, _ = stabilise(s.a, s.alpha)
-            e = _oe(grid, st, a0, s.b, ic=ic, levels=levels, alpha_free=alpha_free,
+            e = oe_fit(grid, st, a0, s.b, ic=ic, levels=levels, alpha_free=alpha_free,
                     max_nfev=RESCUE_MAX_NFEV)  # fmt: skip
             margin = e.tf().stability_margin()
             cost = float(np.mean(e.residuals**2))
@@ -188,7 +189,7 @@ def finish_rescue(
     None when that fails or ends unstable or worse. The order search does this only for a
     rescued structure that could be chosen."""
     try:
-        done = _oe(grid, est.structure, est.a, est.b_all, ic=ic, levels=levels,
+        done = oe_fit(grid, est.structure, est.a, est.b_all, ic=ic, levels=levels,
                    alpha_free=alpha_free, x0_start=est.x0, offsets_start=(est.u0, est.y0),
                    max_nfev=FINISH_MAX_NFEV)  # fmt: skip
     except CANDIDATE_ERRORS:
@@ -199,7 +200,7 @@ def finish_rescue(
     return done
 
 
-def _oe(grid: Grid, st: ModelStructure, a0, b0, *, ic: bool, levels, alpha_free: bool, **kw):
+def oe_fit(grid: Grid, st: ModelStructure, a0, b0, *, ic: bool, levels, alpha_free: bool, **kw):
     """oe ("oe" its name) with the levels (u0, y0) said as one pair."""
     from ..estimate import output_error
 

@@ -741,12 +741,14 @@ def search_order(
     if progress:
         for n, m, _ in cands:
             progress(f"order n={n}, m={m}")
-    common = dict(alpha=alpha, ic=ic, prefilter=prefilter, score=score, tol=tol,
-                  max_iter=max_iter, levels=levels, validated=validated)  # fmt: skip
+    fits = dict(alpha=alpha, ic=ic, prefilter=prefilter, score=score, levels=levels)
     # every structure's srivc fit (its α scan) needs nothing of the others: all side by side;
     # only a rescue needs the next-lower n's fits (a start to pad), so those wait for them
     first = map_candidates(
-        lambda c: _order_row(grid, c[0], c[1], m_extra=c[2], defer_rescue=True, **common), cands
+        lambda c: _order_row(
+            grid, c[0], c[1], m_extra=c[2], tol=tol, max_iter=max_iter, validated=validated, **fits
+        ),  # fmt: skip
+        cands,
     )
     for n in n_values:
         mine = [(c, r) for c, r in zip(cands, first, strict=True) if c[0] == n]
@@ -754,7 +756,7 @@ def search_order(
         pending = [r for _, r in mine if isinstance(r, _Pending)]
 
         def rescue(p: _Pending, lower=lower):
-            return _rescue_row(grid, p, lower=lower, **common)
+            return _rescue_row(grid, p, lower=lower, **fits)
 
         saved = dict(zip(map(id, pending), map_candidates(rescue, pending), strict=True))
         for c, r in mine:
@@ -856,7 +858,7 @@ def _validation(r: dict) -> float:
 def _oe_decides_close(rows, estimates, grid, *, ic, levels, alpha, score) -> None:
     """oe's validation fit (``oe_validation_fit_percent``) for the converged rows within
     OE_CLOSE of the best validation fit, when there are two or more of them (side by side)."""
-    from .rescue import _oe
+    from .rescue import oe_fit
 
     scored = [
         r for r in rows
@@ -876,11 +878,10 @@ def _oe_decides_close(rows, estimates, grid, *, ic, levels, alpha, score) -> Non
         # takes each structure; the chosen one's α, τ and oe are searched in full next
         e = estimates[(r["n"], r["m"])]
         try:
-            fit = _oe(grid, e.structure, e.a, e.b_all, ic=ic, levels=levels, alpha_free=False,
+            # oe ends at a stable model or raises (its penalty keeps every iterate stable)
+            fit = oe_fit(grid, e.structure, e.a, e.b_all, ic=ic, levels=levels, alpha_free=False,
                       x0_start=e.x0, offsets_start=(e.u0, e.y0),
                       max_nfev=OE_CLOSE_NFEV)  # fmt: skip
-            if not fit.tf().is_stable():
-                return None
             return score(fit).validation_fit_percent
         except CANDIDATE_ERRORS:
             return None
@@ -967,15 +968,12 @@ def _order_row(
     max_iter: int,
     m_extra: tuple[int, ...] = (),
     levels=(False, False),
-    lower: Estimate | None = None,
     validated: bool = False,
-    defer_rescue: bool = False,
-):
+) -> tuple[dict, Estimate | None, AlphaScan | None] | _Pending:
     """One structure of the order search: its table row, its srivc fit (with α searched, at
-    the best point of the α scan) and the α scan to refine (or, when srivc gives no stable
-    model, oe's fit from the starts of :mod:`.rescue`, ``lower`` the best model of the
-    next-lower n). With ``defer_rescue`` a structure to rescue is returned as a
-    :class:`_Pending` for :func:`_rescue_row` (once the next-lower n's fits are known)."""
+    the best point of the α scan) and the α scan to refine; or, when srivc gives no stable
+    model, a :class:`_Pending` for :func:`_rescue_row` (oe from the starts of
+    :mod:`.rescue`, once the next-lower n's fits are known)."""
     row: dict = {
         "n": n,
         "m": m,
@@ -1010,11 +1008,7 @@ def _order_row(
         failed = failure_reason(exc).split(";")[0]
     if est is None or not est.tf().is_stable():
         # before the structure is called unstable: oe from other starts (rescue.py)
-        pending = _Pending(row, n, m, m_extra, est, failed)
-        if defer_rescue:
-            return pending
-        return _rescue_row(grid, pending, alpha=alpha, ic=ic, prefilter=prefilter, score=score,
-                           levels=levels, lower=lower)  # fmt: skip
+        return _Pending(row, n, m, m_extra, est, failed)
     if not _fill_row(row, est, score, grid.n_samples):
         return row, None, None
     return row, est, search
@@ -1034,7 +1028,7 @@ class _Pending:
 
 
 def _rescue_row(
-    grid: Grid, p: _Pending, *, alpha, ic, prefilter, score, levels, lower, **_
+    grid: Grid, p: _Pending, *, alpha, ic, prefilter, score, levels, lower
 ) -> tuple[dict, Estimate | None, None]:
     """oe from the starts of :mod:`.rescue` for a structure srivc could not fit (``lower``:
     the best model of the next-lower n); the row, and its estimate when one was stable."""

@@ -61,11 +61,11 @@ def test_oe_refines_only_the_best_few_within_the_margin(monkeypatch):
 
     def fake_oe(grid, st, a, b, **kw):
         seen.append((st, kw["alpha_free"], kw["max_nfev"]))
-        return SimpleNamespace(tf=lambda: SimpleNamespace(is_stable=lambda: True), st=st)
+        return SimpleNamespace(st=st)
 
     import fid.pipeline.rescue as rescue
 
-    monkeypatch.setattr(rescue, "_oe", fake_oe)
+    monkeypatch.setattr(rescue, "oe_fit", fake_oe)
     vals = [48.9, 48.7, 48.1, 47.9, 45.0]
     rows = [_row(k, 1, v) for k, v in enumerate(vals, start=1)]
     est = {(r["n"], 1): SimpleNamespace(structure=r["n"], a=0, b_all=0, x0=None, u0=0, y0=0)
@@ -86,22 +86,27 @@ def test_oe_refines_only_the_best_few_within_the_margin(monkeypatch):
     assert not seen and all("oe_validation_fit_percent" not in r for r in lone)
 
 
-@pytest.mark.parametrize("fails", [True, False])
-def test_a_failed_or_unstable_oe_leaves_srivcs_figure(monkeypatch, fails):
+@pytest.mark.parametrize("where", ["oe", "score"])
+def test_a_failed_oe_or_validation_leaves_srivcs_figure(monkeypatch, where):
+    """oe raising (it ends stable or raises) or its validation simulation failing: the row
+    keeps srivc's figure and says oe failed."""
     import fid.pipeline.rescue as rescue
     from fid.errors import IdentifiabilityError
 
     def fake_oe(*a, **kw):
-        if fails:
+        if where == "oe":
             raise IdentifiabilityError("singular")
-        return SimpleNamespace(tf=lambda: SimpleNamespace(is_stable=lambda: False))
+        return SimpleNamespace()
 
-    monkeypatch.setattr(rescue, "_oe", fake_oe)
+    def score(fit):
+        raise IdentifiabilityError("validation simulation failed")
+
+    monkeypatch.setattr(rescue, "oe_fit", fake_oe)
     rows = [_row(1, 1, 48.9), _row(2, 2, 48.1)]
     est = {(1, 1): SimpleNamespace(structure=1, a=0, b_all=0, x0=None, u0=0, y0=0),
            (2, 2): SimpleNamespace(structure=2, a=0, b_all=0, x0=None, u0=0, y0=0)}  # fmt: skip
     search._oe_decides_close(rows, est, None, ic=False, levels=(False, False), alpha="auto",
-                             score=lambda f: None)  # fmt: skip
+                             score=score)  # fmt: skip
     assert [r["oe_validation_fit_percent"] for r in rows] == [None, None]
     assert all(r["note"] == "oe from it failed" for r in rows)
     assert [search._validation(r) for r in rows] == [48.9, 48.1]
