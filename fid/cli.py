@@ -255,7 +255,8 @@ def fit(
             help="Rest level of u before t0 (y = y0 + G(p)[u − u0]), one or one per input "
             "(0,auto): auto (from the log: its steady start, 0 when it starts near zero, "
             "else estimated), a value, first (u's first sample) or estimate "
-            f"({', '.join(names_where(METHOD_NAMES, 'estimates_offsets'))}) [default: auto].",
+            f"({', '.join(names_where(METHOD_NAMES, 'estimates_offsets'))}; per input with "
+            "several, where the data tell them apart) [default: auto].",
         ),
     ] = None,
     y0: Annotated[

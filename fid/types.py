@@ -37,6 +37,7 @@ __all__ = [
     "SimulatedTruth",
     "Source",
     "check_alpha",
+    "level_name",
     "numerator_names",
     "handover",
     "readonly",
@@ -389,6 +390,12 @@ def numerator_names(ms) -> list[str]:
     return names
 
 
+def level_name(i: int) -> str:
+    """θ name of input ``i``'s rest level (0-based): ``u0`` for the first (a one-input run's
+    name), ``u0_u{i+1}`` for the others (like ``b1_u2``)."""
+    return "u0" if i == 0 else f"u0_u{i + 1}"
+
+
 @dataclass(frozen=True)
 class FilterSpec:
     """A prefilter: method 1 ``svf`` (F(p^α), monic, degree n) or method 2 ``gpmf``
@@ -604,8 +611,11 @@ class Filtered:
         ``ic_cols``, the regressors of a constant rest level y0, u0)
     u_extra_cols : tuple of (N, m_i) arrays: the columns of the second, third … inputs, each
         filtered with its own inter-sample assumption (empty for one input)
-    step_u_cols : (N, m) or None: the first input's columns for a unit step at t0 delayed by
-        its dead time τ > 0 (u0 estimated with a delay: the level's own columns, not y0's)
+    step_u_cols : tuple of (N, m_i) arrays or None, one per input: that input's columns for a
+        unit step at t0 delayed by its dead time τ_i > 0 (u0 estimated with a delay: the
+        level's own columns, not y0's); None for an undelayed input, empty without levels
+    delays : tuple of float: every input's dead time τ_i the u columns were made with (empty:
+        made from Signals, all 0)
     """
 
     spec: FilterSpec
@@ -622,7 +632,8 @@ class Filtered:
     rows: np.ndarray | None = None
     step_col: np.ndarray | None = None
     u_extra_cols: tuple[np.ndarray, ...] = ()
-    step_u_cols: np.ndarray | None = None
+    step_u_cols: tuple[np.ndarray | None, ...] = ()
+    delays: tuple[float, ...] = ()  # every input's dead time τ_i (s) the columns were made with
 
     def __post_init__(self) -> None:
         for name in ("target", "y_cols", "u_cols", "noise_hat", "noise_hat_first", "filter_den"):
@@ -701,6 +712,10 @@ class Estimate:
         before t0): estimated when ``"y0"``/``"u0"`` are in ``theta_names``, else the known
         level the run used (None from an estimator that was not told one: 0). ``u0`` is the
         first input's.
+    input_levels : tuple of float
+        Every input's rest level in order, ``u0`` first (estimated where ``u0`` / ``u0_u{i}``
+        are in ``theta_names``, else the run's known level); empty when only ``u0`` is known
+        to the estimate (the others 0). See :attr:`u0s`.
     b_extra : tuple of ndarray
         The numerators of the second, third … inputs (``structure.m_extra`` entries each);
         empty for one input (``b`` is always the first input's).
@@ -728,6 +743,7 @@ class Estimate:
     b_extra: tuple[np.ndarray, ...] = ()
     delay: float = 0.0  # the dead time τ of the model (s); a parameter when "delay" in theta
     delay_extra: tuple[float, ...] = ()  # the other inputs' dead times (empty: all 0)
+    input_levels: tuple[float, ...] = ()  # every input's rest level (empty: u0 and zeros)
 
     def __post_init__(self) -> None:
         for name in ("theta", "cov", "residuals", "a", "b", "cov_ab"):
@@ -739,6 +755,9 @@ class Estimate:
         object.__setattr__(self, "delay_extra", tuple(float(d) for d in self.delay_extra))
         if self.delay_extra and len(self.delay_extra) != len(self.b_extra):
             raise ValueError("delay_extra must be empty or have one entry per extra input")
+        object.__setattr__(self, "input_levels", tuple(float(v) for v in self.input_levels))
+        if self.input_levels and len(self.input_levels) != 1 + len(self.b_extra):
+            raise ValueError("input_levels must be empty or have one entry per input")
         if self.a.size != self.structure.n or self.b.size != self.structure.m:
             raise ValueError(
                 f"a and b must have n={self.structure.n} and m={self.structure.m} entries, "
@@ -810,6 +829,37 @@ class Estimate:
         """Standard error of u0 when it was estimated, else None."""
         s = self._std_of(["u0"])
         return None if s is None else float(s[0])
+
+    @property
+    def u0s(self) -> tuple[float, ...]:
+        """Every input's rest level, ``u0`` first (y = y0 + Σ G_i(p)[u_i − u0_i]):
+        ``input_levels``, else ``u0`` (0 when None) and each other input's estimate (0 where
+        it was not estimated)."""
+        if self.input_levels:
+            return self.input_levels
+        out = [0.0 if self.u0 is None else float(self.u0)]
+        for i in range(1, self.n_inputs):
+            name = level_name(i)
+            est = name in self.theta_names
+            out.append(float(self.theta[self.theta_names.index(name)]) if est else 0.0)
+        return tuple(out)
+
+    @property
+    def estimated_u0s(self) -> tuple[float | None, ...]:
+        """Every input's rest level where θ has it (``u0``, ``u0_u2`` …), else None."""
+        levels = self.u0s
+        return tuple(
+            levels[i] if level_name(i) in self.theta_names else None for i in range(self.n_inputs)
+        )
+
+    @property
+    def std_u0s(self) -> tuple[float | None, ...]:
+        """Every input's rest-level standard error (None where it was not estimated)."""
+        out = []
+        for i in range(self.n_inputs):
+            s = self._std_of([level_name(i)])
+            out.append(None if s is None else float(s[0]))
+        return tuple(out)
 
     @property
     def alpha_estimated(self) -> bool:

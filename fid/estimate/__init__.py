@@ -3,6 +3,7 @@ paper: refined instrumental variables (srivc) and output-error refinement (oe) -
 
 from ._batch import least_squares, noise_compensated_ls
 from ._common import COND_LIMIT, COND_WARN, filter_noise, implied_model, predict, to_physical
+from ._levels import check_levels
 from ._output_error import ALPHA_MIN, OE_MAX_NFEV, gauss_newton_covariance, output_error
 from ._recursive import recursive_ls
 from ._refined import srivc, stabilise
@@ -12,6 +13,7 @@ __all__ = [
     "COND_LIMIT",
     "COND_WARN",
     "OE_MAX_NFEV",
+    "check_levels",
     "filter_noise",
     "gauss_newton_covariance",
     "implied_model",

@@ -17,6 +17,7 @@ from ._common import (
     solve_ls,
     to_physical,
 )
+from ._levels import check_levels, delay_groups, level_inputs, level_names, only_first, solve_levels
 
 __all__ = ["NCLS_PATIENCE", "least_squares", "noise_compensated_ls"]
 
@@ -28,7 +29,9 @@ __all__ = ["NCLS_PATIENCE", "least_squares", "noise_compensated_ls"]
 NCLS_PATIENCE = 5
 
 
-def least_squares(f: Filtered, *, ic: bool = False, y0: bool = False, u0: bool = False) -> Estimate:
+def least_squares(
+    f: Filtered, *, ic: bool = False, y0: bool = False, u0: bool | tuple[bool, ...] = False
+) -> Estimate:
     """Batch least squares (21) on the regression (16) or (19).
 
     Biased under output noise (φ is correlated with v); see :func:`noise_compensated_ls`.
@@ -43,9 +46,12 @@ def least_squares(f: Filtered, *, ic: bool = False, y0: bool = False, u0: bool =
     ic : bool, optional
         Also estimate x(0) from the free-response columns; ``f`` must have been made with
         ``ic=True``.
-    y0, u0 : bool, optional
-        Also estimate the rest level of y / u (``f`` made with ``offsets=True``); see
+    y0 : bool, optional
+        Also estimate the rest level of y (``f`` made with ``offsets=True``); see
         :func:`_offsets_ls`.
+    u0 : bool or tuple of bool, optional
+        Also estimate the first input's rest level (True), or those flagged, one flag per
+        input (:func:`_input_levels_ls`).
 
     Returns
     -------
@@ -58,6 +64,10 @@ def least_squares(f: Filtered, *, ic: bool = False, y0: bool = False, u0: bool =
     IdentifiabilityError
         Fewer samples than parameters, or a rank-deficient regression.
     """
+    flags = level_inputs(u0, f.structure.n_inputs)
+    if not only_first(flags):  # another input's level: the general reading
+        return _input_levels_ls(f, ic=ic, y0=y0, flags=flags)
+    u0 = flags[0]
     if y0 or u0:
         return _offsets_ls(f, ic=ic, y0=y0, u0=u0)
     phi, z = f.design(ic)
@@ -80,7 +90,7 @@ def _offsets_ls(f: Filtered, *, ic: bool, y0: bool, u0: bool) -> Estimate:
     """
     if f.ic_cols is None or f.step_col is None:
         raise ValueError("prefilter was run without offsets=True")
-    if u0 and f.step_u_cols is not None:
+    if u0 and f.step_u_cols and f.step_u_cols[0] is not None:
         return _delayed_level_ls(f, ic=ic, y0=y0)
     n, m = f.structure.n, f.structure.m
     k0 = f.structure.n_params  # [a; b; b of the other inputs]; the levels are y0 and u1's u0
@@ -132,7 +142,7 @@ def _delayed_level_ls(f: Filtered, *, ic: bool, y0: bool) -> Estimate:
     n, m = f.structure.n, f.structure.m
     k0 = f.structure.n_params
     phi, z = f.design(False)
-    su, step, ic_cols = f.step_u_cols, f.step_col, f.ic_cols
+    su, step, ic_cols = f.step_u_cols[0], f.step_col, f.ic_cols
     assert su is not None and step is not None and ic_cols is not None
     cols = [su]
     if y0:
@@ -163,6 +173,66 @@ def _delayed_level_ls(f: Filtered, *, ic: bool, y0: bool) -> Estimate:
         cov=cov_g,
         y0=float(g[k0]) if y0 else None,
         u0=float(g[-1]),
+    )
+
+
+def _input_levels_ls(f: Filtered, *, ic: bool, y0: bool, flags) -> Estimate:
+    """ls with the rest levels of several inputs (or of one other than the first):
+    y = y0 + Σ N_i/D e^{−τ_i p}(u_i − u0_i).
+
+    The undelayed levels (and y0) share the columns s^{kα−1}/F, each delayed group of inputs
+    has its dead time's step columns (``Filtered.step_u_cols``), every column a free
+    coefficient (exact and linear); the levels are then solved from them with the physical
+    a, b (:func:`~fid.estimate._levels.solve_levels`), errors by the delta method. Without x(0)
+    and with levels the data determine apart only (:func:`~fid.estimate._levels.check_levels`).
+    """
+    if f.ic_cols is None or f.step_col is None or not f.step_u_cols:
+        raise ValueError("prefilter was run without offsets=True")
+    st = f.structure
+    n, ms, k0 = st.n, st.ms, st.n_params
+    delays = f.delays or (0.0,) * st.n_inputs
+    check_levels(st, flags, delays, ic=ic, y0=y0)
+    groups = delay_groups(flags, delays)
+    g0 = groups[0] if groups and delays[groups[0][0]] == 0.0 else []
+    delayed = groups[1:] if g0 else groups
+    phi, z = f.design(False)
+    basis = np.column_stack([f.step_col, f.ic_cols[:, ::-1]])  # s^{kα−1}/F, k = 0 … n
+    keep0 = list(range(n + 1)) if y0 else list(range(max((ms[i] for i in g0), default=0)))
+    cols = [basis[:, keep0]]
+    for g in delayed:  # the widest numerator's columns span the others' (λ^{m−1} … λ^0)
+        widest = max(g, key=lambda i: ms[i])
+        su = f.step_u_cols[widest]
+        assert su is not None
+        cols.append(su)
+    lev = np.hstack(cols)
+    if f.rows is not None:
+        lev = lev[f.rows]
+    theta, resid, sigma2, cov, cond = solve_ls(np.hstack([phi, lev]), z, "ls")
+    widths = [ms[max(g, key=lambda i: ms[i])] for g in delayed]
+
+    def levels(th):
+        a, b, _ = to_physical(f, th[:k0])
+        b_all = np.concatenate([b, th[n + st.m : k0]])
+        bs = np.split(b_all, np.cumsum(ms)[:-1])
+        at = k0 + len(keep0)
+        ds = []
+        for w in widths:
+            ds.append(th[at : at + w])
+            at += w
+        yy, uu = solve_levels(a, bs, flags, delays, th[k0 : k0 + len(keep0)], keep0, ds, y0=y0)
+        out = [th[:n], b_all, [yy] if y0 else [], uu]
+        return np.concatenate([np.asarray(v, dtype=float) for v in out])
+
+    g, cov_g = delta_method(levels, theta, cov)
+    e = make_estimate(f, "ls", g[:k0], resid, sigma2, cov_g[:k0, :k0], cond, False)
+    names = e.theta_names + (("y0",) if y0 else ()) + level_names(flags)
+    return replace(
+        e,
+        theta=g,
+        theta_names=names,
+        cov=cov_g,
+        y0=float(g[k0]) if y0 else None,
+        u0=float(g[names.index("u0")]) if flags[0] else None,
     )
 
 

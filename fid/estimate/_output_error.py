@@ -25,6 +25,7 @@ from ..fractional import (
 )
 from ..types import Estimate, Grid, ModelStructure
 from ._common import column_norms, model_estimate
+from ._levels import check_levels, level_inputs, only_first, start_levels
 from ._refined import model_names
 
 __all__ = ["ALPHA_MIN", "OE_MAX_NFEV", "OutputErrorModel", "output_error"]
@@ -40,8 +41,9 @@ class OutputErrorModel:
     """ŷ(θ) and ∂ŷ/∂θ on a grid for one structure; θ = [a; b; (x0); (y0); (u0); (α); (τ)], τ
     the dead time of u (``grid.delay`` when it is not free).
 
-    With the rest levels, ŷ = y0 + N/D e^{-τp}(u − u0) (+ free response): ∂ŷ/∂y0 = 1 and
-    ∂ŷ/∂u0 = −(N/D applied to a unit step at t0 + τ), the model's delayed step response.
+    With the rest levels, ŷ = y0 + Σ N_i/D e^{-τ_i p}(u_i − u0_i) (+ free response):
+    ∂ŷ/∂y0 = 1 and ∂ŷ/∂u0_i = −(N_i/D applied to a unit step at t0 + τ_i), input i's delayed
+    step response (``u0``: True for the first input's level, or one flag per input).
     """
 
     def __init__(
@@ -53,11 +55,13 @@ class OutputErrorModel:
         alpha_free: bool,
         delay_free: bool = False,
         y0: bool = False,
-        u0: bool = False,
+        u0: bool | tuple[bool, ...] = False,
     ):
         self.grid, self.st, self.ic, self.alpha_free = grid, structure, ic, alpha_free
         self.delay_free = delay_free
-        self.fit_y0, self.fit_u0 = y0, u0
+        self.level_flags = level_inputs(u0, structure.n_inputs)
+        self.which = [i for i, f in enumerate(self.level_flags) if f]  # estimated levels
+        self.fit_y0, self.fit_u0 = y0, bool(self.which)
         # free dead times: every input's (``delay`` the first's, ``delay_u{i}`` input i ≥ 2)
         self.n_delays = structure.n_inputs if delay_free else 0
         self.names = (
@@ -69,17 +73,19 @@ class OutputErrorModel:
         self._last: tuple = (None, None)  # the optimiser asks for ŷ, then ∂ŷ/∂θ, at one θ
 
     def split(self, x):
-        """(a, b, x0, (u0, y0), α) with b every input's numerator concatenated (Σ m_i)."""
+        """(a, b, x0, (u0s, y0), α) with b every input's numerator concatenated (Σ m_i) and
+        u0s every input's level (0 where it is not a parameter)."""
         n, k = self.st.n, self.st.n_params
         a, b = x[:n], x[n:k]
         x0 = x[k : k + n] if self.ic else None
         k += n if self.ic else 0
         y0 = float(x[k]) if self.fit_y0 else 0.0
         k += 1 if self.fit_y0 else 0
-        u0 = float(x[k]) if self.fit_u0 else 0.0
-        k += 1 if self.fit_u0 else 0
+        u0s = [0.0] * self.st.n_inputs
+        for i in self.which:
+            u0s[i], k = float(x[k]), k + 1
         alpha = float(x[k]) if self.alpha_free else self.st.alpha  # α follows the levels
-        return a, b, x0, (u0, y0), alpha
+        return a, b, x0, (tuple(u0s), y0), alpha
 
     def delay(self, x) -> float:
         """The first input's τ of θ (the grid's when it is not a parameter)."""
@@ -104,8 +110,8 @@ class OutputErrorModel:
 
     def _simulate(self, a, b, x0, levels, alpha, with_columns=False, delay=None):
         taus = self.grid.delays if delay is None else tuple(delay)  # one per input
-        u0, y0 = levels
-        key = np.concatenate([a, b, [] if x0 is None else x0, levels, [alpha, *taus]]).tobytes()
+        u0s, y0 = levels
+        key = np.concatenate([a, b, [] if x0 is None else x0, u0s, [y0, alpha, *taus]]).tobytes()
         if self._last[0] == key:
             out = self._last[1]
         else:
@@ -118,8 +124,8 @@ class OutputErrorModel:
             bank = FilterBank(powers(top - 1, width), den, alpha, g.dt, g.n_grid,
                               keep_kernels=False)  # fmt: skip
             # p^{kα}/D u_i, k = m_i-1 … 0, each input with its own inter-sample assumption and
-            # dead time; the first less its rest level u0
-            ins = [g.inputs[0] - u0 if u0 else g.inputs[0], *g.inputs[1:]]
+            # dead time; each less its rest level u0_i
+            ins = _less_levels(g.inputs, u0s)
             parts = [
                 bank.apply(ui, how, slice(top - mi, top), delay=taus[i])
                 for i, (ui, how, mi) in enumerate(zip(ins, g.intersamples, self.st.ms, strict=True))
@@ -131,16 +137,18 @@ class OutputErrorModel:
                 g = self.grid
                 cols_x = free_response_columns(bank.poles, alpha, g.dt, g.n_grid, n)
                 y = y + cols_x @ x0
-            step = None
-            if self.fit_u0:  # N_1/D applied to a unit step at t0 + τ (the first input's level)
-                m1 = self.st.ms[0]
-                sl = slice(top - m1, top)
-                if taus[0]:  # the step delayed by τ, exact like the input's columns
+            steps = []  # N_i/D applied to a unit step at t0 + τ_i, each estimated level's
+            bs = self._numerators(b)
+            for i in self.which:
+                mi = self.st.ms[i]
+                sl = slice(top - mi, top)
+                if taus[i]:  # the step delayed by τ_i, exact like the input's columns
                     ones = np.ones(self.grid.n_grid)
-                    step = bank.apply(ones, self.grid.intersample, sl, delay=taus[0]) @ b[:m1]
+                    how = self.grid.intersamples[i]
+                    steps.append(bank.apply(ones, how, sl, delay=taus[i]) @ bs[i])
                 else:
-                    step = (bank.step[:, sl] + bank.direct[None, sl]) @ b[:m1]
-            out = (y, cols_u, cols_x, bank.poles, bank, step)
+                    steps.append((bank.step[:, sl] + bank.direct[None, sl]) @ bs[i])
+            out = (y, cols_u, cols_x, bank.poles, bank, steps)
             self._last = (key, out)
         return out if with_columns else out[0]
 
@@ -154,7 +162,7 @@ class OutputErrorModel:
         a, b, x0, levels, alpha = self.split(x)
         tau = self.delays(x)
         n = self.st.n
-        y, cols_u, cols_x, poles, bank, step = self._simulate(
+        y, cols_u, cols_x, poles, bank, steps = self._simulate(
             a, b, x0, levels, alpha, with_columns=True, delay=tau
         )
         # ∂ŷ/∂a_i = -λ^{n-i} N / D² u - λ^{n-i} Q / D² s^{α-1}
@@ -179,7 +187,7 @@ class OutputErrorModel:
             keep_kernels=False,
         )  # fmt: skip
         da = np.zeros((g.n_grid, n))
-        ins = [g.inputs[0] - levels[0] if levels[0] else g.inputs[0], *g.inputs[1:]]
+        ins = _less_levels(g.inputs, levels[0])
         for j, (uj, how) in enumerate(zip(ins, g.intersamples, strict=True)):
             da -= bank2.apply(uj, how, slice(j * n, (j + 1) * n), delay=tau[j])
         del bank2
@@ -191,7 +199,7 @@ class OutputErrorModel:
             J.append(cols_x)
         if self.fit_y0:
             J.append(np.ones((y.size, 1)))
-        if self.fit_u0:
+        for step in steps:
             J.append(-step[:, None])
         if self.alpha_free:
             d = _DALPHA
@@ -205,7 +213,7 @@ class OutputErrorModel:
                 J.append(((3 * y - 4 * y1 + y2) / (2 * d))[:, None])
         if self.delay_free:  # ∂ŷ/∂τ_i = −N_i/D u̇_i(t − τ_i) of each (delayed) input, exact
             top = max(self.st.ms)
-            # the first of u − u0: the rest level's step at t0 is part of the first input
+            # each of u_i − u0_i: the rest level's step at t0 is part of its input
             for j, (uj, how, mj, bj) in enumerate(
                 zip(ins, g.intersamples, self.st.ms, bs, strict=True)
             ):
@@ -223,7 +231,7 @@ def output_error(
     x0_start=None,
     ic: bool = False,
     y0: bool = False,
-    u0: bool = False,
+    u0: bool | tuple[bool, ...] = False,
     offsets_start=(None, None),
     alpha_free: bool = False,
     delay_free: bool = False,
@@ -251,9 +259,11 @@ def output_error(
     ic : bool, optional
         Estimate the initial pseudo-state x(0) too.
     y0, u0 : bool, optional
-        Estimate the rest level of y / u too (ŷ = y0 + N/D (u − u0)).
-    offsets_start : (float or None, float or None)
-        The starting (u0, y0) (0 when None).
+        Estimate the rest level of y / u too (ŷ = y0 + Σ N_i/D (u_i − u0_i)); ``u0`` True for
+        the first input's level, or one flag per input
+        (:func:`~fid.estimate._levels.check_levels` says whether the data determine them).
+    offsets_start : (float or None or tuple, float or None)
+        The starting (u0, y0) (0 when None); u0 the first input's, or one per input.
     alpha_free : bool, optional
         Refine α jointly, bounded to [``ALPHA_MIN``, 1].
     delay_free : bool, optional
@@ -288,15 +298,18 @@ def output_error(
         u0=u0,
     )
     n = structure.n
+    if not only_first(model.level_flags):
+        check_levels(structure, model.level_flags, grid.delays, ic=ic, y0=y0)
     x0s = np.zeros(n) if (x0_start is None or not ic) else np.asarray(x0_start, dtype=float)
-    u0s, y0s = (0.0 if v is None else float(v) for v in offsets_start)
+    u0_start = start_levels(offsets_start[0], structure.n_inputs)
+    y0s = 0.0 if offsets_start[1] is None else float(offsets_start[1])
     x = np.concatenate(
         [
             np.asarray(a0, float),
             np.asarray(b0, float),
             x0s if ic else [],
             [y0s] if y0 else [],
-            [u0s] if u0 else [],
+            [u0_start[i] for i in model.which],
             [structure.alpha] if alpha_free else [],
             grid.delays if delay_free else [],
         ]
@@ -413,7 +426,8 @@ def gauss_newton_covariance(
     x0 : array_like, optional
         Its initial pseudo-state (n,); when given, x(0) is a parameter too.
     u0, y0 : float, optional
-        Its rest levels; each given is a parameter too.
+        Its rest levels; each given is a parameter too (``u0`` the first input's, or a tuple
+        with one entry per input, None where the level is not a parameter).
     alpha_free : bool, optional
         Include α as a parameter (the point of this function); False gives θ's covariance at
         fixed α.
@@ -438,9 +452,10 @@ def gauss_newton_covariance(
         alpha_free=alpha_free,
         delay_free=delay_free,
         y0=y0 is not None,
-        u0=u0 is not None,
+        u0=tuple(v is not None for v in u0) if isinstance(u0, tuple) else u0 is not None,
     )
-    levels = [v for v in (y0, u0) if v is not None]
+    u0_values = [v for v in (u0 if isinstance(u0, tuple) else (u0,)) if v is not None]
+    levels = [v for v in (y0, *u0_values) if v is not None]
     x = np.concatenate(
         [
             a,
@@ -467,6 +482,11 @@ def _gauss_newton(J: np.ndarray, r: np.ndarray):
     cond = float(np.inf if s[-1] == 0 else (s[0] / s[-1]) ** 2)
     sigma2 = float(r @ r / (N - p))
     return sigma2 * np.linalg.pinv(Jn.T @ Jn) / np.outer(norms, norms), sigma2, cond
+
+
+def _less_levels(inputs, u0s) -> list:
+    """Every input less its rest level (the same array where the level is 0)."""
+    return [ui - v if v else ui for ui, v in zip(inputs, u0s, strict=True)]
 
 
 def delay_names(k: int) -> tuple[str, ...]:

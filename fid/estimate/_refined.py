@@ -26,18 +26,21 @@ from ._common import (
     map_levels,
     model_estimate,
 )
+from ._levels import check_levels, level_inputs, level_names, only_first, start_levels
 
 __all__ = ["model_names", "srivc", "stabilise"]
 
 
 def model_names(
-    structure: ModelStructure, ic: bool, *, y0: bool = False, u0: bool = False
+    structure: ModelStructure, ic: bool, *, y0: bool = False, u0: bool | tuple[bool, ...] = False
 ) -> tuple[str, ...]:
-    """The names of θ = [a; b; (x0); (y0); (u0)]."""
+    """The names of θ = [a; b; (x0); (y0); (u0, u0_u2 …)] (``u0``: True for the first
+    input's level, or one flag per input)."""
     names = structure.param_names()
     if ic:
         names += [f"x0_{i}" for i in range(1, structure.n + 1)]
-    return tuple(names) + (("y0",) if y0 else ()) + (("u0",) if u0 else ())
+    levels = level_names(level_inputs(u0, structure.n_inputs))
+    return tuple(names) + (("y0",) if y0 else ()) + levels
 
 
 def stabilise(a: np.ndarray, alpha: float) -> tuple[np.ndarray, bool]:
@@ -131,7 +134,7 @@ def srivc(
     x0_start=None,
     ic: bool = False,
     y0: bool = False,
-    u0: bool = False,
+    u0: bool | tuple[bool, ...] = False,
     offsets_start=(None, None),
     tol: float = 1e-9,
     max_iter: int = 30,
@@ -166,9 +169,12 @@ def srivc(
         :func:`~fid.estimate._common.map_levels` (exact and linear; delta-method errors). y0
         alone (no u0, no x(0)) has one column, the unit step: its correction Δy0·D(p)H/Â is
         Δy0·H at the fixed point D = Â (exact there; free coefficients would also span a
-        delayed step input's columns).
-    offsets_start : (float or None, float or None)
-        The starting (u0, y0) (0 when None).
+        delayed step input's columns). ``u0`` may flag each input's level (a tuple): the
+        levels of other inputs than the first (and of several) are the one-column kind too,
+        Δu0_i times the current model's response N̂_i/Â to a unit step at t0 + τ_i, without
+        x(0) (:func:`~fid.estimate._levels.check_levels`).
+    offsets_start : (float or None or tuple, float or None)
+        The starting (u0, y0) (0 when None); u0 the first input's, or one per input.
     tol : float, optional
         Relative change of θ below which the iteration has converged.
     max_iter : int, optional
@@ -205,9 +211,17 @@ def srivc(
     b = np.asarray(b0, dtype=float)
     nb = sum(ms)
     x0 = np.zeros(n) if x0_start is None or not ic else np.asarray(x0_start, dtype=float)
-    u0_hat, y0_hat = (float(v) if v is not None else 0.0 for v in offsets_start)
-    offsets = [v for v, on in ((y0_hat, y0), (u0_hat, u0)) if on]
-    levels = y0 or u0
+    flags_in = level_inputs(u0, len(ms))
+    general = not only_first(flags_in)  # another input's level: one column per level
+    if general:
+        check_levels(structure, flags_in, grid.delays, ic=ic, y0=y0)
+    u0 = flags_in[0]
+    which = [i for i, f in enumerate(flags_in) if f]
+    u0_hats = list(start_levels(offsets_start[0], len(ms)))
+    u0_hat = u0_hats[0]
+    y0_hat = 0.0 if offsets_start[1] is None else float(offsets_start[1])
+    offsets = ([y0_hat] if y0 else []) + [u0_hats[i] for i in which]
+    levels = y0 or bool(which)
     flags = dict(ic=ic, y0=y0, u0=u0)
     notes: list[str] = []
     a, moved = stabilise(a, alpha)
@@ -218,10 +232,6 @@ def srivc(
     theta_prev = np.concatenate([a, b, x0 if ic else [], offsets])
     converged, step = False, np.inf
     fy = fu = fx = Phi = Z = z = x_hat = None
-    if u0 and len(ms) > 1:
-        raise IdentifiabilityError(
-            f"{method}: u0 is estimated with one input only; give it as a value or first"
-        )
     for it in range(1, max_iter + 1):
         # the last iteration's columns (and z, x̂: views of them) freed first
         fy = fu = fx = Phi = Z = z = x_hat = None  # noqa: F841
@@ -238,8 +248,8 @@ def srivc(
         u_first = None
         for i, (ui, how, mi) in enumerate(zip(grid.inputs, grid.intersamples, ms, strict=True)):
             cols = list(range(n + 1 - mi, n + 1)) + [n + 1 + i]
-            fu = bank.apply(  # each input its own τ_i; the first less its rest level
-                ui - u0_hat if (u0 and i == 0) else ui, how, cols, delay=grid.delays[i]
+            fu = bank.apply(  # each input its own τ_i, less its rest level when estimated
+                ui - u0_hats[i] if flags_in[i] else ui, how, cols, delay=grid.delays[i]
             )
             fus.append(fu[:, :mi])
             x_hat = x_hat + fu[:, mi]
@@ -255,9 +265,20 @@ def srivc(
                 x_hat = x_hat + cols_ic @ x0
         basis, keep, U = None, [], None
         delayed_u0 = u0 and not ic and grid.delays[0] > 0
-        y0_only = y0 and not (u0 or ic)
-        one_column = delayed_u0 or y0_only  # each level one correction column
-        if delayed_u0:
+        y0_only = y0 and not (u0 or ic) and not general
+        one_column = delayed_u0 or y0_only or general  # each level one correction column
+        if general:
+            # every estimated input's correction −Δu0_i·N_i(p)[H(t − τ_i)]/Â is, at the fixed
+            # point, Δu0_i times the current model's response N̂_i/Â to a unit step at t0 + τ_i
+            # (check_levels: these columns are independent); y0's the unit step, as below
+            ones = np.ones(grid.n_grid)
+            steps = [
+                -bank.apply(ones, grid.intersamples[i], [n + 1 + i], delay=grid.delays[i])[:, 0]
+                for i in which
+            ]
+            basis = np.column_stack(([ones] if y0 else []) + steps)
+            keep = list(range(basis.shape[1]))
+        elif delayed_u0:
             # u0 with a dead time: its correction −Δu0·N(p)[H(t − τ)]/Â is, at the fixed point
             # N = N̂, D = Â, Δu0 times the current model's response to a unit step at t0 + τ
             # (one column, delayed; y0's, when estimated too, the unit step as below)
@@ -296,9 +317,9 @@ def srivc(
         resid = z - Phi @ theta
         sigma2 = float(resid @ resid / (N - Phi.shape[1]))  # the columns solved for
         cov = _iv_cov(Z, sigma2)
-        if one_column:  # [a; b; (Δy0); (Δu0)] → [a; b; (y0); (u0)]
+        if one_column:  # [a; b; (Δy0); (Δu0 …)] → [a; b; (y0); (u0 …)]
             theta = theta.copy()
-            theta[nb + n :] += [v for v, on in ((y0_hat, y0), (u0_hat, u0)) if on]
+            theta[nb + n :] += ([y0_hat] if y0 else []) + [u0_hats[i] for i in which]
         elif levels:  # [a; b; c] → [a; b; (x0); (y0); (u0)]
             m = ms[0]
 
@@ -323,8 +344,9 @@ def srivc(
         k = n + nb + (n if ic else 0)
         if y0:
             y0_hat, k = float(theta[k]), k + 1
-        if u0:
-            u0_hat = float(theta[k])
+        for j, i in enumerate(which):
+            u0_hats[i] = float(theta[k + j])
+        u0_hat = u0_hats[0]
         a, moved = stabilise(a_new, alpha)
         if moved:
             notes.append(

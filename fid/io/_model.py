@@ -87,12 +87,18 @@ def _from_valid_doc(doc: dict, path: str) -> FittedRun:
 
     estimates, unusable = {}, {}
     try:
-        # the other inputs' rest levels are given, never estimated: the run's, for every
-        # estimate (the first input's is each estimate's own u0)
+        # the other inputs' rest levels: each estimate's own (estimates.*.inputs[i].u0, known
+        # or estimated), else the run's known ones (fit.json before they were written there)
         levels = (doc.get("operating_point") or {}).get("u0_inputs") or []
-        others = tuple(float(v.get("value") or 0.0) for v in levels[1:])
+        run_others = tuple(float(v.get("value") or 0.0) for v in levels[1:])
         for m, e in doc["estimates"].items():
             inputs = e.get("inputs") or []
+            own = [i.get("u0") for i in inputs[1:]]
+            others = (
+                tuple(float(v) for v in own)
+                if own and all(v is not None for v in own)
+                else run_others
+            )
             nums = [e["b"], e["a"], *(i["num"] for i in inputs[1:])]
             if any(v is None for c in nums for v in c):
                 unusable[m] = "its coefficients are not all finite (null in fit.json)"

@@ -433,7 +433,7 @@ def _output_error(est: Estimate, grid: Grid) -> float:
     if not est.tf().is_stable():
         return math.inf
     # with the estimated rest levels (u0's delayed with u) and x(0)
-    y_hat = predict_output(est.models, grid, x0=est.x0, delay=est.delays, u0=est.u0 or 0.0,
+    y_hat = predict_output(est.models, grid, x0=est.x0, delay=est.delays, u0=est.u0s,
                            y0=est.y0 or 0.0)  # fmt: skip
     return float(np.mean((grid.y_samples - y_hat) ** 2))
 
@@ -520,7 +520,7 @@ def search_alpha_delay(
             fit = output_error(
                 grid.with_delay(tau_c), ModelStructure(alpha_c, n, m), a0, e.b, x0_start=e.x0,
                 ic=ic, alpha_free=True, delay_free=True, max_delay=max_delay,
-                u0=levels[0], y0=levels[1], offsets_start=(e.u0, e.y0),
+                u0=levels[0], y0=levels[1], offsets_start=(e.u0s, e.y0),
                 max_nfev=JOINT_MAX_NFEV,
             )  # fmt: skip
             # oe ends at a stable model or raises

@@ -106,7 +106,7 @@ def fit_methods(
             earlier=dict(estimates),
             alpha_free=choice.alpha_free and row.refines_alpha,
             delay_free=choice.delay_free and row.refines_delay,
-            fit_u0=op.fit_u0 and row.estimates_offsets,
+            fit_u0=op.u0_flags if row.estimates_offsets else False,
             fit_y0=op.fit_y0 and row.estimates_offsets,
             made=made,
         )

@@ -6,7 +6,8 @@ levels. Otherwise the start is one of these readings, each a candidate:
 
 - ``zero``: the plant rested at (0, 0) before t0 (fid's convention), with or without x(0);
 - ``u0, y0 estimated``: it rested at an unknown steady state that the input left at t0
-  (no x(0): with both levels it is not determined; one input, no dead time);
+  (no x(0): with both levels it is not determined); with several inputs every open input's
+  level, where the chosen structure tells them apart (:func:`fid.estimate.check_levels`);
 - ``y0 estimated``: an output offset around the input's mean level (u0 = that mean), with or
   without x(0).
 
@@ -48,7 +49,7 @@ from .structure import StructureChoice, resolve_structure
 
 if TYPE_CHECKING:
     from ..spec import PipelineSpec
-    from ..types import Estimate
+    from ..types import Estimate, ModelStructure
     from .fit import Prefiltered
 
 __all__ = ["IC_RULE", "InitialState", "decide_initial_state"]
@@ -188,7 +189,9 @@ def _bic_of(est: Estimate, s2: float, fit_percent: float, N: int) -> float:
     return N * math.log(s2) + p * math.log(N)
 
 
-def candidates(plan: RunPlan, spec: PipelineSpec) -> list[Candidate]:
+def candidates(
+    plan: RunPlan, spec: PipelineSpec, structure: ModelStructure | None = None
+) -> list[Candidate]:
     """The candidate starts of a run, the plan's own first.
 
     Parameters
@@ -218,6 +221,12 @@ def candidates(plan: RunPlan, spec: PipelineSpec) -> list[Candidate]:
             points.append(op.with_levels("mean" if op.u0_open else "zero", "estimate"))
         if op.u0_open and op.u0_estimable:  # a steady state before t0, left at t0
             points.append(op.with_levels("estimate", "estimate" if op.y0_open else "zero"))
+        elif op.u0_open and structure is not None and spec.ic != "on":
+            # several inputs: their levels estimated too where this structure tells them
+            # apart (without x(0): with it only one level term is determined)
+            p = op.with_levels("estimate", "estimate" if op.y0_open else "zero")
+            if _levels_determined(plan, p, structure):
+                points.append(p)
     out = [Candidate(plan.operating_point, plan.ic)]
     for p in points:
         for ic in x0s:
@@ -229,6 +238,22 @@ def candidates(plan: RunPlan, spec: PipelineSpec) -> list[Candidate]:
     if not any(c.ic in x0s for c in out[:1]):  # --ic on/off: the plan's own may not apply
         out = out[1:]
     return out
+
+
+def _levels_determined(plan: RunPlan, op: OperatingPoint, structure: ModelStructure) -> bool:
+    """Whether the inputs' levels ``op`` estimates are told apart by ``structure`` at the
+    plan's dead times (:func:`fid.estimate.check_levels`)."""
+    from ..errors import IdentifiabilityError
+    from ..estimate import check_levels
+
+    flags = op.u0_flags
+    if not isinstance(flags, tuple):
+        return True
+    try:
+        check_levels(structure, flags, plan.grid.delays, ic=False, y0=op.fit_y0)
+    except IdentifiabilityError:
+        return False
+    return True
 
 
 def decide_initial_state(
@@ -265,7 +290,7 @@ def decide_initial_state(
         assert op.start is not None
         note = f"x(0) not estimated: the log starts at rest ({op.rest_note()})"
         return InitialState(mode, False, note=note), plan, choice
-    cands = candidates(plan, spec)
+    cands = candidates(plan, spec, choice.structure)
     if len(cands) <= 1:
         if mode != "auto":
             return InitialState(mode, plan.ic, note=f"--ic {mode}"), plan, choice
@@ -403,7 +428,7 @@ def _srivc_fits(plans: list[RunPlan], choice: StructureChoice, spec: PipelineSpe
         try:
             base = srivc_at(plans[0].estimation_grid, st, ic=first.ic, prefilter=spec.prefilter,
                             tol=spec.srivc_tol, max_iter=spec.srivc_max_iter,
-                            levels=(first.op.fit_u0, first.op.fit_y0))  # fmt: skip
+                            levels=(first.op.u0_flags, first.op.fit_y0))  # fmt: skip
         except CANDIDATE_ERRORS:
             base = None
     out: list[Estimate | None] = [base]
@@ -415,7 +440,7 @@ def _srivc_fits(plans: list[RunPlan], choice: StructureChoice, spec: PipelineSpe
         try:
             e = srivc_at(p.estimation_grid, st, ic=c.ic, prefilter=spec.prefilter, start=start,
                          tol=SEARCH_TOL, max_iter=SEARCH_MAX_ITER,
-                         levels=(c.op.fit_u0, c.op.fit_y0))  # fmt: skip
+                         levels=(c.op.u0_flags, c.op.fit_y0))  # fmt: skip
         except CANDIDATE_ERRORS:
             e = None
         out.append(e)
@@ -428,9 +453,9 @@ def _finish(plan: RunPlan, choice: StructureChoice, spec: PipelineSpec, cand, es
     try:
         return srivc_at(plan.estimation_grid, choice.structure, ic=cand.ic,
                         prefilter=spec.prefilter,
-                        start=(est.a, est.b_all, est.x0, (est.u0, est.y0)),
+                        start=(est.a, est.b_all, est.x0, (est.u0s, est.y0)),
                         tol=spec.srivc_tol, max_iter=spec.srivc_max_iter,
-                        levels=(cand.op.fit_u0, cand.op.fit_y0))  # fmt: skip
+                        levels=(cand.op.u0_flags, cand.op.fit_y0))  # fmt: skip
     except CANDIDATE_ERRORS:
         return None
 
@@ -459,7 +484,7 @@ def _ls_fits(plans: list[RunPlan], st, spec: PipelineSpec, cands):
             fits.append(None)
             continue
         try:  # scored with the known dead times they were fitted with
-            e = least_squares(pre.filtered, ic=c.ic, u0=c.op.fit_u0, y0=c.op.fit_y0)
+            e = least_squares(pre.filtered, ic=c.ic, u0=c.op.u0_flags, y0=c.op.fit_y0)
             fits.append(with_grid_delays(e, g))
         except CANDIDATE_ERRORS:
             fits.append(None)

@@ -50,7 +50,7 @@ class FitInputs:
     delay_free : bool
         The dead time was searched, so a row with ``refines_delay`` refines it jointly (every
         row fits a known dead time: ``grid.delay`` delays u in every filter).
-    fit_u0, fit_y0 : bool
+    fit_u0, fit_y0 : bool (fit_u0: or a tuple of bool, one per input)
         Estimate the rest level u0 / y0 (only rows with ``estimates_offsets`` see True).
     made : dict of str to Estimate
         Estimates the run made before its methods, by method: a search's (or the ``--ic auto``
@@ -67,7 +67,7 @@ class FitInputs:
     earlier: dict[str, Estimate]
     alpha_free: bool
     delay_free: bool = False
-    fit_u0: bool = False
+    fit_u0: bool | tuple[bool, ...] = False
     fit_y0: bool = False
     made: dict[str, Estimate] = field(default_factory=dict)
 
@@ -210,7 +210,7 @@ def _started(x: FitInputs, start: Estimate, a0=None) -> dict:
         ic=x.ic,
         y0=x.fit_y0,
         u0=x.fit_u0,
-        offsets_start=(start.u0, start.y0),
+        offsets_start=(start.u0s, start.y0),
     )
 
 

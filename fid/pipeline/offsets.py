@@ -8,15 +8,17 @@ constant over the log, u0 the level before the switch) excites every mode. Each 
 - ``auto`` (the default): decided from the log (:mod:`fid.pipeline.rest`). A log that starts
   at rest (a steady window before the inputs first change) rests at the inputs' first values
   and the mean of y there; one that starts near zero keeps fid's convention, 0; one that
-  starts away from rest has its levels estimated (u0 only where the estimators can: one input,
-  no dead time; elsewhere y0 is estimated and x(0) takes up the start). An input that never
+  starts away from rest has its levels estimated (with several inputs the searches read u0
+  as the inputs' means, y0 estimated, and the x(0) decision of :mod:`fid.pipeline.initial_state`
+  also tries the inputs' levels estimated, where the chosen structure tells them apart). An input that never
   changes cannot show its level before t0: 0 is assumed, and said.
 - a value (0: the log is its own deviation);
 - ``first``: u0 = u's first sample, y0 = the mean of y over the samples before u first
   changes (the first sample alone when u changes at once or never): a stationary start, with
   a warning when y moves there;
 - ``estimate``: a parameter of the methods whose row has ``estimates_offsets`` (ls, srivc,
-  oe), with its standard error.
+  oe), with its standard error; per input with several (``--u0 estimate,0``, or ``estimate``
+  for all), where the data determine them apart (:mod:`fid.estimate._levels`).
 
 A known level is subtracted before the grid is made, so every estimator sees deviations; an
 estimated one stays in the data and is a parameter.
@@ -30,7 +32,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..errors import IdentifiabilityError
-from ..types import Signals
+from ..types import Signals, level_name
 from .rest import StartEvidence
 
 if TYPE_CHECKING:
@@ -71,6 +73,9 @@ class OperatingPoint:
         No input changes over the log and the first input's level before t0 (u0, given or
         assumed) is not its value: the log is a step at t0, read as a response from rest
         (x(0) = 0 under ``--ic auto``; y0, when auto, estimated with it).
+    u0_fit : tuple of bool
+        Which inputs' levels are parameters, one flag per input (empty: the first's alone,
+        by ``u0_mode``).
     """
 
     u0_mode: str
@@ -85,10 +90,19 @@ class OperatingPoint:
     u0_estimable: bool = True
     u_means: tuple[float, ...] = ()
     step_at_t0: bool = False
+    u0_fit: tuple[bool, ...] = ()
 
     @property
     def fit_u0(self) -> bool:
-        """u0 is a parameter."""
+        """An input's rest level is a parameter (the first's, or with several any)."""
+        return self.u0_mode == "estimate" or any(self.u0_fit)
+
+    @property
+    def u0_flags(self) -> bool | tuple[bool, ...]:
+        """What the estimators' ``u0`` takes: True/False for the first input's level alone,
+        else one flag per input."""
+        if any(self.u0_fit[1:]):
+            return tuple(self.u0_fit)
         return self.u0_mode == "estimate"
 
     @property
@@ -139,12 +153,14 @@ class OperatingPoint:
         auto = dict(self.auto)
         values = [self.u0, *self.u0_others]
         u0_mode = self.u0_mode
+        fit = list(self.u0_fit or [self.u0_mode == "estimate"] + [False] * len(self.u0_others))
         if self.u0_open:
             for i in range(len(values)):
                 key = "u0" if i == 0 else f"u0_u{i + 1}"
                 if auto.get(key) in ("zero", "estimate", "mean"):
                     auto[key] = u0
                     values[i] = self.u_means[i] if u0 == "mean" and self.u_means else 0.0
+                    fit[i] = u0 == "estimate"
             u0_mode = "estimate" if u0 == "estimate" else "value"
         y0_mode = self.y0_mode
         if self.y0_open:
@@ -157,6 +173,7 @@ class OperatingPoint:
             u0_others=tuple(float(v) for v in values[1:]),
             y0_mode=y0_mode,
             auto=tuple(auto.items()),
+            u0_fit=tuple(fit) if len(fit) > 1 else (),
         )
 
     def deviations(self, signals: Signals) -> Signals:
@@ -174,10 +191,31 @@ class OperatingPoint:
         y0 = est.y0 if est.y0 is not None else self.y0
         return float(u0), float(y0)
 
+    def grid_levels(self, est: Estimate) -> tuple[float, ...]:
+        """Every input's rest level left in the grids, which hold u less the known levels:
+        the estimate's level less the known one for the first input, its estimate for each
+        other input whose level it estimated, 0 for the rest."""
+        u0, _ = self.levels(est)
+        out = [u0 - self.u0]
+        fitted = est.u0s
+        for i in range(1, est.n_inputs):
+            out.append(fitted[i] if level_name(i) in est.theta_names else 0.0)
+        return tuple(out)
+
     def complete(self, est: Estimate) -> Estimate:
-        """``est`` with the known levels filled in where it did not estimate them."""
+        """``est`` with the known levels filled in where it did not estimate them (every
+        input's in ``input_levels`` with several inputs)."""
         u0, y0 = self.levels(est)
-        return replace(est, u0=u0, y0=y0)
+        if not self.u0_others and est.n_inputs == 1:
+            return replace(est, u0=u0, y0=y0)
+        known = (self.u0, *self.u0_others)
+        known = known + (0.0,) * (est.n_inputs - len(known))
+        fitted = est.u0s  # the estimate's own where θ has them
+        names = est.theta_names
+        levels = tuple(
+            fitted[i] if level_name(i) in names else float(known[i]) for i in range(est.n_inputs)
+        )
+        return replace(est, u0=levels[0], y0=y0, input_levels=levels)
 
     def to_dict(self) -> dict:
         """fit.json ``operating_point``: how each level was chosen and its known value."""
@@ -195,9 +233,14 @@ class OperatingPoint:
                 out[name]["auto"] = auto[name]
         if self.u0_others:  # several inputs: every input's known level (and its auto reading)
             values = [float(self.u0), *map(float, self.u0_others)]
+            fit = self.u0_fit or (self.fit_u0,) + (False,) * len(self.u0_others)
             out["u0_inputs"] = [
-                {"value": v, "auto": auto.get("u0" if i == 0 else f"u0_u{i + 1}")}
-                for i, v in enumerate(values)
+                {
+                    "mode": "estimate" if f else "value",
+                    "value": None if f else v,  # an estimate's own: estimates.*.inputs[i].u0
+                    "auto": auto.get("u0" if i == 0 else f"u0_u{i + 1}"),
+                }
+                for i, (v, f) in enumerate(zip(values, fit, strict=True))
             ]
         if self.start is not None:
             out["start"] = {**self.start.to_dict(), "step_at_t0": self.step_at_t0}
@@ -293,11 +336,6 @@ def operating_point(
         else:
             u_modes.append("value")
             u_values.append(float(v))
-    if "estimate" in u_modes and signals.n_inputs > 1:
-        raise SpecError(
-            "--u0 estimate: an input's rest level is estimated with one input only; give u0 "
-            "as a value, first or auto with several inputs (--y0 estimate is fine)"
-        )
     # a step at t0 (no input changes, its level before t0 another): the response from rest
     step_at_t0 = bool(ev.inputs_constant and u_modes[0] == "value" and u_values[0] != ev.u_first[0])
     yv = spec.y0
@@ -330,10 +368,11 @@ def operating_point(
         estimable,
         means,
         step_at_t0,
+        tuple(v == "estimate" for v in u_modes) if signals.n_inputs > 1 else (),
     )
     name = str(signals.names.get("u"))
     if np.ptp(u) == 0:
-        if op.fit_u0:
+        if op.u0_mode == "estimate":
             raise IdentifiabilityError(
                 f"input {name!r} is constant (a step test): it determines only (U − u0)·b, not "
                 "u0 and the gain apart; give --u0 VALUE, the input's level before t0"

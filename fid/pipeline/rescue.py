@@ -190,7 +190,7 @@ def finish_rescue(
     rescued structure that could be chosen."""
     try:
         done = oe_fit(grid, est.structure, est.a, est.b_all, ic=ic, levels=levels,
-                   alpha_free=alpha_free, x0_start=est.x0, offsets_start=(est.u0, est.y0),
+                   alpha_free=alpha_free, x0_start=est.x0, offsets_start=(est.u0s, est.y0),
                    max_nfev=FINISH_MAX_NFEV)  # fmt: skip
     except CANDIDATE_ERRORS:
         return None

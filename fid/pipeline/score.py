@@ -137,10 +137,9 @@ class Scorer:
         # the estimate's own x(0) on its record, from rest on another (fid predict's code);
         # the grids hold u − u0, y − y0 of the known levels, y_hat is the raw log's
         op = p.operating_point
-        u0, y0 = op.levels(est)
-        y_hat = predict_output(
-            est.models, p.grid, x0=est.x0, delay=est.delays, u0=u0 - op.u0, y0=y0
-        )
+        _, y0 = op.levels(est)
+        levels = op.grid_levels(est)
+        y_hat = predict_output(est.models, p.grid, x0=est.x0, delay=est.delays, u0=levels, y0=y0)
         y = np.asarray(p.signals.y)
         fp = fit_percent(y[:k], y_hat[:k])
         s2 = float(np.mean((y[:k] - y_hat[:k]) ** 2))
@@ -149,9 +148,7 @@ class Scorer:
             vfp = fit_percent(y[k:], y_hat[k:])
         elif p.validation_grid is not None and p.validation_signals is not None:
             # another record: its initial state is unknown, so it is simulated from rest
-            yv = predict_output(
-                est.models, p.validation_grid, delay=est.delays, u0=u0 - op.u0, y0=y0
-            )
+            yv = predict_output(est.models, p.validation_grid, delay=est.delays, u0=levels, y0=y0)
             vfp = fit_percent(np.asarray(p.validation_signals.y), yv)
         parts: tuple[np.ndarray, ...] = ()
         if p.grid.n_inputs > 1:

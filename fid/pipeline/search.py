@@ -14,7 +14,7 @@ import math
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -109,10 +109,10 @@ def srivc_at(
 
     if start is not None and stability_margin(np.concatenate([[1.0], start[0]]), st.alpha)[0] > 0:
         a0, b0, x0_start, *more = start
-        offsets: tuple[float | None, float | None] = more[0] if more else (None, None)
+        offsets: tuple[Any, float | None] = more[0] if more else (None, None)
     else:
         e = _ls_start(grid, st, prefilter, ic, levels)
-        a0, b0, x0_start, offsets = e.a, e.b_all, e.x0, (e.u0, e.y0)
+        a0, b0, x0_start, offsets = e.a, e.b_all, e.x0, (e.u0s, e.y0)
     u0, y0 = levels
     return srivc(
         grid, st, a0, b0, x0_start=x0_start, ic=ic, u0=u0, y0=y0, offsets_start=offsets,
@@ -165,7 +165,7 @@ class _Profile:
         # this α's own iterate when refining it, else the nearest α's
         e = self.fits[near[0][1]]
         assert e is not None  # near holds only the α with a fit
-        lv = (e.u0, e.y0)
+        lv = (e.u0s, e.y0)
         start = (e.a, e.b_all, e.x0, lv)
         if len(near) >= 2 and near[0][0] > 0:
             # θ moves smoothly with α: the line through the two nearest fits, when it is
@@ -549,7 +549,7 @@ def _final_estimate(
             st,
             ic=prof.ic,
             prefilter=prof.prefilter,
-            start=(e.a, e.b_all, e.x0, (e.u0, e.y0)),
+            start=(e.a, e.b_all, e.x0, (e.u0s, e.y0)),
             tol=tol,
             max_iter=max_iter,
             levels=prof.levels,
@@ -568,7 +568,7 @@ def _final_estimate(
             x0=est.x0,
             alpha_free=alpha_free,
             delay_free=delay_free,
-            u0=est.u0,
+            u0=est.u0 if est.n_inputs == 1 else est.estimated_u0s,
             y0=est.y0,
         )
     except CANDIDATE_ERRORS:
@@ -801,7 +801,7 @@ def search_order(
         e = scans[(row["n"], row["m"])].estimate
         try:
             full = srivc_at(grid, e.structure, ic=ic, prefilter=prefilter,
-                            start=(e.a, e.b_all, e.x0, (e.u0, e.y0)), tol=tol,
+                            start=(e.a, e.b_all, e.x0, (e.u0s, e.y0)), tol=tol,
                             max_iter=max_iter, levels=levels)  # fmt: skip
         except CANDIDATE_ERRORS:
             return None
@@ -880,7 +880,7 @@ def _oe_decides_close(rows, estimates, grid, *, ic, levels, alpha, score) -> Non
         try:
             # oe ends at a stable model or raises (its penalty keeps every iterate stable)
             fit = oe_fit(grid, e.structure, e.a, e.b_all, ic=ic, levels=levels, alpha_free=False,
-                      x0_start=e.x0, offsets_start=(e.u0, e.y0),
+                      x0_start=e.x0, offsets_start=(e.u0s, e.y0),
                       max_nfev=OE_CLOSE_NFEV)  # fmt: skip
             return score(fit).validation_fit_percent
         except CANDIDATE_ERRORS:

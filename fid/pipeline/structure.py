@@ -108,6 +108,7 @@ def resolve_structure(
     max_delay = 0.0
     grid = plan.estimation_grid
     m_extra_of = _m_extra(plan, spec)
+    _check_levels(plan, spec, m_extra_of)
     lag = 0
     if spec.delay == "auto" and grid.n_inputs > 1:  # one τ per input (α, n, m given)
         return _input_delays(plan, spec, clock, m_extra_of)
@@ -120,7 +121,7 @@ def resolve_structure(
         tol=spec.srivc_tol,
         max_iter=spec.srivc_max_iter,
         progress=clock.step,
-        levels=(plan.operating_point.fit_u0, plan.operating_point.fit_y0),
+        levels=(plan.operating_point.u0_flags, plan.operating_point.fit_y0),
     )
     warnings: list[str] = []
     rescued: Estimate | None = None
@@ -319,6 +320,23 @@ def _m_extra(plan: RunPlan, spec: PipelineSpec) -> Callable[[int], tuple[int, ..
         return lambda m: (m,) * (k - 1)
     fixed = spec.m_per_input(k)[1:]
     return lambda m: fixed
+
+
+def _check_levels(plan: RunPlan, spec: PipelineSpec, m_extra_of) -> None:
+    """Several inputs' levels estimated with n, m and the dead times given: whether the data
+    can tell them apart, said once before anything is fitted (IdentifiabilityError; in a
+    search each candidate is checked by its estimators and fails alone)."""
+    from ..estimate import check_levels
+
+    op = plan.operating_point
+    flags = op.u0_flags
+    if not isinstance(flags, tuple) or "auto" in (spec.n, spec.m) or spec.delay == "auto":
+        return
+    alpha = 1.0 if spec.alpha == "auto" else float(spec.alpha)
+    m = int(spec.m_first)
+    st = ModelStructure(alpha, int(spec.n), m, m_extra_of(m))
+    check_levels(st, flags, plan.grid.delays, ic=plan.ic, y0=op.fit_y0,
+                 input_names=plan.signals.input_names)  # fmt: skip
 
 
 def _check_sizes(plan: RunPlan, spec: PipelineSpec, structure: ModelStructure) -> None:

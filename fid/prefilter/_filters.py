@@ -166,14 +166,20 @@ def prefilter(
         target, y_cols = fy[:, 0], handover(-fy[:, rows])
     ic_cols = free_response_columns(bank.poles, alpha, dt, y.size, n) if ic or offsets else None
     step_col = bank.step[:, -1] + bank.direct[-1] if offsets else None  # 1/F applied to H
-    # a delayed input's rest level moves with it: u0's columns are a unit step's at t0 + τ
-    step_u_cols = (
-        handover(
-            bank.apply(np.ones(y.size), intersample, slice(first + n - m, first + n), delay=delay)
-        )  # fmt: skip
-        if offsets and delay
-        else None
-    )
+    # a delayed input's rest level moves with it: u0's columns are a unit step's at t0 + τ_i
+    # (each delayed input's own, through its numerator's rows)
+    step_u_cols: tuple[np.ndarray | None, ...] = ()
+    if offsets:
+        others = zip(extra, structure.m_extra, _delays_extra(signals), strict=True)
+        every = [(intersample, m, delay)] + [(how, mi, di) for (_, how), mi, di in others]
+        step_u_cols = tuple(
+            handover(
+                bank.apply(np.ones(y.size), how, slice(first + n - mi, first + n), delay=di)
+            )  # fmt: skip
+            if di
+            else None
+            for how, mi, di in every
+        )
     return Filtered(
         spec=spec,
         structure=structure,
@@ -190,6 +196,7 @@ def prefilter(
         step_col=step_col,
         u_extra_cols=u_extra_cols,
         step_u_cols=step_u_cols,
+        delays=(delay, *_delays_extra(signals)),
     )
 
 

@@ -10,8 +10,11 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from typing import Any
 
 __all__ = [
+    "estimated_levels",
+    "level_of",
     "recursive_method",
     "ORDER_COLUMNS",
     "alpha_estimated",
@@ -232,10 +235,30 @@ def _x0_cell(est: dict, compact: bool = False) -> str:
     return ", ".join(_pm(v, s, 3) for v, s in zip(x0, std, strict=False))
 
 
+def level_of(e: dict, k: str) -> tuple[Any, Any]:
+    """(value, std) of rest level ``k`` in estimate ``e``: ``y0``, ``u0`` (the first input's)
+    or ``u0_u{i}`` (input i's, from ``inputs[i−1]``); std None where it was not estimated."""
+    if k in ("y0", "u0"):
+        return e.get(k), e.get(f"std_{k}")
+    i = int(k.rsplit("_u", 1)[1]) - 1
+    inputs = e.get("inputs") or []
+    entry = inputs[i] if i < len(inputs) else {}
+    return entry.get("u0"), entry.get("std_u0")
+
+
+def estimated_levels(doc: dict) -> list[str]:
+    """The rest levels some estimate estimated, in the order y0, u0, u0_u2 …"""
+    k = max((len(e.get("inputs") or []) for e in doc["estimates"].values()), default=1)
+    names = ["y0", "u0", *(f"u0_u{i}" for i in range(2, k + 1))]
+    return [
+        n for n in names if any(level_of(e, n)[1] is not None for e in doc["estimates"].values())
+    ]
+
+
 def _level_cell(k: str) -> Callable[[dict], str]:
     def cell(e: dict) -> str:
-        s = e.get(f"std_{k}")
-        return "—" if s is None else _pm(e.get(k), s, 5)
+        v, s = level_of(e, k)
+        return "—" if s is None else _pm(v, s, 5)
 
     return cell
 
@@ -251,9 +274,8 @@ def method_columns(doc: dict, compact: bool = False) -> list[tuple[str, Callable
         cols.append(("α", lambda e: _pm(e.get("alpha"), e.get("std_alpha"))))
     if x0_estimated(doc):
         cols.append(("x(0)", lambda e: _x0_cell(e, compact)))
-    for lvl in ("y0", "u0"):  # estimated rest levels (--y0/--u0 estimate)
-        if any(e.get(f"std_{lvl}") is not None for e in doc["estimates"].values()):
-            cols.append((lvl, _level_cell(lvl)))
+    for lvl in estimated_levels(doc):  # estimated rest levels (--y0/--u0 estimate)
+        cols.append((lvl, _level_cell(lvl)))
     if has_residual_tests(doc):
         cols.append(
             (
@@ -297,8 +319,10 @@ def initial_state_text(doc: dict) -> str | None:
     txt += f": {ic['note'].split(': ', 1)[-1]})" if ic.get("mode") == "auto" else ")"
     op = doc.get("operating_point") or {}
     parts = []
-    for k in ("u0", "y0"):
-        lvl = op.get(k) or {}
+    levels = [("u0", op.get("u0") or {})]
+    for i, lvl in enumerate((op.get("u0_inputs") or [])[1:], start=2):  # several inputs
+        levels.append((f"u0_u{i}", {"mode": "value", **lvl}))
+    for k, lvl in [*levels, ("y0", op.get("y0") or {})]:
         if lvl.get("mode") == "estimate":
             parts.append(f"{k} estimated")
         elif lvl.get("mode") == "first" or lvl.get("value"):

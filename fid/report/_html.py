@@ -229,12 +229,16 @@ def _md_code(text: str) -> str:
 
 
 def _levels_txt(model: dict) -> str:
-    """ ", rest levels u0 = …, y0 = …" when either is not 0: ŷ = y0 + G(p)[u − u0]."""
+    """ ", rest levels u0 = …, y0 = …" when any is not 0: ŷ = y0 + G(p)[u − u0] (with several
+    inputs every input's u0, in order: ŷ = y0 + Σ G_i(p)[u_i − u0_i])."""
     y0 = model.get("y0") or 0.0
-    u0 = ((model.get("inputs") or [{}])[0]).get("u0") or 0.0
-    if not (y0 or u0):
+    u0s = [(i.get("u0") or 0.0) for i in (model.get("inputs") or [{}])]
+    if not (y0 or any(u0s)):
         return ""
-    return f"; rest levels u0 = {u0:.6g}, y0 = {y0:.6g} (ŷ = y0 + G(p)[u − u0])"
+    if len(u0s) == 1:
+        return f"; rest levels u0 = {u0s[0]:.6g}, y0 = {y0:.6g} (ŷ = y0 + G(p)[u − u0])"
+    listed = ", ".join(f"{v:.6g}" for v in u0s)
+    return f"; rest levels u0 = ({listed}), y0 = {y0:.6g} (ŷ = y0 + Σ G_i(p)[u_i − u0_i])"
 
 
 def _initial_state(doc: dict) -> str:

@@ -36,8 +36,7 @@ def model_inputs(rec, est) -> list[dict]:
     -------
     list of dict
         ``delay`` is each input's dead time τ_i (``Estimate.delays``) and ``u0`` the
-        input's rest level (the run's known or estimated u0 for the first input; 0 for the
-        others).
+        input's rest level (the run's known one, or the estimate's: ``Estimate.u0s``).
     """
     from ..inputs import per_input
 
@@ -49,12 +48,11 @@ def model_inputs(rec, est) -> list[dict]:
             "num": json_num(G.num),
             "direct": json_num(G.direct),  # the feedthrough b1 when m = n + 1, else 0
             "delay": json_num(tau),
-            # the first input's rest level (the run's known or estimated u0); the others' 0
-            "u0": json_num(0.0 if (i or est.u0 is None) else est.u0),
+            "u0": json_num(level),  # the input's rest level, known or estimated
             "intersample": how,
         }
-        for i, (name, G, how, tau) in enumerate(
-            zip(names, est.models, hows, est.delays, strict=True)
+        for name, G, how, tau, level in zip(
+            names, est.models, hows, est.delays, est.u0s, strict=True
         )
     ]
 
@@ -63,13 +61,18 @@ def estimate_inputs(rec, est) -> list[dict]:
     """An estimate's ``inputs`` in fit.json: each input's numerator b and its standard errors
     (``num``/``std_num``, highest power of s^α first) and dead time (``delay``, with
     ``std_delay`` when it was estimated), in the order of ``model.inputs`` (which names them: an
-    estimate is the same whatever the log calls its columns)."""
+    estimate is the same whatever the log calls its columns), and its rest level ``u0`` (the
+    estimate's, with ``std_u0`` where it estimated it; else the run's known level)."""
     out = []
-    for b, sb, tau, st in zip(
-        est.numerators, est.std_numerators, est.delays, est.std_delays, strict=True
-    ):
+    for b, sb, tau, st, u0, su in zip(
+        est.numerators, est.std_numerators, est.delays, est.std_delays, est.u0s,
+        est.std_u0s, strict=True,
+    ):  # fmt: skip
         entry = {"num": json_num(b), "std_num": json_num(sb), "delay": json_num(tau)}
         if st is not None:  # τ_i estimated (oe refines every input's)
             entry["std_delay"] = json_num(st)
+        entry["u0"] = json_num(u0)
+        if su is not None:  # the input's level estimated
+            entry["std_u0"] = json_num(su)
         out.append(entry)
     return out

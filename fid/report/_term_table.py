@@ -13,7 +13,9 @@ import math
 
 from ._doc import (
     alpha_estimated,
+    estimated_levels,
     has_residual_tests,
+    level_of,
     param_key,
     param_rows,
     residual_verdict,
@@ -53,11 +55,7 @@ def estimate_table_rows(doc: dict) -> tuple[list[str], list[list[str]], set[int]
     if alpha:
         heads.append("α")
     heads += [f"x{i + 1}(0)" for i in range(x0_len)]
-    levels = [
-        k
-        for k in ("y0", "u0")
-        if any(e.get(f"std_{k}") is not None for e in doc["estimates"].values())
-    ]
+    levels = estimated_levels(doc)
     heads += levels
     resid = has_residual_tests(doc)
     if resid:
@@ -87,10 +85,7 @@ def estimate_table_rows(doc: dict) -> tuple[list[str], list[list[str]], set[int]
         x0 = est.get("x0") or []
         sx = est.get("std_x0") or [None] * len(x0)
         row += [_pm(x0[i], sx[i]) if i < len(x0) else "—" for i in range(x0_len)]
-        row += [
-            _pm(est.get(k), est.get(f"std_{k}")) if est.get(f"std_{k}") is not None else "—"
-            for k in levels
-        ]
+        row += [_pm(*level_of(est, k)) if level_of(est, k)[1] is not None else "—" for k in levels]
         if resid:
             row.append(residual_verdict(est).split(" ")[0])
         if method == doc["selected"]:

@@ -3,7 +3,8 @@
 The log is the exact noise-free simulation of tests/reference/test_multi_input_y0.py (y0 = 21.5,
 u0 = 0.4 given): fit.json must carry y0 = 21.5 with its standard error and every input's known
 u0, and predict must reproduce the log's y (≤ 1e-6 relative, oe's exact fixed point; a level
-dropped in predict leaves an error of 21.5). ``--u0 estimate`` with two inputs stays one line.
+dropped in predict leaves an error of 21.5). ``--u0 estimate`` fits both inputs' levels where the
+data tell them apart, and says in one line where they do not.
 """
 
 import json
@@ -11,6 +12,7 @@ import json
 import numpy as np
 import pandas as pd
 
+from tests.reference.logs import two_input_log
 from tests.reference.test_multi_input_y0 import TAUS, Y0, _signals
 
 STRUCT = ("--alpha", "0.7", "--n", "2", "--m", "2,1", "--intersample", "zoh,foh")
@@ -43,9 +45,43 @@ def test_fit_and_predict_two_inputs_with_y0_estimated(fid, tmp_path):
     assert np.max(np.abs(p["y_hat"].to_numpy() - y)) < 1e-6 * np.max(np.abs(y))
 
 
-def test_u0_estimate_with_two_inputs_is_one_line(fid, tmp_path):
+def test_fit_predict_report_with_both_levels_estimated(fid, tmp_path):
+    # --u0 estimate on a two-input log at rest at (0.4, −1.3, 21.5): fit.json carries each
+    # input's estimated level with its standard error, predict uses both (≤ 1e-6 relative:
+    # oe's exact fixed point; a dropped level leaves an error of |b·u0|, order 1) and the
+    # report has a column for the second input's level
+    s = two_input_log(TAUS, u0=0.4, y0=Y0, u0_2=-1.3)
+    log = tmp_path / "log.csv"
+    pd.DataFrame({"t": s.t, "u1": s.u, "u2": s.u_extra[0], "y": s.y}).to_csv(log, index=False)
+    run = tmp_path / "run"
+    r = fid("fit", log, "-o", run, *STRUCT, *COLS, "--delay", ",".join(map(str, TAUS)),
+            "--u0", "estimate", "--y0", "estimate", "--method", "srivc,oe", "--quiet")  # fmt: skip
+    assert r.rc == 0, r.err
+    doc = json.loads((run / "fit.json").read_text())
+    assert [d["mode"] for d in doc["operating_point"]["u0_inputs"]] == ["estimate"] * 2
+    assert [d["value"] for d in doc["operating_point"]["u0_inputs"]] == [None, None]
+    for m in ("srivc", "oe"):
+        ins = doc["estimates"][m]["inputs"]
+        np.testing.assert_allclose([i["u0"] for i in ins], [0.4, -1.3], rtol=0, atol=1e-9)
+        assert all(np.isfinite(i["std_u0"]) for i in ins), m
+    np.testing.assert_allclose([d["u0"] for d in doc["model"]["inputs"]], [0.4, -1.3], atol=1e-9)
+    r = fid("predict", run, log, "-o", tmp_path / "p.csv", *COLS)
+    assert r.rc == 0, r.err
+    p = pd.read_csv(tmp_path / "p.csv")
+    y = np.asarray(s.y)
+    assert np.max(np.abs(p["y_hat"].to_numpy() - y)) < 1e-6 * np.max(np.abs(y))
+    r = fid("report", run)
+    assert r.rc == 0, r.err
+    page = (run / "report.html").read_text()
+    assert "u0_u2" in page  # the second input's level has its column in the estimates table
+    assert "rest levels u0 = (0.4, -1.3)" in page
+
+
+def test_levels_not_determined_apart_is_one_line(fid, tmp_path):
+    # m = 1 for both inputs and no dead time: only b1·u0_1 + b2·u0_2 is determined
     log, _ = _log(tmp_path)
     out = tmp_path / "x"
-    r = fid("fit", log, "-o", out, *STRUCT, *COLS, "--u0", "estimate", "--method", "srivc")
-    r.assert_clean_error(3, "--u0 estimate: an input's rest level is estimated with one input")
+    r = fid("fit", log, "-o", out, "--alpha", "0.7", "--n", "2", "--m", "1", *COLS,
+            "--u0", "estimate", "--method", "srivc")  # fmt: skip
+    r.assert_clean_error(6, "the rest levels of inputs 'u1', 'u2' are not determined apart")
     assert not out.exists()

@@ -43,9 +43,12 @@ def _two_input_response(u1, u2, dt, hows, taus):
     return y
 
 
-def two_input_log(taus=(0.0, 0.0), hows=("zoh", "foh"), *, u0=0.0, y0=0.0, noise=0.0, seed=0):
+def two_input_log(
+    taus=(0.0, 0.0), hows=("zoh", "foh"), *, u0=0.0, y0=0.0, noise=0.0, seed=0, u0_2=0.0
+):
     """The two-input log at dt = 0.01 s, N = 3001, exact from fid's simulator: u1 = u0 + a
-    PRBS (the plant at rest at u0), y = y0 + the response (+ white noise of std ``noise``)."""
+    PRBS, u2 = u0_2 + sines (the plant at rest at (u0, u0_2, y0)), y = y0 + the response (+
+    white noise of std ``noise``)."""
     from fid.types import Signals, Source
 
     dt, N = 0.01, 3001
@@ -58,7 +61,7 @@ def two_input_log(taus=(0.0, 0.0), hows=("zoh", "foh"), *, u0=0.0, y0=0.0, noise
         y = y + noise * np.random.default_rng(seed).standard_normal(N)
     return Signals(
         t=t, u=u0 + e1, y=y, names={"t": "t", "u": "u1", "y": "y"},
-        source=Source("mem", "0", "csv"), dt=dt, u_extra=(u2,), u_extra_names=("u2",),
+        source=Source("mem", "0", "csv"), dt=dt, u_extra=(u0_2 + u2,), u_extra_names=("u2",),
     )  # fmt: skip
 
 

@@ -14,7 +14,6 @@ y0 = −1.2 against y of order 1).
 import numpy as np
 import pytest
 
-from fid.errors import SpecError
 from fid.pipeline.fit import fit_run
 from fid.report._json import model_inputs
 from fid.spec import build_spec
@@ -77,11 +76,3 @@ def test_the_levels_matter():
                       delay=",".join(map(str, TAUS)), u0=0, y0=0)  # fmt: skip
     est = fit_run(_signals(), spec).results["srivc"].estimate
     assert np.max(np.abs(_theta(est) - TRUE)) > 1e-2
-
-
-def test_estimating_u0_with_several_delayed_inputs_is_refused():
-    # --y0 estimate with several inputs is fitted (tests/reference/test_multi_input_y0.py)
-    spec = build_spec(alpha=ALPHA, n=2, m="2,1", intersample="zoh,foh", methods="srivc",
-                      delay=",".join(map(str, TAUS)), u0="estimate")  # fmt: skip
-    with pytest.raises(SpecError, match="--u0 estimate: an input's rest level is estimated"):
-        fit_run(_signals(), spec)

@@ -14,7 +14,6 @@ test_input_delays_levels.py's setting), so its tolerance is 5e-3 on θ and 1e-3 
 import numpy as np
 import pytest
 
-from fid.errors import SpecError
 from fid.pipeline.fit import fit_run
 from fid.spec import build_spec
 from fid.types import Signals
@@ -91,10 +90,3 @@ def test_y0_standard_error_covers_noise():
         se = float(np.sqrt(est.cov[-1, -1]))
         assert 1e-4 < se < 0.5, m
         assert abs(est.y0 - Y0) < 4 * se, m
-
-
-def test_u0_estimated_with_two_inputs_is_refused():
-    spec = build_spec(alpha=ALPHA, n=2, m="2,1", intersample="zoh,foh", methods="srivc",
-                      u0="estimate")  # fmt: skip
-    with pytest.raises(SpecError, match="--u0 estimate: an input's rest level is estimated"):
-        fit_run(_signals(0.4, (0.0, 0.0)), spec)

@@ -68,7 +68,7 @@ def test_oe_refines_only_the_best_few_within_the_margin(monkeypatch):
     monkeypatch.setattr(rescue, "oe_fit", fake_oe)
     vals = [48.9, 48.7, 48.1, 47.9, 45.0]
     rows = [_row(k, 1, v) for k, v in enumerate(vals, start=1)]
-    est = {(r["n"], 1): SimpleNamespace(structure=r["n"], a=0, b_all=0, x0=None, u0=0, y0=0)
+    est = {(r["n"], 1): SimpleNamespace(structure=r["n"], a=0, b_all=0, x0=None, u0s=(0.0,), y0=0)
            for r in rows}  # fmt: skip
     score = lambda fit: SimpleNamespace(validation_fit_percent=10.0 * fit.st)  # noqa: E731
     search._oe_decides_close(rows, est, None, ic=False, levels=(False, False), alpha="auto",
@@ -103,8 +103,9 @@ def test_a_failed_oe_or_validation_leaves_srivcs_figure(monkeypatch, where):
 
     monkeypatch.setattr(rescue, "oe_fit", fake_oe)
     rows = [_row(1, 1, 48.9), _row(2, 2, 48.1)]
-    est = {(1, 1): SimpleNamespace(structure=1, a=0, b_all=0, x0=None, u0=0, y0=0),
-           (2, 2): SimpleNamespace(structure=2, a=0, b_all=0, x0=None, u0=0, y0=0)}  # fmt: skip
+    lv = dict(x0=None, u0s=(0.0,), y0=0)
+    est = {(1, 1): SimpleNamespace(structure=1, a=0, b_all=0, **lv),
+           (2, 2): SimpleNamespace(structure=2, a=0, b_all=0, **lv)}  # fmt: skip
     search._oe_decides_close(rows, est, None, ic=False, levels=(False, False), alpha="auto",
                              score=score)  # fmt: skip
     assert [r["oe_validation_fit_percent"] for r in rows] == [None, None]
