@@ -9,9 +9,10 @@ constant over the log, u0 the level before the switch) excites every mode. Each 
   at rest (a steady window before the inputs first change) rests at the inputs' first values
   and the mean of y there; one that starts near zero keeps fid's convention, 0; one that
   starts away from rest has its levels estimated (with several inputs the searches read u0
-  as the inputs' means, y0 estimated, and the x(0) decision of :mod:`fid.pipeline.initial_state`
-  also tries the inputs' levels estimated, where the chosen structure tells them apart). An input that never
-  changes cannot show its level before t0: 0 is assumed, and said.
+  as the inputs' means, y0 estimated, and the x(0) decision of
+  :mod:`fid.pipeline.initial_state` also tries the inputs' levels estimated, where the chosen
+  structure tells them apart). An input that never changes cannot show its level before t0:
+  0 is assumed, and said.
 - a value (0: the log is its own deviation);
 - ``first``: u0 = u's first sample, y0 = the mean of y over the samples before u first
   changes (the first sample alone when u changes at once or never): a stationary start, with
