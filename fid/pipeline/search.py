@@ -955,6 +955,12 @@ def _finish_rescued(rows, rescued, grid, *, ic, levels, alpha, score) -> None:
             _fill_row(r, est, score, grid.n_samples)
 
 
+def _n_levels(levels) -> int:
+    """The rest levels ``levels`` = (u0, y0) make parameters (u0 one flag, or one per input)."""
+    u0, y0 = levels
+    return (sum(map(bool, u0)) if isinstance(u0, tuple) else int(bool(u0))) + int(bool(y0))
+
+
 def _order_row(
     grid: Grid,
     n: int,
@@ -978,7 +984,12 @@ def _order_row(
         "n": n,
         "m": m,
         "alpha": None,
-        "p": n + m + sum(m_extra) + (n if ic else 0) + sum(levels) + (1 if alpha == "auto" else 0),
+        "p": n
+        + m
+        + sum(m_extra)
+        + (n if ic else 0)
+        + _n_levels(levels)
+        + (1 if alpha == "auto" else 0),
         "fit_percent": None,
         "validation_fit_percent": None,
         "sigma2": None,
