@@ -137,7 +137,8 @@ def check_levels(
     ms = structure.ms
     for g in delay_groups(flags, delays):
         limits = [ms[i] for i in g]
-        if float(delays[g[0]]) == 0.0 and y0:
+        with_y0 = float(delays[g[0]]) == 0.0 and y0
+        if with_y0:
             limits.append(structure.n + 1)
         if not _matched(limits):
             tau = float(delays[g[0]])
@@ -146,8 +147,10 @@ def check_levels(
             raise IdentifiabilityError(
                 f"the rest levels of inputs {listed} are not determined apart: with {shared} "
                 f"their steps at t0 share the model's step columns (m = "
-                f"{', '.join(str(ms[i]) for i in g)}), so only Σ b_i·u0_i is; give all but "
-                "one as a value (--u0 estimate,0), or fit a larger m for them"
+                f"{', '.join(str(ms[i]) for i in g)}"
+                f"{f', and y0 with n = {structure.n}' if with_y0 else ''}), so only "
+                "Σ b_i·u0_i is; give all but one as a value (--u0 estimate,0), or fit a "
+                "larger m for them"
             )
 
 

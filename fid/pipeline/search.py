@@ -1003,6 +1003,15 @@ def _order_row(
     search = None
     est: Estimate | None = None
     failed = ""
+    if isinstance(levels[0], tuple):  # several inputs' levels: can this structure tell them?
+        from ..estimate import check_levels
+
+        try:
+            st = ModelStructure(0.5, n, m, m_extra)
+            check_levels(st, levels[0], grid.delays, ic=ic, y0=bool(levels[1]))
+        except IdentifiabilityError as exc:  # whatever α: no scan, no rescue
+            row["note"] = str(exc).split(";")[0]
+            return row, None, None
     try:
         if alpha == "auto":
             search = scan_alpha(

@@ -104,6 +104,24 @@ def test_levels_not_determined_apart_is_one_line():
         fit_run(sig, _spec((0.0, 0.0), m="1,1", u0="estimate", y0="estimate"))
 
 
+def test_order_search_with_levels_estimated():
+    # --n auto --m auto (α given): the structures that cannot tell the levels apart (m = 1
+    # with two inputs, n = 1 with y0 and two levels) fail alone with the reason in their row,
+    # before any fit; the search keeps the exact n 2, m (2, 2) (b2_u2 ≈ 0)
+    sig = two_input_log((0.0, 0.0), u0=U0, y0=Y0, u0_2=U0_2)
+    spec = _spec((0.0, 0.0), n="auto", m="auto", u0="estimate", y0="estimate",
+                 methods="srivc,oe")  # fmt: skip
+    rec = fit_run(sig, spec)
+    rows = {(r["n"], r["m"]): r for r in rec.order_search.rows}
+    for key in ((1, 1), (1, 2), (2, 1), (3, 1)):
+        assert "not determined apart" in rows[key]["note"], key
+        assert rows[key]["fit_percent"] is None, key
+    est = rec.results[rec.selected].estimate
+    assert (est.structure.n, est.structure.ms) == (2, (2, 2))
+    np.testing.assert_allclose(est.u0s, (U0, U0_2), rtol=0, atol=1e-9)
+    assert est.y0 == pytest.approx(Y0, abs=1e-9)
+
+
 def test_several_levels_with_x0_refused():
     sig = two_input_log((0.0, 0.0), u0=U0, y0=Y0, u0_2=U0_2)
     with pytest.raises(IdentifiabilityError, match="only the first input's rest level"):
