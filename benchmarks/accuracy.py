@@ -325,9 +325,9 @@ def fleet_trial(seed: int) -> dict:
     import tempfile
 
     from fid import build_spec
+    from fid.app.commands import summarise_dir
     from fid.batch import pipeline_hash, run_log
     from fid.batch._demo import make_fleet, write_pipeline
-    from fid.pipeline.commands import summarise_dir
 
     d = Path(tempfile.mkdtemp(prefix="fid-fleet-"))
     try:
@@ -368,8 +368,8 @@ def masking_trial(seed: int) -> dict:
     import tempfile
 
     from fid import build_spec
+    from fid.app.commands import simulate_to_file, summarise_dir
     from fid.batch import pipeline_hash, run_log
-    from fid.pipeline.commands import simulate_to_file, summarise_dir
 
     rng = np.random.default_rng(seed)
     d = Path(tempfile.mkdtemp(prefix="fid-mask-"))

@@ -541,8 +541,8 @@ def bench_batch(quick):
     import tempfile
 
     from fid import build_spec
+    from fid.app.commands import fit_to_dir, simulate_to_file
     from fid.batch import run_batch
-    from fid.pipeline.commands import fit_to_dir, simulate_to_file
 
     n_logs = 6 if quick else 20
     duration = 200.0 if quick else 1000.0  # N = 4001 or 20001 samples (dt 0.05 s)

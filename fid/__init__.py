@@ -2,13 +2,13 @@
 
 The public API is re-exported here lazily (so ``fid --help`` does not pay for numpy/scipy), and
 the subpackages (``fid.io``, ``fid.prefilter``, ``fid.estimate``, ``fid.observe``,
-``fid.fractional``, ``fid.pipeline``, ``fid.report`` …) load on first attribute access, so that
-``import fid; fid.prefilter.prefilter(...)`` works.
+``fid.fractional``, ``fid.pipeline``, ``fid.report``, ``fid.app`` …) load on first attribute
+access, so that ``import fid; fid.prefilter.prefilter(...)`` works.
 """
 
 from __future__ import annotations
 
-__version__ = "0.1.0"
+from ._version import __version__
 
 _EXPORTS = {
     "CommensurateTF": "fid.fractional",
@@ -29,7 +29,7 @@ _EXPORTS = {
     "RecursiveEstimate": "fid.types",
     "MethodResult": "fid.types",
     "ObserverResult": "fid.types",
-    "RunRecord": "fid.types",
+    "RunRecord": "fid.pipeline.record",
     "SimulatedTruth": "fid.types",
     "Filtered": "fid.types",
     "Validation": "fid.types",
@@ -52,7 +52,7 @@ _EXPORTS = {
     "residual_test": "fid.validation",
     "fit_run": "fid.pipeline",
     "simulate_run": "fid.pipeline",
-    "METHODS": "fid.pipeline",
+    "METHODS": "fid.methods",
     "write_run": "fid.report",
     "write_reports": "fid.report",
     "build_spec": "fid.spec",
@@ -67,12 +67,15 @@ _EXPORTS = {
 # subpackages and modules reachable as attributes of a bare ``import fid``
 _SUBMODULES = (
     "cli",
+    "app",
+    "batch",
     "errors",
     "estimate",
     "excitation",
     "frequency",
     "fractional",
     "io",
+    "methods",
     "model",
     "observe",
     "pipeline",

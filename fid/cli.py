@@ -11,7 +11,7 @@ from typing import Annotated
 import typer
 
 from .errors import FidError, NoModelError, SpecError, printable, printable_tree
-from .pipeline.methods import METHOD_NAMES, names_where
+from .methods import METHOD_NAMES, names_where
 
 app = typer.Typer(
     name="fid",
@@ -87,7 +87,7 @@ def _floats(text: str | None, name: str) -> list[float] | None:
 
 def _version(value: bool) -> None:
     if value:
-        from . import __version__
+        from ._version import __version__
 
         print(f"fid {__version__}")
         raise typer.Exit(0)
@@ -167,7 +167,7 @@ def simulate(
     ] = None,
 ) -> None:
     """Simulate a commensurate fractional system exactly; write t, u, y, y_clean, x1..xn."""
-    from .pipeline.commands import simulate_to_file
+    from .app.commands import simulate_to_file
 
     run = simulate_to_file(
         out,
@@ -358,7 +358,7 @@ def fit(
     """
     import json
 
-    from .pipeline.commands import fit_to_dir
+    from .app.commands import fit_to_dir
     from .report import fit_summary_line, stage_progress
     from .spec import build_spec
 
@@ -452,7 +452,7 @@ def report(
     ] = None,
 ) -> None:
     """Write a run's reports (Rerun .rrd, MCAP, HTML) and print its summary table."""
-    from .pipeline.commands import report_dir
+    from .app.commands import report_dir
     from .report import print_summary, report_progress
 
     with report_progress(None, quiet=quiet) as bar:  # one bar per report, as it is written
@@ -489,7 +489,7 @@ def summary(
     """Tabulate a batch of runs: one row per log (selected method, parameters, fit %, warnings,
     or the error of a log that failed), with the fleet's outlier and drift flags
     (docs/batch.md); --html/--rrd write the fleet report."""
-    from .pipeline.commands import summarise_dir
+    from .app.commands import summarise_dir
 
     runs = summarise_dir(
         out_dir,
@@ -641,7 +641,7 @@ def predict(
 
     Writes t, u, y_hat (and y, residual when the log has y), from rest unless --ic.
     """
-    from .pipeline.commands import predict_to_file
+    from .app.commands import predict_to_file
 
     pred = predict_to_file(
         run_dir,
@@ -688,7 +688,7 @@ def export(
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="Print nothing.")] = False,
 ) -> None:
     """Export a run's model, its uncertainty and a rational approximation (schema fid.model/1)."""
-    from .pipeline.commands import export_to_file
+    from .app.commands import export_to_file
 
     lohi = _floats(band, "--band")
     if lohi is not None and len(lohi) != 2:

@@ -12,8 +12,8 @@ from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 
 from .errors import SpecError
-from .pipeline.methods import METHOD_NAMES as METHODS
-from .pipeline.methods import METHODS as METHOD_ROWS
+from .methods import METHOD_NAMES as METHODS
+from .methods import METHODS as METHOD_ROWS
 
 __all__ = ["PipelineSpec", "load_pipeline", "build_spec", "METHODS"]
 
@@ -34,7 +34,7 @@ class PipelineSpec:
     prefilter : str
         ``auto``, ``svf:F1,..,Fn``, ``svf:omega=W`` or ``gpmf:omega=W,kappa=K``.
     methods : tuple of str
-        The estimators to run (names of :data:`fid.pipeline.METHODS`).
+        The estimators to run (names of :data:`fid.methods.METHODS`).
     intersample : str
         How u moves between samples: ``zoh`` or ``foh`` (y is always linear); with several
         inputs one value for all or one per input, comma-separated (``foh,zoh``).

@@ -14,13 +14,10 @@ from typing import TYPE_CHECKING, TypeGuard
 import numpy as np
 
 from .errors import SpecError
+from .fractional._tf import check_alpha
 
 if TYPE_CHECKING:  # annotations only: types is the floor and imports nothing of fid above it
     from .fractional import CommensurateTF
-    from .frequency import FrequencyResponses
-    from .pipeline.delay import DelaySearch
-    from .pipeline.search import AlphaSearch, OrderSearch
-    from .spec import PipelineSpec
     from .validation import ResidualTest
 
 __all__ = [
@@ -32,7 +29,6 @@ __all__ = [
     "ModelStructure",
     "ObserverResult",
     "RecursiveEstimate",
-    "RunRecord",
     "Signals",
     "SimulatedTruth",
     "Source",
@@ -42,35 +38,6 @@ __all__ = [
     "handover",
     "readonly",
 ]
-
-
-def check_alpha(alpha: float, *, name: str = "alpha") -> float:
-    """Return α as a float, or raise :class:`~fid.errors.SpecError` unless 0 < α ≤ 1.
-
-    Parameters
-    ----------
-    alpha : float
-        The commensurate order.
-    name : str
-        How the message names the quantity.
-
-    Returns
-    -------
-    float
-        ``alpha`` as a Python float.
-
-    Raises
-    ------
-    SpecError
-        ``alpha`` is not a number in (0, 1].
-    """
-    try:
-        a = float(alpha)
-    except (TypeError, ValueError):
-        raise SpecError(f"{name} must be a number in (0, 1], got {alpha!r}") from None
-    if not (math.isfinite(a) and 0.0 < a <= 1.0):
-        raise SpecError(f"{name} must be in (0, 1], got {alpha}")
-    return a
 
 
 def readonly(a) -> np.ndarray:
@@ -671,7 +638,7 @@ class Estimate:
     Attributes
     ----------
     method : str
-        The estimator (a name in :data:`fid.pipeline.methods.METHODS`).
+        The estimator (a name in :data:`fid.methods.METHODS`).
     structure : ModelStructure
         α, n, m of the fit.
     theta : ndarray, shape (p,)
@@ -1098,81 +1065,3 @@ class Validation:
             d.update(path=self.path, sha256=self.sha256, n_estimation=self.n_estimation)
             d.update(n_validation=self.n_validation, note=self.note)
         return d
-
-
-@dataclass(frozen=True)
-class RunRecord:
-    """Everything a ``fid fit`` run produced, for the report writers.
-
-    Attributes
-    ----------
-    spec : PipelineSpec
-        The settings of the run.
-    signals : Signals
-        The log.
-    structure : ModelStructure
-        α, n, m fitted (after the searches).
-    filter_spec : FilterSpec
-        The prefilter used.
-    filter_note : str or None
-        How the prefilter was chosen.
-    results : dict of str to MethodResult
-        One per method that gave an estimate, in the order they ran.
-    selected : str or None
-        The method whose model is selected (None when no model is stable).
-    selection_rule, selection_reason : str
-        The rule, and why it chose ``selected``.
-    observer, observer_fixed : ObserverResult or None
-        The adaptive observer (rls trajectory) and the one with a fixed batch estimate.
-    observer_source : str or None
-        The method whose estimate the fixed observer uses.
-    observer_note : str
-        How a_o was chosen.
-    warnings : tuple of str
-        Every warning of the run, in order.
-    timings : dict of str to float
-        Seconds per stage.
-    n_estimation : int
-        Samples used for estimation (the rest validate).
-    validation : Validation or None
-        How the run was validated.
-    grid_note : str or None
-        What was done for non-uniform sampling.
-    alpha_search : AlphaSearch or None
-        The α search, when α was estimated.
-    order_search : OrderSearch or None
-        The order search, when n or m was searched.
-    frequency : FrequencyResponses or None
-        Each stable estimate's G(jω) with its 95 % band, the data's estimate, the truth.
-    delay_search : DelaySearch or None
-        The dead-time search, when τ was estimated.
-    operating_point : dict or None
-        The rest levels u0, y0: each ``{"mode", "value"}`` (fid.pipeline.offsets).
-    initial_state : dict or None
-        How x(0) was decided (``--ic``): mode, decision, rule and the criteria.
-    """
-
-    spec: PipelineSpec
-    signals: Signals
-    structure: ModelStructure
-    filter_spec: FilterSpec
-    filter_note: str | None
-    results: dict[str, MethodResult]
-    selected: str | None
-    selection_rule: str
-    observer: ObserverResult | None
-    observer_fixed: ObserverResult | None
-    observer_note: str
-    warnings: tuple[str, ...]
-    timings: dict[str, float]
-    selection_reason: str = ""
-    n_estimation: int = 0
-    validation: Validation | None = None
-    grid_note: str | None = None
-    alpha_search: AlphaSearch | None = None
-    order_search: OrderSearch | None = None
-    observer_source: str | None = None
-    frequency: FrequencyResponses | None = None
-    delay_search: DelaySearch | None = None
-    operating_point: dict | None = None
-    initial_state: dict | None = None

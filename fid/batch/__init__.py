@@ -1,7 +1,7 @@
-"""``fid batch``: Dask tasks over logs, and the fleet statistics (outliers, drift)."""
+"""``fid batch``: Dask tasks over logs (the fleet statistics they feed: :mod:`fid.fleet`)."""
 
+from ..fleet import FleetResult, fleet_statistics
 from ._discover import LOG_SUFFIXES, Log, discover_logs
-from ._fleet import FleetResult, fleet_statistics
 from ._run import BatchProgress, resolve_scheduler, run_batch
 from ._tasks import pipeline_hash, run_log
 

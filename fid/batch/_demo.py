@@ -27,7 +27,7 @@ __all__ = ["FAMILY", "PIPELINE", "TIME_PATTERN", "UNIT_PATTERN", "make_fleet"]
 FAMILY = {"a1": 5.0, "a2": 10.0, "b1": 1.0, "b2": 2.0}
 ALPHA = 0.6
 SIM: dict[str, Any] = {"dt": 0.05, "duration": 100.0, "noise_std": 0.01, "input": "multisine"}
-PIPELINE = {"alpha": ALPHA, "n": 2, "m": 2, "methods": "ls,srivc"}
+PIPELINE: dict[str, Any] = {"alpha": ALPHA, "n": 2, "m": 2, "methods": "ls,srivc"}
 SHIFTED = {"U05": ("a1", +1), "U12": ("b2", -1), "U19": ("a2", +1)}
 DRIFTING = ("U23", "a1")
 TIME_PATTERN = r"(?P<t>\d{8}T\d{6})"
@@ -35,8 +35,10 @@ UNIT_PATTERN = r"^(?P<unit>U\d+)_"
 
 
 def _standard_errors(folder: Path, seed: int) -> dict[str, float]:
-    from .. import build_spec, fit_run, load
-    from ..pipeline.commands import simulate_to_file
+    from ..app.commands import simulate_to_file
+    from ..io import load
+    from ..pipeline import fit_run
+    from ..spec import build_spec
 
     path = folder / ".nominal.csv"
     simulate_to_file(
@@ -74,7 +76,7 @@ def make_fleet(
         shifted parameter), ``drifting`` (unit, parameter), ``time_pattern``,
         ``unit_pattern``, ``pipeline``.
     """
-    from ..pipeline.commands import simulate_to_file
+    from ..app.commands import simulate_to_file
 
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)

@@ -55,10 +55,10 @@ def _clean_temporaries(out: Path, names) -> None:
 
 def _check_settings(workers, scheduler, reports, summary, fleet: dict) -> None:
     """Every setting of a batch, before any log is looked at or fitted (SpecError)."""
+    from ..app.commands import REPORT_KINDS
+    from ..fleet._table import _compile
     from ..limits import MAX_WORKERS_PER_CORE
-    from ..pipeline.commands import REPORT_KINDS
     from ..report import TABLE_FORMATS, table_format
-    from ._table import _compile
 
     if workers is not None:
         most = MAX_WORKERS_PER_CORE * (os.cpu_count() or 1)
@@ -146,7 +146,7 @@ def run_batch(
         The summary table [default: OUT/summary.csv]; inside OUT it is replaced on every
         batch.
     fleet : dict, optional
-        Keyword arguments of :func:`fid.pipeline.commands.summarise_dir` (times, units,
+        Keyword arguments of :func:`fid.app.commands.summarise_dir` (times, units,
         false-alarm rate, ``html``, ``rrd``).
     progress : callable, optional
         :data:`BatchProgress`.
@@ -171,8 +171,8 @@ def run_batch(
         OUT cannot be made, the summary or a fleet report exists outside OUT (without
         ``force``) or is a log, or the summary cannot be written (a full disk).
     """
+    from ..app.commands import summarise_dir
     from ..errors import OutputError
-    from ..pipeline.commands import summarise_dir
     from ..report import check_writable_target
     from ..report._atomic import check_not_input
 
@@ -340,7 +340,7 @@ def _run_tasks(client, cluster, found, out, spec, phash, reports, refit, force, 
 
 def _lost(lg, out: Path, phash: str, reports, exc: BaseException, *, force: bool) -> dict:
     """The record of a log whose task Dask gave up on (its workers kept dying)."""
-    from .. import __version__
+    from .._version import __version__
     from ..report import write_failed_batch_run
 
     msg = f"the task failed on the cluster: {type(exc).__name__}: {' '.join(str(exc).split())}"

@@ -27,7 +27,7 @@ _DETERMINISTIC = (3, 4, 6, 7)
 def pipeline_hash(spec, *, reports: str | None) -> str:
     """SHA-256 of what decides a log's run: the settings (not where they came from or where
     they run), the reports asked for and fid's version."""
-    from .. import __version__
+    from .._version import __version__
 
     settings = {
         k: v for k, v in spec.to_dict().items() if k not in ("source", "description", "scheduler")
@@ -121,10 +121,10 @@ def run_log(
 
 
 def _run_log(path, name, out, spec, pipeline_sha256, reports, refit, force) -> dict:
-    from .. import __version__
+    from .._version import __version__
+    from ..app.commands import fit_to_dir, report_dir
     from ..errors import FidError
     from ..io import file_sha256, read_batch_record
-    from ..pipeline.commands import fit_to_dir, report_dir
     from ..report import commit_batch_run, write_failed_batch_run
 
     t_start = time.perf_counter()

@@ -8,9 +8,37 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import SpecError, UnstableError
-from ..types import check_alpha
 
 __all__ = ["CommensurateTF", "check_alpha", "check_stable_poly", "stability_margin"]
+
+
+def check_alpha(alpha: float, *, name: str = "alpha") -> float:
+    """Return α as a float, or raise :class:`~fid.errors.SpecError` unless 0 < α ≤ 1.
+
+    Parameters
+    ----------
+    alpha : float
+        The commensurate order.
+    name : str
+        How the message names the quantity.
+
+    Returns
+    -------
+    float
+        ``alpha`` as a Python float.
+
+    Raises
+    ------
+    SpecError
+        ``alpha`` is not a number in (0, 1].
+    """
+    try:
+        a = float(alpha)
+    except (TypeError, ValueError):
+        raise SpecError(f"{name} must be a number in (0, 1], got {alpha!r}") from None
+    if not (math.isfinite(a) and 0.0 < a <= 1.0):
+        raise SpecError(f"{name} must be in (0, 1], got {alpha}")
+    return a
 
 
 def _coeffs(values, name: str) -> np.ndarray:

@@ -1,12 +1,12 @@
 """The only package that knows the order of the stages.
 
 ``fit_run`` takes one record through io → prefilter → estimate → observe as a short list of
-named steps (:mod:`.fit`); :mod:`.methods` is the one table of what each estimator can do;
-:mod:`.search` holds the α and order searches; ``simulate_run`` makes ``fid simulate``'s record;
-:mod:`.commands` does what each ``fid`` command does, files in and out.
+named steps (:mod:`.fit`); :mod:`fid.methods` is the one table of what each estimator can do;
+:mod:`.search` holds the α and order searches; ``simulate_run`` makes ``fid simulate``'s record.
+What each ``fid`` command does, files in and out, is :mod:`fid.app` (above this package).
 
-The names below load lazily, so that the method table (:mod:`fid.pipeline.methods`) can be read
-without importing the numerics (``fid --help`` and the settings parser do).
+The names below load lazily, so that ``import fid.pipeline`` does not import the numerics
+(``fid --help`` and the settings parser read only the method table, :mod:`fid.methods`).
 """
 
 from __future__ import annotations
@@ -16,24 +16,15 @@ import importlib
 _EXPORTS = {
     "Progress": "clock",
     "StageClock": "clock",
-    "fit_to_dir": "commands",
-    "load_signals": "commands",
-    "report_dir": "commands",
-    "summarise_dir": "commands",
-    "predict_to_file": "commands",
-    "predict_signals": "commands",
-    "export_to_file": "commands",
-    "export_model": "commands",
     "predict_output": "predict",
     "estimate_initial_state": "predict",
-    "simulate_to_file": "commands",
     "expected_stages": "fit",
     "fit_run": "fit",
     "prefilter_step": "fit",
-    "METHODS": "methods",
-    "METHOD_NAMES": "methods",
-    "MethodInfo": "methods",
-    "method": "methods",
+    "METHODS": "fid.methods",
+    "METHOD_NAMES": "fid.methods",
+    "MethodInfo": "fid.methods",
+    "method": "fid.methods",
     "MIN_VALIDATION": "plan",
     "RunPlan": "plan",
     "plan_run": "plan",
@@ -62,7 +53,7 @@ def __getattr__(name: str):
     mod = _EXPORTS.get(name)
     if mod is None:
         raise AttributeError(f"module 'fid.pipeline' has no attribute {name!r}")
-    value = getattr(importlib.import_module(f"fid.pipeline.{mod}"), name)
+    value = getattr(importlib.import_module(mod if "." in mod else f"fid.pipeline.{mod}"), name)
     globals()[name] = value
     return value
 

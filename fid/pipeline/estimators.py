@@ -7,12 +7,18 @@ from typing import TYPE_CHECKING, cast
 
 import numpy as np
 
-from ..errors import FidError, IdentifiabilityError, SpecError, UnstableError
+from ..errors import (
+    CANDIDATE_ERRORS,
+    FidError,
+    IdentifiabilityError,
+    SpecError,
+    UnstableError,
+    failure_reason,
+)
 from ..estimate import COND_WARN
+from ..methods import FitInputs, MethodSettings, method
 from ..types import Estimate, Filtered, Grid, MethodResult, RecursiveEstimate
 from .clock import StageClock
-from .failures import CANDIDATE_ERRORS, failure_reason
-from .methods import FitInputs, method
 from .plan import RunPlan
 from .score import Score, Scorer
 from .structure import StructureChoice
@@ -95,13 +101,14 @@ def fit_methods(
         made.setdefault("oe", choice.rescued)
     box = filtered if isinstance(filtered, list) else [filtered]
     del filtered
+    settings = MethodSettings.of(spec)
     for i, name in enumerate(plan.methods):
         row = method(name)
         inputs = FitInputs(
             filtered=box[0] if box else cast(Filtered, None),  # None: no method left reads it
             grid=plan.estimation_grid,
             structure=choice.structure,
-            spec=spec,
+            settings=settings,
             ic=plan.ic and row.estimates_x0,
             earlier=dict(estimates),
             alpha_free=choice.alpha_free and row.refines_alpha,

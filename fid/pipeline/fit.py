@@ -17,14 +17,15 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING
 
-from ..types import Filtered, FilterSpec, Grid, ModelStructure, RunRecord, Signals
+from ..methods import names_where
+from ..types import Filtered, FilterSpec, Grid, ModelStructure, Signals
 from .clock import Progress, StageClock
 from .estimators import fit_methods
 from .frequency import frequency_step
 from .initial_state import decide_initial_state
-from .methods import names_where
 from .observe import run_observers
 from .plan import RunPlan, plan_run
+from .record import RunRecord
 from .score import Scorer
 from .selection import SELECTION_RULE, select
 from .structure import resolve_structure

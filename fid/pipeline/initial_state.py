@@ -38,9 +38,9 @@ import math
 from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING
 
+from ..errors import CANDIDATE_ERRORS, failure_reason
+from ..methods import method, names_where
 from .clock import StageClock
-from .failures import CANDIDATE_ERRORS, failure_reason
-from .methods import method, names_where
 from .offsets import OperatingPoint
 from .plan import RunPlan, with_levels
 from .score import Scorer

@@ -7,9 +7,9 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ..methods import METHOD_NAMES, method
 from ..types import Estimate, MethodResult, ModelStructure, ObserverResult
 from .clock import StageClock
-from .methods import METHOD_NAMES, method
 from .plan import RunPlan
 
 if TYPE_CHECKING:

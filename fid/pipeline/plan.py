@@ -1,7 +1,7 @@
 """Plan a run: which methods may run on this log, the validation split, the grids.
 
 The first step of :func:`fid.pipeline.fit_run`. It decides nothing numerical; every ability it
-asks about comes from the method table (:mod:`fid.pipeline.methods`).
+asks about comes from the method table (:mod:`fid.methods`).
 """
 
 from __future__ import annotations
@@ -12,8 +12,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..errors import IdentifiabilityError, SpecError
+from ..methods import names_where
 from ..types import Grid, Signals, Validation
-from .methods import names_where
 from .offsets import OperatingPoint, operating_point
 
 if TYPE_CHECKING:
@@ -300,7 +300,7 @@ def _offsets_only(methods: list[str], op: OperatingPoint) -> tuple[list[str], li
 
 def _listed(ability: str, value: bool = True, last: str = "and") -> str:
     """The methods of the table with ``ability`` == ``value``, as "a, b and c"."""
-    from .methods import METHOD_NAMES
+    from ..methods import METHOD_NAMES
 
     names = names_where(METHOD_NAMES, ability, value)
     return f"{', '.join(names[:-1])} {last} {names[-1]}" if len(names) > 1 else names[0]

@@ -22,9 +22,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import CANDIDATE_ERRORS, failure_reason
 from ..estimate import OE_MAX_NFEV
 from ..types import Estimate, Grid, ModelStructure
-from .failures import CANDIDATE_ERRORS, failure_reason
 
 __all__ = [
     "FINISH_MAX_NFEV",

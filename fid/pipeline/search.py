@@ -18,9 +18,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..errors import IdentifiabilityError
+from ..errors import CANDIDATE_ERRORS, IdentifiabilityError, failure_reason
 from ..types import Estimate, Grid, ModelStructure
-from .failures import CANDIDATE_ERRORS, failure_reason
 from .parallel import jobs, map_candidates
 
 if TYPE_CHECKING:

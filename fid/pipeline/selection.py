@@ -6,8 +6,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..methods import METHOD_NAMES
 from ..types import MethodResult
-from .methods import METHOD_NAMES
 
 __all__ = ["SELECTION_RULE", "Selection", "select"]
 

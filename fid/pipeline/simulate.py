@@ -98,9 +98,10 @@ def simulate_run(
         The commensurate order in (0, 1].
     x0 : sequence of float, optional
         The initial pseudo-state (observable canonical form) [default: at rest].
-    input : str or sequence of str
-        One of :data:`fid.excitation.KINDS` or a CSV/Parquet file with columns t, u (uniformly
-        sampled; its grid replaces ``dt``/``duration``); or one per input.
+    input : str or Signals, or a sequence of them
+        One of :data:`fid.excitation.KINDS`, or a loaded log with columns t, u
+        (:func:`fid.io.load_input` of a CSV/Parquet file, uniformly sampled: its grid replaces
+        ``dt``/``duration``; ``fid simulate`` loads a file given by name); or one per input.
     dt : float, optional
         Sample interval, s [default: 0.01].
     duration : float, optional
@@ -159,7 +160,7 @@ def simulate_run(
     seeds = np.random.SeedSequence(int(seed)).spawn(k + 1)
     input_seeds = [seeds[0], *seeds[2:]]
     noise_seed = seeds[1]
-    kinds = [input] if isinstance(input, str) else list(input)
+    kinds = [input] if isinstance(input, str) or hasattr(input, "u") else list(input)
     if len(kinds) == 1:
         kinds = kinds * k
     if len(kinds) != k:
@@ -228,32 +229,35 @@ def _numerators(num) -> list[list[float]]:
 
 def _inputs(kinds, models, input_seeds, dt, duration):
     """The time grid and every input: generated kinds on the grid of ``dt``/``duration``, or
-    read from files (the first file's t sets the grid; every file must share it)."""
+    loaded logs (the first one's t sets the grid; every log must share it)."""
     from ..excitation import KINDS, check_sample_count, excitation
     from ..fractional import check_grid
 
-    files = [k for k in kinds if k not in KINDS]
+    for k in kinds:
+        if isinstance(k, str) and k not in KINDS:
+            raise SpecError(
+                f"input must be one of {', '.join(KINDS)} or a loaded log (fid.io.load_input, "
+                f"which fid simulate uses for a file), got {k!r}"
+            )
+    files = [k for k in kinds if not isinstance(k, str)]
     if files:
-        from ..io import load_input
-
         if dt is not None or duration is not None:
             raise SpecError(
                 "--dt and --duration cannot be combined with an input file: "
                 "the file's t sets the grid"
             )
-        loaded = {}
-        for f in files:
-            sig = load_input(f)
+        for sig in files:
             if sig.dt is None:
-                raise SpecError(f"input file {f!r} must be uniformly sampled (t = k·dt)")
-            loaded[f] = sig
-        first = loaded[files[0]]
+                raise SpecError(
+                    f"input file {sig.source.path!r} must be uniformly sampled (t = k·dt)"
+                )
+        first = files[0]
         dt, t = first.dt, np.asarray(first.t)
-        for f, sig in loaded.items():
+        for sig in files:
             if sig.n_samples != t.size or not np.allclose(sig.t, t, rtol=0, atol=1e-9 * dt):
                 raise SpecError(
-                    f"input file {f!r} is not on the grid of {files[0]!r}: every input file "
-                    "must share one t"
+                    f"input file {sig.source.path!r} is not on the grid of "
+                    f"{first.source.path!r}: every input file must share one t"
                 )
     else:
         dt = 0.01 if dt is None else dt
@@ -274,7 +278,6 @@ def _inputs(kinds, models, input_seeds, dt, duration):
             us.append(excitation(kind, t, wb, seed=seed))
             metas.append({"kind": kind, "bandwidth_rad_s": wb})
         else:
-            sig = loaded[kind]
-            us.append(np.asarray(sig.u))
-            metas.append({"kind": "file", "path": kind, "sha256": sig.source.sha256})
+            us.append(np.asarray(kind.u))
+            metas.append({"kind": "file", "path": kind.source.path, "sha256": kind.source.sha256})
     return t, us, dt, metas

@@ -6,11 +6,10 @@ from collections.abc import Callable
 from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING
 
-from ..errors import IdentifiabilityError, SpecError
+from ..errors import CANDIDATE_ERRORS, IdentifiabilityError, SpecError, failure_reason
+from ..methods import names_where
 from ..types import Estimate, ModelStructure
 from .clock import StageClock
-from .failures import CANDIDATE_ERRORS, failure_reason
-from .methods import names_where
 from .plan import RunPlan
 from .score import Scorer
 from .search import COARSE, AlphaSearch, OrderSearch, finish_alpha, search_alpha, search_order

@@ -106,5 +106,5 @@ def write_summary(path: Path, runs: list[dict], *, force: bool, extra: dict | No
         )
         for k, v in cols.items()
     }
-    arrays.update(extra or {})  # fid batch's fleet columns (fid/batch/_table.py), typed there
+    arrays.update(extra or {})  # fid batch's fleet columns (fid/fleet/_table.py), typed there
     return write_table(Path(path), arrays, force=force)

@@ -231,7 +231,7 @@ def write_fleet_report(runs, res, inputs, *, html=None, rrd=None, force: bool = 
     Parameters
     ----------
     runs : list of dict
-        The summary's rows (:func:`fid.pipeline.commands.summarise_dir`, with the flags).
+        The summary's rows (:func:`fid.app.commands.summarise_dir`, with the flags).
     res : FleetResult or None
         The statistics (None when no log could be tested).
     inputs : dict

@@ -15,7 +15,7 @@ def library() -> str:
     """The header's ``library``: ``fid/VERSION mcap-python/VERSION`` for both writers."""
     from mcap.writer import LIBRARY_IDENTIFIER
 
-    from .. import __version__
+    from .._version import __version__
 
     return f"fid/{__version__} {LIBRARY_IDENTIFIER}"
 

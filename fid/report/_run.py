@@ -16,7 +16,7 @@ from ._json import estimate_inputs, model_inputs
 from ._json import json_num as _num
 
 if TYPE_CHECKING:
-    from ..types import RunRecord
+    from ..pipeline.record import RunRecord
 
 __all__ = ["SCHEMA", "column_name", "fit_json", "fit_summary_line", "signals_columns", "write_run"]
 
@@ -283,7 +283,7 @@ def write_run(
     import pyarrow.parquet as pq
 
     if version is None:
-        from .. import __version__
+        from .._version import __version__
 
         version = __version__
     t_write = time.perf_counter()

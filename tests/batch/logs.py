@@ -2,7 +2,7 @@
 
 from pathlib import Path
 
-from fid.pipeline.commands import simulate_to_file
+from fid.app.commands import simulate_to_file
 
 PIPELINE = 'alpha = 0.6\nn = 2\nm = 2\nmethods = "ls,srivc"\n'
 

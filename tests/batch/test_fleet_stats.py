@@ -7,7 +7,7 @@ import itertools
 import numpy as np
 import pytest
 
-from fid.batch._fleet import _pool, fleet_statistics, holm
+from fid.fleet._stats import _pool, fleet_statistics, holm
 
 P = 3
 NAMES = ("a1", "a2", "b1")
@@ -205,7 +205,7 @@ def test_false_alarm_rate_with_the_robust_start(spread, contaminated):
 
 
 def test_the_robust_start_leaves_out_the_far_logs_only():
-    from fid.batch._fleet import robust_start
+    from fid.fleet._stats import robust_start
 
     theta, covs = _issue_fleet(np.random.default_rng(9), shifts=[(3, 1, 2.0), (8, 3, -0.5)])
     out = robust_start(theta, covs)

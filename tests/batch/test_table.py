@@ -6,8 +6,8 @@ from datetime import UTC, datetime
 import numpy as np
 import pytest
 
-from fid.batch._table import fleet_columns, log_parameters, parse_time
 from fid.errors import SpecError
+from fid.fleet._table import fleet_columns, log_parameters, parse_time
 
 
 def _run(name, t0=0.0, a1=5.0, batch=None):

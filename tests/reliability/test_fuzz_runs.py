@@ -159,8 +159,8 @@ def test_a_mutated_batch_record_is_refitted_or_skipped_never_a_bug(logs, tmp_pat
     """The batch task (what a worker runs) and the summary over a run folder whose batch.json
     was tampered with: the log is fitted again or skipped, and summarised, never a bug."""
     from fid import build_spec
+    from fid.app.commands import summarise_dir
     from fid.batch import pipeline_hash, run_log
-    from fid.pipeline.commands import summarise_dir
 
     out = tmp_path / "out"
     out.mkdir()

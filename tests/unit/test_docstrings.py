@@ -34,7 +34,7 @@ DOCUMENTED = [
     "fid.io._mcap",
     "fid.io._mcap_inspect",
     "fid.spec",
-    "fid.pipeline.methods",
+    "fid.methods",
     "fid.pipeline.plan",
     "fid.pipeline.structure",
     "fid.pipeline.fit",
@@ -43,7 +43,7 @@ DOCUMENTED = [
     "fid.pipeline.selection",
     "fid.pipeline.observe",
     "fid.pipeline.simulate",
-    "fid.pipeline.commands",
+    "fid.app.commands",
     # not yet: fid.types, fid.pipeline.search, fid.pipeline.clock, fid.report,
     # fid.fractional._mittag_leffler, fid.fractional._kernels
 ]

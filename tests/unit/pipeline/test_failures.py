@@ -9,8 +9,7 @@ import pytest
 
 import fid
 import fid.pipeline.search as search
-from fid.errors import IdentifiabilityError
-from fid.pipeline.failures import failure_reason
+from fid.errors import IdentifiabilityError, failure_reason
 from fid.pipeline.rescue import pad
 from fid.types import Signals, Source
 

@@ -14,17 +14,50 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
-    from ..spec import PipelineSpec
-    from ..types import Estimate, Filtered, Grid, ModelStructure, RecursiveEstimate
+    from .types import Estimate, Filtered, Grid, ModelStructure, RecursiveEstimate
 
 __all__ = [
     "METHODS",
     "METHOD_NAMES",
     "FitInputs",
     "MethodInfo",
+    "MethodSettings",
     "method",
     "names_where",
 ]
+
+
+@dataclass(frozen=True)
+class MethodSettings:
+    """The run's settings the estimators read (the rest of a run's settings are the
+    pipeline's; :meth:`of` takes these from a :class:`~fid.spec.PipelineSpec`, where they are
+    declared with their defaults).
+
+    Attributes
+    ----------
+    srivc_tol, srivc_max_iter : float, int
+        srivc's stopping rule.
+    nc_tol, nc_max_iter : float, int
+        nc-ls's stopping rule.
+    theta0, p0, v0, forgetting
+        rls's start, initial covariance scale, noise start and forgetting factor.
+    """
+
+    srivc_tol: float
+    srivc_max_iter: int
+    nc_tol: float
+    nc_max_iter: int
+    theta0: float | tuple[float, ...]
+    p0: float
+    v0: float
+    forgetting: float
+
+    @classmethod
+    def of(cls, settings) -> MethodSettings:
+        """These settings of any object that has them (a PipelineSpec)."""
+        from dataclasses import fields
+
+        return cls(**{f.name: getattr(settings, f.name) for f in fields(cls)})
 
 
 @dataclass(frozen=True)
@@ -39,8 +72,8 @@ class FitInputs:
         u and y of the estimation part on the filters' uniform grid.
     structure : ModelStructure
         α, n, m.
-    spec : PipelineSpec
-        The run's settings (tolerances, RLS settings).
+    settings : MethodSettings
+        The run's settings the estimators read (tolerances, RLS settings).
     ic : bool
         Estimate x(0) (only rows with ``estimates_x0`` see True).
     earlier : dict of str to Estimate
@@ -62,7 +95,7 @@ class FitInputs:
     filtered: Filtered
     grid: Grid
     structure: ModelStructure
-    spec: PipelineSpec
+    settings: MethodSettings
     ic: bool
     earlier: dict[str, Estimate]
     alpha_free: bool
@@ -150,7 +183,7 @@ def _made(x: FitInputs, name: str) -> Estimate | None:
 
 
 def _ls(x: FitInputs) -> Estimate:
-    from ..estimate import least_squares
+    from .estimate import least_squares
 
     done = _made(x, "ls")
     if done is not None:
@@ -159,25 +192,25 @@ def _ls(x: FitInputs) -> Estimate:
 
 
 def _nc_ls(x: FitInputs) -> Estimate:
-    from ..estimate import noise_compensated_ls
+    from .estimate import noise_compensated_ls
 
     # ls on the same regression, when it ran first: its θ and residuals are nc-ls's start
     start = x.earlier.get("ls")
     return noise_compensated_ls(
-        x.filtered, tol=x.spec.nc_tol, max_iter=x.spec.nc_max_iter, start=start
+        x.filtered, tol=x.settings.nc_tol, max_iter=x.settings.nc_max_iter, start=start
     )
 
 
 def _rls(x: FitInputs) -> RecursiveEstimate:
-    from ..estimate import recursive_ls
+    from .estimate import recursive_ls
 
-    s = x.spec
+    s = x.settings
     return recursive_ls(x.filtered, theta0=s.theta0, p0=s.p0, v0=s.v0, forgetting=s.forgetting)
 
 
 def _start(x: FitInputs, name: str) -> Estimate:
     """The estimate ``name`` made in this run, or made now (it was not requested)."""
-    from ..types import RecursiveEstimate
+    from .types import RecursiveEstimate
 
     done = x.earlier.get(name)
     if done is not None:
@@ -187,13 +220,13 @@ def _start(x: FitInputs, name: str) -> Estimate:
 
 
 def _srivc(x: FitInputs) -> Estimate:
-    from ..estimate import srivc
+    from .estimate import srivc
 
     # a search's converged srivc fit of this very structure is the answer: do not fit again
     done = _made(x, "srivc")
     if done is not None:
         return done
-    s = x.spec
+    s = x.settings
     return srivc(
         x.grid, x.structure, **_started(x, _start(x, "ls")), tol=s.srivc_tol,
         max_iter=s.srivc_max_iter,
@@ -215,12 +248,12 @@ def _started(x: FitInputs, start: Estimate, a0=None) -> dict:
 
 
 def _oe(x: FitInputs) -> Estimate:
-    from ..estimate import output_error, stabilise
+    from .estimate import output_error, stabilise
 
     done = _made(x, "oe")  # a structure search's oe fit (rescue.py): the answer already
     if done is not None:
         return done
-    from .failures import CANDIDATE_ERRORS
+    from .errors import CANDIDATE_ERRORS
 
     def from_(start: Estimate) -> Estimate:
         a0, _ = stabilise(start.a, x.structure.alpha)  # oe needs a stable start

@@ -5,9 +5,9 @@ from pathlib import Path
 
 import pytest
 
-from fid.pipeline import methods as mt
+from fid import methods as mt
 
-FID = Path(mt.__file__).resolve().parents[1]
+FID = Path(mt.__file__).resolve().parent
 
 
 def test_every_row_is_complete_and_in_run_order():

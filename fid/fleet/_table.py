@@ -9,7 +9,7 @@ from pathlib import PurePath
 import numpy as np
 
 from ..errors import SpecError
-from ._fleet import FleetResult, fleet_statistics
+from ._stats import FleetResult, fleet_statistics
 
 __all__ = ["FLEET_COLUMNS", "fleet_columns", "log_parameters", "parse_time"]
 

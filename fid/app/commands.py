@@ -13,10 +13,11 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ..errors import DataError, NoModelError
-from ..types import RunRecord, Signals
-from .clock import Progress
-from .fit import fit_run
-from .simulate import SimulationRun, simulate_run
+from ..pipeline.clock import Progress
+from ..pipeline.fit import fit_run
+from ..pipeline.record import RunRecord
+from ..pipeline.simulate import SimulationRun, simulate_run
+from ..types import Signals
 
 if TYPE_CHECKING:
     from ..spec import PipelineSpec
@@ -118,7 +119,7 @@ def fit_to_dir(
     FidError
         Whatever loading and fitting raise.
     """
-    from .. import __version__
+    from .._version import __version__
     from ..report import check_writable_target, write_run
 
     check_writable_target(
@@ -189,7 +190,7 @@ def _check_memory(signals: Signals, spec: PipelineSpec) -> None:
     (fid.pipeline.memory)."""
     import warnings
 
-    from .memory import MemoryLimitWarning, check_fit_memory
+    from ..pipeline.memory import MemoryLimitWarning, check_fit_memory
 
     text = check_fit_memory(signals.n_samples, spec, signals.n_inputs)
     if text:
@@ -224,12 +225,17 @@ def simulate_to_file(
     OutputError
         ``out`` exists (without ``force``) or cannot be written.
     """
+    from ..excitation import KINDS
+    from ..io import load_input
     from ..report import check_simulation_target, write_simulation
 
     source = settings.get("input")
     sources = [source] if isinstance(source, str) else list(source or [])
     inputs = [v for v in sources if isinstance(v, str) and os.path.exists(v)]
     check_simulation_target(Path(out), encoding=encoding, force=force, inputs=inputs)
+    if any(isinstance(v, str) and v not in KINDS for v in sources):  # input files: loaded here
+        loaded = [load_input(v) if isinstance(v, str) and v not in KINDS else v for v in sources]
+        settings = {**settings, "input": loaded}
     run = simulate_run(**settings)
     write_simulation(Path(out), run.columns, run.meta, encoding=encoding, force=force)
     return run
@@ -362,7 +368,7 @@ def summarise_dir(
         (its fid batch record or None) and the fleet columns (``outlier``, ``outlier_p``,
         ``outlier_params``, ``drift``, ``drift_p``, ``time``, ``unit``).
     """
-    from ..batch._table import fleet_columns
+    from ..fleet import fleet_columns
     from ..io import collect_runs, read_batch_record
     from ..report import TABLE_FORMATS, table_format, write_summary
 
@@ -459,9 +465,9 @@ def predict_signals(run, signals: Signals, *, method: str | None = None, ic: boo
     import numpy as np
 
     from ..errors import SpecError
+    from ..pipeline.predict import estimate_initial_state, predict_output
+    from ..pipeline.score import fit_percent
     from ..prefilter import make_grid
-    from .predict import estimate_initial_state, predict_output
-    from .score import fit_percent
 
     est = run.estimate(method)
     G = est.model.check_stable(f"the {est.method} model's denominator")
@@ -644,7 +650,7 @@ def export_model(
     """
     import numpy as np
 
-    from .. import __version__
+    from .._version import __version__
     from ..frequency import response_covariance
     from ..io import load_run
     from ..report._export import MODEL_SCHEMA
