@@ -204,8 +204,9 @@ class FittedRun:
         if k > 1:
             raise SpecError(
                 f"{what} approximates one transfer function; this run's model has {k} inputs "
-                "(one numerator each over a common denominator): use fid.load_run(...)."
-                "to_control() for a 1×k python-control system, or .estimate().models for N_i/D"
+                "(one numerator each over a common denominator): give input=i for N_i/D, use "
+                "fid.load_run(...).to_control() for a 1×k python-control system, or "
+                ".estimate().models"
             )
 
     def rational(
@@ -215,6 +216,7 @@ class FittedRun:
         *,
         method: str | None = None,
         margin: float = 100.0,
+        input: int | None = None,
     ) -> RationalModel:
         """An integer-order approximation over ``band`` with its stated error
         (:func:`fid.rational.rational_approximation`).
@@ -230,12 +232,19 @@ class FittedRun:
             [default: the selected one].
         margin : float
             s^α is approximated over [ω_lo/margin, ω_hi·margin] [default: 100].
+        input : int, optional
+            Input i's N_i/D (0-based) of a several-input model; without it a several-input
+            model is refused (one transfer function would not describe it).
         """
-
-        self._single_input(method, "the rational approximation (fid export)")
-        return _approximation(
-            self.estimate(method).model, band or self.default_band(), order, margin
-        )
+        if input is None:
+            self._single_input(method, "the rational approximation (fid export)")
+            G = self.estimate(method).model
+        else:
+            models = self.estimate(method).models
+            if not 0 <= int(input) < len(models):
+                raise SpecError(f"input must be 0 … {len(models) - 1}, got {input}")
+            G = models[int(input)]
+        return _approximation(G, band or self.default_band(), order, margin)
 
     def to_control(
         self,

@@ -661,9 +661,10 @@ def export_model(
     G.check_stable(f"the {est.method} model's denominator")  # as fid predict: no unstable model
     C, extra = response_covariance(est)
     names = [f"a{i}" for i in range(1, G.n + 1)] + [f"b{j}" for j in range(1, G.m + 1)]
-    rat = run.rational(band, order, method=method)
+    several = len(est.models) > 1
+    rat = run.rational(band, order, method=method, input=0 if several else None)
     x0 = est.x0
-    return {
+    doc: dict[str, Any] = {
         "schema": MODEL_SCHEMA,
         "fid_version": __version__,
         "source": {
@@ -687,7 +688,7 @@ def export_model(
             "parameters": names + list(extra),
             "cov": [[float(v) if np.isfinite(v) else None for v in row] for row in C],
         },
-        "operating_point": {  # the estimate's levels, given or estimated (one input)
+        "operating_point": {  # the estimate's levels, given or estimated
             "u0": est.u0,
             "y0": est.y0,
             "note": "the plant at rest at (u0, y0) before t0: y = y0 + G(s)[u - u0]",
@@ -696,6 +697,28 @@ def export_model(
         "metrics": run.metrics,
         "rational": rat.to_dict(),
     }
+    if several:  # every input: N_i/D e^{−τ_i s} with its level and its own approximation
+        doc["form"] = "y = y0 + sum_i G_i(s) e^(-tau_i s) [u_i - u0_i], G_i = N_i(s^a)/D(s^a)"
+        listed = (run.doc.get("model") or {}).get("inputs") or []  # names, inter-sample
+        doc["model"]["inputs"] = [
+            {
+                "name": listed[i].get("name") if i < len(listed) else f"u{i + 1}",
+                "num": Gi.num.tolist(),
+                "direct": Gi.direct,
+                "delay": tau,
+                "u0": u0,
+                "intersample": listed[i].get("intersample") if i < len(listed) else None,
+                "rational": (
+                    rat if i == 0 else run.rational(band, order, method=method, input=i)
+                ).to_dict(),
+            }
+            for i, (Gi, tau, u0) in enumerate(zip(est.models, est.delays, est.u0s, strict=True))
+        ]
+        doc["operating_point"]["u0_inputs"] = list(est.u0s)
+        doc["operating_point"]["note"] = (
+            "the plant at rest at (u0_i, y0) before t0: y = y0 + sum_i G_i(s)[u_i - u0_i]"
+        )
+    return doc
 
 
 def export_to_file(

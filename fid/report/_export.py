@@ -20,7 +20,9 @@ def _vec(v) -> str:
 
 def matlab_script(doc: dict) -> str:
     """A MATLAB script that builds the model as a FOMCON ``fotf`` and the rational one as
-    ``zpk`` (Control System Toolbox).
+    ``zpk`` (Control System Toolbox), each with its dead time (``fotf``'s ioDelay, ``zpk``'s
+    InputDelay); a several-input model gives ``G1 … Gk`` and ``H1 … Hk``, one per input, and
+    ``G = [G1 … Gk]``-style rows are left to the user (FOMCON's fotf is single-input).
 
     Parameters
     ----------
@@ -33,30 +35,45 @@ def matlab_script(doc: dict) -> str:
     """
     m = doc["model"]
     a = float(m["alpha"])
-    num, den = m["num"], m["den"]
-    nb = [a * (len(num) - 1 - i) for i in range(len(num))]
+    den = m["den"]
     na = [a * (len(den) - 1 - i) for i in range(len(den))]
+    inputs = m.get("inputs")
     lines = [
         f"% {doc['method']} model of fid run {doc['source']['run']} (fid {doc['fid_version']},"
         f" {MODEL_SCHEMA})",
         f"% G(s) = N(s^alpha)/D(s^alpha), alpha = {a!r}",
-        "% FOMCON: fotf(a, na, b, nb) with denominator a, na and numerator b, nb",
-        f"G = fotf({_vec(den)}, {_vec(na)}, {_vec(num)}, {_vec(nb)});",
+        "% FOMCON: fotf(a, na, b, nb, ioDelay) with denominator a, na and numerator b, nb",
     ]
-    r = doc.get("rational")
-    if r:
-        z = [complex(x, y) for x, y in r["zeros"]]
-        p = [complex(x, y) for x, y in r["poles"]]
-
-        def cvec(v):
-            return "[" + "; ".join(f"{c.real!r}{c.imag:+.17g}i" for c in v) + "]"
-
-        lines += [
-            f"% rational (Oustaloup N = {r['order']}) over {r['band'][0]:g}..{r['band'][1]:g}"
-            f" rad/s: max error {r['max_magnitude_error_db']:.3g} dB, "
-            f"{r['max_phase_error_deg']:.3g} deg",
-            f"H = zpk({cvec(z)}, {cvec(p)}, {r['gain']!r});",
+    if not inputs:
+        parts = [("", m["num"], m.get("delay") or 0.0, doc.get("rational"))]
+    else:
+        lines.append(
+            f"% {len(inputs)} inputs over the common denominator: y = y0 + sum_i Gi(s)[u_i - u0_i]"
+        )
+        parts = [
+            (str(i), inp["num"], inp.get("delay") or 0.0, inp.get("rational"))
+            for i, inp in enumerate(inputs, start=1)
         ]
+    for k, num, tau, r in parts:
+        nb = [a * (len(num) - 1 - i) for i in range(len(num))]
+        delay = f", {float(tau)!r}" if tau else ""
+        if inputs:
+            lines.append(f"% input {k}: {inputs[int(k) - 1].get('name')}")
+        lines.append(f"G{k} = fotf({_vec(den)}, {_vec(na)}, {_vec(num)}, {_vec(nb)}{delay});")
+        if r:
+            z = [complex(x, y) for x, y in r["zeros"]]
+            p = [complex(x, y) for x, y in r["poles"]]
+
+            def cvec(v):
+                return "[" + "; ".join(f"{c.real!r}{c.imag:+.17g}i" for c in v) + "]"
+
+            lag = f", 'InputDelay', {float(tau)!r}" if tau else ""
+            lines += [
+                f"% rational (Oustaloup N = {r['order']}) over {r['band'][0]:g}..{r['band'][1]:g}"
+                f" rad/s: max error {r['max_magnitude_error_db']:.3g} dB, "
+                f"{r['max_phase_error_deg']:.3g} deg",
+                f"H{k} = zpk({cvec(z)}, {cvec(p)}, {r['gain']!r}{lag});",
+            ]
     return "\n".join(lines) + "\n"
 
 

@@ -77,6 +77,53 @@ def test_fit_predict_report_with_both_levels_estimated(fid, tmp_path):
     assert "rest levels u0 = (0.4, -1.3)" in page
 
 
+def test_export_of_two_inputs(fid, tmp_path):
+    # fid export of a two-input run: every input's N_i/D with its dead time, rest level and
+    # its own rational approximation, each within its stated error of fid's exact N_i/D(jω)
+    # (checked at 30 points of the band); the MATLAB script builds G1, G2, H1, H2 with delays
+    from fid.fractional import CommensurateTF
+    from fid.rational import RationalModel
+
+    s = two_input_log(TAUS, u0=0.4, y0=Y0, u0_2=-1.3)
+    log = tmp_path / "log.csv"
+    pd.DataFrame({"t": s.t, "u1": s.u, "u2": s.u_extra[0], "y": s.y}).to_csv(log, index=False)
+    run = tmp_path / "run"
+    r = fid("fit", log, "-o", run, *STRUCT, *COLS, "--delay", ",".join(map(str, TAUS)),
+            "--u0", "estimate", "--y0", "estimate", "--method", "srivc", "--quiet")  # fmt: skip
+    assert r.rc == 0, r.err
+    out, mfile = tmp_path / "model.json", tmp_path / "model.m"
+    r = fid("export", run, "-o", out, "--band", "0.01,100", "--matlab", mfile)
+    assert r.rc == 0, r.err
+    doc = json.loads(out.read_text())
+    ins = doc["model"]["inputs"]
+    assert [i["name"] for i in ins] == ["u1", "u2"]
+    assert [i["intersample"] for i in ins] == ["zoh", "foh"]
+    np.testing.assert_allclose([i["delay"] for i in ins], TAUS, atol=1e-12)
+    np.testing.assert_allclose([i["u0"] for i in ins], [0.4, -1.3], atol=1e-9)
+    np.testing.assert_allclose(doc["operating_point"]["u0_inputs"], [0.4, -1.3], atol=1e-9)
+    assert ins[0]["rational"] == doc["rational"]  # the first input's, as for one input
+    w = np.logspace(-2, 2, 30)
+    for i, true_num in zip(ins, ([1.0, 2.0], [0.5]), strict=True):
+        np.testing.assert_allclose(i["num"], true_num, atol=1e-9)
+        G = CommensurateTF(i["num"], doc["model"]["den"], doc["model"]["alpha"])
+        ra = i["rational"]
+        H = RationalModel(
+            zeros=np.array([complex(*z) for z in ra["zeros"]]),
+            poles=np.array([complex(*p) for p in ra["poles"]]),
+            gain=ra["gain"], band=tuple(ra["band"]), order=ra["order"],
+            fit_band=tuple(ra["fit_band"]),
+            max_magnitude_error_db=ra["max_magnitude_error_db"],
+            max_phase_error_deg=ra["max_phase_error_deg"],
+        )  # fmt: skip
+        exact, approx = G(1j * w), H(1j * w)
+        db = np.abs(20 * np.log10(np.abs(approx) / np.abs(exact)))
+        assert np.max(db) <= ra["max_magnitude_error_db"] * 1.001 + 1e-9
+    text = mfile.read_text()
+    for k, tau in ((1, TAUS[0]), (2, TAUS[1])):
+        assert f"G{k} = fotf(" in text and f"{tau!r});" in text
+        assert f"H{k} = zpk(" in text and f"'InputDelay', {tau!r});" in text
+
+
 def test_levels_not_determined_apart_is_one_line(fid, tmp_path):
     # m = 1 for both inputs and no dead time: only b1·u0_1 + b2·u0_2 is determined
     log, _ = _log(tmp_path)
