@@ -473,33 +473,19 @@ def search_alpha_delay(
     IdentifiabilityError
         srivc finds no stable model at any coarse α, or a profile fails everywhere.
     """
-    from ..errors import FidError
-    from ..estimate import output_error, stabilise
     from .search import COARSE, search_alpha
 
     dt = grid.dt
-
-    def coarse(a: float) -> tuple[float, float, float, Estimate] | None:
-        """The start at α = a: the simulated cost at its τ profile's minimum, α, τ, the fit."""
-        try:
-            q = best_lag(grid, [ModelStructure(a, n, m)], prefilter=prefilter, ic=ic,
-                         max_delay=max_delay, const=any(levels))  # fmt: skip
-            prof, *_ = _delay_profile(
-                grid, n, m, a, lag=q, max_delay=max_delay, ic=ic, prefilter=prefilter,
-                progress=None if in_worker() else progress, xatol=COARSE_XATOL * dt,
-                levels=levels,
-            )  # fmt: skip
-            tau = prof.best()
-        except FidError:
-            return None
-        fit = prof.fits[tau]
-        if fit is None:
-            return None
-        cost = _output_error(fit, grid.with_delay(tau))
-        return (cost, a, tau, fit) if math.isfinite(cost) else None
+    kw = dict(ic=ic, prefilter=prefilter, max_delay=max_delay, levels=levels)
 
     # the coarse α are independent: side by side (parallel.py)
-    starts = [s for s in map_candidates(coarse, COARSE) if s is not None]
+    starts = [
+        s
+        for s in map_candidates(
+            lambda a: _coarse_start(grid, n, m, a, progress=progress, **kw), COARSE
+        )  # fmt: skip
+        if s is not None
+    ]
     if not starts:
         raise IdentifiabilityError(
             f"α and delay search: srivc found no stable model at any α in {COARSE[0]}…1 near "
@@ -513,22 +499,7 @@ def search_alpha_delay(
         for _, alpha_c, tau_c, _e in chosen:
             progress(f"oe from α = {alpha_c:g}, τ = {tau_c:.4g}")
 
-    def joint(start) -> tuple[float, float, float, Estimate | None]:
-        _, alpha_c, tau_c, e = start
-        try:
-            a0, _ = stabilise(e.a, alpha_c)
-            fit = output_error(
-                grid.with_delay(tau_c), ModelStructure(alpha_c, n, m), a0, e.b, x0_start=e.x0,
-                ic=ic, alpha_free=True, delay_free=True, max_delay=max_delay,
-                u0=levels[0], y0=levels[1], offsets_start=(e.u0s, e.y0),
-                max_nfev=JOINT_MAX_NFEV,
-            )  # fmt: skip
-            # oe ends at a stable model or raises
-            return (float(np.mean(fit.residuals**2)), fit.structure.alpha, fit.delay, fit)
-        except FidError:  # the start itself, then
-            return (_output_error(e, grid.with_delay(tau_c)), alpha_c, tau_c, None)
-
-    for found in map_candidates(joint, chosen):
+    for found in map_candidates(lambda c: _joint_fit(grid, n, m, c, **kw), chosen):
         if best is None or found[0] < best[0]:
             best = found
     assert best is not None  # starts is not empty
@@ -556,3 +527,48 @@ def search_alpha_delay(
         "from the best coarse (α, lag) pair; std from the joint covariance of (θ, α, τ)",
     )
     return a_search, d_search
+
+
+def _coarse_start(grid, n, m, a, *, ic, prefilter, max_delay, levels, progress):
+    """A start of the α–τ search at α = a: the simulated cost at its τ profile's minimum,
+    α, τ and the fit (None when srivc finds no stable model there)."""
+    from ..errors import FidError
+
+    dt = grid.dt
+    try:
+        q = best_lag(grid, [ModelStructure(a, n, m)], prefilter=prefilter, ic=ic,
+                     max_delay=max_delay, const=any(levels))  # fmt: skip
+        prof, *_ = _delay_profile(
+            grid, n, m, a, lag=q, max_delay=max_delay, ic=ic, prefilter=prefilter,
+            progress=None if in_worker() else progress, xatol=COARSE_XATOL * dt,
+            levels=levels,
+        )  # fmt: skip
+        tau = prof.best()
+    except FidError:
+        return None
+    fit = prof.fits[tau]
+    if fit is None:
+        return None
+    cost = _output_error(fit, grid.with_delay(tau))
+    return (cost, a, tau, fit) if math.isfinite(cost) else None
+
+
+def _joint_fit(grid, n, m, start, *, ic, prefilter, max_delay, levels):
+    """oe with θ, α and τ free from one start: (cost, α, τ, fit), or the start's own cost
+    (and no fit) when oe fails from it."""
+    from ..errors import FidError
+    from ..estimate import output_error, stabilise
+
+    _, alpha_c, tau_c, e = start
+    try:
+        a0, _ = stabilise(e.a, alpha_c)
+        fit = output_error(
+            grid.with_delay(tau_c), ModelStructure(alpha_c, n, m), a0, e.b, x0_start=e.x0,
+            ic=ic, alpha_free=True, delay_free=True, max_delay=max_delay,
+            u0=levels[0], y0=levels[1], offsets_start=(e.u0s, e.y0),
+            max_nfev=JOINT_MAX_NFEV,
+        )  # fmt: skip
+        # oe ends at a stable model or raises
+        return (float(np.mean(fit.residuals**2)), fit.structure.alpha, fit.delay, fit)
+    except FidError:  # the start itself, then
+        return (_output_error(e, grid.with_delay(tau_c)), alpha_c, tau_c, None)

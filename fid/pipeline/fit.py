@@ -78,16 +78,10 @@ def fit_run(
     plan = plan_run(signals, spec, validation)
     clock = StageClock(expected_stages(plan, spec), progress)
     scorer = Scorer(plan)
-    choice = resolve_structure(plan, spec, scorer, clock)
-    if choice.delay_free:  # every later step fits u delayed by τ̂ (each input by its τ̂_i)
-        plan = plan.with_delay(_estimated_delays(choice))
-    ic_decision, plan, choice = decide_initial_state(plan, choice, spec, scorer, clock)
-    if choice.delay_free:  # τ̂ again when x(0) was kept and the searches re-ran with it
-        plan = plan.with_delay(_estimated_delays(choice))
+    plan, choice, start = _structure_and_start(plan, spec, scorer, clock)
     scorer = scorer.rebound(plan)  # the decision's scores stay good when only `ic` changed
-    pre = ic_decision.prefiltered  # the x(0) decision's own prefiltering, when it made one
-    made = ic_decision.made  # … and its ls fit with the choice made, on that prefiltering
-    ic_decision = replace(ic_decision, prefiltered=None, made={})
+    pre, made = start.prefiltered, start.made  # the x(0) decision's prefiltering and ls fit
+    start = replace(start, prefiltered=None, made={})
     if pre is None:
         pre = prefilter_step(plan, choice.structure, spec, clock)
     else:
@@ -101,12 +95,31 @@ def fit_run(
     freq = frequency_step(plan, fits.results, clock)
     obs = run_observers(plan, fits.results, chosen.selected, choice.structure, spec, clock)
     clock.finish()
+    return _record(spec, plan, choice, start, (filter_spec, filter_note), fits, chosen, freq,
+                   obs, clock)  # fmt: skip
+
+
+def _structure_and_start(plan: RunPlan, spec: PipelineSpec, scorer: Scorer, clock: StageClock):
+    """α, the order and the dead time (searched or given), then how the log starts (x(0) and
+    the open rest levels): the plan with the estimated dead times, the structure, the
+    decision."""
+    choice = resolve_structure(plan, spec, scorer, clock)
+    if choice.delay_free:  # every later step fits u delayed by τ̂ (each input by its τ̂_i)
+        plan = plan.with_delay(_estimated_delays(choice))
+    start, plan, choice = decide_initial_state(plan, choice, spec, scorer, clock)
+    if choice.delay_free:  # τ̂ again when x(0) was kept and the searches re-ran with it
+        plan = plan.with_delay(_estimated_delays(choice))
+    return plan, choice, start
+
+
+def _record(spec, plan, choice, start, filtered, fits, chosen, freq, obs, clock) -> RunRecord:
+    """The run's record from its steps' results (``filtered``: the filter and its note)."""
     return RunRecord(
         spec=spec,
-        signals=signals,
+        signals=plan.signals,
         structure=choice.structure,
-        filter_spec=filter_spec,
-        filter_note=filter_note,
+        filter_spec=filtered[0],
+        filter_note=filtered[1],
         results=fits.results,
         selected=chosen.selected,
         selection_rule=SELECTION_RULE,
@@ -125,7 +138,7 @@ def fit_run(
         frequency=freq,
         delay_search=choice.delay_search,
         operating_point=plan.operating_point.to_dict(),
-        initial_state=ic_decision.to_dict(),
+        initial_state=start.to_dict(),
     )
 
 

@@ -317,45 +317,10 @@ def operating_point(
     estimable = signals.n_inputs == 1 and spec.ic != "on"
     auto: list[tuple[str, str]] = []
     notes: list[str] = []
-    u_modes, u_values = [], []
-    for i, (v, ui) in enumerate(zip(u_specs, signals.inputs, strict=True)):
-        name = "u0" if i == 0 else f"u0 of input {i + 1}"
-        if v == "auto":
-            # u0 is estimated with one input and x(0) not forced on only
-            v, chosen = _auto_u0(ev, i, np.asarray(ui, dtype=float), means[i],
-                                 estimable=estimable)  # fmt: skip
-            auto.append((name if i == 0 else f"u0_u{i + 1}", chosen))
-            if chosen == "assumed" and ev.u_first[i] != 0:
-                notes.append(
-                    f"{name}: the input is {ev.u_first[i]:g} throughout the log, so its level "
-                    "before t0 cannot be told from the data; 0 is assumed (the input switched "
-                    "on at t0) — give --u0 if it was not"
-                )
-        if isinstance(v, str):
-            u_modes.append(v)
-            u_values.append(float(ev.u_first[i]) if v == "first" else 0.0)
-        else:
-            u_modes.append("value")
-            u_values.append(float(v))
+    u_modes, u_values = _input_levels(signals, u_specs, ev, means, estimable, auto, notes)
     # a step at t0 (no input changes, its level before t0 another): the response from rest
     step_at_t0 = bool(ev.inputs_constant and u_modes[0] == "value" and u_values[0] != ev.u_first[0])
-    yv = spec.y0
-    if yv == "auto":
-        # from a step at t0, y0 is not a window's mean (y moves from t0 on): estimated, with
-        # x(0) = 0 it is determined apart from the gain (the step response is 0 at t0)
-        yv = "value" if ev.at_rest or ev.near_zero else "estimate"
-        auto.append(("y0", "rest" if ev.at_rest else "zero" if ev.near_zero else "estimate"))
-        y_value = ev.y_level if ev.at_rest else 0.0
-        y_mode = "value" if yv == "value" else "estimate"
-    elif isinstance(yv, str):
-        y_mode, y_value = yv, ((y_first or 0.0) if yv == "first" else 0.0)
-        if yv == "first" and k >= 2 and not ev.steady:
-            notes.append(
-                f"y0 first: the mean of y over the first {k} samples, but y moves there "
-                f"({ev.describe()}): it is not a rest level; --y0 auto or estimate fits it"
-            )
-    else:
-        y_mode, y_value = "value", float(yv)
+    y_mode, y_value = _output_level(spec.y0, ev, y_first, k, auto, notes)
     op = OperatingPoint(
         u_modes[0],
         y_mode,
@@ -384,6 +349,51 @@ def operating_point(
                 "excite the model (a step test needs --u0, the input's level before t0)"
             )
     return op
+
+
+def _input_levels(signals, u_specs, ev, means, estimable, auto, notes):
+    """Every input's mode and known level from its ``--u0`` (``auto`` read off the log's
+    start, appending what it became to ``auto`` and what it warns about to ``notes``)."""
+    u_modes, u_values = [], []
+    for i, (v, ui) in enumerate(zip(u_specs, signals.inputs, strict=True)):
+        name = "u0" if i == 0 else f"u0 of input {i + 1}"
+        if v == "auto":
+            # u0 is estimated with one input and x(0) not forced on only
+            v, chosen = _auto_u0(ev, i, np.asarray(ui, dtype=float), means[i],
+                                 estimable=estimable)  # fmt: skip
+            auto.append((name if i == 0 else f"u0_u{i + 1}", chosen))
+            if chosen == "assumed" and ev.u_first[i] != 0:
+                notes.append(
+                    f"{name}: the input is {ev.u_first[i]:g} throughout the log, so its level "
+                    "before t0 cannot be told from the data; 0 is assumed (the input switched "
+                    "on at t0) — give --u0 if it was not"
+                )
+        if isinstance(v, str):
+            u_modes.append(v)
+            u_values.append(float(ev.u_first[i]) if v == "first" else 0.0)
+        else:
+            u_modes.append("value")
+            u_values.append(float(v))
+    return u_modes, u_values
+
+
+def _output_level(yv, ev, y_first, k, auto, notes) -> tuple[str, float]:
+    """y0's mode and known level from ``--y0`` (``auto`` read off the log's start; what it
+    became appended to ``auto``, a ``first`` taken while y moves warned in ``notes``)."""
+    if yv == "auto":
+        # from a step at t0, y0 is not a window's mean (y moves from t0 on): estimated, with
+        # x(0) = 0 it is determined apart from the gain (the step response is 0 at t0)
+        yv = "value" if ev.at_rest or ev.near_zero else "estimate"
+        auto.append(("y0", "rest" if ev.at_rest else "zero" if ev.near_zero else "estimate"))
+        return ("value" if yv == "value" else "estimate"), (ev.y_level if ev.at_rest else 0.0)
+    if isinstance(yv, str):
+        if yv == "first" and k >= 2 and not ev.steady:
+            notes.append(
+                f"y0 first: the mean of y over the first {k} samples, but y moves there "
+                f"({ev.describe()}): it is not a rest level; --y0 auto or estimate fits it"
+            )
+        return yv, ((y_first or 0.0) if yv == "first" else 0.0)
+    return "value", float(yv)
 
 
 def _auto_u0(

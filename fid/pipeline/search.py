@@ -726,11 +726,6 @@ def search_order(
     IdentifiabilityError
         No structure gives a stable, converged model.
     """
-    rows: list[dict] = []
-    scans: dict[tuple[int, int], AlphaScan] = {}
-    searches: dict[tuple[int, int], AlphaSearch] = {}
-    estimates: dict[tuple[int, int], Estimate] = {}
-    rescued: dict[tuple[int, int], Estimate] = {}
     cands = [
         (n, m, me)
         for n in n_values
@@ -741,11 +736,49 @@ def search_order(
         for n, m, _ in cands:
             progress(f"order n={n}, m={m}")
     fits = dict(alpha=alpha, ic=ic, prefilter=prefilter, score=score, levels=levels)
-    # every structure's srivc fit (its α scan) needs nothing of the others: all side by side;
-    # only a rescue needs the next-lower n's fits (a start to pad), so those wait for them
+    rows, scans, estimates, rescued = _scan_rows(grid, cands, n_values, tol=tol,
+                                                 max_iter=max_iter, validated=validated,
+                                                 fits=fits)  # fmt: skip
+    searches = _refine_top(rows, scans, estimates, grid, tol=tol, max_iter=max_iter,
+                           score=score, validated=validated, progress=progress)  # fmt: skip
+    _converge_rest(rows, scans, searches, estimates, grid, tol=tol, max_iter=max_iter,
+                   **fits)  # fmt: skip
+    _finish_rescued(rows, rescued, grid, ic=ic, levels=levels, alpha=alpha, score=score)
+    if validated:
+        _oe_decides_close(rows, estimates, grid, ic=ic, levels=levels, alpha=alpha, score=score)
+    ok = [r for r in rows if r["stable"] and r["converged"] and r["bic"] is not None]
+    if not ok:
+        raise IdentifiabilityError(
+            "order search: no structure gave a stable, converged model ("
+            + "; ".join(f"n={r['n']},m={r['m']}: {r['note'] or 'no fit'}" for r in rows)
+            + "); try a richer input, a given α, or another --max-order"
+        )
+    best, rule, warnings = _choose(rows, ok)
+    chosen = (best["n"], best["m"])
+    return OrderSearch(
+        tuple(rows), chosen, best["alpha"], searches, estimates, rule=rule, rescued=rescued,
+        warnings=warnings, chosen_scan=None if chosen in searches else scans.get(chosen),
+    )  # fmt: skip
+
+
+def _scan_rows(grid, cands, n_values, *, tol, max_iter, validated, fits):
+    """Every structure's row and srivc fit (its α scan), side by side; the rescues of those
+    srivc could not fit after the next-lower n's fits (a start to pad): rows, scans, the
+    estimates and the rescued ones, by (n, m)."""
+    rows: list[dict] = []
+    scans: dict[tuple[int, int], AlphaScan] = {}
+    estimates: dict[tuple[int, int], Estimate] = {}
+    rescued: dict[tuple[int, int], Estimate] = {}
     first = map_candidates(
         lambda c: _order_row(
-            grid, c[0], c[1], m_extra=c[2], tol=tol, max_iter=max_iter, validated=validated, **fits
+            grid,
+            c[0],
+            c[1],
+            m_extra=c[2],
+            tol=tol,
+            max_iter=max_iter,
+            validated=validated,
+            **fits,
         ),  # fmt: skip
         cands,
     )
@@ -768,8 +801,14 @@ def search_order(
                 estimates[(n, m)] = est
             if search is not None:
                 scans[(n, m)] = search
-    # the α searches refined where they can win: the most promising structures by the
-    # scan's own criterion (the rest keep their scan point's α, said in their note)
+    return rows, scans, estimates, rescued
+
+
+def _refine_top(rows, scans, estimates, grid, *, tol, max_iter, score, validated, progress):
+    """The α searches refined where they can win: the most promising structures by the
+    scan's own criterion (the rest keep their scan point's α, said in their note); the
+    refined searches by (n, m), their rows and estimates updated."""
+    searches: dict[tuple[int, int], AlphaSearch] = {}
     top = _most_promising(rows, scans, validated)
     if progress:
         for row in top:
@@ -789,14 +828,19 @@ def search_order(
         searches[key] = refined
         estimates[key] = refined.estimate
         _fill_row(row, refined.estimate, score, grid.n_samples)
+    return searches
+
+
+def _converge_rest(rows, scans, searches, estimates, grid, *, tol, max_iter, alpha, ic,
+                   prefilter, score, levels) -> None:  # fmt: skip
+    """The scanned rows not refined converged to the run's tolerance at their scan's α (a
+    few warm steps), so that their "converged" means what the refined rows' does."""
     rest = [
         r for r in rows if (r["n"], r["m"]) in scans and (r["n"], r["m"]) not in searches
         and r["stable"]
     ]  # fmt: skip
 
     def converge(row):
-        # converged to the run's tolerance at its scan's α (a few warm steps), so its
-        # "converged" means what the refined rows' does
         e = scans[(row["n"], row["m"])].estimate
         try:
             full = srivc_at(grid, e.structure, ic=ic, prefilter=prefilter,
@@ -813,22 +857,6 @@ def search_order(
         row["note"] = (row["note"] + "; " if row["note"] else "") + (
             f"α from the scan (not refined: not among the {REFINE_TOP} best structures of the scan)"
         )
-    _finish_rescued(rows, rescued, grid, ic=ic, levels=levels, alpha=alpha, score=score)
-    if validated:
-        _oe_decides_close(rows, estimates, grid, ic=ic, levels=levels, alpha=alpha, score=score)
-    ok = [r for r in rows if r["stable"] and r["converged"] and r["bic"] is not None]
-    if not ok:
-        raise IdentifiabilityError(
-            "order search: no structure gave a stable, converged model ("
-            + "; ".join(f"n={r['n']},m={r['m']}: {r['note'] or 'no fit'}" for r in rows)
-            + "); try a richer input, a given α, or another --max-order"
-        )
-    best, rule, warnings = _choose(rows, ok)
-    chosen = (best["n"], best["m"])
-    return OrderSearch(
-        tuple(rows), chosen, best["alpha"], searches, estimates, rule=rule, rescued=rescued,
-        warnings=warnings, chosen_scan=None if chosen in searches else scans.get(chosen),
-    )  # fmt: skip
 
 
 #: the order search refines the α of this many structures: those of the best criterion at

@@ -132,34 +132,18 @@ def simulate_run(
     UnstableError
         The model is not stable.
     """
-    from ..excitation import check_finite_output
-    from ..fractional import CommensurateTF, simulate
+    from ..excitation import KINDS, check_finite_output
+    from ..fractional import simulate
     from ..inputs import per_input, per_input_delays
-    from ..limits import MAX_INPUTS, MAX_ORDER
 
-    nums = _numerators(num)
-    k = len(nums)
-    if len(den) - 1 > MAX_ORDER:
-        raise SpecError(
-            f"den has {len(den)} coefficients; fid simulates at most n = {MAX_ORDER} "
-            f"({MAX_ORDER + 1} coefficients 1, a1…an)"
-        )
-    if k > MAX_INPUTS:
-        raise SpecError(f"num is given {k} times; fid simulates at most {MAX_INPUTS} inputs")
-    G = CommensurateTF(nums[0], den, alpha).check_stable()
-    models = [G] + [CommensurateTF(b, den, alpha) for b in nums[1:]]
+    models = _models(num, den, alpha)
+    G, k = models[0], len(models)
     noise_std = _check_nonneg(noise_std, "noise-std")
-    for name, v in (("u0", u0), ("y0", y0)):
-        if not math.isfinite(float(v)):
-            raise SpecError(f"{name} must be a finite number, got {v}")
-    u0, y0 = float(u0), float(y0)
-    if int(seed) != seed or seed < 0:
-        raise SpecError(f"seed must be a non-negative integer, got {seed}")
+    u0, y0, seed = _levels_and_seed(u0, y0, seed)
     # the first input and the noise keep their single-input streams; input i ≥ 2 takes
     # child i of the same SeedSequence
-    seeds = np.random.SeedSequence(int(seed)).spawn(k + 1)
-    input_seeds = [seeds[0], *seeds[2:]]
-    noise_seed = seeds[1]
+    seeds = np.random.SeedSequence(seed).spawn(k + 1)
+    input_seeds, noise_seed = [seeds[0], *seeds[2:]], seeds[1]
     kinds = [input] if isinstance(input, str) or hasattr(input, "u") else list(input)
     if len(kinds) == 1:
         kinds = kinds * k
@@ -168,18 +152,8 @@ def simulate_run(
             f"input must be one kind or one per input ({k} numerators), got {len(kinds)}"
         )
     hows = per_input(intersample, k)
-    meta: dict[str, Any] = {
-        "model": {"num": G.num.tolist(), "den": G.den.tolist(), "alpha": G.alpha}
-    }
-    if k > 1:
-        meta["model"]["inputs"] = [{"num": Gi.num.tolist()} for Gi in models]
     t, us, dt, input_meta = _inputs(kinds, models, input_seeds, dt, duration)
-    meta["input"] = input_meta[0]
-    if k > 1:
-        meta["inputs"] = input_meta
     taus = per_input_delays(delay, k)
-    from ..excitation import KINDS
-
     if u0 and kinds[0] in KINDS:  # the excitation is the deviation from the rest level
         us[0] = u0 + us[0]
     with np.errstate(over="ignore", invalid="ignore"):  # an overflow is refused below, in words
@@ -198,13 +172,57 @@ def simulate_run(
         for i in range(G.n):
             columns[f"x{i + 1}"] = r.x[:, i]
     check_finite_output(columns)
+    meta = _meta(models, input_meta, dt, t.size, x0, noise_std, seed, hows, taus, (u0, y0))
+    return SimulationRun(columns=columns, model=G, meta=meta, extra_models=tuple(models[1:]))
+
+
+def _models(num, den, alpha) -> list:
+    """Every input's N_i/D (the first checked stable), within the sizes fid simulates."""
+    from ..fractional import CommensurateTF
+    from ..limits import MAX_INPUTS, MAX_ORDER
+
+    nums = _numerators(num)
+    if len(den) - 1 > MAX_ORDER:
+        raise SpecError(
+            f"den has {len(den)} coefficients; fid simulates at most n = {MAX_ORDER} "
+            f"({MAX_ORDER + 1} coefficients 1, a1…an)"
+        )
+    if len(nums) > MAX_INPUTS:
+        raise SpecError(
+            f"num is given {len(nums)} times; fid simulates at most {MAX_INPUTS} inputs"
+        )
+    G = CommensurateTF(nums[0], den, alpha).check_stable()
+    return [G] + [CommensurateTF(b, den, alpha) for b in nums[1:]]
+
+
+def _levels_and_seed(u0, y0, seed) -> tuple[float, float, int]:
+    """u0, y0 (finite) and the seed (a whole number ≥ 0), checked."""
+    for name, v in (("u0", u0), ("y0", y0)):
+        if not math.isfinite(float(v)):
+            raise SpecError(f"{name} must be a finite number, got {v}")
+    if int(seed) != seed or seed < 0:
+        raise SpecError(f"seed must be a non-negative integer, got {seed}")
+    return float(u0), float(y0), int(seed)
+
+
+def _meta(models, input_meta, dt, n, x0, noise_std, seed, hows, taus, levels) -> dict:
+    """The simulation's metadata (what the writers record beside the columns)."""
+    G, k = models[0], len(models)
+    meta: dict[str, Any] = {
+        "model": {"num": G.num.tolist(), "den": G.den.tolist(), "alpha": G.alpha}
+    }
+    if k > 1:
+        meta["model"]["inputs"] = [{"num": Gi.num.tolist()} for Gi in models]
+    meta["input"] = input_meta[0]
+    if k > 1:
+        meta["inputs"] = input_meta
     meta.update(
         {
             "dt": dt,
-            "n_samples": int(t.size),
+            "n_samples": int(n),
             "x0": None if x0 is None else [float(v) for v in x0],
             "noise_std": noise_std,
-            "seed": int(seed),
+            "seed": seed,
             "intersample": ",".join(hows) if k > 1 else hows[0],
         }
     )
@@ -212,9 +230,10 @@ def simulate_run(
         meta["delay"] = taus[0]
         if k > 1:
             meta["delays"] = list(taus)
+    u0, y0 = levels
     if u0 or y0:  # only when set: the shipped sample files' metadata stays as it was
         meta.update({"u0": u0, "y0": y0})
-    return SimulationRun(columns=columns, model=G, meta=meta, extra_models=tuple(models[1:]))
+    return meta
 
 
 def _numerators(num) -> list[list[float]]:

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING
 
 from ..errors import CANDIDATE_ERRORS, IdentifiabilityError, SpecError, failure_reason
@@ -102,8 +102,7 @@ def resolve_structure(
     SpecError
         ``ao`` does not have n coefficients.
     """
-    n, m, alpha = spec.n, spec.m_first, spec.alpha
-    order = a_search = prior = d_search = None
+    f = _Found(spec.n, spec.m_first, spec.alpha)
     max_delay = 0.0
     grid = plan.estimation_grid
     m_extra_of = _m_extra(plan, spec)
@@ -122,98 +121,135 @@ def resolve_structure(
         progress=clock.step,
         levels=(plan.operating_point.u0_flags, plan.operating_point.fit_y0),
     )
-    warnings: list[str] = []
-    rescued: Estimate | None = None
-    if orders is not None and (n == "auto" or m == "auto"):
-        order = orders  # its structure stands: the α and delay searches below run again
-        n, m = order.chosen
-    elif n == "auto" or m == "auto":
-        with clock.stage("order search"):
-            order = search_order(
-                grid,
-                alpha=alpha,
-                n_values=range(1, spec.max_order + 1) if n == "auto" else [int(n)],
-                # m up to n + 1: the biproper candidates (a direct term) too
-                m_values=range(1, spec.max_order + 2) if m == "auto" else [int(m)],
-                score=scorer,
-                m_extra_of=m_extra_of,
-                validated=plan.validation is not None,
-                **common,  # type: ignore[arg-type]
-            )
-        n, m = order.chosen
-        warnings.extend(order.warnings)
-        a_search = order.alpha_searches.get((n, m))
-        prior = order.estimates.get((n, m))
-        rescued = order.rescued.get((n, m))
-        if rescued is not None:  # oe rescued the chosen structure …
-            if alpha == "auto":  # … refining α jointly: no α search to redo
-                alpha = rescued.structure.alpha
-                warnings.append(_rescued_alpha(rescued, order))
-    if (
-        spec.delay == "auto" and alpha == "auto"
-    ):  # α and τ together (they trade off): delay.search_alpha_delay
+    _order_step(f, grid, plan, spec, scorer, clock, orders, m_extra_of, common)
+    if spec.delay == "auto" and f.alpha == "auto":  # α and τ together (they trade off)
         from .delay import search_alpha_delay
 
         with clock.stage("alpha and delay search"):
             try:
-                a_search, d_search = search_alpha_delay(
-                    grid, int(n), int(m), max_delay=max_delay,
+                f.a_search, f.d_search = search_alpha_delay(
+                    grid, int(f.n), int(f.m), max_delay=max_delay,
                     **common,  # type: ignore[arg-type]
                 )  # fmt: skip
             except CANDIDATE_ERRORS as exc:  # the α search alone, at the scan's lag
-                warnings.append(_search_failed("α and delay", exc, lag * grid.dt))
+                f.warnings.append(_search_failed("α and delay", exc, lag * grid.dt))
+    _alpha_step(f, grid, plan, spec, scorer, clock, orders, m_extra_of, common)
+    delay = _delay_step(f, grid, spec, lag, max_delay, clock, common)
+    structure = ModelStructure(float(f.alpha), int(f.n), int(f.m), m_extra_of(int(f.m)))
+    _check_sizes(plan, spec, structure)
+    order = f.order
+    if order is not None and order.chosen_scan is not None:  # its fits are let go
+        order = replace(order, chosen_scan=None)
+    return StructureChoice(
+        structure, f.a_search, order, f.prior, tuple(f.warnings), delay, f.d_search, f.rescued
+    )
+
+
+@dataclass
+class _Found:
+    """What :func:`resolve_structure`'s steps have found so far (each fills in its part):
+    n, m and α (a value or ``"auto"`` until searched), the searches, the estimate to start
+    from (``prior``), a structure rescued by oe, and the warnings."""
+
+    n: int | str
+    m: int | str
+    alpha: float | str
+    order: OrderSearch | None = None
+    a_search: AlphaSearch | None = None
+    d_search: DelaySearch | None = None
+    prior: Estimate | None = None
+    rescued: Estimate | None = None
+    warnings: list[str] = field(default_factory=list)
+
+
+def _order_step(f: _Found, grid, plan, spec, scorer, clock, orders, m_extra_of, common) -> None:
+    """n and m: given, the order search's (``orders``: one already made, its choice stands)."""
+    if orders is not None and (f.n == "auto" or f.m == "auto"):
+        f.order = orders  # its structure stands: the α and delay searches run again
+        f.n, f.m = orders.chosen
+        return
+    if not (f.n == "auto" or f.m == "auto"):
+        return
+    with clock.stage("order search"):
+        order = search_order(
+            grid,
+            alpha=f.alpha,
+            n_values=range(1, spec.max_order + 1) if f.n == "auto" else [int(f.n)],
+            # m up to n + 1: the biproper candidates (a direct term) too
+            m_values=range(1, spec.max_order + 2) if f.m == "auto" else [int(f.m)],
+            score=scorer,
+            m_extra_of=m_extra_of,
+            validated=plan.validation is not None,
+            **common,
+        )
+    f.order = order
+    f.n, f.m = n, m = order.chosen
+    f.warnings.extend(order.warnings)
+    f.a_search = order.alpha_searches.get((n, m))
+    f.prior = order.estimates.get((n, m))
+    f.rescued = order.rescued.get((n, m))
+    if f.rescued is not None and f.alpha == "auto":  # oe rescued it, refining α jointly:
+        f.alpha = f.rescued.structure.alpha  # no α search to redo
+        f.warnings.append(_rescued_alpha(f.rescued, order))
+
+
+def _alpha_step(f: _Found, grid, plan, spec, scorer, clock, orders, m_extra_of, common) -> None:
+    """α when it is ``auto`` and no search has found it: the order search's scan of the
+    chosen structure finished, or a search of its own; oe's joint refinement when both fail."""
     # the order search's scan of the chosen structure, on these data (not a search redone
     # with another reading of the start): the α search's first half, already made
-    scan = order.chosen_scan if order is not None and orders is None else None
-    if alpha == "auto" and a_search is None:
+    scan = f.order.chosen_scan if f.order is not None and orders is None else None
+    n, m = int(f.n), int(f.m)
+    if f.alpha == "auto" and f.a_search is None:
         with clock.stage("alpha search"):
             try:
                 if scan is not None:
-                    a_search = finish_alpha(scan, tol=spec.srivc_tol, max_iter=spec.srivc_max_iter)
+                    f.a_search = finish_alpha(
+                        scan, tol=spec.srivc_tol, max_iter=spec.srivc_max_iter
+                    )
                 else:
-                    a_search = search_alpha(
-                        grid,
-                        int(n),
-                        int(m),
-                        m_extra=m_extra_of(int(m)),
-                        validate=(lambda e: scorer(e).validation_fit_percent)
+                    validate = (
+                        (lambda e: scorer(e).validation_fit_percent)
                         if plan.validation is not None
-                        else None,
-                        **common,  # type: ignore[arg-type]
+                        else None
+                    )
+                    f.a_search = search_alpha(
+                        grid, n, m, m_extra=m_extra_of(m), validate=validate, **common
                     )
             except CANDIDATE_ERRORS as exc:  # oe from other starts, α refined jointly
-                rescued = _rescue_alpha(grid, int(n), int(m), m_extra_of(int(m)), exc, common)
-                alpha = rescued.structure.alpha
-                warnings.append(f"alpha: {failure_reason(exc).split(';')[0]}; α = {alpha:.4g} "
-                                "from oe's joint refinement (rescued)")  # fmt: skip
-    if a_search is not None:
-        alpha = a_search.alpha
-        prior = a_search.estimate  # with the joint (θ, α) covariance
-        if a_search.hit_bound:
-            warnings.append(f"alpha: {a_search.note.split('; ')[-1]}")
+                f.rescued = _rescue_alpha(grid, n, m, m_extra_of(m), exc, common)
+                f.alpha = f.rescued.structure.alpha
+                why = failure_reason(exc).split(";")[0]
+                f.warnings.append(
+                    f"alpha: {why}; α = {f.alpha:.4g} from oe's joint refinement (rescued)"
+                )
+    if f.a_search is not None:
+        f.alpha = f.a_search.alpha
+        f.prior = f.a_search.estimate  # with the joint (θ, α) covariance
+        if f.a_search.hit_bound:
+            f.warnings.append(f"alpha: {f.a_search.note.split('; ')[-1]}")
+
+
+def _delay_step(f: _Found, grid, spec, lag, max_delay, clock, common) -> float:
+    """The dead time: the grid's (given), or searched at the found α (when the α–τ search
+    did not find it); the lag scan's whole-sample lag when the search fails."""
     delay = float(grid.delay)
-    if spec.delay == "auto" and d_search is None:
+    if spec.delay == "auto" and f.d_search is None:
         from .delay import search_delay
 
         with clock.stage("delay search"):
             try:
-                d_search = search_delay(
-                    grid, int(n), int(m), float(alpha), lag=lag, max_delay=max_delay,
-                    alpha_free=a_search is not None, **common,  # type: ignore[arg-type]
+                f.d_search = search_delay(
+                    grid, int(f.n), int(f.m), float(f.alpha), lag=lag, max_delay=max_delay,
+                    alpha_free=f.a_search is not None, **common,
                 )  # fmt: skip
             except CANDIDATE_ERRORS as exc:  # τ stays the lag scan's whole-sample lag
-                warnings.append(_search_failed("delay", exc, delay))
-    if d_search is not None:
-        delay, prior = d_search.delay, d_search.estimate  # with the joint covariance
-        if d_search.hit_bound == "upper":
-            warnings.append(f"delay: {d_search.note.split('; ')[-1]}")
-    structure = ModelStructure(float(alpha), int(n), int(m), m_extra_of(int(m)))
-    _check_sizes(plan, spec, structure)
-    if order is not None and order.chosen_scan is not None:  # its fits are let go
-        order = replace(order, chosen_scan=None)
-    return StructureChoice(
-        structure, a_search, order, prior, tuple(warnings), delay, d_search, rescued
-    )
+                f.warnings.append(_search_failed("delay", exc, delay))
+    if f.d_search is not None:
+        delay, f.prior = f.d_search.delay, f.d_search.estimate  # with the joint covariance
+        if f.d_search.hit_bound == "upper":
+            f.warnings.append(f"delay: {f.d_search.note.split('; ')[-1]}")
+    return delay
 
 
 def _rescued_alpha(est: Estimate, order: OrderSearch) -> str:

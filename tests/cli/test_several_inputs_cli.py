@@ -3,6 +3,8 @@ a pipeline file), fit.json / signals.parquet / summary.csv / the reports, fid pr
 export's refusal, and the one-line errors (an input named twice, single-input methods only,
 m or intersample of the wrong length, the order search)."""
 
+import json
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -154,7 +156,12 @@ def test_reports_summary_predict_and_export(fid, logs, tmp_path):
     fid(
         "predict", out, logs / "two.parquet", "-o", pred, "--u-col", "u1", "--force"
     ).assert_clean_error(3, "2 input(s) and the log 1")
-    fid("export", out, "-o", tmp_path / "m.json").assert_clean_error(3, "2 inputs")
+    # export: every input's numerator with its own rational approximation
+    r = fid("export", out, "-o", tmp_path / "m.json")
+    assert r.rc == 0, r.err
+    doc = json.loads((tmp_path / "m.json").read_text())
+    assert [i["name"] for i in doc["model"]["inputs"]] == ["u1", "u2"]
+    assert abs(doc["model"]["inputs"][1]["num"][-1] - 0.5) < TOL
 
 
 BAD = [
