@@ -16,7 +16,14 @@ import numpy as np
 
 from .errors import SpecError
 
-__all__ = ["contributions", "normalise_spec_inputs", "per_input", "per_input_delays", "split_list"]
+__all__ = [
+    "check_delay",
+    "contributions",
+    "normalise_spec_inputs",
+    "per_input",
+    "per_input_delays",
+    "split_list",
+]
 
 
 def split_list(value) -> tuple[str, ...]:
@@ -214,3 +221,27 @@ def normalise_spec_inputs(spec) -> None:
         if not ms:
             raise SpecError("m must list at least one value")
         object.__setattr__(spec, "m", ms[0] if len(ms) == 1 else ms)
+
+
+def check_delay(delay: float, duration: float, what: str = "delay") -> None:
+    """Refuse a dead time the record cannot show: τ ≥ the record's duration.
+
+    Parameters
+    ----------
+    delay : float
+        τ in s.
+    duration : float
+        The record's duration t_{N-1} − t_0 in s.
+    what : str
+        The option's name in the message.
+
+    Raises
+    ------
+    SpecError
+        τ is not shorter than the record.
+    """
+    if not delay < duration:
+        raise SpecError(
+            f"{what} must be shorter than the record ({duration:g} s), got {delay:g} s: no "
+            "sample would see the input"
+        )

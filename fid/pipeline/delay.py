@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import IdentifiabilityError, SpecError
+from ..errors import IdentifiabilityError
 from ..types import Estimate, Grid, ModelStructure
 from .parallel import in_worker, map_candidates
 from .search import _final_estimate, _Profile, _refine, _scan
@@ -33,7 +33,6 @@ __all__ = [
     "DELAY_RULE",
     "DelaySearch",
     "MAX_DELAY_FRACTION",
-    "check_delay",
     "default_max_delay",
     "lag_scan",
     "search_delay",
@@ -84,30 +83,6 @@ def default_max_delay(grid: Grid) -> float:
         Seconds.
     """
     return MAX_DELAY_FRACTION * (grid.n_grid - 1) * grid.dt
-
-
-def check_delay(delay: float, duration: float, what: str = "delay") -> None:
-    """Refuse a dead time the record cannot show: τ ≥ the record's duration.
-
-    Parameters
-    ----------
-    delay : float
-        τ in s.
-    duration : float
-        The record's duration t_{N-1} − t_0 in s.
-    what : str
-        The option's name in the message.
-
-    Raises
-    ------
-    SpecError
-        τ is not shorter than the record.
-    """
-    if not delay < duration:
-        raise SpecError(
-            f"{what} must be shorter than the record ({duration:g} s), got {delay:g} s: no "
-            "sample would see the input"
-        )
 
 
 @dataclass(frozen=True)

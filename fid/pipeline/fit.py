@@ -14,11 +14,12 @@ Each step is a function of its own module that returns a typed result with its w
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from typing import TYPE_CHECKING
 
 from ..methods import names_where
-from ..types import Filtered, FilterSpec, Grid, ModelStructure, Signals
+from ..prefilter import Prefiltered, prefilter_grid
+from ..types import ModelStructure, Signals
 from .clock import Progress, StageClock
 from .estimators import fit_methods
 from .frequency import frequency_step
@@ -177,25 +178,6 @@ def expected_stages(plan: RunPlan, spec: PipelineSpec) -> int:
     return total
 
 
-@dataclass(frozen=True)
-class Prefiltered:
-    """The prefilter a run used and the filtered estimation data.
-
-    Attributes
-    ----------
-    filtered : Filtered
-        The regression columns.
-    spec : FilterSpec
-        The concrete filter.
-    note : str or None
-        How it was chosen (None when given).
-    """
-
-    filtered: Filtered
-    spec: FilterSpec
-    note: str | None
-
-
 def prefilter_step(
     plan: RunPlan, structure: ModelStructure, spec: PipelineSpec, clock: StageClock
 ) -> Prefiltered:
@@ -223,50 +205,3 @@ def prefilter_step(
         return prefilter_grid(
             plan.estimation_grid, structure, spec.prefilter, ic=ic, offsets=offsets
         )
-
-
-def prefilter_grid(
-    grid: Grid,
-    structure: ModelStructure,
-    prefilter: str,
-    *,
-    ic: bool,
-    fallback: bool = False,
-    offsets: bool = False,
-) -> Prefiltered:
-    """Resolve ``prefilter`` for ``structure`` on ``grid`` and filter it.
-
-    Parameters
-    ----------
-    grid : Grid
-        The data on the filters' grid.
-    structure : ModelStructure
-        α, n, m.
-    prefilter : str
-        ``auto``, ``svf:…`` or ``gpmf:…`` (see ``fid fit --prefilter``).
-    ic : bool
-        Compute the x(0) regressors too.
-    offsets : bool
-        Compute the rest-level regressors too (``--u0/--y0 estimate``).
-    fallback : bool
-        When the given filter is not stable at this α, use the data's default instead of
-        raising (the α search tries α values the user's filter was not meant for).
-
-    Returns
-    -------
-    Prefiltered
-    """
-    from ..errors import FidError
-    from ..prefilter import parse_filter, resolve_filter
-    from ..prefilter import prefilter as run_prefilter
-
-    try:
-        fspec, note = resolve_filter(parse_filter(prefilter), grid, structure)
-    except FidError:
-        if not fallback:
-            raise
-        fspec, note = resolve_filter("auto", grid, structure)
-    filt = run_prefilter(
-        grid, structure, fspec, intersample=grid.intersample, ic=ic, offsets=offsets
-    )
-    return Prefiltered(filt, fspec, note)

@@ -40,6 +40,7 @@ from typing import TYPE_CHECKING
 
 from ..errors import CANDIDATE_ERRORS, failure_reason
 from ..methods import method, names_where
+from ..prefilter import Prefiltered, prefilter_grid
 from .clock import StageClock
 from .offsets import OperatingPoint
 from .plan import RunPlan, with_levels
@@ -50,7 +51,6 @@ from .structure import StructureChoice, resolve_structure
 if TYPE_CHECKING:
     from ..spec import PipelineSpec
     from ..types import Estimate, ModelStructure
-    from .fit import Prefiltered
 
 __all__ = ["IC_RULE", "InitialState", "decide_initial_state"]
 
@@ -465,7 +465,6 @@ def _ls_fits(plans: list[RunPlan], st, spec: PipelineSpec, cands):
     fails), and each candidate's prefiltering (the columns it does not use ride along)."""
     from ..estimate import least_squares
     from .estimators import with_grid_delays
-    from .fit import prefilter_grid
 
     offsets = any(c.op.fit_u0 or c.op.fit_y0 for c in cands)
     done: dict[int, Prefiltered | None] = {}

@@ -178,8 +178,7 @@ def plan_run(signals: Signals, spec: PipelineSpec, validation: Signals | None = 
             "with a dead time; give u0 as a value or first, or --ic off|auto (docs/delay.md)"
         )
     if spec.delay != "auto" and spec.delay:
-        from ..inputs import per_input_delays
-        from .delay import check_delay
+        from ..inputs import check_delay, per_input_delays
 
         delays = per_input_delays(spec.delay, signals.n_inputs)
         for tau in delays:

@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..errors import CANDIDATE_ERRORS, IdentifiabilityError, failure_reason
+from ..prefilter import prefilter_grid
 from ..types import Estimate, Grid, ModelStructure
 from .parallel import jobs, map_candidates
 
@@ -82,7 +83,6 @@ def _ls_start(
     """ls on the run's prefilter at this structure (the data's default filter when the given
     one is not stable at this α): the start of srivc where no stable warm start exists."""
     from ..estimate import least_squares
-    from .fit import prefilter_grid
 
     u0, y0 = levels
     f = prefilter_grid(grid, st, prefilter, ic=ic, fallback=True, offsets=u0 or y0).filtered

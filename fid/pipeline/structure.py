@@ -294,7 +294,8 @@ def _rescue_alpha(grid, n: int, m: int, m_extra, exc: BaseException, common) -> 
 def _input_delays(plan: RunPlan, spec: PipelineSpec, clock: StageClock, m_extra_of):
     """The choice of a several-input run with ``--delay auto``: every input's τ_i
     (:func:`.input_delays.search_input_delays`) at the given structure."""
-    from .delay import check_delay, default_max_delay
+    from ..inputs import check_delay
+    from .delay import default_max_delay
     from .input_delays import search_input_delays
 
     grid = plan.estimation_grid
@@ -316,7 +317,8 @@ def _coarse_lag(plan: RunPlan, spec: PipelineSpec) -> tuple[int, float]:
     """The best whole-sample lag of ``delay.best_lag`` in [0, max delay] for the structure
     (the largest the order search tries, and each coarse α when α is searched), and the max
     delay."""
-    from .delay import best_lag, check_delay, default_max_delay
+    from ..inputs import check_delay
+    from .delay import best_lag, default_max_delay
 
     grid = plan.estimation_grid
     max_delay = spec.max_delay if spec.max_delay is not None else default_max_delay(grid)

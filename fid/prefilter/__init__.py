@@ -1,14 +1,17 @@
 """Prefilters: Signals + FilterSpec -> Filtered (state-variable filter F(p^α); Poisson moments)."""
 
 from ._filters import describe_grid, make_grid, prefilter, resolve_filter
+from ._resolved import Prefiltered, prefilter_grid
 from ._spec import check_filter, default_omega, parse_filter
 
 __all__ = [
+    "Prefiltered",
     "check_filter",
     "default_omega",
     "describe_grid",
     "make_grid",
     "parse_filter",
     "prefilter",
+    "prefilter_grid",
     "resolve_filter",
 ]

@@ -13,7 +13,7 @@ import tempfile
 from pathlib import Path
 
 from ..errors import OutputError
-from ._manifest import file_digest, replaced, replacing, write_manifest
+from ._manifest import _alive, _umask, file_digest, replaced, replacing, write_manifest
 
 __all__ = [
     "atomic_file",
@@ -295,18 +295,6 @@ def remove_stale_temporaries(path: Path) -> list[Path]:
     return removed
 
 
-def _alive(pid: int) -> bool:
-    if pid == os.getpid():
-        return True
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:  # another user's process
-        return True
-    return True
-
-
 def _check_space(tmp: Path) -> None:
     """OutputError when the file system is full after writing ``tmp``.
 
@@ -325,9 +313,3 @@ def _disk_full(path: Path) -> bool:
         return False
     free = st.f_bfree if os.geteuid() == 0 else st.f_bavail
     return bool(st.f_blocks) and free == 0
-
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask

@@ -82,7 +82,6 @@ def _save(folder: Path, files: dict[str, dict]) -> None:
     tmp = Path(name)
     try:
         tmp.write_text(json.dumps(doc, indent=2) + "\n")
-        from ._atomic import _umask
 
         os.chmod(tmp, 0o666 & ~_umask())
         os.replace(tmp, Path(folder) / MANIFEST)
@@ -144,7 +143,6 @@ def foreign_entries(folder: Path, only: str | None = None) -> list[str]:
     ``only``: check that one entry alone (a file about to be replaced in the folder).
     Temporaries of fid's writers whose process is gone are fid's.
     """
-    from ._atomic import _alive
 
     folder = Path(folder)
     files = read_manifest(folder)
@@ -213,3 +211,21 @@ def _temporary(name: str) -> int | None:
     :mod:`fid.report._atomic`), else None."""
     m = _TEMPORARY.fullmatch(name)
     return None if m is None else int(m["pid"])
+
+
+def _alive(pid: int) -> bool:
+    if pid == os.getpid():
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # another user's process
+        return True
+    return True
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask

@@ -2,11 +2,11 @@
 
 fid's units are its top-level modules and packages (``fid/errors.py`` is ``errors``,
 ``fid/pipeline/`` is ``pipeline``). Each belongs to one layer of :data:`LAYERS`, bottom first.
-A unit may import a unit of its own layer or of a lower one, never a higher one, and the units
-import each other without a cycle. Every import counts: at module level, inside a function (a
-lazy import hides a cycle, it does not remove it) and under ``TYPE_CHECKING`` (the type
-checker sees the floor depending on the top otherwise). Read from the source with :mod:`ast`,
-nothing imported.
+A unit may import a unit of its own layer or of a lower one, never a higher one; the units
+import each other without a cycle, and so do the modules inside one package. Every import
+counts: at module level, inside a function (a lazy import hides a cycle, it does not remove
+it) and under ``TYPE_CHECKING`` (the type checker sees the floor depending on the top
+otherwise). Read from the source with :mod:`ast`, nothing imported.
 """
 
 from __future__ import annotations
@@ -116,6 +116,54 @@ def test_every_unit_is_in_one_layer():
     declared = [u for names in LAYERS for u in names]
     assert len(declared) == len(set(declared))
     assert set(units(FID)) <= set(declared), sorted(set(units(FID)) - set(declared))
+
+
+def module_cycles(package_dir: Path) -> list[str]:
+    """Cycles between the modules of one package (``from .x import …``, ``from . import x``,
+    in functions too): a lazy import inside a package hides a cycle as it does between
+    packages."""
+    name = package_dir.name
+    succ: dict[str, set[str]] = {p.stem: set() for p in package_dir.glob("*.py")}
+    for path in package_dir.glob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text(), str(path))):
+            if isinstance(node, ast.ImportFrom):
+                if node.level == 1:
+                    mods = [node.module] if node.module else [a.name for a in node.names]
+                elif node.module and node.module.startswith(f"fid.{name}."):
+                    mods = [node.module.split(".")[2]]
+                else:
+                    continue
+                succ[path.stem] |= {m.split(".")[0] for m in mods if m.split(".")[0] in succ}
+    out: list[str] = []
+    state: dict[str, int] = {}
+    stack: list[str] = []
+
+    def visit(u: str) -> None:
+        state[u] = 1
+        stack.append(u)
+        for v in sorted(succ[u] - {u, "__init__"}):
+            if state.get(v) == 1:
+                out.append(f"{name}: " + " → ".join(stack[stack.index(v) :] + [v]))
+            elif v not in state:
+                visit(v)
+        stack.pop()
+        state[u] = 2
+
+    for u in sorted(succ):
+        if u not in state and u != "__init__":
+            visit(u)
+    return out
+
+
+def test_no_cycle_between_the_modules_of_a_package():
+    packages = [p for p in FID.iterdir() if p.is_dir() and (p / "__init__.py").exists()]
+    assert [c for p in sorted(packages) for c in module_cycles(p)] == []
+
+
+def test_a_planted_module_cycle_fails(tmp_path):
+    root = _plant(tmp_path, {"__init__.py": "", "a.py": "from .b import x\n",
+                             "b.py": "def f():\n    from .a import y\n"})  # fmt: skip
+    assert module_cycles(root) == ["pkg: a → b → a"]
 
 
 def _plant(tmp_path: Path, files: dict[str, str]) -> Path:

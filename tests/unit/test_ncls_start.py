@@ -4,8 +4,8 @@ import numpy as np
 
 import fid
 from fid.estimate import least_squares, noise_compensated_ls
-from fid.pipeline.fit import prefilter_grid
 from fid.pipeline.plan import plan_run
+from fid.prefilter import prefilter_grid
 from fid.types import ModelStructure
 from tests.conftest import ROOT
 

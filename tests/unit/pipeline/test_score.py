@@ -17,7 +17,7 @@ def _plan():
 
 def _ls(plan):
     from fid.estimate import least_squares
-    from fid.pipeline.fit import prefilter_grid
+    from fid.prefilter import prefilter_grid
     from fid.types import ModelStructure
 
     st = ModelStructure(alpha=0.6, n=2, m=2)
