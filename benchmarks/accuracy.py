@@ -656,7 +656,7 @@ def main() -> None:
         left=3,
     )
     print_table(
-        "α estimated (srivc: the α search, fid.pipeline.search; oe: α as a parameter)",
+        "α estimated (srivc: the α search, fid.search.alpha_order; oe: α as a parameter)",
         ["case", "method", "α̂ mean ± std", "mean SE", "corr(α,a1)", "mean |α̂−0.6|", "cover95"],
         tables["alpha"],
         left=2,

@@ -847,9 +847,9 @@ def _bench_delay_search(quick):
     import scipy.optimize  # noqa: F401
 
     from fid.estimate import least_squares, srivc
-    from fid.pipeline.delay import best_lag, default_max_delay, search_delay
     from fid.pipeline.simulate import simulate_run
     from fid.prefilter import make_grid, prefilter
+    from fid.search.delay import best_lag, default_max_delay, search_delay
     from fid.types import FilterSpec, ModelStructure, Signals, Source
 
     st, tau = ModelStructure(0.6, 2, 2), 0.37

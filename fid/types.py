@@ -29,6 +29,7 @@ __all__ = [
     "ModelStructure",
     "ObserverResult",
     "RecursiveEstimate",
+    "Score",
     "Signals",
     "SimulatedTruth",
     "Source",
@@ -1065,3 +1066,32 @@ class Validation:
             d.update(path=self.path, sha256=self.sha256, n_estimation=self.n_estimation)
             d.update(n_validation=self.n_validation, note=self.note)
         return d
+
+
+@dataclass(frozen=True)
+class Score:
+    """A stable model's fit to the run's data, each simulation made once.
+
+    Attributes
+    ----------
+    fit_percent : float
+        On the estimation part.
+    validation_fit_percent : float or None
+        On the held-out part or the validation record (None when not validated).
+    sigma2 : float
+        Mean square output error on the estimation part.
+    y_hat : ndarray, shape (N,)
+        The model's output at the log's samples, the whole record.
+    y_hat_validation : ndarray or None
+        Its output on the validation record.
+    contributions : tuple of ndarray, shape (N,)
+        With several inputs, each input's share N_i/D u_i of ŷ at the samples (from rest; ŷ
+        is their sum plus the free response); empty for one input.
+    """
+
+    fit_percent: float
+    validation_fit_percent: float | None
+    sigma2: float
+    y_hat: np.ndarray
+    y_hat_validation: np.ndarray | None
+    contributions: tuple[np.ndarray, ...] = ()

@@ -27,7 +27,7 @@ from scipy import fft, special  # special, not stats: stats costs ~0.4 s to impo
 
 from .errors import DataError, SpecError
 
-__all__ = ["ResidualTest", "residual_test"]
+__all__ = ["ResidualTest", "fit_percent", "residual_test"]
 
 START_FRACTION, START_LEVEL, START_RATIO = 0.1, 0.999, 2.0
 
@@ -270,3 +270,24 @@ def _count_rule(r: np.ndarray, sd: float, n_lags: int, level: float):
     peak_bound = float(special.ndtri(1 - (1 - level) / (2 * n_lags))) * sd
     outside, allowed = int(np.sum(r > bound)), binom_ppf(level, n_lags, 1 - level)
     return bound, peak_bound, outside, allowed, outside <= allowed and float(r.max()) <= peak_bound
+
+
+def fit_percent(y: np.ndarray, y_hat: np.ndarray) -> float:
+    """100·(1 - ‖y - ŷ‖/‖y - ȳ‖), the convention of MATLAB's compare, FOMCON and CONTSID.
+
+    Parameters
+    ----------
+    y : ndarray, shape (N,)
+        The measured output.
+    y_hat : ndarray, shape (N,)
+        The model's output.
+
+    Returns
+    -------
+    float
+        The fit in percent (NaN when y is constant).
+    """
+    den = np.linalg.norm(y - np.mean(y))
+    if den == 0:
+        return float("nan")
+    return float(100.0 * (1.0 - np.linalg.norm(y - y_hat) / den))

@@ -465,9 +465,9 @@ def predict_signals(run, signals: Signals, *, method: str | None = None, ic: boo
     import numpy as np
 
     from ..errors import SpecError
-    from ..pipeline.predict import estimate_initial_state, predict_output
-    from ..pipeline.score import fit_percent
+    from ..predict import estimate_initial_state, predict_output
     from ..prefilter import make_grid
+    from ..validation import fit_percent
 
     est = run.estimate(method)
     G = est.model.check_stable(f"the {est.method} model's denominator")

@@ -2,7 +2,8 @@
 
 ``fit_run`` takes one record through io → prefilter → estimate → observe as a short list of
 named steps (:mod:`.fit`); :mod:`fid.methods` is the one table of what each estimator can do;
-:mod:`.search` holds the α and order searches; ``simulate_run`` makes ``fid simulate``'s record.
+the searches (α, order, dead time) are :mod:`fid.search`'s; ``simulate_run`` makes ``fid
+simulate``'s record.
 What each ``fid`` command does, files in and out, is :mod:`fid.app` (above this package).
 
 The names below load lazily, so that ``import fid.pipeline`` does not import the numerics
@@ -16,8 +17,8 @@ import importlib
 _EXPORTS = {
     "Progress": "clock",
     "StageClock": "clock",
-    "predict_output": "predict",
-    "estimate_initial_state": "predict",
+    "predict_output": "fid.predict",
+    "estimate_initial_state": "fid.predict",
     "expected_stages": "fit",
     "fit_run": "fit",
     "prefilter_step": "fit",
@@ -28,17 +29,17 @@ _EXPORTS = {
     "MIN_VALIDATION": "plan",
     "RunPlan": "plan",
     "plan_run": "plan",
-    "Score": "score",
+    "Score": "fid.types",
     "Scorer": "score",
-    "fit_percent": "score",
-    "ORDER_RULE": "search",
-    "AlphaSearch": "search",
-    "OrderSearch": "search",
-    "search_alpha": "search",
-    "search_order": "search",
-    "DelaySearch": "delay",
-    "search_delay": "delay",
-    "search_alpha_delay": "delay",
+    "fit_percent": "fid.validation",
+    "ORDER_RULE": "fid.search.alpha_order",
+    "AlphaSearch": "fid.search.alpha_order",
+    "OrderSearch": "fid.search.alpha_order",
+    "search_alpha": "fid.search.alpha_order",
+    "search_order": "fid.search.alpha_order",
+    "DelaySearch": "fid.search.delay",
+    "search_delay": "fid.search.delay",
+    "search_alpha_delay": "fid.search.delay",
     "SELECTION_RULE": "selection",
     "Selection": "selection",
     "select": "selection",

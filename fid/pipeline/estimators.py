@@ -17,10 +17,10 @@ from ..errors import (
 )
 from ..estimate import COND_WARN
 from ..methods import FitInputs, MethodSettings, method
-from ..types import Estimate, Filtered, Grid, MethodResult, RecursiveEstimate
+from ..types import Estimate, Filtered, Grid, MethodResult, RecursiveEstimate, Score
 from .clock import StageClock
 from .plan import RunPlan
-from .score import Score, Scorer
+from .score import Scorer
 from .structure import StructureChoice
 
 if TYPE_CHECKING:

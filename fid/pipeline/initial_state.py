@@ -41,11 +41,11 @@ from typing import TYPE_CHECKING
 from ..errors import CANDIDATE_ERRORS, failure_reason
 from ..methods import method, names_where
 from ..prefilter import Prefiltered, prefilter_grid
+from ..search.alpha_order import SEARCH_MAX_ITER, SEARCH_TOL, srivc_at
 from .clock import StageClock
 from .offsets import OperatingPoint
 from .plan import RunPlan, with_levels
 from .score import Scorer
-from .search import SEARCH_MAX_ITER, SEARCH_TOL, srivc_at
 from .structure import StructureChoice, resolve_structure
 
 if TYPE_CHECKING:

@@ -141,7 +141,7 @@ def plan_run(signals: Signals, spec: PipelineSpec, validation: Signals | None = 
         ``FID_JOBS`` is not a whole number ≥ 1.
     """
     from ..prefilter import describe_grid, make_grid
-    from .parallel import jobs
+    from ..search.parallel import jobs
 
     jobs()  # FID_JOBS is checked before anything runs (SpecError)
     n_est, split = _split(signals, spec)

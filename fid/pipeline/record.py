@@ -1,7 +1,7 @@
 """The record of one ``fid fit`` run: what the pipeline hands the report writers.
 
 It lives with the pipeline, not in :mod:`fid.types`, because it holds the pipeline's own
-search results (:class:`~fid.pipeline.search.AlphaSearch`, …) and settings; the stage results
+search results (:class:`~fid.search.alpha_order.AlphaSearch`, …) and settings; the stage results
 it gathers are the floor's (:mod:`fid.types`).
 """
 
@@ -12,6 +12,8 @@ from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
     from ..frequency import FrequencyResponses
+    from ..search.alpha_order import AlphaSearch, OrderSearch
+    from ..search.delay import DelaySearch
     from ..spec import PipelineSpec
     from ..types import (
         FilterSpec,
@@ -21,8 +23,6 @@ if TYPE_CHECKING:
         Signals,
         Validation,
     )
-    from .delay import DelaySearch
-    from .search import AlphaSearch, OrderSearch
 
 __all__ = ["RunRecord"]
 

@@ -2,65 +2,14 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
-from ..types import Estimate
+from ..predict import predict_output
+from ..types import Estimate, Score
+from ..validation import fit_percent
 from .plan import RunPlan
-from .predict import predict_output
 
 __all__ = ["Score", "Scorer", "fit_percent"]
-
-
-def fit_percent(y: np.ndarray, y_hat: np.ndarray) -> float:
-    """100·(1 - ‖y - ŷ‖/‖y - ȳ‖), the convention of MATLAB's compare, FOMCON and CONTSID.
-
-    Parameters
-    ----------
-    y : ndarray, shape (N,)
-        The measured output.
-    y_hat : ndarray, shape (N,)
-        The model's output.
-
-    Returns
-    -------
-    float
-        The fit in percent (NaN when y is constant).
-    """
-    den = np.linalg.norm(y - np.mean(y))
-    if den == 0:
-        return float("nan")
-    return float(100.0 * (1.0 - np.linalg.norm(y - y_hat) / den))
-
-
-@dataclass(frozen=True)
-class Score:
-    """A stable model's fit to the run's data, each simulation made once.
-
-    Attributes
-    ----------
-    fit_percent : float
-        On the estimation part.
-    validation_fit_percent : float or None
-        On the held-out part or the validation record (None when not validated).
-    sigma2 : float
-        Mean square output error on the estimation part.
-    y_hat : ndarray, shape (N,)
-        The model's output at the log's samples, the whole record.
-    y_hat_validation : ndarray or None
-        Its output on the validation record.
-    contributions : tuple of ndarray, shape (N,)
-        With several inputs, each input's share N_i/D u_i of ŷ at the samples (from rest; ŷ
-        is their sum plus the free response); empty for one input.
-    """
-
-    fit_percent: float
-    validation_fit_percent: float | None
-    sigma2: float
-    y_hat: np.ndarray
-    y_hat_validation: np.ndarray | None
-    contributions: tuple[np.ndarray, ...] = ()
 
 
 # The plan's fields a Score reads: a scorer of a plan that shares all of them (``--ic auto``

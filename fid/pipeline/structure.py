@@ -8,15 +8,22 @@ from typing import TYPE_CHECKING
 
 from ..errors import CANDIDATE_ERRORS, IdentifiabilityError, SpecError, failure_reason
 from ..methods import names_where
+from ..search.alpha_order import (
+    COARSE,
+    AlphaSearch,
+    OrderSearch,
+    finish_alpha,
+    search_alpha,
+    search_order,
+)
 from ..types import Estimate, ModelStructure
 from .clock import StageClock
 from .plan import RunPlan
 from .score import Scorer
-from .search import COARSE, AlphaSearch, OrderSearch, finish_alpha, search_alpha, search_order
 
 if TYPE_CHECKING:
+    from ..search.delay import DelaySearch
     from ..spec import PipelineSpec
-    from .delay import DelaySearch
 
 __all__ = ["StructureChoice", "resolve_structure"]
 
@@ -123,7 +130,7 @@ def resolve_structure(
     )
     _order_step(f, grid, plan, spec, scorer, clock, orders, m_extra_of, common)
     if spec.delay == "auto" and f.alpha == "auto":  # α and τ together (they trade off)
-        from .delay import search_alpha_delay
+        from ..search.delay import search_alpha_delay
 
         with clock.stage("alpha and delay search"):
             try:
@@ -235,7 +242,7 @@ def _delay_step(f: _Found, grid, spec, lag, max_delay, clock, common) -> float:
     did not find it); the lag scan's whole-sample lag when the search fails."""
     delay = float(grid.delay)
     if spec.delay == "auto" and f.d_search is None:
-        from .delay import search_delay
+        from ..search.delay import search_delay
 
         with clock.stage("delay search"):
             try:
@@ -270,8 +277,8 @@ def _search_failed(what: str, exc: BaseException, delay: float) -> str:
 def _rescue_alpha(grid, n: int, m: int, m_extra, exc: BaseException, common) -> Estimate:
     """oe with α free from ls at α = 0.5 and 1 (the α search found no stable srivc model),
     or the search's error when oe finds none either."""
-    from .rescue import Start, rescue_structure
-    from .search import _ls_start
+    from ..search.alpha_order import _ls_start
+    from ..search.rescue import Start, rescue_structure
 
     starts = []
     for a in (0.5, 1.0):
@@ -295,8 +302,8 @@ def _input_delays(plan: RunPlan, spec: PipelineSpec, clock: StageClock, m_extra_
     """The choice of a several-input run with ``--delay auto``: every input's τ_i
     (:func:`.input_delays.search_input_delays`) at the given structure."""
     from ..inputs import check_delay
-    from .delay import default_max_delay
-    from .input_delays import search_input_delays
+    from ..search.delay import default_max_delay
+    from ..search.input_delays import search_input_delays
 
     grid = plan.estimation_grid
     max_delay = spec.max_delay if spec.max_delay is not None else default_max_delay(grid)
@@ -318,7 +325,7 @@ def _coarse_lag(plan: RunPlan, spec: PipelineSpec) -> tuple[int, float]:
     (the largest the order search tries, and each coarse α when α is searched), and the max
     delay."""
     from ..inputs import check_delay
-    from .delay import best_lag, default_max_delay
+    from ..search.delay import best_lag, default_max_delay
 
     grid = plan.estimation_grid
     max_delay = spec.max_delay if spec.max_delay is not None else default_max_delay(grid)

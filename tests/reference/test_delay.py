@@ -12,7 +12,7 @@ import pytest
 from fid.estimate import output_error, srivc
 from fid.fractional import CommensurateTF, FilterBank, powers, simulate, split_delay
 from fid.pipeline import fit_run, simulate_run
-from fid.pipeline.delay import best_lag, lag_scan, search_delay
+from fid.search.delay import best_lag, lag_scan, search_delay
 from fid.spec import build_spec
 from fid.types import Grid, ModelStructure, Signals, Source
 

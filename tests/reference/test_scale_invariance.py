@@ -63,7 +63,7 @@ def test_the_transformed_model(fits):
     # search's, refined to XATOL: its path (round-off in other units) may end anywhere inside
     # that tolerance, and θ follows α (corr ≈ 0.99; ∂b/∂α·XATOL is ~0.4 % here): 2·XATOL on α,
     # 1e-2 relative on θ — a unit slipping into a threshold moves them by orders more
-    from fid.pipeline.search import XATOL
+    from fid.search.alpha_order import XATOL
 
     a, b = fits
     for m, tol_alpha, tol_theta in (("oe", 1e-6, 1e-5), ("srivc", 2 * XATOL, 1e-2)):

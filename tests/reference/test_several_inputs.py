@@ -13,7 +13,7 @@ import pytest
 
 from fid.fractional import CommensurateTF, simulate
 from fid.pipeline.fit import fit_run
-from fid.pipeline.search import XATOL
+from fid.search.alpha_order import XATOL
 from fid.spec import build_spec
 from tests.reference.logs import (
     TWO_INPUT_ALPHA,

@@ -44,7 +44,7 @@ DOCUMENTED = [
     "fid.pipeline.observe",
     "fid.pipeline.simulate",
     "fid.app.commands",
-    # not yet: fid.types, fid.pipeline.search, fid.pipeline.clock, fid.report,
+    # not yet: fid.types, fid.search.alpha_order, fid.pipeline.clock, fid.report,
     # fid.fractional._mittag_leffler, fid.fractional._kernels
 ]
 

@@ -1,19 +1,22 @@
 """The pipeline stays readable: ``fit_run`` is a short list of named steps (≤ 60 lines, its
-signature and docstring included) and no function of ``fid/pipeline/`` has more than 80 lines
-of code (its docstring not counted: documentation is not complexity). Read with :mod:`ast`."""
+signature and docstring included) and no function of ``fid/pipeline/`` or ``fid/search/`` has
+more than 80 lines of code (its docstring not counted: documentation is not complexity). Read
+with :mod:`ast`."""
 
 import ast
 from pathlib import Path
 
 import fid.pipeline
+import fid.search
 
 PIPELINE = Path(fid.pipeline.__file__).resolve().parent
+SEARCH = Path(fid.search.__file__).resolve().parent
 FIT_RUN_LINES = 60
 FUNCTION_CODE_LINES = 80
 
 
 def _functions():
-    for path in sorted(PIPELINE.glob("*.py")):
+    for path in sorted([*PIPELINE.glob("*.py"), *SEARCH.glob("*.py")]):
         for node in ast.walk(ast.parse(path.read_text())):
             if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
                 first = min([d.lineno for d in node.decorator_list] + [node.lineno])

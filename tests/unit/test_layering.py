@@ -21,8 +21,8 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("_version", "errors", "limits"),  # the floor: version, the error model, the bounds
     ("fractional", "spectra", "rational", "excitation", "inputs", "validation"),  # maths
     ("frequency", "types"),  # the typed results that flow between the stages
-    ("model", "io", "prefilter", "estimate", "observe"),  # readers and the numerical stages
-    ("methods",),  # the estimators' table (their abilities, dispatched to fid.estimate)
+    ("model", "io", "prefilter", "estimate", "observe", "predict"),  # readers, the stages
+    ("methods", "search"),  # the estimators' table; the searches of a structure
     ("spec",),  # the run's settings
     ("pipeline",),  # Signals and settings in, a run record out; no paths
     ("report",),  # the writers

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 import fid
-import fid.pipeline.search as search
+import fid.search.alpha_order as search
 from fid.errors import IdentifiabilityError, failure_reason
-from fid.pipeline.rescue import pad
+from fid.search.rescue import pad
 from fid.types import Signals, Source
 
 G = fid.CommensurateTF([1.0, 2.0], [1.0, 5.0, 10.0], 0.6)
@@ -71,7 +71,8 @@ def test_a_failing_structure_is_a_row_with_its_reason_and_the_search_goes_on(gri
     def score(est):
         scored.append(est)
         y = fid.simulate(est.tf(), grid.u, grid.dt).y
-        from fid.pipeline.score import Score, fit_percent
+        from fid.types import Score
+        from fid.validation import fit_percent
 
         return Score(fit_percent(grid.y, y), None, float(np.mean((grid.y - y) ** 2)), y, None)
 

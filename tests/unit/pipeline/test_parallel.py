@@ -1,4 +1,4 @@
-"""The searches' candidates side by side (fid/pipeline/parallel.py): the same results as one
+"""The searches' candidates side by side (fid/search/parallel.py): the same results as one
 after another, failures raised as they were, serial where forking is not safe.
 
 Each check runs in a fresh single-threaded process (``FID_JOBS=2``): the suite itself runs
@@ -19,7 +19,7 @@ CHECKS = textwrap.dedent(
     """
     import os, threading
     from fid.errors import IdentifiabilityError, SpecError
-    from fid.pipeline import parallel
+    from fid.search import parallel
 
     assert parallel.jobs() == 2, parallel.jobs()
     # results in item order, computed in other processes

@@ -1,13 +1,14 @@
 """A validated run chooses by validation: the start of the log (fid/pipeline/initial_state.py,
 ``_best``) and, among close structures, by the better of srivc's and oe's validation fit
-(fid/pipeline/search.py, ``_validation``, ``_choose``, ``_oe_decides_close``)."""
+(fid/search/alpha_order.py, ``_validation``, ``_choose``, ``_oe_decides_close``)."""
 
 from types import SimpleNamespace
 
 import numpy as np
 import pytest
 
-from fid.pipeline import initial_state, search
+from fid.pipeline import initial_state
+from fid.search import alpha_order as search
 
 
 def _fit(n_params: int, x0: bool = False):
@@ -63,7 +64,7 @@ def test_oe_refines_only_the_best_few_within_the_margin(monkeypatch):
         seen.append((st, kw["alpha_free"], kw["max_nfev"]))
         return SimpleNamespace(st=st)
 
-    import fid.pipeline.rescue as rescue
+    import fid.search.rescue as rescue
 
     monkeypatch.setattr(rescue, "oe_fit", fake_oe)
     vals = [48.9, 48.7, 48.1, 47.9, 45.0]
@@ -90,7 +91,7 @@ def test_oe_refines_only_the_best_few_within_the_margin(monkeypatch):
 def test_a_failed_oe_or_validation_leaves_srivcs_figure(monkeypatch, where):
     """oe raising (it ends stable or raises) or its validation simulation failing: the row
     keeps srivc's figure and says oe failed."""
-    import fid.pipeline.rescue as rescue
+    import fid.search.rescue as rescue
     from fid.errors import IdentifiabilityError
 
     def fake_oe(*a, **kw):

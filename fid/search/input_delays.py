@@ -72,7 +72,7 @@ def search_input_delays(
         The lag scan is singular, or srivc or oe fail at the lags found.
     """
     from ..estimate import output_error, stabilise
-    from .search import srivc_at
+    from .alpha_order import srivc_at
 
     dt, k = grid.dt, grid.n_inputs
     lags = [0] * k

@@ -26,8 +26,8 @@ import numpy as np
 
 from ..errors import IdentifiabilityError
 from ..types import Estimate, Grid, ModelStructure
+from .alpha_order import _final_estimate, _Profile, _refine, _scan
 from .parallel import in_worker, map_candidates
-from .search import _final_estimate, _Profile, _refine, _scan
 
 __all__ = [
     "DELAY_RULE",
@@ -285,7 +285,7 @@ def _delay_profile(
     """srivc's output-error profile over τ at α: the lags around ``lag`` (extended while the
     best is at an end), then safeguarded parabolic interpolation to ``xatol`` s. Returns the
     profile, the scanned points and the refinement's bracket."""
-    from .search import COARSE_MAX_ITER
+    from .alpha_order import COARSE_MAX_ITER
 
     dt = grid.dt
     prof = _Profile(
@@ -403,7 +403,7 @@ def _output_error(est: Estimate, grid: Grid) -> float:
     """The simulated output-error mean square of ``est`` on ``grid`` (inf when unstable):
     srivc's residuals are its equation error, the output error only at convergence (a
     diverging iterate can look better than the noise)."""
-    from .predict import predict_output
+    from ..predict import predict_output
 
     if not est.tf().is_stable():
         return math.inf
@@ -448,7 +448,7 @@ def search_alpha_delay(
     IdentifiabilityError
         srivc finds no stable model at any coarse α, or a profile fails everywhere.
     """
-    from .search import COARSE, search_alpha
+    from .alpha_order import COARSE, search_alpha
 
     dt = grid.dt
     kw = dict(ic=ic, prefilter=prefilter, max_delay=max_delay, levels=levels)

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..types import Grid
+from .types import Grid
 
 __all__ = ["estimate_initial_state", "predict_output"]
 
@@ -44,8 +44,8 @@ def predict_output(model, grid: Grid, *, x0=None, delay=0.0, u0=0.0, y0: float =
     SpecError
         The number of models is not the grid's number of inputs.
     """
-    from ..errors import SpecError
-    from ..fractional import simulate
+    from .errors import SpecError
+    from .fractional import simulate
 
     models = tuple(model) if isinstance(model, (tuple, list)) else (model,)
     if len(models) != grid.n_inputs:
@@ -96,7 +96,7 @@ def estimate_initial_state(
     y_hat : ndarray, shape (N,)
         ŷ from x(0).
     """
-    from ..fractional import free_response_columns, poles_of
+    from .fractional import free_response_columns, poles_of
 
     y = np.asarray(y, dtype=float)
     rest = predict_output(model, grid, delay=delay, u0=u0, y0=y0)

@@ -24,7 +24,7 @@ from ..types import Estimate, Grid, ModelStructure
 from .parallel import jobs, map_candidates
 
 if TYPE_CHECKING:
-    from .score import Score
+    from ..types import Score
 
 __all__ = ["AlphaSearch", "OrderSearch", "ORDER_RULE", "search_alpha", "search_order"]
 
