@@ -1068,7 +1068,7 @@ def bench_inputs(quick):
             u_extra_names=tuple(f"u{i + 1}" for i in range(1, k)),
         )  # fmt: skip
         g = make_grid(sig, ",".join(hows[:k]))
-        st = ModelStructure(alpha, 2, 2, tuple(len(b) for b in nums[1:k]))
+        st = ModelStructure(alpha, 2, (2, *(len(b) for b in nums[1:k])))
         box: dict = {}
 
         def run_ls(g=g, st=st, box=box):

@@ -151,11 +151,11 @@ class PipelineSpec:
                 "with a direct term)"
             )
         # validates α, n, m where they are given ("auto" stands in as 0.5 / max-order)
+        first = (1 if isinstance(n, str) else n) if isinstance(m, str) else self.m_first
         ModelStructure(
             0.5 if isinstance(alpha, str) else alpha,
             self.max_order if isinstance(n, str) else n,
-            (1 if isinstance(n, str) else n) if isinstance(m, str) else m,
-            self.m_extra,
+            (first, *(self.m[1:] if isinstance(self.m, tuple) else ())),
         )
         if self.validate is not None and not (0 < self.validate < 1):
             raise SpecError(
@@ -210,11 +210,6 @@ class PipelineSpec:
     def m_first(self) -> int | str:
         """m of the first input (``m`` itself unless it lists one per input)."""
         return self.m[0] if isinstance(self.m, tuple) else self.m
-
-    @property
-    def m_extra(self) -> tuple[int, ...]:
-        """m of the second, third … inputs when ``m`` lists one per input, else ()."""
-        return self.m[1:] if isinstance(self.m, tuple) else ()
 
     def m_per_input(self, k: int) -> tuple[int, ...]:
         """m of each of ``k`` inputs (one given m applies to all); m must not be "auto".

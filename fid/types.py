@@ -266,7 +266,7 @@ class Signals:
         return (str(self.names.get("u")), *self.u_extra_names)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, init=False)
 class ModelStructure:
     """Commensurate order α and degrees: n denominator coefficients, m numerator (eq. (1)).
 
@@ -274,58 +274,64 @@ class ModelStructure:
     term (feedthrough) is b1 (y follows u within the sample).
 
     A model of several inputs, y = Σ_i N_i(p^α)/D(p^α) u_i with the common denominator D, has
-    ``m`` numerator coefficients for the first input and ``m_extra`` (one entry per further
-    input) for the others; θ holds them in input order, the first input's named b1…bm and
-    input i's (i ≥ 2) ``b1_u{i}`` … (see :func:`numerator_names`).
+    one numerator size per input, ``ms`` (one input is the k = 1 case); θ holds the numerators
+    in input order, the first input's named b1…bm and input i's (i ≥ 2) ``b1_u{i}`` … (see
+    :func:`numerator_names`).
+
+    Parameters
+    ----------
+    alpha : float
+    n : int
+    m : int or sequence of int
+        One input's numerator size, or every input's (also accepted as ``ms=``).
     """
 
     alpha: float
     n: int
-    m: int
-    m_extra: tuple[int, ...] = ()
+    ms: tuple[int, ...]
 
-    def __post_init__(self) -> None:
+    def __init__(self, alpha: float, n: int, m=None, *, ms=None) -> None:
         from .limits import MAX_INPUTS, MAX_ORDER
 
-        object.__setattr__(self, "alpha", check_alpha(self.alpha))
-        for name in ("n", "m"):
-            v = getattr(self, name)
-            if int(v) != v or v < 1:
-                raise SpecError(f"{name} must be a positive integer, got {v}")
-            object.__setattr__(self, name, int(v))
+        sizes = m if ms is None else ms
+        if sizes is None:
+            raise SpecError("m must be given: one numerator size, or one per input")
+        sizes = (sizes,) if np.ndim(sizes) == 0 else tuple(sizes)
+        object.__setattr__(self, "alpha", check_alpha(alpha))
+        if int(n) != n or n < 1:
+            raise SpecError(f"n must be a positive integer, got {n}")
+        object.__setattr__(self, "n", int(n))
         if self.n > MAX_ORDER:
             raise SpecError(
                 f"n must be at most {MAX_ORDER} (a denominator of {MAX_ORDER} coefficients in "
                 f"s^α: beyond, the regression cannot resolve the coefficients), got {self.n}"
             )
-        if len(self.m_extra) + 1 > MAX_INPUTS:
-            raise SpecError(f"a model has at most {MAX_INPUTS} inputs, got {len(self.m_extra) + 1}")
-        extra = []
-        for v in self.m_extra:
+        if not sizes:
+            raise SpecError("m must be given for at least one input")
+        if len(sizes) > MAX_INPUTS:
+            raise SpecError(f"a model has at most {MAX_INPUTS} inputs, got {len(sizes)}")
+        checked = []
+        for i, v in enumerate(sizes, start=1):
             if int(v) != v or v < 1:
-                raise SpecError(f"m must be a positive integer for every input, got {v}")
-            extra.append(int(v))
-        object.__setattr__(self, "m_extra", tuple(extra))
-        if self.m > self.n + 1:
-            raise SpecError(
-                f"m must be ≤ n + 1 (numerator degree m-1 at most n; m = n + 1 is a direct "
-                f"term), got m={self.m} > n + 1={self.n + 1}"
-            )
-        for i, v in enumerate(extra, start=2):
+                every = " for every input" if i > 1 else ""
+                raise SpecError(f"m must be a positive integer{every}, got {v}")
             if v > self.n + 1:
+                where = "" if i == 1 else f" of input {i}"
                 raise SpecError(
-                    f"m of input {i} must be ≤ n + 1 (numerator degree m-1 at most n; m = n + 1 "
-                    f"is a direct term), got m={v} > n + 1={self.n + 1}"
+                    f"m{where} must be ≤ n + 1 (numerator degree m-1 at most n; m = n + 1 is a "
+                    f"direct term), got m={int(v)} > n + 1={self.n + 1}"
                 )
+            checked.append(int(v))
+        object.__setattr__(self, "ms", tuple(checked))
+
+    @property
+    def m(self) -> int:
+        """The first input's numerator size (one input's m)."""
+        return self.ms[0]
 
     @property
     def n_inputs(self) -> int:
-        return 1 + len(self.m_extra)
-
-    @property
-    def ms(self) -> tuple[int, ...]:
-        """The numerator sizes of every input, the first one's (``m``) first."""
-        return (self.m, *self.m_extra)
+        return len(self.ms)
 
     @property
     def n_params(self) -> int:
@@ -338,7 +344,7 @@ class ModelStructure:
 
     def with_alpha(self, alpha: float) -> ModelStructure:
         """The same degrees at another α."""
-        return ModelStructure(alpha, self.n, self.m, self.m_extra)
+        return ModelStructure(alpha, self.n, self.ms)
 
     def param_names(self, noise: bool = False) -> list[str]:
         names = [f"a{i}" for i in range(1, self.n + 1)] + numerator_names(self.ms)
@@ -685,7 +691,7 @@ class Estimate:
         are in ``theta_names``, else the run's known level); empty when only ``u0`` is known
         to the estimate (the others 0). See :attr:`u0s`.
     b_extra : tuple of ndarray
-        The numerators of the second, third … inputs (``structure.m_extra`` entries each);
+        The numerators of the second, third … inputs (``structure.ms[1:]`` entries each);
         empty for one input (``b`` is always the first input's).
     """
 
@@ -731,9 +737,9 @@ class Estimate:
                 f"a and b must have n={self.structure.n} and m={self.structure.m} entries, "
                 f"got {self.a.size} and {self.b.size}"
             )
-        if tuple(b.size for b in self.b_extra) != self.structure.m_extra:
+        if tuple(b.size for b in self.b_extra) != self.structure.ms[1:]:
             raise ValueError(
-                f"b_extra must have {self.structure.m_extra} entries, got "
+                f"b_extra must have {self.structure.ms[1:]} entries, got "
                 f"{tuple(b.size for b in self.b_extra)}"
             )
 
@@ -767,7 +773,7 @@ class Estimate:
         """Standard errors of every input's numerator (``std_b`` first)."""
         names = numerator_names(self.structure.ms)
         out, k = [self.std_b], self.structure.m
-        for m in self.structure.m_extra:
+        for m in self.structure.ms[1:]:
             s = self._std_of(names[k : k + m])
             out.append(np.full(m, np.nan) if s is None else s)
             k += m

@@ -79,7 +79,7 @@ def split_numerators(structure, theta) -> tuple[np.ndarray, ...]:
     """The numerators of the second, third … inputs from θ = [a; b; b_2; …; (…)]."""
     theta = np.asarray(theta)
     out, k = [], structure.n + structure.m
-    for m in structure.m_extra:
+    for m in structure.ms[1:]:
         out.append(theta[..., k : k + m])
         k += m
     return tuple(out)

@@ -112,11 +112,11 @@ def resolve_structure(
     f = _Found(spec.n, spec.m_first, spec.alpha)
     max_delay = 0.0
     grid = plan.estimation_grid
-    m_extra_of = _m_extra(plan, spec)
-    _check_levels(plan, spec, m_extra_of)
+    ms_of = _ms(plan, spec)
+    _check_levels(plan, spec, ms_of)
     lag = 0
     if spec.delay == "auto" and grid.n_inputs > 1:  # one τ per input (α, n, m given)
-        return _input_delays(plan, spec, clock, m_extra_of)
+        return _input_delays(plan, spec, clock, ms_of)
     if spec.delay == "auto":  # the best whole-sample lag first: the searches below run at it
         lag, max_delay = _coarse_lag(plan, spec)
         grid = grid.with_delay(lag * grid.dt)
@@ -128,7 +128,7 @@ def resolve_structure(
         progress=clock.step,
         levels=(plan.operating_point.u0_flags, plan.operating_point.fit_y0),
     )
-    _order_step(f, grid, plan, spec, scorer, clock, orders, m_extra_of, common)
+    _order_step(f, grid, plan, spec, scorer, clock, orders, ms_of, common)
     if spec.delay == "auto" and f.alpha == "auto":  # α and τ together (they trade off)
         from ..search.delay import search_alpha_delay
 
@@ -140,9 +140,9 @@ def resolve_structure(
                 )  # fmt: skip
             except CANDIDATE_ERRORS as exc:  # the α search alone, at the scan's lag
                 f.warnings.append(_search_failed("α and delay", exc, lag * grid.dt))
-    _alpha_step(f, grid, plan, spec, scorer, clock, orders, m_extra_of, common)
+    _alpha_step(f, grid, plan, spec, scorer, clock, orders, ms_of, common)
     delay = _delay_step(f, grid, spec, lag, max_delay, clock, common)
-    structure = ModelStructure(float(f.alpha), int(f.n), int(f.m), m_extra_of(int(f.m)))
+    structure = ModelStructure(float(f.alpha), int(f.n), ms_of(int(f.m)))
     _check_sizes(plan, spec, structure)
     order = f.order
     if order is not None and order.chosen_scan is not None:  # its fits are let go
@@ -169,7 +169,7 @@ class _Found:
     warnings: list[str] = field(default_factory=list)
 
 
-def _order_step(f: _Found, grid, plan, spec, scorer, clock, orders, m_extra_of, common) -> None:
+def _order_step(f: _Found, grid, plan, spec, scorer, clock, orders, ms_of, common) -> None:
     """n and m: given, the order search's (``orders``: one already made, its choice stands)."""
     if orders is not None and (f.n == "auto" or f.m == "auto"):
         f.order = orders  # its structure stands: the α and delay searches run again
@@ -185,7 +185,7 @@ def _order_step(f: _Found, grid, plan, spec, scorer, clock, orders, m_extra_of, 
             # m up to n + 1: the biproper candidates (a direct term) too
             m_values=range(1, spec.max_order + 2) if f.m == "auto" else [int(f.m)],
             score=scorer,
-            m_extra_of=m_extra_of,
+            ms_of=ms_of,
             validated=plan.validation is not None,
             **common,
         )
@@ -200,7 +200,7 @@ def _order_step(f: _Found, grid, plan, spec, scorer, clock, orders, m_extra_of, 
         f.warnings.append(_rescued_alpha(f.rescued, order))
 
 
-def _alpha_step(f: _Found, grid, plan, spec, scorer, clock, orders, m_extra_of, common) -> None:
+def _alpha_step(f: _Found, grid, plan, spec, scorer, clock, orders, ms_of, common) -> None:
     """α when it is ``auto`` and no search has found it: the order search's scan of the
     chosen structure finished, or a search of its own; oe's joint refinement when both fail."""
     # the order search's scan of the chosen structure, on these data (not a search redone
@@ -220,11 +220,9 @@ def _alpha_step(f: _Found, grid, plan, spec, scorer, clock, orders, m_extra_of, 
                         if plan.validation is not None
                         else None
                     )
-                    f.a_search = search_alpha(
-                        grid, n, m, m_extra=m_extra_of(m), validate=validate, **common
-                    )
+                    f.a_search = search_alpha(grid, n, ms_of(m), validate=validate, **common)
             except CANDIDATE_ERRORS as exc:  # oe from other starts, α refined jointly
-                f.rescued = _rescue_alpha(grid, n, m, m_extra_of(m), exc, common)
+                f.rescued = _rescue_alpha(grid, n, ms_of(m), exc, common)
                 f.alpha = f.rescued.structure.alpha
                 why = failure_reason(exc).split(";")[0]
                 f.warnings.append(
@@ -274,7 +272,7 @@ def _search_failed(what: str, exc: BaseException, delay: float) -> str:
     )
 
 
-def _rescue_alpha(grid, n: int, m: int, m_extra, exc: BaseException, common) -> Estimate:
+def _rescue_alpha(grid, n: int, ms: tuple[int, ...], exc: BaseException, common) -> Estimate:
     """oe with α free from ls at α = 0.5 and 1 (the α search found no stable srivc model),
     or the search's error when oe finds none either."""
     from ..search.alpha_order import _ls_start
@@ -282,14 +280,14 @@ def _rescue_alpha(grid, n: int, m: int, m_extra, exc: BaseException, common) -> 
 
     starts = []
     for a in (0.5, 1.0):
-        st = ModelStructure(a, n, m, m_extra)
+        st = ModelStructure(a, n, ms)
         try:
             ls = _ls_start(grid, st, common["prefilter"], common["ic"], common["levels"])
         except CANDIDATE_ERRORS:
             continue
         starts.append(Start(f"ls at α={a:g}", a, ls.a, ls.b_all))
     out = rescue_structure(
-        grid, ModelStructure(0.5, n, m, m_extra), starts, ic=common["ic"],
+        grid, ModelStructure(0.5, n, ms), starts, ic=common["ic"],
         levels=common["levels"], alpha_free=True,
     )  # fmt: skip
     if out.estimate is None:
@@ -298,7 +296,7 @@ def _rescue_alpha(grid, n: int, m: int, m_extra, exc: BaseException, common) -> 
     return out.estimate
 
 
-def _input_delays(plan: RunPlan, spec: PipelineSpec, clock: StageClock, m_extra_of):
+def _input_delays(plan: RunPlan, spec: PipelineSpec, clock: StageClock, ms_of):
     """The choice of a several-input run with ``--delay auto``: every input's τ_i
     (:func:`.input_delays.search_input_delays`) at the given structure."""
     from ..inputs import check_delay
@@ -309,7 +307,7 @@ def _input_delays(plan: RunPlan, spec: PipelineSpec, clock: StageClock, m_extra_
     max_delay = spec.max_delay if spec.max_delay is not None else default_max_delay(grid)
     check_delay(max_delay, (grid.n_grid - 1) * grid.dt, "max-delay")
     m = int(spec.m_first)
-    structure = ModelStructure(float(spec.alpha), int(spec.n), m, m_extra_of(m))
+    structure = ModelStructure(float(spec.alpha), int(spec.n), ms_of(m))
     _check_sizes(plan, spec, structure)
     with clock.stage("delay search"):
         d_search, taus = search_input_delays(
@@ -349,24 +347,25 @@ def _coarse_lag(plan: RunPlan, spec: PipelineSpec) -> tuple[int, float]:
     return lag, float(max_delay)
 
 
-def _m_extra(plan: RunPlan, spec: PipelineSpec) -> Callable[[int], tuple[int, ...]]:
-    """m of the second, third … inputs for a first-input m: one m (given, or searched with
-    ``--m auto``) applies to every input; a list gives each input its own."""
+def _ms(plan: RunPlan, spec: PipelineSpec) -> Callable[[int], tuple[int, ...]]:
+    """Every input's m for a first-input m: one m (given, or searched with ``--m auto``)
+    applies to every input; a list gives each input its own."""
     k = plan.signals.n_inputs
+    listed = spec.m if isinstance(spec.m, tuple) else None
     if k == 1:
-        if spec.m_extra:
+        if listed is not None and len(listed) > 1:
             raise SpecError(
-                f"m lists {1 + len(spec.m_extra)} values (one per input) but the log has one "
+                f"m lists {len(listed)} values (one per input) but the log has one "
                 "input; give one m, or name every input (--u-col a,b or repeated --u)"
             )
-        return lambda m: ()
-    if spec.m == "auto" or not spec.m_extra:
-        return lambda m: (m,) * (k - 1)
+        return lambda m: (m,)
+    if spec.m == "auto" or listed is None or len(listed) == 1:
+        return lambda m: (m,) * k
     fixed = spec.m_per_input(k)[1:]
-    return lambda m: fixed
+    return lambda m: (m, *fixed)
 
 
-def _check_levels(plan: RunPlan, spec: PipelineSpec, m_extra_of) -> None:
+def _check_levels(plan: RunPlan, spec: PipelineSpec, ms_of) -> None:
     """Several inputs' levels estimated with n, m and the dead times given: whether the data
     can tell them apart, said once before anything is fitted (IdentifiabilityError; in a
     search each candidate is checked by its estimators and fails alone)."""
@@ -378,7 +377,7 @@ def _check_levels(plan: RunPlan, spec: PipelineSpec, m_extra_of) -> None:
         return
     alpha = 1.0 if spec.alpha == "auto" else float(spec.alpha)
     m = int(spec.m_first)
-    st = ModelStructure(alpha, int(spec.n), m, m_extra_of(m))
+    st = ModelStructure(alpha, int(spec.n), ms_of(m))
     check_levels(st, flags, plan.grid.delays, ic=plan.ic, y0=op.fit_y0,
                  input_names=plan.signals.input_names)  # fmt: skip
 

@@ -136,7 +136,7 @@ def prefilter(
     for how in [intersample] + [h for _, h in extra]:
         if how not in INTERSAMPLE:
             raise DataError(f"intersample must be one of {', '.join(INTERSAMPLE)}, got {how!r}")
-    if len(extra) != len(structure.m_extra):
+    if len(extra) != structure.n_inputs - 1:
         raise DataError(
             f"the model has {structure.n_inputs} inputs (one m each) and the data {1 + len(extra)}"
         )
@@ -158,7 +158,7 @@ def prefilter(
     )
     u_extra_cols = tuple(
         handover(bank.apply(np.asarray(ui), how, slice(first + n - mi, first + n), delay=di))
-        for (ui, how), mi, di in zip(extra, structure.m_extra, _delays_extra(signals), strict=True)
+        for (ui, how), mi, di in zip(extra, structure.ms[1:], _delays_extra(signals), strict=True)
     )
     if spec.kind == "svf":
         target, y_cols = handover(y.copy()), fy
@@ -170,7 +170,7 @@ def prefilter(
     # (each delayed input's own, through its numerator's rows)
     step_u_cols: tuple[np.ndarray | None, ...] = ()
     if offsets:
-        others = zip(extra, structure.m_extra, _delays_extra(signals), strict=True)
+        others = zip(extra, structure.ms[1:], _delays_extra(signals), strict=True)
         every = [(intersample, m, delay)] + [(how, mi, di) for (_, how), mi, di in others]
         step_u_cols = tuple(
             handover(

@@ -192,7 +192,7 @@ def _truth(rec) -> dict | None:
     out: dict[str, float | list[float]] = {"alpha": float(model["alpha"])} if searched else {}
     out.update({f"a{i + 1}": float(v) for i, v in enumerate(den[1:])})
     out.update({f"b{j + 1}": float(v) for j, v in enumerate(num)})
-    for i, (b, m) in enumerate(zip(truth.num_extra, st.m_extra, strict=False), start=2):
+    for i, (b, m) in enumerate(zip(truth.num_extra, st.ms[1:], strict=False), start=2):
         if len(b) <= m:  # several inputs: b1_u2 …, zero-padded to the fitted m like b
             out.update(
                 {f"b{j + 1}_u{i}": float(v) for j, v in enumerate([0.0] * (m - len(b)) + list(b))}

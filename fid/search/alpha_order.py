@@ -132,18 +132,18 @@ class _Profile:
         self,
         grid: Grid,
         n: int,
-        m: int,
+        m: int | tuple[int, ...],
         *,
         ic: bool,
         prefilter: str,
         progress,
         alpha: float | None = None,
         max_iter: int = SEARCH_MAX_ITER,
-        m_extra=(),
         levels=(False, False),
     ):
-        self.grid, self.n, self.m, self.ic, self.prefilter = grid, n, m, ic, prefilter
-        self.m_extra = tuple(m_extra)
+        # m: one input's numerator size, or every input's (a tuple)
+        self.ms = (int(m),) if isinstance(m, (int, np.integer)) else tuple(int(v) for v in m)
+        self.grid, self.n, self.m, self.ic, self.prefilter = grid, n, self.ms[0], ic, prefilter
         self.levels = levels
         self.progress = progress
         # what is searched: α (alpha None) or the delay of u at this fixed α
@@ -185,8 +185,8 @@ class _Profile:
     def at(self, x: float) -> tuple[Grid, ModelStructure]:
         """The data and structure of srivc at the searched value x."""
         if self.alpha is None:
-            return self.grid, ModelStructure(x, self.n, self.m, self.m_extra)
-        return self.grid.with_delay(x), ModelStructure(self.alpha, self.n, self.m, self.m_extra)
+            return self.grid, ModelStructure(x, self.n, self.ms)
+        return self.grid.with_delay(x), ModelStructure(self.alpha, self.n, self.ms)
 
     def cost(self, alpha: float, max_iter: int | None = None, again: bool = False) -> float:
         alpha = float(alpha)  # the searched value (α, or τ)
@@ -256,7 +256,7 @@ class _Profile:
 def search_alpha(
     grid: Grid,
     n: int,
-    m: int,
+    m: int | tuple[int, ...],
     *,
     ic: bool = False,
     prefilter: str = "auto",
@@ -264,7 +264,6 @@ def search_alpha(
     max_iter: int = 30,
     progress: Callable[[str], None] | None = None,
     near: float | None = None,
-    m_extra: tuple[int, ...] = (),
     levels=(False, False),
     validate: Callable[[Estimate], float | None] | None = None,
     seed: Estimate | None = None,
@@ -275,10 +274,10 @@ def search_alpha(
     ----------
     grid : Grid
         The estimation data on the filters' grid.
-    n, m : int
-        The structure's degrees.
-    m_extra : tuple of int
-        The numerator sizes of the second, third … inputs (several-input grids).
+    n : int
+        The denominator's degree.
+    m : int or tuple of int
+        The numerator size, or every input's (a several-input grid).
     ic : bool
         Estimate x(0) in every srivc fit.
     prefilter : str
@@ -312,7 +311,7 @@ def search_alpha(
         srivc fails at every α tried.
     """
     scan = scan_alpha(grid, n, m, ic=ic, prefilter=prefilter, progress=progress, near=near,
-                      m_extra=m_extra, levels=levels, validate=validate, seed=seed)  # fmt: skip
+                      levels=levels, validate=validate, seed=seed)  # fmt: skip
     return finish_alpha(scan, tol=tol, max_iter=max_iter)
 
 
@@ -337,13 +336,12 @@ class AlphaScan:
 def scan_alpha(
     grid: Grid,
     n: int,
-    m: int,
+    m: int | tuple[int, ...],
     *,
     ic: bool = False,
     prefilter: str = "auto",
     progress: Callable[[str], None] | None = None,
     near: float | None = None,
-    m_extra: tuple[int, ...] = (),
     levels=(False, False),
     validate: Callable[[Estimate], float | None] | None = None,
     seed: Estimate | None = None,
@@ -358,8 +356,7 @@ def scan_alpha(
     """
     from ..estimate import ALPHA_MIN
 
-    prof = _Profile(grid, n, m, ic=ic, prefilter=prefilter, progress=progress, m_extra=m_extra,
-                    levels=levels)  # fmt: skip
+    prof = _Profile(grid, n, m, ic=ic, prefilter=prefilter, progress=progress, levels=levels)
     if seed is not None:  # a warm start only: a fit without a cost is no profile point
         prof.fits[float(seed.structure.alpha)] = seed
     if near is None:
@@ -711,15 +708,15 @@ def search_order(
     tol: float = 1e-9,
     max_iter: int = 30,
     progress: Callable[[str], None] | None = None,
-    m_extra_of: Callable[[int], tuple[int, ...]] | None = None,
+    ms_of: Callable[[int], tuple[int, ...]] | None = None,
     levels=(False, False),
     validated: bool = False,
 ) -> OrderSearch:
     """srivc for every (n, m) with m ≤ n + 1 (m = n + 1: a direct term), chosen by BIC or,
     ``validated``, by the validation fit (:data:`ORDER_RULE_VALIDATED`); ``score(est)`` gives
-    the :class:`Score` (fit %, validation fit %, σ̂²) of a stable estimate. ``m_extra_of(m)``
-    gives the numerator sizes of the second, third … inputs of a several-input grid for a
-    first-input m (a structure where one of them exceeds n + 1 is skipped).
+    the :class:`Score` (fit %, validation fit %, σ̂²) of a stable estimate. ``ms_of(m)`` gives
+    every input's numerator size of a several-input grid for a first-input m (a structure
+    where one of them exceeds n + 1 is skipped).
 
     Raises
     ------
@@ -727,10 +724,10 @@ def search_order(
         No structure gives a stable, converged model.
     """
     cands = [
-        (n, m, me)
+        (n, m, ms)
         for n in n_values
-        for m, me in ((m, m_extra_of(m) if m_extra_of is not None else ()) for m in m_values)
-        if m <= n + 1 and all(v <= n + 1 for v in me)
+        for m, ms in ((m, ms_of(m) if ms_of is not None else (m,)) for m in m_values)
+        if all(v <= n + 1 for v in ms)
     ]  # fmt: skip
     if progress:
         for n, m, _ in cands:
@@ -773,8 +770,7 @@ def _scan_rows(grid, cands, n_values, *, tol, max_iter, validated, fits):
         lambda c: _order_row(
             grid,
             c[0],
-            c[1],
-            m_extra=c[2],
+            c[2],
             tol=tol,
             max_iter=max_iter,
             validated=validated,
@@ -991,7 +987,7 @@ def _n_levels(levels) -> int:
 def _order_row(
     grid: Grid,
     n: int,
-    m: int,
+    ms: tuple[int, ...],
     *,
     alpha: float | str,
     ic: bool,
@@ -999,24 +995,19 @@ def _order_row(
     score: Callable[[Estimate], Score],
     tol: float,
     max_iter: int,
-    m_extra: tuple[int, ...] = (),
     levels=(False, False),
     validated: bool = False,
 ) -> tuple[dict, Estimate | None, AlphaScan | None] | _Pending:
     """One structure of the order search: its table row, its srivc fit (with α searched, at
     the best point of the α scan) and the α scan to refine; or, when srivc gives no stable
     model, a :class:`_Pending` for :func:`_rescue_row` (oe from the starts of
-    :mod:`.rescue`, once the next-lower n's fits are known)."""
+    :mod:`.rescue`, once the next-lower n's fits are known). ``ms``: every input's m."""
+    m = ms[0]
     row: dict = {
         "n": n,
         "m": m,
         "alpha": None,
-        "p": n
-        + m
-        + sum(m_extra)
-        + (n if ic else 0)
-        + _n_levels(levels)
-        + (1 if alpha == "auto" else 0),
+        "p": n + sum(ms) + (n if ic else 0) + _n_levels(levels) + (1 if alpha == "auto" else 0),
         "fit_percent": None,
         "validation_fit_percent": None,
         "sigma2": None,
@@ -1034,7 +1025,7 @@ def _order_row(
         from ..estimate import check_levels
 
         try:
-            st = ModelStructure(0.5, n, m, m_extra)
+            st = ModelStructure(0.5, n, ms)
             check_levels(st, levels[0], grid.delays, ic=ic, y0=bool(levels[1]))
         except IdentifiabilityError as exc:  # whatever α: no scan, no rescue
             row["note"] = str(exc).split(";")[0]
@@ -1042,12 +1033,12 @@ def _order_row(
     try:
         if alpha == "auto":
             search = scan_alpha(
-                grid, n, m, ic=ic, prefilter=prefilter, m_extra=m_extra, levels=levels,
+                grid, n, ms, ic=ic, prefilter=prefilter, levels=levels,
                 validate=(lambda e: score(e).validation_fit_percent) if validated else None,
             )  # fmt: skip
             est = search.estimate
         else:
-            st = ModelStructure(float(alpha), n, m, m_extra)
+            st = ModelStructure(float(alpha), n, ms)
             est = srivc_at(
                 grid, st, ic=ic, prefilter=prefilter, tol=tol, max_iter=max_iter, levels=levels
             )
@@ -1055,7 +1046,7 @@ def _order_row(
         failed = failure_reason(exc).split(";")[0]
     if est is None or not est.tf().is_stable():
         # before the structure is called unstable: oe from other starts (rescue.py)
-        return _Pending(row, n, m, m_extra, est, failed)
+        return _Pending(row, n, ms, est, failed)
     if not _fill_row(row, est, score, grid.n_samples):
         return row, None, None
     return row, est, search
@@ -1064,12 +1055,11 @@ def _order_row(
 @dataclass(frozen=True)
 class _Pending:
     """A structure srivc gave no stable model of, waiting for its rescue: its row so far,
-    n, m, the other inputs' m, srivc's last iterate (or None) and why it failed."""
+    n, every input's m, srivc's last iterate (or None) and why it failed."""
 
     row: dict
     n: int
-    m: int
-    m_extra: tuple[int, ...]
+    ms: tuple[int, ...]
     est: Estimate | None
     failed: str
 
@@ -1081,8 +1071,8 @@ def _rescue_row(
     the best model of the next-lower n); the row, and its estimate when one was stable."""
     from .rescue import rescue_structure
 
-    row, n, m, m_extra, est = p.row, p.n, p.m, p.m_extra, p.est
-    st = ModelStructure(0.5 if alpha == "auto" else float(alpha), n, m, m_extra)
+    row, n, est = p.row, p.n, p.est
+    st = ModelStructure(0.5 if alpha == "auto" else float(alpha), n, p.ms)
     rescued = rescue_structure(
         grid, st, _rescue_starts(grid, st, est, lower, ic=ic, prefilter=prefilter,
                                  levels=levels, alpha_auto=alpha == "auto"),

@@ -155,7 +155,7 @@ def rescue_structure(
     best: tuple[float, Estimate, str] | None = None
     tried = []
     for s in starts:
-        st = ModelStructure(s.alpha, structure.n, structure.m, structure.m_extra)
+        st = ModelStructure(s.alpha, structure.n, structure.ms)
         try:
             a0, _ = stabilise(s.a, s.alpha)
             e = oe_fit(grid, st, a0, s.b, ic=ic, levels=levels, alpha_free=alpha_free,

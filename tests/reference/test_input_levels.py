@@ -141,7 +141,7 @@ def test_several_levels_with_x0_refused():
     ],
 )
 def test_check_levels_rule(ms, delays, y0, ok):
-    st = ModelStructure(0.5, 3, ms[0], tuple(ms[1:]))
+    st = ModelStructure(0.5, 3, ms)
     flags = (True,) * len(ms)
     if ok:
         check_levels(st, flags, delays, ic=False, y0=y0)

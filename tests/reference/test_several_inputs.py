@@ -84,7 +84,7 @@ def test_one_m_applies_to_every_input_and_alpha_search():
     # and θ within what that α error moves it (1e-3)
     spec = build_spec(alpha="auto", n=2, m=2, intersample="zoh,foh", methods="srivc")
     est = fit_run(_signals(), spec).results["srivc"].estimate
-    assert est.structure.m_extra == (2,)
+    assert est.structure.ms[1:] == (2,)
     assert abs(est.structure.alpha - ALPHA) < XATOL
     np.testing.assert_allclose(est.b_extra[0], [0.0, 0.5], atol=1e-3)
 
