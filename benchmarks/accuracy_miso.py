@@ -69,7 +69,7 @@ def miso_one(seed: int) -> dict:
     out = {"seed": seed, "snr_db": snr, "fit_s": time.perf_counter() - t0, "methods": {}}
     for m, r in rec.results.items():
         e = r.estimate
-        est = np.concatenate([e.a, e.b, *e.b_extra])
+        est = np.concatenate([e.a, *e.numerators])
         se = np.concatenate([e.std_a, *e.std_numerators])
         out["methods"][m] = {
             "est": dict(zip(TRUTH, est.tolist(), strict=True)),

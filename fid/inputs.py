@@ -3,7 +3,7 @@
 The convention, written once: the first input is ``u`` everywhere (``Signals.u``, ``Grid.u``,
 ``Estimate.b``, ``ModelStructure.m``), so single-input code never sees the others; the second,
 third … inputs are the ``*_extra`` tuples beside them (``Signals.u_extra``, ``Grid.u_extra``,
-``Estimate.b_extra``, ``ModelStructure.ms``). Settings that have one value per input
+``Estimate.numerators``, ``ModelStructure.ms``). Settings that have one value per input
 (``--u-col a,b``, ``--m 2,1``, ``--intersample foh,zoh``) are comma-separated lists; one value
 applies to every input. This module parses them; no I/O and no numerics beyond the sum.
 """

@@ -27,8 +27,9 @@ class ModelEstimate:
     Attributes
     ----------
     method : str
-    model : CommensurateTF
-        N(s^α)/D(s^α) of the estimate.
+    models : tuple of CommensurateTF
+        N_i(s^α)/D(s^α) of every input (one for a single input; the common denominator);
+        ``model`` is the first's.
     cov_ab : ndarray or None, shape (n + m, n + m)
         Covariance of [a; b] (None in a run written before fid recorded it).
     cov : ndarray or None, shape (p, p)
@@ -39,22 +40,18 @@ class ModelEstimate:
         The estimated initial pseudo-state of the fitted log.
     stable : bool
     fit_percent, validation_fit_percent : float or None
-    delay : float
-        The dead time τ of u in s (G(s)e^{-τs}; 0 in a run written before fid recorded it).
-    u0, y0 : float
-        The rest levels of u and y (y = y0 + G(p)[u − u0]; 0 in a run written before fid
-        recorded them).
-    extra_models : tuple of CommensurateTF
-        The models of the second, third … inputs of a several-input run (same denominator).
-    delay_extra : tuple of float
-        The dead times of the second, third … inputs in s (empty: all zero).
-    u0_extra : tuple of float
-        The rest levels of the second, third … inputs (empty: all zero; fit.json
-        ``operating_point.u0_inputs``).
+    delays : tuple of float
+        Every input's dead time τ_i in s (G_i(s)e^{-τ_i s}; given shorter, the rest are 0;
+        0 in a run written before fid recorded it). ``delay`` is the first's.
+    u0s : tuple of float
+        Every input's rest level (y = y0 + Σ G_i(p)[u_i − u0_i]; given shorter, the rest
+        are 0; 0 in a run written before fid recorded them). ``u0`` is the first's.
+    y0 : float
+        The rest level of y.
     """
 
     method: str
-    model: CommensurateTF
+    models: tuple[CommensurateTF, ...]
     cov_ab: np.ndarray | None
     cov: np.ndarray | None
     theta_names: tuple[str, ...]
@@ -62,27 +59,32 @@ class ModelEstimate:
     stable: bool
     fit_percent: float | None = None
     validation_fit_percent: float | None = None
-    delay: float = 0.0
-    u0: float = 0.0
+    delays: tuple[float, ...] = ()
+    u0s: tuple[float, ...] = ()
     y0: float = 0.0
-    extra_models: tuple[CommensurateTF, ...] = ()
-    delay_extra: tuple[float, ...] = ()
-    u0_extra: tuple[float, ...] = ()
+
+    def __post_init__(self) -> None:
+        k = len(self.models)
+        for name in ("delays", "u0s"):
+            v = tuple(float(x) for x in getattr(self, name))
+            if len(v) > k:
+                raise ValueError(f"{name} has {len(v)} entries for {k} input(s)")
+            object.__setattr__(self, name, v + (0.0,) * (k - len(v)))
 
     @property
-    def models(self) -> tuple[CommensurateTF, ...]:
-        """N_i(s^α)/D(s^α) of every input, ``model`` first (several-input runs)."""
-        return (self.model, *self.extra_models)
+    def model(self) -> CommensurateTF:
+        """N(s^α)/D(s^α) of the first input (one input's model)."""
+        return self.models[0]
 
     @property
-    def delays(self) -> tuple[float, ...]:
-        """Every input's dead time τ_i in s, ``delay`` first."""
-        return (self.delay, *(self.delay_extra or (0.0,) * len(self.extra_models)))
+    def delay(self) -> float:
+        """The first input's dead time τ in s."""
+        return self.delays[0]
 
     @property
-    def u0s(self) -> tuple[float, ...]:
-        """Every input's rest level, ``u0`` first (y = y0 + Σ G_i(p)[u_i − u0_i])."""
-        return (self.u0, *(self.u0_extra or (0.0,) * len(self.extra_models)))
+    def u0(self) -> float:
+        """The first input's rest level."""
+        return self.u0s[0]
 
 
 @dataclass(frozen=True)

@@ -676,11 +676,10 @@ class Estimate:
         What the estimator noticed (stabilised iterates, stalled steps …).
     x0 : ndarray or None
         The estimated initial pseudo-state (observable canonical form), when estimated.
-    delay : float
-        The model's dead time τ in s (G(s)e^{-τs}): given, or estimated when ``"delay"`` is
-        in ``theta_names``. It is the first input's; ``delays`` lists every input's.
-    delay_extra : tuple of float
-        The dead times of the second, third … inputs in s (empty: all zero).
+    delays : tuple of float
+        Every input's dead time τ_i in s (G_i(s)e^{-τ_i s}): given, or estimated when
+        ``"delay"`` (the first input's), ``"delay_u2"`` … are in ``theta_names``; given
+        shorter (or empty), the rest are 0. ``delay`` is the first input's.
     y0, u0 : float or None
         The rest levels of y and u (y = y0 + G(p)[u - u0], the plant at rest at (u0, y0)
         before t0): estimated when ``"y0"``/``"u0"`` are in ``theta_names``, else the known
@@ -690,9 +689,9 @@ class Estimate:
         Every input's rest level in order, ``u0`` first (estimated where ``u0`` / ``u0_u{i}``
         are in ``theta_names``, else the run's known level); empty when only ``u0`` is known
         to the estimate (the others 0). See :attr:`u0s`.
-    b_extra : tuple of ndarray
-        The numerators of the second, third … inputs (``structure.ms[1:]`` entries each);
-        empty for one input (``b`` is always the first input's).
+    numerators : tuple of ndarray
+        Every input's numerator in order (``structure.ms`` entries each); ``b`` is the first
+        input's (one input's numerator).
     """
 
     method: str
@@ -704,7 +703,7 @@ class Estimate:
     residuals: np.ndarray
     cond: float
     a: np.ndarray
-    b: np.ndarray
+    numerators: tuple[np.ndarray, ...]
     c: np.ndarray | None
     cov_ab: np.ndarray
     model: CommensurateTF
@@ -714,48 +713,45 @@ class Estimate:
     x0: np.ndarray | None = None
     y0: float | None = None
     u0: float | None = None
-    b_extra: tuple[np.ndarray, ...] = ()
-    delay: float = 0.0  # the dead time τ of the model (s); a parameter when "delay" in theta
-    delay_extra: tuple[float, ...] = ()  # the other inputs' dead times (empty: all 0)
+    delays: tuple[float, ...] = ()  # every input's dead time (s); parameters when in theta
     input_levels: tuple[float, ...] = ()  # every input's rest level (empty: u0 and zeros)
 
     def __post_init__(self) -> None:
-        for name in ("theta", "cov", "residuals", "a", "b", "cov_ab"):
+        for name in ("theta", "cov", "residuals", "a", "cov_ab"):
             object.__setattr__(self, name, readonly(getattr(self, name)))
         for name in ("c", "x0"):
             if getattr(self, name) is not None:
                 object.__setattr__(self, name, readonly(getattr(self, name)))
-        object.__setattr__(self, "b_extra", tuple(readonly(b) for b in self.b_extra))
-        object.__setattr__(self, "delay_extra", tuple(float(d) for d in self.delay_extra))
-        if self.delay_extra and len(self.delay_extra) != len(self.b_extra):
-            raise ValueError("delay_extra must be empty or have one entry per extra input")
+        nums = (self.numerators,) if isinstance(self.numerators, np.ndarray) else self.numerators
+        object.__setattr__(self, "numerators", tuple(readonly(b) for b in nums))
+        k = len(self.numerators)
+        if len(self.delays) > k:
+            raise ValueError(f"delays has {len(self.delays)} entries for {k} input(s)")
+        delays = tuple(float(d) for d in self.delays) + (0.0,) * (k - len(self.delays))
+        object.__setattr__(self, "delays", delays)
         object.__setattr__(self, "input_levels", tuple(float(v) for v in self.input_levels))
-        if self.input_levels and len(self.input_levels) != 1 + len(self.b_extra):
+        if self.input_levels and len(self.input_levels) != k:
             raise ValueError("input_levels must be empty or have one entry per input")
-        if self.a.size != self.structure.n or self.b.size != self.structure.m:
+        sizes = tuple(b.size for b in self.numerators)
+        if self.a.size != self.structure.n or sizes != self.structure.ms:
             raise ValueError(
-                f"a and b must have n={self.structure.n} and m={self.structure.m} entries, "
-                f"got {self.a.size} and {self.b.size}"
-            )
-        if tuple(b.size for b in self.b_extra) != self.structure.ms[1:]:
-            raise ValueError(
-                f"b_extra must have {self.structure.ms[1:]} entries, got "
-                f"{tuple(b.size for b in self.b_extra)}"
+                f"a and the numerators must have n={self.structure.n} and "
+                f"{self.structure.ms} entries, got {self.a.size} and {sizes}"
             )
 
     @property
     def n_inputs(self) -> int:
-        return 1 + len(self.b_extra)
+        return len(self.numerators)
 
     @property
-    def numerators(self) -> tuple[np.ndarray, ...]:
-        """Every input's numerator in order, ``b`` first."""
-        return (self.b, *self.b_extra)
+    def b(self) -> np.ndarray:
+        """The first input's numerator (one input's b1…bm)."""
+        return self.numerators[0]
 
     @property
-    def delays(self) -> tuple[float, ...]:
-        """Every input's dead time τ_i in s, ``delay`` first."""
-        return (self.delay, *(self.delay_extra or (0.0,) * len(self.b_extra)))
+    def delay(self) -> float:
+        """The first input's dead time τ in s (one input's)."""
+        return self.delays[0]
 
     @property
     def b_all(self) -> np.ndarray:
@@ -766,7 +762,7 @@ class Estimate:
     def models(self) -> tuple[CommensurateTF, ...]:
         """N_i(s^α)/D(s^α) for every input, ``model`` first (the common denominator)."""
         G = self.model
-        return (G, *(type(G)(b, G.den, G.alpha) for b in self.b_extra))
+        return (G, *(type(G)(b, G.den, G.alpha) for b in self.numerators[1:]))
 
     @property
     def std_numerators(self) -> tuple[np.ndarray, ...]:

@@ -55,7 +55,7 @@ def selected_estimate(record) -> dict | None:
     if extra and all(k in tn for k in extra):
         k = e.structure.n + e.structure.m  # [a; b] lead θ, in cov_ab's order
         idx = list(range(k)) + [tn.index(x) for x in extra]
-        names, value = names + extra, value + [float(v) for b in e.b_extra for v in b]
+        names, value = names + extra, value + [float(v) for b in e.numerators[1:] for v in b]
         cov = np.asarray(e.cov, dtype=float)[np.ix_(idx, idx)]
     if "alpha" in tn and all(k in tn for k in names):
         idx = [tn.index(k) for k in names + ["alpha"]]

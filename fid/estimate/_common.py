@@ -273,7 +273,6 @@ def make_estimate(f: Filtered, method, theta, resid, sigma2, cov, cond, noise, *
     """An Estimate from a solved regression on ``f``."""
     a, b, c = to_physical(f, theta)
     k = f.structure.n + f.structure.m
-    extra.setdefault("b_extra", split_numerators(f.structure, theta))
     return Estimate(
         method=method,
         structure=f.structure,
@@ -284,7 +283,7 @@ def make_estimate(f: Filtered, method, theta, resid, sigma2, cov, cond, noise, *
         residuals=resid,
         cond=cond,
         a=a,
-        b=b,
+        numerators=(b, *split_numerators(f.structure, theta)),
         c=c,
         cov_ab=cov[:k, :k],
         model=implied_model(f.structure, a, b),
@@ -340,12 +339,11 @@ def model_estimate(method, structure, theta, names, cov, sigma2, resid, cond, *,
         residuals=resid,
         cond=cond,
         a=theta[:n],
-        b=theta[n:k1],
+        numerators=(theta[n:k1], *split_numerators(structure, theta)),
         c=None,
         cov_ab=cov[:k1, :k1],
         model=implied_model(structure, theta[:n], theta[n:k1]),
         x0=theta[k : k + n] if ic else None,
-        b_extra=split_numerators(structure, theta),
         **extra,
     )
 

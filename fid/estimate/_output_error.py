@@ -395,8 +395,7 @@ def output_error(
         n_iter=int(res.nfev),
         converged=converged,
         notes=tuple(notes),
-        delay=model.delay(x),
-        delay_extra=model.delays(x)[1:] if grid.n_inputs > 1 else (),
+        delays=model.delays(x),
     )
 
 

@@ -374,6 +374,5 @@ def srivc(
         n_iter=it,
         converged=converged,
         notes=tuple(dict.fromkeys(notes)),
-        delay=grid.delay,
-        delay_extra=grid.delay_extra,
+        delays=grid.delays,
     )

@@ -103,12 +103,14 @@ def _from_valid_doc(doc: dict, path: str) -> FittedRun:
             if any(v is None for c in nums for v in c):
                 unusable[m] = "its coefficients are not all finite (null in fit.json)"
                 continue
-            model = CommensurateTF(e["b"], [1.0, *e["a"]], e["alpha"])
-            extra = tuple(CommensurateTF(i["num"], [1.0, *e["a"]], e["alpha"]) for i in inputs[1:])
+            den = [1.0, *e["a"]]
+            models = (CommensurateTF(e["b"], den, e["alpha"]),) + tuple(
+                CommensurateTF(i["num"], den, e["alpha"]) for i in inputs[1:]
+            )
             x0 = e.get("x0")
             estimates[m] = ModelEstimate(
                 method=m,
-                model=model,
+                models=models,
                 cov_ab=_matrix(e.get("cov_ab")),
                 cov=_matrix(e.get("cov")),
                 theta_names=tuple(e.get("theta_names") or ()),
@@ -116,12 +118,12 @@ def _from_valid_doc(doc: dict, path: str) -> FittedRun:
                 stable=bool(e.get("stable", True)),
                 fit_percent=e.get("fit_percent"),
                 validation_fit_percent=e.get("validation_fit_percent"),
-                delay=_delay(e.get("delay", 0.0)),
-                u0=float(e.get("u0") or 0.0),
+                delays=(
+                    _delay(e.get("delay", 0.0)),
+                    *(_delay(i.get("delay", 0.0)) for i in inputs[1:]),
+                ),
+                u0s=(float(e.get("u0") or 0.0), *others),
                 y0=float(e.get("y0") or 0.0),
-                extra_models=extra,
-                delay_extra=tuple(_delay(i.get("delay", 0.0)) for i in inputs[1:]),
-                u0_extra=others,
             )
     except (KeyError, TypeError, ValueError, FidError) as exc:
         raise DataError(f"{path!r}: fit.json estimates are damaged ({exc})") from None

@@ -171,12 +171,10 @@ def with_grid_delays(est: Estimate, grid: Grid) -> Estimate:
     Returns
     -------
     Estimate
-        ``est`` with ``delay`` and ``delay_extra`` those of the grid.
+        ``est`` with every input's dead time the grid's (when they were not estimated).
     """
-    if "delay" not in est.theta_names and est.delay != grid.delay:
-        est = replace(est, delay=grid.delay)
-    if "delay" not in est.theta_names and est.delay_extra != grid.delay_extra:
-        est = replace(est, delay_extra=grid.delay_extra)  # the other inputs' τ_i
+    if "delay" not in est.theta_names and est.delays != grid.delays:
+        est = replace(est, delays=grid.delays)
     return est
 
 

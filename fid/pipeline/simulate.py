@@ -24,25 +24,27 @@ class SimulationRun:
     ----------
     columns : dict of str to ndarray
         ``t, u, y, y_clean, x1…xn``, each shape (N,).
-    model : CommensurateTF
-        The simulated plant.
+    models : tuple of CommensurateTF
+        The simulated plant: every input's N_i/D (several: ``columns`` then has ``u1, u2, …``
+        and no pseudo-state); ``model`` is the first's.
     meta : dict
         The settings (model, input, dt, samples, x0, noise, seed, inter-sample), JSON-ready:
         written into the file's ``fid`` metadata.
-    extra_models : tuple of CommensurateTF
-        The models of the second, third … inputs (``columns`` then has ``u1, u2, …`` and no
-        pseudo-state).
     """
 
     columns: dict[str, np.ndarray]
-    model: CommensurateTF
+    models: tuple[CommensurateTF, ...]
     meta: dict
-    extra_models: tuple[CommensurateTF, ...] = ()
+
+    @property
+    def model(self) -> CommensurateTF:
+        """The first input's N/D (one input's plant)."""
+        return self.models[0]
 
     def describe(self) -> str:
         """The model as text: G, or G1·u1 + G2·u2 + … for several inputs, with each input's
         dead time (e^{-τs}) and the rest levels (y = y0 + G·(u − u0)) when there are any."""
-        models = (self.model, *self.extra_models)
+        models = self.models
         delays = list(self.meta.get("delays") or [self.meta.get("delay") or 0.0])
         delays += [0.0] * (len(models) - len(delays))
         u0, y0 = self.meta.get("u0") or 0.0, self.meta.get("y0") or 0.0
@@ -173,7 +175,7 @@ def simulate_run(
             columns[f"x{i + 1}"] = r.x[:, i]
     check_finite_output(columns)
     meta = _meta(models, input_meta, dt, t.size, x0, noise_std, seed, hows, taus, (u0, y0))
-    return SimulationRun(columns=columns, model=G, meta=meta, extra_models=tuple(models[1:]))
+    return SimulationRun(columns=columns, models=tuple(models), meta=meta)
 
 
 def _models(num, den, alpha) -> list:

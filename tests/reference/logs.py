@@ -91,4 +91,4 @@ def nonuniform_two_input_log(taus=(0.0, 0.0)):
 
 def theta_all(est):
     """a, b and every other input's numerator of an estimate, in TWO_INPUT_TRUTH's order."""
-    return np.concatenate([est.a, est.b, *est.b_extra])
+    return np.concatenate([est.a, *est.numerators])

@@ -86,7 +86,7 @@ def test_one_m_applies_to_every_input_and_alpha_search():
     est = fit_run(_signals(), spec).results["srivc"].estimate
     assert est.structure.ms[1:] == (2,)
     assert abs(est.structure.alpha - ALPHA) < XATOL
-    np.testing.assert_allclose(est.b_extra[0], [0.0, 0.5], atol=1e-3)
+    np.testing.assert_allclose(est.numerators[1], [0.0, 0.5], atol=1e-3)
 
 
 def test_noisy_two_inputs_within_their_standard_errors():
