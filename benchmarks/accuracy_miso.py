@@ -46,13 +46,12 @@ def miso_signals(seed: int):
     noise = np.random.default_rng([seed, 7]).standard_normal(c["t"].size) * sigma
     sig = Signals(
         t=c["t"],
-        u=c["u1"],
+        u=(c["u1"], c["u2"]),
         y=c["y_clean"] + noise,
         names={"t": "t", "u": "u1", "y": "y"},
         source=Source("miso", "", "parquet"),
         dt=DT,
-        u_extra=(c["u2"],),
-        u_extra_names=("u2",),
+        input_names=("u1", "u2"),
     )
     snr = 10 * np.log10(np.var(c["y_clean"]) / sigma**2)
     return sig, float(snr)

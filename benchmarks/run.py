@@ -1063,9 +1063,9 @@ def bench_inputs(quick):
         )
         y = y + 0.01 * np.random.default_rng(0).standard_normal(N)
         sig = Signals(
-            t=t, u=us[0], y=y, names={"t": "t", "u": "u1", "y": "y"},
-            source=Source("bench", "", "csv"), dt=dt, u_extra=tuple(us[1:k]),
-            u_extra_names=tuple(f"u{i + 1}" for i in range(1, k)),
+            t=t, u=tuple(us[:k]), y=y, names={"t": "t", "u": "u1", "y": "y"},
+            source=Source("bench", "", "csv"), dt=dt,
+            input_names=tuple(f"u{i + 1}" for i in range(k)),
         )  # fmt: skip
         g = make_grid(sig, ",".join(hows[:k]))
         st = ModelStructure(alpha, 2, (2, *(len(b) for b in nums[1:k])))

@@ -1,11 +1,12 @@
 """Several inputs: y = Σ_i N_i(p^α)/D(p^α) u_i with one common denominator D.
 
-The convention, written once: the first input is ``u`` everywhere (``Signals.u``, ``Grid.u``,
-``Estimate.b``, ``ModelStructure.m``), so single-input code never sees the others; the second,
-third … inputs are the ``*_extra`` tuples beside them (``Signals.u_extra``, ``Grid.u_extra``,
-``Estimate.numerators``, ``ModelStructure.ms``). Settings that have one value per input
-(``--u-col a,b``, ``--m 2,1``, ``--intersample foh,zoh``) are comma-separated lists; one value
-applies to every input. This module parses them; no I/O and no numerics beyond the sum.
+The convention, written once: every per-input quantity is one tuple in input order
+(``Signals.inputs``, ``Grid.inputs``/``intersamples``/``delays``, ``Estimate.numerators``/
+``delays``, ``ModelStructure.ms``, ``Filtered.input_cols``); one input is the k = 1 case, and
+``u``, ``b``, ``m``, ``delay`` name the first input's for single-input code. Settings that
+have one value per input (``--u-col a,b``, ``--m 2,1``, ``--intersample foh,zoh``) are
+comma-separated lists; one value applies to every input. This module parses them; no I/O
+and no numerics beyond the sum.
 """
 
 from __future__ import annotations

@@ -58,9 +58,9 @@ def predict_output(model, grid: Grid, *, x0=None, delay=0.0, u0=0.0, y0: float =
     # each input less its rest level
     u = np.asarray(grid.u) - levels[0] if levels[0] else grid.u
     y = simulate(models[0], u, grid.dt, x0=x0, intersample=grid.intersample, delay=taus[0]).y
-    extra = zip(models[1:], grid.u_extra, grid.intersample_extra, taus[1:], levels[1:],
-                strict=True)  # fmt: skip
-    for G, u, how, tau, level in extra:
+    others = zip(models[1:], grid.inputs[1:], grid.intersamples[1:], taus[1:], levels[1:],
+                 strict=True)  # fmt: skip
+    for G, u, how, tau, level in others:
         u = np.asarray(u) - level if level else u
         y = y + simulate(G, u, grid.dt, intersample=how, delay=tau).y
     return grid.at_samples(y) + y0

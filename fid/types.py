@@ -138,15 +138,15 @@ class SimulatedTruth:
         The initial pseudo-state (observable canonical form), None when at rest.
     delay : float
         The dead time τ of u in s (``fid simulate --delay``).
-    num_extra : tuple of tuple of float
-        The numerators of the second, third … inputs of a several-input simulation.
+    nums : tuple of tuple of float
+        Every input's numerator of a several-input simulation (empty for one input: ``num``).
     """
 
     num: tuple[float, ...]
     den: tuple[float, ...]
     alpha: float
     x0: tuple[float, ...] | None = None
-    num_extra: tuple[tuple[float, ...], ...] = ()
+    nums: tuple[tuple[float, ...], ...] = ()
     delay: float = 0.0
 
     @classmethod
@@ -168,18 +168,18 @@ class SimulatedTruth:
         x0 = meta.get("x0")
         delay = meta.get("delay")
         inputs = model.get("inputs")
-        extra: tuple[tuple[float, ...], ...] = ()
+        every: tuple[tuple[float, ...], ...] = ()
         if isinstance(inputs, list) and 1 < len(inputs) <= 64:
-            nums = [i.get("num") if isinstance(i, dict) else None for i in inputs[1:]]
+            nums = [i.get("num") if isinstance(i, dict) else None for i in inputs]
             if all(_finite_list(v) for v in nums):
-                extra = tuple(tuple(float(x) for x in v) for v in nums)  # type: ignore[union-attr]
+                every = tuple(tuple(float(x) for x in v) for v in nums)  # type: ignore[union-attr]
         return cls(
             num=tuple(float(v) for v in num),
             den=tuple(float(v) for v in den),
             alpha=float(alpha),
             x0=tuple(float(v) for v in x0) if _finite_list(x0) else None,
             delay=float(delay) if _is_number(delay) and 0 <= delay < math.inf else 0.0,
-            num_extra=extra,
+            nums=every,
         )
 
     def to_dict(self) -> dict:
@@ -189,11 +189,19 @@ class SimulatedTruth:
             "alpha": self.alpha,
             "x0": None if self.x0 is None else list(self.x0),
             "delay": self.delay,
-            **({"num_extra": [list(v) for v in self.num_extra]} if self.num_extra else {}),
+            # several inputs: every input's numerator, as fid simulate's model.inputs
+            **({"inputs": [{"num": list(v)} for v in self.nums]} if self.nums else {}),
         }
 
 
-@dataclass(frozen=True)
+def _each_input(given) -> tuple:
+    """One input (an array, a list of numbers) as a 1-tuple; a sequence of arrays as is."""
+    if isinstance(given, (list, tuple)) and given and np.ndim(given[0]) >= 1:
+        return tuple(given)
+    return (given,)
+
+
+@dataclass(frozen=True, init=False)
 class Signals:
     """Sampled input/output data.
 
@@ -201,10 +209,14 @@ class Signals:
     ----------
     t : ndarray, shape (N,)
         Seconds from the first sample, strictly increasing.
-    u, y : ndarray, shape (N,)
-        Input and output (``y`` None for an input-only file).
+    inputs : tuple of ndarray, shape (N,) each
+        Every input in order (one for a single-input log); ``u`` is the first. Given as
+        ``u=`` (an array: one input; a sequence of arrays: every input) or ``inputs=``.
+    y : ndarray, shape (N,) or None
+        The output (None for an input-only file).
     names : dict
-        ``{"t": …, "u": …, "y": …}``: the column (or topic:field) each came from.
+        ``{"t": …, "u": …, "y": …}``: the column (or topic:field) each came from (``u`` the
+        first input's).
     source : Source
         The file and what was selected in it.
     dt : float or None
@@ -215,36 +227,47 @@ class Signals:
         What loading did (rows dropped, alignment), for the run record.
     truth : SimulatedTruth or None
         The model that simulated the log, when the file records one.
-    u_extra : tuple of ndarray, shape (N,) each
-        The second, third … inputs of a several-input log (empty for one input: ``u`` is
-        always the first input, so single-input code never looks here).
-    u_extra_names : tuple of str
-        Their columns (or topic:field), one per entry of ``u_extra``.
+    input_names : tuple of str
+        Every input's column (or topic:field), in order; given empty for one input, it is
+        ``(names["u"],)``.
     """
 
     t: np.ndarray
-    u: np.ndarray
+    inputs: tuple[np.ndarray, ...]
     y: np.ndarray | None
     names: dict[str, str | None]
     source: Source
     dt: float | None
-    t0: float = 0.0
-    notes: tuple[str, ...] = ()
-    truth: SimulatedTruth | None = None
-    u_extra: tuple[np.ndarray, ...] = ()
-    u_extra_names: tuple[str, ...] = ()
+    t0: float
+    notes: tuple[str, ...]
+    truth: SimulatedTruth | None
+    input_names: tuple[str, ...]
 
-    def __post_init__(self) -> None:
-        for name in ("t", "u", "y"):
-            v = getattr(self, name)
-            if v is not None:
-                object.__setattr__(self, name, readonly(v))
-        object.__setattr__(self, "u_extra", tuple(readonly(v) for v in self.u_extra))
-        object.__setattr__(self, "u_extra_names", tuple(self.u_extra_names))
-        if len(self.u_extra) != len(self.u_extra_names):
-            raise ValueError("u_extra and u_extra_names must have one entry per extra input")
-        if any(v.shape != self.u.shape for v in self.u_extra):
+    def __init__(
+        self, t, u=None, y=None, names=None, source=None, dt=None, t0: float = 0.0,
+        notes: tuple[str, ...] = (), truth: SimulatedTruth | None = None,
+        input_names: tuple[str, ...] = (), *, inputs=None,
+    ) -> None:  # fmt: skip
+        given = u if inputs is None else inputs
+        if given is None:
+            raise ValueError("Signals needs its input(s): u= (or inputs=)")
+        ins = tuple(readonly(v) for v in _each_input(given))
+        names = dict(names or {})
+        input_names = tuple(input_names) or (str(names.get("u")),)
+        if len(input_names) != len(ins):
+            raise ValueError("input_names must have one entry per input")
+        if any(v.shape != ins[0].shape for v in ins):
             raise ValueError("every input must have one value per sample, as u")
+        for k, v in (("t", readonly(t)), ("inputs", ins), ("y", None if y is None else
+                     readonly(y)), ("names", names), ("source", source), ("dt", dt),
+                     ("t0", t0), ("notes", tuple(notes)), ("truth", truth),
+                     ("input_names", input_names)):  # fmt: skip
+            object.__setattr__(self, k, v)
+
+    @property
+    def u(self) -> np.ndarray:
+        """The first input (one input's u)."""
+        return self.inputs[0]
 
     @property
     def n_samples(self) -> int:
@@ -252,18 +275,8 @@ class Signals:
 
     @property
     def n_inputs(self) -> int:
-        """The number of inputs (1 + len(u_extra))."""
-        return 1 + len(self.u_extra)
-
-    @property
-    def inputs(self) -> tuple[np.ndarray, ...]:
-        """Every input in order, ``u`` first."""
-        return (self.u, *self.u_extra)
-
-    @property
-    def input_names(self) -> tuple[str, ...]:
-        """The name of every input in order (``names["u"]`` first)."""
-        return (str(self.names.get("u")), *self.u_extra_names)
+        """The number of inputs."""
+        return len(self.inputs)
 
 
 @dataclass(frozen=True, init=False)
@@ -425,7 +438,7 @@ class FilterSpec:
         }
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, init=False)
 class Grid:
     """u and y on the uniform grid the exact filters run on, and where the samples sit on it.
 
@@ -434,52 +447,61 @@ class Grid:
     ``max_shift`` s): u held (or linear) and y linear between the original samples, exactly;
     ``rows`` are the grid indices of the samples, the only places regressions and fits are
     formed.
+
+    ``inputs``, ``intersamples`` and ``delays`` hold every input's signal, inter-sample
+    assumption and dead time τ_i (G_i(s)e^{-τ_i s}: every filter of u_i honours it); ``u``,
+    ``intersample`` and ``delay`` are the first input's. Given as one array, one string, one
+    number (or ``delay=``), they are a single input's; delays given shorter are 0.
     """
 
     dt: float
-    u: np.ndarray
+    inputs: tuple[np.ndarray, ...]
     y: np.ndarray
-    intersample: str
-    rows: np.ndarray | None = None
-    max_shift: float = 0.0
-    u_extra: tuple[np.ndarray, ...] = ()
-    intersample_extra: tuple[str, ...] = ()
-    delay: float = 0.0  # dead time τ of u in s (G(s)e^{-τs}): every filter of u honours it
-    delay_extra: tuple[float, ...] = ()  # the other inputs' dead times (empty: all 0)
+    intersamples: tuple[str, ...]
+    rows: np.ndarray | None
+    max_shift: float
+    delays: tuple[float, ...]
 
-    def __post_init__(self) -> None:
-        for name in ("u", "y"):
-            object.__setattr__(self, name, readonly(getattr(self, name)))
-        object.__setattr__(self, "u_extra", tuple(readonly(v) for v in self.u_extra))
-        object.__setattr__(self, "intersample_extra", tuple(self.intersample_extra))
-        if len(self.u_extra) != len(self.intersample_extra):
-            raise ValueError("u_extra and intersample_extra must have one entry per extra input")
-        object.__setattr__(self, "delay_extra", tuple(float(d) for d in self.delay_extra))
-        if self.delay_extra and len(self.delay_extra) != len(self.u_extra):
-            raise ValueError("delay_extra must be empty or have one entry per extra input")
-        if self.rows is not None:
-            r = np.array(self.rows, dtype=np.int64)
+    def __init__(
+        self, dt, inputs, y, intersamples, rows=None, max_shift: float = 0.0, delays=(), *,
+        delay=None,
+    ) -> None:  # fmt: skip
+        ins = tuple(readonly(v) for v in _each_input(inputs))
+        hows = (intersamples,) * len(ins) if isinstance(intersamples, str) else tuple(intersamples)
+        if len(hows) != len(ins):
+            raise ValueError("intersamples must have one entry per input")
+        taus = (delays,) if np.ndim(delays) == 0 else tuple(delays)
+        if delay is not None:
+            taus = (float(delay), *taus[1:])
+        if len(taus) > len(ins):
+            raise ValueError(f"delays has {len(taus)} entries for {len(ins)} input(s)")
+        taus = tuple(float(d) for d in taus) + (0.0,) * (len(ins) - len(taus))
+        if rows is not None:
+            r = np.array(rows, dtype=np.int64)
             r.setflags(write=False)
-            object.__setattr__(self, "rows", r)
+            rows = r
+        for k, v in (("dt", dt), ("inputs", ins), ("y", readonly(y)), ("intersamples", hows),
+                     ("rows", rows), ("max_shift", max_shift), ("delays", taus)):  # fmt: skip
+            object.__setattr__(self, k, v)
+
+    @property
+    def u(self) -> np.ndarray:
+        """The first input on the grid."""
+        return self.inputs[0]
+
+    @property
+    def intersample(self) -> str:
+        """The first input's inter-sample assumption."""
+        return self.intersamples[0]
+
+    @property
+    def delay(self) -> float:
+        """The first input's dead time τ in s."""
+        return self.delays[0]
 
     @property
     def n_inputs(self) -> int:
-        return 1 + len(self.u_extra)
-
-    @property
-    def inputs(self) -> tuple[np.ndarray, ...]:
-        """Every input on the grid, ``u`` first."""
-        return (self.u, *self.u_extra)
-
-    @property
-    def intersamples(self) -> tuple[str, ...]:
-        """Every input's inter-sample assumption, ``intersample`` first."""
-        return (self.intersample, *self.intersample_extra)
-
-    @property
-    def delays(self) -> tuple[float, ...]:
-        """Every input's dead time τ_i in s, ``delay`` first."""
-        return (self.delay, *(self.delay_extra or (0.0,) * len(self.u_extra)))
+        return len(self.inputs)
 
     @property
     def n_grid(self) -> int:
@@ -501,24 +523,12 @@ class Grid:
         """The grid up to and including the sample ``n_samples - 1`` (an estimation part)."""
         if self.rows is None:
             k = int(n_samples)
-            extra = tuple(v[:k] for v in self.u_extra)
-            return Grid(
-                self.dt, self.u[:k], self.y[:k], self.intersample, None, 0.0, extra,
-                self.intersample_extra, self.delay, self.delay_extra,
-            )  # fmt: skip
+            return Grid(self.dt, tuple(v[:k] for v in self.inputs), self.y[:k],
+                        self.intersamples, None, 0.0, self.delays)  # fmt: skip
         end = int(self.rows[n_samples - 1]) + 1
-        return Grid(
-            self.dt,
-            self.u[:end],
-            self.y[:end],
-            self.intersample,
-            self.rows[:n_samples],
-            self.max_shift,
-            tuple(v[:end] for v in self.u_extra),
-            self.intersample_extra,
-            self.delay,
-            self.delay_extra,
-        )
+        return Grid(self.dt, tuple(v[:end] for v in self.inputs), self.y[:end],
+                    self.intersamples, self.rows[:n_samples], self.max_shift,
+                    self.delays)  # fmt: skip
 
     def with_delay(self, delay: float) -> Grid:
         """The same data with u's dead time (the other inputs' kept).
@@ -549,18 +559,7 @@ class Grid:
         d = tuple(float(v) for v in delays)
         if len(d) != self.n_inputs:
             raise ValueError(f"delays must have {self.n_inputs} entries, got {len(d)}")
-        return Grid(
-            self.dt,
-            self.u,
-            self.y,
-            self.intersample,
-            self.rows,
-            self.max_shift,
-            self.u_extra,
-            self.intersample_extra,
-            d[0],
-            d[1:] if any(d[1:]) else (),
-        )
+        return Grid(self.dt, self.inputs, self.y, self.intersamples, self.rows, self.max_shift, d)
 
 
 @dataclass(frozen=True)
@@ -572,7 +571,9 @@ class Filtered:
     spec, structure, dt, intersample (of u; y is linear)
     target : (N,) y for svf, ȳ = p^{nα}y/H for gpmf
     y_cols : (N, n) p^{kα}y/F (svf) or -p^{kα}y/H (gpmf), k = n-1 … 0
-    u_cols : (N, m) p^{kα}u/F or p^{kα}u/H, k = m-1 … 0
+    input_cols : tuple of (N, m_i) arrays: every input's p^{kα}u_i/F or p^{kα}u_i/H,
+        k = m_i-1 … 0, each filtered with its own inter-sample assumption and dead time
+        (``u_cols`` the first input's)
     noise_hat : (N, n) hat responses of p^{kα}/F (or /H), k = n-1 … 0: the exact kernels with
         which a noise estimate v̂ (linear between samples) is filtered, Σ_{j≤k} v̂_j H(t_k - t_j)
         plus v̂_0 times ``noise_hat_first`` (the first sample's half hat)
@@ -583,8 +584,6 @@ class Filtered:
     rows : grid indices of the samples the regression uses (None: all)
     step_col : (N,) or None: s^{-1}/F, the response of 1/F to a unit step at t0 (with the
         ``ic_cols``, the regressors of a constant rest level y0, u0)
-    u_extra_cols : tuple of (N, m_i) arrays: the columns of the second, third … inputs, each
-        filtered with its own inter-sample assumption (empty for one input)
     step_u_cols : tuple of (N, m_i) arrays or None, one per input: that input's columns for a
         unit step at t0 delayed by its dead time τ_i > 0 (u0 estimated with a delay: the
         level's own columns, not y0's); None for an undelayed input, empty without levels
@@ -598,28 +597,32 @@ class Filtered:
     intersample: str
     target: np.ndarray
     y_cols: np.ndarray
-    u_cols: np.ndarray
+    input_cols: tuple[np.ndarray, ...]
     noise_hat: np.ndarray
     noise_hat_first: np.ndarray
     filter_den: np.ndarray
     ic_cols: np.ndarray | None = None
     rows: np.ndarray | None = None
     step_col: np.ndarray | None = None
-    u_extra_cols: tuple[np.ndarray, ...] = ()
     step_u_cols: tuple[np.ndarray | None, ...] = ()
     delays: tuple[float, ...] = ()  # every input's dead time τ_i (s) the columns were made with
 
     def __post_init__(self) -> None:
-        for name in ("target", "y_cols", "u_cols", "noise_hat", "noise_hat_first", "filter_den"):
+        for name in ("target", "y_cols", "noise_hat", "noise_hat_first", "filter_den"):
             object.__setattr__(self, name, readonly(getattr(self, name)))
         if self.ic_cols is not None:
             object.__setattr__(self, "ic_cols", readonly(self.ic_cols))
-        object.__setattr__(self, "u_extra_cols", tuple(readonly(c) for c in self.u_extra_cols))
+        object.__setattr__(self, "input_cols", tuple(readonly(c) for c in self.input_cols))
+
+    @property
+    def u_cols(self) -> np.ndarray:
+        """The first input's columns (one input's p^{kα}u/F)."""
+        return self.input_cols[0]
 
     @property
     def regressors(self) -> np.ndarray:
-        """Φ = [y_cols, u_cols, u_extra_cols…], shape (N, n + Σ m_i)."""
-        return np.hstack([self.y_cols, self.u_cols, *self.u_extra_cols])
+        """Φ = [y_cols, every input's columns], shape (N, n + Σ m_i)."""
+        return np.hstack([self.y_cols, *self.input_cols])
 
     def design(self, ic: bool = False) -> tuple[np.ndarray, np.ndarray]:
         """(Φ, z) at the regression's samples, with the x(0) columns appended when ``ic``."""

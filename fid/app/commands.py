@@ -492,7 +492,7 @@ def predict_signals(run, signals: Signals, *, method: str | None = None, ic: boo
             y_hat = predict_output(models, grid, delay=est.delays, u0=est.u0s, y0=est.y0)
     _check_finite_prediction(est.method, np.asarray(signals.t), y_hat)
     cols = {"t": np.asarray(signals.t), "u": np.asarray(signals.u)}
-    cols |= {f"u{i}": np.asarray(v) for i, v in enumerate(signals.u_extra, start=2)}
+    cols |= {f"u{i}": np.asarray(v) for i, v in enumerate(signals.inputs[1:], start=2)}
     cols["y_hat"] = y_hat
     fp = None
     if has_y:

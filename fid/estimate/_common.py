@@ -313,8 +313,9 @@ def predict(est: Estimate, grid) -> np.ndarray | None:
     if not G.is_stable():
         return None
     y = simulate(G, grid.u, grid.dt, x0=est.x0, intersample=grid.intersample, delay=est.delay).y
-    extra = zip(est.models[1:], grid.u_extra, grid.intersample_extra, est.delays[1:], strict=True)
-    for Gi, ui, si, di in extra:
+    others = zip(est.models[1:], grid.inputs[1:], grid.intersamples[1:], est.delays[1:],
+                 strict=True)  # fmt: skip
+    for Gi, ui, si, di in others:
         y = y + simulate(Gi, ui, grid.dt, intersample=si, delay=di).y
     return y
 

@@ -231,14 +231,14 @@ def load_mcap(
         "u": {"topic": su.topic, "field": su.field, "encoding": su.encoding, "schema": su.schema},
         **(
             {
-                "u_extra": [
+                "inputs": [  # every input (``u`` is the first's)
                     {
                         "topic": si.topic,
                         "field": si.field,
                         "encoding": si.encoding,
                         "schema": si.schema,
                     }
-                    for si in sus[1:]
+                    for si in sus
                 ]
             }
             if len(sus) > 1
@@ -253,15 +253,14 @@ def load_mcap(
     }
     return Signals(
         t=rel,
-        u=uu,
+        u=tuple(uus) if len(uus) > 1 else uu,
         y=yy,
         names={"t": _TIME_NAMES[time], "u": name_u, "y": name_y},
         source=Source(str(path), file_sha256(path), "mcap", selection),
         dt=dt,
         t0=float(t_ns[0]) / 1e9,
         notes=tuple(notes),
-        u_extra=tuple(uus[1:]),
-        u_extra_names=tuple(names_u[1:]),
+        input_names=tuple(names_u),
     )
 
 

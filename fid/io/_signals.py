@@ -88,8 +88,8 @@ def load_table(
         A ``.csv``, ``.parquet`` or ``.pq`` file.
     t_col, u_col, y_col : str
         The columns of time (s), input and output; ``y_col`` None for an input-only file.
-        ``u_col`` may name several inputs, ``"a,b"`` or a list (the first is ``Signals.u``,
-        the others ``Signals.u_extra``).
+        ``u_col`` may name several inputs, ``"a,b"`` or a list (``Signals.inputs``, in order;
+        ``Signals.u`` is the first).
     dt : float, optional
         The sampling interval in s of a file without a time column: t_k = k·dt (``t_col``
         is then not read).
@@ -144,7 +144,7 @@ def load_table(
     rel = t - t0
     return Signals(
         t=rel,
-        u=cols[u_cols[0]],
+        u=tuple(cols[c] for c in u_cols),
         y=cols[y_col] if y_col else None,
         names={"t": t_col, "u": u_cols[0], "y": y_col},
         source=Source(str(path), file_sha256(path), fmt),
@@ -152,8 +152,7 @@ def load_table(
         t0=t0,
         notes=notes,
         truth=SimulatedTruth.from_meta(read_metadata(path)),
-        u_extra=tuple(cols[c] for c in u_cols[1:]),
-        u_extra_names=u_cols[1:],
+        input_names=tuple(u_cols),
     )
 
 

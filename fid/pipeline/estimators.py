@@ -247,24 +247,24 @@ def _residual_test(est: Estimate, sc: Score, plan: RunPlan):
     from ..validation import residual_test
 
     y, u, k = np.asarray(plan.signals.y), np.asarray(plan.signals.u), plan.n_estimation
-    more = plan.signals.u_extra  # several inputs: the first one is the test's u
+    more = plan.signals.inputs[1:]  # several inputs: the first one is the test's u
     if sc.y_hat_validation is not None and plan.validation_signals is not None:
         v = plan.validation_signals
         e, uu = np.asarray(v.y) - sc.y_hat_validation, np.asarray(v.u)
-        more = v.u_extra
+        more = v.inputs[1:]
     elif plan.held_out:
         e, uu = y[k:] - sc.y_hat[k:], u[k:]
         more = tuple(np.asarray(x)[k:] for x in more)
     else:
         e, uu = y - sc.y_hat, u
     # one input: "u"; several: the first one's name (the test's u is the first input)
-    name = plan.signals.input_names[0] if plan.signals.u_extra_names else "u"
+    name = plan.signals.input_names[0] if plan.signals.n_inputs > 1 else "u"
     try:
         test = residual_test(e, uu, input_name=name)
     except FidError as exc:
         return None, [f"{est.method}: no residual test — {exc}"]
     notes = []
-    for name, ui in zip(plan.signals.u_extra_names, more, strict=False):
+    for name, ui in zip(plan.signals.input_names[1:], more, strict=False):
         try:
             other = residual_test(e, np.asarray(ui))
         except FidError:

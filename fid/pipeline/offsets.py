@@ -179,12 +179,13 @@ class OperatingPoint:
 
     def deviations(self, signals: Signals) -> Signals:
         """``signals`` with the known levels subtracted (the same object when all are 0)."""
-        others = tuple(self.u0_others) + (0.0,) * (len(signals.u_extra) - len(self.u0_others))
-        if self.u0 == 0 and self.y0 == 0 and not any(others):
+        levels = (self.u0, *self.u0_others)
+        levels = levels + (0.0,) * (signals.n_inputs - len(levels))
+        if self.y0 == 0 and not any(levels):
             return signals
         y = None if signals.y is None else np.asarray(signals.y) - self.y0
-        extra = tuple(np.asarray(u) - v for u, v in zip(signals.u_extra, others, strict=True))
-        return replace(signals, u=np.asarray(signals.u) - self.u0, y=y, u_extra=extra)
+        ins = tuple(np.asarray(u) - v for u, v in zip(signals.inputs, levels, strict=True))
+        return replace(signals, inputs=ins, y=y)
 
     def levels(self, est: Estimate) -> tuple[float, float]:
         """(u0, y0) of ``est``: its estimates where it has them, else the known levels."""

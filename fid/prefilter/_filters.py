@@ -124,24 +124,22 @@ def prefilter(
         Non-uniform sampling passed as Signals (make a Grid first), or an unknown
         ``intersample``.
     """
+    k = signals.n_inputs
     if isinstance(signals, Signals):
         dt, sample_rows = require_uniform(signals), None
-        extra = tuple(
-            zip(signals.u_extra, per_input(intersample, signals.n_inputs)[1:], strict=True)
-        )
-    else:
+        hows, taus = per_input(intersample, k), (0.0,) * k
+    else:  # a Grid carries every input's inter-sample assumption and dead time
         dt, sample_rows = signals.dt, signals.rows
-        extra = tuple(zip(signals.u_extra, signals.intersample_extra, strict=True))
-    intersample = per_input(intersample, 1 + len(extra))[0]
-    for how in [intersample] + [h for _, h in extra]:
+        hows, taus = signals.intersamples, signals.delays
+    intersample = hows[0]
+    for how in hows:
         if how not in INTERSAMPLE:
             raise DataError(f"intersample must be one of {', '.join(INTERSAMPLE)}, got {how!r}")
-    if len(extra) != structure.n_inputs - 1:
-        raise DataError(
-            f"the model has {structure.n_inputs} inputs (one m each) and the data {1 + len(extra)}"
-        )
-    n, m, alpha = structure.n, structure.m, structure.alpha
-    y, u = np.asarray(signals.y), np.asarray(signals.u)
+    if k != structure.n_inputs:
+        raise DataError(f"the model has {structure.n_inputs} inputs (one m each) and the data {k}")
+    every = tuple(zip(signals.inputs, hows, structure.ms, taus, strict=True))
+    n, alpha = structure.n, structure.alpha
+    y = np.asarray(signals.y)
     den = spec.denominator(n)
     q = den.size - 1
     # gpmf needs p^{nα}y/H as the target, a direct term (m = n + 1) p^{nα}u/F (biproper)
@@ -152,13 +150,9 @@ def prefilter(
     # every array below is new (or a view of one) and handed over to Filtered without a copy
     # (svf: y needs only λ^{n-1} … λ^0)
     fy = handover(bank.apply(y, "foh", slice(None) if spec.kind == "gpmf" else rows))
-    delay = float(getattr(signals, "delay", 0.0))  # a Grid's dead time of u
-    u_cols = handover(  # the m used
-        bank.apply(u, intersample, slice(first + n - m, first + n), delay=delay)
-    )
-    u_extra_cols = tuple(
+    input_cols = tuple(  # each input's m used, its own inter-sample assumption and τ_i
         handover(bank.apply(np.asarray(ui), how, slice(first + n - mi, first + n), delay=di))
-        for (ui, how), mi, di in zip(extra, structure.ms[1:], _delays_extra(signals), strict=True)
+        for ui, how, mi, di in every
     )
     if spec.kind == "svf":
         target, y_cols = handover(y.copy()), fy
@@ -170,15 +164,13 @@ def prefilter(
     # (each delayed input's own, through its numerator's rows)
     step_u_cols: tuple[np.ndarray | None, ...] = ()
     if offsets:
-        others = zip(extra, structure.ms[1:], _delays_extra(signals), strict=True)
-        every = [(intersample, m, delay)] + [(how, mi, di) for (_, how), mi, di in others]
         step_u_cols = tuple(
             handover(
                 bank.apply(np.ones(y.size), how, slice(first + n - mi, first + n), delay=di)
             )  # fmt: skip
             if di
             else None
-            for how, mi, di in every
+            for _, how, mi, di in every
         )
     return Filtered(
         spec=spec,
@@ -187,16 +179,15 @@ def prefilter(
         intersample=intersample,
         target=target,
         y_cols=y_cols,
-        u_cols=u_cols,
+        input_cols=input_cols,
         noise_hat=handover(bank.hat)[:, rows],
         noise_hat_first=handover(bank.hat_first)[:, rows],
         filter_den=den,
         ic_cols=ic_cols,
         rows=sample_rows,
         step_col=step_col,
-        u_extra_cols=u_extra_cols,
         step_u_cols=step_u_cols,
-        delays=(delay, *_delays_extra(signals)),
+        delays=tuple(float(d) for d in taus),
     )
 
 
@@ -236,11 +227,10 @@ def make_grid(signals: Signals, intersample: str = "zoh") -> Grid:
         The log has gaps so long that the grid would be unreasonably large, or two samples
         closer than h/2 (they would share a grid point).
     """
-    u, y = np.asarray(signals.u), np.asarray(signals.y)
+    y = np.asarray(signals.y)
     hows = per_input(intersample, signals.n_inputs)
-    intersample = hows[0]
     if signals.dt is not None:
-        return Grid(signals.dt, u, y, intersample, None, 0.0, signals.u_extra, hows[1:])
+        return Grid(signals.dt, signals.inputs, y, hows)
     t = np.asarray(signals.t) - signals.t[0]
     d = np.diff(t)
     h = float(np.median(d)) / GRID_OVERSAMPLE
@@ -266,11 +256,10 @@ def make_grid(signals: Signals, intersample: str = "zoh") -> Grid:
             return np.asarray(v)[np.searchsorted(rows, g, side="right") - 1]
         return np.interp(g, rows, v)
 
-    ug = on_grid(u, intersample)
-    extra = tuple(on_grid(v, how) for v, how in zip(signals.u_extra, hows[1:], strict=True))
+    ins = tuple(on_grid(v, how) for v, how in zip(signals.inputs, hows, strict=True))
     yg = np.interp(g, rows, y)
     shift = float(np.max(np.abs(rows * h - t)))
-    return Grid(h, ug, yg, intersample, rows, shift, extra, hows[1:])
+    return Grid(h, ins, yg, hows, rows, shift)
 
 
 def describe_grid(signals: Signals, grid: Grid) -> str | None:
@@ -298,9 +287,3 @@ def describe_grid(signals: Signals, grid: Grid) -> str | None:
         f"{grid.n_samples} samples, each time rounded to the grid by at most "
         f"{grid.max_shift:.3g} s); estimates, fits and residuals use only the original samples"
     )
-
-
-def _delays_extra(signals) -> tuple[float, ...]:
-    """The dead times of the second, third … inputs (a Grid's; zero for Signals)."""
-    k = len(getattr(signals, "u_extra", ()))
-    return tuple(getattr(signals, "delays", (0.0,) * (k + 1))[1:])

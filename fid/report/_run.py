@@ -192,7 +192,7 @@ def _truth(rec) -> dict | None:
     out: dict[str, float | list[float]] = {"alpha": float(model["alpha"])} if searched else {}
     out.update({f"a{i + 1}": float(v) for i, v in enumerate(den[1:])})
     out.update({f"b{j + 1}": float(v) for j, v in enumerate(num)})
-    for i, (b, m) in enumerate(zip(truth.num_extra, st.ms[1:], strict=False), start=2):
+    for i, (b, m) in enumerate(zip(truth.nums[1:], st.ms[1:], strict=False), start=2):
         if len(b) <= m:  # several inputs: b1_u2 …, zero-padded to the fitted m like b
             out.update(
                 {f"b{j + 1}_u{i}": float(v) for j, v in enumerate([0.0] * (m - len(b)) + list(b))}
@@ -209,7 +209,7 @@ def signals_columns(rec) -> dict:
     """The columns of signals.parquet (documented in docs/formats.md)."""
     s = rec.signals
     cols = {"t": np.asarray(s.t), "u": np.asarray(s.u), "y": np.asarray(s.y)}
-    for i, v in enumerate(s.u_extra, start=2):  # several inputs: u is the first
+    for i, v in enumerate(s.inputs[1:], start=2):  # several inputs: u is the first
         cols[f"u{i}"] = np.asarray(v)
     for m, r in rec.results.items():
         if r.y_hat is not None:

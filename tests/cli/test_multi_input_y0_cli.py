@@ -22,7 +22,7 @@ COLS = ("--u-col", "u1,u2", "--y-col", "y")
 def _log(tmp_path):
     s = _signals(0.4, TAUS)
     log = tmp_path / "log.csv"
-    pd.DataFrame({"t": s.t, "u1": s.u, "u2": s.u_extra[0], "y": s.y}).to_csv(log, index=False)
+    pd.DataFrame({"t": s.t, "u1": s.u, "u2": s.inputs[1], "y": s.y}).to_csv(log, index=False)
     return log, np.asarray(s.y)
 
 
@@ -52,7 +52,7 @@ def test_fit_predict_report_with_both_levels_estimated(fid, tmp_path):
     # report has a column for the second input's level
     s = two_input_log(TAUS, u0=0.4, y0=Y0, u0_2=-1.3)
     log = tmp_path / "log.csv"
-    pd.DataFrame({"t": s.t, "u1": s.u, "u2": s.u_extra[0], "y": s.y}).to_csv(log, index=False)
+    pd.DataFrame({"t": s.t, "u1": s.u, "u2": s.inputs[1], "y": s.y}).to_csv(log, index=False)
     run = tmp_path / "run"
     r = fid("fit", log, "-o", run, *STRUCT, *COLS, "--delay", ",".join(map(str, TAUS)),
             "--u0", "estimate", "--y0", "estimate", "--method", "srivc,oe", "--quiet")  # fmt: skip
@@ -86,7 +86,7 @@ def test_export_of_two_inputs(fid, tmp_path):
 
     s = two_input_log(TAUS, u0=0.4, y0=Y0, u0_2=-1.3)
     log = tmp_path / "log.csv"
-    pd.DataFrame({"t": s.t, "u1": s.u, "u2": s.u_extra[0], "y": s.y}).to_csv(log, index=False)
+    pd.DataFrame({"t": s.t, "u1": s.u, "u2": s.inputs[1], "y": s.y}).to_csv(log, index=False)
     run = tmp_path / "run"
     r = fid("fit", log, "-o", run, *STRUCT, *COLS, "--delay", ",".join(map(str, TAUS)),
             "--u0", "estimate", "--y0", "estimate", "--method", "srivc", "--quiet")  # fmt: skip

@@ -85,7 +85,7 @@ def test_fit_mcap_repeated_u(fid, logs, tmp_path):
     doc, _ = read_run(out)
     _check_model(doc)
     assert [i["name"] for i in doc["model"]["inputs"]] == ["/u1:data", "/u2:data"]
-    assert doc["input"]["selection"]["u_extra"][0]["topic"] == "/u2"
+    assert [i["topic"] for i in doc["input"]["selection"]["inputs"]] == ["/u1", "/u2"]
 
 
 def test_fit_ros2_mcap_stamped_inputs(fid, logs, tmp_path):
@@ -121,7 +121,7 @@ def test_library_load_several_inputs(logs):
     s = fidlib.load(logs / "two.parquet", u_col="u1,u2")
     assert s.n_inputs == 2 and s.input_names == ("u1", "u2")
     m = fidlib.load(logs / "two.mcap", u=["/u1", "/u2"], y="/y")
-    np.testing.assert_array_equal(m.u_extra[0], s.u_extra[0])
+    np.testing.assert_array_equal(m.inputs[1], s.inputs[1])
 
 
 def test_reports_summary_predict_and_export(fid, logs, tmp_path):

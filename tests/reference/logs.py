@@ -60,8 +60,8 @@ def two_input_log(
     if noise:
         y = y + noise * np.random.default_rng(seed).standard_normal(N)
     return Signals(
-        t=t, u=u0 + e1, y=y, names={"t": "t", "u": "u1", "y": "y"},
-        source=Source("mem", "0", "csv"), dt=dt, u_extra=(u0_2 + u2,), u_extra_names=("u2",),
+        t=t, u=(u0 + e1, u0_2 + u2), y=y, names={"t": "t", "u": "u1", "y": "y"},
+        source=Source("mem", "0", "csv"), dt=dt, input_names=("u1", "u2"),
     )  # fmt: skip
 
 
@@ -84,8 +84,8 @@ def nonuniform_two_input_log(taus=(0.0, 0.0)):
     u2_g = np.interp(g, rows, u2_s)
     y_g = _two_input_response(u1_g, u2_g, h, ("zoh", "foh"), taus)
     return Signals(
-        t=t[rows], u=u1_s, y=y_g[rows], names={"t": "t", "u": "u1", "y": "y"},
-        source=Source("mem", "0", "csv"), dt=None, u_extra=(u2_s,), u_extra_names=("u2",),
+        t=t[rows], u=(u1_s, u2_s), y=y_g[rows], names={"t": "t", "u": "u1", "y": "y"},
+        source=Source("mem", "0", "csv"), dt=None, input_names=("u1", "u2"),
     )  # fmt: skip
 
 

@@ -53,7 +53,7 @@ def structure(G):
 @pytest.mark.parametrize("name", MODELS)
 def test_srivc_and_oe_recover_a_biproper_model_exactly(name):
     G = MODELS[name]
-    g = Grid(DT, PRBS, simulate(G, PRBS, DT).y, "zoh", None, 0.0, (), ())
+    g = Grid(DT, PRBS, simulate(G, PRBS, DT).y, "zoh")
     st = structure(G)
     ls = least_squares(prefilter(g, st, FilterSpec("svf", omega=1.0)))
     assert 1e-4 < rel_err(ls, G) < 0.1  # the held input's jumps in y: biased, but a start
@@ -76,7 +76,7 @@ def test_srivc_and_oe_recover_x0_and_the_rest_levels_with_a_direct_term(name, fl
     u0 = 0.4 if flags.get("u0") else 0.0
     u = PRBS + u0  # the plant at rest at (u0, y0) before t0
     y = y0 + simulate(G, u - u0, DT, x0=x0).y
-    g = Grid(DT, u, y, "zoh", None, 0.0, (), ())
+    g = Grid(DT, u, y, "zoh")
     f = prefilter(g, st, FilterSpec("svf", omega=1.0), ic=True, offsets=True)
     ls = least_squares(f, **flags)
     s = srivc(g, st, ls.a, ls.b, x0_start=ls.x0, offsets_start=(ls.u0, ls.y0), **flags)
@@ -99,7 +99,7 @@ def test_the_regressions_recover_a_biproper_model_to_the_interpolation_of_y(name
     G = MODELS[name]
     tt = DT * np.arange(int(40 / DT) + 1)
     u = smooth(tt)
-    g = Grid(DT, u, simulate(G, u, DT, intersample="foh").y, "foh", None, 0.0, (), ())
+    g = Grid(DT, u, simulate(G, u, DT, intersample="foh").y, "foh")
     spec = FilterSpec(kind, omega=1.0, kappa=G.n if kind == "gpmf" else None)
     f = prefilter(g, structure(G), spec, intersample="foh")
     assert f.u_cols.shape[1] == G.n + 1  # p^{nα}u/F, the direct term's column
@@ -116,7 +116,7 @@ def test_ls_reads_both_rest_levels_off_a_biproper_regression():
     tt = DT * np.arange(int(40 / DT) + 1)
     u = 0.4 + smooth(tt)
     y = 1.7 + simulate(G, u - 0.4, DT, intersample="foh").y
-    g = Grid(DT, u, y, "foh", None, 0.0, (), ())
+    g = Grid(DT, u, y, "foh")
     f = prefilter(g, structure(G), FilterSpec("svf", omega=1.0), offsets=True, intersample="foh")
     e = least_squares(f, y0=True, u0=True)
     assert rel_err(e, G) <= 5e-4
@@ -126,7 +126,7 @@ def test_ls_reads_both_rest_levels_off_a_biproper_regression():
 def test_a_step_at_t0_does_not_determine_y0_with_a_direct_term():
     G = MODELS["n1"]
     u = np.ones(N)
-    g = Grid(DT, u, 1.0 + simulate(G, u, DT).y, "zoh", None, 0.0, (), ())
+    g = Grid(DT, u, 1.0 + simulate(G, u, DT).y, "zoh")
     f = prefilter(g, structure(G), FilterSpec("svf", omega=1.0), offsets=True)
     with pytest.raises(IdentifiabilityError, match="does not determine y0 with a direct term"):
         least_squares(f, y0=True)
@@ -137,7 +137,7 @@ def test_oe_refines_a_sub_sample_dead_time_of_a_biproper_model():
     G = MODELS["n2"]
     u = smooth(t)
     tau = 0.237
-    g = Grid(DT, u, simulate(G, u, DT, intersample="foh", delay=tau).y, "foh", None, 0.0, (), ())
+    g = Grid(DT, u, simulate(G, u, DT, intersample="foh", delay=tau).y, "foh")
     st = structure(G)
     o = output_error(g.with_delay(0.2), st, G.a * 1.05, G.b * 0.95, delay_free=True)
     assert rel_err(o, G) <= 1e-7 and o.delay == pytest.approx(tau, abs=1e-8)
@@ -188,7 +188,7 @@ def test_standard_errors_of_a_noisy_biproper_fit_cover_the_truth(name):
     # error at most 1 % of it (measured over 4 seeds: |error| ≤ 1.7σ, the direct term ≤ 0.09 %)
     G = MODELS[name]
     y = simulate(G, PRBS, DT).y + 0.01 * np.random.default_rng(11).standard_normal(N)
-    g = Grid(DT, PRBS, y, "zoh", None, 0.0, (), ())
+    g = Grid(DT, PRBS, y, "zoh")
     st = structure(G)
     ls = least_squares(prefilter(g, st, FilterSpec("svf", omega=1.0)))
     s = srivc(g, st, ls.a, ls.b)

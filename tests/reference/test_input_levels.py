@@ -85,9 +85,9 @@ def test_standard_errors_cover_noise():
     # chance per level and method for a Gaussian), and the errors are of the noise's scale
     sig = two_input_log(TAUS, u0=U0, y0=Y0, u0_2=U0_2)
     rng = np.random.default_rng(17)
-    noisy = Signals(t=sig.t, u=sig.u, y=np.asarray(sig.y) + 0.05 * rng.standard_normal(sig.t.size),
-                    names=sig.names, source=sig.source, dt=sig.dt, u_extra=sig.u_extra,
-                    u_extra_names=sig.u_extra_names)  # fmt: skip
+    noisy = Signals(t=sig.t, y=np.asarray(sig.y) + 0.05 * rng.standard_normal(sig.t.size),
+                    names=sig.names, source=sig.source, dt=sig.dt,
+                    input_names=sig.input_names, inputs=sig.inputs)  # fmt: skip
     rec = fit_run(noisy, _spec(TAUS, u0="estimate", y0="estimate", methods="srivc,oe"))
     for m in ("srivc", "oe"):
         est = rec.results[m].estimate

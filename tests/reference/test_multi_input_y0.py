@@ -79,9 +79,9 @@ def test_y0_standard_error_covers_noise():
     # 4 σ̂ (a 6e-5 chance per method for a Gaussian) and σ̂ is of the noise's order / √N scale
     sig = _signals(0.4, TAUS)
     rng = np.random.default_rng(11)
-    noisy = Signals(t=sig.t, u=sig.u, y=np.asarray(sig.y) + 0.05 * rng.standard_normal(N),
-                    names=sig.names, source=sig.source, dt=DT, u_extra=sig.u_extra,
-                    u_extra_names=sig.u_extra_names)  # fmt: skip
+    noisy = Signals(t=sig.t, y=np.asarray(sig.y) + 0.05 * rng.standard_normal(N),
+                    names=sig.names, source=sig.source, dt=DT,
+                    input_names=sig.input_names, inputs=sig.inputs)  # fmt: skip
     spec = build_spec(alpha=ALPHA, n=2, m="2,1", intersample="zoh,foh", methods="srivc,oe",
                       delay=",".join(map(str, TAUS)), u0="0.4,0", y0="estimate")  # fmt: skip
     rec = fit_run(noisy, spec)

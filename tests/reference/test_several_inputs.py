@@ -32,7 +32,7 @@ DT, N = 0.01, 3001
 
 def _inputs():
     s = two_input_log()
-    return s.t, s.u, s.u_extra[0]
+    return s.t, s.u, s.inputs[1]
 
 
 def _signals(y_noise=0.0, seed=0, hows=("zoh", "foh")):
