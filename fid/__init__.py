@@ -8,6 +8,7 @@ access, so that ``import fid; fid.prefilter.prefilter(...)`` works.
 
 from __future__ import annotations
 
+from ._lazy import lazy_exports
 from ._version import __version__
 
 _EXPORTS = {
@@ -90,17 +91,7 @@ _SUBMODULES = (
 __all__ = ["__version__", *sorted(_EXPORTS)]
 
 
-def __getattr__(name: str):
-    import importlib
-
-    if name in _SUBMODULES:
-        return importlib.import_module(f"fid.{name}")
-    mod = _EXPORTS.get(name)
-    if mod is None:
-        raise AttributeError(f"module 'fid' has no attribute {name!r}")
-    value = getattr(importlib.import_module(mod), name)
-    globals()[name] = value
-    return value
+__getattr__ = lazy_exports(__name__, _EXPORTS, _SUBMODULES)[0]
 
 
 def __dir__():

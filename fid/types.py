@@ -16,7 +16,7 @@ import numpy as np
 from .errors import SpecError
 from .fractional._tf import check_alpha
 
-if TYPE_CHECKING:  # annotations only: types is the floor and imports nothing of fid above it
+if TYPE_CHECKING:  # annotations only; types imports only the layers below it (test_layering.py)
     from .fractional import CommensurateTF
     from .validation import ResidualTest
 

@@ -12,7 +12,7 @@ The names below load lazily, so that ``import fid.pipeline`` does not import the
 
 from __future__ import annotations
 
-import importlib
+from .._lazy import lazy_exports
 
 _EXPORTS = {
     "Progress": "clock",
@@ -50,14 +50,4 @@ _EXPORTS = {
 __all__ = sorted(_EXPORTS)
 
 
-def __getattr__(name: str):
-    mod = _EXPORTS.get(name)
-    if mod is None:
-        raise AttributeError(f"module 'fid.pipeline' has no attribute {name!r}")
-    value = getattr(importlib.import_module(mod if "." in mod else f"fid.pipeline.{mod}"), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__():
-    return __all__
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS)

@@ -18,7 +18,7 @@ import fid
 
 #: bottom first; a unit may import its own layer's units and lower ones only
 LAYERS: tuple[tuple[str, ...], ...] = (
-    ("_version", "errors", "limits"),  # the floor: version, the error model, the bounds
+    ("_version", "_lazy", "errors", "limits"),  # the floor: version, the error model, the bounds
     ("fractional", "spectra", "rational", "excitation", "inputs", "validation"),  # maths
     ("frequency", "types"),  # the typed results that flow between the stages
     ("model", "io", "prefilter", "estimate", "observe", "predict"),  # readers, the stages
