@@ -218,7 +218,6 @@ def srivc(
     u0 = flags_in[0]
     which = [i for i, f in enumerate(flags_in) if f]
     u0_hats = list(start_levels(offsets_start[0], len(ms)))
-    u0_hat = u0_hats[0]
     y0_hat = 0.0 if offsets_start[1] is None else float(offsets_start[1])
     offsets = ([y0_hat] if y0 else []) + [u0_hats[i] for i in which]
     levels = y0 or bool(which)
@@ -323,7 +322,7 @@ def srivc(
         elif levels:  # [a; b; c] → [a; b; (x0); (y0); (u0)]
             m = ms[0]
 
-            def physical(th, keep=keep, U=U, at=(y0_hat, u0_hat), m=m):
+            def physical(th, keep=keep, U=U, at=(y0_hat, u0_hats[0]), m=m):
                 # the other inputs' b (th[n + m : n + nb]) pass through; the level is y's
                 b_, x0_, yy, uu = map_levels(th[:n], th[n : n + m], th[n + nb :], keep, n, m,
                                              U=U, **flags)  # fmt: skip
@@ -346,7 +345,6 @@ def srivc(
             y0_hat, k = float(theta[k]), k + 1
         for j, i in enumerate(which):
             u0_hats[i] = float(theta[k + j])
-        u0_hat = u0_hats[0]
         a, moved = stabilise(a_new, alpha)
         if moved:
             notes.append(

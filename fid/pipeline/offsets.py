@@ -33,7 +33,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..errors import IdentifiabilityError
-from ..types import Signals, level_name
+from ..types import Signals
 from .rest import StartEvidence
 
 if TYPE_CHECKING:
@@ -198,11 +198,8 @@ class OperatingPoint:
         the estimate's level less the known one for the first input, its estimate for each
         other input whose level it estimated, 0 for the rest."""
         u0, _ = self.levels(est)
-        out = [u0 - self.u0]
-        fitted = est.u0s
-        for i in range(1, est.n_inputs):
-            out.append(fitted[i] if level_name(i) in est.theta_names else 0.0)
-        return tuple(out)
+        others = est.estimated_u0s[1:]
+        return (u0 - self.u0, *(0.0 if v is None else v for v in others))
 
     def complete(self, est: Estimate) -> Estimate:
         """``est`` with the known levels filled in where it did not estimate them (every
@@ -212,10 +209,8 @@ class OperatingPoint:
             return replace(est, u0=u0, y0=y0)
         known = (self.u0, *self.u0_others)
         known = known + (0.0,) * (est.n_inputs - len(known))
-        fitted = est.u0s  # the estimate's own where θ has them
-        names = est.theta_names
-        levels = tuple(
-            fitted[i] if level_name(i) in names else float(known[i]) for i in range(est.n_inputs)
+        levels = tuple(  # the estimate's own where θ has them
+            float(k) if v is None else v for v, k in zip(est.estimated_u0s, known, strict=True)
         )
         return replace(est, u0=levels[0], y0=y0, input_levels=levels)
 
