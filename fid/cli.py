@@ -409,7 +409,7 @@ def fit(
         for w in record.warnings:  # also in fit.json's warnings
             print(f"fid: warning: {printable(w)}", file=sys.stderr)
     if json_out:
-        print(json.dumps(doc, indent=2))
+        print(json.dumps(doc.to_json(), indent=2))
     elif not quiet and failure is None:
         print(fit_summary_line(doc, out), file=sys.stderr)
     if failure is not None:
@@ -453,6 +453,7 @@ def report(
 ) -> None:
     """Write a run's reports (Rerun .rrd, MCAP, HTML) and print its summary table."""
     from .app.commands import report_dir
+    from .record import FitRecord
     from .report import print_summary, report_progress
 
     with report_progress(None, quiet=quiet) as bar:  # one bar per report, as it is written
@@ -460,7 +461,8 @@ def report(
             run_dir, only=only, rrd=rrd, mcap=mcap, html=html, force=force, progress=bar, zoom=zoom
         )
     if not quiet:
-        print_summary(printable_tree(doc))  # fit.json's strings came from files: escaped
+        # fit.json's strings came from files: escaped
+        print_summary(FitRecord.from_json(printable_tree(doc.to_json())))
     for path in written.values():
         print(f"wrote {path}", file=sys.stderr)
     if open_viewer and "rrd" in written:

@@ -106,35 +106,39 @@ def main(argv: list[str]) -> int:
     for run in runs:
         doc, cols = read_run(run)
         label = run.rstrip("/").split("/")[-1]
-        for method, est in doc["estimates"].items():
-            vals = dict(zip(TRUTH, est["a"] + est["b"], strict=True))
-            err = max(abs(vals[k] - v) / v for k, v in TRUTH.items())
-            fp = est["fit_percent"]
-            vfp = est.get("validation_fit_percent")
-            sa = est.get("std_alpha")
-            alpha = f"{est.get('alpha', 0.6):.4f}" + ("±" if sa else " ")
+        for method, est in doc.estimates.items():
+            got = dict(zip(TRUTH, est.a + est.b, strict=True))
+            rel = max(abs((got[k] or np.nan) - v) / v for k, v in TRUTH.items())
+            fp = est.fit_percent
+            vfp = est.validation_fit_percent
+            sa = est.std_alpha
+            alpha = f"{est.alpha:.4f}" + ("±" if sa else " ")
             obs = ""
-            observer = doc.get("observer") or {}
-            if observer.get("mode") == "adaptive" and method == observer.get("parameters_from"):
+            observer = doc.observer
+            if (
+                observer is not None
+                and observer.mode == "adaptive"
+                and method == observer.parameters_from
+            ):
                 e = cols["x_hat1"][half] - a["x1"][half]
                 obs = f"{np.sqrt(np.mean(e**2)):.2e}"
-            mark = "*" if method == doc["selected"] else " "
+            mark = "*" if method == doc.selected else " "
             print(
                 f"{label:<22} {method + mark:<6} {alpha:>8}"
-                + " ".join(f"{vals[k]:8.4f}" for k in TRUTH)
-                + f" {100 * err:7.2f}% {fp if fp is None else f'{fp:7.2f}':>7}"
+                + " ".join(f"{got[k]:8.4f}" for k in TRUTH)
+                + f" {100 * rel:7.2f}% {fp if fp is None else f'{fp:7.2f}':>7}"
                 + f" {'-' if vfp is None else f'{vfp:7.2f}':>7} {obs:>9}"
             )
-        search = doc.get("alpha") or {}
-        if search.get("mode") == "auto":
+        search = doc.alpha
+        if search is not None and search.mode == "auto":
             print(
-                f"{'':<22} α search: α̂ = {search['estimate']:.4f} ± {search['std']:.4f} "
-                f"(corr with a1 {search['corr_a1']:.3f}, {search['evaluations']} srivc fits)"
+                f"{'':<22} α search: α̂ = {search.estimate:.4f} ± {search.std or np.nan:.4f} "
+                f"(corr with a1 {search.corr_a1 or np.nan:.3f}, {search.evaluations} srivc fits)"
             )
-        rt = (doc.get("metrics") or {}).get("residual_test")
+        rt = doc.metrics.residual_test if doc.metrics is not None else None
         if rt:
-            print(f"{'':<22} {doc['selected']}: {rt['summary']}")
-        for w in doc["warnings"]:
+            print(f"{'':<22} {doc.selected}: {rt.summary}")
+        for w in doc.warnings:
             print(f"{'':<22} warning: {w}")
     print(
         "\n* selected by fit.json's selection_rule (validation fit when validated, else fit %, "

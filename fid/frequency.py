@@ -58,7 +58,8 @@ class _Model(Protocol):
     def alpha(self) -> float: ...
 
 
-# an Estimate, a ModelEstimate (fid.load_run) or anything with model, cov_ab, cov, theta_names
+# an Estimate, a fit.json EstimateRecord (fid.load_run) or anything with model, cov_ab, cov,
+# theta_names
 _Estimate = Any
 
 
@@ -321,7 +322,7 @@ def model_response(est: _Estimate | _Model, omega, *, delay: float | None = None
 
     Parameters
     ----------
-    est : Estimate, ModelEstimate or CommensurateTF
+    est : Estimate, EstimateRecord or CommensurateTF
         An estimate (with ``model``, ``cov_ab``, ``cov``, ``theta_names``), or a bare model
         (no band).
     omega : array_like, shape (K,)
@@ -362,7 +363,7 @@ def input_response(est: _Estimate, omega, i: int) -> ModelResponse:
 
     Parameters
     ----------
-    est : Estimate or ModelEstimate
+    est : Estimate or EstimateRecord
         An estimate with ``models`` and ``delays`` (one per input).
     omega : array_like, shape (K,)
         rad/s, > 0.

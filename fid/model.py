@@ -13,115 +13,58 @@ if TYPE_CHECKING:
     from .fractional import CommensurateTF
     from .frequency import ModelResponse
     from .rational import RationalModel
+    from .record import EstimateRecord, FitRecord, MetricsRecord
 
-__all__ = ["FittedRun", "ModelEstimate"]
+__all__ = ["FittedRun"]
 
 # the band of a rational model when neither the call nor the run gives one (rad/s)
 DEFAULT_BAND = (1e-2, 1e2)
 
 
-@dataclass(frozen=True)
-class ModelEstimate:
-    """One method's estimate as fit.json records it.
-
-    Attributes
-    ----------
-    method : str
-    models : tuple of CommensurateTF
-        N_i(s^α)/D(s^α) of every input (one for a single input; the common denominator);
-        ``model`` is the first's.
-    cov_ab : ndarray or None, shape (n + m, n + m)
-        Covariance of [a; b] (None in a run written before fid recorded it).
-    cov : ndarray or None, shape (p, p)
-        Covariance of ``theta`` in the estimator's parameterisation.
-    theta_names : tuple of str
-        The names of ``cov``'s rows (``alpha`` among them when α was estimated).
-    x0 : ndarray or None
-        The estimated initial pseudo-state of the fitted log.
-    stable : bool
-    fit_percent, validation_fit_percent : float or None
-    delays : tuple of float
-        Every input's dead time τ_i in s (G_i(s)e^{-τ_i s}; given shorter, the rest are 0;
-        0 in a run written before fid recorded it). ``delay`` is the first's.
-    u0s : tuple of float
-        Every input's rest level (y = y0 + Σ G_i(p)[u_i − u0_i]; given shorter, the rest
-        are 0; 0 in a run written before fid recorded them). ``u0`` is the first's.
-    y0 : float
-        The rest level of y.
-    """
-
-    method: str
-    models: tuple[CommensurateTF, ...]
-    cov_ab: np.ndarray | None
-    cov: np.ndarray | None
-    theta_names: tuple[str, ...]
-    x0: np.ndarray | None
-    stable: bool
-    fit_percent: float | None = None
-    validation_fit_percent: float | None = None
-    delays: tuple[float, ...] = ()
-    u0s: tuple[float, ...] = ()
-    y0: float = 0.0
-
-    def __post_init__(self) -> None:
-        k = len(self.models)
-        for name in ("delays", "u0s"):
-            v = tuple(float(x) for x in getattr(self, name))
-            if len(v) > k:
-                raise ValueError(f"{name} has {len(v)} entries for {k} input(s)")
-            object.__setattr__(self, name, v + (0.0,) * (k - len(v)))
-
-    @property
-    def model(self) -> CommensurateTF:
-        """N(s^α)/D(s^α) of the first input (one input's model)."""
-        return self.models[0]
-
-    @property
-    def delay(self) -> float:
-        """The first input's dead time τ in s."""
-        return self.delays[0]
-
-    @property
-    def u0(self) -> float:
-        """The first input's rest level."""
-        return self.u0s[0]
-
-
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class FittedRun:
-    """A run directory read back: the selected model, every estimate and the metrics.
+    """A run directory read back: its record, and the selected model and every estimate as
+    models to simulate, evaluate and approximate.
 
     Attributes
     ----------
     path : str
         The run directory.
-    selected : str or None
-        The selected method.
-    estimates : dict of str to ModelEstimate
-        Every method's estimate.
-    metrics : dict
-        fit.json's ``metrics`` (fit %, residual RMS, validation fit %, residual test).
-    intersample : str
-        How u moved between samples in the fitted log (``zoh`` or ``foh``).
+    record : FitRecord
+        The whole fit.json (:class:`fid.record.FitRecord`).
+    estimates : dict of str to EstimateRecord
+        Every method's estimate that can serve as a model (``.models``, ``.delays``, ``.u0s``,
+        ``.y0``, ``.cov``, ``.theta_names``): the record's, by method.
     band : tuple of float or None
         The excited band of the fitted log (rad/s), when recorded.
-    doc : dict
-        The whole fit.json.
     unusable : dict of str to str
         Estimates of fit.json that cannot serve as a model, and why (a coefficient fid could
         not compute is null there).
     """
 
     path: str
-    selected: str | None
-    estimates: dict[str, ModelEstimate]
-    metrics: dict
-    intersample: str
+    record: FitRecord = field(repr=False)
+    estimates: dict[str, EstimateRecord]
     band: tuple[float, float] | None = None
-    doc: dict = field(default_factory=dict, repr=False)
     unusable: dict[str, str] = field(default_factory=dict)
 
-    def estimate(self, method: str | None = None) -> ModelEstimate:
+    @property
+    def selected(self) -> str | None:
+        """The selected method (None when no estimate was stable)."""
+        return self.record.selected
+
+    @property
+    def metrics(self) -> MetricsRecord | None:
+        """fit.json's ``metrics`` (fit %, residual RMS, validation fit %, residual test)."""
+        return self.record.metrics
+
+    @property
+    def intersample(self) -> str:
+        """How u moved between samples in the fitted log (``zoh`` or ``foh``; one per input as
+        ``foh,zoh``)."""
+        return self.record.intersample.u
+
+    def estimate(self, method: str | None = None) -> EstimateRecord:
         """The estimate of ``method`` [default: the selected one].
 
         Raises
@@ -292,9 +235,9 @@ class FittedRun:
 
     def default_band(self) -> tuple[float, float]:
         """The run's frequency grid's span, else 1e-2…1e2 rad/s."""
-        fr = self.doc.get("frequency_response") or {}
-        w = fr.get("omega")
-        if w:
+        fr = self.record.frequency_response
+        w = fr.omega if fr is not None else ()
+        if w and w[0] is not None and w[-1] is not None:
             return float(w[0]), float(w[-1])
         return DEFAULT_BAND
 

@@ -1070,7 +1070,7 @@ class Validation:
         else:
             d.update(path=self.path, sha256=self.sha256, n_estimation=self.n_estimation)
             d.update(n_validation=self.n_validation, note=self.note)
-        return d
+        return d  # the keys in fit.json's order (fid.record.ValidationRecord)
 
 
 @dataclass(frozen=True)

@@ -20,6 +20,7 @@ from ..pipeline.simulate import SimulationRun, simulate_run
 from ..types import Signals
 
 if TYPE_CHECKING:
+    from ..record import FitRecord
     from ..spec import PipelineSpec
 
 __all__ = [
@@ -83,7 +84,7 @@ def fit_to_dir(
     force: bool = False,
     explicit: Collection[str] = (),
     progress: Progress | None = None,
-) -> tuple[RunRecord, dict]:
+) -> tuple[RunRecord, FitRecord]:
     """``fid fit``: load the log (and the validation log), fit it, write the run directory.
 
     Parameters
@@ -254,7 +255,7 @@ def report_dir(
     force: bool = False,
     progress: Progress | None = None,
     zoom: str | tuple[float, float] | None = None,
-) -> tuple[dict, dict[str, Path]]:
+) -> tuple[FitRecord, dict[str, Path]]:
     """``fid report``: read a run directory and write its reports.
 
     Parameters
@@ -470,11 +471,13 @@ def predict_signals(run, signals: Signals, *, method: str | None = None, ic: boo
     from ..validation import fit_percent
 
     est = run.estimate(method)
-    G = est.model.check_stable(f"the {est.method} model's denominator")
+    name = method if method is not None else str(run.selected)
+    y0 = est.y0 or 0.0
+    G = est.model.check_stable(f"the {name} model's denominator")
     models = est.models if len(est.models) > 1 else G  # one model per input
     if len(est.models) != signals.n_inputs:
         raise SpecError(
-            f"the {est.method} model has {len(est.models)} input(s) and the log "
+            f"the {name} model has {len(est.models)} input(s) and the log "
             f"{signals.n_inputs}: name one input per numerator (--u-col a,b or repeated --u)"
         )
     has_y = signals.y is not None
@@ -485,12 +488,10 @@ def predict_signals(run, signals: Signals, *, method: str | None = None, ic: boo
         raise SpecError("--ic needs the log's output y to estimate x(0) from")
     with np.errstate(over="ignore", invalid="ignore"):  # an overflow is refused below, in words
         if ic:
-            x0, y_hat = estimate_initial_state(
-                models, grid, y, delay=est.delays, u0=est.u0s, y0=est.y0
-            )
+            x0, y_hat = estimate_initial_state(models, grid, y, delay=est.delays, u0=est.u0s, y0=y0)
         else:  # every input less its rest level (the run's, given or estimated)
-            y_hat = predict_output(models, grid, delay=est.delays, u0=est.u0s, y0=est.y0)
-    _check_finite_prediction(est.method, np.asarray(signals.t), y_hat)
+            y_hat = predict_output(models, grid, delay=est.delays, u0=est.u0s, y0=y0)
+    _check_finite_prediction(name, np.asarray(signals.t), y_hat)
     cols = {"t": np.asarray(signals.t), "u": np.asarray(signals.u)}
     cols |= {f"u{i}": np.asarray(v) for i, v in enumerate(signals.inputs[1:], start=2)}
     cols["y_hat"] = y_hat
@@ -498,7 +499,7 @@ def predict_signals(run, signals: Signals, *, method: str | None = None, ic: boo
     if has_y:
         cols |= {"y": y, "residual": y - y_hat}
         fp = fit_percent(y, y_hat)
-    return Prediction(est.method, cols, fp, x0)
+    return Prediction(name, cols, fp, x0)
 
 
 def _check_finite_prediction(method: str, t, y_hat) -> None:
@@ -589,7 +590,7 @@ def predict_to_file(
         Path(out), encoding=encoding, force=force, inputs=[data], inside=[run_dir]
     )
     run = load_run(run_dir)
-    paths, digests = run_logs(run.doc)
+    paths, digests = run_logs(run.record)
     check_simulation_target(
         Path(out),
         encoding=encoding,
@@ -657,8 +658,9 @@ def export_model(
 
     run = load_run(run_dir)
     est = run.estimate(method)
+    name = method if method is not None else run.selected
     G = est.model
-    G.check_stable(f"the {est.method} model's denominator")  # as fid predict: no unstable model
+    G.check_stable(f"the {name} model's denominator")  # as fid predict: no unstable model
     C, extra = response_covariance(est)
     names = [f"a{i}" for i in range(1, G.n + 1)] + [f"b{j}" for j in range(1, G.m + 1)]
     several = len(est.models) > 1
@@ -669,17 +671,17 @@ def export_model(
         "fid_version": __version__,
         "source": {
             "run": str(run_dir),
-            "input": (run.doc.get("input") or {}).get("path"),
-            "sha256": (run.doc.get("input") or {}).get("sha256"),
+            "input": run.record.input.path,
+            "sha256": run.record.input.sha256,
         },
-        "method": est.method,
+        "method": name,
         "form": "G(s) = (b1 s^((m-1)a) + ... + bm) / (s^(na) + a1 s^((n-1)a) + ... + an)",
         "model": {
             "alpha": G.alpha,
             "num": G.num.tolist(),
             "den": G.den.tolist(),
             "direct": G.direct,  # b1 when m = n + 1 (biproper), else 0
-            "x0_fitted_log": None if x0 is None else [float(v) for v in x0],
+            "x0_fitted_log": None if x0 is None else list(x0),
             "delay": est.delay,
         },
         "uncertainty": None
@@ -689,25 +691,25 @@ def export_model(
             "cov": [[float(v) if np.isfinite(v) else None for v in row] for row in C],
         },
         "operating_point": {  # the estimate's levels, given or estimated
-            "u0": est.u0,
-            "y0": est.y0,
+            "u0": est.u0s[0],
+            "y0": est.y0 or 0.0,
             "note": "the plant at rest at (u0, y0) before t0: y = y0 + G(s)[u - u0]",
         },
         "intersample": run.intersample,
-        "metrics": run.metrics,
+        "metrics": None if run.metrics is None else run.metrics.to_json(),
         "rational": rat.to_dict(),
     }
     if several:  # every input: N_i/D e^{−τ_i s} with its level and its own approximation
         doc["form"] = "y = y0 + sum_i G_i(s) e^(-tau_i s) [u_i - u0_i], G_i = N_i(s^a)/D(s^a)"
-        listed = (run.doc.get("model") or {}).get("inputs") or []  # names, inter-sample
+        listed = run.record.model.inputs if run.record.model else ()  # names, inter-sample
         doc["model"]["inputs"] = [
             {
-                "name": listed[i].get("name") if i < len(listed) else f"u{i + 1}",
+                "name": listed[i].name if i < len(listed) else f"u{i + 1}",
                 "num": Gi.num.tolist(),
                 "direct": Gi.direct,
                 "delay": tau,
                 "u0": u0,
-                "intersample": listed[i].get("intersample") if i < len(listed) else None,
+                "intersample": listed[i].intersample if i < len(listed) else None,
                 "rational": (
                     rat if i == 0 else run.rational(band, order, method=method, input=i)
                 ).to_dict(),
@@ -760,7 +762,7 @@ def export_to_file(
     from ..report._export import check_model_targets, write_model
 
     targets = [Path(out)] + ([Path(matlab)] if matlab is not None else [])
-    paths, digests = run_logs(load_run(run_dir).doc)
+    paths, digests = run_logs(load_run(run_dir).record)
     check_model_targets(targets, force=force, inside=[run_dir], inputs=paths, digests=digests)
     doc = export_model(run_dir, band=band, order=order, method=method)
     write_model(Path(out), doc, matlab=None if matlab is None else Path(matlab), force=force)

@@ -172,13 +172,13 @@ def _run_log(path, name, out, spec, pipeline_sha256, reports, refit, force) -> d
         if reports:
             report_dir(tmp, only=reports)
         fit_s = time.perf_counter() - t_fit
-        fp = doc["metrics"]["fit_percent"]
+        fp = doc.metrics.fit_percent if doc.metrics is not None else None
         record |= {
             "status": "ok",
             "error": None,
             "exit_code": 0,
             "fit_percent": fp,
-            "t0": doc["input"]["t0"],
+            "t0": doc.input.t0,
             "estimate": selected_estimate(rec),
             "seconds": fit_s,
         }

@@ -70,21 +70,22 @@ def log_parameters(run: dict) -> tuple[list[str], list[float], list[list[float]]
     if not d:
         return None
     est = (run.get("batch") or {}).get("estimate")
-    if est and est.get("method") == d.get("selected"):
+    if est and est.get("method") == d.selected:
         return est["names"], est["value"], est["cov"]
-    sel = d["estimates"].get(d.get("selected") or "")
+    sel = d.estimates.get(d.selected or "")
     if not sel:
         return None
-    names = [f"a{i + 1}" for i in range(len(sel["a"]))] + [
-        f"b{j + 1}" for j in range(len(sel["b"]))
-    ]
+    names = [f"a{i + 1}" for i in range(len(sel.a))] + [f"b{j + 1}" for j in range(len(sel.b))]
     from ..report._doc import extra_input_params
 
-    value, std = list(sel["a"]) + list(sel["b"]), list(sel["std_a"]) + list(sel["std_b"])
+    value, std = (
+        [*sel.a, *sel.b],
+        [*(sel.std_a or (None,) * len(sel.a)), *(sel.std_b or (None,) * len(sel.b))],
+    )
     for nm, v, s in extra_input_params(sel):  # several inputs: b1_u2 …
         names, value, std = names + [nm], value + [v], std + [s]
-    if (d.get("alpha") or {}).get("mode") == "auto" and sel.get("std_alpha") is not None:
-        names, value, std = names + ["alpha"], value + [sel["alpha"]], std + [sel["std_alpha"]]
+    if (d.alpha.mode if d.alpha is not None else None) == "auto" and sel.std_alpha is not None:
+        names, value, std = names + ["alpha"], value + [sel.alpha], std + [sel.std_alpha]
     if any(v is None for v in value + std):
         return None
     return names, value, np.diag(np.square(std)).tolist()
@@ -118,16 +119,16 @@ def fleet_columns(
     urx = _compile(unit_pattern, "unit", "--unit-pattern")
     L = len(runs)
     params = [log_parameters(r) for r in runs]
-    files = [PurePath(r["doc"]["input"]["path"]).name if r.get("doc") else r["log"] for r in runs]
+    files = [PurePath(r["doc"].input.path).name if r.get("doc") else r["log"] for r in runs]
     times: list[float | None] = [None] * L
     if trx is not None:
         for i, f in enumerate(files):
             text = _match(trx, f) or _match(trx, runs[i]["log"])
             times[i] = None if text is None else parse_time(text)
     else:
-        t0 = [r["doc"]["input"].get("t0") for r in runs if r.get("doc")]
+        t0 = [r["doc"].input.t0 for r in runs if r.get("doc")]
         if t0 and all(v not in (None, 0) for v in t0):
-            times = [r["doc"]["input"]["t0"] if r.get("doc") else None for r in runs]
+            times = [r["doc"].input.t0 if r.get("doc") else None for r in runs]
     units = None
     if urx is not None:
         units = [_match(urx, f) or _match(urx, runs[i]["log"]) for i, f in enumerate(files)]

@@ -24,14 +24,15 @@ from ..limits import (
     MAX_JSON_DEPTH,
     MAX_JSON_NUMBER,
 )
+from ..record import FitRecord
 
 __all__ = ["check_fit_doc", "parse_json", "read_fit_json", "run_logs"]
 
 _BAD = "is not a valid fid.fit/1 document"
 
 
-def read_fit_json(path) -> dict:
-    """A fit.json file as a dict, validated (see the module).
+def read_fit_json(path) -> FitRecord:
+    """A fit.json file as its typed record, validated (see the module).
 
     Parameters
     ----------
@@ -40,7 +41,7 @@ def read_fit_json(path) -> dict:
 
     Returns
     -------
-    dict
+    FitRecord
         The document (schema ``fid.fit/1``, docs/formats.md).
 
     Raises
@@ -148,8 +149,9 @@ def _max_depth(text: str) -> int:
     return deepest
 
 
-def check_fit_doc(doc, name: str = "fit.json") -> dict:
-    """``doc`` when it is a valid fid.fit/1 document (schema and consistency), else DataError.
+def check_fit_doc(doc, name: str = "fit.json") -> FitRecord:
+    """The record of ``doc`` when it is a valid fid.fit/1 document (schema and consistency),
+    else DataError.
 
     Parameters
     ----------
@@ -160,8 +162,8 @@ def check_fit_doc(doc, name: str = "fit.json") -> dict:
 
     Returns
     -------
-    dict
-        ``doc``, unchanged.
+    FitRecord
+        ``doc`` read as :class:`fid.record.FitRecord` (``doc`` itself is not changed).
 
     Raises
     ------
@@ -176,7 +178,10 @@ def check_fit_doc(doc, name: str = "fit.json") -> dict:
         problem = "it is nested too deeply"
     if problem:
         raise DataError(f"{name} {_BAD}: {problem}")
-    return doc
+    try:
+        return FitRecord.from_json(doc)
+    except DataError as exc:  # a type the schema subset does not state
+        raise DataError(f"{name} {_BAD}: {str(exc).removeprefix('fit.json ')}") from None
 
 
 def _length(v) -> int | None:
@@ -304,14 +309,14 @@ def _inconsistency(doc: dict) -> str | None:
     return None
 
 
-def run_logs(doc: dict) -> tuple[list[str], list[str]]:
+def run_logs(doc: FitRecord) -> tuple[list[str], list[str]]:
     """The logs a run was fitted (and validated) on, by path and by SHA-256, as its fit.json
     records them: a command reading the run may write onto none of them.
 
     Parameters
     ----------
-    doc : dict
-        A validated fit.json.
+    doc : FitRecord
+        A run's record.
 
     Returns
     -------
@@ -319,7 +324,7 @@ def run_logs(doc: dict) -> tuple[list[str], list[str]]:
         The paths (as recorded; a relative one is relative to where the fit ran) and the
         digests.
     """
-    parts = [doc.get("input") or {}, doc.get("validation") or {}]
-    paths = [p["path"] for p in parts if isinstance(p.get("path"), str) and p["path"]]
-    digests = [p["sha256"] for p in parts if isinstance(p.get("sha256"), str)]
+    parts = [doc.input, doc.validation]
+    paths = [p.path for p in parts if p is not None and p.path]
+    digests = [p.sha256 for p in parts if p is not None and p.sha256 is not None]
     return paths, digests

@@ -7,13 +7,14 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import DataError
+from ..record import FitRecord
 from ._fit_json import read_fit_json
 
 __all__ = ["collect_runs", "read_run"]
 
 
-def read_run(run_dir) -> tuple[dict, dict[str, np.ndarray]]:
-    """fit.json as a dict and signals.parquet as {column: array}.
+def read_run(run_dir) -> tuple[FitRecord, dict[str, np.ndarray]]:
+    """fit.json as its record and signals.parquet as {column: array}.
 
     fit.json must be a valid fid.fit/1 document (``fid/io/fit.schema.json``) and
     signals.parquet must hold the numeric columns t, u, y, … of ``input.n_samples`` rows; else
@@ -26,7 +27,7 @@ def read_run(run_dir) -> tuple[dict, dict[str, np.ndarray]]:
 
     Returns
     -------
-    doc : dict
+    doc : FitRecord
         fit.json (schema ``fid.fit/1``, docs/formats.md).
     columns : dict of str to numpy.ndarray
         The columns of signals.parquet.
@@ -42,7 +43,7 @@ def read_run(run_dir) -> tuple[dict, dict[str, np.ndarray]]:
         if not p.is_file():
             raise DataError(f"{str(run_dir)!r} is not a fid run directory: {p.name} is missing")
     doc = read_fit_json(fj)
-    return doc, _read_signals(sp, doc["input"]["n_samples"])
+    return doc, _read_signals(sp, doc.input.n_samples)
 
 
 def _read_signals(path: Path, n_samples: int) -> dict[str, np.ndarray]:
@@ -86,8 +87,9 @@ def collect_runs(out_dir) -> list[dict]:
     Returns
     -------
     list of dict
-        Per run folder, in name order: ``log`` (the folder name), ``doc`` (fit.json, or None)
-        and ``error`` (the status line of a failed log, or None).
+        Per run folder, in name order: ``log`` (the folder name), ``doc`` (fit.json's
+        :class:`~fid.record.FitRecord`, or None) and ``error`` (the status line of a failed
+        log, or None).
 
     Raises
     ------

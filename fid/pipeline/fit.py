@@ -19,6 +19,8 @@ from typing import TYPE_CHECKING
 
 from ..methods import names_where
 from ..prefilter import Prefiltered, prefilter_grid
+from ..record import InitialStateRecord, OperatingPointRecord
+from ..record._convert import from_json
 from ..types import ModelStructure, Signals
 from .clock import Progress, StageClock
 from .estimators import fit_methods
@@ -138,8 +140,8 @@ def _record(spec, plan, choice, start, filtered, fits, chosen, freq, obs, clock)
         observer_source=obs.source,
         frequency=freq,
         delay_search=choice.delay_search,
-        operating_point=plan.operating_point.to_dict(),
-        initial_state=start.to_dict(),
+        operating_point=from_json(OperatingPointRecord, plan.operating_point.to_dict()),
+        initial_state=from_json(InitialStateRecord, start.to_dict()),
     )
 
 

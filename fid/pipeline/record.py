@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
     from ..frequency import FrequencyResponses
+    from ..record import InitialStateRecord, OperatingPointRecord
     from ..search.alpha_order import AlphaSearch, OrderSearch
     from ..search.delay import DelaySearch
     from ..spec import PipelineSpec
@@ -73,9 +74,10 @@ class RunRecord:
         Each stable estimate's G(jω) with its 95 % band, the data's estimate, the truth.
     delay_search : DelaySearch or None
         The dead-time search, when τ was estimated.
-    operating_point : dict or None
-        The rest levels u0, y0: each ``{"mode", "value"}`` (fid.pipeline.offsets).
-    initial_state : dict or None
+    operating_point : OperatingPointRecord or None
+        The rest levels u0, y0 (each mode and value, fid.pipeline.offsets), as fit.json holds
+        them.
+    initial_state : InitialStateRecord or None
         How x(0) was decided (``--ic``): mode, decision, rule and the criteria.
     """
 
@@ -101,5 +103,5 @@ class RunRecord:
     observer_source: str | None = None
     frequency: FrequencyResponses | None = None
     delay_search: DelaySearch | None = None
-    operating_point: dict | None = None
-    initial_state: dict | None = None
+    operating_point: OperatingPointRecord | None = None
+    initial_state: InitialStateRecord | None = None

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ._doc import extra_input_params
+from ..record import MetricsRecord
+from ._doc import alpha_info, extra_input_params
 from ._tables import write_table
 
 __all__ = ["write_summary"]
@@ -42,12 +43,12 @@ def write_summary(path: Path, runs: list[dict], *, force: bool, extra: dict | No
     for r in runs:
         d = r["doc"]
         if d:
-            st = d["structure"]
+            st = d.structure
             more = [
-                nm for e in d["estimates"].values() for nm, _, _ in extra_input_params(e)
+                nm for e in d.estimates.values() for nm, _, _ in extra_input_params(e)
             ]  # the numerators of a several-input run's second, third … inputs
             for nm in (
-                [f"a{i + 1}" for i in range(st["n"])] + [f"b{j + 1}" for j in range(st["m"])] + more
+                [f"a{i + 1}" for i in range(st.n)] + [f"b{j + 1}" for j in range(st.m)] + more
             ):
                 if nm not in names:
                     names.append(nm)
@@ -60,17 +61,17 @@ def write_summary(path: Path, runs: list[dict], *, force: bool, extra: dict | No
         d = r["doc"]
         cols["log"].append(r["log"])
         cols["status"].append("ok" if d else "failed")
-        cols["input"].append(d["input"]["path"] if d else "")
-        sel = d["selected"] if d else None
-        est = d["estimates"].get(sel) if d and sel else None
+        cols["input"].append(d.input.path if d else "")
+        sel = d.selected if d else None
+        est = d.estimates.get(sel) if d and sel else None
         cols["method"].append(sel or "")
-        cols["alpha"].append(d["structure"]["alpha"] if d else np.nan)
+        cols["alpha"].append(d.structure.alpha if d else np.nan)
         values = (
             dict(
                 zip(
-                    [f"a{i + 1}" for i in range(len(est["a"]))]
-                    + [f"b{j + 1}" for j in range(len(est["b"]))],
-                    zip(est["a"] + est["b"], est["std_a"] + est["std_b"], strict=True),
+                    [f"a{i + 1}" for i in range(len(est.a))]
+                    + [f"b{j + 1}" for j in range(len(est.b))],
+                    zip(est.a + est.b, est.std_a + est.std_b, strict=True),
                     strict=True,
                 )
             )
@@ -82,23 +83,23 @@ def write_summary(path: Path, runs: list[dict], *, force: bool, extra: dict | No
             v, s = values.get(nm, (np.nan, np.nan))
             cols[nm].append(v)
             cols[f"std_{nm}"].append(s)
-        fp = d["metrics"]["fit_percent"] if d else None
+        mt = (d.metrics if d else None) or MetricsRecord()
+        fp = mt.fit_percent
         cols["fit_percent"].append(np.nan if fp is None else fp)
-        cols["warnings"].append(" | ".join(d["warnings"]) if d else "")
+        cols["warnings"].append(" | ".join(d.warnings) if d else "")
         cols["error"].append(r["error"] or "")
-        mt = (d.get("metrics") or {}) if d else {}
-        vfp = mt.get("validation_fit_percent")
+        vfp = mt.validation_fit_percent
         cols["validation_fit_percent"].append(np.nan if vfp is None else vfp)
-        rt = mt.get("residual_test") or (est or {}).get("residual_test")
-        cols["residual_test"].append("" if not rt else "pass" if rt.get("passed") else "fail")
-        a = (d.get("alpha") or {"mode": "given"}) if d else {}
-        cols["alpha_mode"].append(a.get("mode", ""))
-        s_a = (est or {}).get("std_alpha")
-        s_a = a.get("std") if s_a is None else s_a
+        rt = mt.residual_test or (est.residual_test if est is not None else None)
+        cols["residual_test"].append("" if not rt else "pass" if rt.passed else "fail")
+        a = alpha_info(d) if d else None
+        cols["alpha_mode"].append(a.mode if a is not None else "")
+        s_a = est.std_alpha if est is not None else None
+        s_a = (a.std if a is not None else None) if s_a is None else s_a
         cols["std_alpha"].append(np.nan if s_a is None else s_a)
-        cols["n"].append(d["structure"]["n"] if d else np.nan)
-        cols["m"].append(d["structure"]["m"] if d else np.nan)
-        cols["selection_reason"].append((d.get("selection_reason") or "") if d else "")
+        cols["n"].append(d.structure.n if d else np.nan)
+        cols["m"].append(d.structure.m if d else np.nan)
+        cols["selection_reason"].append((d.selection_reason or "") if d else "")
     arrays = {
         k: np.asarray(
             v,

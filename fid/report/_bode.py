@@ -8,10 +8,14 @@ Kept apart from the report writers so that each of them needs one line to show i
 from __future__ import annotations
 
 import html
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ._json import json_num as _num
+
+if TYPE_CHECKING:
+    from ..record import FitRecord, FrequencyRecord
 
 __all__ = [
     "FREQUENCY_SCHEMA",
@@ -83,7 +87,7 @@ def _arr(v):
     return np.array([np.nan if x is None else x for x in v], dtype=float)
 
 
-def bode_png(doc: dict) -> tuple[str, int] | None:
+def bode_png(doc: FitRecord) -> tuple[str, int] | None:
     """The Bode figure of a fit.json as base64 PNG and its CSS width (2 image pixels per CSS
     pixel, like every figure of the page); None when it has no frequency response.
 
@@ -92,7 +96,7 @@ def bode_png(doc: dict) -> tuple[str, int] | None:
     and the coherence underneath; the data's estimate and its coherence panel only when the
     run has one (a step test has none), the truth only when it is known.
     """
-    fr = doc.get("frequency_response")
+    fr = doc.frequency_response
     if not fr:
         return None
     import matplotlib
@@ -102,47 +106,47 @@ def bode_png(doc: dict) -> tuple[str, int] | None:
 
     from ._figures import png
 
-    sel = doc.get("selected")
-    w = _arr(fr["omega"])
-    lines = [r for r in fr["methods"].values()] + ([fr["truth"]] if fr.get("truth") else [])
-    ref = next(iter(fr["methods"].values()), None) if sel not in fr["methods"] else None
-    data = fr.get("data")
+    sel = doc.selected
+    w = _arr(fr.omega)
+    lines = [r for r in fr.methods.values()] + ([fr.truth] if fr.truth else [])
+    ref = next(iter(fr.methods.values()), None) if sel not in fr.methods else None
+    data = fr.data
     ratios = [3, 3, 1.2] if data else [3, 3]
     fig, axes = plt.subplots(
         len(ratios), 1, figsize=(9, 8 if data else 6.6), sharex=True,
         gridspec_kw={"height_ratios": ratios},
     )  # fmt: skip
-    lo, hi = fr.get("band") or (None, None)
+    lo, hi = fr.band or (None, None)
     for i, (key, ax) in enumerate(zip(("magnitude_db", "phase_deg"), axes[:2], strict=True)):
         if lo is not None:
             ax.axvspan(
                 lo, hi, color="C7", alpha=0.08, lw=0, label="excited band" if i == 0 else None
             )
-        for k, (m, r) in enumerate(fr["methods"].items()):
+        for k, (m, r) in enumerate(fr.methods.items()):
             c = f"C{k}"
             bold = m == sel
-            ax.semilogx(w, _arr(r[key]), color=c, lw=2.2 if bold else 1.0, label=m)
-            if r.get(f"{key}_lo") is not None:
+            ax.semilogx(w, _arr(getattr(r, key)), color=c, lw=2.2 if bold else 1.0, label=m)
+            if getattr(r, f"{key}_lo") is not None:
                 ax.fill_between(
                     w,
-                    _arr(r[f"{key}_lo"]),
-                    _arr(r[f"{key}_hi"]),
+                    _arr(getattr(r, f"{key}_lo")),
+                    _arr(getattr(r, f"{key}_hi")),
                     color=c,
                     alpha=0.25 if bold else 0.1,
                     lw=0,
                 )
-        if fr.get("truth"):
-            ax.semilogx(w, _arr(fr["truth"][key]), "k--", lw=1.2, label="truth")
-        vals = np.concatenate([_arr(r[key]) for r in lines]) if lines else np.zeros(1)
+        if fr.truth:
+            ax.semilogx(w, _arr(getattr(fr.truth, key)), "k--", lw=1.2, label="truth")
+        vals = np.concatenate([_arr(getattr(r, key)) for r in lines]) if lines else np.zeros(1)
         vmin, vmax = np.nanmin(vals), np.nanmax(vals)
         pad = max(0.15 * (vmax - vmin), 5.0 if i == 0 else 15.0)
         if data:
-            dw, dv, coh = _arr(data["omega"]), _arr(data[key]), _arr(data["coherence"])
+            dw, dv, coh = _arr(data.omega), _arr(getattr(data, key)), _arr(data.coherence)
             keep = (dw >= w[0]) & (dw <= w[-1]) & (coh >= COHERENCE_SHOWN)
             dv = dv[keep]
             if key == "phase_deg" and lines:  # the 360° branch nearest the model
-                r0 = fr["methods"].get(sel) or ref or lines[0]
-                near = np.interp(np.log(dw[keep]), np.log(w), _arr(r0[key]))
+                r0 = (fr.methods.get(sel) if sel else None) or ref or lines[0]
+                near = np.interp(np.log(dw[keep]), np.log(w), _arr(getattr(r0, key)))
                 dv = dv + 360.0 * np.round((near - dv) / 360.0)
             colors = np.zeros((keep.sum(), 4))
             colors[:, 3] = np.clip(coh[keep], 0.05, 1.0)
@@ -153,7 +157,7 @@ def bode_png(doc: dict) -> tuple[str, int] | None:
         ax.grid(True, which="both", alpha=0.3)
     axes[0].legend(fontsize=8, ncol=3)
     if data:
-        dw, coh = _arr(data["omega"]), _arr(data["coherence"])
+        dw, coh = _arr(data.omega), _arr(data.coherence)
         keep = (dw >= w[0]) & (dw <= w[-1])
         axes[2].semilogx(dw[keep], coh[keep], "k.", ms=3)
         axes[2].set_ylim(0, 1.05)
@@ -166,34 +170,37 @@ def bode_png(doc: dict) -> tuple[str, int] | None:
     return out
 
 
-def bode_title(fr: dict) -> str:
+def bode_title(fr: FrequencyRecord) -> str:
     """The Bode figure's title: what it draws, the data's estimate and the truth only when
     they are there."""
     parts = ["models with 95 % band (delta method)"]
-    if fr.get("data"):
+    if fr.data:
         parts.append("data estimate")
-    if fr.get("truth"):
+    if fr.truth:
         parts.append("truth")
     return "Bode plot: " + ", ".join(parts)
 
 
-def bode_section(doc: dict) -> str:
+def bode_section(doc: FitRecord) -> str:
     """The report.html section of the Bode plot ('' without a frequency response)."""
     png = bode_png(doc)
     if png is None:
         return ""
     img, width = png
-    fr = doc["frequency_response"]
-    lo, hi = fr.get("band") or (float("nan"), float("nan"))
-    data = fr.get("data") or {}
-    k = data.get("max_bins_per_point") or 1
+    fr = doc.frequency_response
+    if fr is None:
+        return ""
+    lo, hi = fr.band or (float("nan"), float("nan"))
+    data = fr.data
+    k = (data.max_bins_per_point if data is not None else None) or 1
     summed = (
-        f" (segments of {data.get('nperseg')} samples; up to {int(k)} bins summed in each "
+        f" (segments of {data.nperseg if data else None} samples; up to {int(k)} bins summed "
+        "in each "
         "log-spaced band)"
         if isinstance(k, int | float) and k > 1
         else ""
     )
-    if fr.get("data"):
+    if fr.data:
         dots = (
             f" Dots: the data's Welch estimate{summed}, opacity = coherence, drawn where "
             f"γ² ≥ {COHERENCE_SHOWN} (below it the data do not support any model); the bottom "
@@ -204,11 +211,11 @@ def bode_section(doc: dict) -> str:
             " The data have no spectral estimate here (the input does not excite a band of "
             "frequencies: a step test, say), so the models are drawn alone."
         )
-    truth = " Dashed: the truth." if fr.get("truth") else ""
+    truth = " Dashed: the truth." if fr.truth else ""
     return (
         "<h2 id='bode'>Frequency response</h2>"
         f"<p>Excited band {lo:.3g}…{hi:.3g} rad/s (shaded). Bands: "
-        f"{html.escape(fr.get('band_method', ''))}.{dots}{truth}</p>"
+        f"{html.escape(fr.band_method)}.{dots}{truth}</p>"
         f"<img alt='Bode plot' width='{width}' src='data:image/png;base64,{img}'>"
     )
 
@@ -219,13 +226,13 @@ PALETTE = ([31, 119, 180], [255, 127, 14], [44, 160, 44], [214, 39, 40], [148, 1
 BAND_EDGE, TRUTH, DOT = [120, 160, 220, 160], [110, 110, 110], [100, 100, 100]
 
 
-def _data_phase(fr: dict, dw, dv):
+def _data_phase(fr: FrequencyRecord, sel: str | None, dw, dv):
     """The data's phase on the 360° branch nearest the selected model's (as in the figure)."""
-    w = _arr(fr["omega"])
-    ref = fr["methods"].get(fr.get("_selected")) or next(iter(fr["methods"].values()), None)
+    w = _arr(fr.omega)
+    ref = (fr.methods.get(sel) if sel else None) or next(iter(fr.methods.values()), None)
     if ref is None:
         return dv
-    near = np.interp(np.log(dw), np.log(w), _arr(ref["phase_deg"]))
+    near = np.interp(np.log(dw), np.log(w), _arr(ref.phase_deg))
     return dv + 360.0 * np.round((near - dv) / 360.0)
 
 
@@ -239,7 +246,7 @@ def _range(values: list, pad_min: float) -> tuple[float, float]:
     return lo - pad, hi + pad
 
 
-def bode_plots(doc: dict) -> dict:
+def bode_plots(doc: FitRecord) -> dict:
     """The Bode plot as x–y plots (``_rerun_xy.XYPlot``) keyed ``magnitude``, ``phase`` and,
     when the data's Welch estimate exists, ``coherence``; {} without a frequency response.
 
@@ -249,45 +256,47 @@ def bode_plots(doc: dict) -> dict:
     """
     from ._rerun_xy import XYPlot
 
-    fr = doc.get("frequency_response")
-    if not fr or not fr.get("methods"):
+    fr = doc.frequency_response
+    if not fr or not fr.methods:
         return {}
-    sel = doc.get("selected")
-    w = _arr(fr["omega"])
+    sel = doc.selected
+    w = _arr(fr.omega)
     ok = w > 0
     x_lo, x_hi = float(np.log10(w[ok][0])), float(np.log10(w[ok][-1]))
-    data = fr.get("data")
+    data = fr.data
     plots = {}
     for key, pad in (("magnitude_db", 5.0), ("phase_deg", 15.0)):
-        lines = [_arr(r[key]) for r in fr["methods"].values()]
-        if fr.get("truth"):
-            lines.append(_arr(fr["truth"][key]))
+        lines = [_arr(getattr(r, key)) for r in fr.methods.values()]
+        if fr.truth:
+            lines.append(_arr(getattr(fr.truth, key)))
         plot = XYPlot(x_lo, x_hi, *_range(lines, pad), height=35.0)
-        lo, hi = fr.get("band") or (None, None)
+        lo, hi = fr.band or (None, None)
         if lo is not None and hi is not None:  # its two edges, one line split by a NaN
             ys = [plot.y_lo, plot.y_hi, np.nan, plot.y_lo, plot.y_hi]
             plot.line("excited band", [lo, lo, np.nan, hi, hi], ys, BAND_EDGE, 0.75)
-        for k, (m, r) in enumerate(fr["methods"].items()):
+        for k, (m, r) in enumerate(fr.methods.items()):
             c = PALETTE[k % len(PALETTE)]
-            if r.get(f"{key}_lo") is not None:
+            if getattr(r, f"{key}_lo") is not None:
                 for b in ("lo", "hi"):
-                    plot.line(f"{m} {b}", w, _arr(r[f"{key}_{b}"]), c + [110], 0.6, legend=False)
-            plot.line(m, w, _arr(r[key]), c + [255], 2.2 if m == sel else 1.0)
-        if fr.get("truth"):
-            plot.line("truth", w, _arr(fr["truth"][key]), TRUTH + [255], 1.2)
+                    plot.line(
+                        f"{m} {b}", w, _arr(getattr(r, f"{key}_{b}")), c + [110], 0.6, legend=False
+                    )
+            plot.line(m, w, _arr(getattr(r, key)), c + [255], 2.2 if m == sel else 1.0)
+        if fr.truth:
+            plot.line("truth", w, _arr(getattr(fr.truth, key)), TRUTH + [255], 1.2)
         if data:
-            dw, dv, coh = _arr(data["omega"]), _arr(data[key]), _arr(data["coherence"])
+            dw, dv, coh = _arr(data.omega), _arr(getattr(data, key)), _arr(data.coherence)
             keep = (dw >= w[0]) & (dw <= w[-1]) & (coh >= COHERENCE_SHOWN)
             dv = dv[keep]
             if key == "phase_deg":
-                dv = _data_phase(dict(fr, _selected=sel), dw[keep], dv)
+                dv = _data_phase(fr, sel, dw[keep], dv)
             colors = np.zeros((int(keep.sum()), 4), dtype=np.uint8)
             colors[:, :3] = DOT
             colors[:, 3] = np.round(255 * np.clip(coh[keep], 0.05, 1.0))
             plot.points("data", dw[keep], dv, colors, 2.0, label=f"data, γ² ≥ {COHERENCE_SHOWN}")
         plots[key.split("_")[0]] = plot
     if data:
-        dw, coh = _arr(data["omega"]), _arr(data["coherence"])
+        dw, coh = _arr(data.omega), _arr(data.coherence)
         keep = (dw >= w[0]) & (dw <= w[-1])
         plot = XYPlot(x_lo, x_hi, 0.0, 1.05, height=20.0)
         colors = np.tile(np.array(DOT + [255], dtype=np.uint8), (int(keep.sum()), 1))
@@ -303,7 +312,7 @@ BODE_VIEWS = {
 }
 
 
-def log_bode_rerun(rec, rr, doc: dict) -> list[tuple[str, str, tuple]]:
+def log_bode_rerun(rec, rr, doc: FitRecord) -> list[tuple[str, str, tuple]]:
     """Log the Bode plot as static x–y plots under ``bode/magnitude``, ``bode/phase`` and
     (with the data's estimate) ``bode/coherence``; returns the views to show as (origin, name,
     (x range, y range) of the view), only those with data."""
@@ -345,7 +354,7 @@ FREQUENCY_SCHEMA = {
 }
 
 
-def bode_messages(doc: dict) -> dict | None:
+def bode_messages(doc: FitRecord) -> dict | None:
     """The JSON message of ``/fid/frequency_response`` in report.mcap: fit.json's block."""
-    fr = doc.get("frequency_response")
-    return fr or None
+    fr = doc.frequency_response
+    return fr.to_json() if fr else None

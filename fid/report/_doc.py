@@ -1,18 +1,22 @@
-"""What a fit.json dict says, read for the reports: parameter rows, α, validation, residual
+"""What a run's record says, read for the reports: parameter rows, α, validation, residual
 tests, sampling and the order table.
 
-Every reader takes a fit.json dict and reads the keys added after ``fid.fit/1`` first appeared
-(validation, residual tests, the α and order searches, sampling) with defaults, so a run
-directory written by an older fid still reports.
+Every reader takes the run's :class:`~fid.record.FitRecord`; a section an older fid did not
+write (validation, residual tests, the α and order searches, sampling) is None there and reads
+as its default, so a run directory written by an older fid still reports.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from ..record import AlphaRecord, EstimateRecord, FitRecord, MetricsResidualTest, OrderRow
 
 __all__ = [
+    "rounded",
     "estimated_levels",
     "level_of",
     "recursive_method",
@@ -55,46 +59,53 @@ def _fmt(x, digits=4):
     return f"{x:.{digits}g}"
 
 
+def rounded(values, digits: int = 5) -> list:
+    """Coefficients rounded as the reports print them (a null one stays None)."""
+    return [None if v is None else round(v, digits) for v in values or ()]
+
+
 def _pm(v, s, digits=4):
     return _fmt(v, digits) if s is None else f"{_fmt(v, digits)} ± {_fmt(s, 2)}"
 
 
-def m_text(doc: dict) -> str:
+def _model_inputs(doc: FitRecord) -> tuple:
+    return doc.model.inputs if doc.model is not None else ()
+
+
+def m_text(doc: FitRecord) -> str:
     """m, or one m per input (``2,1``) when there are several, with :func:`direct_term_text`."""
-    inputs = (doc.get("model") or {}).get("inputs") or []
-    ms = [str(len(i.get("num") or [])) for i in inputs] if len(inputs) > 1 else []
-    return (",".join(ms) or str(doc["structure"]["m"])) + direct_term_text(doc)
+    inputs = _model_inputs(doc)
+    ms = [str(len(i.num)) for i in inputs] if len(inputs) > 1 else []
+    return (",".join(ms) or str(doc.structure.m)) + direct_term_text(doc)
 
 
-def direct_term_text(doc: dict) -> str:
+def direct_term_text(doc: FitRecord) -> str:
     """`` (a direct term: m = n + 1)`` when the model is biproper (with several inputs, the
     inputs that have one), else ``""``: what the reports add after m."""
-    st = doc.get("structure") or {}
-    n = st.get("n")
-    if n is None:
-        return ""
-    inputs = (doc.get("model") or {}).get("inputs") or []
+    st = doc.structure
+    n = st.n
+    inputs = _model_inputs(doc)
     if len(inputs) > 1:
-        names = [str(i.get("name")) for i in inputs if len(i.get("num") or []) == n + 1]
+        names = [i.name for i in inputs if len(i.num) == n + 1]
         return f" (a direct term: m = n + 1 for {', '.join(names)})" if names else ""
-    return " (a direct term: m = n + 1)" if st.get("m") == n + 1 else ""
+    return " (a direct term: m = n + 1)" if st.m == n + 1 else ""
 
 
-def recursive_method(doc: dict) -> str | None:
+def recursive_method(doc: FitRecord) -> str | None:
     """The method whose θ̂(t) trajectory signals.parquet holds (``theta_*`` columns): the one
     whose estimate records its recursion's settings (``forgetting``), else None."""
-    return next((m for m, e in doc.get("estimates", {}).items() if "forgetting" in e), None)
+    return next((m for m, e in doc.estimates.items() if e.recursive), None)
 
 
-def param_rows(doc: dict) -> list[dict]:
+def param_rows(doc: FitRecord) -> list[dict]:
     """One row per (method, parameter): estimate, std, truth when known."""
-    st = doc["structure"]
-    names = [f"a{i + 1}" for i in range(st["n"])] + [f"b{j + 1}" for j in range(st["m"])]
-    truth = doc.get("truth") or {}
+    st = doc.structure
+    names = [f"a{i + 1}" for i in range(st.n)] + [f"b{j + 1}" for j in range(st.m)]
+    truth = doc.truth or {}
     rows = []
-    for method, est in doc["estimates"].items():
-        vals = est["a"] + est["b"]
-        stds = (est["std_a"] or [None] * st["n"]) + (est["std_b"] or [None] * st["m"])
+    for method, est in doc.estimates.items():
+        vals = est.a + est.b
+        stds = (est.std_a or (None,) * st.n) + (est.std_b or (None,) * st.m)
         for name, v, s in zip(names, vals, stds, strict=True):
             rows.append(
                 {"method": method, "name": name, "value": v, "std": s, "truth": truth.get(name)}
@@ -106,37 +117,36 @@ def param_rows(doc: dict) -> list[dict]:
     return rows
 
 
-def extra_input_params(est: dict) -> list[tuple[str, float | None, float | None]]:
+def extra_input_params(est: EstimateRecord) -> list[tuple[str, float | None, float | None]]:
     """(name, value, std) of the numerators of the second, third … inputs of a fit.json
     estimate (``b{j}_u{i}``, the θ names; docs/several-inputs.md); [] for one input."""
     out = []
-    for i, inp in enumerate((est.get("inputs") or [])[1:], start=2):
-        std = inp.get("std_num") or [None] * len(inp["num"])
-        for j, (v, s) in enumerate(zip(inp["num"], std, strict=True), start=1):
+    for i, inp in enumerate(est.inputs[1:], start=2):
+        std = inp.std_num or (None,) * len(inp.num)
+        for j, (v, s) in enumerate(zip(inp.num, std, strict=True), start=1):
             out.append((f"b{j}_u{i}", v, s))
     return out
 
 
-def input_names(doc: dict) -> list[str]:
+def input_names(doc: FitRecord) -> list[str]:
     """Every input's name, in order (fit.json ``model.inputs``; one ``u`` for an older run)."""
-    inputs = (doc.get("model") or {}).get("inputs") or []
-    first = ((doc.get("input") or {}).get("columns") or {}).get("u") or "u"
-    return [str(i.get("name")) for i in inputs] or [str(first)]
+    first = doc.input.columns.get("u") or "u"
+    return [i.name for i in _model_inputs(doc)] or [str(first)]
 
 
-def tested_input(doc: dict) -> str:
+def tested_input(doc: FitRecord) -> str:
     """The input the selected estimate's residuals were tested against: ``u`` with one input,
     the first input's name with several (fit.json's ``residual_test.input``; from
     ``model.inputs`` for a run written before it was recorded)."""
-    sel = doc.get("selected")
-    rt = ((doc.get("estimates") or {}).get(sel) or {}).get("residual_test") or {}
-    if rt.get("input"):
-        return str(rt["input"])
+    est = doc.estimate
+    rt = est.residual_test if est is not None else None
+    if rt is not None and rt.input:
+        return rt.input
     names = input_names(doc)
     return names[0] if len(names) > 1 else "u"
 
 
-def extra_input_series(doc: dict, cols: dict) -> list[tuple[str, str]]:
+def extra_input_series(doc: FitRecord, cols: dict) -> list[tuple[str, str]]:
     """(label, signals column) of the second, third … inputs (``u2`` …) of a several-input run."""
     names = input_names(doc)
     return [
@@ -146,10 +156,10 @@ def extra_input_series(doc: dict, cols: dict) -> list[tuple[str, str]]:
     ]
 
 
-def contribution_series(doc: dict, cols: dict) -> list[tuple[str, str]]:
+def contribution_series(doc: FitRecord, cols: dict) -> list[tuple[str, str]]:
     """(label, signals column) of each input's share N_i/D u_i of the selected model's ŷ (a
     several-input run; [] otherwise)."""
-    sel = doc.get("selected")
+    sel = doc.selected
     if not sel:
         return []
     col = sel.replace("-", "_")
@@ -170,108 +180,114 @@ def param_key(name: str) -> tuple:
 # --- the fields added with validation, residual tests and the searches ---------------------
 
 
-def alpha_info(doc: dict) -> dict:
-    """``doc["alpha"]``, or the given α of an older fit.json."""
-    return doc.get("alpha") or {"mode": "given", "estimate": doc["structure"]["alpha"]}
+def alpha_info(doc: FitRecord) -> AlphaRecord:
+    """``doc.alpha``, or the given α of an older fit.json."""
+    from ..record import AlphaRecord
+
+    return doc.alpha or AlphaRecord(mode="given", estimate=doc.structure.alpha)
 
 
 #: the searched quantities whose profile the reports show: fit.json key → (symbol, unit)
 SEARCHES = {"alpha": ("α", ""), "delay": ("τ", " s")}
 
 
-def search_info(doc: dict, key: str = "alpha") -> dict:
-    """``doc[key]`` of a searched quantity of :data:`SEARCHES` (``alpha``, ``delay``), or
-    its given value (a fit.json without the key: α from the structure, no dead time)."""
+def search_info(doc: FitRecord, key: str = "alpha") -> AlphaRecord:
+    """The record of a searched quantity of :data:`SEARCHES` (``alpha``, ``delay``), or its
+    given value (a fit.json without the key: α from the structure, no dead time)."""
+    from ..record import DelayRecord
+
     if key == "alpha":
         return alpha_info(doc)
-    return doc.get(key) or {"mode": "given", "estimate": 0.0}
+    return doc.delay or DelayRecord(mode="given", estimate=0.0)
 
 
-def alpha_estimated(doc: dict) -> bool:
+def alpha_estimated(doc: FitRecord) -> bool:
     """Whether α was estimated (``--alpha auto``, or a method that refines α, like oe)."""
-    return alpha_info(doc).get("mode") == "auto" or any(
-        e.get("std_alpha") is not None for e in doc["estimates"].values()
+    return alpha_info(doc).mode == "auto" or any(
+        e.std_alpha is not None for e in doc.estimates.values()
     )
 
 
-def x0_estimated(doc: dict) -> bool:
-    return any(e.get("x0") is not None for e in doc["estimates"].values())
+def x0_estimated(doc: FitRecord) -> bool:
+    return any(e.x0 is not None for e in doc.estimates.values())
 
 
-def validated(doc: dict) -> bool:
-    return bool(doc.get("validation")) or any(
-        e.get("validation_fit_percent") is not None for e in doc["estimates"].values()
+def validated(doc: FitRecord) -> bool:
+    return doc.validation is not None or any(
+        e.validation_fit_percent is not None for e in doc.estimates.values()
     )
 
 
-def has_residual_tests(doc: dict) -> bool:
-    return any(e.get("residual_test") for e in doc["estimates"].values())
+def has_residual_tests(doc: FitRecord) -> bool:
+    return any(e.residual_test for e in doc.estimates.values())
 
 
-def knows_validation(doc: dict) -> bool:
+def knows_validation(doc: FitRecord) -> bool:
     """Whether the fit.json records validation at all (older ones do not)."""
-    return "validation" in doc or validated(doc) or has_residual_tests(doc)
+    return "validation" not in doc.absent or validated(doc) or has_residual_tests(doc)
 
 
-def residual_verdict(est: dict | None) -> str:
+def residual_verdict(est: EstimateRecord | None) -> str:
     """'pass', 'FAIL' (with what failed) or '—' for one estimate's residual test."""
-    rt = (est or {}).get("residual_test")
+    rt = est.residual_test if est is not None else None
     if not rt:
         return "—"
-    if rt.get("passed"):
+    if rt.passed:
         return "pass"
-    checks = (("white", rt.get("white")), ("independent", rt.get("independent")))
+    checks = (("white", rt.white), ("independent", rt.independent))
     failed = [w for w, ok in checks if not ok]
     return "FAIL" + (f" (not {' nor '.join(failed)})" if failed else "")
 
 
-def _x0_cell(est: dict, compact: bool = False) -> str:
-    x0 = est.get("x0")
+def _x0_cell(est: EstimateRecord, compact: bool = False) -> str:
+    x0 = est.x0
     if x0 is None:
         return "—"
     if compact:
         return ", ".join(_fmt(v, 3) for v in x0)
-    std = est.get("std_x0") or [None] * len(x0)
+    std = est.std_x0 or (None,) * len(x0)
     return ", ".join(_pm(v, s, 3) for v, s in zip(x0, std, strict=False))
 
 
-def level_of(e: dict, k: str) -> tuple[Any, Any]:
+def level_of(e: EstimateRecord, k: str) -> tuple[Any, Any]:
     """(value, std) of rest level ``k`` in estimate ``e``: ``y0``, ``u0`` (the first input's)
     or ``u0_u{i}`` (input i's, from ``inputs[i−1]``); std None where it was not estimated."""
-    if k in ("y0", "u0"):
-        return e.get(k), e.get(f"std_{k}")
+    if k == "y0":
+        return e.y0, e.std_y0
+    if k == "u0":
+        return e.u0, e.std_u0
     i = int(k.rsplit("_u", 1)[1]) - 1
-    inputs = e.get("inputs") or []
-    entry = inputs[i] if i < len(inputs) else {}
-    return entry.get("u0"), entry.get("std_u0")
+    if i >= len(e.inputs):
+        return None, None
+    return e.inputs[i].u0, e.inputs[i].std_u0
 
 
-def estimated_levels(doc: dict) -> list[str]:
+def estimated_levels(doc: FitRecord) -> list[str]:
     """The rest levels some estimate estimated, in the order y0, u0, u0_u2 …"""
-    k = max((len(e.get("inputs") or []) for e in doc["estimates"].values()), default=1)
+    k = max((len(e.inputs) for e in doc.estimates.values()), default=1)
     names = ["y0", "u0", *(f"u0_u{i}" for i in range(2, k + 1))]
-    return [
-        n for n in names if any(level_of(e, n)[1] is not None for e in doc["estimates"].values())
-    ]
+    return [n for n in names if any(level_of(e, n)[1] is not None for e in doc.estimates.values())]
 
 
-def _level_cell(k: str) -> Callable[[dict], str]:
-    def cell(e: dict) -> str:
+def _level_cell(k: str) -> Callable[[EstimateRecord], str]:
+    def cell(e: EstimateRecord) -> str:
         v, s = level_of(e, k)
         return "—" if s is None else _pm(v, s, 5)
 
     return cell
 
 
-def method_columns(doc: dict, compact: bool = False) -> list[tuple[str, Callable[[dict], str]]]:
+def method_columns(
+    doc: FitRecord, compact: bool = False
+) -> list[tuple[str, Callable[[EstimateRecord], str]]]:
     """The per-method columns that follow the parameters and fit %, as (header, cell(est))
     pairs, only those that apply to this run: validation fit %, α, x(0), residual test.
     ``compact`` (the terminal): x(0) without std, the residual verdict without its reason."""
-    cols: list[tuple[str, Callable[[dict], str]]] = []
+    cols: list[tuple[str, Callable[[EstimateRecord], str]]] = []
     if validated(doc):
-        cols.append(("val. fit %", lambda e: _fmt(e.get("validation_fit_percent"))))
+        cols.append(("val. fit %", lambda e: _fmt(e.validation_fit_percent)))
     if alpha_estimated(doc):
-        cols.append(("α", lambda e: _pm(e.get("alpha"), e.get("std_alpha"))))
+        cols.append(("α", lambda e: _pm(e.alpha, e.std_alpha)))
     if x0_estimated(doc):
         cols.append(("x(0)", lambda e: _x0_cell(e, compact)))
     for lvl in estimated_levels(doc):  # estimated rest levels (--y0/--u0 estimate)
@@ -286,120 +302,124 @@ def method_columns(doc: dict, compact: bool = False) -> list[tuple[str, Callable
     return cols
 
 
-def alpha_text(doc: dict) -> str | None:
+def alpha_text(doc: FitRecord) -> str | None:
     """One line on the α search (``--alpha auto``), None when α was given."""
     return search_text(doc, "alpha")
 
 
-def search_text(doc: dict, key: str = "alpha") -> str | None:
+def search_text(doc: FitRecord, key: str = "alpha") -> str | None:
     """One line on the search of ``key`` (``alpha``: ``--alpha auto``, ``delay``: ``--delay
     auto``), None when the quantity was given."""
     a = search_info(doc, key)
-    if a.get("mode") != "auto":
+    if a.mode != "auto":
         return None
     sym, unit = SEARCHES[key]
     digits, cf = (5, ".4f") if key == "alpha" else (5, ".5g")
-    txt = f"{sym}̂ = {_pm(a.get('estimate'), a.get('std'), digits)}{unit}"
-    ci = a.get("ci95")
-    if ci:
+    txt = f"{sym}̂ = {_pm(a.estimate, a.std, digits)}{unit}"
+    ci = a.ci95
+    if ci and ci[0] is not None and ci[1] is not None:
         txt += f" (95 % interval [{ci[0]:{cf}}, {ci[1]:{cf}}]{unit})"
-    if a.get("corr_a1") is not None:
-        txt += f", corr({sym}, a1) = {a['corr_a1']:.3f}"
-    if a.get("evaluations") is not None:
-        txt += f", {a['evaluations']} evaluations"
+    if a.corr_a1 is not None:
+        txt += f", corr({sym}, a1) = {a.corr_a1:.3f}"
+    if a.evaluations is not None:
+        txt += f", {a.evaluations} evaluations"
     return txt
 
 
-def initial_state_text(doc: dict) -> str | None:
+def initial_state_text(doc: FitRecord) -> str | None:
     """One line on x(0) (``--ic``) and the rest levels, None for an older fit.json."""
-    ic = doc.get("initial_state")
+    from ..record import LevelRecord
+
+    ic = doc.initial_state
     if not ic:
         return None
-    txt = f"x(0) {'estimated' if ic.get('estimated') else 'not estimated'} (--ic {ic['mode']}"
-    txt += f": {ic['note'].split(': ', 1)[-1]})" if ic.get("mode") == "auto" else ")"
-    op = doc.get("operating_point") or {}
+    txt = f"x(0) {'estimated' if ic.estimated else 'not estimated'} (--ic {ic.mode}"
+    txt += f": {ic.note.split(': ', 1)[-1]})" if ic.mode == "auto" else ")"
+    op = doc.operating_point
     parts = []
-    levels = [("u0", op.get("u0") or {})]
-    for i, lvl in enumerate((op.get("u0_inputs") or [])[1:], start=2):  # several inputs
-        levels.append((f"u0_u{i}", {"mode": "value", **lvl}))
-    for k, lvl in [*levels, ("y0", op.get("y0") or {})]:
-        if lvl.get("mode") == "estimate":
+    none = LevelRecord(mode="")
+    levels = [("u0", (op.u0 if op else None) or none)]
+    for i, lvl in enumerate(op.u0_inputs[1:] if op else (), start=2):  # several inputs
+        levels.append((f"u0_u{i}", lvl))
+    for k, lvl in [*levels, ("y0", (op.y0 if op else None) or none)]:
+        if lvl.mode == "estimate":
             parts.append(f"{k} estimated")
-        elif lvl.get("mode") == "first" or lvl.get("value"):
-            parts.append(f"{k} = {_fmt(lvl.get('value'), 6)} ({lvl.get('mode')})")
+        elif lvl.mode == "first" or lvl.value:
+            parts.append(f"{k} = {_fmt(lvl.value, 6)} ({lvl.mode})")
     if parts:
         txt += "; rest levels " + ", ".join(parts)
     return txt
 
 
-def alpha_warning(doc: dict) -> str | None:
+def alpha_warning(doc: FitRecord) -> str | None:
     return search_warning(doc, "alpha")
 
 
-def search_warning(doc: dict, key: str = "alpha") -> str | None:
+def search_warning(doc: FitRecord, key: str = "alpha") -> str | None:
     """The warning of a search of ``key`` that hit a bound of its range, else None."""
     a = search_info(doc, key)
-    if a.get("mode") == "auto" and a.get("hit_bound"):
+    if a.mode == "auto" and a.hit_bound:
         sym = SEARCHES[key][0]
         return (
-            f"the {sym} search hit the {a['hit_bound']} bound of its range: {sym}̂ may lie "
+            f"the {sym} search hit the {a.hit_bound} bound of its range: {sym}̂ may lie "
             "outside it, and its std is not meaningful"
         )
     return None
 
 
-def validation_text(doc: dict, code=lambda s: f"`{s}`") -> str:
+def validation_text(doc: FitRecord, code=lambda s: f"`{s}`") -> str:
     """What the validation fit % and the residual test were computed on."""
-    v = doc.get("validation")
+    v = doc.validation
     if not v:
         return (
             "no held-out data: fit % and the residual test are on the estimation data "
             "(fid fit --validate FRACTION or --validate-data LOG to hold data out)"
         )
-    if v.get("kind") == "fraction":
-        frac = v.get("fraction")
-        t0 = v.get("t_start")
+    if v.kind == "fraction":
+        frac = v.fraction
         return (
             f"the last {_fmt(100 * frac if frac is not None else None)} % of the record held out: "
-            f"{v.get('n_validation')} samples from t = {_fmt(t0, 6)} s for validation, the "
-            f"first {v.get('n_estimation')} for estimation"
+            f"{v.n_validation} samples from t = {_fmt(v.t_start, 6)} s for validation, the "
+            f"first {v.n_estimation} for estimation"
         )
-    sha = v.get("sha256") or ""
+    sha = v.sha256 or ""
     txt = (
-        f"a separate log {code(v.get('path'))} ({v.get('n_validation')} samples"
+        f"a separate log {code(v.path)} ({v.n_validation} samples"
         + (f", sha256 {sha[:12]}…" if sha else "")
-        + f") for validation, all {v.get('n_estimation')} samples of the input for estimation"
+        + f") for validation, all {v.n_estimation} samples of the input for estimation"
     )
-    if v.get("note"):
-        txt += f"; {v['note']}"
+    if v.note:
+        txt += f"; {v.note}"
     return txt
 
 
-def residual_summary(doc: dict) -> tuple[str | None, dict] | None:
+def residual_summary(doc: FitRecord) -> tuple[str | None, MetricsResidualTest] | None:
     """(method, metrics.residual_test) of the selected estimate, or None (the method is None
     when the fit.json names no selected estimate)."""
-    mt = (doc.get("metrics") or {}).get("residual_test")
-    sel = doc.get("selected")
+    from ..record import MetricsResidualTest
+
+    mt = doc.metrics.residual_test if doc.metrics is not None else None
+    sel = doc.selected
     if mt:
         return sel, mt
-    est = doc["estimates"].get(sel) if sel else None
-    rt = (est or {}).get("residual_test")
+    est = doc.estimate
+    rt = est.residual_test if est is not None else None
     if rt:
-        return sel, {
-            "passed": rt.get("passed"),
-            "white": rt.get("white"),
-            "independent": rt.get("independent"),
-            "on": "validation" if doc.get("validation") else "estimation",
-            "summary": rt.get("summary", ""),
-        }
+        return sel, MetricsResidualTest(
+            passed=rt.passed,
+            white=rt.white,
+            independent=rt.independent,
+            on="validation" if doc.validation else "estimation",
+            summary=rt.summary or "",
+        )
     return None
 
 
-def sampling_note(doc: dict) -> str | None:
-    s = doc.get("sampling") or {}
-    if s.get("uniform", True):
+def sampling_note(doc: FitRecord) -> str | None:
+    s = doc.sampling
+    if s is None or s.uniform:
         return None
-    return s.get("note") or "the log is not uniformly sampled"
+    return s.note or "the log is not uniformly sampled"
 
 
 ORDER_COLUMNS = (  # (header, key of structure_search.table rows, number format)
@@ -418,11 +438,11 @@ ORDER_COLUMNS = (  # (header, key of structure_search.table rows, number format)
 )
 
 
-def order_columns(row: dict) -> list[str]:
+def order_columns(row: OrderRow) -> list[str]:
     """The cells of one row of the order-search table (headers in ORDER_COLUMNS)."""
     out = []
     for _, key, spec in ORDER_COLUMNS:
-        v = row.get(key)
+        v = getattr(row, key)
         if isinstance(v, bool):
             out.append("yes" if v else "no")
         elif spec is None:
@@ -434,6 +454,7 @@ def order_columns(row: dict) -> list[str]:
     return out
 
 
-def is_chosen(doc: dict, row: dict) -> bool:
-    ch = (doc.get("structure_search") or {}).get("chosen") or {}
-    return (row.get("n"), row.get("m")) == (ch.get("n"), ch.get("m"))
+def is_chosen(doc: FitRecord, row: OrderRow) -> bool:
+    ss = doc.structure_search
+    ch = ss.chosen if ss is not None else {}
+    return (row.n, row.m) == (ch.get("n"), ch.get("m"))

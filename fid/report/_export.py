@@ -18,7 +18,7 @@ def _vec(v) -> str:
     return "[" + " ".join(repr(float(x)) for x in v) + "]"
 
 
-def matlab_script(doc: dict) -> str:
+def matlab_script(exported: dict) -> str:
     """A MATLAB script that builds the model as a FOMCON ``fotf`` and the rational one as
     ``zpk`` (Control System Toolbox), each with its dead time (``fotf``'s ioDelay, ``zpk``'s
     InputDelay); a several-input model gives ``G1 … Gk`` and ``H1 … Hk``, one per input, and
@@ -26,26 +26,26 @@ def matlab_script(doc: dict) -> str:
 
     Parameters
     ----------
-    doc : dict
+    exported : dict
         A ``fid.model/1`` document.
 
     Returns
     -------
     str
     """
-    m = doc["model"]
+    m = exported["model"]
     a = float(m["alpha"])
     den = m["den"]
     na = [a * (len(den) - 1 - i) for i in range(len(den))]
     inputs = m.get("inputs")
     lines = [
-        f"% {doc['method']} model of fid run {doc['source']['run']} (fid {doc['fid_version']},"
-        f" {MODEL_SCHEMA})",
+        f"% {exported['method']} model of fid run {exported['source']['run']} "
+        f"(fid {exported['fid_version']}, {MODEL_SCHEMA})",
         f"% G(s) = N(s^alpha)/D(s^alpha), alpha = {a!r}",
         "% FOMCON: fotf(a, na, b, nb, ioDelay) with denominator a, na and numerator b, nb",
     ]
     if not inputs:
-        parts = [("", m["num"], m.get("delay") or 0.0, doc.get("rational"))]
+        parts = [("", m["num"], m.get("delay") or 0.0, exported.get("rational"))]
     else:
         lines.append(
             f"% {len(inputs)} inputs over the common denominator: y = y0 + sum_i Gi(s)[u_i - u0_i]"
@@ -118,7 +118,9 @@ def _first_non_finite(value, where: str = "") -> str | None:
     return None
 
 
-def write_model(path: Path, doc: dict, *, matlab: Path | None = None, force: bool) -> list[Path]:
+def write_model(
+    path: Path, exported: dict, *, matlab: Path | None = None, force: bool
+) -> list[Path]:
     """Write the model document (and the MATLAB script) atomically.
 
     Raises
@@ -130,15 +132,16 @@ def write_model(path: Path, doc: dict, *, matlab: Path | None = None, force: boo
     """
     targets = [Path(path)] + ([Path(matlab)] if matlab is not None else [])
     check_model_targets(targets, force=force)
-    bad = _first_non_finite(doc)
+    bad = _first_non_finite(exported)
     if bad:
         raise DataError(
-            f"the exported model's {bad} is not finite: the {doc.get('method')} model overflows "
+            f"the exported model's {bad} is not finite: the {exported.get('method')} model "
+            "overflows "
             "a double there (a smaller --order or a narrower --band may not)"
         )
     with atomic_file(Path(path), force=force) as tmp:
-        Path(tmp).write_text(json.dumps(doc, indent=2, allow_nan=False) + "\n")
+        Path(tmp).write_text(json.dumps(exported, indent=2, allow_nan=False) + "\n")
     if matlab is not None:
         with atomic_file(Path(matlab), force=force) as tmp:
-            Path(tmp).write_text(matlab_script(doc))
+            Path(tmp).write_text(matlab_script(exported))
     return targets

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import base64
 import io
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -20,6 +21,9 @@ from ._doc import (
     search_info,
     tested_input,
 )
+
+if TYPE_CHECKING:
+    from ..record import FitRecord
 
 __all__ = [
     "alpha_panel",
@@ -169,7 +173,7 @@ def parse_zoom(text: str) -> tuple[float, float]:
 
 
 def zoom_window(
-    doc: dict, t: np.ndarray, span: tuple[float, float] | None = None
+    doc: FitRecord, t: np.ndarray, span: tuple[float, float] | None = None
 ) -> tuple[float, float] | None:
     """The zoomed window of the time panels.
 
@@ -197,10 +201,10 @@ def zoom_window(
         return float(span[0]), float(span[1])
     if n < 1000:
         return None
-    model = doc.get("model") or {}
-    alpha = model.get("alpha") or doc["structure"]["alpha"]
+    model = doc.model
+    alpha = (model.alpha if model is not None else None) or doc.structure.alpha
     tau = None
-    den = model.get("den")
+    den = model.den if model is not None else ()
     if den and len(den) > 1 and alpha:
         roots = np.roots(np.asarray(den, dtype=float))
         mags = np.abs(roots[np.abs(roots) > 0])
@@ -213,7 +217,7 @@ def zoom_window(
 
 
 def time_panels(
-    doc: dict, cols: dict, *, zoom: tuple[float, float] | None = None
+    doc: FitRecord, cols: dict, *, zoom: tuple[float, float] | None = None
 ) -> list[tuple[str, tuple[str, int]]]:
     """The time-series figures of report.html; ``zoom`` a user-set zoomed window (see
     :func:`zoom_window`)."""
@@ -316,7 +320,7 @@ def time_panels(
     fits = [("y (measured)", cols["y"], "-")]
     fits += [
         (f"ŷ {m}", cols[f"y_hat_{m.replace('-', '_')}"], "--")
-        for m in doc["estimates"]
+        for m in doc.estimates
         if f"y_hat_{m.replace('-', '_')}" in cols
     ]
     panel("Output and model fits (simulated from u)", fits, "y")
@@ -344,7 +348,7 @@ def time_panels(
                         ls="--",
                         lw=1,
                         label=r["method"],
-                        color=f"C{1 + list(doc['estimates']).index(r['method']) % 9}",
+                        color=f"C{1 + list(doc.estimates).index(r['method']) % 9}",
                     )
                 if (
                     r["name"] == name
@@ -366,16 +370,16 @@ def time_panels(
         plt.close(fig)
     states = [(f"x̂{i}", cols[f"x_hat{i}"], "-") for i in range(1, 10) if f"x_hat{i}" in cols]
     if states:
-        obs = doc.get("observer") or {}
+        obs = doc.observer
         mode = (
             "adaptive observer, rls trajectory"
-            if obs.get("mode") == "adaptive"
-            else f"observer with the fixed {obs.get('parameters_from', '')} estimate"
+            if obs is not None and obs.mode == "adaptive"
+            else f"observer with the fixed {(obs.parameters_from if obs else None) or ''} estimate"
         )
         panel(f"Reconstructed pseudo-state ({mode})", states, "x̂", zoomed=False)
     res = [
         (f"y − ŷ {m}", cols["y"] - cols[f"y_hat_{m.replace('-', '_')}"], "-")
-        for m in doc["estimates"]
+        for m in doc.estimates
         if f"y_hat_{m.replace('-', '_')}" in cols
     ]
     if "innovation" in cols:
@@ -385,40 +389,40 @@ def time_panels(
     return out
 
 
-def split_time(doc: dict) -> float | None:
-    v = doc.get("validation") or {}
-    if v.get("kind") == "fraction" and v.get("t_start") is not None:
-        return float(v["t_start"])
+def split_time(doc: FitRecord) -> float | None:
+    v = doc.validation
+    if v is not None and v.kind == "fraction" and v.t_start is not None:
+        return float(v.t_start)
     return None
 
 
-def residual_panel(doc: dict) -> tuple[str, int] | None:
+def residual_panel(doc: FitRecord) -> tuple[str, int] | None:
     """Autocorrelation of the selected estimate's residuals (lags 0..M) and their
     cross-correlation with u (−M..M; the first input of several, named), with the per-lag
     (solid) and peak (dashed) bounds."""
     rs = residual_summary(doc)
-    sel = doc.get("selected")
-    rt = ((doc["estimates"].get(sel) or {}).get("residual_test")) if sel else None
-    if not rs or not rt or not rt.get("auto") or not rt.get("cross"):
+    sel = doc.selected
+    rt = doc.estimate.residual_test if doc.estimate is not None else None
+    if not rs or not rt or not rt.auto or not rt.cross:
         return None
     import matplotlib.pyplot as plt
 
-    on = rs[1].get("on", "estimation")
-    auto = np.asarray([np.nan if v is None else v for v in rt["auto"]], dtype=float)
-    cross = np.asarray([np.nan if v is None else v for v in rt["cross"]], dtype=float)
+    on = rs[1].on
+    auto = np.asarray([np.nan if v is None else v for v in rt.auto], dtype=float)
+    cross = np.asarray([np.nan if v is None else v for v in rt.cross], dtype=float)
     lags = np.arange(auto.size)
-    xl = np.asarray(rt.get("cross_lags") or np.arange(cross.size) - (cross.size - 1) // 2)
+    xl = np.asarray(rt.cross_lags or np.arange(cross.size) - (cross.size - 1) // 2)
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.4), gridspec_kw={"width_ratios": [1, 1.6]})
     for ax, x, y, bound, peak, ok, title, outside, total, skip0 in (
         (
             axes[0],
             lags,
             auto,
-            rt.get("auto_bound"),
-            rt.get("auto_peak_bound"),
-            rt.get("white"),
+            rt.auto_bound,
+            rt.auto_peak_bound,
+            rt.white,
             "autocorrelation of e = y − ŷ",
-            rt.get("auto_outside"),
+            rt.auto_outside,
             auto.size - 1,
             True,
         ),
@@ -426,11 +430,11 @@ def residual_panel(doc: dict) -> tuple[str, int] | None:
             axes[1],
             xl,
             cross,
-            rt.get("cross_bound"),
-            rt.get("cross_peak_bound"),
-            rt.get("independent"),
+            rt.cross_bound,
+            rt.cross_peak_bound,
+            rt.independent,
             f"cross-correlation of e with {tested_input(doc)}",
-            rt.get("cross_outside"),
+            rt.cross_outside,
             cross.size,
             False,
         ),
@@ -449,7 +453,9 @@ def residual_panel(doc: dict) -> tuple[str, int] | None:
                     sgn * bound,
                     color="C2",
                     lw=1,
-                    label=f"±{100 * rt.get('level', 0.99):g} % bound" if sgn > 0 else None,
+                    label=f"±{100 * (rt.level if rt.level is not None else 0.99):g} % bound"
+                    if sgn > 0
+                    else None,
                 )
         if peak is not None:
             for sgn in (1, -1):
@@ -484,9 +490,10 @@ def residual_panel(doc: dict) -> tuple[str, int] | None:
         ax.set_xlabel("lag [samples]" + ("" if skip0 else "  (> 0: e lags u)"))
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7, loc="lower right")
-    passed = rs[1].get("passed")
+    passed = rs[1].passed
     fig.suptitle(
-        f"Residual test of {sel} on the {on} data ({rt.get('n_samples', '?')} samples): "
+        f"Residual test of {sel} on the {on} data "
+        f"({rt.n_samples if rt.n_samples is not None else '?'} samples): "
         + ("PASSED" if passed else "FAILED"),
         color="C2" if passed else "C3",
         fontweight="bold",
@@ -497,7 +504,7 @@ def residual_panel(doc: dict) -> tuple[str, int] | None:
     return out
 
 
-def alpha_panel(doc: dict) -> tuple[str, int] | None:
+def alpha_panel(doc: FitRecord) -> tuple[str, int] | None:
     """The α search's profile (:func:`profile_panel`)."""
     return profile_panel(doc, "alpha")
 
@@ -519,14 +526,14 @@ def profile_zoom(values, est: float, std: float | None, key: str) -> tuple[float
     return (est - w, est + w) if w > 0 else None
 
 
-def profile_panel(doc: dict, key: str = "alpha") -> tuple[str, int] | None:
+def profile_panel(doc: FitRecord, key: str = "alpha") -> tuple[str, int] | None:
     """The profile of a search (``key``: ``alpha`` or ``delay``, :data:`SEARCHES`):
     output-error mean square vs the searched value (log y), its estimate and 95 % interval;
     the right panel zooms on the estimate."""
     a = search_info(doc, key)
     sym, unit = SEARCHES[key]
-    prof = [p for p in a.get("profile") or [] if p and len(p) == 2]
-    if a.get("mode") != "auto" or not prof:
+    prof = [p for p in a.profile or [] if p and len(p) == 2]
+    if a.mode != "auto" or not prof:
         return None
     import matplotlib.pyplot as plt
     from matplotlib.ticker import MaxNLocator
@@ -536,7 +543,7 @@ def profile_panel(doc: dict, key: str = "alpha") -> tuple[str, int] | None:
     order = np.argsort(al)
     al, cost = al[order], cost[order]
     ok = np.isfinite(cost) & (cost > 0)
-    est, std, ci = a.get("estimate"), a.get("std"), a.get("ci95")
+    est, std, ci = a.estimate, a.std, a.ci95
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.4))
     span = profile_zoom(al[ok], est, std, key) if est is not None else None
     for k, ax in enumerate(axes):
@@ -546,7 +553,7 @@ def profile_panel(doc: dict, key: str = "alpha") -> tuple[str, int] | None:
             ax.text(0.5, 0.5, f"too few evaluations near {sym}̂ to zoom", ha="center", va="center")
             continue
         ax.plot(al[sub], cost[sub], "-", color="C0", lw=1, alpha=0.6)
-        conv = a.get("profile_converged") or []
+        conv = a.profile_converged or ()
         done = (
             np.asarray(conv, dtype=bool)[order]
             if len(conv) == len(prof)
@@ -594,9 +601,9 @@ def profile_panel(doc: dict, key: str = "alpha") -> tuple[str, int] | None:
         ax.grid(alpha=0.3, which="both")
         ax.legend(fontsize=7)
     title = f"{sym} profile"
-    if a.get("hit_bound"):
-        title += f" — the search hit the {a['hit_bound']} bound"
-    fig.suptitle(title, color="C3" if a.get("hit_bound") else "k")
+    if a.hit_bound:
+        title += f" — the search hit the {a.hit_bound} bound"
+    fig.suptitle(title, color="C3" if a.hit_bound else "k")
     fig.tight_layout()
     out = png(fig)
     plt.close(fig)

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..record import MetricsRecord
 from ._atomic import atomic_file
 from ._figures import png
 
@@ -29,8 +30,8 @@ def _rows(runs, res, inputs):
         if pr is not None:
             names, v, c = pr
             values = {n: (v[k], float(np.sqrt(c[k][k]))) for k, n in enumerate(names)}
-        mt = (d or {}).get("metrics") or {}
-        rt = mt.get("residual_test")
+        mt = (d.metrics if d is not None else None) or MetricsRecord()
+        rt = mt.residual_test
         out.append(
             {
                 "log": r["log"],
@@ -38,9 +39,9 @@ def _rows(runs, res, inputs):
                 "error": r.get("error") or "",
                 "values": values,
                 "in_family": bool(res is not None and res.tested[i] and tuple(values) == family),
-                "fit": mt.get("fit_percent"),
-                "vfit": mt.get("validation_fit_percent"),
-                "test": "" if not rt else "pass" if rt.get("passed") else "fail",
+                "fit": mt.fit_percent,
+                "vfit": mt.validation_fit_percent,
+                "test": "" if not rt else "pass" if rt.passed else "fail",
                 "time": inputs["times"][i],
                 "unit": (inputs["units"] or [None] * len(runs))[i],
                 "outlier": bool(r.get("outlier")),

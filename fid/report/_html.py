@@ -4,8 +4,11 @@ as PNG, and the summary table."""
 from __future__ import annotations
 
 import html
+from collections.abc import Mapping
 from pathlib import Path
+from typing import TYPE_CHECKING
 
+from ..record import MetricsRecord
 from ._atomic import atomic_file
 from ._bode import bode_section
 from ._doc import (
@@ -21,6 +24,7 @@ from ._doc import (
     param_key,
     param_rows,
     residual_summary,
+    rounded,
     sampling_note,
     search_info,
     search_text,
@@ -32,13 +36,16 @@ from ._doc import (
 from ._figures import profile_panel, residual_panel, split_time, time_panels, zoom_window
 from ._term_table import format_sig
 
+if TYPE_CHECKING:
+    from ..record import FitRecord, ModelRecord
+
 __all__ = ["write_html"]
 
 _PM = " ±\u00a0"  # a line may break before "± std", not after "±"
 
 
 def _round(x, digits=5):
-    if isinstance(x, list):
+    if isinstance(x, list | tuple):
         return [_round(v, digits) for v in x]
     return float(f"{x:.{digits}g}") if isinstance(x, int | float) else x
 
@@ -56,17 +63,17 @@ def _est(v, s) -> str:
     return text if s is None else f"{text} <br><small>±\u00a0{format_sig(s, 2)}</small>"
 
 
-def _table(doc: dict) -> str:
+def _table(doc: FitRecord) -> str:
     rows = param_rows(doc)
     names = sorted({r["name"] for r in rows}, key=param_key)
     extra = [(h, c) for h, c in method_columns(doc) if h != "x(0)"]
-    n_x0 = max((len(e.get("x0") or []) for e in doc["estimates"].values()), default=0)
+    n_x0 = max((len(e.x0 or []) for e in doc.estimates.values()), default=0)
     fit_head = "fit % (estimation)" if validated(doc) else "fit %"
     head = "".join(f"<th>{html.escape(n)}</th>" for n in names)
     head += f"<th>{fit_head}</th>" + "".join(f"<th>{html.escape(h)}</th>" for h, _ in extra)
     head += "".join(f"<th>x{i + 1}(0)</th>" for i in range(n_x0))
     body = []
-    truth = doc.get("truth") or {}
+    truth = doc.truth or {}
     if truth:
         tx0 = truth.get("x0") or []
         body.append(
@@ -84,16 +91,16 @@ def _table(doc: dict) -> str:
             )
             + "<td></td></tr>"
         )
-    for method, est in doc["estimates"].items():
+    for method, est in doc.estimates.items():
         cells = "".join(
             f"<td>{_est(r['value'], r['std'])}</td>" for r in rows if r["method"] == method
         )
-        fp = "—" if est["fit_percent"] is None else f"{est['fit_percent']:.3f}"
+        fp = "—" if est.fit_percent is None else f"{est.fit_percent:.3f}"
         more = ""
         for h, cell in extra:
             c = str(cell(est))
-            if h == "val. fit %" and est.get("validation_fit_percent") is not None:
-                c = f"{est['validation_fit_percent']:.3f}"
+            if h == "val. fit %" and est.validation_fit_percent is not None:
+                c = f"{est.validation_fit_percent:.3f}"
             cls = (
                 " class='pass'"
                 if h == "residuals" and c == "pass"
@@ -101,19 +108,19 @@ def _table(doc: dict) -> str:
                 if h == "residuals" and c.startswith("FAIL")
                 else ""
             )
-            if h == "α" and est.get("alpha") is not None:
-                more += f"<td>{_est(est['alpha'], est.get('std_alpha'))}</td>"
+            if h == "α" and est.alpha is not None:
+                more += f"<td>{_est(est.alpha, est.std_alpha)}</td>"
             else:
                 more += f"<td{cls}>{html.escape(c).replace(' ± ', _PM)}</td>"
-        x0 = est.get("x0") or []
-        sx = est.get("std_x0") or [None] * len(x0)
+        x0 = est.x0 or ()
+        sx = est.std_x0 or (None,) * len(x0)
         more += "".join(
             f"<td>{_est(x0[i], sx[i]) if i < len(x0) else '—'}</td>" for i in range(n_x0)
         )
-        sel = " class='sel'" if method == doc["selected"] else ""
+        sel = " class='sel'" if method == doc.selected else ""
         body.append(
             f"<tr{sel}><td>{html.escape(method)}</td>{cells}<td>{fp}</td>{more}"
-            f"<td>{'yes' if est['converged'] else 'no'}</td></tr>"
+            f"<td>{'yes' if est.converged else 'no'}</td></tr>"
         )
     return (
         f"<div class='wide'><table class='estimates'><tr><th>method</th>{head}"
@@ -121,12 +128,12 @@ def _table(doc: dict) -> str:
     )
 
 
-def _source(doc: dict) -> str:
+def _source(doc: FitRecord) -> str:
     """Where u, y and t came from: MCAP topics, fields, encodings and the time source; the
     columns of a table."""
-    inp = doc["input"]
-    sel = inp.get("selection") or {}
-    if inp.get("format") == "mcap" and isinstance(sel.get("u"), dict):
+    inp = doc.input
+    sel = inp.selection or {}
+    if inp.format == "mcap" and isinstance(sel.get("u"), Mapping):
         parts = []
         for k in ("u", "y"):
             c = sel.get(k) or {}
@@ -145,10 +152,10 @@ def _source(doc: dict) -> str:
             f"<p><b>Signals</b> {'; '.join(parts)}; time from the "
             f"{html.escape(time.get(t, t))}{extra}</p>"
         )
-    cols = dict(inp.get("columns") or {})
-    inputs = (doc.get("model") or {}).get("inputs") or []
+    cols = dict(inp.columns or {})
+    inputs = doc.model.inputs if doc.model is not None else ()
     if cols and len(inputs) > 1:  # several inputs: name every input column
-        cols["u"] = ", ".join(str(i.get("name")) for i in inputs)
+        cols["u"] = ", ".join(i.name for i in inputs)
     if cols:
         named = ", ".join(
             f"{k} = <code>{html.escape(str(v))}</code>" for k, v in cols.items() if v is not None
@@ -157,59 +164,58 @@ def _source(doc: dict) -> str:
     return ""
 
 
-def _m_text(doc: dict) -> str:
+def _m_text(doc: FitRecord) -> str:
     """m, or one m per input (``2,1``) when there are several."""
-    inputs = (doc.get("model") or {}).get("inputs") or []
+    inputs = doc.model.inputs if doc.model is not None else ()
     if len(inputs) > 1:
-        return ",".join(str(len(i.get("num") or [])) for i in inputs) + direct_term_text(doc)
-    return str(doc["structure"]["m"]) + direct_term_text(doc)
+        return ",".join(str(len(i.num)) for i in inputs) + direct_term_text(doc)
+    return str(doc.structure.m) + direct_term_text(doc)
 
 
-def _observer_line(doc: dict) -> str:
+def _observer_line(doc: FitRecord) -> str:
     """The observer's mode, a_o and innovation RMS, or why none ran."""
-    obs = doc.get("observer")
+    obs = doc.observer
     if not obs:
-        several = len((doc.get("model") or {}).get("inputs") or []) > 1
+        several = doc.model is not None and len(doc.model.inputs) > 1
         why = " (the observers are single-input)" if several else ""
         return f"<p><b>Observer</b> not run{why}</p>"
     return (
-        f"<p><b>Observer</b> {html.escape(str(obs.get('mode', '—')))}, "
-        f"a_o = {_round(obs.get('ao'))}, innovation RMS {_round(obs.get('innovation_rms'))}</p>"
+        f"<p><b>Observer</b> {html.escape(obs.mode or '—')}, "
+        f"a_o = {_round(obs.ao)}, innovation RMS {_round(obs.innovation_rms)}</p>"
     )
 
 
-def _validation_section(doc: dict) -> str:
+def _validation_section(doc: FitRecord) -> str:
     if not knows_validation(doc):
         return ""
     parts = ["<h2 id='validation'>Validation</h2>"]
     parts.append(f"<p><b>Data</b> {_md_code(validation_text(doc))}</p>")
-    mt = doc.get("metrics") or {}
-    sel = doc.get("selected")
-    if mt.get("validation_fit_percent") is not None:
+    mt = doc.metrics or MetricsRecord()
+    sel = doc.selected
+    if mt.validation_fit_percent is not None:
         parts.append(
             f"<p><b>Validation fit</b> of {html.escape(str(sel))}: "
-            f"<b>{mt['validation_fit_percent']:.3f} %</b> (on the estimation data "
-            f"{mt['fit_percent']:.3f} %)</p>"
-            if mt.get("fit_percent") is not None
-            else f"<p><b>Validation fit</b> {mt['validation_fit_percent']:.3f} %</p>"
+            f"<b>{mt.validation_fit_percent:.3f} %</b> (on the estimation data "
+            f"{mt.fit_percent:.3f} %)</p>"
+            if mt.fit_percent is not None
+            else f"<p><b>Validation fit</b> {mt.validation_fit_percent:.3f} %</p>"
         )
-    if doc.get("selection_reason"):
-        parts.append(f"<p><b>Selection</b> {html.escape(doc['selection_reason'])}</p>")
+    if doc.selection_reason:
+        parts.append(f"<p><b>Selection</b> {html.escape(doc.selection_reason)}</p>")
     rs = residual_summary(doc)
     if rs:
         method, rt = rs
-        ok = rt.get("passed")
+        ok = rt.passed
         parts.append(
             f"<p class='{'pass' if ok else 'fail'}'><b>Residual test "
             f"{'PASSED' if ok else 'FAILED'}</b> ({html.escape(str(method))}, on the "
-            f"{html.escape(str(rt.get('on', 'estimation')))} data): "
-            f"{html.escape(rt.get('summary', ''))}</p>"
+            f"{html.escape(rt.on)} data): "
+            f"{html.escape(rt.summary)}</p>"
         )
         others = [
-            f"<li><b>{html.escape(m)}</b>: {html.escape(e['residual_test'].get('summary', ''))}"
-            "</li>"
-            for m, e in doc["estimates"].items()
-            if m != method and e.get("residual_test")
+            f"<li><b>{html.escape(m)}</b>: {html.escape(e.residual_test.summary or '')}</li>"
+            for m, e in doc.estimates.items()
+            if m != method and e.residual_test
         ]
         if others:
             parts.append("<ul class='others'>" + "".join(others) + "</ul>")
@@ -228,11 +234,11 @@ def _md_code(text: str) -> str:
     return "".join(f"<code>{p}</code>" if i % 2 else p for i, p in enumerate(out))
 
 
-def _levels_txt(model: dict) -> str:
+def _levels_txt(model: ModelRecord) -> str:
     """ ", rest levels u0 = …, y0 = …" when any is not 0: ŷ = y0 + G(p)[u − u0] (with several
     inputs every input's u0, in order: ŷ = y0 + Σ G_i(p)[u_i − u0_i])."""
-    y0 = model.get("y0") or 0.0
-    u0s = [(i.get("u0") or 0.0) for i in (model.get("inputs") or [{}])]
+    y0 = model.y0 or 0.0
+    u0s = [(i.u0 or 0.0) for i in model.inputs] or [0.0]
     if not (y0 or any(u0s)):
         return ""
     if len(u0s) == 1:
@@ -241,12 +247,12 @@ def _levels_txt(model: dict) -> str:
     return f"; rest levels u0 = ({listed}), y0 = {y0:.6g} (ŷ = y0 + Σ G_i(p)[u_i − u0_i])"
 
 
-def _initial_state(doc: dict) -> str:
+def _initial_state(doc: FitRecord) -> str:
     txt = initial_state_text(doc)
     return f"<p><b>Initial state</b> {html.escape(txt)}</p>" if txt else ""
 
 
-def _alpha_section(doc: dict, key: str = "alpha") -> str:
+def _alpha_section(doc: FitRecord, key: str = "alpha") -> str:
     """The section of a search (``key``: ``alpha`` or ``delay``): its line, note, warning and
     profile panel."""
     txt = search_text(doc, key)
@@ -255,8 +261,8 @@ def _alpha_section(doc: dict, key: str = "alpha") -> str:
     a = search_info(doc, key)
     sym = SEARCHES[key][0]
     parts = [f"<h2 id='{key}'>{sym} search</h2>", f"<p><b>{html.escape(txt)}</b></p>"]
-    if a.get("note"):
-        parts.append(f"<p><small>{html.escape(a['note'])}</small></p>")
+    if a.note:
+        parts.append(f"<p><small>{html.escape(a.note)}</small></p>")
     w = search_warning(doc, key)
     if w:
         parts.append(f"<p class='warn'><b>Warning</b> {html.escape(w)}</p>")
@@ -266,14 +272,14 @@ def _alpha_section(doc: dict, key: str = "alpha") -> str:
     return "\n".join(parts)
 
 
-def _order_section(doc: dict) -> str:
-    search = doc.get("structure_search")
-    if not search or not search.get("table"):
+def _order_section(doc: FitRecord) -> str:
+    search = doc.structure_search
+    if not search or not search.table:
         return ""
-    ch = search.get("chosen") or {}
+    ch = search.chosen or {}
     head = "".join(f"<th>{html.escape(h)}</th>" for h, _, _ in ORDER_COLUMNS) + "<th></th>"
     body = []
-    for row in search["table"]:
+    for row in search.table:
         chosen = is_chosen(doc, row)
         cells = "".join(f"<td>{html.escape(c)}</td>" for c in order_columns(row))
         mark, cls = ("← chosen", " class='sel'") if chosen else ("", "")
@@ -282,13 +288,13 @@ def _order_section(doc: dict) -> str:
         "<h2 id='order'>Order search</h2>"
         f"<p>chose <b>n = {ch.get('n')}, m = {ch.get('m')}</b></p>"
         f"<table class='order'><tr>{head}</tr>{''.join(body)}</table>"
-        + (f"<p><small>{html.escape(search['rule'])}</small></p>" if search.get("rule") else "")
+        + (f"<p><small>{html.escape(search.rule)}</small></p>" if search.rule else "")
     )
 
 
 def write_html(
     path: Path,
-    doc: dict,
+    doc: FitRecord,
     cols: dict,
     *,
     force: bool,
@@ -300,8 +306,8 @@ def write_html(
     ``progress(done, total)`` is called once the figures are drawn; ``zoom`` (START, END) in
     seconds sets the time panels' zoomed window (default: the last few time constants)."""
     tick = progress or (lambda done, total: None)
-    st = doc["structure"]
-    warn = "".join(f"<li>{html.escape(w)}</li>" for w in doc["warnings"])
+    st = doc.structure
+    warn = "".join(f"<li>{html.escape(w)}</li>" for w in doc.warnings)
     panels = time_panels(doc, cols, zoom=zoom)
     figs = "".join(f"<h2>{html.escape(title)}</h2>{_img(title, png)}" for title, png in panels)
     tick(3, 4)
@@ -321,30 +327,26 @@ def write_html(
             "the dash-dotted line) is the validation data: the models were estimated on the part "
             "before it and simulated from u over the whole record.</p>" + figs
         )
-    model = doc.get("model")
+    model = doc.model
     model_txt = (
         ""
         if not model
         else (
-            f"<p><b>Model</b> ({html.escape(str(doc['selected']))}): num = "
-            f"{[round(v, 5) for v in model['num']]}, den = {[round(v, 5) for v in model['den']]}"
-            f" in powers of s^{model.get('alpha', st['alpha']):g}"
-            + (
-                f", x(0) = {[round(v, 5) for v in model['x0']]}"
-                if model.get("x0") is not None
-                else ""
-            )
+            f"<p><b>Model</b> ({html.escape(str(doc.selected))}): num = "
+            f"{rounded(model.num)}, den = {rounded(model.den)}"
+            f" in powers of s^{model.alpha:g}"
+            + (f", x(0) = {rounded(model.x0)}" if model.x0 is not None else "")
             + _levels_txt(model)
             + "</p>"
         )
     )
     alpha_mode = (
         " (estimated: see <a href='#alpha'>α search</a>)"
-        if alpha_info(doc).get("mode") == "auto"
+        if alpha_info(doc).mode == "auto"
         else " (given)"
     )
     order_note = (
-        " (chosen by the <a href='#order'>order search</a>)" if doc.get("structure_search") else ""
+        " (chosen by the <a href='#order'>order search</a>)" if doc.structure_search else ""
     )
     note = sampling_note(doc)
     sampling = (
@@ -353,7 +355,7 @@ def write_html(
     page = f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8">
 <meta name="viewport" content="width=device-width, initial-scale=1"><title>fid report — {
-        html.escape(doc["input"]["path"])
+        html.escape(doc.input.path)
     }</title>
 <style>
 body {{ font-family: system-ui, sans-serif; max-width: 1100px; margin: 2em auto; color: #222;
@@ -377,15 +379,15 @@ table.order td:last-child {{ text-align: left; }}
 ul.others {{ font-size: 0.9em; color: #444; }}
 </style></head><body>
 <h1>fid report</h1>
-<p><b>Input</b> <code>{html.escape(doc["input"]["path"])}</code> —
-{doc["input"]["n_samples"]} samples, dt = {doc["input"]["dt"]} s, sha256
-<code>{doc["input"]["sha256"][:16]}…</code></p>
+<p><b>Input</b> <code>{html.escape(doc.input.path)}</code> —
+{doc.input.n_samples} samples, dt = {doc.input.dt} s, sha256
+<code>{doc.input.sha256[:16]}…</code></p>
 {_source(doc)}
 {sampling}
-<p><b>Structure</b> α = {st["alpha"]:g}{alpha_mode}, n = {st["n"]}, m = {_m_text(doc)}{order_note};
-prefilter <code>{html.escape(doc["prefilter"]["spec"])}</code>; u {doc["intersample"]["u"]}, y
-linear; selected <b>{html.escape(str(doc["selected"]))}</b>
-({html.escape(doc["selection_rule"])})</p>
+<p><b>Structure</b> α = {st.alpha:g}{alpha_mode}, n = {st.n}, m = {_m_text(doc)}{order_note};
+prefilter <code>{html.escape(doc.prefilter.spec)}</code>; u {doc.intersample.u}, y
+linear; selected <b>{html.escape(str(doc.selected))}</b>
+({html.escape(doc.selection_rule)})</p>
 {model_txt}
 {_table(doc)}
 {_initial_state(doc)}
@@ -397,7 +399,7 @@ linear; selected <b>{html.escape(str(doc["selected"]))}</b>
 {_order_section(doc)}
 {bode_section(doc)}
 {figs}
-<p><small>fid {html.escape(doc["fid_version"])} — schema {html.escape(doc["schema"])}</small></p>
+<p><small>fid {html.escape(doc.fid_version)} — schema {html.escape(doc.schema)}</small></p>
 </body></html>
 """
     with atomic_file(Path(path), force=force, kind="report") as tmp:

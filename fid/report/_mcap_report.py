@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ..record import MetricsRecord
 from ._atomic import atomic_file
 from ._bode import FREQUENCY_SCHEMA, bode_messages
 from ._doc import alpha_info, residual_summary, search_info, validation_text
@@ -14,6 +16,9 @@ from ._mcap_bulk import fixed_payload
 from ._mcap_common import JSON_SCHEMA_DRAFT, bulk_writer
 from ._mcap_samples import SCHEMA_NAME, cdr_rows, ros2msg_schema, signal_fields
 from ._summary import summary_markdown
+
+if TYPE_CHECKING:
+    from ..record import FitRecord
 
 __all__ = ["write_report_mcap", "REPORT_TOPICS", "VALIDATION_TOPICS"]
 
@@ -140,82 +145,87 @@ ALPHA_SCHEMA = {
 _ALPHA_PROPERTIES: dict = ALPHA_SCHEMA["properties"]  # type: ignore[assignment]
 
 
-def _validation_summary(doc: dict) -> dict:
+def _validation_summary(doc: FitRecord) -> dict:
     """The validation facts of the run in one flat object (all of fit.json is in ``fit``)."""
-    mt = doc.get("metrics") or {}
-    sel = doc.get("selected")
-    est = (doc["estimates"].get(sel) or {}) if sel else {}
+    mt = doc.metrics or MetricsRecord()
+    sel = doc.selected
+    est = doc.estimate
     rs = residual_summary(doc)
     a = alpha_info(doc)
-    s_a = est.get("std_alpha")
+    s_a = est.std_alpha if est is not None else None
     return {
         "selected": sel,
-        "selection_reason": doc.get("selection_reason"),
-        "fit_percent": mt.get("fit_percent"),
-        "validation_fit_percent": mt.get("validation_fit_percent"),
+        "selection_reason": doc.selection_reason,
+        "fit_percent": mt.fit_percent,
+        "validation_fit_percent": mt.validation_fit_percent,
         "validation": validation_text(doc),
-        "residual_test_passed": None if not rs else bool(rs[1].get("passed")),
-        "residual_test_on": None if not rs else rs[1].get("on"),
-        "residual_test": None if not rs else rs[1].get("summary"),
-        "alpha_mode": a.get("mode", "given"),
-        "alpha": doc["structure"]["alpha"],
-        "std_alpha": a.get("std") if s_a is None else s_a,
-        "n": doc["structure"]["n"],
-        "m": doc["structure"]["m"],
-        "order_searched": doc.get("structure_search") is not None,
-        "sampling_uniform": bool((doc.get("sampling") or {}).get("uniform", True)),
+        "residual_test_passed": None if not rs else bool(rs[1].passed),
+        "residual_test_on": None if not rs else rs[1].on,
+        "residual_test": None if not rs else rs[1].summary,
+        "alpha_mode": a.mode,
+        "alpha": doc.structure.alpha,
+        "std_alpha": a.std if s_a is None else s_a,
+        "n": doc.structure.n,
+        "m": doc.structure.m,
+        "order_searched": doc.structure_search is not None,
+        "sampling_uniform": doc.sampling is None or doc.sampling.uniform,
     }
 
 
-def _residual_messages(doc: dict) -> list[dict]:
-    on = "validation" if doc.get("validation") else "estimation"
+def _residual_messages(doc: FitRecord) -> list[dict]:
+    on = "validation" if doc.validation else "estimation"
     out = []
-    for method, est in doc["estimates"].items():
-        rt = est.get("residual_test")
+    for method, est in doc.estimates.items():
+        rt = est.residual_test
         if not rt:
             continue
-        auto, cross = list(rt.get("auto") or []), list(rt.get("cross") or [])
+        auto, cross = list(rt.auto or []), list(rt.cross or [])
         m = {
             "method": method,
-            "selected": method == doc.get("selected"),
+            "selected": method == doc.selected,
             "on": on,
-            "passed": bool(rt.get("passed")),
-            "white": bool(rt.get("white")),
-            "independent": bool(rt.get("independent")),
-            "summary": str(rt.get("summary", "")),
+            "passed": bool(rt.passed),
+            "white": bool(rt.white),
+            "independent": bool(rt.independent),
+            "summary": rt.summary or "",
             "auto_lags": list(range(len(auto))),
             "auto": auto,
-            "cross_lags": [int(v) for v in rt.get("cross_lags") or []]
+            "cross_lags": [int(v) for v in rt.cross_lags or []]
             or [k - (len(cross) - 1) // 2 for k in range(len(cross))],
             "cross": cross,
         }
+        fields = rt.to_json()
         for k in RESIDUAL_TEST_SCHEMA["properties"]:
-            if k not in m and k in rt:
-                m[k] = rt[k]
+            if k not in m and k in fields:
+                m[k] = fields[k]
         out.append(m)
     return out
 
 
-def _alpha_message(doc: dict, key: str = "alpha") -> dict | None:
+def _alpha_message(doc: FitRecord, key: str = "alpha") -> dict | None:
     """The /fid/KEY_profile message of a search (``alpha`` or ``delay``), None when given."""
     a = search_info(doc, key)
-    prof = sorted((p for p in a.get("profile") or [] if p and len(p) == 2), key=lambda p: p[0])
-    if a.get("mode") != "auto":
+    prof = sorted(
+        (p for p in a.profile or () if len(p) == 2 and p[0] is not None), key=lambda p: p[0] or 0
+    )
+    if a.mode != "auto":
         return None
     return {
         key: [p[0] for p in prof],
         "mean_square_error": [p[1] for p in prof],
-        "estimate": a.get("estimate"),
-        "std": a.get("std"),
-        "ci95": a.get("ci95"),
-        "corr_a1": a.get("corr_a1"),
-        "hit_bound": a.get("hit_bound"),
-        "evaluations": a.get("evaluations"),
-        "note": a.get("note"),
+        "estimate": a.estimate,
+        "std": a.std,
+        "ci95": None if a.ci95 is None else list(a.ci95),
+        "corr_a1": a.corr_a1,
+        "hit_bound": a.hit_bound,
+        "evaluations": a.evaluations,
+        "note": a.note,
     }
 
 
-def write_report_mcap(path: Path, doc: dict, cols: dict, *, force: bool, progress=None) -> Path:
+def write_report_mcap(
+    path: Path, doc: FitRecord, cols: dict, *, force: bool, progress=None
+) -> Path:
     """Write /fid/signals (one CDR message per sample of every series, at the sample's time,
     see ``_mcap_samples``), /fid/summary (one message: markdown, the whole fit.json, a flat
     ``validation`` object), /fid/residual_test (one message per estimate that has a residual
@@ -227,7 +237,7 @@ def write_report_mcap(path: Path, doc: dict, cols: dict, *, force: bool, progres
     time. ``progress(done, total)`` is called as the file is made.
     """
     t = np.asarray(cols["t"], dtype=float)
-    t0 = doc["input"].get("t0") or 0.0
+    t0 = doc.input.t0 or 0.0
     stamps = np.round((t + max(t0, 0.0)) * 1e9).astype(np.int64)
     stamps = np.maximum(stamps, 0)
     fields = signal_fields(doc, cols)
@@ -241,7 +251,7 @@ def write_report_mcap(path: Path, doc: dict, cols: dict, *, force: bool, progres
                 [
                     {
                         "markdown": summary_markdown(doc),
-                        "fit": doc,
+                        "fit": doc.to_json(),
                         "validation": _validation_summary(doc),
                     }
                 ],

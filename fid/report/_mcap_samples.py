@@ -13,8 +13,12 @@ array (:func:`cdr_rows`), written by ``_mcap_bulk``.
 from __future__ import annotations
 
 import re
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from ..record import FitRecord
 
 __all__ = ["SCHEMA_NAME", "cdr_rows", "ros2msg_schema", "signal_fields"]
 
@@ -26,7 +30,7 @@ _FIELD = re.compile(r"^[a-z][a-z0-9_]*$")  # a ROS 2 field name
 _CDR_LE = b"\x00\x01\x00\x00"  # encapsulation header: plain CDR, little-endian
 
 
-def signal_fields(doc: dict, cols: dict) -> dict[str, str]:
+def signal_fields(doc: FitRecord, cols: dict) -> dict[str, str]:
     """The fields of a /fid/signals message, in order: field name → signals column.
 
     ``u`` and ``y`` unless the log is MCAP (it holds them already, and the report opens beside
@@ -36,10 +40,10 @@ def signal_fields(doc: dict, cols: dict) -> dict[str, str]:
     ``innovation`` (float32, last). A field is named after its column (lowercase,
     ``[a-z0-9_]``). The time is the message's log time, not a field.
     """
-    names = [] if doc["input"]["format"] == "mcap" else ["u", "y"]
-    if doc["input"]["format"] != "mcap":  # several inputs: u2, u3 … (u is the first)
+    names = [] if doc.input.format == "mcap" else ["u", "y"]
+    if doc.input.format != "mcap":  # several inputs: u2, u3 … (u is the first)
         names += [k for k in cols if re.fullmatch(r"u\d+", k)]
-    for m in doc["estimates"]:
+    for m in doc.estimates:
         names.append(f"y_hat_{m.replace('-', '_')}")
     names += [k for k in cols if re.fullmatch(r"y_u\d+_\w+", k)]  # each input's share of ŷ
     names += [k for k in cols if k.startswith("theta_")]

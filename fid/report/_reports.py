@@ -6,6 +6,10 @@ import contextlib
 import hashlib
 import os
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from ..record import FitRecord
 
 __all__ = ["default_report_paths", "write_reports"]
 
@@ -21,7 +25,7 @@ def default_report_paths(run_dir: Path) -> dict[str, Path]:
 
 def write_reports(
     run_dir: Path,
-    doc: dict,
+    doc: FitRecord,
     cols: dict,
     *,
     rrd: Path | None,
@@ -64,10 +68,7 @@ def write_reports(
     logs = list(inputs)
     written = {}
     # a stable recording id per run: the same run directory content gives the same id
-    rid = (
-        "fid-"
-        + hashlib.sha256((doc["input"]["sha256"] + repr(doc["pipeline"])).encode()).hexdigest()[:16]
-    )
+    rid = "fid-" + hashlib.sha256((doc.input.sha256 + repr(doc.pipeline)).encode()).hexdigest()[:16]
     for kind, path, writer in (
         ("rrd", rrd, write_rrd),
         ("mcap", mcap, write_report_mcap),

@@ -6,7 +6,7 @@ The only module that imports rerun.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -24,6 +24,9 @@ from ._doc import (
 )
 from ._summary import summary_markdown
 
+if TYPE_CHECKING:
+    from ..record import FitRecord, ResidualTestRecord
+
 __all__ = ["write_rrd"]
 
 TIMELINE = "time"
@@ -35,22 +38,22 @@ def _floats(values) -> np.ndarray:
     return np.asarray([np.nan if v is None else v for v in values], dtype=float)
 
 
-def _log_residual_test(rec, rr, method: str, rt: dict) -> None:
+def _log_residual_test(rec, rr, method: str, rt: ResidualTestRecord) -> None:
     """residual_test/METHOD/{autocorrelation,cross_correlation}: bar charts over the lag, green
     when the test passed, red when not, over a grey band of ± the per-lag bound and a paler one
     of ± the peak (Bonferroni) bound; the numbers as AnyValues on residual_test/METHOD.
 
     The autocorrelation chart starts at lag 1: ρ(0) = 1 would set the scale and hide the rest.
     """
-    auto, cross = _floats(rt.get("auto") or []), _floats(rt.get("cross") or [])
+    auto, cross = _floats(rt.auto or []), _floats(rt.cross or [])
     parts = (
-        ("autocorrelation", np.arange(1, auto.size), auto[1:], "auto", rt.get("white")),
+        ("autocorrelation", np.arange(1, auto.size), auto[1:], "auto", rt.white),
         (
             "cross_correlation",
-            np.asarray(rt.get("cross_lags") or np.arange(cross.size) - (cross.size - 1) // 2),
+            np.asarray(rt.cross_lags or np.arange(cross.size) - (cross.size - 1) // 2),
             cross,
             "cross",
-            rt.get("independent"),
+            rt.independent,
         ),
     )
     for name, lags, values, key, ok in parts:
@@ -59,7 +62,7 @@ def _log_residual_test(rec, rr, method: str, rt: dict) -> None:
         lags = lags.astype(float)
         base = f"residual_test/{method}/{name}"
         for band, colour in (("peak_bound", PEAK), ("bound", BOUND)):
-            b = rt.get(f"{key}_{band}")
+            b = getattr(rt, f"{key}_{band}")
             if b is None:
                 continue
             for side, sgn in (("upper", 1.0), ("lower", -1.0)):
@@ -70,7 +73,7 @@ def _log_residual_test(rec, rr, method: str, rt: dict) -> None:
                 )
         rec.log(base, rr.BarChart(values, abscissa=lags, color=PASS if ok else FAIL), static=True)
     numbers = {
-        k: rt[k]
+        k: getattr(rt, k)
         for k in (
             "lags",
             "level",
@@ -84,14 +87,14 @@ def _log_residual_test(rec, rr, method: str, rt: dict) -> None:
             "cross_outside",
             "max_allowed_cross",
         )
-        if rt.get(k) is not None
+        if getattr(rt, k) is not None
     }
     numbers.update(
         {
-            "white": bool(rt.get("white")),
-            "independent": bool(rt.get("independent")),
-            "passed": bool(rt.get("passed")),
-            "summary": str(rt.get("summary", "")),
+            "white": bool(rt.white),
+            "independent": bool(rt.independent),
+            "passed": bool(rt.passed),
+            "summary": rt.summary or "",
             "auto": auto,
             "cross": cross,
         }
@@ -99,13 +102,13 @@ def _log_residual_test(rec, rr, method: str, rt: dict) -> None:
     rec.log(f"residual_test/{method}", rr.AnyValues(**numbers), static=True)
 
 
-def _log_alpha(rec, rr, doc: dict, key: str = "alpha") -> bool:
+def _log_alpha(rec, rr, doc: FitRecord, key: str = "alpha") -> bool:
     """KEY/profile: a search's output-error mean square as its increase over the minimum, in
     %, a bar per evaluated value; KEY: the estimate, std, interval, corr(·, a1), note, the raw
     profile (``key``: ``alpha`` for the α search, ``delay`` for the dead-time one)."""
     a = search_info(doc, key)
-    prof = [p for p in a.get("profile") or [] if p and len(p) == 2]
-    if a.get("mode") != "auto" or not prof:
+    prof = [p for p in a.profile or [] if p and len(p) == 2]
+    if a.mode != "auto" or not prof:
         return False
     al = np.asarray([p[0] for p in prof], dtype=float)
     cost = _floats([p[1] for p in prof])
@@ -125,14 +128,14 @@ def _log_alpha(rec, rr, doc: dict, key: str = "alpha") -> bool:
             static=True,
         )
     values = {
-        "estimate": a.get("estimate"),
-        "std": a.get("std"),
-        "ci95_low": (a.get("ci95") or [None, None])[0],
-        "ci95_high": (a.get("ci95") or [None, None])[1],
-        "corr_a1": a.get("corr_a1"),
-        "evaluations": a.get("evaluations"),
-        "hit_bound": a.get("hit_bound") or "",
-        "note": a.get("note") or "",
+        "estimate": a.estimate,
+        "std": a.std,
+        "ci95_low": (a.ci95 or [None, None])[0],
+        "ci95_high": (a.ci95 or [None, None])[1],
+        "corr_a1": a.corr_a1,
+        "evaluations": a.evaluations,
+        "hit_bound": a.hit_bound or "",
+        "note": a.note or "",
         f"profile_{key}": al,
         "profile_mean_square_error": cost,
     }
@@ -145,13 +148,13 @@ def _time_ns(t: np.ndarray) -> np.ndarray:
     return np.round(np.asarray(t, dtype=float) * 1e9).astype(np.int64)
 
 
-def _fits(doc: dict, cols: dict) -> list[tuple[str, str]]:
+def _fits(doc: FitRecord, cols: dict) -> list[tuple[str, str]]:
     """(method, signals column) of every estimate whose ŷ is in signals.parquet."""
-    keys = ((m, f"y_hat_{m.replace('-', '_')}") for m in doc["estimates"])
+    keys = ((m, f"y_hat_{m.replace('-', '_')}") for m in doc.estimates)
     return [(m, k) for m, k in keys if k in cols]
 
 
-def entities(doc: dict, cols: dict) -> dict[str, list[str]]:
+def entities(doc: FitRecord, cols: dict) -> dict[str, list[str]]:
     """The time-series entities of the recording and the series each one holds, in order.
 
     Series drawn in one view share one entity, named per instance with SeriesLines: one row
@@ -179,13 +182,13 @@ def entities(doc: dict, cols: dict) -> dict[str, list[str]]:
     return {k: v for k, v in out.items() if v}
 
 
-def _trajectory(doc: dict) -> tuple[str, list[str]]:
+def _trajectory(doc: FitRecord) -> tuple[str, list[str]]:
     """The recursive method (its θ̂(t) is in the theta_* columns) and its parameter names."""
     rec = recursive_method(doc)
     return str(rec), [r["name"] for r in param_rows(doc) if rec and r["method"] == rec]
 
 
-def _series_values(doc: dict, cols: dict) -> dict[str, list[np.ndarray]]:
+def _series_values(doc: FitRecord, cols: dict) -> dict[str, list[np.ndarray]]:
     fits = _fits(doc, cols)
     rec, rls = _trajectory(doc)
     y = np.asarray(cols["y"], dtype=float)
@@ -207,11 +210,11 @@ def _series_values(doc: dict, cols: dict) -> dict[str, list[np.ndarray]]:
 
 
 def blueprint_views(
-    doc: dict, cols: dict, *, selected_test: bool, has_alpha: bool, has_delay: bool = False
+    doc: FitRecord, cols: dict, *, selected_test: bool, has_alpha: bool, has_delay: bool = False
 ):
     """(kind, name, origin, contents) of every view; contents None means ``$origin/**``."""
     ents = entities(doc, cols)
-    sel = doc.get("selected")
+    sel = doc.selected
     views = [
         ("TimeSeriesView", "Input and output, with fits", "/", ["signals"]),
         ("TimeSeriesView", "Parameter convergence", "params", None),
@@ -230,10 +233,12 @@ def blueprint_views(
         views = [v for v in views if v[2] != "observer/x_hat"]
     if "residuals" not in ents:
         views = [v for v in views if v[3] != []]
-    if not doc["estimates"]:
+    if not doc.estimates:
         views = [v for v in views if v[2] != "params"]
     if selected_test:
-        verdict = "passed" if doc["estimates"][sel]["residual_test"].get("passed") else "FAILED"
+        est = doc.estimate
+        passed = est is not None and est.residual_test is not None and est.residual_test.passed
+        verdict = "passed" if passed else "FAILED"
         for part, title in (
             ("autocorrelation", "Residual autocorrelation, lags ≥ 1"),
             ("cross_correlation", f"Residual cross-correlation with {tested_input(doc)}"),
@@ -256,7 +261,7 @@ def blueprint_views(
 
 
 def write_rrd(
-    path: Path, doc: dict, cols: dict, *, force: bool, recording_id: str, progress=None
+    path: Path, doc: FitRecord, cols: dict, *, force: bool, recording_id: str, progress=None
 ) -> Path:
     """Write the run as one Rerun recording to ``path`` (atomically).
 
@@ -283,7 +288,7 @@ def write_rrd(
             rec.log(entity, rr.SeriesLines(names=names), static=True)
             tick(k + 1, len(ents) + 1)
         # batch estimates and truth as horizontal lines beside the RLS trajectory
-        first = next(iter(doc["estimates"]))
+        first = next(iter(doc.estimates))
         for r in param_rows(doc):
             name, method = r["name"], r["method"]
             traj = method == recursive_method(doc) and f"theta_{name}" in cols
@@ -302,34 +307,34 @@ def write_rrd(
             rr.TextDocument(summary_markdown(doc), media_type=rr.MediaType.MARKDOWN),
             static=True,
         )
-        for method, est in doc["estimates"].items():
+        for method, est in doc.estimates.items():
             est_values: dict[str, Any] = {
                 f"{p}": v
                 for p, v in zip(
                     [r["name"] for r in param_rows(doc) if r["method"] == method],
-                    est["a"] + est["b"] + [v for _, v, _ in extra_input_params(est)],
+                    [*est.a, *est.b, *(v for _, v, _ in extra_input_params(est))],
                     strict=True,
                 )
             }
             est_values["fit_percent"] = (
-                est["fit_percent"] if est["fit_percent"] is not None else float("nan")
+                est.fit_percent if est.fit_percent is not None else float("nan")
             )
-            vfp = est.get("validation_fit_percent")
+            vfp = est.validation_fit_percent
             est_values["validation_fit_percent"] = float("nan") if vfp is None else vfp
             for key in ("alpha", "std_alpha", "x0", "std_x0", "delay", "std_delay"):
-                if est.get(key) is not None:
-                    est_values[key] = est[key]
-            rt = est.get("residual_test")
+                v = getattr(est, key)
+                if v is not None:
+                    est_values[key] = list(v) if isinstance(v, tuple) else v
+            rt = est.residual_test
             if rt:
-                est_values["residual_test_passed"] = bool(rt.get("passed"))
-                est_values["residual_test"] = str(rt.get("summary", ""))
+                est_values["residual_test_passed"] = bool(rt.passed)
+                est_values["residual_test"] = rt.summary or ""
                 _log_residual_test(rec, rr, method, rt)
             rec.log(f"estimates/{method}", rr.AnyValues(**est_values), static=True)
         has_alpha = _log_alpha(rec, rr, doc)
         has_delay = _log_alpha(rec, rr, doc, "delay")
         bode = log_bode_rerun(rec, rr, doc)
-        sel = doc.get("selected")
-        sel_rt = bool(sel and (doc["estimates"].get(sel) or {}).get("residual_test"))
+        sel_rt = doc.estimate is not None and doc.estimate.residual_test is not None
         made = []
         # every time view framed on the whole record, whatever the time cursor (a view
         # following the cursor showed the last 50 s of a 100 s record as it loaded)

@@ -10,6 +10,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ..record import SCHEMA, FitRecord, MetricsRecord
 from ._atomic import atomic_dir
 from ._bode import frequency_json
 from ._json import estimate_inputs, model_inputs
@@ -17,10 +18,9 @@ from ._json import json_num as _num
 
 if TYPE_CHECKING:
     from ..pipeline.record import RunRecord
+    from ..record import FitRecord
 
 __all__ = ["SCHEMA", "column_name", "fit_json", "fit_summary_line", "signals_columns", "write_run"]
-
-SCHEMA = "fid.fit/1"
 
 
 def column_name(method: str) -> str:
@@ -128,8 +128,8 @@ def fit_json(rec, *, version: str) -> dict:
             "note": rec.filter_note,
         },
         "intersample": {"u": rec.spec.intersample, "y": "foh"},
-        "operating_point": rec.operating_point,
-        "initial_state": rec.initial_state,
+        "operating_point": _section(rec.operating_point),
+        "initial_state": _section(rec.initial_state),
         "estimates": {m: _estimate_dict(r, rec.spec, rec) for m, r in rec.results.items()},
         "selected": rec.selected,
         "selection_rule": rec.selection_rule,
@@ -169,6 +169,10 @@ def fit_json(rec, *, version: str) -> dict:
         "timings_s": rec.timings,
     }
     return out
+
+
+def _section(part) -> dict | None:
+    return None if part is None else part.to_json()
 
 
 def _recursive_method(rec) -> str | None:
@@ -252,7 +256,7 @@ def write_run(
     force: bool = False,
     version: str | None = None,
     started: float | None = None,
-) -> dict:
+) -> FitRecord:
     """Write RUN_DIR/fit.json and RUN_DIR/signals.parquet atomically.
 
     Parameters
@@ -271,8 +275,8 @@ def write_run(
 
     Returns
     -------
-    dict
-        The fit.json document.
+    FitRecord
+        The run's record, as fit.json holds it.
 
     Raises
     ------
@@ -306,18 +310,21 @@ def write_run(
             now = time.perf_counter()
             doc["timings_s"] = {**doc["timings_s"], "write": round(now - t_write, 4),
                                 "total": round(now - started, 4)}  # fmt: skip
-        (tmp / "fit.json").write_text(json.dumps(doc, indent=2, allow_nan=False) + "\n")
-    return doc
+        record = FitRecord.from_json(doc)
+        (tmp / "fit.json").write_text(
+            json.dumps(record.to_json(), indent=2, allow_nan=False) + "\n"
+        )
+    return record
 
 
-def fit_summary_line(doc: dict, run_dir) -> str:
+def fit_summary_line(doc: FitRecord, run_dir) -> str:
     """The line ``fid fit`` ends with: what was written, the selected method, its fit and the
     residual test's verdict.
 
     Parameters
     ----------
-    doc : dict
-        The fit.json document.
+    doc : FitRecord
+        The run's record.
     run_dir : str or Path
         The run directory written.
 
@@ -325,16 +332,16 @@ def fit_summary_line(doc: dict, run_dir) -> str:
     -------
     str
     """
-    sel = doc["selected"]
-    mt = doc["metrics"]
-    fp, vfp = mt["fit_percent"], mt["validation_fit_percent"]
-    rt = mt["residual_test"]
+    sel = doc.selected
+    mt = doc.metrics or MetricsRecord()
+    fp, vfp = mt.fit_percent, mt.validation_fit_percent
+    rt = mt.residual_test
     return (
         f"wrote {run_dir}/fit.json and signals.parquet; selected {sel}"
         + (f" (fit {fp:.2f} %" if fp is not None else "")
         + (f", validation {vfp:.2f} %" if vfp is not None else "")
         + (")" if fp is not None else "")
-        + (f"; {rt['summary']}" if rt else "")
+        + (f"; {rt.summary}" if rt else "")
     )
 
 

@@ -4,7 +4,9 @@ are in ``_doc``)."""
 from __future__ import annotations
 
 import re
+from typing import TYPE_CHECKING
 
+from ..record import MetricsRecord
 from ._doc import (
     ORDER_COLUMNS,
     SEARCHES,
@@ -19,6 +21,7 @@ from ._doc import (
     param_rows,
     residual_summary,
     residual_verdict,
+    rounded,
     sampling_note,
     search_info,
     search_text,
@@ -26,6 +29,9 @@ from ._doc import (
     validation_text,
 )
 from ._term_table import estimate_table_rows, split_columns
+
+if TYPE_CHECKING:
+    from ..record import FitRecord
 
 __all__ = ["print_summary", "summary_markdown"]
 
@@ -58,13 +64,13 @@ def md_code(text) -> str:
 MD_TABLE_WIDTH = 90
 
 
-def _estimate_tables(doc: dict) -> list[str]:
+def _estimate_tables(doc: FitRecord) -> list[str]:
     """The estimates as markdown tables: method, parameters ± std, fit %, converged and the
     per-method columns, split into tables of at most ``MD_TABLE_WIDTH`` characters, each
     repeating the method column."""
     rows = param_rows(doc)
     names = sorted({r["name"] for r in rows}, key=param_key)
-    truth = doc.get("truth") or {}
+    truth = doc.truth or {}
     extra = method_columns(doc)
     heads = ["method", *names, "fit %", "converged", *(h for h, _ in extra)]
     cells = []
@@ -73,13 +79,13 @@ def _estimate_tables(doc: dict) -> list[str]:
             ["*truth*", *(_fmt(truth.get(n)) for n in names), "", ""]
             + [_fmt(truth.get("alpha")) if h == "α" else "" for h, _ in extra]
         )
-    for method, est in doc["estimates"].items():
-        mark = " (selected)" if method == doc["selected"] else ""
+    for method, est in doc.estimates.items():
+        mark = " (selected)" if method == doc.selected else ""
         mine = (r for r in rows if r["method"] == method)
         values = [f"{_fmt(r['value'])} ± {_fmt(r['std'], 2)}" for r in mine]
         cells.append(
-            [f"{method}{mark}", *values, _fmt(est["fit_percent"]),
-             "yes" if est["converged"] else "no", *(cell(est) for _, cell in extra)]
+            [f"{method}{mark}", *values, _fmt(est.fit_percent),
+             "yes" if est.converged else "no", *(cell(est) for _, cell in extra)]
         )  # fmt: skip
     out: list[str] = []
     for group in split_columns(heads, cells, MD_TABLE_WIDTH):
@@ -91,65 +97,61 @@ def _estimate_tables(doc: dict) -> list[str]:
     return out[:-1]
 
 
-def summary_markdown(doc: dict) -> str:
+def summary_markdown(doc: FitRecord) -> str:
     """Structure, estimates ± std, fit %, validation, residual test, searches, warnings — the
     report's text panel."""
-    st = doc["structure"]
+    st = doc.structure
     lines = [
         "# fid run",
         "",
-        f"**Input** {md_code(doc['input']['path'])} — {doc['input']['n_samples']} samples, "
-        f"dt = {_fmt(doc['input']['dt'])} s",
+        f"**Input** {md_code(doc.input.path)} — {doc.input.n_samples} samples, "
+        f"dt = {_fmt(doc.input.dt)} s",
         "",
-        f"**Structure** α = {st['alpha']:g}, n = {st['n']}, m = {m_text(doc)}; prefilter "
-        f"{md_code(doc['prefilter']['spec'])}; u {doc['intersample']['u']}, y linear",
+        f"**Structure** α = {st.alpha:g}, n = {st.n}, m = {m_text(doc)}; prefilter "
+        f"{md_code(doc.prefilter.spec)}; u {doc.intersample.u}, y linear",
         "",
     ]
     note = sampling_note(doc)
     if note:
         lines += [f"**Sampling** not uniform: {note}", ""]
-    if doc.get("model"):
-        m = doc["model"]
+    if doc.model:
+        m = doc.model
         lines += [
-            f"**Model** ({doc['selected']}): num = {[round(v, 5) for v in m['num']]}, "
-            f"den = {[round(v, 5) for v in m['den']]}",
+            f"**Model** ({doc.selected}): num = {rounded(m.num)}, den = {rounded(m.den)}",
             "",
         ]
-        if len(m.get("inputs") or []) > 1:  # several inputs: one numerator each over den
+        if len(m.inputs or []) > 1:  # several inputs: one numerator each over den
             lines += [
                 "**Inputs** "
                 + "; ".join(
-                    f"{md_code(i['name'])}: num = {[round(v, 5) for v in i['num']]} "
-                    f"({i['intersample']})"
-                    for i in m["inputs"]
+                    f"{md_code(i.name)}: num = {rounded(i.num)} ({i.intersample})" for i in m.inputs
                 ),
                 "",
             ]
     lines += _estimate_tables(doc)
-    if doc.get("selection_reason"):
-        lines += ["", f"**Selection** {md_text(doc['selection_reason'])}"]
-    mt = doc.get("metrics") or {}
-    if mt.get("validation_fit_percent") is not None:
+    if doc.selection_reason:
+        lines += ["", f"**Selection** {md_text(doc.selection_reason)}"]
+    mt = doc.metrics or MetricsRecord()
+    if mt.validation_fit_percent is not None:
         lines += [
             "",
-            f"**Validation fit** {_fmt(mt['validation_fit_percent'])} % "
-            f"(estimation {_fmt(mt.get('fit_percent'))} %)",
+            f"**Validation fit** {_fmt(mt.validation_fit_percent)} % "
+            f"(estimation {_fmt(mt.fit_percent)} %)",
         ]
     if knows_validation(doc):
         lines += ["", f"**Validation** {validation_text(doc, code=md_code)}"]
     rs = residual_summary(doc)
     if rs:
         sel, rt = rs
-        verdict = "PASSED" if rt.get("passed") else "FAILED"
+        verdict = "PASSED" if rt.passed else "FAILED"
         lines += [
             "",
-            f"**Residual test** {verdict} ({sel}, on the {rt.get('on', 'estimation')} data): "
-            f"{rt.get('summary', '')}",
+            f"**Residual test** {verdict} ({sel}, on the {rt.on} data): {rt.summary}",
         ]
-        for method, est in doc["estimates"].items():
-            other = est.get("residual_test")
+        for method, est in doc.estimates.items():
+            other = est.residual_test
             if method != sel and other:
-                lines.append(f"- {method}: {other.get('summary', residual_verdict(est))}")
+                lines.append(f"- {method}: {other.summary or residual_verdict(est)}")
     ic_txt = initial_state_text(doc)
     if ic_txt:
         lines += ["", f"**Initial state** {ic_txt}"]
@@ -158,14 +160,14 @@ def summary_markdown(doc: dict) -> str:
         if a_txt:
             lines += ["", f"**{sym} search** {a_txt}"]
             a = search_info(doc, key)
-            if a.get("note"):
-                lines += ["", f"*{a['note']}*"]
+            if a.note:
+                lines += ["", f"*{a.note}*"]
             w = search_warning(doc, key)
             if w:
                 lines += ["", f"**Warning** {w}"]
-    search = doc.get("structure_search")
-    if search and search.get("table"):
-        ch = search.get("chosen") or {}
+    search = doc.structure_search
+    if search and search.table:
+        ch = search.chosen or {}
         lines += [
             "",
             f"**Order search** chose n = {ch.get('n')}, m = {ch.get('m')}",
@@ -173,24 +175,24 @@ def summary_markdown(doc: dict) -> str:
             "| " + " | ".join(h for h, _, _ in ORDER_COLUMNS) + " | |",
             "|" + "---|" * (len(ORDER_COLUMNS) + 1),
         ]
-        for row in search["table"]:
+        for row in search.table:
             mark = "← chosen" if is_chosen(doc, row) else ""
             lines.append("| " + " | ".join(order_columns(row)) + f" | {mark} |")
-        if search.get("rule"):
-            lines += ["", f"*{search['rule']}*"]
-    obs = doc.get("observer")
+        if search.rule:
+            lines += ["", f"*{search.rule}*"]
+    obs = doc.observer
     if obs:
         lines += [
             "",
-            f"**Observer** {obs['mode']}, a_o = {[round(v, 4) for v in obs['ao']]}, "
-            f"innovation RMS {_fmt(obs['innovation_rms'])}",
+            f"**Observer** {obs.mode}, a_o = {rounded(obs.ao, 4)}, "
+            f"innovation RMS {_fmt(obs.innovation_rms)}",
         ]
-    if doc["warnings"]:
-        lines += ["", "**Warnings**", ""] + [f"- {md_text(w)}" for w in doc["warnings"]]
+    if doc.warnings:
+        lines += ["", "**Warnings**", ""] + [f"- {md_text(w)}" for w in doc.warnings]
     return "\n".join(lines) + "\n"
 
 
-def print_summary(doc: dict, file=None, *, width: int | None = None) -> None:
+def print_summary(doc: FitRecord, file=None, *, width: int | None = None) -> None:
     """A rich table of the estimates on the terminal, then the selection, the validation and
     residual test of the selected estimate, the α search and the order search."""
     from rich.console import Console
@@ -202,9 +204,9 @@ def print_summary(doc: dict, file=None, *, width: int | None = None) -> None:
     # the heading once, wrapped at the terminal's width between words (as a table title it
     # was wrapped at each table's width, inside the file name of the narrower second table)
     console.print(
-        f"fid — {escape(doc['input']['path'])} (α = {doc['structure']['alpha']:g}, "
-        f"n = {doc['structure']['n']}, m = {escape(m_text(doc))}, "
-        f"prefilter {escape(doc['prefilter']['spec'])})"
+        f"fid — {escape(doc.input.path)} (α = {doc.structure.alpha:g}, "
+        f"n = {doc.structure.n}, m = {escape(m_text(doc))}, "
+        f"prefilter {escape(doc.prefilter.spec)})"
     )
     groups = split_columns(heads, cells, console.width)
     for k, group in enumerate(groups):
@@ -227,18 +229,18 @@ def print_summary(doc: dict, file=None, *, width: int | None = None) -> None:
                 texts.append(c)
             table.add_row(*texts, style="bold" if r in selected else None)
         console.print(table)
-    if doc.get("selection_reason"):
-        console.print(f"selected {escape(doc['selection_reason'])}")
+    if doc.selection_reason:
+        console.print(f"selected {escape(doc.selection_reason)}")
     if knows_validation(doc):
         console.print(f"validation: {escape(validation_text(doc))}")
     rs = residual_summary(doc)
     if rs:
         sel, rt = rs
-        colour = "green" if rt.get("passed") else "red"
-        verdict = "passed" if rt.get("passed") else "FAILED"
+        colour = "green" if rt.passed else "red"
+        verdict = "passed" if rt.passed else "FAILED"
         console.print(
             f"residual test [{colour}]{verdict}[/{colour}] ({escape(str(sel))}, on the "
-            f"{rt.get('on', 'estimation')} data): {escape(rt.get('summary', ''))}"
+            f"{rt.on} data): {escape(rt.summary)}"
         )
     ic_txt = initial_state_text(doc)
     if ic_txt:
@@ -247,19 +249,19 @@ def print_summary(doc: dict, file=None, *, width: int | None = None) -> None:
         a_txt = search_text(doc, key)
         if a_txt:
             console.print(f"{sym} search: {escape(a_txt)}")
-    search = doc.get("structure_search")
-    if search and search.get("table"):
-        ch = search.get("chosen") or {}
+    search = doc.structure_search
+    if search and search.table:
+        ch = search.chosen or {}
         ot = Table(title=f"order search: chose n = {ch.get('n')}, m = {ch.get('m')} (lowest BIC)")
         keep = ("n", "m", "α", "p", "fit %", "val. fit %", "AIC", "BIC", "note")
         for h in keep:
             ot.add_column(h, justify="left" if h == "note" else "right")
-        for row in search["table"]:
-            by_head = dict(zip((h for h, _, _ in ORDER_COLUMNS), order_columns(row), strict=True))
+        for srow in search.table:
+            by_head = dict(zip((h for h, _, _ in ORDER_COLUMNS), order_columns(srow), strict=True))
             for flag in ("stable", "converged"):
-                if row.get(flag) is False:
+                if getattr(srow, flag) is False:
                     by_head["note"] = f"not {flag}; {by_head['note']}".rstrip("; ")
-            if is_chosen(doc, row):
+            if is_chosen(doc, srow):
                 by_head["note"] = f"← chosen {by_head['note']}".rstrip()
             ot.add_row(*(escape(by_head[h]) for h in keep))
         console.print(ot)
@@ -270,5 +272,5 @@ def print_summary(doc: dict, file=None, *, width: int | None = None) -> None:
         w = search_warning(doc, key)
         if w:
             console.print(f"[yellow]warning[/yellow]: {w}")
-    for w in doc["warnings"]:
+    for w in doc.warnings:
         console.print(f"[yellow]warning[/yellow]: {escape(w)}")

@@ -10,6 +10,7 @@ into as many tables as the width needs, each repeating the method column.
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 from ._doc import (
     alpha_estimated,
@@ -21,6 +22,9 @@ from ._doc import (
     residual_verdict,
     validated,
 )
+
+if TYPE_CHECKING:
+    from ..record import FitRecord
 
 __all__ = ["estimate_table_rows", "format_sig", "split_columns"]
 
@@ -43,13 +47,13 @@ def _pm(v, s) -> str:
     return text if s is None else f"{text}\n± {format_sig(s, STD_DIGITS)}"
 
 
-def estimate_table_rows(doc: dict) -> tuple[list[str], list[list[str]], set[int]]:
+def estimate_table_rows(doc: FitRecord) -> tuple[list[str], list[list[str]], set[int]]:
     """(headers, rows of cell texts, indexes of the rows that are the selected estimate)."""
     rows = param_rows(doc)
     names = sorted({r["name"] for r in rows}, key=param_key)
     heads = ["method", *names, "fit %"]
     alpha = alpha_estimated(doc)
-    x0_len = max((len(e.get("x0") or []) for e in doc["estimates"].values()), default=0)
+    x0_len = max((len(e.x0 or []) for e in doc.estimates.values()), default=0)
     if validated(doc):
         heads.append("val. fit %")
     if alpha:
@@ -60,7 +64,7 @@ def estimate_table_rows(doc: dict) -> tuple[list[str], list[list[str]], set[int]
     resid = has_residual_tests(doc)
     if resid:
         heads.append("resid.")
-    truth = doc.get("truth") or {}
+    truth = doc.truth or {}
     out, selected = [], set()
     if truth:
         row = ["truth", *[format_sig(truth.get(n), VALUE_DIGITS) for n in names], ""]
@@ -74,21 +78,21 @@ def estimate_table_rows(doc: dict) -> tuple[list[str], list[list[str]], set[int]
         if resid:
             row.append("")
         out.append(row)
-    for method, est in doc["estimates"].items():
-        row = [method + (" *" if method == doc["selected"] else "")]
+    for method, est in doc.estimates.items():
+        row = [method + (" *" if method == doc.selected else "")]
         row += [_pm(r["value"], r["std"]) for r in rows if r["method"] == method]
-        row.append(format_sig(est.get("fit_percent"), VALUE_DIGITS))
+        row.append(format_sig(est.fit_percent, VALUE_DIGITS))
         if validated(doc):
-            row.append(format_sig(est.get("validation_fit_percent"), VALUE_DIGITS))
+            row.append(format_sig(est.validation_fit_percent, VALUE_DIGITS))
         if alpha:
-            row.append(_pm(est.get("alpha"), est.get("std_alpha")))
-        x0 = est.get("x0") or []
-        sx = est.get("std_x0") or [None] * len(x0)
+            row.append(_pm(est.alpha, est.std_alpha))
+        x0 = est.x0 or []
+        sx = est.std_x0 or [None] * len(x0)
         row += [_pm(x0[i], sx[i]) if i < len(x0) else "—" for i in range(x0_len)]
         row += [_pm(*level_of(est, k)) if level_of(est, k)[1] is not None else "—" for k in levels]
         if resid:
             row.append(residual_verdict(est).split(" ")[0])
-        if method == doc["selected"]:
+        if method == doc.selected:
             selected.add(len(out))
         out.append(row)
     return heads, out, selected

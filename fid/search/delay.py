@@ -117,9 +117,9 @@ class DelaySearch:
             "evaluations": len(self.profile),
             "profile": [[a, c if math.isfinite(c) else None] for a, c in self.profile],
             "profile_converged": list(self.profile_converged),
+            "note": self.note,
             "max_delay": self.max_delay,
             "scan_lag": self.scan_lag,
-            "note": self.note,
             **({"delays": list(self.delays), "stds": list(self.stds)} if self.delays else {}),
         }
 

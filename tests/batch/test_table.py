@@ -8,18 +8,36 @@ import pytest
 
 from fid.errors import SpecError
 from fid.fleet._table import fleet_columns, log_parameters, parse_time
+from fid.record import FitRecord
+
+
+def _doc(name, t0=0.0, a1=5.0):
+    """The record of a run's fit.json with what the fleet reads (collect_runs gives records)."""
+    est = {"a": [a1, 10.0], "b": [1.0], "std_a": [0.1, 0.2], "std_b": [0.05], "alpha": 0.6}
+    return FitRecord.from_json(
+        {
+            "fid_version": "0",
+            "input": {
+                "path": f"/logs/{name}.csv",
+                "sha256": "",
+                "format": "csv",
+                "n_samples": 10,
+                "dt": 0.1,
+                "t0": t0,
+            },  # fmt: skip
+            "structure": {"alpha": 0.6, "n": 2, "m": 1},
+            "prefilter": {"spec": "svf"},
+            "intersample": {"u": "zoh"},
+            "selected": "srivc",
+            "estimates": {"srivc": est},
+            "alpha": {"mode": "given", "estimate": 0.6},
+            "metrics": {"fit_percent": 95.0},
+        }
+    )
 
 
 def _run(name, t0=0.0, a1=5.0, batch=None):
-    est = {"a": [a1, 10.0], "b": [1.0], "std_a": [0.1, 0.2], "std_b": [0.05], "alpha": 0.6}
-    doc = {
-        "input": {"path": f"/logs/{name}.csv", "t0": t0},
-        "selected": "srivc",
-        "estimates": {"srivc": est},
-        "alpha": {"mode": "given"},
-        "metrics": {"fit_percent": 95.0},
-    }
-    return {"log": name, "doc": doc, "error": None, "batch": batch}
+    return {"log": name, "doc": _doc(name, t0, a1), "error": None, "batch": batch}
 
 
 def test_parse_time_forms():
@@ -40,7 +58,7 @@ def test_times_from_pattern_else_t0_and_units():
     assert list(cols["unit"]) == ["U0", "U1", "U2", "U3"]
     cols, _, _ = fleet_columns(runs)  # every log has a t0: the MCAP start time / first stamp
     assert list(cols["time"]) == [100.0, 101.0, 102.0, 103.0]
-    runs[1]["doc"]["input"]["t0"] = 0.0  # unknown for one: no times at all
+    runs[1]["doc"] = _doc(runs[1]["log"], t0=0.0)  # unknown for one: no times at all
     cols, _, _ = fleet_columns(runs)
     assert np.all(np.isnan(cols["time"]))
     with pytest.raises(SpecError, match="--time-pattern is not a regular expression"):

@@ -91,7 +91,7 @@ def test_truth_inside_the_srivc_band_over_the_excited_band(work):
 def test_load_run_gives_the_model_its_band_and_simulation(work):
     _, run, second = work
     r = fid.load_run(run)
-    doc = r.doc
+    doc = r.record.to_json()
     assert r.selected == doc["selected"] and set(r.estimates) == {"srivc", "oe"}
     np.testing.assert_array_equal(r.model.den, doc["model"]["den"])
     w = np.array(doc["frequency_response"]["omega"])
@@ -222,7 +222,7 @@ def test_band_carries_alpha_when_alpha_is_estimated(tmp_path):
     r = fid.load_run(run)
     C, with_alpha = response_covariance(r.estimate("oe"))
     assert with_alpha and C.shape == (5, 5)
-    fr = r.doc["frequency_response"]
+    fr = r.record.to_json()["frequency_response"]
     w = np.array(fr["omega"])
     lo, hi = fr["band"]
     inb = (w >= lo) & (w <= hi)

@@ -66,7 +66,8 @@ def test_fit_tables_two_inputs(fid, logs, tmp_path, ext):
     r = fid("fit", logs / f"two.{ext}", "-o", out, *FIT, "--u-col", "u1,u2")
     assert r.rc == 0, r.err
     assert "nc-ls: skipped" in r.err and "rls: skipped" in r.err
-    doc, cols = read_run(out)  # validated against fit.schema.json
+    rec, cols = read_run(out)  # validated against fit.schema.json
+    doc = rec.to_json()
     _check_model(doc)
     assert [i["name"] for i in doc["model"]["inputs"]] == ["u1", "u2"]
     if ext == "parquet":  # fid simulate's metadata: the truth of every input
@@ -82,7 +83,7 @@ def test_fit_mcap_repeated_u(fid, logs, tmp_path):
     out = tmp_path / "run"
     r = fid("fit", logs / "two.mcap", "-o", out, *FIT, "--u", "/u1", "--u", "/u2", "--y", "/y")
     assert r.rc == 0, r.err
-    doc, _ = read_run(out)
+    doc = read_run(out)[0].to_json()
     _check_model(doc)
     assert [i["name"] for i in doc["model"]["inputs"]] == ["/u1:data", "/u2:data"]
     assert [i["topic"] for i in doc["input"]["selection"]["inputs"]] == ["/u1", "/u2"]
@@ -98,7 +99,7 @@ def test_fit_ros2_mcap_stamped_inputs(fid, logs, tmp_path):
     stamped = ["--u", "/u1_stamped", "--u", "/u2_stamped", "--y", "/y_stamped"]
     r = fid("fit", log, "-o", out, *FIT, *stamped, "--time", "header", "--quiet")
     assert r.rc == 0, r.err
-    doc, _ = read_run(out)
+    doc = read_run(out)[0].to_json()
     _check_model(doc)
     assert doc["input"]["selection"]["time"] == "header"
 
@@ -112,7 +113,7 @@ def test_pipeline_file_lists(fid, logs, tmp_path):
     out = tmp_path / "run"
     r = fid("fit", logs / "two.csv", "-o", out, "--pipeline", p, "--quiet")
     assert r.rc == 0, r.err
-    doc, _ = read_run(out)
+    doc = read_run(out)[0].to_json()
     _check_model(doc, methods=("srivc",))
     assert doc["pipeline"]["u_col"] == "u1,u2" and doc["pipeline"]["m"] == [2, 1]
 
@@ -227,7 +228,7 @@ def test_order_search_with_several_inputs(fid, logs, tmp_path):
     args = ["--alpha", "0.7", "--n", "auto", "--m", "2,1", "--intersample", "zoh,foh"]
     r = fid("fit", logs / "two.csv", "-o", out, "--u-col", "u1,u2", *args, "--method", "srivc")
     assert r.rc == 0, r.err
-    doc, _ = read_run(out)
+    doc = read_run(out)[0].to_json()
     assert doc["structure_search"]["chosen"] == {"n": 2, "m": 2}
     assert all(row["m"] == 2 for row in doc["structure_search"]["table"])
     _check_model(doc, methods=("srivc",))
@@ -236,16 +237,22 @@ def test_order_search_with_several_inputs(fid, logs, tmp_path):
 def test_html_names_every_input_and_says_why_no_observer_ran(fid, tmp_path):
     # the page's header lines (not only the tables) know the run has two inputs
     from fid.report._html import _m_text, _observer_line, _source
+    from tests.records import record
 
-    doc = {
-        "input": {"columns": {"t": "t", "u": "u1", "y": "y"}},
-        "model": {"inputs": [{"name": "u1", "num": [1.0, 2.0]}, {"name": "u2", "num": [0.5]}]},
-        "structure": {"m": 2},
-        "observer": None,
-    }
+    model = {"alpha": 0.6, "num": [1.0, 2.0], "den": [1.0, 1.0, 1.0]}
+    doc = record(
+        input={"columns": {"t": "t", "u": "u1", "y": "y"}},
+        model={**model, "inputs": [{"name": "u1", "num": [1.0, 2.0], "intersample": "zoh"},
+                                   {"name": "u2", "num": [0.5], "intersample": "zoh"}]},
+        structure={"m": 2},
+        observer=None,
+    )  # fmt: skip
     assert "u = <code>u1, u2</code>" in _source(doc)
     assert _m_text(doc) == "2,1"
     assert "not run (the observers are single-input)" in _observer_line(doc)
-    one = {"model": {"inputs": [{"name": "u", "num": [1.0]}]}, "structure": {"m": 1}}
+    one = record(
+        model={**model, "inputs": [{"name": "u", "num": [1.0], "intersample": "zoh"}]},
+        structure={"m": 1},
+    )
     assert _m_text(one) == "1"
-    assert _observer_line({**one, "observer": None}) == "<p><b>Observer</b> not run</p>"
+    assert _observer_line(one) == "<p><b>Observer</b> not run</p>"  # one input, no observer

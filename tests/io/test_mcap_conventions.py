@@ -12,6 +12,7 @@ from fid.report import write_signals_mcap
 from fid.report._mcap_common import JSON_SCHEMA_DRAFT, library
 from fid.report._mcap_report import write_report_mcap
 from tests.io.mcap_files import json_log
+from tests.records import record
 
 
 def _summary(path):
@@ -34,28 +35,20 @@ def _report_inputs():
         "x_hat1": np.sin(2 * t),
         "innovation": np.full(n, 1e-3),
     }
-    doc = {
-        "fid_version": "0",
-        "input": {"format": "csv", "t0": 0.0},
-        "estimates": {"ls": {"a": [2.0], "b": [1.0], "fit_percent": 99.0}},
-        "structure": {"alpha": 0.5, "n": 1, "m": 1},
-        "selected": "ls",
-    }
+    doc = record(
+        input={"format": "csv", "t0": 0.0, "n_samples": n},
+        estimates={"ls": {"a": [2.0], "b": [1.0], "fit_percent": 99.0, "alpha": 0.5}},
+        structure={"alpha": 0.5, "n": 1, "m": 1},
+        selected="ls",
+    )
     return doc, cols
 
 
 def _report(tmp_path):
-    from fid.report import _mcap_report
 
     doc, cols = _report_inputs()
     p = tmp_path / "report.mcap"
-    # the summary message needs a whole fit.json; this checks the layout, not the summary
-    orig = _mcap_report.summary_markdown
-    _mcap_report.summary_markdown = lambda d: "summary"
-    try:
-        write_report_mcap(p, doc, cols, force=False)
-    finally:
-        _mcap_report.summary_markdown = orig
+    write_report_mcap(p, doc, cols, force=False)  # a minimal record: the layout is checked
     return p
 
 
@@ -65,10 +58,7 @@ def written(tmp_path):
     cols = {"t": t, "u": np.sin(t), "y": np.cos(t), "x1": t, "x2": -t}
     out = [write_signals_mcap(tmp_path / "s.mcap", cols, force=False)]
     out.append(write_signals_mcap(tmp_path / "r.mcap", cols, encoding="ros2", force=False))
-    try:
-        out.append(_report(tmp_path))
-    except KeyError as exc:  # the summary needs keys the minimal doc lacks
-        pytest.fail(f"report needs {exc}")
+    out.append(_report(tmp_path))
     return out
 
 

@@ -41,11 +41,11 @@ def _step_from_rest(noise=0.05, N=800, pre=60):
 def test_a_step_test_from_rest_has_the_datas_gain_and_level():
     rec = fid.fit_run(_step_from_rest(), fid.build_spec(alpha=ALPHA, n=1, m=1, methods="srivc,oe"))
     op = rec.operating_point
-    assert op["u0"]["auto"] == "rest" and op["y0"]["auto"] == "rest" and op["start"]["at_rest"]
+    assert op.u0.auto == "rest" and op.y0.auto == "rest" and op.start.at_rest
     # y0 is the mean of the 60 steady samples: its error ~0.05/√60 = 0.006 °C; 4σ
-    assert abs(op["y0"]["value"] - 22.5) < 4 * 0.05 / np.sqrt(60)
-    assert op["u0"]["value"] == 0.0
-    assert rec.initial_state["estimated"] is False and "starts at rest" in rec.initial_state["note"]
+    assert abs(op.y0.value - 22.5) < 4 * 0.05 / np.sqrt(60)
+    assert op.u0.value == 0.0
+    assert rec.initial_state.estimated is False and "starts at rest" in rec.initial_state.note
     est = rec.results[rec.selected].estimate
     assert est.x0 is None
     # the static gain b1/a1 to 1 % (30 dB of a 42 °C response: its standard error ≈ 0.1 %)
@@ -61,10 +61,10 @@ def test_a_step_at_t0_is_a_response_from_rest():
         _step_from_rest(pre=0), fid.build_spec(alpha=ALPHA, n=1, m=1, methods="srivc,oe")
     )
     op = rec.operating_point
-    assert op["u0"]["auto"] == "assumed" and op["u0"]["value"] == 0.0
-    assert op["start"]["step_at_t0"] and not op["start"]["at_rest"]
-    assert op["y0"]["auto"] == "estimate"
-    assert rec.initial_state["estimated"] is False and "a step at t0" in rec.initial_state["note"]
+    assert op.u0.auto == "assumed" and op.u0.value == 0.0
+    assert op.start.step_at_t0 and not op.start.at_rest
+    assert op.y0.auto == "estimate"
+    assert rec.initial_state.estimated is False and "a step at t0" in rec.initial_state.note
     assert any("0 is assumed" in w for w in rec.warnings)
     est = rec.results["oe"].estimate
     assert est.x0 is None
@@ -76,7 +76,7 @@ def test_a_step_at_t0_is_a_response_from_rest():
 def test_a_step_test_from_rest_with_alpha_searched():
     rec = fid.fit_run(_step_from_rest(), fid.build_spec(alpha="auto", n=1, m=1, methods="srivc,oe"))
     est = rec.results[rec.selected].estimate
-    assert rec.initial_state["estimated"] is False
+    assert rec.initial_state.estimated is False
     assert est.structure.alpha == pytest.approx(ALPHA, abs=0.03)  # α's std here ≈ 0.005
     assert est.b[0] / est.a[0] == pytest.approx(GAIN, rel=0.02)
 
@@ -95,8 +95,8 @@ def test_a_prbs_that_never_visits_zero_gets_its_levels_estimated(noise):
     s = _from_rest(_prbs(), u0=4.91, y0=12.0, noise=noise)
     rec = fid.fit_run(s, fid.build_spec(alpha=ALPHA, n=1, m=1, methods="srivc,oe"))
     op = rec.operating_point
-    assert not op["start"]["at_rest"] and not op["start"]["near_zero"]
-    assert op["u0"]["auto"] == "estimate" and op["y0"]["auto"] == "estimate"
+    assert not op.start.at_rest and not op.start.near_zero
+    assert op.u0.auto == "estimate" and op.y0.auto == "estimate"
     est = rec.results["oe"].estimate
     if noise == 0:
         # exact to the simulator's accuracy (its kernels to ~1e-12; 1e-6 allows the
@@ -129,7 +129,7 @@ def test_a_log_that_starts_moving_gets_the_steady_state_it_left(n):
         G = plant
     rec = fid.fit_run(s, fid.build_spec(alpha=ALPHA, n=n, m=n, methods="srivc,oe"))
     op = rec.operating_point
-    assert op["start"]["window_samples"] == 40 and not op["start"]["at_rest"]
+    assert op.start.window_samples == 40 and not op.start.at_rest
     est = rec.results["oe"].estimate
     # whichever reading of the start is kept, the operating line is the plant's: y = y0 +
     # G(0)(u − u0) at u = 7 is 129.3 + 0.85·5 (to 0.1 %: the noise is 0.5 % of the response)
@@ -137,7 +137,7 @@ def test_a_log_that_starts_moving_gets_the_steady_state_it_left(n):
     assert est.y0 + g0 * (7.0 - est.u0) == pytest.approx(129.3 + GAIN * 5.0, rel=1e-3)
     assert g0 == pytest.approx(GAIN, rel=0.01)
     if n == 1:  # the tie goes to the levels: the steady state the log left, within 4 s.e.
-        assert est.x0 is None, rec.initial_state["note"]
+        assert est.x0 is None, rec.initial_state.note
         names = list(est.theta_names)
         se = np.sqrt(np.diag(est.cov))
         assert abs(est.u0 - 2.0) < 4 * se[names.index("u0")]
@@ -149,9 +149,9 @@ def test_a_log_at_zero_keeps_the_convention():
     s = _from_rest(_prbs(), u0=0.0, y0=0.0)
     rec = fid.fit_run(s, fid.build_spec(alpha=ALPHA, n=1, m=1, methods="ls,srivc"))
     op = rec.operating_point
-    assert op["start"]["near_zero"] and op["u0"]["auto"] == "zero" and op["y0"]["auto"] == "zero"
-    assert op["u0"]["value"] == 0.0 and op["y0"]["value"] == 0.0
-    assert "levels zero, x(0) zero" in rec.initial_state["note"]
+    assert op.start.near_zero and op.u0.auto == "zero" and op.y0.auto == "zero"
+    assert op.u0.value == 0.0 and op.y0.value == 0.0
+    assert "levels zero, x(0) zero" in rec.initial_state.note
     est = rec.results["srivc"].estimate
     assert est.u0 == 0.0 and est.y0 == 0.0  # known, not estimated
     assert est.b[0] / est.a[0] == pytest.approx(GAIN, rel=1e-6)

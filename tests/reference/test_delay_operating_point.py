@@ -100,7 +100,7 @@ def test_delay_auto_with_x0_and_a_rest_level_reruns_the_search_with_x0():
                   Source("mem", "", "csv"), 0.01)  # fmt: skip
     spec = fid.build_spec(alpha=0.8, n=1, m=1, y0="estimate", delay="auto", methods="srivc,oe")
     rec = fit_run(sig, spec)
-    assert rec.initial_state["estimated"] is True
+    assert rec.initial_state.estimated is True
     e = rec.results["oe"].estimate
     assert e.theta_names == ("a1", "b1", "x0_1", "y0", "delay")
     np.testing.assert_allclose([*e.a, *e.b, *e.x0, e.y0, e.delay], [1, 1, 0.5, Y0, TAU], rtol=1e-6)

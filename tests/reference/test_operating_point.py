@@ -61,7 +61,7 @@ def test_noise_free_step_test_with_an_ambient_offset_is_exact():
 def test_step_test_30db_estimates_within_two_sigma():
     # the accuracy item: α = 0.8, first order, 30 dB, y0 = 20 estimated
     rec = fit_run(_step_test(30, seed=0), fid.build_spec(alpha=0.8, n=1, m=1, y0="estimate"))
-    assert rec.operating_point["y0"]["mode"] == "estimate"
+    assert rec.operating_point.y0.mode == "estimate"
     for name in ("srivc", "oe"):
         e = rec.results[name].estimate
         assert abs(e.a[0] - 1) <= 2 * e.std_a[0], (name, e.a, e.std_a)
@@ -112,8 +112,8 @@ def test_default_fit_of_a_log_far_from_rest_is_unbiased():
     # (BIC) and every x(0)-capable method is within 1 %; with --ic off the same fit is biased
     s = _far_from_rest()
     rec = fit_run(s, fid.build_spec(alpha=0.5, n=1, m=1))
-    assert rec.initial_state["mode"] == "auto" and rec.initial_state["estimated"] is True
-    assert rec.initial_state["bic_with_x0"] < rec.initial_state["bic_without_x0"]
+    assert rec.initial_state.mode == "auto" and rec.initial_state.estimated is True
+    assert rec.initial_state.bic_with_x0 < rec.initial_state.bic_without_x0
     for name in ("ls", "srivc", "oe"):
         e = rec.results[name].estimate
         err = max(abs(e.a[0] - 1), abs(e.b[0] - 1))
@@ -141,7 +141,7 @@ def test_logs_at_rest_keep_x0_off():
     for kw in (dict(alpha=0.6, n=2, m=2, methods="ls,srivc"),
                dict(pipeline=str(ROOT / "pipelines" / "paper-example-1.toml"))):  # fmt: skip
         auto = fit_run(s, fid.build_spec(**kw))
-        assert auto.initial_state["estimated"] is False, auto.initial_state
+        assert auto.initial_state.estimated is False, auto.initial_state
         off = fit_run(s, fid.build_spec(ic="off", **kw))
         for m, r in auto.results.items():
             np.testing.assert_array_equal(r.estimate.theta, off.results[m].estimate.theta)
@@ -167,7 +167,7 @@ def test_x0_and_a_rest_level_together_are_exact(levels):
     assert abs(e.x0[0] - 0.3) < 0.01
     # and --ic auto keeps x(0) on this log (BIC)
     auto = fit_run(s, fid.build_spec(alpha=0.6, n=2, m=2, methods="srivc", y0="estimate"))
-    assert auto.initial_state["estimated"] is True
+    assert auto.initial_state.estimated is True
 
 
 def test_the_ls_decision_scores_its_fits_with_the_known_dead_time():
@@ -182,11 +182,11 @@ def test_the_ls_decision_scores_its_fits_with_the_known_dead_time():
     s = _signals(run.columns, _noisy(run, 30, 5))
     rec = fit_run(s, fid.build_spec(alpha=0.6, n=2, m=2, methods="ls", delay=0.3))
     st = rec.initial_state
-    assert st["estimated"] is False
+    assert st.estimated is False
     r = rec.results["ls"]
     N = s.n_samples
     s2 = float(np.mean((np.asarray(s.y) - r.y_hat) ** 2))
     # the same σ̂² from the same simulation: equal to the last digit of the criterion
-    assert st["bic_without_x0"] == pytest.approx(N * math.log(s2) + 4 * math.log(N), rel=1e-12)
+    assert st.bic_without_x0 == pytest.approx(N * math.log(s2) + 4 * math.log(N), rel=1e-12)
     sd = np.std(run.columns["y_clean"]) / 10**1.5
     assert s2 < 2 * sd**2  # the delayed model reproduces y to the noise

@@ -121,8 +121,8 @@ def test_the_tclab_step_test_has_its_physical_gain_and_rest_level():
     s = fid.load(data, t_col=log.t, u_col=log.u, y_col=log.y)
     spec = fid.build_spec(alpha="auto", n="auto", m="auto", delay="auto", validate=log.validate)
     rec = fid.fit_run(s, spec)
-    assert rec.operating_point["start"]["step_at_t0"]
-    assert rec.initial_state["estimated"] is False and "a step at t0" in rec.initial_state["note"]
+    assert rec.operating_point.start.step_at_t0
+    assert rec.initial_state.estimated is False and "a step at t0" in rec.initial_state.note
     best = rec.results[rec.selected]
     est = best.estimate
     assert est.x0 is None
@@ -158,4 +158,4 @@ def test_the_buck_converter_meets_the_reference_through_oe_on_close_structures()
     best = rec.results[rec.selected]
     ref = json.loads((DATA / "reference.json").read_text())
     assert best.validation_fit_percent >= ref["buck_converter"]["validation_fit_percent"] - 1
-    assert "validation fit" in rec.initial_state["note"]
+    assert "validation fit" in rec.initial_state.note

@@ -46,11 +46,11 @@ def test_the_same_decisions(fits):
     a, b = fits
     assert (a.structure.n, a.structure.m) == (b.structure.n, b.structure.m)
     assert a.selected == b.selected
-    assert a.initial_state["estimated"] == b.initial_state["estimated"]
+    assert a.initial_state.estimated == b.initial_state.estimated
     for k in ("u0", "y0"):
-        assert a.operating_point[k].get("auto") == b.operating_point[k].get("auto")
-        assert a.operating_point[k]["mode"] == b.operating_point[k]["mode"]
-    assert a.operating_point["start"]["at_rest"] == b.operating_point["start"]["at_rest"]
+        assert getattr(a.operating_point, k).auto == getattr(b.operating_point, k).auto
+        assert getattr(a.operating_point, k).mode == getattr(b.operating_point, k).mode
+    assert a.operating_point.start.at_rest == b.operating_point.start.at_rest
     assert [w.split(":")[0] for w in a.warnings] == [w.split(":")[0] for w in b.warnings]
     ra = [(r["n"], r["m"], r["stable"], r["converged"]) for r in a.order_search.rows]
     rb = [(r["n"], r["m"], r["stable"], r["converged"]) for r in b.order_search.rows]

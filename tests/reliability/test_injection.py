@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from fid import cli
+from fid.record import FitRecord
 
 from .conftest import STRUCT
 
@@ -79,7 +80,7 @@ def test_report_html_and_rrd_summary_escape_user_strings(fid, logs, tmp_path, wh
     page = (tmp_path / "r" / "report.html").read_text()
     assert "<script>alert" not in page and "<scriptalert" not in page
     doc = json.loads((tmp_path / "r" / "fit.json").read_text())
-    md = summary_markdown(doc)
+    md = summary_markdown(FitRecord.from_json(doc))
     # in the markdown, a user string is either escaped or inside a code span (where CommonMark
     # shows tags as text); outside code spans no tag from the user remains
     outside = md.split("`")[0::2]
@@ -99,7 +100,7 @@ def test_rrd_summary_escapes_a_backtick_in_the_file_name(logs, tmp_path):
     assert cli.main(["fit", str(src), "-o", str(out), *STRUCT, "--method", "ls", "-q"]) == 0
     doc = json.loads((out / "fit.json").read_text())
     doc["warnings"] = ["column '[x](http://evil)' *bold* <b>raw</b>"]
-    html = MarkdownIt("commonmark").render(summary_markdown(doc))
+    html = MarkdownIt("commonmark").render(summary_markdown(FitRecord.from_json(doc)))
     assert "<img" not in html and "&lt;img src=x onerror=alert(1)&gt;" in html
     assert "<a href" not in html and "<em>" not in html and "<b>" not in html
     assert str(src.name) in html.replace("&lt;", "<").replace("&gt;", ">")

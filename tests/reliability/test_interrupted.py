@@ -19,7 +19,7 @@ from .conftest import STRUCT, leftovers, spawn
 def _complete(run) -> bool:
     """A run directory that reads back as a valid fid.fit/1 run (schema and signals)."""
     doc, cols = read_run(run)
-    return doc["schema"] == "fid.fit/1" and cols["t"].size == doc["input"]["n_samples"]
+    return doc.schema == "fid.fit/1" and cols["t"].size == doc.input.n_samples
 
 
 @pytest.mark.parametrize("delay", [1.5, 3.0])

@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 
 from fid import cli
+from fid.record import FitRecord
 from tests.conftest import ROOT
 
 
@@ -142,7 +143,7 @@ def test_a_step_test_has_no_coherence_view_nor_panel(step_run):
     assert "no spectral estimate" in section and "Dashed: the truth" not in section
     from fid.report._bode import bode_title
 
-    assert bode_title(doc["frequency_response"]) == (
+    assert bode_title(FitRecord.from_json(doc).frequency_response) == (
         "Bode plot: models with 95 % band (delta method)"
     )
 
@@ -166,9 +167,9 @@ def test_html_says_when_welch_bins_were_summed_in_bands(run_dir):
 
     doc = json.loads((run_dir / "fit.json").read_text())
     assert doc["frequency_response"]["data"]["max_bins_per_point"] == 1
-    assert "summed" not in bode_section(doc)
+    assert "summed" not in bode_section(FitRecord.from_json(doc))
     doc["frequency_response"]["data"]["max_bins_per_point"] = 7
-    assert "up to 7 bins summed in each log-spaced band" in bode_section(doc)
+    assert "up to 7 bins summed in each log-spaced band" in bode_section(FitRecord.from_json(doc))
 
 
 def test_long_logs_welch_estimate_is_at_most_4000_bands():

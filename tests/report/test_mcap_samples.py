@@ -8,6 +8,7 @@ from mcap.records import Schema
 from mcap_ros2.decoder import DecoderFactory
 
 from fid.report import _mcap_samples as ms
+from tests.records import record
 
 
 def test_mixed_float32_and_float64_fields_decode(monkeypatch):
@@ -29,12 +30,13 @@ def test_mixed_float32_and_float64_fields_decode(monkeypatch):
 
 
 def test_fields_are_the_signals_columns_in_order():
-    doc = {"input": {"format": "csv"}, "estimates": {"ls": {}, "nc-ls": {}}}
+    est = {"a": [1.0], "b": [1.0], "alpha": 0.5}
+    doc = record(input={"format": "csv"}, estimates={"ls": est, "nc-ls": est})
     cols = dict.fromkeys(
         ["t", "u", "y", "y_hat_ls", "y_hat_nc_ls", "theta_a1", "x_hat1", "x_hat_fixed1"]
         + ["innovation", "innovation_fixed", "v_hat"]
     )
     want = ["u", "y", "y_hat_ls", "y_hat_nc_ls", "theta_a1", "x_hat1", "innovation"]
     assert list(ms.signal_fields(doc, cols).items()) == [(k, k) for k in want]
-    doc["input"]["format"] = "mcap"  # the log holds u and y
+    doc = record(input={"format": "mcap"}, estimates={"ls": est, "nc-ls": est})  # u, y in it
     assert list(ms.signal_fields(doc, cols))[:1] == ["y_hat_ls"]

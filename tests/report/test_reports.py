@@ -9,6 +9,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from fid.record import FitRecord
 from fid.report._mcap_report import REPORT_TOPICS
 from tests.conftest import ROOT, rerun_cli, run_in_process
 
@@ -279,6 +280,11 @@ def test_every_blueprint_view_selects_its_entities(run_dir):
 
 
 def _wide_doc(run_dir):
+    """The run's record with α, x(0) and a validation fit per estimate: 12 columns."""
+    return FitRecord.from_json(_wide_json(run_dir))
+
+
+def _wide_json(run_dir):
     """The run's fit.json with α, x(0) and a validation fit per estimate: 12 columns."""
     doc = json.loads((run_dir / "fit.json").read_text())
     for k, e in enumerate(doc["estimates"].values()):
@@ -317,8 +323,8 @@ def test_terminal_table_never_cuts_a_number(run_dir, width):
     assert truth[-3:-1] == ["0.01000", "0.01000"]
     # the heading once, the log's path on one line (it was each table's title, wrapped at the
     # narrower second table's width inside the file name)
-    assert out.count(doc["input"]["path"]) == 1 and lines[0].startswith("fid — ")
-    assert any(doc["input"]["path"] in ln for ln in lines[:2])
+    assert out.count(doc.input.path) == 1 and lines[0].startswith("fid — ")
+    assert any(doc.input.path in ln for ln in lines[:2])
     if width == 80:
         assert out.count("┏") >= 2  # too wide for 80 columns: split into tables
         assert "estimates (2 of " in out
@@ -352,7 +358,7 @@ def test_html_images_are_2x_with_zoom_and_residual_panels(run_dir):
     # the zoom window: the last 25 slowest time constants, within [50 dt, a fifth of the record]
     doc = json.loads((run_dir / "fit.json").read_text())
     t = pd.read_parquet(run_dir / "signals.parquet")["t"].to_numpy()
-    lo, hi = zoom_window(doc, t)
+    lo, hi = zoom_window(FitRecord.from_json(doc), t)
     assert hi == t[-1] and 50 * 0.01 - 1e-9 <= hi - lo <= 0.2 * t[-1] + 1e-9
     m = doc["model"]
     roots = np.abs(np.roots(m["den"]))
@@ -368,7 +374,7 @@ def test_html_names_mcap_sources_and_truth_x0(run_dir, tmp_path):
     from fid.report._html import write_html
 
     doc, cols = read_run(run_dir)
-    wide = _wide_doc(run_dir)
+    wide = _wide_json(run_dir)
     wide["input"].update(
         format="mcap",
         selection={
@@ -378,7 +384,7 @@ def test_html_names_mcap_sources_and_truth_x0(run_dir, tmp_path):
             "align": "zoh",
         },
     )
-    write_html(tmp_path / "r.html", wide, cols, force=False)
+    write_html(tmp_path / "r.html", FitRecord.from_json(wide), cols, force=False)
     page = (tmp_path / "r.html").read_text()
     assert "u = <code>/u&lt;b&gt;</code> field <code>data</code> (cdr, S)" in page
     assert "y = <code>/y</code> field <code>v.x</code> (json, T)" in page

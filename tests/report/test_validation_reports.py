@@ -17,6 +17,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from fid.record import FitRecord
 from fid.report._mcap_report import REPORT_TOPICS, VALIDATION_TOPICS
 from tests.conftest import ROOT, rerun_cli, run_in_process
 
@@ -221,8 +222,7 @@ def _strip_new_keys(doc):
         old["metrics"].pop(k, None)
     for e in old["estimates"].values():
         for k in (
-            "validation_fit_percent",
-            "alpha",
+            "validation_fit_percent",  # (alpha stays: fit.schema.json has always required it)
             "std_alpha",
             "corr_alpha_a1",
             "x0",
@@ -436,9 +436,9 @@ def test_batch_summary_appends_the_new_columns(auto_run, order_run, tmp_path):
     from fid.report import write_summary
 
     runs = [
-        {"log": "auto", "doc": auto_run[2], "error": None},
-        {"log": "order", "doc": order_run[2], "error": None},
-        {"log": "old", "doc": _strip_new_keys(order_run[2]), "error": None},
+        {"log": "auto", "doc": FitRecord.from_json(auto_run[2]), "error": None},
+        {"log": "order", "doc": FitRecord.from_json(order_run[2]), "error": None},
+        {"log": "old", "doc": FitRecord.from_json(_strip_new_keys(order_run[2])), "error": None},
         {"log": "bad", "doc": None, "error": "need at least 2 samples, got 1"},
     ]
     write_summary(tmp_path / "s.csv", runs, force=True)
@@ -480,8 +480,8 @@ def old_run(order_run, tmp_path_factory):
     run = tmp_path / "old"
     shutil.copytree(order_run[0], run)
     doc, cols = read_run(run)
-    old = _strip_new_keys(doc)
-    (run / "fit.json").write_text(json.dumps(old))
+    old = FitRecord.from_json(_strip_new_keys(doc.to_json()))
+    (run / "fit.json").write_text(json.dumps(old.to_json()))
     write_reports(run, old, cols, force=False, **default_report_paths(run))
     with open(tmp_path / "t.txt", "w") as f:
         print_summary(old, file=f)
@@ -527,7 +527,8 @@ def test_html_sampling_data_validation_and_hit_bound(auto_run, tmp_path):
     from fid.io import read_run
     from fid.report._html import write_html
 
-    doc, cols = read_run(auto_run[0])
+    rec, cols = read_run(auto_run[0])
+    doc = rec.to_json()
     doc["sampling"] = {"uniform": False, "note": "t steps vary (0.008 … 0.012 s): fitted on a grid"}
     doc["validation"] = {
         "kind": "data",
@@ -542,7 +543,7 @@ def test_html_sampling_data_validation_and_hit_bound(auto_run, tmp_path):
     sel["residual_test"]["white"] = sel["residual_test"]["passed"] = False
     doc["metrics"]["residual_test"].update({"white": False, "passed": False, "on": "validation"})
     sel["x0"], sel["std_x0"] = [0.01, 0.02], [0.001, 0.002]
-    write_html(tmp_path / "r.html", doc, cols, force=True)
+    write_html(tmp_path / "r.html", FitRecord.from_json(doc), cols, force=True)
     page = (tmp_path / "r.html").read_text()
     parsed = _parse(page)
     assert "not uniform: t steps vary" in _paragraph(parsed, "Sampling")[1]

@@ -1,7 +1,7 @@
 """Several inputs are tuples, never "the first plus the extras": every per-input quantity is one
 tuple in input order (``Signals.inputs``, ``Grid.inputs``/``intersamples``/``delays``,
 ``ModelStructure.ms``, ``Estimate.numerators``/``delays``, ``Filtered.input_cols``,
-``ModelEstimate.models``/``delays``/``u0s``) and a single input is the k = 1 case of the same
+``EstimateRecord.models``/``delays``/``u0s``) and a single input is the k = 1 case of the same
 code. No name of fid's source says ``_extra`` (read with :mod:`ast`)."""
 
 import ast

@@ -20,7 +20,7 @@ import fid
 LAYERS: tuple[tuple[str, ...], ...] = (
     ("_version", "_lazy", "errors", "limits"),  # the floor: version, the error model, the bounds
     ("fractional", "spectra", "rational", "excitation", "inputs", "validation"),  # maths
-    ("frequency", "types"),  # the typed results that flow between the stages
+    ("frequency", "types", "record"),  # the typed results between the stages; fit.json's record
     ("model", "io", "prefilter", "estimate", "observe", "predict"),  # readers, the stages
     ("methods", "search"),  # the estimators' table; the searches of a structure
     ("spec",),  # the run's settings

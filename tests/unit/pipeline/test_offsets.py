@@ -71,5 +71,5 @@ def test_x0_with_both_levels_is_refused_and_auto_leaves_it_out():
     from fid.pipeline import fit_run
 
     rec = fit_run(s, build_spec(methods="srivc", **both))
-    assert rec.initial_state["estimated"] is False
-    assert "both rest levels" in rec.initial_state["note"]
+    assert rec.initial_state.estimated is False
+    assert "both rest levels" in rec.initial_state.note

@@ -81,8 +81,8 @@ def test_the_ic_decisions_ls_fit_is_the_ls_rows(monkeypatch):
     )
     s = fid.load(ROOT / "sample_data" / "paper_example.csv")
     rec = fit_run(s, fid.build_spec(alpha=0.6, n=2, m=2, methods="ls"))
-    assert rec.initial_state["estimated"] is False
-    k = len(rec.initial_state["candidates"])
+    assert rec.initial_state.estimated is False
+    k = len(rec.initial_state.candidates)
     assert k == 5 and len(fits) == k and len(sims) == k
     off = fit_run(s, fid.build_spec(alpha=0.6, n=2, m=2, methods="ls", ic="off"))
     np.testing.assert_array_equal(
