@@ -17,7 +17,7 @@ help:
 	@echo "make demo         set up .venv, fit the sample data with both paper pipelines"
 	@echo "make test         set up .venv, run the test suite"
 	@echo "make test-fast    the test suite without the tests marked slow"
-	@echo "make bench        speed benchmarks (prints a table)"
+	@echo "make bench        speed benchmarks (prints the tables, writes docs/performance-figures.md)"
 	@echo "make bench-accuracy  Monte Carlo accuracy study, paper example, and the real logs"
 	@echo "                     against an ARX->OE reference (~20 min + <= 5 min a log; JSON);"
 	@echo "                     ACCURACY_ARGS=--real: the real logs only"
@@ -93,8 +93,10 @@ $(BENCH_STAMP): $(STAMP)
 		|| echo "bench: nfoursid not installed; the real-log reference runs without N4SID"
 	@touch $(BENCH_STAMP)
 
+# make bench BENCH_ARGS="--only kernels search" (or "--quick"): some sections, or smaller sizes
+BENCH_ARGS ?=
 bench: pyc $(BENCH_STAMP)
-	$(PY) benchmarks/run.py
+	$(PY) benchmarks/run.py --markdown docs/performance-figures.md $(BENCH_ARGS)
 
 # make bench-accuracy ACCURACY_ARGS="--quick" (or "--seeds 20 --out x.json", or "--real"
 # for only the real logs of benchmarks/data/real/ against the ARX->OE reference)

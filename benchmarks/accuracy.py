@@ -345,8 +345,8 @@ def fleet_trial(seed: int) -> dict:
         )  # fmt: skip
     finally:
         shutil.rmtree(d, ignore_errors=True)
-    flagged = {r["unit"]: r["outlier_params"] for r in rows if r["outlier"]}
-    drifting = {r["unit"] for r in rows if r["drift"]}
+    flagged = {r.fleet["unit"]: r.fleet["outlier_params"] for r in rows if r.fleet["outlier"]}
+    drifting = {r.fleet["unit"] for r in rows if r.fleet["drift"]}
     want, drift_unit = truth["outliers"], truth["drifting"][0]
     return {
         "seed": seed,
@@ -392,13 +392,14 @@ def masking_trial(seed: int) -> dict:
         )
     finally:
         shutil.rmtree(d, ignore_errors=True)
-    flagged = sorted(r["unit"] for r in rows if r["outlier"])
+    fleet = [r.fleet for r in rows]
+    flagged = sorted(f["unit"] for f in fleet if f["outlier"])
     return {
         "seed": seed,
         "found": sum(u in flagged for u in MASK_SHIFTED),
         "false": [u for u in flagged if u not in MASK_SHIFTED],
-        "p": {r["unit"]: r["outlier_p"] for r in rows if r["unit"] in MASK_SHIFTED},
-        "moved": {r["unit"]: r["outlier_params"] for r in rows if r["outlier"]},
+        "p": {f["unit"]: f["outlier_p"] for f in fleet if f["unit"] in MASK_SHIFTED},
+        "moved": {f["unit"]: f["outlier_params"] for f in fleet if f["outlier"]},
     }
 
 

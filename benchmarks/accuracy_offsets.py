@@ -73,7 +73,7 @@ def x0_trial(seed: int) -> dict:
         e = rec.results[rec.selected].estimate
         out[ic] = {
             "err": float(max(abs(e.a[0] - 1.0), abs(e.b[0] - 1.0))),
-            "kept": bool(rec.initial_state and rec.initial_state["estimated"]),
+            "kept": bool(rec.initial_state and rec.initial_state.estimated),
             "selected": rec.selected,
             "wall": time.perf_counter() - t0,
         }

@@ -3,6 +3,7 @@ line on stderr and an exit code (see :mod:`fid.errors` for the table)."""
 
 from __future__ import annotations
 
+import inspect
 import os
 import sys
 from pathlib import Path
@@ -11,7 +12,7 @@ from typing import Annotated
 import typer
 
 from .errors import FidError, NoModelError, SpecError, printable, printable_tree
-from .methods import METHOD_NAMES, names_where
+from .settings import cli_settings
 
 app = typer.Typer(
     name="fid",
@@ -19,7 +20,8 @@ app = typer.Typer(
         "Identify commensurate fractional-order systems from logged input/output data.\n\n"
         "Exit codes: 0 ok, 1 internal error, 2 usage, 3 invalid model or setting, "
         "4 unusable input data, 5 output exists or cannot be written, "
-        "6 data cannot determine the model."
+        "6 data cannot determine the model, 7 run written but no stable model, "
+        "130 interrupted (docs/cli.md)."
     ),
     add_completion=False,
     no_args_is_help=True,
@@ -27,37 +29,6 @@ app = typer.Typer(
     rich_markup_mode=None,
     context_settings={"help_option_names": ["-h", "--help"]},
 )
-
-
-# the MCAP selection options, shared by the commands that load a log (fit, predict)
-TableDt = Annotated[
-    float | None,
-    typer.Option(
-        "--dt",
-        metavar="SECONDS",
-        help="A table without a time column: its samples are SECONDS apart (t = k·dt).",
-    ),
-]
-McapU = Annotated[
-    list[str] | None,
-    typer.Option("--u", help="MCAP input signal TOPIC[:FIELD]; repeat it for several inputs."),
-]
-McapY = Annotated[str | None, typer.Option("--y", help="MCAP output signal TOPIC[:FIELD].")]
-McapTime = Annotated[
-    str | None,
-    typer.Option("--time", help="MCAP time stamps: log | publish | header [default: log]."),
-]
-McapAlign = Annotated[
-    str | None,
-    typer.Option(help="MCAP: u at y's stamps by zoh (last u) or linear [default: zoh]."),
-]
-McapResample = Annotated[
-    float | None,
-    typer.Option(help="MCAP: interpolate u and y linearly onto a uniform grid of DT s."),
-]
-McapRecover = Annotated[
-    bool, typer.Option("--recover", help="MCAP: use what can be read of a damaged file.")
-]
 
 
 def _inputs(values: list[str] | None) -> str | tuple[str, ...] | None:
@@ -83,6 +54,65 @@ def _floats(text: str | None, name: str) -> list[float] | None:
     if not values:
         raise SpecError(f"{name} must list at least one number, got {text!r}")
     return values
+
+
+#: what Typer parses for each kind of setting (fid.settings.Setting.cli)
+_CLI_TYPES: dict = {
+    str: str | None,
+    int: int | None,
+    float: float | None,
+    "path": Path | None,
+    "numbers": str | None,
+    list: list[str] | None,
+}
+
+
+def _setting_option(s) -> inspect.Parameter:
+    """The Typer option of a setting of fid.settings: its flag, help with its default, metavar;
+    None (a flag: False) when it is not given, so the pipeline file's value stands."""
+    kw = {"help": s.option_help(), **({"metavar": s.metavar} if s.metavar else {})}
+    if s.cli is bool:
+        kind, default = bool, False
+    else:
+        kind, default = _CLI_TYPES[s.cli], None
+    return inspect.Parameter(
+        s.parameter,
+        inspect.Parameter.KEYWORD_ONLY,
+        default=default,
+        annotation=Annotated[kind, typer.Option(s.flag, **kw)],
+    )
+
+
+def with_settings(command: str):
+    """Give a command function the options of every setting of ``command`` (fid.settings),
+    after its own parameters; they reach it as ``**options``."""
+
+    def decorate(f):
+        sig = inspect.signature(f)
+        own = [p for p in sig.parameters.values() if p.kind is not inspect.Parameter.VAR_KEYWORD]
+        extra = [_setting_option(s) for s in cli_settings(command)]
+        f.__signature__ = sig.replace(parameters=own + extra)
+        return f
+
+    return decorate
+
+
+def setting_values(command: str, options: dict) -> dict:
+    """The pipeline settings the command line gave (None: not given), from ``options`` of
+    :func:`with_settings`, each as fid.spec reads it."""
+    out = {}
+    for s in cli_settings(command):
+        v = options[s.parameter]
+        if s.cli is bool:
+            v = v or None  # an absent flag leaves the pipeline file's value
+        elif v is not None and s.cli == "numbers":
+            v = _floats(v, s.flag or s.key)
+        elif v is not None and s.cli == "path":
+            v = str(v)
+        elif s.cli is list:
+            v = _inputs(v)
+        out[s.key] = v
+    return out
 
 
 def _version(value: bool) -> None:
@@ -213,129 +243,16 @@ def inspect_cmd(
 
 
 @app.command()
+@with_settings("fit")
 def fit(
     data: Annotated[
         Path, typer.Argument(help="Log to fit: .csv/.parquet with t, u, y, or .mcap (--u, --y).")
     ],
     out: Annotated[Path, typer.Option("-o", "--out", help="Run directory to write.")],
-    alpha: Annotated[
-        str | None,
-        typer.Option(help="Commensurate order α in (0, 1], or auto (estimated with θ)."),
-    ] = None,
-    n: Annotated[
-        str | None,
-        typer.Option("--n", help="Denominator degree n (in s^α), or auto (order search)."),
-    ] = None,
-    m: Annotated[
-        str | None,
-        typer.Option(
-            "--m",
-            help="Numerator coefficients m ≤ n + 1 (n + 1: a direct term), or auto (implied "
-            "by --n auto); one per input: 2,1.",
-        ),
-    ] = None,
-    max_order: Annotated[
-        int | None, typer.Option(help="Largest n tried by --n/--m auto [default: 3].")
-    ] = None,
-    ic: Annotated[
-        str | None,
-        typer.Option(
-            "--ic",
-            metavar="[auto|on|off]",
-            help="The initial pseudo-state x(0) "
-            f"({', '.join(names_where(METHOD_NAMES, 'estimates_x0'))}): auto (estimated when "
-            "BIC supports it), on (a bare --ic) or off [default: auto].",
-        ),
-    ] = None,
-    u0: Annotated[
-        str | None,
-        typer.Option(
-            "--u0",
-            metavar="auto|VALUE|first|estimate",
-            help="Rest level of u before t0 (y = y0 + G(p)[u − u0]), one or one per input "
-            "(0,auto): auto (from the log: its steady start, 0 when it starts near zero, "
-            "else estimated), a value, first (u's first sample) or estimate "
-            f"({', '.join(names_where(METHOD_NAMES, 'estimates_offsets'))}; per input with "
-            "several, where the data tell them apart) [default: auto].",
-        ),
-    ] = None,
-    y0: Annotated[
-        str | None,
-        typer.Option(
-            "--y0",
-            metavar="auto|VALUE|first|estimate",
-            help="Rest level of y: auto (as --u0), a value, first (the mean of y before u "
-            "first changes) or estimate [default: auto].",
-        ),
-    ] = None,
-    validate: Annotated[
-        float | None,
-        typer.Option(help="Hold out this fraction at the end of the log for validation."),
-    ] = None,
-    validate_data: Annotated[
-        Path | None,
-        typer.Option(help="Validate on this log instead (same columns or topics)."),
-    ] = None,
-    delay: Annotated[
-        str | None,
-        typer.Option(
-            help="Dead time τ of u in s (G(s)e^{-τs}, any τ), one per input (0.2,0.5), or auto "
-            "(estimated) [default: 0]."
-        ),
-    ] = None,
-    max_delay: Annotated[
-        float | None,
-        typer.Option(help="Largest τ tried by --delay auto, s [default: a quarter of the record]."),
-    ] = None,
-    prefilter: Annotated[
-        str | None,
-        typer.Option(
-            help="svf:F1,..,Fn | svf:omega=W | gpmf:omega=W,kappa=K | auto (svf, ω from the data) "
-            "[default: auto]."
-        ),
-    ] = None,
-    method: Annotated[
-        str | None,
-        typer.Option(
-            "--method",
-            help=f"Estimators, comma-separated: {','.join(METHOD_NAMES)} [default: all].",
-        ),
-    ] = None,
-    intersample: Annotated[
-        str | None,
-        typer.Option(
-            help="How u moves between samples: zoh (held) or foh (linear), one per input: "
-            "foh,zoh [default: zoh]; y is always linear."
-        ),
-    ] = None,
-    ao: Annotated[
-        str | None,
-        typer.Option(help="Observer polynomial a_o1,..,a_on [default: every root at -max|λ̂|]."),
-    ] = None,
-    theta0: Annotated[
-        str | None, typer.Option(help="RLS θ̂(t1): one value or p values [default: 0.1].")
-    ] = None,
-    p0: Annotated[float | None, typer.Option(help="RLS P(t1) = p0·I [default: 1e4].")] = None,
-    v0: Annotated[float | None, typer.Option(help="RLS v̂(t1) [default: 0].")] = None,
-    forgetting: Annotated[
-        float | None, typer.Option(help="RLS forgetting factor λ in (0, 1] [default: 1].")
-    ] = None,
-    t_col: Annotated[str | None, typer.Option(help="Time column [default: t].")] = None,
-    dt: TableDt = None,
-    u_col: Annotated[
-        str | None, typer.Option(help="Input column, or several: a,b [default: u].")
-    ] = None,
-    y_col: Annotated[str | None, typer.Option(help="Output column [default: y].")] = None,
     pipeline: Annotated[
         Path | None,
         typer.Option(help="pipelines/NAME.toml with any of these settings; flags override it."),
     ] = None,
-    drop_nonfinite: Annotated[
-        bool,
-        typer.Option(
-            "--drop-nonfinite", help="Skip rows holding NaN/inf instead of refusing them."
-        ),
-    ] = False,
     force: Annotated[
         bool,
         typer.Option("--force", help="Replace an existing RUN_DIR if every file in it is fid's."),
@@ -344,12 +261,7 @@ def fit(
         bool, typer.Option("--quiet", "-q", help="No progress bar, warnings or tables on stderr.")
     ] = False,
     json_out: Annotated[bool, typer.Option("--json", help="Print fit.json to stdout.")] = False,
-    mcap_u: McapU = None,
-    mcap_y: McapY = None,
-    time_source: McapTime = None,
-    align: McapAlign = None,
-    resample: McapResample = None,
-    recover: McapRecover = False,
+    **options,
 ) -> None:
     """Identify the model from a log: prefilter, estimate (ls, nc-ls, rls, srivc, oe), validate,
     adaptive observer (the methods are listed with --method).
@@ -362,38 +274,7 @@ def fit(
     from .report import fit_summary_line, stage_progress
     from .spec import build_spec
 
-    flags = dict(
-        alpha=alpha,
-        n=n,
-        m=m,
-        prefilter=prefilter,
-        methods=method,
-        intersample=intersample,
-        ao=_floats(ao, "--ao"),
-        theta0=_floats(theta0, "--theta0"),
-        p0=p0,
-        v0=v0,
-        forgetting=forgetting,
-        t_col=t_col,
-        dt=dt,
-        u_col=u_col,
-        y_col=y_col,
-        drop_nonfinite=drop_nonfinite or None,
-        u=_inputs(mcap_u),
-        y=mcap_y,
-        time=time_source,
-        align=align,
-        resample=resample,
-        recover=recover or None,
-        max_order=max_order,
-        ic=ic,
-        u0=u0,
-        y0=y0,
-        validate=validate,
-        validate_data=None if validate_data is None else str(validate_data),
-        delay=delay,
-        max_delay=max_delay,
-    )
+    flags = setting_values("fit", options)
     spec = build_spec(pipeline, **flags)
     explicit = {k for k, v in flags.items() if v is not None}
     failure = None
@@ -503,9 +384,9 @@ def summary(
         html=html,
         rrd=rrd,
     )
-    failed = sum(1 for r in runs if r["error"])
-    flagged = sum(1 for r in runs if r["outlier"])
-    drifting = sum(1 for r in runs if r["drift"])
+    failed = sum(1 for r in runs if r.error)
+    flagged = sum(1 for r in runs if r.fleet["outlier"])
+    drifting = sum(1 for r in runs if r.fleet["drift"])
     print(
         f"wrote {out}: {len(runs)} logs, {failed} failed, {flagged} outliers, "
         f"{drifting} in a drifting series",
@@ -514,19 +395,13 @@ def summary(
 
 
 @app.command()
+@with_settings("batch")
 def batch(
     logs: Annotated[list[str], typer.Argument(help="Logs: files, folders and globs.")],
     out: Annotated[Path, typer.Option("-o", "--out", help="Batch folder: OUT/<name>/ per log.")],
     pipeline: Annotated[Path, typer.Option(help="pipelines/NAME.toml: the settings.")],
     workers: Annotated[
         int | None, typer.Option(help="Local worker processes [default: the cores].")
-    ] = None,
-    scheduler: Annotated[
-        str | None,
-        typer.Option(
-            help="A running Dask scheduler tcp://HOST:PORT [default: $FID_SCHEDULER, the "
-            "pipeline's scheduler key, else a local cluster]."
-        ),
     ] = None,
     reports: Annotated[
         str, typer.Option(help="Reports per log: rrd,mcap,html, or none.")
@@ -554,6 +429,7 @@ def batch(
     json_out: Annotated[
         bool, typer.Option("--json", help="Print the batch summary (JSON).")
     ] = False,
+    **options,
 ) -> None:
     """Fit and report every log as a Dask task (a local cluster, or --scheduler), redoing only
     logs whose content or pipeline changed; then write OUT/summary.csv with the fleet flags
@@ -578,7 +454,7 @@ def batch(
             out,
             spec,
             workers=workers,
-            scheduler=resolve_scheduler(scheduler, spec),
+            scheduler=resolve_scheduler(setting_values("batch", options)["scheduler"], spec),
             reports=None if reports.strip().lower() == "none" else reports,
             refit=refit,
             force=force,
@@ -599,6 +475,7 @@ def batch(
 
 
 @app.command()
+@with_settings("predict")
 def predict(
     run_dir: Annotated[Path, typer.Argument(help="Run directory written by fid fit.")],
     data: Annotated[
@@ -614,30 +491,13 @@ def predict(
         bool,
         typer.Option("--ic", help="Estimate the log's x(0) with θ fixed [default: from rest]."),
     ] = False,
-    t_col: Annotated[str | None, typer.Option(help="Time column [default: t].")] = None,
-    dt: TableDt = None,
-    u_col: Annotated[
-        str | None, typer.Option(help="Input column, or several: a,b [default: u].")
-    ] = None,
-    y_col: Annotated[str | None, typer.Option(help="Output column [default: y, if any].")] = None,
-    mcap_u: McapU = None,
-    mcap_y: McapY = None,
-    time_source: McapTime = None,
-    align: McapAlign = None,
-    resample: McapResample = None,
-    recover: McapRecover = False,
-    drop_nonfinite: Annotated[
-        bool,
-        typer.Option(
-            "--drop-nonfinite", help="Skip rows holding NaN/inf instead of refusing them."
-        ),
-    ] = False,
     encoding: Annotated[
         str | None,
         typer.Option(help="MCAP message encoding: json or ros2 (CDR) [default: json]."),
     ] = None,
     force: Annotated[bool, typer.Option("--force", help="Replace an existing output.")] = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="Print nothing.")] = False,
+    **options,
 ) -> None:
     """Simulate a run's model on another log's input; print the fit % against its y.
 
@@ -653,17 +513,7 @@ def predict(
         ic=ic,
         force=force,
         encoding=encoding,
-        t_col=t_col,
-        dt=dt,
-        u_col=u_col,
-        y_col=y_col,
-        u=_inputs(mcap_u),
-        y=mcap_y,
-        time=time_source,
-        align=align,
-        resample=resample,
-        recover=recover,
-        drop_nonfinite=drop_nonfinite,
+        **setting_values("predict", options),
     )
     if not quiet:
         fp = "" if pred.fit_percent is None else f"; fit {pred.fit_percent:.2f} %"

@@ -102,15 +102,20 @@ def per_input_delays(value, k: int) -> tuple[float, ...]:
     """
     import math
 
-    if isinstance(value, bool):
-        raise SpecError(f"delay must be a number of seconds, got {value!r}")
+    from .errors import describe_value
+
+    bad = "delay must be a number of seconds ≥ 0 (or auto, for fid fit), got"
+    if isinstance(value, bool) or not isinstance(value, int | float | str | list | tuple):
+        raise SpecError(f"{bad} {describe_value(value)}")
     items = [value] if isinstance(value, (int, float)) else list(split_list(value))
     out = []
     for v in items:
         try:
+            if isinstance(v, bool):
+                raise TypeError
             d = float(v)
         except (TypeError, ValueError):
-            raise SpecError(f"delay must be a number of seconds, got {str(v)!r}") from None
+            raise SpecError(f"{bad} {describe_value(v)}") from None
         if not (math.isfinite(d) and d >= 0):
             raise SpecError(f"delay must be a finite number of seconds ≥ 0, got {d:g}")
         out.append(d)

@@ -1,7 +1,11 @@
 """Pipeline specifications: ``pipelines/*.toml`` and command-line flags -> a validated PipelineSpec.
 
 A pipeline file is flat TOML whose keys are the ``fid fit`` options (``alpha``, ``n``, ``m``,
-``prefilter``, ``methods``, …). Flags override the file; unknown keys are errors.
+``prefilter``, ``methods``, …), each declared once in :mod:`fid.settings` (its default, range,
+help and option). Flags override the file; unknown keys are errors. Each value's own type and
+range is checked by its setting's rule; what is checked here is what a setting's own rule
+cannot see: α, n, m and the rest levels' grammar, methods, one value per input, and what ties
+settings together.
 """
 
 from __future__ import annotations
@@ -14,6 +18,9 @@ from pathlib import Path
 from .errors import SpecError
 from .methods import METHOD_NAMES as METHODS
 from .methods import METHODS as METHOD_ROWS
+from .settings import DEFAULTS as _D
+from .settings import KEYS as _KEYS
+from .settings import SETTINGS, check
 
 __all__ = ["PipelineSpec", "load_pipeline", "build_spec", "METHODS"]
 
@@ -86,41 +93,41 @@ class PipelineSpec:
     alpha: float | str  # or "auto"
     n: int | str  # or "auto"
     m: int | str | tuple[int, ...]  # or "auto", or one per input
-    prefilter: str = "auto"
-    methods: tuple[str, ...] = METHODS
-    intersample: str = "zoh"
-    ao: tuple[float, ...] | None = None
-    theta0: float | tuple[float, ...] = 0.1
-    p0: float = 1e4
-    v0: float = 0.0
-    forgetting: float = 1.0
-    nc_tol: float = 1e-8
-    nc_max_iter: int = 20
-    t_col: str = "t"
-    u_col: str = "u"
-    y_col: str = "y"
-    dt: float | None = None  # a table without a time column: samples dt s apart
-    drop_nonfinite: bool = False
+    prefilter: str = _D["prefilter"]
+    methods: tuple[str, ...] = _D["methods"]
+    intersample: str = _D["intersample"]
+    ao: tuple[float, ...] | None = _D["ao"]
+    theta0: float | tuple[float, ...] = _D["theta0"]
+    p0: float = _D["p0"]
+    v0: float = _D["v0"]
+    forgetting: float = _D["forgetting"]
+    nc_tol: float = _D["nc_tol"]
+    nc_max_iter: int = _D["nc_max_iter"]
+    t_col: str = _D["t_col"]
+    u_col: str = _D["u_col"]
+    y_col: str = _D["y_col"]
+    dt: float | None = _D["dt"]  # a table without a time column: samples dt s apart
+    drop_nonfinite: bool = _D["drop_nonfinite"]
     # MCAP logs: the signals as TOPIC[:FIELD], the time stamps, how u meets y's stamps
-    u: str | None = None
-    y: str | None = None
-    time: str = "log"
-    align: str = "zoh"
-    resample: float | None = None
-    recover: bool = False
+    u: str | None = _D["u"]
+    y: str | None = _D["y"]
+    time: str = _D["time"]
+    align: str = _D["align"]
+    resample: float | None = _D["resample"]
+    recover: bool = _D["recover"]
     # beyond the paper: x(0), validation, structure search
-    ic: str = "auto"
-    u0: float | str | tuple[float | str, ...] = "auto"  # or one per input
-    y0: float | str = "auto"
-    validate: float | None = None
-    validate_data: str | None = None
-    max_order: int = 3
-    srivc_tol: float = 1e-9
-    srivc_max_iter: int = 30
-    delay: float | str | tuple[float, ...] = 0.0  # or "auto", or one per input
-    max_delay: float | None = None
-    scheduler: str | None = None
-    description: str = ""
+    ic: str = _D["ic"]
+    u0: float | str | tuple[float | str, ...] = _D["u0"]  # or one per input
+    y0: float | str = _D["y0"]
+    validate: float | None = _D["validate"]
+    validate_data: str | None = _D["validate_data"]
+    max_order: int = _D["max_order"]
+    srivc_tol: float = _D["srivc_tol"]
+    srivc_max_iter: int = _D["srivc_max_iter"]
+    delay: float | str | tuple[float, ...] = _D["delay"]  # or "auto", or one per input
+    max_delay: float | None = _D["max_delay"]
+    scheduler: str | None = _D["scheduler"]
+    description: str = _D["description"]
     source: str | None = field(default=None, compare=False)
 
     def __post_init__(self) -> None:
@@ -129,9 +136,10 @@ class PipelineSpec:
 
         normalise_spec_inputs(self)
         _check_types(self)
+        for s in SETTINGS:  # each setting's own type and range (fid.settings), one message each
+            if s.rule.test is not None:
+                object.__setattr__(self, s.key, check(s.key, getattr(self, s.key)))
         _check_offsets(self)
-        if int(self.max_order) != self.max_order or not 1 <= self.max_order <= 6:
-            raise SpecError(f"max-order must be an integer from 1 to 6, got {self.max_order}")
         for name in ("alpha", "n", "m"):
             v = getattr(self, name)
             if isinstance(v, tuple):  # m per input, checked by _several_inputs
@@ -157,17 +165,8 @@ class PipelineSpec:
             self.max_order if isinstance(n, str) else n,
             (first, *(self.m[1:] if isinstance(self.m, tuple) else ())),
         )
-        if self.validate is not None and not (0 < self.validate < 1):
-            raise SpecError(
-                f"validate must be the fraction of the record held out, in (0, 1), got "
-                f"{self.validate}"
-            )
         if self.validate is not None and self.validate_data is not None:
             raise SpecError("give --validate FRACTION or --validate-data FILE, not both")
-        if not (isinstance(self.srivc_tol, (int, float)) and 0 < self.srivc_tol < 1):
-            raise SpecError(f"srivc_tol must be in (0, 1), got {self.srivc_tol!r}")
-        if int(self.srivc_max_iter) != self.srivc_max_iter or self.srivc_max_iter < 1:
-            raise SpecError(f"srivc_max_iter must be a positive integer, got {self.srivc_max_iter}")
         bad = [m for m in self.methods if m not in METHODS]
         if bad or not self.methods:
             raise SpecError(
@@ -185,24 +184,6 @@ class PipelineSpec:
             raise SpecError(f"ao must be finite numbers, got {', '.join(map(repr, self.ao))}")
         if self.ao is not None and self.n != "auto" and len(self.ao) != self.n:
             raise SpecError(f"ao must have n={self.n} coefficients, got {len(self.ao)}")
-        for name in ("p0", "nc_tol"):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-                raise SpecError(f"{name} must be a positive number, got {v!r}")
-        if self.time not in ("log", "publish", "header"):
-            raise SpecError(f"time source must be one of log, publish, header, got {self.time!r}")
-        if self.align not in ("zoh", "linear"):
-            raise SpecError(f"alignment must be one of zoh, linear, got {self.align!r}")
-        if int(self.nc_max_iter) != self.nc_max_iter or not 1 <= self.nc_max_iter <= MAX_ITER:
-            raise SpecError(
-                f"nc_max_iter must be an integer from 1 to {MAX_ITER}, got {self.nc_max_iter:g}"
-            )
-        if self.srivc_max_iter > MAX_ITER:
-            raise SpecError(
-                f"srivc_max_iter must be an integer from 1 to {MAX_ITER}, got "
-                f"{self.srivc_max_iter:g}"
-            )
-        _check_rls(self)
         _check_unused(self)
         _check_delay(self)
 
@@ -248,20 +229,11 @@ class PipelineSpec:
         return d
 
 
-KEYS = tuple(f.name for f in fields(PipelineSpec) if f.name != "source")
+#: every pipeline-file key (fid.settings: one declaration each; PipelineSpec's fields)
+KEYS = _KEYS
 
-#: the largest iteration count of nc-ls and srivc (their default is 20 and 30)
-MAX_ITER = 1000
 #: the most θ̂(t1) values: p = n + m (+ n with --ic) is at most 18 with max-order 6
 MAX_THETA0 = 18
-#: RLS bounds: P(t1) = p0·I beyond 1e12 loses every digit of θ̂ in the first update, and with
-#: λ < 0.5 the memory is under two samples (P grows as λ^-k where u does not excite)
-P0_MAX, FORGETTING_MIN = 1e12, 0.5
-_NUMBERS = ("p0", "v0", "forgetting", "nc_tol", "srivc_tol")
-_INTEGERS = ("max_order", "nc_max_iter", "srivc_max_iter")
-_FLAGS = ("drop_nonfinite", "recover")
-_STRINGS = ("prefilter", "intersample", "t_col", "u_col", "y_col", "time", "align", "description")
-_OPTIONAL_STRINGS = ("u", "y", "validate_data")
 # settings that only one estimator reads (the method table's ``settings``): given while it
 # does not run, they are refused
 _USED_BY = {name: row.name for row in METHOD_ROWS for name in row.settings}
@@ -294,38 +266,8 @@ def _check_types(spec: PipelineSpec) -> None:
             if not (math.isfinite(v) and v == int(v)):
                 raise SpecError(f"{name} must be an integer, got {describe_value(v)}")
             object.__setattr__(spec, name, int(v))
-    for name in _NUMBERS:
-        v = getattr(spec, name)
-        if not is_num(v):
-            raise SpecError(f"{name} must be a number, got {describe_value(v)}")
-        if not math.isfinite(v):
-            raise SpecError(f"{name} must be a finite number, got {describe_value(v)}")
-    for name in _INTEGERS:
-        v = getattr(spec, name)
-        if not is_num(v) or not math.isfinite(v) or v != int(v):
-            raise SpecError(f"{name} must be an integer, got {describe_value(v)}")
-    for name in ("validate", "resample", "dt"):
-        v = getattr(spec, name)
-        if v is not None and not is_num(v):
-            raise SpecError(f"{name} must be a number, got {describe_value(v)}")
-    for name in _FLAGS:
-        v = getattr(spec, name)
-        if not isinstance(v, bool):
-            raise SpecError(f"{name} must be true or false, got {describe_value(v)}")
-    from .limits import MAX_TEXT
-
-    for name in _STRINGS:
-        v = getattr(spec, name)
-        if not isinstance(v, str):
-            raise SpecError(f"{name} must be a string, got {describe_value(v)}")
-        if len(v) > MAX_TEXT:
-            raise SpecError(f"{name} has {len(v)} characters; at most {MAX_TEXT}")
-    for name in _OPTIONAL_STRINGS:
-        v = getattr(spec, name)
-        if name == "u" and isinstance(v, tuple):  # several inputs (_several_inputs)
-            continue
-        if v is not None and not isinstance(v, str):
-            raise SpecError(f"{name} must be a string, got {describe_value(v)}")
+    if spec.u is not None and not isinstance(spec.u, str | tuple):  # a tuple: several inputs
+        raise SpecError(f"u must be TOPIC[:FIELD] or a list of them, got {describe_value(spec.u)}")
     if not all(isinstance(m, str) for m in spec.methods):
         raise SpecError(f"methods must be names, got {describe_value(list(spec.methods))}")
     if len(spec.methods) > 2 * len(METHODS):
@@ -342,34 +284,15 @@ def _check_types(spec: PipelineSpec) -> None:
 
 
 def _check_delay(spec: PipelineSpec) -> None:
-    """delay: a number of seconds ≥ 0 or "auto"; max_delay > 0, only with "auto"."""
-    from .errors import describe_value
+    """delay: a number of seconds ≥ 0 (one per input) or "auto"; max_delay, only with "auto"."""
+    from .inputs import per_input_delays, split_list
 
     v = spec.delay
-    if isinstance(v, (list, tuple)) or (isinstance(v, str) and "," in v):  # one per input
-        from .inputs import per_input_delays, split_list
-
-        d = per_input_delays(v, len(split_list(v)))
-        v = d[0] if len(d) == 1 else d
-        object.__setattr__(spec, "delay", v)
-    if isinstance(v, str) and v != "auto":
-        try:
-            v = float(v)
-        except ValueError:
-            raise SpecError(f"delay must be a number of seconds or 'auto', got {v!r}") from None
-        object.__setattr__(spec, "delay", v)
-    if not isinstance(v, (str, tuple)):
-        if isinstance(v, bool) or not isinstance(v, (int, float)):
-            raise SpecError(f"delay must be a number of seconds or 'auto', got {describe_value(v)}")
-        if not (math.isfinite(v) and v >= 0):
-            raise SpecError(f"delay must be a finite number of seconds ≥ 0, got {v:g}")
-        object.__setattr__(spec, "delay", float(v))
-    md = spec.max_delay
-    if md is not None:
-        if isinstance(md, bool) or not isinstance(md, (int, float)):
-            raise SpecError(f"max_delay must be a number of seconds, got {describe_value(md)}")
-        if not (math.isfinite(md) and md > 0):
-            raise SpecError(f"max_delay must be a positive number of seconds, got {md:g}")
+    if v != "auto":  # parsed and checked where every dead time is: fid.inputs.per_input_delays
+        many = isinstance(v, str | list | tuple)
+        d = per_input_delays(v, max(1, len(split_list(v))) if many else 1)
+        object.__setattr__(spec, "delay", d[0] if len(d) == 1 else d)
+    if spec.max_delay is not None:  # a positive number (fid.settings)
         if spec.delay != "auto":
             raise SpecError("max-delay is the range of --delay auto: give --delay auto with it")
 
@@ -421,15 +344,6 @@ def _check_offsets(spec: PipelineSpec) -> None:
         object.__setattr__(spec, "u0", levels[0] if len(levels) == 1 else levels)
     else:
         object.__setattr__(spec, "u0", _level("u0", u0))
-
-
-def _check_rls(spec: PipelineSpec) -> None:
-    if not FORGETTING_MIN <= spec.forgetting <= 1:
-        raise SpecError(
-            f"forgetting factor must be in [{FORGETTING_MIN}, 1], got {spec.forgetting:g}"
-        )
-    if spec.p0 > P0_MAX:
-        raise SpecError(f"p0 must be a positive number ≤ {P0_MAX:g}, got {spec.p0:g}")
 
 
 def _check_unused(spec: PipelineSpec) -> None:

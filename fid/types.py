@@ -28,6 +28,7 @@ __all__ = [
     "MethodResult",
     "ModelStructure",
     "ObserverResult",
+    "Prefiltered",
     "RecursiveEstimate",
     "Score",
     "Signals",
@@ -635,6 +636,25 @@ class Filtered:
         if self.rows is not None:
             phi, z = phi[self.rows], z[self.rows]
         return phi, z
+
+
+@dataclass(frozen=True)
+class Prefiltered:
+    """The prefilter a run used and the filtered estimation data.
+
+    Attributes
+    ----------
+    filtered : Filtered
+        The regression columns.
+    spec : FilterSpec
+        The concrete filter.
+    note : str or None
+        How it was chosen (None when given).
+    """
+
+    filtered: Filtered
+    spec: FilterSpec
+    note: str | None
 
 
 @dataclass(frozen=True)

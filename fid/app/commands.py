@@ -20,7 +20,7 @@ from ..pipeline.simulate import SimulationRun, simulate_run
 from ..types import Signals
 
 if TYPE_CHECKING:
-    from ..record import FitRecord
+    from ..record import FitRecord, RunEntry
     from ..spec import PipelineSpec
 
 __all__ = [
@@ -335,7 +335,7 @@ def summarise_dir(
     html=None,
     rrd=None,
     logs: dict[str, str | None] | None = None,
-) -> list[dict]:
+) -> list[RunEntry]:
     """``fid summary``: tabulate a folder of run directories into ``out`` (.csv or .parquet),
     with the fleet's outlier and drift flags, and optionally the fleet report.
 
@@ -364,10 +364,10 @@ def summarise_dir(
 
     Returns
     -------
-    list of dict
-        One row per log: ``log``, ``doc``, ``error`` (set for a log that failed), ``batch``
-        (its fid batch record or None) and the fleet columns (``outlier``, ``outlier_p``,
-        ``outlier_params``, ``drift``, ``drift_p``, ``time``, ``unit``).
+    list of RunEntry
+        One per log: ``log``, ``doc``, ``error`` (set for a log that failed), ``batch`` (its
+        fid batch record or None) and ``fleet``, the fleet columns (``outlier``,
+        ``outlier_p``, ``outlier_params``, ``drift``, ``drift_p``, ``time``, ``unit``).
     """
     from ..fleet import fleet_columns
     from ..io import collect_runs, read_batch_record
@@ -375,9 +375,10 @@ def summarise_dir(
 
     table_format(Path(out), TABLE_FORMATS)  # the settings first, before any run is read
     fleet_columns([], time_pattern=time_pattern, unit_pattern=unit_pattern, false_alarm=false_alarm)
-    runs = _batch_rows(collect_runs(Path(out_dir)), logs)
-    for r in runs:
-        r["batch"] = read_batch_record(Path(out_dir) / r["log"])
+    runs = [
+        replace(r, batch=read_batch_record(Path(out_dir) / r.log))
+        for r in _batch_rows(collect_runs(Path(out_dir)), logs)
+    ]
     cols, res, inputs = fleet_columns(
         runs, time_pattern=time_pattern, unit_pattern=unit_pattern, false_alarm=false_alarm
     )
@@ -388,8 +389,7 @@ def summarise_dir(
             if p is not None:
                 check_writable_target(Path(p), force=force, kind="fleet report")
     write_summary(Path(out), runs, force=force, extra=cols)
-    for i, r in enumerate(runs):
-        r.update({k: (v[i].item() if hasattr(v[i], "item") else v[i]) for k, v in cols.items()})
+    runs = [replace(r, fleet={k: _item(v[i]) for k, v in cols.items()}) for i, r in enumerate(runs)]
     if html is not None or rrd is not None:
         from ..report import write_fleet_report
 
@@ -397,22 +397,29 @@ def summarise_dir(
     return runs
 
 
-def _batch_rows(runs: list[dict], logs: dict[str, str | None] | None) -> list[dict]:
+def _item(v):
+    """A numpy scalar as the Python number it holds (a fleet column of one log)."""
+    return v.item() if hasattr(v, "item") else v
+
+
+def _batch_rows(runs: list[RunEntry], logs: dict[str, str | None] | None) -> list[RunEntry]:
     """The rows of a folder, with each of a batch's logs as the batch saw it: its own error
     when it failed (its folder may hold nothing of it, or an earlier attempt), a row for a
     log whose folder holds no run."""
+    from ..record import RunEntry
+
     if logs is None:
         return runs
-    by_name = {r["log"]: r for r in runs}
+    by_name = {r.log: r for r in runs}
     for name, error in logs.items():
         row = by_name.get(name)
-        if error is None and row is not None and row["doc"] is not None:
+        if error is None and row is not None and row.doc is not None:
             continue
         if error is None:
             error = "the batch reported it ok, but its run folder holds no readable fit.json"
         error = error if error.startswith("fid: error: ") else f"fid: error: {error}"
-        if row is None or row["error"] != error:  # as a status line says it
-            by_name[name] = {"log": name, "doc": None, "error": error}
+        if row is None or row.error != error:  # as a status line says it
+            by_name[name] = RunEntry(log=name, doc=None, error=error)
     return [by_name[k] for k in sorted(by_name)]
 
 

@@ -231,8 +231,8 @@ def run_batch(
         "workers": n_workers,
         "scheduler": scheduler or "local",
         "summary": str(summary_path),
-        "outliers": {r["log"]: r["outlier_params"] for r in rows if r["outlier"]},
-        "drifting": sorted(r["log"] for r in rows if r["drift"]),
+        "outliers": {r.log: r.fleet["outlier_params"] for r in rows if r.fleet["outlier"]},
+        "drifting": sorted(r.log for r in rows if r.fleet["drift"]),
         "seconds": {
             "startup": t_started - t0,
             "tasks": t_tasks - t_started,

@@ -5,11 +5,15 @@ from __future__ import annotations
 import re
 from datetime import UTC, datetime
 from pathlib import PurePath
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..errors import SpecError
 from ._stats import FleetResult, fleet_statistics
+
+if TYPE_CHECKING:
+    from ..record import RunEntry
 
 __all__ = ["FLEET_COLUMNS", "fleet_columns", "log_parameters", "parse_time"]
 
@@ -63,13 +67,13 @@ def _match(rx, text: str) -> str | None:
     return None if m is None else m.group(rx[1])
 
 
-def log_parameters(run: dict) -> tuple[list[str], list[float], list[list[float]]] | None:
+def log_parameters(run: RunEntry) -> tuple[list[str], list[float], list[list[float]]] | None:
     """The parameter vector of a run and its covariance: from ``batch.json`` (full covariance)
     when ``fid batch`` wrote it, else from fit.json's standard errors (diagonal)."""
-    d = run.get("doc")
+    d = run.doc
     if not d:
         return None
-    est = (run.get("batch") or {}).get("estimate")
+    est = (run.batch or {}).get("estimate")
     if est and est.get("method") == d.selected:
         return est["names"], est["value"], est["cov"]
     sel = d.estimates.get(d.selected or "")
@@ -88,11 +92,13 @@ def log_parameters(run: dict) -> tuple[list[str], list[float], list[list[float]]
         names, value, std = names + ["alpha"], value + [sel.alpha], std + [sel.std_alpha]
     if any(v is None for v in value + std):
         return None
-    return names, value, np.diag(np.square(std)).tolist()
+    vals = [float(v) for v in value if v is not None]
+    stds = [float(s) for s in std if s is not None]
+    return names, vals, np.diag(np.square(stds)).tolist()
 
 
 def fleet_columns(
-    runs: list[dict],
+    runs: list[RunEntry],
     *,
     time_pattern: str | None = None,
     unit_pattern: str | None = None,
@@ -119,19 +125,19 @@ def fleet_columns(
     urx = _compile(unit_pattern, "unit", "--unit-pattern")
     L = len(runs)
     params = [log_parameters(r) for r in runs]
-    files = [PurePath(r["doc"].input.path).name if r.get("doc") else r["log"] for r in runs]
+    files = [PurePath(r.doc.input.path).name if r.doc else r.log for r in runs]
     times: list[float | None] = [None] * L
     if trx is not None:
         for i, f in enumerate(files):
-            text = _match(trx, f) or _match(trx, runs[i]["log"])
+            text = _match(trx, f) or _match(trx, runs[i].log)
             times[i] = None if text is None else parse_time(text)
     else:
-        t0 = [r["doc"].input.t0 for r in runs if r.get("doc")]
+        t0 = [r.doc.input.t0 for r in runs if r.doc]
         if t0 and all(v not in (None, 0) for v in t0):
-            times = [r["doc"].input.t0 if r.get("doc") else None for r in runs]
+            times = [r.doc.input.t0 if r.doc else None for r in runs]
     units = None
     if urx is not None:
-        units = [_match(urx, f) or _match(urx, runs[i]["log"]) for i, f in enumerate(files)]
+        units = [_match(urx, f) or _match(urx, runs[i].log) for i, f in enumerate(files)]
     sets: dict[tuple, int] = {}
     for pr in params:
         if pr is not None:

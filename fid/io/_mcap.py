@@ -65,10 +65,11 @@ def parse_signal(spec: str, name: str) -> Request:
 
 
 def _check_settings(time, align, resample, reader) -> float | None:
+    # load_mcap's own arguments (a library call needs no PipelineSpec), in fid.settings' words
     if time not in TIME_SOURCES:
-        raise SpecError(f"time source must be one of {', '.join(TIME_SOURCES)}, got {time!r}")
+        raise SpecError(f"time must be one of {', '.join(TIME_SOURCES)}, got {time!r}")
     if align not in ALIGNMENTS:
-        raise SpecError(f"alignment must be one of {', '.join(ALIGNMENTS)}, got {align!r}")
+        raise SpecError(f"align must be one of {', '.join(ALIGNMENTS)}, got {align!r}")
     if reader not in READERS:
         raise SpecError(f"reader must be one of {', '.join(READERS)}, got {reader!r}")
     if resample is None:

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import DataError
-from ..record import FitRecord
+from ..record import FitRecord, RunEntry
 from ._fit_json import read_fit_json
 
 __all__ = ["collect_runs", "read_run"]
@@ -74,7 +74,7 @@ def _read_signals(path: Path, n_samples: int) -> dict[str, np.ndarray]:
     return cols
 
 
-def collect_runs(out_dir) -> list[dict]:
+def collect_runs(out_dir) -> list[RunEntry]:
     """One record per sub-folder of a batch output: its fit.json, or the error it recorded.
 
     A folder counts when it holds fit.json or a ``status`` file (written by ``make batch``).
@@ -86,7 +86,7 @@ def collect_runs(out_dir) -> list[dict]:
 
     Returns
     -------
-    list of dict
+    list of RunEntry
         Per run folder, in name order: ``log`` (the folder name), ``doc`` (fit.json's
         :class:`~fid.record.FitRecord`, or None) and ``error`` (the status line of a failed
         log, or None).
@@ -110,7 +110,7 @@ def collect_runs(out_dir) -> list[dict]:
                 text = str(exc)
         if doc is None and not text:
             continue
-        rows.append({"log": sub.name, "doc": doc, "error": None if doc else text})
+        rows.append(RunEntry(log=sub.name, doc=doc, error=None if doc else text))
     return rows
 
 

@@ -1,11 +1,12 @@
-"""A small JSON Schema validator for the subset ``fit.schema.json`` uses.
+"""A small JSON Schema validator for the subset ``fit.schema.json`` and
+``pipelines/pipeline.schema.json`` use.
 
 Keywords: ``type`` (one or a list; a bool is not a number or an integer, as in JSON Schema),
-``const``, ``enum``, ``minimum``, ``exclusiveMinimum``, ``maximum``, ``required``,
-``properties``, ``additionalProperties`` (a schema), ``items``, ``minItems``, ``maxItems``,
-``maxLength`` and local ``$ref`` (``#/$defs/NAME``). Written here rather than
-depending on ``jsonschema`` (and its three dependencies) for one document: the subset is small,
-and an error names the path of the first value that does not fit, e.g.
+``const``, ``enum``, ``minimum``, ``exclusiveMinimum``, ``maximum``, ``exclusiveMaximum``,
+``required``, ``properties``, ``additionalProperties`` (a schema, or false), ``items``,
+``minItems``, ``maxItems``, ``maxLength`` and local ``$ref`` (``#/$defs/NAME``). Written here
+rather than depending on ``jsonschema`` (and its three dependencies) for two documents: the
+subset is small, and an error names the path of the first value that does not fit, e.g.
 ``estimates.ls.a[1] must be a number or null, got a string``.
 """
 
@@ -57,12 +58,16 @@ def first_violation(value, schema: dict, root: dict | None = None, where: str = 
             return f"{at} must be above {schema['exclusiveMinimum']}, got {value!r}"
         if "maximum" in schema and value > schema["maximum"]:
             return f"{at} must be at most {schema['maximum']}, got {value!r}"
+        if "exclusiveMaximum" in schema and value >= schema["exclusiveMaximum"]:
+            return f"{at} must be below {schema['exclusiveMaximum']}, got {value!r}"
     if isinstance(value, str) and "maxLength" in schema and len(value) > schema["maxLength"]:
         return f"{at} has {len(value)} characters; at most {schema['maxLength']} allowed"
     if isinstance(value, dict):
         props = schema.get("properties", {})
         extra = schema.get("additionalProperties")
         for k, v in value.items():
+            if extra is False and k not in props:
+                return f"{where + '.' if where else ''}{k} is not a known key"
             sub = props.get(k, extra if isinstance(extra, dict) else None)
             if sub is not None:
                 bad = first_violation(v, sub, root, f"{where}.{k}" if where else str(k))

@@ -1,8 +1,9 @@
 """The record of one ``fid fit`` run: what the pipeline hands the report writers.
 
-It lives with the pipeline, not in :mod:`fid.types`, because it holds the pipeline's own
-search results (:class:`~fid.search.alpha_order.AlphaSearch`, …) and settings; the stage results
-it gathers are the floor's (:mod:`fid.types`).
+Everything it gathers is a floor type — the stage results (:mod:`fid.types`), the searches'
+(:mod:`fid.search_results`), fit.json's sections (:mod:`fid.record`) — but the settings it ran
+with (:class:`~fid.spec.PipelineSpec`), which is why it lives with the pipeline. fid.report turns
+it into fit.json's :class:`~fid.record.FitRecord`.
 """
 
 from __future__ import annotations
@@ -13,8 +14,7 @@ from typing import TYPE_CHECKING
 if TYPE_CHECKING:
     from ..frequency import FrequencyResponses
     from ..record import InitialStateRecord, OperatingPointRecord
-    from ..search.alpha_order import AlphaSearch, OrderSearch
-    from ..search.delay import DelaySearch
+    from ..search_results import AlphaSearch, DelaySearch, OrderSearch
     from ..spec import PipelineSpec
     from ..types import (
         FilterSpec,

@@ -22,7 +22,7 @@ from .plan import RunPlan
 from .score import Scorer
 
 if TYPE_CHECKING:
-    from ..search.delay import DelaySearch
+    from ..search_results import DelaySearch
     from ..spec import PipelineSpec
 
 __all__ = ["StructureChoice", "resolve_structure"]

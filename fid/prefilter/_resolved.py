@@ -8,30 +8,9 @@ the grid once: the searches, the x(0) decision and the run's prefilter step all 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
-from ..types import Filtered, FilterSpec, Grid, ModelStructure
+from ..types import Grid, ModelStructure, Prefiltered
 
 __all__ = ["Prefiltered", "prefilter_grid"]
-
-
-@dataclass(frozen=True)
-class Prefiltered:
-    """The prefilter a run used and the filtered estimation data.
-
-    Attributes
-    ----------
-    filtered : Filtered
-        The regression columns.
-    spec : FilterSpec
-        The concrete filter.
-    note : str or None
-        How it was chosen (None when given).
-    """
-
-    filtered: Filtered
-    spec: FilterSpec
-    note: str | None
 
 
 def prefilter_grid(

@@ -9,7 +9,7 @@ every document fid writes, key order included.
 
 from ._base import Record
 from ._estimate import EstimateRecord, InputEstimate, ModelInput, ModelRecord, ResidualTestRecord
-from ._fit import SCHEMA, FitRecord
+from ._fit import SCHEMA, FitRecord, RunEntry
 from ._frequency import DataResponse, FrequencyRecord, Response
 from ._sections import (
     AlphaRecord,
@@ -58,6 +58,7 @@ __all__ = [
     "Record",
     "ResidualTestRecord",
     "Response",
+    "RunEntry",
     "SamplingRecord",
     "StartRecord",
     "StructureRecord",

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Mapping
+from dataclasses import dataclass, field
 from typing import Any
 
 from ._base import Record, empty, record
@@ -25,7 +26,7 @@ from ._sections import (
     ValidationRecord,
 )
 
-__all__ = ["SCHEMA", "FitRecord"]
+__all__ = ["SCHEMA", "FitRecord", "RunEntry"]
 
 #: the schema name and version fit.json carries (docs/formats.md)
 SCHEMA = "fid.fit/1"
@@ -90,3 +91,30 @@ class FitRecord(Record):
     def estimate(self) -> EstimateRecord | None:
         """The selected estimate, None when no model was selected."""
         return self.estimates.get(self.selected) if self.selected else None
+
+
+@dataclass(frozen=True)
+class RunEntry:
+    """One run folder of a batch output (:func:`fid.io.collect_runs`): what ``fid summary``,
+    ``fid batch``'s table and the fleet report read of it.
+
+    Attributes
+    ----------
+    log : str
+        The folder's name (the log's).
+    doc : FitRecord or None
+        Its fit.json, None when the log failed.
+    error : str or None
+        The one-line error a failed log recorded (its ``status``), else None.
+    batch : Mapping or None
+        ``fid batch``'s batch.json of the folder (the selected estimate with its full
+        covariance), when it wrote one.
+    fleet : Mapping
+        The fleet columns of this log (outlier, drift, time, unit …: fid.fleet), once computed.
+    """
+
+    log: str
+    doc: FitRecord | None
+    error: str | None
+    batch: Mapping[str, Any] | None = None
+    fleet: Mapping[str, Any] = field(default_factory=dict)

@@ -3,10 +3,14 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from ..record import MetricsRecord
 from ._doc import alpha_info, extra_input_params
 from ._tables import write_table
+
+if TYPE_CHECKING:
+    from ..record import RunEntry
 
 __all__ = ["write_summary"]
 
@@ -32,7 +36,9 @@ _TEXT = (
 )
 
 
-def write_summary(path: Path, runs: list[dict], *, force: bool, extra: dict | None = None) -> Path:
+def write_summary(
+    path: Path, runs: list[RunEntry], *, force: bool, extra: dict | None = None
+) -> Path:
     """One row per log: log, status, input, method, α, a…, b…, std…, fit %, warnings, error,
     then (added later, so appended) validation fit %, the residual test of the selected estimate
     (pass / fail / empty), the α mode (given / auto) and std, n, m and the selection reason;
@@ -41,7 +47,7 @@ def write_summary(path: Path, runs: list[dict], *, force: bool, extra: dict | No
 
     names: list[str] = []
     for r in runs:
-        d = r["doc"]
+        d = r.doc
         if d:
             st = d.structure
             more = [
@@ -58,8 +64,8 @@ def write_summary(path: Path, runs: list[dict], *, force: bool, extra: dict | No
     cols.update({"fit_percent": [], "warnings": [], "error": []})
     cols.update({k: [] for k in _APPENDED})
     for r in runs:
-        d = r["doc"]
-        cols["log"].append(r["log"])
+        d = r.doc
+        cols["log"].append(r.log)
         cols["status"].append("ok" if d else "failed")
         cols["input"].append(d.input.path if d else "")
         sel = d.selected if d else None
@@ -71,7 +77,11 @@ def write_summary(path: Path, runs: list[dict], *, force: bool, extra: dict | No
                 zip(
                     [f"a{i + 1}" for i in range(len(est.a))]
                     + [f"b{j + 1}" for j in range(len(est.b))],
-                    zip(est.a + est.b, est.std_a + est.std_b, strict=True),
+                    zip(
+                        est.a + est.b,
+                        (est.std_a or (None,) * len(est.a)) + (est.std_b or (None,) * len(est.b)),
+                        strict=True,
+                    ),
                     strict=True,
                 )
             )
@@ -87,7 +97,7 @@ def write_summary(path: Path, runs: list[dict], *, force: bool, extra: dict | No
         fp = mt.fit_percent
         cols["fit_percent"].append(np.nan if fp is None else fp)
         cols["warnings"].append(" | ".join(d.warnings) if d else "")
-        cols["error"].append(r["error"] or "")
+        cols["error"].append(r.error or "")
         vfp = mt.validation_fit_percent
         cols["validation_fit_percent"].append(np.nan if vfp is None else vfp)
         rt = mt.residual_test or (est.residual_test if est is not None else None)

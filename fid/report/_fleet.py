@@ -24,7 +24,7 @@ def _rows(runs, res, inputs):
     out = []
     family = tuple(inputs.get("family") or ())
     for i, r in enumerate(runs):
-        d = r.get("doc")
+        d, fl = r.doc, r.fleet
         pr = inputs["params"][i]
         values = {}
         if pr is not None:
@@ -34,9 +34,9 @@ def _rows(runs, res, inputs):
         rt = mt.residual_test
         out.append(
             {
-                "log": r["log"],
+                "log": r.log,
                 "ok": bool(d),
-                "error": r.get("error") or "",
+                "error": r.error or "",
                 "values": values,
                 "in_family": bool(res is not None and res.tested[i] and tuple(values) == family),
                 "fit": mt.fit_percent,
@@ -44,11 +44,11 @@ def _rows(runs, res, inputs):
                 "test": "" if not rt else "pass" if rt.passed else "fail",
                 "time": inputs["times"][i],
                 "unit": (inputs["units"] or [None] * len(runs))[i],
-                "outlier": bool(r.get("outlier")),
-                "outlier_p": r.get("outlier_p"),
-                "moved": r.get("outlier_params") or "",
-                "drift": bool(r.get("drift")),
-                "drift_p": r.get("drift_p"),
+                "outlier": bool(fl.get("outlier")),
+                "outlier_p": fl.get("outlier_p"),
+                "moved": fl.get("outlier_params") or "",
+                "drift": bool(fl.get("drift")),
+                "drift_p": fl.get("drift_p"),
                 "z": None if res is None or not res.tested[i] else res.z[i],
             }
         )

@@ -13,13 +13,14 @@ from __future__ import annotations
 import math
 import warnings
 from collections.abc import Callable
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ..errors import CANDIDATE_ERRORS, IdentifiabilityError, failure_reason
 from ..prefilter import prefilter_grid
+from ..search_results import AlphaSearch, OrderSearch
 from ..types import Estimate, Grid, ModelStructure
 from .parallel import jobs, map_candidates
 
@@ -44,37 +45,6 @@ REFINE_MAX = 10
 # within XATOL/3 of the search with converged ±NEAR points)
 NEAR = 0.05
 NEAR_MAX_ITER = 2
-
-
-@dataclass(frozen=True)
-class AlphaSearch:
-    """The α search: the estimate, its uncertainty and the profile of the output-error cost."""
-
-    alpha: float
-    std: float | None
-    corr_a1: float | None
-    profile: tuple[tuple[float, float], ...]  # (α, mean square output error), sorted by α
-    hit_bound: str | None
-    estimate: Estimate  # srivc at α̂
-    note: str
-    profile_converged: tuple[bool, ...] = ()  # per profile point: srivc converged there
-
-    def to_dict(self) -> dict:
-        ci = None
-        if self.std is not None and math.isfinite(self.std):
-            ci = [max(self.alpha - 1.96 * self.std, 0.0), min(self.alpha + 1.96 * self.std, 1.0)]
-        return {
-            "mode": "auto",
-            "estimate": self.alpha,
-            "std": self.std,
-            "ci95": ci,
-            "corr_a1": self.corr_a1,
-            "hit_bound": self.hit_bound,
-            "evaluations": len(self.profile),
-            "profile": [[a, c if math.isfinite(c) else None] for a, c in self.profile],
-            "profile_converged": list(self.profile_converged),
-            "note": self.note,
-        }
 
 
 def _ls_start(
@@ -379,7 +349,10 @@ def finish_alpha(scan: AlphaScan, *, tol: float = 1e-9, max_iter: int = 30) -> A
     profile = tuple(sorted((a, costs[a]) for a in costs))
     done = tuple(bool((f := fits[a]) is not None and f.converged) for a, _ in profile)
     note = _note(grid_pts, lo, hi, hit, validated=scan.validated)
-    return AlphaSearch(alpha, std, corr, profile, hit, est, note, done)
+    return AlphaSearch(
+        alpha=alpha, std=std, corr_a1=corr, profile=profile, hit_bound=hit, estimate=est,
+        note=note, profile_converged=done,
+    )  # fmt: skip
 
 
 def _scan(
@@ -651,49 +624,6 @@ ORDER_RULE_VALIDATED = (
 )
 #: a structure this many validation points better than the chosen one is named in a warning
 VALIDATION_GAP = 5.0
-
-
-@dataclass(frozen=True)
-class OrderSearch:
-    rows: tuple[dict, ...]
-    chosen: tuple[int, int]
-    alpha: float
-    alpha_searches: dict[tuple[int, int], AlphaSearch]  # when α was searched too
-    estimates: dict[tuple[int, int], Estimate]  # the srivc fit of each structure tried
-    rule: str = ORDER_RULE
-    # oe's fit of each structure srivc gave no stable model of (rescue.py)
-    rescued: dict[tuple[int, int], Estimate] = field(default_factory=dict)
-    warnings: tuple[str, ...] = ()  # a structure far better on validation than the chosen
-    # the chosen structure's α scan when its α was not refined here (not among REFINE_TOP):
-    # the α search of that structure on the same data finishes it instead of scanning again
-    # (the same result: the scan is the search's first half); let go once used
-    chosen_scan: AlphaScan | None = field(default=None, repr=False, compare=False)
-
-    def to_dict(self) -> dict:
-        return {
-            "rule": self.rule,
-            "chosen": {"n": self.chosen[0], "m": self.chosen[1]},
-            "table": list(self.rows),
-        }
-
-    def format(self) -> str:
-        head = (
-            f"{'n':>2} {'m':>2} {'α':>7} {'p':>3} {'fit %':>8} {'val fit %':>9} "
-            f"{'AIC':>11} {'BIC':>11}  note"
-        )
-        lines = [head]
-        for r in self.rows:
-            mark = " ←" if (r["n"], r["m"]) == self.chosen else ""
-
-            def f(v, fmt):
-                return format(v, fmt) if isinstance(v, (int, float)) and v is not None else "—"
-
-            lines.append(
-                f"{r['n']:>2} {r['m']:>2} {f(r['alpha'], '7.4f'):>7} {r['p']:>3} "
-                f"{f(r['fit_percent'], '8.2f'):>8} {f(r['validation_fit_percent'], '9.2f'):>9} "
-                f"{f(r['aic'], '11.1f'):>11} {f(r['bic'], '11.1f'):>11}  {r['note']}{mark}"
-            )
-        return "\n".join(lines)
 
 
 def search_order(

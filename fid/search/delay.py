@@ -19,12 +19,13 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
 
 from ..errors import IdentifiabilityError
+from ..search_results import DelaySearch
 from ..types import Estimate, Grid, ModelStructure
 from .alpha_order import _final_estimate, _Profile, _refine, _scan
 from .parallel import in_worker, map_candidates
@@ -83,45 +84,6 @@ def default_max_delay(grid: Grid) -> float:
         Seconds.
     """
     return MAX_DELAY_FRACTION * (grid.n_grid - 1) * grid.dt
-
-
-@dataclass(frozen=True)
-class DelaySearch:
-    """The dead-time search: τ̂, its uncertainty and the profile of the output-error cost."""
-
-    delay: float
-    std: float | None
-    corr_a1: float | None
-    profile: tuple[tuple[float, float], ...]  # (τ, mean square output error), sorted by τ
-    hit_bound: str | None
-    estimate: Estimate  # srivc at τ̂ (with the joint covariance)
-    note: str
-    max_delay: float
-    scan_lag: float  # the best whole-sample lag of the ls scan, s
-    profile_converged: tuple[bool, ...] = ()
-    # several inputs (input_delays.search_input_delays): every input's τ̂_i and std
-    delays: tuple[float, ...] = ()
-    stds: tuple[float | None, ...] = ()
-
-    def to_dict(self) -> dict:
-        ci = None
-        if self.std is not None and math.isfinite(self.std):
-            ci = [max(self.delay - 1.96 * self.std, 0.0), self.delay + 1.96 * self.std]
-        return {
-            "mode": "auto",
-            "estimate": self.delay,
-            "std": self.std,
-            "ci95": ci,
-            "corr_a1": self.corr_a1,
-            "hit_bound": self.hit_bound,
-            "evaluations": len(self.profile),
-            "profile": [[a, c if math.isfinite(c) else None] for a, c in self.profile],
-            "profile_converged": list(self.profile_converged),
-            "note": self.note,
-            "max_delay": self.max_delay,
-            "scan_lag": self.scan_lag,
-            **({"delays": list(self.delays), "stds": list(self.stds)} if self.delays else {}),
-        }
 
 
 def _xcorr(x: np.ndarray, v: np.ndarray, lags: int, nfft: int) -> np.ndarray:
@@ -396,7 +358,10 @@ def search_delay(
     )
     if hit == "upper":
         note += f"; the search hit --max-delay {max_delay:g} s: raise it"
-    return DelaySearch(tau, std, corr, profile, hit, est, note, max_delay, lag * dt, done)
+    return DelaySearch(
+        delay=tau, std=std, corr_a1=corr, profile=profile, hit_bound=hit, estimate=est,
+        note=note, max_delay=max_delay, scan_lag=lag * dt, profile_converged=done,
+    )  # fmt: skip
 
 
 def _output_error(est: Estimate, grid: Grid) -> float:

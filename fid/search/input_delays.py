@@ -21,8 +21,9 @@ from __future__ import annotations
 from collections.abc import Callable
 
 from ..errors import FidError, IdentifiabilityError
+from ..search_results import DelaySearch
 from ..types import Grid, ModelStructure
-from .delay import DelaySearch, best_lag
+from .delay import best_lag
 
 __all__ = ["SWEEPS", "search_input_delays"]
 

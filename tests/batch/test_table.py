@@ -1,6 +1,7 @@
 """The fleet columns' inputs: log times from a file-name pattern or fit.json's t0, units, and the
 parameter vector from batch.json (full covariance) or fit.json (standard errors)."""
 
+import dataclasses
 from datetime import UTC, datetime
 
 import numpy as np
@@ -8,7 +9,7 @@ import pytest
 
 from fid.errors import SpecError
 from fid.fleet._table import fleet_columns, log_parameters, parse_time
-from fid.record import FitRecord
+from fid.record import FitRecord, RunEntry
 
 
 def _doc(name, t0=0.0, a1=5.0):
@@ -37,7 +38,7 @@ def _doc(name, t0=0.0, a1=5.0):
 
 
 def _run(name, t0=0.0, a1=5.0, batch=None):
-    return {"log": name, "doc": _doc(name, t0, a1), "error": None, "batch": batch}
+    return RunEntry(log=name, doc=_doc(name, t0, a1), error=None, batch=batch)
 
 
 def test_parse_time_forms():
@@ -58,7 +59,7 @@ def test_times_from_pattern_else_t0_and_units():
     assert list(cols["unit"]) == ["U0", "U1", "U2", "U3"]
     cols, _, _ = fleet_columns(runs)  # every log has a t0: the MCAP start time / first stamp
     assert list(cols["time"]) == [100.0, 101.0, 102.0, 103.0]
-    runs[1]["doc"] = _doc(runs[1]["log"], t0=0.0)  # unknown for one: no times at all
+    runs[1] = _run(runs[1].log, t0=0.0)  # unknown for one: no times at all
     cols, _, _ = fleet_columns(runs)
     assert np.all(np.isnan(cols["time"]))
     with pytest.raises(SpecError, match="--time-pattern is not a regular expression"):
@@ -71,8 +72,9 @@ def test_parameters_from_batch_record_or_fit_json():
     assert names == ["a1", "a2", "b1"] and value == [5.0, 10.0, 1.0]
     np.testing.assert_allclose(np.diag(cov), [0.01, 0.04, 0.0025])
     full = [[0.01, 0.001, 0.0], [0.001, 0.04, 0.0], [0.0, 0.0, 0.0025]]
-    r["batch"] = {"estimate": {"method": "srivc", "names": names, "value": value, "cov": full}}
+    record = {"estimate": {"method": "srivc", "names": names, "value": value, "cov": full}}
+    r = dataclasses.replace(r, batch=record)
     assert log_parameters(r)[2] == full
-    r["batch"]["estimate"]["method"] = "ls"  # not the selected estimate: not used
+    record["estimate"]["method"] = "ls"  # not the selected estimate: not used
     assert log_parameters(r)[2] != full
-    assert log_parameters({"log": "x", "doc": None, "error": "e"}) is None
+    assert log_parameters(RunEntry(log="x", doc=None, error="e")) is None

@@ -141,10 +141,10 @@ def test_pipeline_keys(tmp_path, fid, delayed):
     [
         (["--delay", "50"], "delay must be shorter than the record (20 s), got 50 s"),
         (["--delay", "-1"], "delay must be a finite number of seconds ≥ 0, got -1"),
-        (["--delay", "soon"], "delay must be a number of seconds or 'auto', got 'soon'"),
+        (["--delay", "soon"], "delay must be a number of seconds ≥ 0 (or auto, for fid fit)"),
         (["--max-delay", "3"], "max-delay is the range of --delay auto"),
         (["--delay", "auto", "--max-delay", "30"], "max-delay must be shorter than the record"),
-        (["--delay", "auto", "--max-delay", "0"], "max_delay must be a positive number"),
+        (["--delay", "auto", "--max-delay", "0"], "max-delay must be a positive number"),
     ],
 )
 def test_bad_delay_settings_are_refused_with_one_line(delayed, tmp_path, fid, args, message):
@@ -254,7 +254,7 @@ def test_a_wrong_count_of_delays_is_refused(two_delayed, tmp_path, fid):
     )
     assert not (tmp_path / "run").exists()
     for bad, message in (
-        ("0.1,soon", "delay must be a number of seconds, got 'soon'"),
+        ("0.1,soon", "delay must be a number of seconds ≥ 0 (or auto, for fid fit), got 'soon'"),
         ("0.1,-2", "delay must be a finite number of seconds ≥ 0, got -2"),
     ):
         r = fid("fit", log, "-o", tmp_path / "run", *TWO_FIT, "--delay", bad)

@@ -79,10 +79,12 @@ def test_fit_mcap_option_errors(fid, tmp_path):
     )
     uy = ["--u", "/u", "--y", "/y", "-o", out, *STRUCT]
     fid("fit", mc, *uy, "--time", "wall").assert_clean_error(
-        3, "time source must be one of log, publish, header"
+        3, "time must be one of log, publish, header"
     )
     fid("fit", mc, *uy, "--resample", "abc").assert_clean_error(2, "--resample")
-    fid("fit", mc, *uy, "--resample", "-1").assert_clean_error(3, "resample interval must be")
+    fid("fit", mc, *uy, "--resample", "-1").assert_clean_error(
+        3, "resample must be a positive number of seconds"
+    )
     assert not out.exists()
 
 

@@ -437,8 +437,8 @@ def test_corrupt_chunk_is_skipped_with_recover(big_log, tmp_path):
     [
         (dict(u="", y="/y"), "--u must be TOPIC or TOPIC:FIELD"),
         (dict(u="/u:", y="/y"), "--u must be TOPIC or TOPIC:FIELD"),
-        (dict(u="/u", y="/y", time="wall"), "time source must be one of log, publish, header"),
-        (dict(u="/u", y="/y", align="cubic"), "alignment must be one of zoh, linear"),
+        (dict(u="/u", y="/y", time="wall"), "time must be one of log, publish, header"),
+        (dict(u="/u", y="/y", align="cubic"), "align must be one of zoh, linear"),
         (dict(u="/u", y="/y", resample=0), "resample interval must be a finite number"),
         (dict(u="/u", y="/y", reader="c"), "reader must be one of auto, python, rerun"),
         (dict(u="/u", y="/u"), "u and y must be different signals"),

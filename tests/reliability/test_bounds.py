@@ -80,7 +80,7 @@ def test_a_long_description_is_refused(fid, logs, tmp_path):
     p = tmp_path / "p.toml"
     p.write_text('alpha = 0.6\nn = 2\nm = 2\ndescription = "' + "x" * 200_000 + '"\n')
     timed(fid, "fit", logs / "s.csv", "-o", tmp_path / "r", "--pipeline", p).clean_error(
-        3, "description has 200000 characters; at most 10000"
+        3, "description must be a string of at most 10000 characters, got 200000 characters"
     )
 
 

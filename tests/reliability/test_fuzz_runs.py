@@ -177,4 +177,4 @@ def test_a_mutated_batch_record_is_refitted_or_skipped_never_a_bug(logs, tmp_pat
         res,
     )
     rows = summarise_dir(out, tmp_path / "s.csv", logs={"s": res["error"]})
-    assert [r["log"] for r in rows] == ["s"], done
+    assert [r.log for r in rows] == ["s"], done

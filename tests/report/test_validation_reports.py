@@ -17,7 +17,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from fid.record import FitRecord
+from fid.record import FitRecord, RunEntry
 from fid.report._mcap_report import REPORT_TOPICS, VALIDATION_TOPICS
 from tests.conftest import ROOT, rerun_cli, run_in_process
 
@@ -436,10 +436,10 @@ def test_batch_summary_appends_the_new_columns(auto_run, order_run, tmp_path):
     from fid.report import write_summary
 
     runs = [
-        {"log": "auto", "doc": FitRecord.from_json(auto_run[2]), "error": None},
-        {"log": "order", "doc": FitRecord.from_json(order_run[2]), "error": None},
-        {"log": "old", "doc": FitRecord.from_json(_strip_new_keys(order_run[2])), "error": None},
-        {"log": "bad", "doc": None, "error": "need at least 2 samples, got 1"},
+        RunEntry(log="auto", doc=FitRecord.from_json(auto_run[2]), error=None),
+        RunEntry(log="order", doc=FitRecord.from_json(order_run[2]), error=None),
+        RunEntry(log="old", doc=FitRecord.from_json(_strip_new_keys(order_run[2])), error=None),
+        RunEntry(log="bad", doc=None, error="need at least 2 samples, got 1"),
     ]
     write_summary(tmp_path / "s.csv", runs, force=True)
     write_summary(tmp_path / "s.parquet", runs, force=True)

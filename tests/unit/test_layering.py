@@ -20,10 +20,11 @@ import fid
 LAYERS: tuple[tuple[str, ...], ...] = (
     ("_version", "_lazy", "errors", "limits"),  # the floor: version, the error model, the bounds
     ("fractional", "spectra", "rational", "excitation", "inputs", "validation"),  # maths
-    ("frequency", "types", "record"),  # the typed results between the stages; fit.json's record
+    # the typed results between the stages, the searches' results, fit.json's record
+    ("frequency", "types", "search_results", "record"),
     ("model", "io", "prefilter", "estimate", "observe", "predict"),  # readers, the stages
     ("methods", "search"),  # the estimators' table; the searches of a structure
-    ("spec",),  # the run's settings
+    ("settings", "spec"),  # each setting declared once; the run's settings, validated
     ("pipeline",),  # Signals and settings in, a run record out; no paths
     ("report",),  # the writers
     ("fleet",),  # statistics over many runs (they name parameters as the reports do)

@@ -58,7 +58,7 @@ def test_pipeline_file_errors(tmp_path):
     with pytest.raises(SpecError, match="unknown key 'filter' in p.toml; allowed: alpha, n, m"):
         load_pipeline(p)
     p.write_text('alpha = 0.6\nn = 2\nm = 2\np0 = "big"\n')
-    with pytest.raises(SpecError, match="p0 must be a number, got 'big'"):
+    with pytest.raises(SpecError, match=r"p0 must be a positive number ≤ 1e\+12, got 'big'"):
         build_spec(p)
 
 
@@ -73,19 +73,22 @@ def test_pipeline_file_errors(tmp_path):
         ({**STRUCT, "validate": 1.0}, "validate must be the fraction"),
         ({**STRUCT, "validate": 0.3, "validate_data": "v.csv"}, "not both"),
         ({**STRUCT, "srivc_tol": 0}, "srivc_tol must be in (0, 1)"),
-        ({**STRUCT, "srivc_max_iter": 0}, "srivc_max_iter must be a positive integer"),
+        (
+            {**STRUCT, "srivc_max_iter": 0},
+            "srivc_max_iter must be an integer from 1 to 1000, got 0",
+        ),
         ({**STRUCT, "methods": "ls,magic"}, "method must be among ls, nc-ls, rls, srivc, oe"),
         ({**STRUCT, "methods": "ls,ls"}, "methods are listed twice: ls, ls"),
         ({**STRUCT, "intersample": "cubic"}, "intersample must be zoh or foh, got 'cubic'"),
         ({**STRUCT, "ao": "1,2,3"}, "ao must have n=2 coefficients, got 3"),
         ({**STRUCT, "ao": "1,x"}, "ao must be a list of numbers"),
         ({**STRUCT, "p0": -1.0}, "p0 must be a positive number"),
-        ({**STRUCT, "nc_tol": float("nan")}, "nc_tol must be a finite number, got nan"),
+        ({**STRUCT, "nc_tol": float("nan")}, "nc_tol must be a positive number, got nan"),
         ({**STRUCT, "nc_tol": -1.0}, "nc_tol must be a positive number"),
-        ({**STRUCT, "forgetting": 0.0}, "forgetting factor must be in [0.5, 1], got 0"),
-        ({**STRUCT, "time": "wall"}, "time source must be one of log, publish, header"),
-        ({**STRUCT, "align": "cubic"}, "alignment must be one of zoh, linear"),
-        ({**STRUCT, "nc_max_iter": 1.5}, "nc_max_iter must be an integer, got 1.5"),
+        ({**STRUCT, "forgetting": 0.0}, "forgetting must be in [0.5, 1], got 0"),
+        ({**STRUCT, "time": "wall"}, "time must be one of log, publish, header, got 'wall'"),
+        ({**STRUCT, "align": "cubic"}, "align must be one of zoh, linear, got 'cubic'"),
+        ({**STRUCT, "nc_max_iter": 1.5}, "nc_max_iter must be an integer from 1 to 1000, got 1.5"),
         ({**STRUCT, "nc_max_iter": 0}, "nc_max_iter must be an integer from 1 to 1000, got 0"),
         ({**STRUCT, "m": 4}, "m must be ≤ n + 1"),
         ({**STRUCT, "alpha": 1.5}, "alpha must be in (0, 1]"),
