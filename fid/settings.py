@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 from .errors import SpecError
@@ -204,7 +204,6 @@ class Setting:
     param: str | None = None
     commands: tuple[str, ...] = ("fit",)
     default_text: str | None = None
-    aliases: tuple[str, ...] = field(default=())
 
     @property
     def name(self) -> str:
@@ -213,6 +212,7 @@ class Setting:
 
     @property
     def parameter(self) -> str:
+        """The command function's parameter that receives it."""
         return self.param or self.key
 
     def shown_default(self) -> str:
@@ -227,6 +227,7 @@ class Setting:
         return f"{v:g}" if isinstance(v, float) else str(v)
 
     def option_help(self) -> str:
+        """The option's ``--help`` text: its help and, when it has one to show, its default."""
         d = self.shown_default()
         return f"{self.help} [default: {d}]." if d else f"{self.help}."
 

@@ -689,7 +689,7 @@ def export_model(
             "den": G.den.tolist(),
             "direct": G.direct,  # b1 when m = n + 1 (biproper), else 0
             "x0_fitted_log": None if x0 is None else list(x0),
-            "delay": est.delay,
+            "delay": est.delays[0],
         },
         "uncertainty": None
         if C is None
