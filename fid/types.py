@@ -27,6 +27,7 @@ __all__ = [
     "Grid",
     "MethodResult",
     "ModelStructure",
+    "NoiseModel",
     "ObserverResult",
     "Prefiltered",
     "RecursiveEstimate",
@@ -658,6 +659,46 @@ class Prefiltered:
 
 
 @dataclass(frozen=True)
+class NoiseModel:
+    """A discrete-time ARMA model of the output noise at the samples (see
+    :mod:`fid.estimate._noise`): v(t_k) = C(q⁻¹)/D(q⁻¹) e(t_k), e white of variance ``sigma2``.
+
+    Attributes
+    ----------
+    d : ndarray
+        D = [1, d1 … d_p] (stable: its roots inside the unit circle).
+    c : ndarray
+        C = [1, c1 … c_q] (invertible).
+    sigma2 : float
+        σ_e², the variance of the innovations e.
+    chosen : str
+        How the orders were chosen: ``bic`` (the least BIC), ``given``, or ``white``.
+    """
+
+    d: np.ndarray
+    c: np.ndarray
+    sigma2: float
+    chosen: str = "bic"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "d", readonly(self.d))
+        object.__setattr__(self, "c", readonly(self.c))
+
+    @property
+    def order(self) -> tuple[int, int]:
+        """(p, q): the orders of D and C."""
+        return self.d.size - 1, self.c.size - 1
+
+    @property
+    def label(self) -> str:
+        """``white``, ``AR(p)``, ``MA(q)`` or ``ARMA(p,q)``."""
+        p, q = self.order
+        if p == q == 0:
+            return "white"
+        return f"AR({p})" if q == 0 else f"MA({q})" if p == 0 else f"ARMA({p},{q})"
+
+
+@dataclass(frozen=True)
 class Estimate:
     """A parameter estimate with its uncertainty.
 
@@ -715,6 +756,13 @@ class Estimate:
     numerators : tuple of ndarray
         Every input's numerator in order (``structure.ms`` entries each); ``b`` is the first
         input's (one input's numerator).
+    covariance : str
+        What ``cov`` assumes of the noise: ``white`` (σ̂² times the inverse information),
+        ``coloured AR(p)`` (the sandwich over an AR model of residuals the whiteness test
+        rejected; srivc and oe) or ``noise model ARMA(p,q)`` (the estimate's own noise model).
+    noise : NoiseModel or None
+        The discrete noise model the estimate fitted (``--noise``), or the AR model behind a
+        ``coloured`` covariance; None with white noise.
     """
 
     method: str
@@ -738,6 +786,8 @@ class Estimate:
     u0: float | None = None
     delays: tuple[float, ...] = ()  # every input's dead time (s); parameters when in theta
     input_levels: tuple[float, ...] = ()  # every input's rest level (empty: u0 and zeros)
+    covariance: str = "white"
+    noise: NoiseModel | None = None
 
     def __post_init__(self) -> None:
         for name in ("theta", "cov", "residuals", "a", "cov_ab"):

@@ -27,7 +27,7 @@ from scipy import fft, special  # special, not stats: stats costs ~0.4 s to impo
 
 from .errors import DataError, SpecError
 
-__all__ = ["ResidualTest", "fit_percent", "residual_test"]
+__all__ = ["ResidualTest", "fit_percent", "is_white", "residual_test"]
 
 START_FRACTION, START_LEVEL, START_RATIO = 0.1, 0.999, 2.0
 
@@ -212,6 +212,36 @@ def residual_test(
         auto_peak_bound=apb, cross_peak_bound=cpb, start_ratio=ratio, start_transient=transient,
         input=str(input_name),
     )  # fmt: skip
+
+
+def is_white(e, *, lags: int = 25, level: float = 0.99) -> bool:
+    """The whiteness half of :func:`residual_test` alone (the same count and peak rules).
+
+    Parameters
+    ----------
+    e : array_like
+        Residuals, 1-D.
+    lags : int, optional
+        M: the autocorrelation is tested at lags 1..M.
+    level : float, optional
+        Confidence level of the per-lag bounds and of the count rule.
+
+    Returns
+    -------
+    bool
+        False when the test rejects white noise. A record too short to test (N ≤ 2·lags),
+        one with NaN or inf, or a constant one counts as white (nothing to correct).
+    """
+    e = np.asarray(e, dtype=float)
+    N = e.size
+    if N <= 2 * lags or not np.all(np.isfinite(e)):
+        return True
+    e = e - e.mean()
+    c0 = float(e @ e)
+    if not c0 > 0:
+        return True
+    rho = np.array([float(np.dot(e[k:], e[: N - k])) for k in range(1, lags + 1)]) / c0
+    return _count_rule(np.abs(rho), 1 / math.sqrt(N), lags, level)[-1]
 
 
 # Up to this many lags the correlations are direct sums (4M + 3 dot products of N terms, ~10 ms

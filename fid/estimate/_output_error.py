@@ -26,6 +26,7 @@ from ..fractional import (
 from ..types import Estimate, Grid, ModelStructure
 from ._common import column_norms, model_estimate
 from ._levels import check_levels, level_inputs, only_first, start_levels
+from ._noise import coloured_covariance, covariance_note
 from ._refined import model_names
 
 __all__ = ["ALPHA_MIN", "OE_MAX_NFEV", "OutputErrorModel", "output_error"]
@@ -363,13 +364,15 @@ def output_error(
     if not model.stable(x):  # pragma: no cover - the penalty keeps iterates stable
         raise IdentifiabilityError(f"{method} ended at an unstable model")
     r = res.fun  # and res.jac: both at res.x (loss "linear": the Jacobian is not modified)
-    cov, sigma2, cond = _gauss_newton(res.jac, r)
+    cov, sigma2, cond, ar = _gauss_newton(res.jac, r, uniform=grid.rows is None)
     if not np.isfinite(cond) or cond > 1e14:
         raise IdentifiabilityError(
             f"the {method} Jacobian is singular (condition number {cond:.3g}): the data do not "
             "determine the parameters; use a richer input or lower n/m"
         )
     converged = res.status > 0
+    if ar is not None:
+        notes.append(covariance_note(method, ar))
     if not converged:
         notes.append(
             f"{method} did not converge in {res.nfev} evaluations; the estimate is the last "
@@ -396,6 +399,8 @@ def output_error(
         converged=converged,
         notes=tuple(notes),
         delays=model.delays(x),
+        covariance="white" if ar is None else f"coloured {ar.label}",
+        noise=ar,
     )
 
 
@@ -467,12 +472,14 @@ def gauss_newton_covariance(
     )
     y_hat, J = model.jacobian(x)
     r = grid.y_samples - grid.at_samples(y_hat)
-    cov, sigma2, _ = _gauss_newton(grid.at_samples(J), r)
+    cov, sigma2, *_ = _gauss_newton(grid.at_samples(J), r, uniform=grid.rows is None)
     return model.names, cov, sigma2
 
 
-def _gauss_newton(J: np.ndarray, r: np.ndarray):
-    """σ̂²(JᵀJ)⁻¹ (columns equilibrated), σ̂² = ‖r‖²/(N - p), and cond(JᵀJ) equilibrated."""
+def _gauss_newton(J: np.ndarray, r: np.ndarray, *, uniform: bool = True):
+    """(cov, σ̂², cond, AR model or None): σ̂²(JᵀJ)⁻¹ (columns equilibrated), σ̂² = ‖r‖²/(N − p),
+    cond(JᵀJ) equilibrated; on residuals the whiteness test rejects, the coloured-noise
+    sandwich (JᵀJ)⁻¹ Jᵀ Cov(v) J (JᵀJ)⁻¹ instead, with the AR model it used."""
     N, p = J.shape
     norms = column_norms(J)
     norms[norms == 0] = 1.0
@@ -480,7 +487,10 @@ def _gauss_newton(J: np.ndarray, r: np.ndarray):
     s = np.linalg.svd(Jn, compute_uv=False)
     cond = float(np.inf if s[-1] == 0 else (s[0] / s[-1]) ** 2)
     sigma2 = float(r @ r / (N - p))
-    return sigma2 * np.linalg.pinv(Jn.T @ Jn) / np.outer(norms, norms), sigma2, cond
+    coloured, ar = coloured_covariance(J, J, r, uniform=uniform)
+    if coloured is not None:
+        return coloured, sigma2, cond, ar
+    return sigma2 * np.linalg.pinv(Jn.T @ Jn) / np.outer(norms, norms), sigma2, cond, None
 
 
 def _less_levels(inputs, u0s) -> list:

@@ -27,6 +27,7 @@ from ._common import (
     model_estimate,
 )
 from ._levels import check_levels, level_inputs, level_names, only_first, start_levels
+from ._noise import coloured_covariance, covariance_note
 
 __all__ = ["model_names", "srivc", "stabilise"]
 
@@ -316,9 +317,15 @@ def srivc(
         resid = z - Phi @ theta
         sigma2 = float(resid @ resid / (N - Phi.shape[1]))  # the columns solved for
         cov = _iv_cov(Z, sigma2)
+        theta_raw = theta
         if one_column:  # [a; b; (Δy0); (Δu0 …)] → [a; b; (y0); (u0 …)]
-            theta = theta.copy()
-            theta[nb + n :] += ([y0_hat] if y0 else []) + [u0_hats[i] for i in which]
+            at = np.array(([y0_hat] if y0 else []) + [u0_hats[i] for i in which])
+
+            def to_physical(th, cv, at=at):
+                th = th.copy()
+                th[nb + n :] += at
+                return th, cv
+
         elif levels:  # [a; b; c] → [a; b; (x0); (y0); (u0)]
             m = ms[0]
 
@@ -330,7 +337,15 @@ def srivc(
                        [at[1] + uu] if u0 else []]  # fmt: skip
                 return np.concatenate([np.asarray(v, dtype=float) for v in out])
 
-            theta, cov = delta_method(physical, theta, cov)
+            def to_physical(th, cv, physical=physical):
+                return delta_method(physical, th, cv)
+
+        else:
+
+            def to_physical(th, cv):
+                return th, cv
+
+        theta, cov = to_physical(theta_raw, cov)
         step = float(np.linalg.norm(theta - theta_prev) / max(float(np.linalg.norm(theta)), 1e-300))
         # a change far below the standard errors is converged too: on long records the
         # relative step stalls at the round-off of the long convolutions (~1e-9 at N = 1e6)
@@ -359,6 +374,13 @@ def srivc(
             f"{method} did not converge in {it} iterations (last relative step {step:.2g}); "
             "the estimate is the last iterate — try a richer input, a longer record or lower n/m"
         )
+    # residuals the whiteness test rejects: the sandwich over their AR model, mapped as θ was
+    covariance, noise = "white", None
+    cov_c, ar = coloured_covariance(Phi, Z, resid, uniform=grid.rows is None)
+    if cov_c is not None and ar is not None:
+        _, cov = to_physical(theta_raw, cov_c)
+        covariance, noise = f"coloured {ar.label}", ar
+        notes.append(covariance_note(method, ar))
     return model_estimate(
         method,
         structure,
@@ -373,4 +395,6 @@ def srivc(
         converged=converged,
         notes=tuple(dict.fromkeys(notes)),
         delays=grid.delays,
+        covariance=covariance,
+        noise=noise,
     )

@@ -8,7 +8,14 @@ every document fid writes, key order included.
 """
 
 from ._base import Record
-from ._estimate import EstimateRecord, InputEstimate, ModelInput, ModelRecord, ResidualTestRecord
+from ._estimate import (
+    EstimateRecord,
+    InputEstimate,
+    ModelInput,
+    ModelRecord,
+    NoiseRecord,
+    ResidualTestRecord,
+)
 from ._fit import SCHEMA, FitRecord, RunEntry
 from ._frequency import DataResponse, FrequencyRecord, Response
 from ._sections import (
@@ -38,6 +45,7 @@ __all__ = [
     "DataResponse",
     "DelayRecord",
     "EstimateRecord",
+    "NoiseRecord",
     "FitRecord",
     "FrequencyRecord",
     "ICCandidate",

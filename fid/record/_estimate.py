@@ -13,7 +13,14 @@ from ._sections import Num, Nums
 if TYPE_CHECKING:
     from ..fractional import CommensurateTF
 
-__all__ = ["EstimateRecord", "InputEstimate", "ModelInput", "ModelRecord", "ResidualTestRecord"]
+__all__ = [
+    "EstimateRecord",
+    "InputEstimate",
+    "ModelInput",
+    "ModelRecord",
+    "NoiseRecord",
+    "ResidualTestRecord",
+]
 
 Matrix = tuple[Nums, ...]
 
@@ -47,6 +54,20 @@ class ResidualTestRecord(Record):
 
 
 @record
+class NoiseRecord(Record):
+    """``estimates.<method>.noise``: the discrete noise model at the samples,
+    v = C(q⁻¹)/D(q⁻¹) e (fid.types.NoiseModel): ``ar`` is D = [1, d1 …], ``ma`` C = [1, c1 …],
+    ``sigma2`` the innovations' variance, ``model`` its label (``AR(1)``, ``ARMA(2,1)`` …) and
+    ``chosen`` how its orders were (``bic``, ``given``)."""
+
+    model: str
+    ar: Nums
+    ma: Nums
+    sigma2: Num
+    chosen: str
+
+
+@record
 class InputEstimate(Record):
     """``estimates.<method>.inputs[i]``: input i's numerator, dead time and rest level, each with
     its standard error where it was estimated."""
@@ -65,7 +86,9 @@ class EstimateRecord(Record):
 
     The coefficients (``a``, ``b``: the first input's numerator; ``inputs[i].num`` every
     input's), their standard errors and covariances (``cov_ab`` of [a; b], ``cov`` of θ in the
-    estimator's parameterisation, rows ``theta_names``), the fit, and what else was estimated
+    estimator's parameterisation, rows ``theta_names``; ``covariance`` says what it assumes of
+    the noise — ``white``, ``coloured AR(p)``, ``noise model ARMA(p,q)`` — and ``noise`` holds
+    the discrete noise model behind it), the fit, and what else was estimated
     (α, x(0), dead time, rest levels) with their standard errors; an rls estimate adds its
     recursion's settings (``forgetting``, ``theta0``, ``p0``, ``v0``). ``models``, ``delays`` and
     ``u0s`` read it as a model (:func:`fid.load_run`).
@@ -83,6 +106,8 @@ class EstimateRecord(Record):
     theta_names: tuple[str, ...] = ()
     cov_ab: Matrix | None = None
     cov: Matrix | None = None
+    covariance: str = "white"
+    noise: NoiseRecord | None = None
     iterations: int | None = None
     converged: bool = True
     stable: bool = True

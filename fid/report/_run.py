@@ -43,6 +43,8 @@ def _estimate_dict(res, spec, rec=None) -> dict:
         "theta_names": list(e.theta_names),
         "cov_ab": _num(e.cov_ab),
         "cov": _num(e.cov),
+        "covariance": e.covariance,
+        "noise": _noise_dict(e.noise),
         "iterations": e.n_iter,
         "converged": bool(e.converged),
         "stable": res.fit_percent is not None,
@@ -77,6 +79,19 @@ def _estimate_dict(res, spec, rec=None) -> dict:
             }
         )
     return d
+
+
+def _noise_dict(noise) -> dict | None:
+    """``estimates.<method>.noise`` (None: white noise, no model)."""
+    if noise is None:
+        return None
+    return {
+        "model": noise.label,
+        "ar": _num(noise.d),
+        "ma": _num(noise.c),
+        "sigma2": _num(noise.sigma2),
+        "chosen": noise.chosen,
+    }
 
 
 def fit_json(rec, *, version: str) -> dict:

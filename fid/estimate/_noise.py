@@ -1,0 +1,243 @@
+"""Discrete-time noise models of the residuals and the covariances they imply (no I/O).
+
+The output noise of a hybrid Box–Jenkins model is an ARMA process at the samples,
+
+    v(t_k) = C(q⁻¹)/D(q⁻¹) e(t_k),   C = 1 + c1 q⁻¹ + … + c_q q^{-q},
+                                    D = 1 + d1 q⁻¹ + … + d_p q^{-p},
+
+e white with variance σ_e². Written as matrices over the record, v = H e with H the lower
+triangular Toeplitz matrix of C/D's impulse response, so Cov v = σ_e² H Hᵀ.
+
+Two uses:
+
+- **Covariance on coloured residuals** (no noise model estimated): an IV estimate
+  θ̂ = (ZᵀΦ)⁻¹Zᵀz whose equation error is v has Cov θ̂ = (ZᵀΦ)⁻¹ Zᵀ Cov(v) Z (ZᵀΦ)⁻ᵀ =
+  σ_e² (ZᵀΦ)⁻¹ (HᵀZ)ᵀ(HᵀZ) (ZᵀΦ)⁻ᵀ — the sandwich, with the noise's colour from an AR model
+  of the residuals fitted by Burg's method, its order by BIC (the parametric spectral estimate
+  of den Haan & Levin's VARHAC, which unlike a Newey–West kernel keeps its accuracy when the
+  noise is correlated over hundreds of samples). Hᵀ Z is Z filtered by C/D backwards in time,
+  O(N·p). Gauss–Newton (oe) is the case Z = Φ = J.
+- **A noise model** (RIVC, Box–Jenkins oe): ARMA(p, q) fitted to the output error by
+  Hannan–Rissanen's two regressions and refined by prediction error (the exact Gaussian
+  likelihood's conditional form); its inverse D/C whitens the prefiltered columns.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..types import NoiseModel
+
+__all__ = [
+    "AR_MAX",
+    "WHITE",
+    "colour_of",
+    "coloured_covariance",
+    "covariance_note",
+    "fit_arma",
+    "select_arma",
+    "sandwich",
+    "whiten",
+]
+
+#: the largest AR order the covariance's colour model tries (BIC picks the order below it)
+AR_MAX = 20
+#: the white noise model (no colour)
+WHITE = NoiseModel(d=np.array([1.0]), c=np.array([1.0]), sigma2=1.0, chosen="white")
+
+
+def _burg(x: np.ndarray, pmax: int) -> list[tuple[np.ndarray, float]]:
+    """[(D_p, prediction-error power E_p)] for p = 0 … pmax by Burg's recursion (stable D_p)."""
+    N = x.size
+    E = float(x @ x) / N
+    a = np.array([1.0])
+    out = [(a, E)]
+    f, b = x[1:].copy(), x[:-1].copy()
+    for _ in range(1, pmax + 1):
+        den = float(f @ f + b @ b)
+        if not den > 0 or f.size < 2:
+            break
+        k = -2.0 * float(f @ b) / den
+        ext = np.concatenate([a, [0.0]])
+        a = ext + k * ext[::-1]
+        E *= 1.0 - k * k
+        if not E > 0:
+            break
+        f, b = (f + k * b)[1:], (b + k * f)[:-1]
+        out.append((a, E))
+    return out
+
+
+def colour_of(e, *, pmax: int = AR_MAX) -> NoiseModel:
+    """An AR model of the residuals ``e`` by Burg's method, its order by BIC (0: white).
+
+    Parameters
+    ----------
+    e : array_like
+        The residuals at uniform samples, 1-D.
+    pmax : int, optional
+        The largest order tried (kept below N/10).
+
+    Returns
+    -------
+    NoiseModel
+        D of the chosen order, C = 1, σ_e² the variance of the whitened residuals.
+    """
+    x = np.asarray(e, dtype=float)
+    x = x - x.mean()
+    N = x.size
+    pmax = max(0, min(int(pmax), N // 10))
+    fits = _burg(x, pmax)
+    if not fits[0][1] > 0:
+        return WHITE
+    bic = [N * math.log(E) + p * math.log(N) for p, (_, E) in enumerate(fits)]
+    p = int(np.argmin(bic))
+    d = fits[p][0]
+    from scipy.signal import lfilter
+
+    w = lfilter(d, [1.0], x)[p:]
+    return NoiseModel(d=d, c=np.array([1.0]), sigma2=float(w @ w / w.size), chosen="bic")
+
+
+def whiten(noise: NoiseModel, x: np.ndarray) -> np.ndarray:
+    """D/C applied to x along its first axis (the innovations of a series with this noise)."""
+    from scipy.signal import lfilter
+
+    if noise.order == (0, 0):
+        return x
+    return lfilter(noise.d, noise.c, x, axis=0)
+
+
+def _adjoint(noise: NoiseModel, x: np.ndarray) -> np.ndarray:
+    """Hᵀx: x filtered by C/D backwards in time (H the noise's lower-triangular Toeplitz)."""
+    from scipy.signal import lfilter
+
+    return lfilter(noise.c, noise.d, x[::-1], axis=0)[::-1]
+
+
+def sandwich(Phi: np.ndarray, Z: np.ndarray, noise: NoiseModel) -> np.ndarray:
+    """σ_e² (ZᵀΦ)⁻¹ (HᵀZ)ᵀ(HᵀZ) (ZᵀΦ)⁻ᵀ, columns equilibrated (Z = Φ: Gauss–Newton's)."""
+    from ._common import column_norms
+
+    nP, nZ = column_norms(Phi), column_norms(Z)
+    nP[nP == 0] = 1.0
+    nZ[nZ == 0] = 1.0
+    M = (Z.T @ Phi) / np.outer(nZ, nP)
+    HZ = _adjoint(noise, Z / nZ)
+    Minv = np.linalg.pinv(M)
+    cov = noise.sigma2 * (Minv @ (HZ.T @ HZ) @ Minv.T)
+    return cov / np.outer(nP, nP)
+
+
+def coloured_covariance(Phi, Z, resid, *, uniform: bool = True):
+    """(cov, AR model) on residuals the whiteness test rejects, else (None, None).
+
+    The sandwich :func:`sandwich` over :func:`colour_of` ``resid``; None too where the
+    residuals are not at uniform samples (a discrete noise model needs them) or BIC keeps
+    order 0."""
+    from ..validation import is_white
+
+    if not uniform or is_white(resid):
+        return None, None
+    noise = colour_of(resid)
+    if noise.order == (0, 0):
+        return None, None
+    return sandwich(Phi, Z, noise), noise
+
+
+def covariance_note(method: str, noise: NoiseModel) -> str:
+    """The note an estimate carries when its covariance is the coloured-noise one."""
+    return (
+        f"{method}: the residuals are not white ({noise.label} by BIC); its standard errors "
+        "are the coloured-noise (sandwich) ones, not σ̂² times the inverse information"
+    )
+
+
+@dataclass(frozen=True)
+class _Fit:
+    d: np.ndarray
+    c: np.ndarray
+    sigma2: float
+
+
+def _stable(poly: np.ndarray) -> np.ndarray:
+    """1 + p1 z⁻¹ + … with every root z outside the unit disc mirrored in (z → 1/z̄) and any
+    on the circle pulled to radius 0.999: a stable D, an invertible C."""
+    if poly.size <= 1:
+        return poly
+    r = np.roots(poly)
+    if np.all(np.abs(r) < 0.999):
+        return poly
+    r = np.where(np.abs(r) > 1, 1 / np.conj(r), r)
+    r = np.where(np.abs(r) >= 0.999, 0.999 * r / np.abs(r), r)
+    return np.real(np.poly(r))
+
+
+def _pem(x: np.ndarray, p: int, q: int) -> _Fit:
+    """ARMA(p, q) by Hannan–Rissanen, refined by minimising Σ (D/C x)² (prediction error)."""
+    from scipy.optimize import least_squares
+    from scipy.signal import lfilter
+
+    N = x.size
+    if p == 0 and q == 0:
+        return _Fit(np.array([1.0]), np.array([1.0]), float(x @ x / N))
+    L = min(max(p + q + 10, 30), N // 10)
+    d_long = _burg(x, L)[-1][0]
+    e_long = lfilter(d_long, [1.0], x)
+    k0 = L + max(p, q)
+    cols = [-x[k0 - i : N - i] for i in range(1, p + 1)]
+    cols += [e_long[k0 - j : N - j] for j in range(1, q + 1)]
+    A = np.column_stack(cols)
+    th = np.linalg.lstsq(A, x[k0:], rcond=None)[0]
+    d0 = _stable(np.concatenate([[1.0], th[:p]]))
+    c0 = _stable(np.concatenate([[1.0], th[p:]]))
+    skip = min(max(p, q) * 5 + 10, N // 10)
+
+    def resid(v):
+        d, c = np.concatenate([[1.0], v[:p]]), np.concatenate([[1.0], v[p:]])
+        if c.size > 1 and np.max(np.abs(np.roots(c))) >= 0.9995:
+            return np.full(N - skip, 1e3 * np.std(x))
+        return lfilter(d, c, x)[skip:]
+
+    v0 = np.concatenate([d0[1:], c0[1:]])
+    sol = least_squares(resid, v0, method="lm", xtol=1e-10, ftol=1e-10, max_nfev=200)
+    d = _stable(np.concatenate([[1.0], sol.x[:p]]))
+    c = _stable(np.concatenate([[1.0], sol.x[p:]]))
+    w = lfilter(d, c, x)[skip:]
+    return _Fit(d, c, float(w @ w / w.size))
+
+
+def fit_arma(e, p: int, q: int) -> NoiseModel:
+    """ARMA(p, q) of the residuals ``e`` (given orders; see the module docstring)."""
+    x = np.asarray(e, dtype=float)
+    x = x - x.mean()
+    f = _pem(x, int(p), int(q))
+    return NoiseModel(d=f.d, c=f.c, sigma2=f.sigma2, chosen="given")
+
+
+#: the ARMA orders ``--noise auto`` tries: p ≤ P_MAX, q ≤ Q_MAX
+P_MAX, Q_MAX = 4, 2
+
+
+def select_arma(e, *, p_max: int = P_MAX, q_max: int = Q_MAX) -> NoiseModel:
+    """The ARMA(p, q), p ≤ ``p_max``, q ≤ ``q_max``, of least BIC on the residuals ``e``."""
+    x = np.asarray(e, dtype=float)
+    x = x - x.mean()
+    N = x.size
+    best, best_bic = None, np.inf
+    for p in range(p_max + 1):
+        for q in range(q_max + 1):
+            if p + q >= N // 20:
+                continue
+            f = _pem(x, p, q)
+            if not f.sigma2 > 0:
+                continue
+            bic = N * math.log(f.sigma2) + (p + q) * math.log(N)
+            if bic < best_bic:
+                best, best_bic = f, bic
+    if best is None:
+        return WHITE
+    return NoiseModel(d=best.d, c=best.c, sigma2=best.sigma2, chosen="bic")
