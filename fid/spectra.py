@@ -1,4 +1,4 @@
-"""Welch spectral densities, several signals from one set of segment FFTs.
+"""Welch spectral densities, several signals from one set of segment FFTs; Burg's AR models.
 
 ``scipy.signal.welch`` and ``csd`` compute the same thing, but importing scipy.signal pulls in
 scipy.stats (~0.5 s, a twentieth of a 1e6-sample fit), and ``welch(u)``, ``welch(y)``,
@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 
-__all__ = ["welch_densities"]
+__all__ = ["burg", "welch_densities"]
 
 
 def welch_densities(signals, fs: float, nperseg: int, pairs=()) -> tuple[np.ndarray, ...]:
@@ -65,3 +65,43 @@ def welch_densities(signals, fs: float, nperseg: int, pairs=()) -> tuple[np.ndar
         p[one_sided] *= 2
         out.append(p)
     return (np.fft.rfftfreq(nper, 1.0 / fs), *out)
+
+
+def burg(x: np.ndarray, pmax: int) -> list[tuple[np.ndarray, float]]:
+    """AR models of x of every order up to ``pmax`` by Burg's recursion.
+
+    Each order's reflection coefficient minimises the sum of the forward and backward
+    prediction errors, so every D_p is stable (|k| ≤ 1) and, unlike Yule–Walker's, nearly
+    unbiased for poles close to the unit circle. O(N) per order.
+
+    Parameters
+    ----------
+    x : numpy.ndarray
+        The series, 1-D (its mean removed by the caller).
+    pmax : int
+        The largest order.
+
+    Returns
+    -------
+    list of (numpy.ndarray, float)
+        (D_p = [1, d1 … d_p], the prediction-error power E_p) for p = 0, 1 …; shorter than
+        ``pmax`` + 1 where the errors vanish (a series an AR model predicts exactly).
+    """
+    N = x.size
+    E = float(x @ x) / N
+    a = np.array([1.0])
+    out = [(a, E)]
+    f, b = x[1:].copy(), x[:-1].copy()
+    for _ in range(1, pmax + 1):
+        den = float(f @ f + b @ b)
+        if not den > 0 or f.size < 2:
+            break
+        k = -2.0 * float(f @ b) / den
+        ext = np.concatenate([a, [0.0]])
+        a = ext + k * ext[::-1]
+        E *= 1.0 - k * k
+        if not E > 0:
+            break
+        f, b = (f + k * b)[1:], (b + k * f)[:-1]
+        out.append((a, E))
+    return out

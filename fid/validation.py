@@ -10,6 +10,16 @@ Each of the L lags (M, resp. 2M + 1) is outside w.p. 1 - level; a test fails whe
 ``binom.ppf(level, L, 1 - level)`` are, or one is outside the Bonferroni bound (z_{1-(1-level)/(2L)}
 for z), as the count alone passes one large peak (a missed delay). Correlations by FFT, O(N log N).
 
+Feedback — a log recorded with a controller closing the loop — shows as u responding to earlier
+residuals. u is whitened by its own AR model (Burg, order by BIC ≤ ``FEEDBACK_AR``) and
+correlated with e again: in open loop, e = (G − Ĝ)u + v correlates with u's innovations only at
+τ ≥ 0 (whatever the misfit; τ = 0 only through a direct term or a linear inter-sample input), so
+a peak at τ ≤ 0 beyond the Bonferroni bound of those M + 1 lags (at ``FEEDBACK_LEVEL``) that
+is also ``FEEDBACK_RATIO``
+times the largest at τ > 0 says closed loop (a discrete controller's u(t_k) reads y(t_k): the
+peak is at lag 0 with white noise, at −1 with coloured). The advice then names feedback, not
+the order.
+
 A start transient — a decaying residual at the beginning of the record, the signature of a log
 that does not start at rest (an unestimated x(0) or rest level) — is flagged when the first
 ``START_FRACTION`` of e carries a mean square beyond the F-distribution's ``START_LEVEL``
@@ -26,10 +36,17 @@ import numpy as np
 from scipy import fft, special  # special, not stats: stats costs ~0.4 s to import
 
 from .errors import DataError, SpecError
+from .spectra import burg
 
 __all__ = ["ResidualTest", "fit_percent", "is_white", "residual_test"]
 
 START_FRACTION, START_LEVEL, START_RATIO = 0.1, 0.999, 2.0
+#: the largest AR order that whitens u for the feedback test, how much the peak at τ ≤ 0 must
+#: exceed the largest at τ > 0 (open-loop misfits measured at 0.5–1.2×, a PI loop 4–50×), and
+#: the level of its Bonferroni bound: stricter than the test's own, as the advice is a strong
+#: claim (2 of 300 independent coloured pairs crossed the 0.99 one, none the 0.9999 one; a PI
+#: loop's peak is 2–25× the latter)
+FEEDBACK_AR, FEEDBACK_RATIO, FEEDBACK_LEVEL = 30, 2.0, 0.9999
 
 
 @dataclass(frozen=True)
@@ -73,6 +90,15 @@ class ResidualTest:
     input : str
         The name of the input u the residuals were tested against, as the summary says it
         (``u``; the first input's name, ``u1`` say, of a several-input fit).
+    feedback : bool
+        u responds to earlier residuals: the log looks closed-loop (module docstring).
+    feedback_lag : int
+        The lag τ ≤ 0 of the largest correlation of e with u's innovations.
+    feedback_peak : float
+        That correlation over the Bonferroni bound of the M + 1 lags τ ≤ 0 at
+        ``FEEDBACK_LEVEL``.
+    feedback_ratio : float
+        It over the largest at τ > 0.
     """
 
     lags: int
@@ -95,6 +121,10 @@ class ResidualTest:
     start_ratio: float = 1.0
     start_transient: bool = False
     input: str = "u"
+    feedback: bool = False
+    feedback_lag: int = 0
+    feedback_peak: float = 0.0
+    feedback_ratio: float = 0.0
 
     @property
     def passed(self) -> bool:
@@ -113,28 +143,41 @@ class ResidualTest:
         """
         a, c = np.abs(self.auto) / self.auto_bound, np.abs(self.cross) / self.cross_bound
         ka, kc = int(np.argmax(a[1:])) + 1, int(np.argmax(c))  # the largest lags
+        u = self.input
         w = f"({self.auto_outside} of {self.lags} lags outside the {100 * self.level:g} % bounds"
         i = f"({self.cross_outside} of {2 * self.lags + 1}"
+        # each verdict, and what a failed one suggests when nothing more specific is known
         if self.white:
-            w = f"white {w})"
+            w, w_why = f"white {w})", ""
         else:
-            w = f"NOT white {w}; lag {ka} at {a[ka]:.1f}× the bound): "
-            w += "the noise is coloured or the model misses dynamics"
+            w = f"NOT white {w}; lag {ka} at {a[ka]:.1f}× the bound)"
+            w_why = ": the noise is coloured or the model misses dynamics"
         if self.independent:
-            i = f"independent of {self.input} {i})"
+            i, i_why = f"independent of {u} {i})", ""
         else:
-            i = f"NOT independent of {self.input} {i}; lag {self.cross_lags[kc]:+d} at {c[kc]:.1f}"
-            i += "× the bound): the model misses dynamics — try a higher n/m or another α"
+            i = f"NOT independent of {u} {i}; lag {self.cross_lags[kc]:+d} at {c[kc]:.1f}"
+            i += "× the bound)"
+            i_why = ": the model misses dynamics — try a higher n/m or another α"
         sep = " and " if self.passed else " but " if self.white else "; "
+        if self.feedback:
+            return (
+                f"residuals {w}{'; ' if self.independent else sep}{i}"
+                f"{'; but ' if self.independent else ': '}{u} responds to earlier residuals "
+                f"(lag {self.feedback_lag:+d} at {self.feedback_peak:.1f}× the bound once {u} "
+                f"is whitened, {self.feedback_ratio:.0f}× any later lag) — the log looks "
+                "closed-loop: ls, nc-ls and rls are biased under feedback, srivc and oe "
+                "consistent only if the noise is white; give the reference signal (--r) "
+                "rather than raising n/m"
+            )
         if not self.passed and self.start_transient:
             return (
-                f"residuals {w.split(':')[0]}{sep}{i.split(':')[0]}: a transient at the start "
+                f"residuals {w}{sep}{i}: a transient at the start "
                 f"of the record (its first {100 * START_FRACTION:g} % carry "
                 f"{self.start_ratio:.1f}× the mean square of the rest) — the log does not "
                 "start at rest: estimate the initial state (--ic on) or give the rest "
                 "levels (--u0, --y0), rather than raising n/m"
             )
-        return f"residuals {w}{sep}{i}"
+        return f"residuals {w}{w_why}{sep}{i}{i_why}"
 
     def to_dict(self) -> dict:
         """A JSON-ready dict of plain Python floats, ints, bools and lists."""
@@ -203,6 +246,7 @@ def residual_test(
     ab, apb, ao, aa, white = _count_rule(np.abs(auto[1:]), 1 / math.sqrt(N), M, level)
     cb, cpb, co, ca, independent = _count_rule(np.abs(cross), math.sqrt(var / N), 2 * M + 1, level)
     ratio, transient = _start_transient(e)
+    fb, fb_lag, fb_peak, fb_ratio = _feedback(e, u, M, FEEDBACK_LEVEL)
     for a in (auto_lags, auto, cross_lags, cross):
         a.setflags(write=False)
     return ResidualTest(
@@ -210,7 +254,8 @@ def residual_test(
         cross_lags=cross_lags, cross=cross, cross_bound=cb, auto_outside=ao, cross_outside=co,
         max_allowed_auto=aa, max_allowed_cross=ca, white=white, independent=independent,
         auto_peak_bound=apb, cross_peak_bound=cpb, start_ratio=ratio, start_transient=transient,
-        input=str(input_name),
+        input=str(input_name), feedback=fb, feedback_lag=fb_lag, feedback_peak=fb_peak,
+        feedback_ratio=fb_ratio,
     )  # fmt: skip
 
 
@@ -267,6 +312,29 @@ def _correlations(e: np.ndarray, u: np.ndarray, M: int):
     c_ee, c_uu = fft.irfft(E * E.conj(), n)[: M + 1], fft.irfft(U * U.conj(), n)[: M + 1]
     c_eu = fft.irfft(E * U.conj(), n)  # c_eu[k] = Σ_t e(t+k) u(t), negative k at n+k
     return c_ee, c_uu, c_eu[np.arange(-M, M + 1) % n]
+
+
+def _feedback(e: np.ndarray, u: np.ndarray, M: int, level: float):
+    """(closed loop?, lag, peak over its bound, peak over the largest at τ > 0): e against u's
+    innovations (module docstring); e and u have their means removed."""
+    N = u.size
+    fits = burg(u, max(0, min(FEEDBACK_AR, N // 10)))
+    bic = [N * math.log(E) + p * math.log(N) for p, (_, E) in enumerate(fits)]
+    p = int(np.argmin(bic))
+    uw = np.convolve(u, fits[p][0])[p:N]  # u's one-step prediction errors, t = p … N − 1
+    ew = e[p:]
+    if ew.size <= 2 * M or not float(uw @ uw) > 0:
+        return False, 0, 0.0, 0.0
+    c_ee, c_uu, c_eu = _correlations(ew, uw - uw.mean(), M)
+    rho_ee, rho_uu = c_ee / c_ee[0], c_uu / c_uu[0]
+    var = max(1.0 + 2.0 * float(np.dot(rho_ee[1:], rho_uu[1:])), 1.0)
+    z = np.abs(c_eu) / math.sqrt(c_ee[0] * c_uu[0]) / math.sqrt(var / ew.size)
+    before, after = z[: M + 1], z[M + 1 :]  # τ = −M … 0, and 1 … M
+    k = int(np.argmax(before))
+    bound = float(special.ndtri(1 - (1 - level) / (2 * (M + 1))))
+    ratio = float(before[k] / max(float(after.max()), 1e-300))
+    closed = bool(before[k] > bound and ratio > FEEDBACK_RATIO)
+    return closed, k - M, float(before[k] / bound), ratio
 
 
 def _start_transient(e: np.ndarray) -> tuple[float, bool]:

@@ -22,6 +22,35 @@ ROOT = Path(__file__).resolve().parents[1]
 os.environ.setdefault("FID_JOBS", "1")
 
 
+@pytest.fixture(autouse=True)
+def _open_loop_logs_never_look_closed(request, monkeypatch):
+    """Issue 22: the closed-loop advice never fires on an open-loop log of the suite. Every
+    feedback verdict the residual test reaches in this process is seen here; a test whose logs
+    are closed-loop on purpose says so with ``@pytest.mark.closed_loop``."""
+    if request.node.get_closest_marker("closed_loop"):
+        yield
+        return
+    import fid.validation as validation
+
+    real, fired = validation._feedback, []
+
+    def seen(*args, **kwargs):
+        out = real(*args, **kwargs)
+        if out[0]:
+            fired.append(out)
+        return out
+
+    monkeypatch.setattr(validation, "_feedback", seen)
+    yield
+    if fired:
+        _, lag, peak, ratio = fired[0]
+        pytest.fail(
+            f"the feedback test fired on an open-loop log ({len(fired)}×; lag {lag:+d} at "
+            f"{peak:.1f}× the bound, {ratio:.1f}× any later lag); mark a closed-loop test "
+            "@pytest.mark.closed_loop"
+        )
+
+
 class Result:
     """What a run of the command line left: exit code, stdout, stderr."""
 

@@ -29,6 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..spectra import burg as _burg
 from ..types import NoiseModel
 
 __all__ = [
@@ -47,28 +48,6 @@ __all__ = [
 AR_MAX = 20
 #: the white noise model (no colour)
 WHITE = NoiseModel(d=np.array([1.0]), c=np.array([1.0]), sigma2=1.0, chosen="white")
-
-
-def _burg(x: np.ndarray, pmax: int) -> list[tuple[np.ndarray, float]]:
-    """[(D_p, prediction-error power E_p)] for p = 0 … pmax by Burg's recursion (stable D_p)."""
-    N = x.size
-    E = float(x @ x) / N
-    a = np.array([1.0])
-    out = [(a, E)]
-    f, b = x[1:].copy(), x[:-1].copy()
-    for _ in range(1, pmax + 1):
-        den = float(f @ f + b @ b)
-        if not den > 0 or f.size < 2:
-            break
-        k = -2.0 * float(f @ b) / den
-        ext = np.concatenate([a, [0.0]])
-        a = ext + k * ext[::-1]
-        E *= 1.0 - k * k
-        if not E > 0:
-            break
-        f, b = (f + k * b)[1:], (b + k * f)[:-1]
-        out.append((a, E))
-    return out
 
 
 def colour_of(e, *, pmax: int = AR_MAX) -> NoiseModel:

@@ -49,6 +49,10 @@ class ResidualTestRecord(Record):
     start_ratio: Num = None
     start_transient: bool | None = None
     input: str | None = None
+    feedback: bool | None = None
+    feedback_lag: int | None = None
+    feedback_peak: Num = None
+    feedback_ratio: Num = None
     passed: bool | None = None
     summary: str | None = None
 

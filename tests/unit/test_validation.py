@@ -91,6 +91,7 @@ def test_one_large_autocorrelation_lag_is_not_white():
     assert "NOT white (" in r.summary() and "; lag 1 at " in r.summary()
 
 
+@pytest.mark.closed_loop  # shift −3 is feedback's signature
 @pytest.mark.parametrize("shift", [3, -3])
 def test_lagged_input_in_residuals_is_not_independent(shift):
     # shift = +3: e(t) = w(t) + 0.3·u(t-3), i.e. e lags u, so r_ue peaks at τ = +3
@@ -110,8 +111,14 @@ def test_lagged_input_in_residuals_is_not_independent(shift):
     # expected peak 0.3/sqrt(1.09) ≈ 0.287, sampling sd ≈ 1/sqrt(N) ≈ 0.014
     assert r.cross[r.cross_lags == shift][0] == pytest.approx(0.3 / math.sqrt(1.09), abs=0.05)
     assert f"NOT independent of u ({r.cross_outside} of 51; lag {shift:+d} at " in r.summary()
-    assert "higher n/m" in r.summary()
     assert r.summary().startswith("residuals white (") and " but NOT independent" in r.summary()
+    # shift = −3: u(t) follows e(t − 3), which no causal open-loop misfit makes: feedback
+    assert r.feedback is (shift < 0)
+    if shift < 0:
+        assert r.feedback_lag == shift and "looks closed-loop" in r.summary()
+        assert "higher n/m" not in r.summary()
+    else:
+        assert "higher n/m" in r.summary() and "closed-loop" not in r.summary()
 
 
 def test_coloured_input_with_white_residuals_stays_independent():
@@ -171,7 +178,8 @@ def test_to_dict_is_plain_json():
         "lags", "level", "n_samples", "auto", "auto_bound", "auto_outside", "max_allowed_auto",
         "white", "cross_lags", "cross", "cross_bound", "cross_outside", "max_allowed_cross",
         "independent", "passed", "summary", "auto_peak_bound", "cross_peak_bound",
-        "start_ratio", "start_transient", "input",
+        "start_ratio", "start_transient", "input", "feedback", "feedback_lag", "feedback_peak",
+        "feedback_ratio",
     }  # fmt: skip
     assert d["input"] == "u" and "independent of u" in d["summary"]
     scalars = [v for v in d.values() if not isinstance(v, list)]
