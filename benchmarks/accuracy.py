@@ -555,6 +555,8 @@ def main() -> None:
     )
     ap.add_argument("--miso-seeds", type=int, default=200, help="several-input seeds (200)")
     ap.add_argument("--only-miso", action="store_true", help="only the several-input study")
+    ap.add_argument("--noise-seeds", type=int, default=20, help="noise/feedback seeds (20)")
+    ap.add_argument("--only-noise", action="store_true", help="only the noise/feedback study")
     ap.add_argument("--real", action="store_true", help="only the real-log study")
     ap.add_argument(
         "--real-timeout", type=float, default=300.0, help="s per fid run on a real log (300)"
@@ -577,6 +579,11 @@ def main() -> None:
         print(f"{sum(c[2] for c in dchecks)}/{len(dchecks)} checks pass")
         rec["checks"] = [{"check": d, "value": v, "pass": bool(p)} for d, v, p in dchecks]
         _save(a, "delay_accuracy.json", rec)
+        return
+    if a.only_noise:
+        from accuracy_noise import noise_study
+
+        _save(a, "noise.json", noise_study(4 if a.quick else a.noise_seeds))
         return
     if a.only_miso:
         from accuracy_miso import miso_study
@@ -686,6 +693,9 @@ def main() -> None:
     from accuracy_miso import miso_study  # the several-input section (benchmarks/accuracy_miso.py)
 
     result["miso"] = miso_study(8 if a.quick else a.miso_seeds)
+    from accuracy_noise import noise_study  # coloured noise and feedback (accuracy_noise.py)
+
+    result["noise"] = noise_study(4 if a.quick else a.noise_seeds)
     from real_logs import main as real_main  # the real-log section (benchmarks/real_logs.py)
 
     result["real_logs"] = real_main(real_argv)

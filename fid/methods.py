@@ -41,6 +41,9 @@ class MethodSettings:
         nc-ls's stopping rule.
     theta0, p0, v0, forgetting
         rls's start, initial covariance scale, noise start and forgetting factor.
+    noise : str
+        srivc's and oe's noise model: ``white``, ``auto`` or ``arma:P,Q`` (RIVC and
+        Box–Jenkins; see :func:`fid.estimate.srivc`).
     """
 
     srivc_tol: float
@@ -51,6 +54,7 @@ class MethodSettings:
     p0: float
     v0: float
     forgetting: float
+    noise: str = "white"
 
     @classmethod
     def of(cls, settings) -> MethodSettings:
@@ -139,6 +143,10 @@ class MethodInfo:
         Its estimate can drive the fixed (non-adaptive) observer.
     settings : tuple of str
         The pipeline settings only this method reads (refused when it does not run).
+    noise_model : bool
+        It fits a discrete noise model with the plant (``--noise``: RIVC, Box–Jenkins) and
+        uses a closed-loop log's reference (``--r``: srivc's instruments; oe through its
+        srivc start).
     multi_input : bool
         It fits several inputs through a common denominator (``--u-col a,b``); the others
         are skipped on a several-input log.
@@ -165,6 +173,7 @@ class MethodInfo:
     fit: Callable[[FitInputs], Estimate | RecursiveEstimate]
     multi_input: bool = False
     reads_filtered: bool = True
+    noise_model: bool = False
 
 
 def _made(x: FitInputs, name: str) -> Estimate | None:
@@ -223,13 +232,14 @@ def _srivc(x: FitInputs) -> Estimate:
     from .estimate import srivc
 
     # a search's converged srivc fit of this very structure is the answer: do not fit again
-    done = _made(x, "srivc")
+    # (the searches fit white noise: a noise model is fitted here)
+    s = x.settings
+    done = _made(x, "srivc") if s.noise == "white" else None
     if done is not None:
         return done
-    s = x.settings
     return srivc(
         x.grid, x.structure, **_started(x, _start(x, "ls")), tol=s.srivc_tol,
-        max_iter=s.srivc_max_iter,
+        max_iter=s.srivc_max_iter, noise=s.noise,
     )  # fmt: skip
 
 
@@ -250,7 +260,8 @@ def _started(x: FitInputs, start: Estimate, a0=None) -> dict:
 def _oe(x: FitInputs) -> Estimate:
     from .estimate import output_error, stabilise
 
-    done = _made(x, "oe")  # a structure search's oe fit (rescue.py): the answer already
+    # a structure search's oe fit (rescue.py): the answer already, with white noise
+    done = _made(x, "oe") if x.settings.noise == "white" else None
     if done is not None:
         return done
     from .errors import CANDIDATE_ERRORS
@@ -259,7 +270,7 @@ def _oe(x: FitInputs) -> Estimate:
         a0, _ = stabilise(start.a, x.structure.alpha)  # oe needs a stable start
         return output_error(
             x.grid, x.structure, **_started(x, start, a0), alpha_free=x.alpha_free,
-            delay_free=x.delay_free,
+            delay_free=x.delay_free, noise=x.settings.noise,
         )  # fmt: skip
 
     try:
@@ -351,6 +362,7 @@ METHODS: tuple[MethodInfo, ...] = (
         fit=_srivc,
         multi_input=True,
         reads_filtered=False,  # the grid (its start, ls, reads it)
+        noise_model=True,
     ),
     MethodInfo(
         "oe",
@@ -369,6 +381,7 @@ METHODS: tuple[MethodInfo, ...] = (
         fit=_oe,
         multi_input=True,
         reads_filtered=False,
+        noise_model=True,
     ),
 )
 

@@ -293,6 +293,11 @@ def _settings() -> tuple[Setting, ...]:
           "srivc: the relative step of θ at which it stops", "estimators"),
         S("srivc_max_iter", 30, integer(1, MAX_ITER), "srivc: the most iterations",
           "estimators"),
+        S("noise", "white", parsed("white, auto, arma:P,Q, ar:P or ma:Q (orders 0 to 10)",
+                                   {"type": "string", "maxLength": 16}),
+          "Noise model of srivc and oe: white (when the residuals are not, their standard "
+          "errors are the coloured-noise ones), auto (an ARMA at the samples, orders by BIC: "
+          "RIVC and Box–Jenkins) or arma:P,Q", "estimators", "--noise"),
         S("ao", None, parsed("finite numbers, n of them", _NUMS),
           "Observer polynomial a_o1,..,a_on", "estimators", "--ao", "numbers",
           default_text="every root at -max|λ̂|"),
@@ -320,6 +325,10 @@ def _settings() -> tuple[Setting, ...]:
           "Input column, or several: a,b", "data", "--u-col", commands=_LOAD),
         S("y_col", "y", text(), "Output column (fid predict: when the log has it)", "data",
           "--y-col", commands=_LOAD),
+        S("r", None, text(optional=True, words="a column name or TOPIC[:FIELD]"),
+          "Closed-loop log: its reference (set-point) column, or MCAP TOPIC[:FIELD]; srivc "
+          "builds its instruments from the share of u it explains", "data", "--r",
+          commands=("fit",)),
         S("drop_nonfinite", False, flag(), "Skip rows holding NaN/inf instead of refusing them",
           "data", "--drop-nonfinite", bool, commands=_LOAD),
         S("u", None, parsed("TOPIC[:FIELD], or one per input", _STRS),

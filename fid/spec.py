@@ -77,6 +77,13 @@ class PipelineSpec:
         Largest n of the order search.
     srivc_tol, srivc_max_iter : float, int
         srivc stopping rule.
+    noise : str
+        srivc's and oe's noise model: ``white`` (the default; coloured residuals get the
+        coloured-noise standard errors), ``auto`` or ``arma:P,Q`` (RIVC and Box–Jenkins,
+        docs/noise.md), normalised to ``white``, ``auto`` or ``arma:P,Q``.
+    r : str or None
+        A closed-loop log's reference: a table column, or an MCAP ``TOPIC[:FIELD]``; srivc's
+        instruments are built from the share of u it explains.
     delay : float, tuple of float or "auto"
         The dead time τ of u in s (G(s)e^{-τs}), one per input (a single value applies to
         every input), or estimated (docs/delay.md).
@@ -124,6 +131,8 @@ class PipelineSpec:
     max_order: int = _D["max_order"]
     srivc_tol: float = _D["srivc_tol"]
     srivc_max_iter: int = _D["srivc_max_iter"]
+    noise: str = _D["noise"]
+    r: str | None = _D["r"]
     delay: float | str | tuple[float, ...] = _D["delay"]  # or "auto", or one per input
     max_delay: float | None = _D["max_delay"]
     scheduler: str | None = _D["scheduler"]
@@ -186,6 +195,7 @@ class PipelineSpec:
             raise SpecError(f"ao must have n={self.n} coefficients, got {len(self.ao)}")
         _check_unused(self)
         _check_delay(self)
+        _check_noise(self)
 
     @property
     def m_first(self) -> int | str:
@@ -354,6 +364,21 @@ def _check_unused(spec: PipelineSpec) -> None:
             raise SpecError(
                 f"{name} is a setting of {method}, which is not among the methods run "
                 f"({', '.join(spec.methods)}): drop it or add {method}"
+            )
+
+
+def _check_noise(spec: PipelineSpec) -> None:
+    """``noise`` parsed (normalised to white, auto or arma:P,Q); it and ``r`` need srivc or oe."""
+    from .estimate import noise_text
+    from .methods import METHOD_NAMES, names_where
+
+    object.__setattr__(spec, "noise", noise_text(spec.noise))
+    able = names_where(METHOD_NAMES, "noise_model")
+    for key, given in (("noise", spec.noise != "white"), ("r", spec.r is not None)):
+        if given and not names_where(spec.methods, "noise_model"):
+            raise SpecError(
+                f"{key} is a setting of {' and '.join(able)}, none of which is among the "
+                f"methods run ({', '.join(spec.methods)}): drop it or add {' or '.join(able)}"
             )
 
 

@@ -232,6 +232,9 @@ class Signals:
     input_names : tuple of str
         Every input's column (or topic:field), in order; given empty for one input, it is
         ``(names["u"],)``.
+    reference : ndarray, shape (N,) or None
+        The reference r of a closed-loop log (the set-point the controller follows; its
+        column or topic:field is ``names["r"]``), or None.
     """
 
     t: np.ndarray
@@ -244,11 +247,12 @@ class Signals:
     notes: tuple[str, ...]
     truth: SimulatedTruth | None
     input_names: tuple[str, ...]
+    reference: np.ndarray | None
 
     def __init__(
         self, t, u=None, y=None, names=None, source=None, dt=None, t0: float = 0.0,
         notes: tuple[str, ...] = (), truth: SimulatedTruth | None = None,
-        input_names: tuple[str, ...] = (), *, inputs=None,
+        input_names: tuple[str, ...] = (), *, inputs=None, reference=None,
     ) -> None:  # fmt: skip
         given = u if inputs is None else inputs
         if given is None:
@@ -260,10 +264,14 @@ class Signals:
             raise ValueError("input_names must have one entry per input")
         if any(v.shape != ins[0].shape for v in ins):
             raise ValueError("every input must have one value per sample, as u")
+        if reference is not None:
+            reference = readonly(reference)
+            if reference.shape != ins[0].shape:
+                raise ValueError("the reference must have one value per sample, as u")
         for k, v in (("t", readonly(t)), ("inputs", ins), ("y", None if y is None else
                      readonly(y)), ("names", names), ("source", source), ("dt", dt),
                      ("t0", t0), ("notes", tuple(notes)), ("truth", truth),
-                     ("input_names", input_names)):  # fmt: skip
+                     ("input_names", input_names), ("reference", reference)):  # fmt: skip
             object.__setattr__(self, k, v)
 
     @property
@@ -454,6 +462,10 @@ class Grid:
     assumption and dead time τ_i (G_i(s)e^{-τ_i s}: every filter of u_i honours it); ``u``,
     ``intersample`` and ``delay`` are the first input's. Given as one array, one string, one
     number (or ``delay=``), they are a single input's; delays given shorter are 0.
+
+    ``instruments`` (closed-loop logs with a reference r): every input's share from r, û_i on
+    the grid (:func:`fid.prefilter.reference_projection`), from which srivc builds its
+    instruments instead of from u_i; ``instruments_note`` says how it was fitted.
     """
 
     dt: float
@@ -463,10 +475,12 @@ class Grid:
     rows: np.ndarray | None
     max_shift: float
     delays: tuple[float, ...]
+    instruments: tuple[np.ndarray, ...] | None
+    instruments_note: str | None
 
     def __init__(
         self, dt, inputs, y, intersamples, rows=None, max_shift: float = 0.0, delays=(), *,
-        delay=None,
+        delay=None, instruments=None, instruments_note: str | None = None,
     ) -> None:  # fmt: skip
         ins = tuple(readonly(v) for v in _each_input(inputs))
         hows = (intersamples,) * len(ins) if isinstance(intersamples, str) else tuple(intersamples)
@@ -482,8 +496,16 @@ class Grid:
             r = np.array(rows, dtype=np.int64)
             r.setflags(write=False)
             rows = r
+        if instruments is not None:
+            instruments = tuple(readonly(v) for v in instruments)
+            if len(instruments) != len(ins) or any(
+                v.shape != w.shape for v, w in zip(instruments, ins, strict=True)
+            ):
+                raise ValueError("instruments must hold one signal per input, each as u")
         for k, v in (("dt", dt), ("inputs", ins), ("y", readonly(y)), ("intersamples", hows),
-                     ("rows", rows), ("max_shift", max_shift), ("delays", taus)):  # fmt: skip
+                     ("rows", rows), ("max_shift", max_shift), ("delays", taus),
+                     ("instruments", instruments),
+                     ("instruments_note", instruments_note)):  # fmt: skip
             object.__setattr__(self, k, v)
 
     @property
@@ -523,14 +545,13 @@ class Grid:
 
     def head(self, n_samples: int) -> Grid:
         """The grid up to and including the sample ``n_samples - 1`` (an estimation part)."""
-        if self.rows is None:
-            k = int(n_samples)
-            return Grid(self.dt, tuple(v[:k] for v in self.inputs), self.y[:k],
-                        self.intersamples, None, 0.0, self.delays)  # fmt: skip
-        end = int(self.rows[n_samples - 1]) + 1
+        end = int(n_samples) if self.rows is None else int(self.rows[n_samples - 1]) + 1
+        rows = None if self.rows is None else self.rows[:n_samples]
+        ins = None if self.instruments is None else tuple(v[:end] for v in self.instruments)
         return Grid(self.dt, tuple(v[:end] for v in self.inputs), self.y[:end],
-                    self.intersamples, self.rows[:n_samples], self.max_shift,
-                    self.delays)  # fmt: skip
+                    self.intersamples, rows, 0.0 if rows is None else self.max_shift,
+                    self.delays, instruments=ins,
+                    instruments_note=self.instruments_note)  # fmt: skip
 
     def with_delay(self, delay: float) -> Grid:
         """The same data with u's dead time (the other inputs' kept).
@@ -561,7 +582,9 @@ class Grid:
         d = tuple(float(v) for v in delays)
         if len(d) != self.n_inputs:
             raise ValueError(f"delays must have {self.n_inputs} entries, got {len(d)}")
-        return Grid(self.dt, self.inputs, self.y, self.intersamples, self.rows, self.max_shift, d)
+        return Grid(self.dt, self.inputs, self.y, self.intersamples, self.rows, self.max_shift, d,
+                    instruments=self.instruments,
+                    instruments_note=self.instruments_note)  # fmt: skip
 
 
 @dataclass(frozen=True)

@@ -99,6 +99,11 @@ class ResidualTest:
         ``FEEDBACK_LEVEL``.
     feedback_ratio : float
         It over the largest at τ > 0.
+    noise : str or None
+        The noise model the residuals were whitened by (their innovations were tested: an
+        estimate with a noise model, ``AR(1)`` say), or None (the output error itself).
+    reference : bool
+        The fit was given the log's reference r (``--r``): the feedback advice says so.
     """
 
     lags: int
@@ -125,6 +130,8 @@ class ResidualTest:
     feedback_lag: int = 0
     feedback_peak: float = 0.0
     feedback_ratio: float = 0.0
+    noise: str | None = None
+    reference: bool = False
 
     @property
     def passed(self) -> bool:
@@ -159,25 +166,31 @@ class ResidualTest:
             i += "× the bound)"
             i_why = ": the model misses dynamics — try a higher n/m or another α"
         sep = " and " if self.passed else " but " if self.white else "; "
+        what = "residuals" if self.noise is None else f"innovations ({self.noise} noise model)"
         if self.feedback:
+            advice = (
+                "srivc's instruments from the reference (--r) keep it consistent; oe is "
+                "consistent when its noise model is right (--noise auto)"
+                if self.reference
+                else "srivc and oe consistent only if the noise is white or modelled (--noise "
+                "auto); give the reference signal (--r) rather than raising n/m"
+            )
             return (
-                f"residuals {w}{'; ' if self.independent else sep}{i}"
+                f"{what} {w}{'; ' if self.independent else sep}{i}"
                 f"{'; but ' if self.independent else ': '}{u} responds to earlier residuals "
                 f"(lag {self.feedback_lag:+d} at {self.feedback_peak:.1f}× the bound once {u} "
                 f"is whitened, {self.feedback_ratio:.0f}× any later lag) — the log looks "
-                "closed-loop: ls, nc-ls and rls are biased under feedback, srivc and oe "
-                "consistent only if the noise is white; give the reference signal (--r) "
-                "rather than raising n/m"
+                f"closed-loop: ls, nc-ls and rls are biased under feedback; {advice}"
             )
         if not self.passed and self.start_transient:
             return (
-                f"residuals {w}{sep}{i}: a transient at the start "
+                f"{what} {w}{sep}{i}: a transient at the start "
                 f"of the record (its first {100 * START_FRACTION:g} % carry "
                 f"{self.start_ratio:.1f}× the mean square of the rest) — the log does not "
                 "start at rest: estimate the initial state (--ic on) or give the rest "
                 "levels (--u0, --y0), rather than raising n/m"
             )
-        return f"residuals {w}{w_why}{sep}{i}{i_why}"
+        return f"{what} {w}{w_why}{sep}{i}{i_why}"
 
     def to_dict(self) -> dict:
         """A JSON-ready dict of plain Python floats, ints, bools and lists."""
@@ -187,7 +200,14 @@ class ResidualTest:
 
 
 def residual_test(
-    e, u, *, lags: int = 25, level: float = 0.99, input_name: str = "u"
+    e,
+    u,
+    *,
+    lags: int = 25,
+    level: float = 0.99,
+    input_name: str = "u",
+    noise: str | None = None,
+    reference: bool = False,
 ) -> ResidualTest:
     """Test output-error residuals for whiteness and for independence of the input.
 
@@ -203,6 +223,11 @@ def residual_test(
         Confidence level of the per-lag bounds and of the binomial count rule, in (0, 1).
     input_name : str, optional
         What the summary calls u [default: ``u``].
+    noise : str, optional
+        The noise model ``e`` was whitened by (its label; the summary then speaks of
+        innovations).
+    reference : bool, optional
+        The fit had the log's reference (the feedback advice says so).
 
     Returns
     -------
@@ -255,7 +280,7 @@ def residual_test(
         max_allowed_auto=aa, max_allowed_cross=ca, white=white, independent=independent,
         auto_peak_bound=apb, cross_peak_bound=cpb, start_ratio=ratio, start_transient=transient,
         input=str(input_name), feedback=fb, feedback_lag=fb_lag, feedback_peak=fb_peak,
-        feedback_ratio=fb_ratio,
+        feedback_ratio=fb_ratio, noise=noise, reference=bool(reference),
     )  # fmt: skip
 
 

@@ -38,7 +38,9 @@ __all__ = [
 ]
 
 
-def load_signals(path, spec: PipelineSpec, *, explicit: Collection[str] = ()) -> Signals:
+def load_signals(
+    path, spec: PipelineSpec, *, explicit: Collection[str] = (), reference: bool = True
+) -> Signals:
     """Load a log with the selection settings of ``spec``.
 
     MCAP settings apply to ``.mcap`` logs and column names to tables. A setting of the other
@@ -54,6 +56,8 @@ def load_signals(path, spec: PipelineSpec, *, explicit: Collection[str] = ()) ->
         The run's settings.
     explicit : collection of str
         The spec keys given explicitly (``u``, ``time``, ``t_col`` …).
+    reference : bool
+        Read the reference ``spec.r`` too (a validation log is read without it).
 
     Returns
     -------
@@ -73,6 +77,8 @@ def load_signals(path, spec: PipelineSpec, *, explicit: Collection[str] = ()) ->
         kw.pop("dt", None)
     elif "t_col" not in explicit:  # --dt: no time column is read
         kw.pop("t_col", None)
+    if reference and spec.r is not None:
+        kw["r"] = spec.r
     return load(path, drop_nonfinite=spec.drop_nonfinite, **kw)
 
 
@@ -135,7 +141,7 @@ def fit_to_dir(
     _check_memory(signals, spec)
     validation = None
     if spec.validate_data is not None:
-        validation = load_signals(spec.validate_data, spec, explicit=explicit)
+        validation = load_signals(spec.validate_data, spec, explicit=explicit, reference=False)
     loaded = round(time.perf_counter() - started, 4)
     total = [1]
 

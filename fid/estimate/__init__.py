@@ -4,6 +4,7 @@ paper: refined instrumental variables (srivc) and output-error refinement (oe) -
 from ._batch import least_squares, noise_compensated_ls
 from ._common import COND_LIMIT, COND_WARN, filter_noise, implied_model, predict, to_physical
 from ._levels import check_levels
+from ._noise import noise_orders, noise_text, whiten
 from ._output_error import ALPHA_MIN, OE_MAX_NFEV, gauss_newton_covariance, output_error
 from ._recursive import recursive_ls
 from ._refined import srivc, stabilise
@@ -19,10 +20,13 @@ __all__ = [
     "implied_model",
     "least_squares",
     "noise_compensated_ls",
+    "noise_orders",
+    "noise_text",
     "output_error",
     "predict",
     "recursive_ls",
     "srivc",
     "stabilise",
     "to_physical",
+    "whiten",
 ]

@@ -34,8 +34,11 @@ from ..types import NoiseModel
 
 __all__ = [
     "AR_MAX",
+    "NOISE_SELECT",
     "WHITE",
     "colour_of",
+    "noise_orders",
+    "noise_text",
     "coloured_covariance",
     "covariance_note",
     "fit_arma",
@@ -82,7 +85,20 @@ def colour_of(e, *, pmax: int = AR_MAX) -> NoiseModel:
 
 
 def whiten(noise: NoiseModel, x: np.ndarray) -> np.ndarray:
-    """D/C applied to x along its first axis (the innovations of a series with this noise)."""
+    """The innovations of a series with this noise: D/C applied along the first axis.
+
+    Parameters
+    ----------
+    noise : NoiseModel
+        v = C/D e.
+    x : numpy.ndarray
+        A series (N,) or columns (N, p) at uniform samples.
+
+    Returns
+    -------
+    numpy.ndarray
+        D/C x from rest (x itself for white noise).
+    """
     from scipy.signal import lfilter
 
     if noise.order == (0, 0):
@@ -155,14 +171,21 @@ def _stable(poly: np.ndarray) -> np.ndarray:
     return np.real(np.poly(r))
 
 
-def _pem(x: np.ndarray, p: int, q: int) -> _Fit:
-    """ARMA(p, q) by Hannan–Rissanen, refined by minimising Σ (D/C x)² (prediction error)."""
+def _skip(N: int, p: int, q: int) -> int:
+    """The first innovations left out of the criterion (the filters' start-up)."""
+    return min(max(p, q) * 5 + 10, N // 10)
+
+
+def _pem(x: np.ndarray, p: int, q: int, skip: int | None = None) -> _Fit:
+    """ARMA(p, q) by Hannan–Rissanen, refined by minimising Σ_{t ≥ skip} (D/C x)² (prediction
+    error); σ_e² over the same samples, so that fits of other orders compare on them."""
     from scipy.optimize import least_squares
     from scipy.signal import lfilter
 
     N = x.size
+    skip = _skip(N, p, q) if skip is None else skip
     if p == 0 and q == 0:
-        return _Fit(np.array([1.0]), np.array([1.0]), float(x @ x / N))
+        return _Fit(np.array([1.0]), np.array([1.0]), float(x[skip:] @ x[skip:] / (N - skip)))
     L = min(max(p + q + 10, 30), N // 10)
     d_long = _burg(x, L)[-1][0]
     e_long = lfilter(d_long, [1.0], x)
@@ -173,7 +196,6 @@ def _pem(x: np.ndarray, p: int, q: int) -> _Fit:
     th = np.linalg.lstsq(A, x[k0:], rcond=None)[0]
     d0 = _stable(np.concatenate([[1.0], th[:p]]))
     c0 = _stable(np.concatenate([[1.0], th[p:]]))
-    skip = min(max(p, q) * 5 + 10, N // 10)
 
     def resid(v):
         d, c = np.concatenate([[1.0], v[:p]]), np.concatenate([[1.0], v[p:]])
@@ -189,16 +211,82 @@ def _pem(x: np.ndarray, p: int, q: int) -> _Fit:
     return _Fit(d, c, float(w @ w / w.size))
 
 
-def fit_arma(e, p: int, q: int) -> NoiseModel:
-    """ARMA(p, q) of the residuals ``e`` (given orders; see the module docstring)."""
+def fit_arma(e, p: int, q: int, *, chosen: str = "given") -> NoiseModel:
+    """ARMA(p, q) of the residuals ``e`` (see the module docstring); ``chosen`` says how the
+    orders were (``given``, or ``bic`` where an earlier selection picked them)."""
     x = np.asarray(e, dtype=float)
     x = x - x.mean()
     f = _pem(x, int(p), int(q))
-    return NoiseModel(d=f.d, c=f.c, sigma2=f.sigma2, chosen="given")
+    return NoiseModel(d=f.d, c=f.c, sigma2=f.sigma2, chosen=chosen)
 
 
-#: the ARMA orders ``--noise auto`` tries: p ≤ P_MAX, q ≤ Q_MAX
-P_MAX, Q_MAX = 4, 2
+#: the ARMA orders ``--noise auto`` tries: p ≤ P_MAX, q ≤ Q_MAX; RIVC picks them again each
+#: iteration until two in a row from the NOISE_SELECT-th on agree, then keeps them (the
+#: coefficients refitted every iteration)
+P_MAX, Q_MAX, NOISE_SELECT = 4, 2, 2
+#: the largest orders ``--noise arma:P,Q`` takes
+ORDER_MAX = 10
+
+
+def noise_orders(noise) -> str | tuple[int, int]:
+    """The orders a noise setting asks for.
+
+    Parameters
+    ----------
+    noise : str or (int, int)
+        ``white``, ``auto``, ``arma:P,Q``, ``ar:P``, ``ma:Q`` (any case) or a (p, q) pair.
+
+    Returns
+    -------
+    str or (int, int)
+        ``white`` (also for order (0, 0)), ``auto`` or (p, q).
+
+    Raises
+    ------
+    SpecError
+        Anything else, or orders outside 0 … ``ORDER_MAX``.
+    """
+    from ..errors import SpecError
+
+    expected = "white, auto, arma:P,Q, ar:P or ma:Q (orders 0 to 10)"
+    if isinstance(noise, tuple | list) and len(noise) == 2:
+        p, q = noise
+    elif isinstance(noise, str) and noise.strip().lower() in ("white", "auto"):
+        return noise.strip().lower()
+    elif isinstance(noise, str) and ":" in noise:
+        kind, _, rest = noise.strip().lower().partition(":")
+        try:
+            vals = [int(v) for v in rest.split(",")]
+        except ValueError:
+            raise SpecError(f"noise must be {expected}, got {noise!r}") from None
+        if kind == "arma" and len(vals) == 2:
+            p, q = vals
+        elif kind in ("ar", "ma") and len(vals) == 1:
+            p, q = (vals[0], 0) if kind == "ar" else (0, vals[0])
+        else:
+            raise SpecError(f"noise must be {expected}, got {noise!r}")
+    else:
+        raise SpecError(f"noise must be {expected}, got {noise!r}")
+    if not all(isinstance(v, int) and 0 <= v <= ORDER_MAX for v in (p, q)):
+        raise SpecError(f"noise must be {expected}, got {noise!r}")
+    return "white" if p == q == 0 else (int(p), int(q))
+
+
+def noise_text(noise) -> str:
+    """The noise setting as ``--noise`` spells it.
+
+    Parameters
+    ----------
+    noise : str or (int, int)
+        A setting :func:`noise_orders` reads.
+
+    Returns
+    -------
+    str
+        ``white``, ``auto`` or ``arma:P,Q``.
+    """
+    o = noise_orders(noise)
+    return o if isinstance(o, str) else f"arma:{o[0]},{o[1]}"
 
 
 def select_arma(e, *, p_max: int = P_MAX, q_max: int = Q_MAX) -> NoiseModel:
@@ -206,15 +294,16 @@ def select_arma(e, *, p_max: int = P_MAX, q_max: int = Q_MAX) -> NoiseModel:
     x = np.asarray(e, dtype=float)
     x = x - x.mean()
     N = x.size
+    skip = _skip(N, p_max, q_max)  # every order judged on the same innovations
     best, best_bic = None, np.inf
     for p in range(p_max + 1):
         for q in range(q_max + 1):
             if p + q >= N // 20:
                 continue
-            f = _pem(x, p, q)
+            f = _pem(x, p, q, skip)
             if not f.sigma2 > 0:
                 continue
-            bic = N * math.log(f.sigma2) + (p + q) * math.log(N)
+            bic = (N - skip) * math.log(f.sigma2) + (p + q) * math.log(N - skip)
             if bic < best_bic:
                 best, best_bic = f, bic
     if best is None:

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import IdentifiabilityError
+from ..errors import IdentifiabilityError, SpecError
 from ..fractional import (
     FilterBank,
     PoleSet,
@@ -23,10 +23,18 @@ from ..fractional import (
     rational_response,
     stability_margin,
 )
-from ..types import Estimate, Grid, ModelStructure
+from ..types import Estimate, Grid, ModelStructure, NoiseModel
 from ._common import column_norms, model_estimate
 from ._levels import check_levels, level_inputs, only_first, start_levels
-from ._noise import coloured_covariance, covariance_note
+from ._noise import (
+    coloured_covariance,
+    covariance_note,
+    fit_arma,
+    noise_orders,
+    noise_text,
+    select_arma,
+    whiten,
+)
 from ._refined import model_names
 
 __all__ = ["ALPHA_MIN", "OE_MAX_NFEV", "OutputErrorModel", "output_error"]
@@ -35,6 +43,9 @@ __all__ = ["ALPHA_MIN", "OE_MAX_NFEV", "OutputErrorModel", "output_error"]
 ALPHA_MIN = 0.05
 #: oe's model evaluations unless told otherwise (its trust-region solver's max_nfev)
 OE_MAX_NFEV = 60
+#: Box–Jenkins (``noise``): at most this many rounds of noise model then plant, ending when the
+#: plant moves by less than BJ_TOL of its standard errors
+BJ_ROUNDS, BJ_TOL = 6, 1e-2
 _DALPHA = 1e-5  # step of the α difference: truncation ~δ² and round-off ~1e-16/δ both ≲ 1e-10
 
 
@@ -239,6 +250,7 @@ def output_error(
     max_delay: float | None = None,
     max_nfev: int = OE_MAX_NFEV,
     method: str = "oe",
+    noise="white",
 ) -> Estimate:
     """Output-error estimate from the start (a0, b0[, x0_start]), typically the ``srivc`` one.
 
@@ -275,6 +287,13 @@ def output_error(
         Largest number of model evaluations of the trust-region solver.
     method : str, optional
         The name the estimate carries (and its messages use).
+    noise : str or (int, int), optional
+        ``white`` (output error), or the Box–Jenkins prediction error with a discrete ARMA
+        noise model at the samples: ``auto`` (p ≤ 4, q ≤ 2 by BIC) or the orders (p, q). The
+        criterion Σ (D̂/Ĉ (y − ŷ))² is minimised alternately over the plant (the trust-region
+        solver on the whitened error) and the noise model (fitted to the output error),
+        until the plant moves by less than ``BJ_TOL`` of its standard errors; the covariance
+        is then σ̂_e²(J_wᵀJ_w)⁻¹ of the whitened Jacobian. Needs uniform sampling.
 
     Returns
     -------
@@ -325,16 +344,25 @@ def output_error(
         raise IdentifiabilityError(
             f"{method} cannot start: its starting model is unstable; run srivc first"
         )
+    orders = noise_orders(noise)
+    if orders != "white" and grid.rows is not None:
+        raise SpecError(
+            f"{method}: a noise model (--noise {noise_text(noise)}) needs uniform sampling; "
+            "this log is not (resample it: --resample DT for an MCAP log)"
+        )
     y = grid.y_samples
     penalty = 1e3 * (np.abs(y) + np.std(y) + 1.0)
+    box: list[NoiseModel | None] = [None]  # the noise model the criterion whitens with
 
     def fun(x):  # the model keeps the last simulation: jac(x) after fun(x) reuses it
-        return y - grid.at_samples(model.output(x)) if model.stable(x) else penalty
+        r = y - grid.at_samples(model.output(x)) if model.stable(x) else penalty
+        return r if box[0] is None else whiten(box[0], r)
 
     def jac(x):
         _, J = model.jacobian(x)
         J = grid.at_samples(J)  # a new array (the model keeps none): negated in place
-        return np.negative(J, out=J)
+        J = np.negative(J, out=J)
+        return J if box[0] is None else whiten(box[0], J)
 
     lo = np.full(p, -np.inf)
     hi = np.full(p, np.inf)
@@ -359,12 +387,30 @@ def output_error(
         gtol=1e-12,
         max_nfev=max_nfev,
     )
+    nfev = int(res.nfev)
+    noise_model = None
+    if orders != "white":  # Box–Jenkins: the plant and the noise model in turn
+        for _ in range(BJ_ROUNDS):
+            xi = y - grid.at_samples(model.output(res.x))
+            noise_model = select_arma(xi) if orders == "auto" else fit_arma(xi, *orders)
+            box[0] = noise_model
+            prev = res.x
+            res = least_squares(fun, prev, jac=jac, bounds=(lo, hi), method="trf",
+                                x_scale="jac", ftol=1e-12, xtol=1e-12, gtol=1e-12,
+                                max_nfev=max_nfev)  # fmt: skip
+            nfev += int(res.nfev)
+            Jw = res.jac
+            std = np.sqrt(np.maximum(np.diag(_gauss_newton(Jw, res.fun)[0]), 1e-300))
+            if np.max(np.abs(res.x - prev) / std) <= BJ_TOL:
+                break
     x = res.x
     notes: list[str] = []
     if not model.stable(x):  # pragma: no cover - the penalty keeps iterates stable
         raise IdentifiabilityError(f"{method} ended at an unstable model")
-    r = res.fun  # and res.jac: both at res.x (loss "linear": the Jacobian is not modified)
-    cov, sigma2, cond, ar = _gauss_newton(res.jac, r, uniform=grid.rows is None)
+    # res.fun and res.jac: both at res.x (loss "linear": the Jacobian is not modified);
+    # whitened by the noise model when there is one — the residuals reported are y − ŷ
+    cov, sigma2, cond, ar = _gauss_newton(res.jac, res.fun, uniform=grid.rows is None)
+    r = res.fun if noise_model is None else y - grid.at_samples(model.output(x))
     if not np.isfinite(cond) or cond > 1e14:
         raise IdentifiabilityError(
             f"the {method} Jacobian is singular (condition number {cond:.3g}): the data do not "
@@ -373,9 +419,15 @@ def output_error(
     converged = res.status > 0
     if ar is not None:
         notes.append(covariance_note(method, ar))
+    covariance = "white" if ar is None else f"coloured {ar.label}"
+    if noise_model is not None and noise_model.order != (0, 0):
+        covariance = f"noise model {noise_model.label}" + (
+            "" if ar is None else f", coloured {ar.label} left"
+        )
+        sigma2 = float(r @ r / (N - p))  # the output error's, as without a noise model
     if not converged:
         notes.append(
-            f"{method} did not converge in {res.nfev} evaluations; the estimate is the last "
+            f"{method} did not converge in {nfev} evaluations; the estimate is the last "
             "iterate — try a better start (srivc), a richer input or lower n/m"
         )
     *_, alpha = model.split(x)
@@ -395,12 +447,12 @@ def output_error(
         r,
         cond,
         ic=ic,
-        n_iter=int(res.nfev),
+        n_iter=nfev,
         converged=converged,
         notes=tuple(notes),
         delays=model.delays(x),
-        covariance="white" if ar is None else f"coloured {ar.label}",
-        noise=ar,
+        covariance=covariance,
+        noise=noise_model if noise_model is not None else ar,
     )
 
 

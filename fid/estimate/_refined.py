@@ -13,9 +13,11 @@ The filters are the exact Mittag-Leffler ones used everywhere else (u held or li
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
-from ..errors import IdentifiabilityError
+from ..errors import IdentifiabilityError, SpecError
 from ..fractional import FilterBank, free_response_columns, stability_margin
 from ..types import Estimate, Grid, ModelStructure
 from ._common import (
@@ -27,7 +29,16 @@ from ._common import (
     model_estimate,
 )
 from ._levels import check_levels, level_inputs, level_names, only_first, start_levels
-from ._noise import coloured_covariance, covariance_note
+from ._noise import (
+    NOISE_SELECT,
+    coloured_covariance,
+    covariance_note,
+    fit_arma,
+    noise_orders,
+    noise_text,
+    select_arma,
+    whiten,
+)
 
 __all__ = ["model_names", "srivc", "stabilise"]
 
@@ -140,6 +151,7 @@ def srivc(
     tol: float = 1e-9,
     max_iter: int = 30,
     method: str = "srivc",
+    noise="white",
 ) -> Estimate:
     """SRIVC from the start (a0, b0[, x0_start]), typically the ``ls`` estimate.
 
@@ -182,6 +194,13 @@ def srivc(
         Largest number of iterations.
     method : str, optional
         The name the estimate carries (and its messages use).
+    noise : str or (int, int), optional
+        ``white`` (SRIVC), or a discrete ARMA noise model at the samples, refined with the
+        plant (RIVC: every iteration fits it to the output error and whitens the prefiltered
+        equation by D̂/Ĉ): ``auto`` (p ≤ 4, q ≤ 2 by BIC) or the orders (p, q). Needs uniform
+        sampling. With ``grid.instruments`` (a closed-loop log's reference shares, see
+        :class:`~fid.types.Grid`) the instruments are built from them instead of u: the
+        closed-loop SRIVC/RIVC.
 
     Returns
     -------
@@ -204,6 +223,18 @@ def srivc(
         )
     y = np.asarray(grid.y)
     ms = structure.ms
+    orders = noise_orders(noise)
+    if orders != "white" and grid.rows is not None:
+        raise SpecError(
+            f"{method}: a noise model (--noise {noise_text(noise)}) needs uniform sampling; "
+            "this log is not (resample it: --resample DT for an MCAP log)"
+        )
+    noise = None  # the fitted noise model (RIVC), None while white
+    settled = False  # --noise auto: the orders chosen for good
+    # closed loop with a reference: the regressors from u and y as always, the instruments
+    # from r's share of each input û_i and the model's response x̂ to it — the closed-loop
+    # SRIVC/RIVC (Gilson & Van den Hof 2005): uncorrelated with the noise u carries back
+    shares = grid.instruments
     if grid.n_inputs != len(ms):
         raise IdentifiabilityError(
             f"{method}: the model has {len(ms)} inputs and the data {grid.n_inputs}"
@@ -244,7 +275,9 @@ def srivc(
         # λ^{n-1} … λ^0. With rest levels, the data less the current levels: the level
         # columns then carry only the correction (exact either way)
         fus: list[np.ndarray] = []
-        x_hat = np.zeros(grid.n_grid)
+        zus: list[np.ndarray] = []  # the instruments' input columns: from û_i with a reference
+        x_u = np.zeros(grid.n_grid)  # the model's output from u (the output error's)
+        x_hat = np.zeros(grid.n_grid)  # from û with a reference (the instruments'), else x_u
         u_first = None
         for i, (ui, how, mi) in enumerate(zip(grid.inputs, grid.intersamples, ms, strict=True)):
             cols = list(range(n + 1 - mi, n + 1)) + [n + 1 + i]
@@ -252,9 +285,17 @@ def srivc(
                 ui - u0_hats[i] if flags_in[i] else ui, how, cols, delay=grid.delays[i]
             )
             fus.append(fu[:, :mi])
-            x_hat = x_hat + fu[:, mi]
+            x_u = x_u + fu[:, mi]
             if i == 0:
                 u_first = fu[:, mi - 1]  # u/Â: a step test's u columns are U·s^{kα−1}/Â
+            if shares is not None:  # closed loop: instruments from r's share of u_i only
+                si = shares[i]
+                fz = bank.apply(si - u0_hats[i] if flags_in[i] else si, how, cols,
+                                delay=grid.delays[i])  # fmt: skip
+                zus.append(fz[:, :mi])
+                x_hat = x_hat + fz[:, mi]
+        if shares is None:
+            zus, x_hat = fus, x_u
         bank.release_spectra("zoh")  # the held inputs done: one set of kernel FFTs at a time
         y_in = y - y0_hat if y0 else y
         fy = bank.apply(y_in, "foh", slice(0, n + 1))
@@ -262,7 +303,9 @@ def srivc(
         if ic or levels:
             cols_ic = free_response_columns(bank.poles, alpha, grid.dt, grid.n_grid, n)
             if ic:
-                x_hat = x_hat + cols_ic @ x0
+                free = cols_ic @ x0
+                x_hat = x_hat + free
+                x_u = x_u + free if shares is not None else x_hat
         basis, keep, U = None, [], None
         delayed_u0 = u0 and not ic and grid.delays[0] > 0
         y0_only = y0 and not (u0 or ic) and not general
@@ -302,7 +345,7 @@ def srivc(
         del bank  # its kernel FFTs: freed before the solve's (N, p) arrays
         z = fy[:, 0]
         phi_cols = [-fy[:, 1 : n + 1], *fus]
-        z_cols = [-fx, *fus]
+        z_cols = [-fx, *zus]
         if basis is not None:
             phi_cols.append(basis[:, keep])
             z_cols.append(basis[:, keep])
@@ -313,19 +356,35 @@ def srivc(
         del phi_cols, z_cols  # they hold -fy, -fx and views of fu
         if grid.rows is not None:
             Phi, Z, z = Phi[grid.rows], Z[grid.rows], z[grid.rows]
+        if orders != "white":
+            # RIVC: the current model's output error → its ARMA model → D̂/Ĉ on every column
+            # (the equation z = Φθ + v filtered exactly, the instruments alike); BIC picks
+            # the orders until two iterations (from the NOISE_SELECT-th on) agree on them
+            xi = y_in - x_u
+            if orders == "auto" and not settled:
+                previous = None if noise is None else noise.order
+                noise = select_arma(xi)
+                settled = it >= NOISE_SELECT and noise.order == previous
+            elif orders == "auto":
+                noise = fit_arma(xi, *noise.order, chosen="bic")
+            else:
+                noise = fit_arma(xi, *orders)
+            Phi, Z, z = whiten(noise, Phi), whiten(noise, Z), whiten(noise, z)
         theta, cond = _iv_solve(Phi, Z, z, method)
         resid = z - Phi @ theta
         sigma2 = float(resid @ resid / (N - Phi.shape[1]))  # the columns solved for
         cov = _iv_cov(Z, sigma2)
         theta_raw = theta
+        to_physical: Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
         if one_column:  # [a; b; (Δy0); (Δu0 …)] → [a; b; (y0); (u0 …)]
             at = np.array(([y0_hat] if y0 else []) + [u0_hats[i] for i in which])
 
-            def to_physical(th, cv, at=at):
+            def shifted(th, cv, at=at):
                 th = th.copy()
                 th[nb + n :] += at
                 return th, cv
 
+            to_physical = shifted
         elif levels:  # [a; b; c] → [a; b; (x0); (y0); (u0)]
             m = ms[0]
 
@@ -337,13 +396,16 @@ def srivc(
                        [at[1] + uu] if u0 else []]  # fmt: skip
                 return np.concatenate([np.asarray(v, dtype=float) for v in out])
 
-            def to_physical(th, cv, physical=physical):
+            def mapped(th, cv, physical=physical):
                 return delta_method(physical, th, cv)
 
+            to_physical = mapped
         else:
 
-            def to_physical(th, cv):
+            def unchanged(th, cv):
                 return th, cv
+
+            to_physical = unchanged
 
         theta, cov = to_physical(theta_raw, cov)
         step = float(np.linalg.norm(theta - theta_prev) / max(float(np.linalg.norm(theta)), 1e-300))
@@ -375,12 +437,18 @@ def srivc(
             "the estimate is the last iterate — try a richer input, a longer record or lower n/m"
         )
     # residuals the whiteness test rejects: the sandwich over their AR model, mapped as θ was
-    covariance, noise = "white", None
+    # (with a noise model: of the whitened residuals, which it should have made white)
+    covariance = "white" if noise is None or noise.order == (0, 0) else f"noise model {noise.label}"
     cov_c, ar = coloured_covariance(Phi, Z, resid, uniform=grid.rows is None)
     if cov_c is not None and ar is not None:
         _, cov = to_physical(theta_raw, cov_c)
-        covariance, noise = f"coloured {ar.label}", ar
+        if noise is None:
+            covariance, noise = f"coloured {ar.label}", ar
+        else:
+            covariance += f", coloured {ar.label} left"
         notes.append(covariance_note(method, ar))
+    if shares is not None and grid.instruments_note:
+        notes.append(f"{method}: {grid.instruments_note}")
     return model_estimate(
         method,
         structure,

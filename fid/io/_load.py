@@ -9,7 +9,7 @@ from ..types import Signals
 from ._mcap import load_mcap
 from ._signals import load_table
 
-__all__ = ["MCAP_OPTIONS", "TABLE_OPTIONS", "load"]
+__all__ = ["MCAP_OPTIONS", "TABLE_OPTIONS", "load", "with_reference"]
 
 #: the selection options of each kind of log, with the flag that sets them in ``fid fit``
 MCAP_OPTIONS = {
@@ -37,6 +37,7 @@ def load(
     resample: float | None = None,
     recover: bool | None = None,
     drop_nonfinite: bool = False,
+    r: str | None = None,
 ) -> Signals:
     """Load a log's input and output, whatever its format (like mcap's ``make_reader``).
 
@@ -67,6 +68,10 @@ def load(
         MCAP: use what can be read of a truncated or corrupt file.
     drop_nonfinite : bool
         Skip samples holding NaN/inf instead of refusing them.
+    r : str, optional
+        A closed-loop log's reference (set-point): a table column, or an MCAP signal
+        ``TOPIC[:FIELD]`` (aligned to y's stamps as an input is). It is read as one more
+        input and returned as ``Signals.reference`` (its name ``names["r"]``).
 
     Returns
     -------
@@ -91,6 +96,16 @@ def load(
     if recover is False:  # the default, whatever the kind of log
         recover = None
     given = {k: v for k, v in locals().items() if v is not None}
+    if r is not None:  # the reference: read as a last input, then set apart
+        given = {k: v for k, v in given.items() if k not in ("path", "r")}
+        if path.suffix.lower() == ".mcap":
+            us = [u] if isinstance(u, str) else list(u or [])
+            given["u"] = [*us, r] if us else None
+        else:
+            given["u_col"] = [*_columns(u_col or "u"), r]
+        if given.get("u") is None:
+            given.pop("u", None)
+        return with_reference(load(path, **given))
     if path.suffix.lower() == ".mcap":
         missing = [MCAP_OPTIONS[k] for k in ("u", "y") if k not in given]
         if missing:
@@ -125,4 +140,47 @@ def load(
         y_col=y_col or "y",
         drop_nonfinite=drop_nonfinite,
         dt=dt,
+    )
+
+
+def _columns(u_col) -> list[str]:
+    """The input columns of ``u_col`` (``"a,b"`` or a list)."""
+    from ._signals import input_columns
+
+    return list(input_columns(u_col, "--u-col"))
+
+
+def with_reference(s: Signals) -> Signals:
+    """A log read with its reference as a last input, that input set apart (``load(…, r=…)``).
+
+    Parameters
+    ----------
+    s : Signals
+        The log, its last input the reference.
+
+    Returns
+    -------
+    Signals
+        The inputs before it, ``reference`` the last one and ``names["r"]`` its name (for an
+        MCAP log its topic and field under ``selection["r"]``).
+    """
+    from dataclasses import replace
+
+    *ins, ref = s.inputs
+    *names, r_name = s.input_names
+    selection = dict(s.source.selection)
+    if "inputs" in selection:  # MCAP: the reference's topic and field under "r"
+        *sel, selection["r"] = selection["inputs"]
+        if len(sel) > 1:
+            selection["inputs"] = sel
+        else:
+            selection.pop("inputs")
+    names_d = dict(s.names) | {"u": names[0], "r": r_name}
+    return replace(
+        s,
+        inputs=tuple(ins),
+        input_names=tuple(names),
+        names=names_d,
+        reference=ref,
+        source=replace(s.source, selection=selection),
     )

@@ -259,8 +259,14 @@ def _residual_test(est: Estimate, sc: Score, plan: RunPlan):
         e, uu = y - sc.y_hat, u
     # one input: "u"; several: the first one's name (the test's u is the first input)
     name = plan.signals.input_names[0] if plan.signals.n_inputs > 1 else "u"
+    label = None
+    if est.noise is not None and est.covariance.startswith("noise model"):
+        from ..estimate import whiten  # a noise model's innovations are what must be white
+
+        e, label = whiten(est.noise, np.asarray(e, dtype=float)), est.noise.label
+    ref = plan.signals.reference is not None
     try:
-        test = residual_test(e, uu, input_name=name)
+        test = residual_test(e, uu, input_name=name, noise=label, reference=ref)
     except FidError as exc:
         return None, [f"{est.method}: no residual test — {exc}"]
     notes = []

@@ -8,6 +8,7 @@ from ..errors import DataError
 from ..fractional import INTERSAMPLE, FilterBank, free_response_columns, powers
 from ..inputs import per_input
 from ..types import Filtered, FilterSpec, Grid, ModelStructure, Signals, handover
+from ._reference import reference_projection
 from ._spec import check_filter, default_omega
 
 __all__ = ["describe_grid", "make_grid", "prefilter", "resolve_filter"]
@@ -229,8 +230,10 @@ def make_grid(signals: Signals, intersample: str = "zoh") -> Grid:
     """
     y = np.asarray(signals.y)
     hows = per_input(intersample, signals.n_inputs)
+    shares, note = _shares_of_reference(signals)
     if signals.dt is not None:
-        return Grid(signals.dt, signals.inputs, y, hows)
+        return Grid(signals.dt, signals.inputs, y, hows, instruments=shares,
+                    instruments_note=note)  # fmt: skip
     t = np.asarray(signals.t) - signals.t[0]
     d = np.diff(t)
     h = float(np.median(d)) / GRID_OVERSAMPLE
@@ -257,9 +260,30 @@ def make_grid(signals: Signals, intersample: str = "zoh") -> Grid:
         return np.interp(g, rows, v)
 
     ins = tuple(on_grid(v, how) for v, how in zip(signals.inputs, hows, strict=True))
+    if shares is not None:
+        shares = tuple(on_grid(v, how) for v, how in zip(shares, hows, strict=True))
     yg = np.interp(g, rows, y)
     shift = float(np.max(np.abs(rows * h - t)))
-    return Grid(h, ins, yg, hows, rows, shift)
+    return Grid(h, ins, yg, hows, rows, shift, instruments=shares, instruments_note=note)
+
+
+def _shares_of_reference(signals: Signals) -> tuple[tuple[np.ndarray, ...] | None, str | None]:
+    """Every input's share from the reference r (at the samples) and how it was fitted; (None,
+    None) without a reference."""
+    r = signals.reference
+    if r is None:
+        return None, None
+    if np.all(r == r[0]):
+        raise DataError(
+            f"the reference {signals.names.get('r')!r} is constant: it cannot make instruments "
+            "(a closed-loop fit needs the set-point to move)"
+        )
+    fits = [reference_projection(u, r) for u in signals.inputs]
+    names = signals.input_names if signals.n_inputs > 1 else ("u",)
+    note = "instruments from r: " + "; ".join(
+        f"{name} by {f.label}" for name, f in zip(names, fits, strict=True)
+    )
+    return tuple(f.u_hat for f in fits), note
 
 
 def describe_grid(signals: Signals, grid: Grid) -> str | None:

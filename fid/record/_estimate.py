@@ -53,6 +53,8 @@ class ResidualTestRecord(Record):
     feedback_lag: int | None = None
     feedback_peak: Num = None
     feedback_ratio: Num = None
+    noise: str | None = None
+    reference: bool | None = None
     passed: bool | None = None
     summary: str | None = None
 

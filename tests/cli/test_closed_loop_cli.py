@@ -40,3 +40,59 @@ def test_an_open_loop_log_of_the_same_plant_gets_no_such_advice(fid, tmp_path):
     for m in ("srivc", "oe"):
         t = doc["estimates"][m]["residual_test"]
         assert t["feedback"] is False and "closed-loop" not in t["summary"]
+
+
+@pytest.mark.closed_loop
+def test_fit_with_the_reference_and_a_noise_model(fid, tmp_path):
+    # --r r --noise auto on a coloured closed-loop log: the instruments from r, an AR(1)
+    # noise model, innovations white, and the advice that knows r was given
+    write(case(6000, seed=4, noise="coloured", loop=True), tmp_path / "cl.csv")
+    r = fid("fit", tmp_path / "cl.csv", "-o", tmp_path / "run", "--method", "srivc,oe",
+            "--r", "r", "--noise", "auto", *FIXED)  # fmt: skip
+    assert r.rc == 0, r.err
+    doc = json.loads((tmp_path / "run" / "fit.json").read_text())
+    assert doc["input"]["columns"] == {"t": "t", "u": "u", "y": "y", "r": "r"}
+    for m in ("srivc", "oe"):
+        e = doc["estimates"][m]
+        assert e["covariance"] == "noise model AR(1)" and e["noise"]["model"] == "AR(1)"
+        assert e["noise"]["ar"][0] == 1.0 and e["noise"]["chosen"] == "bic"
+        t = e["residual_test"]
+        assert t["noise"] == "AR(1)" and t["reference"] is True and t["white"] is True
+        assert t["summary"].startswith("innovations (AR(1) noise model) white")
+    assert any("instruments from r" in n for n in doc["estimates"]["srivc"]["notes"])
+
+
+@pytest.mark.closed_loop
+def test_the_reference_from_an_mcap_log(fid, tmp_path):
+    from tests.io.mcap_files import json_log
+
+    c = case(3000, seed=5, noise="white", loop=True)
+    t = (1e9 * c.t).astype(np.int64)
+    topics = {k: (t, [{"data": float(v)} for v in x]) for k, x in
+              (("/cmd", c.u), ("/pos", c.y), ("/setpoint", c.r))}  # fmt: skip
+    log = json_log(tmp_path / "cl.mcap", topics)
+    r = fid("fit", log, "-o", tmp_path / "run", "--u", "/cmd", "--y", "/pos", "--r",
+            "/setpoint", "--method", "srivc", *FIXED)  # fmt: skip
+    assert r.rc == 0, r.err
+    doc = json.loads((tmp_path / "run" / "fit.json").read_text())
+    sel = doc["input"]["selection"]
+    assert sel["u"]["topic"] == "/cmd" and sel["r"]["topic"] == "/setpoint"
+    assert "inputs" not in sel  # one input: the reference is not one of them
+    assert doc["input"]["columns"]["r"] == "/setpoint:data"
+
+
+# exit codes: 3 a setting that cannot be, 4 data that are not what was asked for
+BAD = [
+    (("--r", "nope"), 4, ("'nope'", "found: t, r, u, y")),
+    (("--noise", "pink"), 3, ("noise must be white, auto, arma:P,Q",)),
+    (("--noise", "auto", "--method", "ls"), 3, ("noise is a setting of srivc and oe, none",)),
+    (("--r", "r", "--method", "ls,rls"), 3, ("r is a setting of srivc and oe, none of",)),
+]
+
+
+@pytest.mark.parametrize(("args", "code", "needles"), BAD)
+def test_bad_reference_and_noise_settings_are_one_line_errors(fid, tmp_path, args, code, needles):
+    write(case(1000, seed=0, noise="white", loop=False), tmp_path / "ol.csv")
+    fixed = [a for a in FIXED if a != "--quiet"]
+    r = fid("fit", tmp_path / "ol.csv", "-o", tmp_path / "run", *fixed, *args)
+    r.assert_clean_error(code, *needles)

@@ -179,11 +179,12 @@ def test_to_dict_is_plain_json():
         "white", "cross_lags", "cross", "cross_bound", "cross_outside", "max_allowed_cross",
         "independent", "passed", "summary", "auto_peak_bound", "cross_peak_bound",
         "start_ratio", "start_transient", "input", "feedback", "feedback_lag", "feedback_peak",
-        "feedback_ratio",
+        "feedback_ratio", "noise", "reference",
     }  # fmt: skip
     assert d["input"] == "u" and "independent of u" in d["summary"]
-    scalars = [v for v in d.values() if not isinstance(v, list)]
+    scalars = [v for v in d.values() if not isinstance(v, list) and v is not None]
     assert all(type(v) in (int, float, bool, str) for v in scalars)
+    assert d["noise"] is None  # the output error itself, no noise model
     assert all(type(v) is float for v in d["auto"] + d["cross"])
     assert all(type(v) is int for v in d["cross_lags"])
     assert (len(d["auto"]), len(d["cross"])) == (11, 21)
