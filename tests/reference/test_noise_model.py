@@ -3,7 +3,7 @@
 Held-out cases from the exact generator (tests/reference/closed_loop.py): G(s) = 2/(s^1.2 +
 1.5 s^0.6 + 1), N = 10000, 25 dB, noise white through 0.5/(s + 0.5). The yardstick is the
 Cramér–Rao bound of the true Box–Jenkins model (benchmarks/accuracy_noise.py computes it per
-seed): on these cases 4.6/2.4/2.5 % of a1/a2/b1 in open loop and 4.0/2.1/2.2 % closed. The
+seed): on these cases 4.55/2.34/2.50 % of a1/a2/b1 in open loop and 4.11/2.10/2.20 % closed. The
 20-seed Monte Carlo of every method is ``make bench-accuracy``; these are fixed-seed cut-downs.
 """
 
@@ -19,7 +19,7 @@ from tests.reference.closed_loop import TRUTH, case
 ST = ModelStructure(0.6, 2, 1)
 F = FilterSpec("svf", coefficients=(2.0, 1.0))
 #: the Cramér–Rao bound's standard deviation of a1, a2, b1 in % (measured, see above)
-CRB_OPEN, CRB_CLOSED = np.array([4.6, 2.4, 2.5]), np.array([4.0, 2.1, 2.2])
+CRB_OPEN, CRB_CLOSED = np.array([4.55, 2.34, 2.50]), np.array([4.11, 2.10, 2.20])
 
 
 def grid_of(c, reference=False):
@@ -47,7 +47,7 @@ def open_loop():
 
 def test_rivc_and_box_jenkins_reach_the_cramer_rao_bound(open_loop):
     # 12 seeds: rms within 1.5× the CRB (the rms of 12 draws is itself ±20 %; measured
-    # 0.93–1.0× it over 20 seeds, srivc without a noise model 1.3–1.5×), coverage ≥ 10 of 12
+    # 0.92–1.05× it over 20 seeds, srivc without a noise model 1.3–1.5×), coverage ≥ 10 of 12
     # (an exact 95 % interval: P ≥ 0.98); the fitted noise model is the true AR(1)
     rivc = [srivc(g, ST, *(lambda e: (e.a, e.b))(start(g)), noise="auto") for g in open_loop]
     assert all(e.covariance == "noise model AR(1)" for e in rivc)
@@ -67,7 +67,7 @@ def test_rivc_and_box_jenkins_reach_the_cramer_rao_bound(open_loop):
 def test_closed_loop_with_the_reference_and_a_noise_model():
     # closed loop, coloured: srivc with instruments from r and RIVC's noise model. 12 seeds,
     # rms within 1.5× the CRB and coverage ≥ 10 of 12 (measured over 20 seeds: rms
-    # 3.9/2.2/2.2 %, the CRB 4.0/2.1/2.2; coverage 95–100 %)
+    # 4.30/1.94/2.35 %, the CRB 4.11/2.10/2.20; coverage 95–100 %)
     ests = []
     for s in range(12):
         g = grid_of(case(10_000, s, noise="coloured", loop=True), reference=True)
