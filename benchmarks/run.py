@@ -101,6 +101,69 @@ def _paper_grid(N, noise_std=0.01):
     return make_grid(_paper_signals(N, noise_std), "zoh")
 
 
+@section("noise")
+def bench_noise(quick):
+    """Coloured noise: srivc and oe with white noise (the sandwich covariance on coloured
+    residuals), RIVC and Box–Jenkins (--noise auto), against plain srivc in the same run."""
+    from scipy.signal import lfilter
+
+    from fid.estimate import least_squares, output_error, srivc
+    from fid.prefilter import make_grid, prefilter
+    from fid.types import FilterSpec, ModelStructure, Signals
+
+    st = ModelStructure(0.6, 2, 2)
+    spec = FilterSpec("svf", coefficients=(4.0, 4.0))
+    rows = []
+    for N in [10**4, 10**5] if quick else [10**4, 10**5, 10**6]:
+        clean = _paper_signals(N, noise_std=0.0)
+        rng = np.random.default_rng(0)
+        a = np.exp(-0.5 * 0.01)  # white through 0.5/(s + 0.5), ~25 dB
+        v = lfilter([1 - a], [1, -a], rng.standard_normal(N))
+        v *= np.std(clean.y) / np.std(v) / 10**1.25
+        sig = Signals(clean.t, clean.u, clean.y + v, clean.names, clean.source, 0.01)
+        g = make_grid(sig, "zoh")
+        white = make_grid(_paper_signals(N), "zoh")  # white noise: no sandwich
+        reps = 3 if N <= 10**5 else 1
+        ls = least_squares(prefilter(g, st, spec))
+        lw = least_squares(prefilter(white, st, spec))
+        box: dict = {}
+
+        def fits(box=box, g=g, white=white, ls=ls, lw=lw):
+            return {
+                "w": lambda: box.update(w=srivc(white, st, lw.a, lw.b)),
+                "c": lambda: box.update(c=srivc(g, st, ls.a, ls.b)),
+                "r": lambda: box.update(r=srivc(g, st, ls.a, ls.b, noise="auto")),
+                "oe": lambda: output_error(g, st, box["c"].a, box["c"].b),
+                "bj": lambda: output_error(g, st, box["r"].a, box["r"].b, noise="auto"),
+            }
+
+        t_w, t_c, t_r, t_oe, t_bj = (median_time(f, reps) for f in fits().values())
+        rows.append([
+            f"{N:.0e}", fmt_s(t_w), fmt_s(t_c), f"{t_c / t_w:.2f}", box["c"].covariance,
+            fmt_s(t_r), f"{t_r / t_w:.1f}", box["r"].covariance, fmt_s(t_oe), fmt_s(t_bj),
+            f"{t_bj / t_oe:.1f}",
+        ])  # fmt: skip
+    table(
+        "coloured noise (paper plant, white through 0.5/(s+0.5) at 25 dB): srivc on white noise "
+        "(the baseline), srivc on coloured (whiteness test + AR sandwich), RIVC and BJ "
+        "(--noise auto)",
+        [
+            "N",
+            "srivc white",
+            "srivc coloured",
+            "x",
+            "its covariance",
+            "RIVC",
+            "x srivc",
+            "RIVC covariance",
+            "oe",
+            "BJ",
+            "x oe",
+        ],
+        rows,
+    )
+
+
 @section("simulate")
 def bench_simulate(quick):
     """Exact simulation (ML kernels + FFT) vs full-memory Grünwald–Letnikov, the paper's plant."""

@@ -35,6 +35,7 @@ from ..types import NoiseModel
 __all__ = [
     "AR_MAX",
     "NOISE_SELECT",
+    "NOISE_STEP",
     "WHITE",
     "colour_of",
     "noise_orders",
@@ -176,9 +177,36 @@ def _skip(N: int, p: int, q: int) -> int:
     return min(max(p, q) * 5 + 10, N // 10)
 
 
-def _pem(x: np.ndarray, p: int, q: int, skip: int | None = None) -> _Fit:
-    """ARMA(p, q) by Hannan–Rissanen, refined by minimising Σ_{t ≥ skip} (D/C x)² (prediction
-    error); σ_e² over the same samples, so that fits of other orders compare on them."""
+def _long_ar_innovations(x: np.ndarray, p: int, q: int) -> tuple[np.ndarray, int]:
+    """Hannan–Rissanen's first stage: the innovations of a long AR model (Burg), and its order."""
+    from scipy.signal import lfilter
+
+    L = min(max(p + q + 10, 30), x.size // 10)
+    return lfilter(_burg(x, L)[-1][0], [1.0], x), L
+
+
+def _hannan_rissanen(x: np.ndarray, p: int, q: int, e_long: np.ndarray, L: int):
+    """(D, C) of ARMA(p, q) by Hannan–Rissanen's second stage: x_t on its own past and the long
+    AR model's past innovations, by least squares (for q = 0 the conditional ML itself)."""
+    N = x.size
+    k0 = L + max(p, q) if q else p
+    cols = [-x[k0 - i : N - i] for i in range(1, p + 1)]
+    cols += [e_long[k0 - j : N - j] for j in range(1, q + 1)]
+    th = np.linalg.lstsq(np.column_stack(cols), x[k0:], rcond=None)[0]
+    return _stable(np.concatenate([[1.0], th[:p]])), _stable(np.concatenate([[1.0], th[p:]]))
+
+
+def _innovation_variance(x: np.ndarray, d: np.ndarray, c: np.ndarray, skip: int) -> float:
+    from scipy.signal import lfilter
+
+    w = lfilter(d, c, x)[skip:]
+    return float(w @ w / w.size)
+
+
+def _pem(x: np.ndarray, p: int, q: int, skip: int | None = None, start=None) -> _Fit:
+    """ARMA(p, q) by Hannan–Rissanen (or from ``start`` = (D, C)), an MA part refined by
+    minimising Σ_{t ≥ skip} (D/C x)² (prediction error); σ_e² over the same samples, so that
+    fits of other orders compare on them. An AR model (q = 0) is the least-squares fit itself."""
     from scipy.optimize import least_squares
     from scipy.signal import lfilter
 
@@ -186,16 +214,12 @@ def _pem(x: np.ndarray, p: int, q: int, skip: int | None = None) -> _Fit:
     skip = _skip(N, p, q) if skip is None else skip
     if p == 0 and q == 0:
         return _Fit(np.array([1.0]), np.array([1.0]), float(x[skip:] @ x[skip:] / (N - skip)))
-    L = min(max(p + q + 10, 30), N // 10)
-    d_long = _burg(x, L)[-1][0]
-    e_long = lfilter(d_long, [1.0], x)
-    k0 = L + max(p, q)
-    cols = [-x[k0 - i : N - i] for i in range(1, p + 1)]
-    cols += [e_long[k0 - j : N - j] for j in range(1, q + 1)]
-    A = np.column_stack(cols)
-    th = np.linalg.lstsq(A, x[k0:], rcond=None)[0]
-    d0 = _stable(np.concatenate([[1.0], th[:p]]))
-    c0 = _stable(np.concatenate([[1.0], th[p:]]))
+    if start is None:
+        e_long, L = _long_ar_innovations(x, p, q) if q else (x, 0)
+        start = _hannan_rissanen(x, p, q, e_long, L)
+    d0, c0 = start
+    if q == 0:
+        return _Fit(d0, c0, _innovation_variance(x, d0, c0, skip))
 
     def resid(v):
         d, c = np.concatenate([[1.0], v[:p]]), np.concatenate([[1.0], v[p:]])
@@ -204,26 +228,31 @@ def _pem(x: np.ndarray, p: int, q: int, skip: int | None = None) -> _Fit:
         return lfilter(d, c, x)[skip:]
 
     v0 = np.concatenate([d0[1:], c0[1:]])
-    sol = least_squares(resid, v0, method="lm", xtol=1e-10, ftol=1e-10, max_nfev=200)
+    sol = least_squares(resid, v0, method="lm", xtol=1e-8, ftol=1e-10, max_nfev=PEM_MAX_NFEV)
     d = _stable(np.concatenate([[1.0], sol.x[:p]]))
     c = _stable(np.concatenate([[1.0], sol.x[p:]]))
-    w = lfilter(d, c, x)[skip:]
-    return _Fit(d, c, float(w @ w / w.size))
+    return _Fit(d, c, _innovation_variance(x, d, c, skip))
 
 
-def fit_arma(e, p: int, q: int, *, chosen: str = "given") -> NoiseModel:
+def fit_arma(e, p: int, q: int, *, chosen: str = "given", start=None) -> NoiseModel:
     """ARMA(p, q) of the residuals ``e`` (see the module docstring); ``chosen`` says how the
-    orders were (``given``, or ``bic`` where an earlier selection picked them)."""
+    orders were (``given``, or ``bic`` where an earlier selection picked them); ``start`` an
+    earlier model of these orders to refine from (RIVC's previous iteration) instead of
+    Hannan–Rissanen's."""
     x = np.asarray(e, dtype=float)
     x = x - x.mean()
-    f = _pem(x, int(p), int(q))
+    if start is not None and start.order != (int(p), int(q)):
+        start = None
+    f = _pem(x, int(p), int(q), start=None if start is None else (start.d, start.c))
     return NoiseModel(d=f.d, c=f.c, sigma2=f.sigma2, chosen=chosen)
 
 
 #: the ARMA orders ``--noise auto`` tries: p ≤ P_MAX, q ≤ Q_MAX; RIVC picks them again each
-#: iteration until two in a row from the NOISE_SELECT-th on agree, then keeps them (the
-#: coefficients refitted every iteration)
-P_MAX, Q_MAX, NOISE_SELECT = 4, 2, 2
+#: iteration until two in a row from the NOISE_SELECT-th on agree, with θ's last relative step
+#: below NOISE_STEP, then keeps them (the coefficients refitted every iteration)
+P_MAX, Q_MAX, NOISE_SELECT, NOISE_STEP = 4, 2, 2, 1e-3
+#: the prediction-error refinement's most evaluations of the innovations (one lfilter pass each)
+PEM_MAX_NFEV = 100
 #: the largest orders ``--noise arma:P,Q`` takes
 ORDER_MAX = 10
 
@@ -289,23 +318,38 @@ def noise_text(noise) -> str:
     return o if isinstance(o, str) else f"arma:{o[0]},{o[1]}"
 
 
-def select_arma(e, *, p_max: int = P_MAX, q_max: int = Q_MAX) -> NoiseModel:
-    """The ARMA(p, q), p ≤ ``p_max``, q ≤ ``q_max``, of least BIC on the residuals ``e``."""
+def select_arma(e, *, p_max: int = P_MAX, q_max: int = Q_MAX, refine: bool = True) -> NoiseModel:
+    """The ARMA(p, q), p ≤ ``p_max``, q ≤ ``q_max``, of least BIC on the residuals ``e``.
+
+    Every order is fitted by Hannan–Rissanen's two regressions (one long AR model for all) and
+    judged by BIC on the same innovations; only the chosen one is refined by prediction error
+    (an ARMA's HR estimate is consistent, so the choice rarely differs, at 1/(p+1)(q+1) of the
+    cost), and not at all with ``refine`` False (RIVC's first iterations, whose output error
+    still carries the model's error)."""
     x = np.asarray(e, dtype=float)
     x = x - x.mean()
     N = x.size
     skip = _skip(N, p_max, q_max)  # every order judged on the same innovations
+    e_long, L = _long_ar_innovations(x, p_max, q_max)
     best, best_bic = None, np.inf
     for p in range(p_max + 1):
         for q in range(q_max + 1):
             if p + q >= N // 20:
                 continue
-            f = _pem(x, p, q, skip)
-            if not f.sigma2 > 0:
+            if p == q == 0:
+                d, c = np.array([1.0]), np.array([1.0])
+            else:
+                d, c = _hannan_rissanen(x, p, q, e_long if q else x, L if q else 0)
+            s2 = _innovation_variance(x, d, c, skip)
+            if not s2 > 0:
                 continue
-            bic = (N - skip) * math.log(f.sigma2) + (p + q) * math.log(N - skip)
+            bic = (N - skip) * math.log(s2) + (p + q) * math.log(N - skip)
             if bic < best_bic:
-                best, best_bic = f, bic
+                best, best_bic = (p, q, d, c), bic
     if best is None:
         return WHITE
-    return NoiseModel(d=best.d, c=best.c, sigma2=best.sigma2, chosen="bic")
+    p, q, d, c = best
+    if not refine:
+        return NoiseModel(d=d, c=c, sigma2=_innovation_variance(x, d, c, skip), chosen="bic")
+    f = _pem(x, p, q, skip, start=(d, c))
+    return NoiseModel(d=f.d, c=f.c, sigma2=f.sigma2, chosen="bic")

@@ -31,6 +31,7 @@ from ._common import (
 from ._levels import check_levels, level_inputs, level_names, only_first, start_levels
 from ._noise import (
     NOISE_SELECT,
+    NOISE_STEP,
     coloured_covariance,
     covariance_note,
     fit_arma,
@@ -360,15 +361,17 @@ def srivc(
             # RIVC: the current model's output error → its ARMA model → D̂/Ĉ on every column
             # (the equation z = Φθ + v filtered exactly, the instruments alike); BIC picks
             # the orders until two iterations (from the NOISE_SELECT-th on) agree on them
+            # with the plant already moving by less than NOISE_STEP
             xi = y_in - x_u
-            if orders == "auto" and not settled:
+            if orders == "auto" and not settled:  # orders by BIC, HR's coefficients only
                 previous = None if noise is None else noise.order
-                noise = select_arma(xi)
-                settled = it >= NOISE_SELECT and noise.order == previous
-            elif orders == "auto":
-                noise = fit_arma(xi, *noise.order, chosen="bic")
+                noise = select_arma(xi, refine=False)
+                # the model's error gone from ξ first: early iterations' ξ still carries it
+                settled = it >= NOISE_SELECT and noise.order == previous and step < NOISE_STEP
+            elif orders == "auto":  # refined by prediction error from the last iteration's
+                noise = fit_arma(xi, *noise.order, chosen="bic", start=noise)
             else:
-                noise = fit_arma(xi, *orders)
+                noise = fit_arma(xi, *orders, start=noise)
             Phi, Z, z = whiten(noise, Phi), whiten(noise, Z), whiten(noise, z)
         theta, cond = _iv_solve(Phi, Z, z, method)
         resid = z - Phi @ theta

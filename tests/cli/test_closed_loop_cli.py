@@ -96,3 +96,19 @@ def test_bad_reference_and_noise_settings_are_one_line_errors(fid, tmp_path, arg
     fixed = [a for a in FIXED if a != "--quiet"]
     r = fid("fit", tmp_path / "ol.csv", "-o", tmp_path / "run", *fixed, *args)
     r.assert_clean_error(code, *needles)
+
+
+def test_load_sets_the_reference_apart_from_several_inputs(tmp_path):
+    import fid
+
+    rng = np.random.default_rng(0)
+    cols = rng.standard_normal((50, 4))
+    t = 0.1 * np.arange(50)
+    np.savetxt(tmp_path / "log.csv", np.column_stack([t, cols]), delimiter=",",
+               header="t,a,b,set,y", comments="")  # fmt: skip
+    s = fid.load(tmp_path / "log.csv", u_col="a,b", y_col="y", r="set")
+    assert s.n_inputs == 2 and s.input_names == ("a", "b")
+    assert np.array_equal(s.reference, cols[:, 2]) and s.names["r"] == "set"
+    assert np.array_equal(s.inputs[1], cols[:, 1]) and np.array_equal(s.y, cols[:, 3])
+    plain = fid.load(tmp_path / "log.csv", u_col="a,b", y_col="y")
+    assert plain.reference is None and "r" not in plain.names
