@@ -557,6 +557,8 @@ def main() -> None:
     ap.add_argument("--only-miso", action="store_true", help="only the several-input study")
     ap.add_argument("--noise-seeds", type=int, default=20, help="noise/feedback seeds (20)")
     ap.add_argument("--only-noise", action="store_true", help="only the noise/feedback study")
+    ap.add_argument("--joint-seeds", type=int, default=20, help="several-log seeds (20)")
+    ap.add_argument("--only-joint", action="store_true", help="only the several-log study")
     ap.add_argument("--real", action="store_true", help="only the real-log study")
     ap.add_argument(
         "--real-timeout", type=float, default=300.0, help="s per fid run on a real log (300)"
@@ -579,6 +581,11 @@ def main() -> None:
         print(f"{sum(c[2] for c in dchecks)}/{len(dchecks)} checks pass")
         rec["checks"] = [{"check": d, "value": v, "pass": bool(p)} for d, v, p in dchecks]
         _save(a, "delay_accuracy.json", rec)
+        return
+    if a.only_joint:
+        from accuracy_joint import joint_study
+
+        _save(a, "joint.json", joint_study(4 if a.quick else a.joint_seeds))
         return
     if a.only_noise:
         from accuracy_noise import noise_study
@@ -696,6 +703,9 @@ def main() -> None:
     from accuracy_noise import noise_study  # coloured noise and feedback (accuracy_noise.py)
 
     result["noise"] = noise_study(4 if a.quick else a.noise_seeds)
+    from accuracy_joint import joint_study  # one model from several logs (accuracy_joint.py)
+
+    result["joint"] = joint_study(4 if a.quick else a.joint_seeds)
     from real_logs import main as real_main  # the real-log section (benchmarks/real_logs.py)
 
     result["real_logs"] = real_main(real_argv)

@@ -3,6 +3,7 @@ paper: refined instrumental variables (srivc) and output-error refinement (oe) -
 
 from ._batch import least_squares, noise_compensated_ls
 from ._common import COND_LIMIT, COND_WARN, filter_noise, implied_model, predict, to_physical
+from ._joint import JointEstimate, LogPart, joint_output_error
 from ._levels import check_levels
 from ._noise import noise_orders, noise_text, whiten
 from ._output_error import ALPHA_MIN, OE_MAX_NFEV, gauss_newton_covariance, output_error
@@ -14,10 +15,13 @@ __all__ = [
     "COND_LIMIT",
     "COND_WARN",
     "OE_MAX_NFEV",
+    "JointEstimate",
+    "LogPart",
     "check_levels",
     "filter_noise",
     "gauss_newton_covariance",
     "implied_model",
+    "joint_output_error",
     "least_squares",
     "noise_compensated_ls",
     "noise_orders",

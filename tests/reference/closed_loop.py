@@ -105,6 +105,17 @@ def _simulate(r, v, loop: bool, kp=KP, ki=KI, dt=DT):
     return u, y
 
 
+def held_response(u, dt: float = DT) -> np.ndarray:
+    """The plant's exact output at the samples for u held between them, from rest:
+    y_k = Σ_{j<k} (u_j − u_{j−1}) S(t_k − t_j), by one FFT convolution (the open loop's
+    :func:`_simulate`, O(N log N), to round-off the same)."""
+    from scipy.signal import fftconvolve
+
+    u = np.asarray(u, dtype=float)
+    du = np.diff(np.concatenate([[0.0], u]))
+    return fftconvolve(du, step_table(u.size, dt))[: u.size]
+
+
 @dataclass(frozen=True)
 class Case:
     """One generated log: the samples, the noise-free output and what made them."""

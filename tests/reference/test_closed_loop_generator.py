@@ -48,3 +48,12 @@ def test_noise_level_and_colour():
     v = c.noise - c.noise.mean()
     rho1 = float(v[1:] @ v[:-1] / (v @ v))
     assert rho1 == pytest.approx(np.exp(-0.5 * DT), abs=5e-3)
+
+
+def test_the_fft_response_is_the_step_response_sum():
+    # held_response (one FFT convolution) against the sample-by-sample sum of the open loop:
+    # the same to round-off (1e-12 on outputs of order 1)
+    from tests.reference.closed_loop import held_response
+
+    c = case(2000, seed=1, noise="white", loop=False)
+    assert np.max(np.abs(held_response(c.u) - c.y_clean)) < 1e-12
