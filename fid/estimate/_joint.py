@@ -248,8 +248,8 @@ def _search_past(grids, structure, a0, b0, pasts, **kw) -> JointEstimate:
         if b > a:
             minimize_scalar(cost, bounds=(a, b), method="bounded",
                             options={"xatol": PAST_RTOL})  # fmt: skip
-        T_best = min((t for t in cache if cache[t] is not None),
-                     key=lambda t, cost=cost: cost(np.log(t)))  # fmt: skip
+        fitted = [t for t in cache if cache[t] is not None]
+        T_best = fitted[int(np.argmin([cost(np.log(t)) for t in fitted]))]
         current[k] = T_best
         best = cache[T_best]
     assert best is not None
