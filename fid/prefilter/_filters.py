@@ -239,18 +239,23 @@ def make_grid(signals: Signals, intersample: str = "zoh") -> Grid:
     h = float(np.median(d)) / GRID_OVERSAMPLE
     rows = np.floor(t / h + 0.5).astype(np.int64)
     K = int(rows[-1]) + 1
+    mcap = signals.source is not None and signals.source.format == "mcap"
     if K > GRID_MAX_RATIO * t.size:
+        gap = int(np.argmax(d))
         raise DataError(
             f"sampling is too uneven for an exact fit: the longest gap is {d.max():.6g} s against "
             f"a median interval of {np.median(d):.6g} s, so the filter grid would need {K} points "
-            f"for {t.size} samples; split the log at the gap or pass --resample DT"
+            f"for {t.size} samples; split the log at the gap (after t = {t[gap]:.6g} s): the "
+            "two pieces are two experiments of one plant, which fid.estimate."
+            "joint_output_error fits as one model (docs/joint.md)"
+            + (", or pass --resample DT" if mcap else "")
         )
     if np.any(np.diff(rows) == 0):
         k = int(np.flatnonzero(np.diff(rows) == 0)[0])
         raise DataError(
             f"samples {k} and {k + 1} are {d[k]:.3g} s apart, below half the filter grid step "
-            f"{h:.3g} s (median interval / {GRID_OVERSAMPLE}); drop one of them or pass "
-            "--resample DT"
+            f"{h:.3g} s (median interval / {GRID_OVERSAMPLE}); drop one of them"
+            + (" or pass --resample DT" if mcap else "")
         )
     g = np.arange(K)
 

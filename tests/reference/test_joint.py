@@ -112,3 +112,19 @@ def test_refusals():
         joint_output_error([], ST, *START)
     with pytest.raises(ValueError, match="past must be a number of seconds"):
         joint_output_error(logs, ST, *START, past="soon")
+
+
+@pytest.mark.parametrize("fmt", ["csv", "mcap"])
+def test_a_gap_is_refused_with_a_way_forward_for_the_kind_of_log(fmt):
+    # issue 23: the refusal of a log with a long gap used to offer --resample, which a table
+    # cannot take; now it names the gap and the joint fit, and --resample for an MCAP log only
+    from fid.errors import DataError
+
+    t = np.concatenate([0.01 * np.arange(100), 100.0 + 0.01 * np.arange(100)])
+    u = np.sin(t)
+    s = Signals(t, u, u.copy(), {"u": "u"}, Source("log", "", fmt), None)
+    with pytest.raises(DataError) as info:
+        make_grid(s, "zoh")
+    msg = str(info.value)
+    assert "split the log at the gap (after t = 0.99 s)" in msg and "joint_output_error" in msg
+    assert ("--resample DT" in msg) is (fmt == "mcap")
