@@ -247,6 +247,7 @@ def residual_test(
         raise SpecError(f"residual test level must be in (0, 1), got {level!r}")
     M, level = int(lags), float(level)
     e, u = np.asarray(e, dtype=float), np.asarray(u, dtype=float)
+    u_given = u  # the caller's array: its innovations are cached while it lives (read-only)
     if e.ndim != 1 or u.ndim != 1:
         raise DataError(f"residual test needs 1-D e and u, got shapes {e.shape} and {u.shape}")
     if e.size != u.size:
@@ -271,7 +272,8 @@ def residual_test(
     ab, apb, ao, aa, white = _count_rule(np.abs(auto[1:]), 1 / math.sqrt(N), M, level)
     cb, cpb, co, ca, independent = _count_rule(np.abs(cross), math.sqrt(var / N), 2 * M + 1, level)
     ratio, transient = _start_transient(e)
-    fb, fb_lag, fb_peak, fb_ratio = _feedback(e, u, M, FEEDBACK_LEVEL)
+    p, uw = _innovations(u_given, u)
+    fb, fb_lag, fb_peak, fb_ratio = _feedback(e, uw, p, M, FEEDBACK_LEVEL)
     for a in (auto_lags, auto, cross_lags, cross):
         a.setflags(write=False)
     return ResidualTest(
@@ -339,14 +341,41 @@ def _correlations(e: np.ndarray, u: np.ndarray, M: int):
     return c_ee, c_uu, c_eu[np.arange(-M, M + 1) % n]
 
 
-def _feedback(e: np.ndarray, u: np.ndarray, M: int, level: float):
-    """(closed loop?, lag, peak over its bound, peak over the largest at τ > 0): e against u's
-    innovations (module docstring); e and u have their means removed."""
+#: u's innovations by the read-only memory they came from (a fit tests every method's residuals
+#: against the same u): (address, size, strides) → (a weak reference to the array owning that
+#: memory, the AR order, the innovations)
+_INNOVATIONS: dict[int, tuple] = {}
+
+
+def _innovations(u_given: np.ndarray, u: np.ndarray) -> tuple[int, np.ndarray]:
+    """(p, u's one-step prediction errors at t = p … N − 1) by its Burg AR model of order p by
+    BIC ≤ ``FEEDBACK_AR``; ``u`` is ``u_given`` less its mean. Cached for a read-only
+    ``u_given`` (one Burg fit per input, not per method)."""
+    import weakref
+
+    root = u_given
+    while isinstance(root.base, np.ndarray):  # a held-out part is a view: key on its memory
+        root = root.base
+    key = (u_given.__array_interface__["data"][0], u_given.size, u_given.strides)
+    hit = _INNOVATIONS.get(key)
+    if hit is not None and hit[0]() is root:
+        return hit[1], hit[2]
     N = u.size
     fits = burg(u, max(0, min(FEEDBACK_AR, N // 10)))
     bic = [N * math.log(E) + p * math.log(N) for p, (_, E) in enumerate(fits)]
     p = int(np.argmin(bic))
-    uw = np.convolve(u, fits[p][0])[p:N]  # u's one-step prediction errors, t = p … N − 1
+    uw = np.convolve(u, fits[p][0])[p:N]
+    uw.setflags(write=False)
+    if not u_given.flags.writeable and not root.flags.writeable:
+        if len(_INNOVATIONS) >= 8:
+            _INNOVATIONS.clear()
+        _INNOVATIONS[key] = (weakref.ref(root), p, uw)
+    return p, uw
+
+
+def _feedback(e: np.ndarray, uw: np.ndarray, p: int, M: int, level: float):
+    """(closed loop?, lag, peak over its bound, peak over the largest at τ > 0): e (mean
+    removed) against u's innovations ``uw`` from its order-p AR model (module docstring)."""
     ew = e[p:]
     if ew.size <= 2 * M or not float(uw @ uw) > 0:
         return False, 0, 0.0, 0.0

@@ -227,3 +227,28 @@ def test_direct_and_fft_correlations_agree(monkeypatch):
     assert direct.auto_bound == pytest.approx(by_fft.auto_bound, rel=1e-12)
     assert direct.cross_bound == pytest.approx(by_fft.cross_bound, rel=1e-12)
     assert (direct.white, direct.independent) == (by_fft.white, by_fft.independent)
+
+
+def test_the_input_innovations_are_computed_once_per_read_only_input():
+    # a fit tests every method's residuals against one u: its Burg fit is cached for a
+    # read-only u (and views of it), and the verdict is the one computed afresh; a writable u
+    # is never cached (it may change between calls)
+    import fid.validation as v
+    from fid.types import readonly
+
+    rng = np.random.default_rng(8)
+    u = readonly(np.cumsum(rng.standard_normal(4000)))
+    e = rng.standard_normal(4000)
+    v._INNOVATIONS.clear()
+    first = residual_test(e, u)
+    assert len(v._INNOVATIONS) == 1
+    again = residual_test(e, u)
+    assert again.feedback_peak == first.feedback_peak and len(v._INNOVATIONS) == 1
+    fresh = residual_test(e, np.array(u))  # a writable copy: computed, not cached
+    assert fresh.feedback_peak == pytest.approx(first.feedback_peak, rel=1e-12)
+    assert len(v._INNOVATIONS) == 1
+    tail = residual_test(e[1000:], u[1000:])
+    v._INNOVATIONS.clear()
+    assert residual_test(e[1000:], np.array(u[1000:])).feedback_peak == pytest.approx(
+        tail.feedback_peak, rel=1e-12
+    )
