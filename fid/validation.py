@@ -344,7 +344,7 @@ def _correlations(e: np.ndarray, u: np.ndarray, M: int):
 #: u's innovations by the read-only memory they came from (a fit tests every method's residuals
 #: against the same u): (address, size, strides) → (a weak reference to the array owning that
 #: memory, the AR order, the innovations)
-_INNOVATIONS: dict[int, tuple] = {}
+_INNOVATIONS: dict[tuple, tuple] = {}
 
 
 def _innovations(u_given: np.ndarray, u: np.ndarray) -> tuple[int, np.ndarray]:
