@@ -149,6 +149,30 @@ def parsed(expected: str, schema: Mapping[str, Any]) -> Rule:
     return Rule(expected, schema)
 
 
+def noise_model() -> Rule:
+    """A noise model setting (fid.estimate.noise_orders reads it), kept as ``--noise`` spells
+    it: white, auto or arma:P,Q."""
+
+    def test(v) -> bool:  # the estimators imported when a value is checked, not at start-up
+        from .estimate import noise_orders
+
+        try:
+            noise_orders(v)
+        except SpecError:
+            return False
+        return True
+
+    def spelled(v) -> str:
+        from .estimate import noise_text
+
+        return noise_text(v)
+
+    orders = "(10|[0-9])"
+    pattern = f"^(white|auto|arma:{orders},{orders}|ar:{orders}|ma:{orders})$"
+    return Rule("white, auto, arma:P,Q, ar:P or ma:Q (orders 0 to 10)",
+                {"type": "string", "pattern": pattern}, test, spelled)  # fmt: skip
+
+
 # the schemas of the values with a grammar of their own, in the subset of JSON Schema that
 # fid.io._schema reads (a string is "auto", or a list written "a,b")
 _NUM_OR_AUTO = {"type": ["number", "string"]}
@@ -293,8 +317,7 @@ def _settings() -> tuple[Setting, ...]:
           "srivc: the relative step of θ at which it stops", "estimators"),
         S("srivc_max_iter", 30, integer(1, MAX_ITER), "srivc: the most iterations",
           "estimators"),
-        S("noise", "white", parsed("white, auto, arma:P,Q, ar:P or ma:Q (orders 0 to 10)",
-                                   {"type": "string", "maxLength": 16}),
+        S("noise", "white", noise_model(),
           "Noise model of srivc and oe: white (when the residuals are not, their standard "
           "errors are the coloured-noise ones), auto (an ARMA at the samples, orders by BIC: "
           "RIVC and Box–Jenkins) or arma:P,Q", "estimators", "--noise"),

@@ -368,11 +368,9 @@ def _check_unused(spec: PipelineSpec) -> None:
 
 
 def _check_noise(spec: PipelineSpec) -> None:
-    """``noise`` parsed (normalised to white, auto or arma:P,Q); it and ``r`` need srivc or oe."""
-    from .estimate import noise_text
+    """``noise`` and ``r`` need a method that reads them (srivc or oe)."""
     from .methods import METHOD_NAMES, names_where
 
-    object.__setattr__(spec, "noise", noise_text(spec.noise))
     able = names_where(METHOD_NAMES, "noise_model")
     for key, given in (("noise", spec.noise != "white"), ("r", spec.r is not None)):
         if given and not names_where(spec.methods, "noise_model"):

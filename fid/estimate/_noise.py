@@ -263,7 +263,7 @@ def noise_orders(noise) -> str | tuple[int, int]:
     Parameters
     ----------
     noise : str or (int, int)
-        ``white``, ``auto``, ``arma:P,Q``, ``ar:P``, ``ma:Q`` (any case) or a (p, q) pair.
+        ``white``, ``auto``, ``arma:P,Q``, ``ar:P``, ``ma:Q`` or a (p, q) pair.
 
     Returns
     -------
@@ -280,10 +280,10 @@ def noise_orders(noise) -> str | tuple[int, int]:
     expected = "white, auto, arma:P,Q, ar:P or ma:Q (orders 0 to 10)"
     if isinstance(noise, tuple | list) and len(noise) == 2:
         p, q = noise
-    elif isinstance(noise, str) and noise.strip().lower() in ("white", "auto"):
-        return noise.strip().lower()
+    elif noise in ("white", "auto"):
+        return noise
     elif isinstance(noise, str) and ":" in noise:
-        kind, _, rest = noise.strip().lower().partition(":")
+        kind, _, rest = noise.partition(":")
         try:
             vals = [int(v) for v in rest.split(",")]
         except ValueError:

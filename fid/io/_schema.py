@@ -4,7 +4,8 @@
 Keywords: ``type`` (one or a list; a bool is not a number or an integer, as in JSON Schema),
 ``const``, ``enum``, ``minimum``, ``exclusiveMinimum``, ``maximum``, ``exclusiveMaximum``,
 ``required``, ``properties``, ``additionalProperties`` (a schema, or false), ``items``,
-``minItems``, ``maxItems``, ``maxLength`` and local ``$ref`` (``#/$defs/NAME``). Written here
+``minItems``, ``maxItems``, ``maxLength``, ``pattern`` and local ``$ref`` (``#/$defs/NAME``).
+Written here
 rather than depending on ``jsonschema`` (and its three dependencies) for two documents: the
 subset is small, and an error names the path of the first value that does not fit, e.g.
 ``estimates.ls.a[1] must be a number or null, got a string``.
@@ -62,6 +63,11 @@ def first_violation(value, schema: dict, root: dict | None = None, where: str = 
             return f"{at} must be below {schema['exclusiveMaximum']}, got {value!r}"
     if isinstance(value, str) and "maxLength" in schema and len(value) > schema["maxLength"]:
         return f"{at} has {len(value)} characters; at most {schema['maxLength']} allowed"
+    if isinstance(value, str) and "pattern" in schema:  # JSON Schema's: a search, unanchored
+        import re
+
+        if re.search(schema["pattern"], value) is None:
+            return f"{at} must match {schema['pattern']}, got {_shown(value)}"
     if isinstance(value, dict):
         props = schema.get("properties", {})
         extra = schema.get("additionalProperties")

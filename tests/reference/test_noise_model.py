@@ -111,7 +111,7 @@ def test_given_orders_are_fitted_as_given(open_loop):
 
 @pytest.mark.parametrize(
     ("text", "orders"),
-    [("white", "white"), ("auto", "auto"), ("AUTO", "auto"), ("arma:2,1", (2, 1)),
+    [("white", "white"), ("auto", "auto"), ("arma:2,1", (2, 1)),
      ("ar:3", (3, 0)), ("ma:1", (0, 1)), ("arma:0,0", "white"), ((1, 2), (1, 2))],
 )  # fmt: skip
 def test_noise_setting_grammar(text, orders):
@@ -121,7 +121,17 @@ def test_noise_setting_grammar(text, orders):
     )
 
 
-@pytest.mark.parametrize("bad", ["pink", "arma:1", "arma:a,b", "ar:11", "arma:-1,0", "ar:1,2", 3])
+@pytest.mark.parametrize(
+    "bad", ["pink", "AUTO", " auto", "arma:1", "arma:a,b", "ar:11", "arma:-1,0", "ar:1,2", 3]
+)
 def test_noise_setting_refuses_what_it_cannot_read(bad):
+    # the grammar and the pipeline schema's pattern agree (a file checked in an editor passes
+    # fid's check and the other way round)
+    from fid.io._schema import first_violation
+    from fid.settings import SETTING
+
     with pytest.raises(SpecError, match="noise must be white, auto, arma:P,Q"):
         noise_orders(bad)
+    assert first_violation(bad, dict(SETTING["noise"].rule.schema)) is not None
+    for good in ("white", "auto", "arma:10,0", "ar:3", "ma:1"):
+        assert first_violation(good, dict(SETTING["noise"].rule.schema)) is None
