@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 
-__all__ = ["burg", "welch_densities"]
+__all__ = ["burg", "burg_by_bic", "welch_densities"]
 
 
 def welch_densities(signals, fs: float, nperseg: int, pairs=()) -> tuple[np.ndarray, ...]:
@@ -105,3 +105,32 @@ def burg(x: np.ndarray, pmax: int) -> list[tuple[np.ndarray, float]]:
         f, b = (f + k * b)[1:], (b + k * f)[:-1]
         out.append((a, E))
     return out
+
+
+def burg_by_bic(x: np.ndarray, pmax: int) -> tuple[int, np.ndarray, float]:
+    """The AR model of x of least BIC, N·ln E_p + p·ln N, among Burg's of orders 0 … ``pmax``
+    (kept below N/10).
+
+    Parameters
+    ----------
+    x : numpy.ndarray
+        The series, 1-D, its mean removed.
+    pmax : int
+        The largest order tried.
+
+    Returns
+    -------
+    p : int
+        The order.
+    d : numpy.ndarray
+        D_p = [1, d1 … d_p].
+    power : float
+        Its prediction-error power E_p (0: x is predicted exactly, or is zero).
+    """
+    N = x.size
+    fits = burg(x, max(0, min(int(pmax), N // 10)))
+    if not fits[0][1] > 0:
+        return 0, fits[0][0], 0.0
+    bic = [N * math.log(E) + p * math.log(N) for p, (_, E) in enumerate(fits)]
+    p = int(np.argmin(bic))
+    return p, fits[p][0], fits[p][1]

@@ -36,7 +36,7 @@ import numpy as np
 from scipy import fft, special  # special, not stats: stats costs ~0.4 s to import
 
 from .errors import DataError, SpecError
-from .spectra import burg
+from .spectra import burg_by_bic
 
 __all__ = ["ResidualTest", "fit_percent", "is_white", "residual_test"]
 
@@ -360,11 +360,8 @@ def _innovations(u_given: np.ndarray, u: np.ndarray) -> tuple[int, np.ndarray]:
     hit = _INNOVATIONS.get(key)
     if hit is not None and hit[0]() is root:
         return hit[1], hit[2]
-    N = u.size
-    fits = burg(u, max(0, min(FEEDBACK_AR, N // 10)))
-    bic = [N * math.log(E) + p * math.log(N) for p, (_, E) in enumerate(fits)]
-    p = int(np.argmin(bic))
-    uw = np.convolve(u, fits[p][0])[p:N]
+    p, d, _ = burg_by_bic(u, FEEDBACK_AR)
+    uw = np.convolve(u, d)[p : u.size]
     uw.setflags(write=False)
     if not u_given.flags.writeable and not root.flags.writeable:
         if len(_INNOVATIONS) >= 8:

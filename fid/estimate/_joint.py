@@ -27,9 +27,9 @@ import numpy as np
 
 from ..errors import IdentifiabilityError
 from ..types import Estimate, Grid, ModelStructure
-from ._common import column_norms, model_estimate
+from ._common import model_estimate
 from ._noise import _adjoint, colour_of
-from ._output_error import ALPHA_MIN, OE_MAX_NFEV, OutputErrorModel
+from ._output_error import ALPHA_MIN, OE_MAX_NFEV, OutputErrorModel, equilibrated_inverse
 
 __all__ = ["JointEstimate", "LogPart", "joint_output_error"]
 
@@ -81,23 +81,27 @@ class _PastPulse:
         M = int(round(T / grid.dt))
         if M < 1:
             raise ValueError(f"past must be at least one grid step ({grid.dt:g} s), got {T:g}")
-        self.M, self.grid = M, grid
+        self.M, self.grid, self.structure = M, grid, structure
         pulse = np.concatenate([np.ones(M), np.zeros(grid.n_grid)])
-        ext = G(grid.dt, (pulse,), np.zeros(pulse.size), grid.intersamples, delays=grid.delays)
-        self._fixed = OutputErrorModel(ext, structure, ic=False, alpha_free=False)
-        self._free = OutputErrorModel(ext, structure, ic=False, alpha_free=True)
+        self._ext = G(grid.dt, (pulse,), np.zeros(pulse.size), grid.intersamples,
+                      delays=grid.delays)  # fmt: skip
+        self._free = OutputErrorModel(self._ext, structure, ic=False, alpha_free=True)
+        self._at: tuple[float, OutputErrorModel] | None = None  # the model at a fixed α
+
+    def _fixed(self, alpha: float) -> OutputErrorModel:
+        if self._at is None or self._at[0] != alpha:
+            st = self.structure.with_alpha(alpha)
+            self._at = (alpha, OutputErrorModel(self._ext, st, ic=False, alpha_free=False))
+        return self._at[1]
 
     def response(self, ab, alpha: float) -> np.ndarray:
-        m = self._fixed
-        m.st = m.st.with_alpha(alpha)
-        return self.grid.at_samples(m.output(np.asarray(ab))[self.M :])
+        return self.grid.at_samples(self._fixed(alpha).output(np.asarray(ab))[self.M :])
 
     def jacobian(self, ab, alpha: float, alpha_free: bool):
-        m = self._free if alpha_free else self._fixed
-        if not alpha_free:
-            m.st = m.st.with_alpha(alpha)
-        x = np.concatenate([ab, [alpha]]) if alpha_free else np.asarray(ab)
-        y, J = m.jacobian(x)
+        if alpha_free:
+            y, J = self._free.jacobian(np.concatenate([ab, [alpha]]))
+        else:
+            y, J = self._fixed(alpha).jacobian(np.asarray(ab))
         return self.grid.at_samples(y[self.M :]), self.grid.at_samples(J[self.M :])
 
 
@@ -455,13 +459,8 @@ def _joint_covariance(J, r, grids, N, p):
     """(cov, σ̂², cond, each log's covariance kind) of the stacked problem (module docstring)."""
     from ..validation import is_white
 
-    norms = column_norms(J)
-    norms[norms == 0] = 1.0
-    Jn = J / norms
-    s = np.linalg.svd(Jn, compute_uv=False)
-    cond = float(np.inf if s[-1] == 0 else (s[0] / s[-1]) ** 2)
+    Jn, norms, inv, cond = equilibrated_inverse(J)
     sigma2 = float(r @ r / (N - p))
-    inv = np.linalg.pinv(Jn.T @ Jn)
     parts, meat, row, any_coloured = [], np.zeros((p, p)), 0, False
     for g in grids:
         nk = g.n_samples

@@ -25,11 +25,11 @@ Two uses:
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
 from ..spectra import burg as _burg
+from ..spectra import burg_by_bic
 from ..types import NoiseModel
 
 __all__ = [
@@ -71,14 +71,9 @@ def colour_of(e, *, pmax: int = AR_MAX) -> NoiseModel:
     """
     x = np.asarray(e, dtype=float)
     x = x - x.mean()
-    N = x.size
-    pmax = max(0, min(int(pmax), N // 10))
-    fits = _burg(x, pmax)
-    if not fits[0][1] > 0:
+    p, d, power = burg_by_bic(x, pmax)
+    if not power > 0:
         return WHITE
-    bic = [N * math.log(E) + p * math.log(N) for p, (_, E) in enumerate(fits)]
-    p = int(np.argmin(bic))
-    d = fits[p][0]
     from scipy.signal import lfilter
 
     w = lfilter(d, [1.0], x)[p:]
@@ -152,13 +147,6 @@ def covariance_note(method: str, noise: NoiseModel) -> str:
     )
 
 
-@dataclass(frozen=True)
-class _Fit:
-    d: np.ndarray
-    c: np.ndarray
-    sigma2: float
-
-
 def _stable(poly: np.ndarray) -> np.ndarray:
     """1 + p1 z⁻¹ + … with every root z outside the unit disc mirrored in (z → 1/z̄) and any
     on the circle pulled to radius 0.999: a stable D, an invertible C."""
@@ -203,23 +191,27 @@ def _innovation_variance(x: np.ndarray, d: np.ndarray, c: np.ndarray, skip: int)
     return float(w @ w / w.size)
 
 
-def _pem(x: np.ndarray, p: int, q: int, skip: int | None = None, start=None) -> _Fit:
+def _pem(x: np.ndarray, p: int, q: int, skip: int | None = None, start=None,
+         chosen: str = "given") -> NoiseModel:  # fmt: skip
     """ARMA(p, q) by Hannan–Rissanen (or from ``start`` = (D, C)), an MA part refined by
     minimising Σ_{t ≥ skip} (D/C x)² (prediction error); σ_e² over the same samples, so that
-    fits of other orders compare on them. An AR model (q = 0) is the least-squares fit itself."""
+    fits of other orders compare on them. An AR model (q = 0) is the least-squares fit itself.
+    ``chosen``: how its orders were (the model's ``chosen``)."""
     from scipy.optimize import least_squares
     from scipy.signal import lfilter
 
     N = x.size
     skip = _skip(N, p, q) if skip is None else skip
     if p == 0 and q == 0:
-        return _Fit(np.array([1.0]), np.array([1.0]), float(x[skip:] @ x[skip:] / (N - skip)))
+        one = np.array([1.0])
+        return NoiseModel(d=one, c=one, sigma2=_innovation_variance(x, one, one, skip),
+                          chosen=chosen)  # fmt: skip
     if start is None:
         e_long, L = _long_ar_innovations(x, p, q) if q else (x, 0)
         start = _hannan_rissanen(x, p, q, e_long, L)
     d0, c0 = start
     if q == 0:
-        return _Fit(d0, c0, _innovation_variance(x, d0, c0, skip))
+        return NoiseModel(d=d0, c=c0, sigma2=_innovation_variance(x, d0, c0, skip), chosen=chosen)
 
     def resid(v):
         d, c = np.concatenate([[1.0], v[:p]]), np.concatenate([[1.0], v[p:]])
@@ -231,7 +223,7 @@ def _pem(x: np.ndarray, p: int, q: int, skip: int | None = None, start=None) -> 
     sol = least_squares(resid, v0, method="lm", xtol=1e-8, ftol=1e-10, max_nfev=PEM_MAX_NFEV)
     d = _stable(np.concatenate([[1.0], sol.x[:p]]))
     c = _stable(np.concatenate([[1.0], sol.x[p:]]))
-    return _Fit(d, c, _innovation_variance(x, d, c, skip))
+    return NoiseModel(d=d, c=c, sigma2=_innovation_variance(x, d, c, skip), chosen=chosen)
 
 
 def fit_arma(e, p: int, q: int, *, chosen: str = "given", start=None) -> NoiseModel:
@@ -243,8 +235,8 @@ def fit_arma(e, p: int, q: int, *, chosen: str = "given", start=None) -> NoiseMo
     x = x - x.mean()
     if start is not None and start.order != (int(p), int(q)):
         start = None
-    f = _pem(x, int(p), int(q), start=None if start is None else (start.d, start.c))
-    return NoiseModel(d=f.d, c=f.c, sigma2=f.sigma2, chosen=chosen)
+    return _pem(x, int(p), int(q), start=None if start is None else (start.d, start.c),
+                chosen=chosen)  # fmt: skip
 
 
 #: the ARMA orders ``--noise auto`` tries: p ≤ P_MAX, q ≤ Q_MAX; RIVC picks them again each
@@ -351,5 +343,4 @@ def select_arma(e, *, p_max: int = P_MAX, q_max: int = Q_MAX, refine: bool = Tru
     p, q, d, c = best
     if not refine:
         return NoiseModel(d=d, c=c, sigma2=_innovation_variance(x, d, c, skip), chosen="bic")
-    f = _pem(x, p, q, skip, start=(d, c))
-    return NoiseModel(d=f.d, c=f.c, sigma2=f.sigma2, chosen="bic")
+    return _pem(x, p, q, skip, start=(d, c), chosen="bic")

@@ -400,7 +400,9 @@ def output_error(
                                 max_nfev=max_nfev)  # fmt: skip
             nfev += int(res.nfev)
             Jw = res.jac
-            std = np.sqrt(np.maximum(np.diag(_gauss_newton(Jw, res.fun)[0]), 1e-300))
+            # the plant's step against its white-noise standard errors: the whitened residuals
+            std = np.sqrt(np.maximum(np.diag(_gauss_newton(Jw, res.fun, coloured=False)[0]),
+                                     1e-300))  # fmt: skip
             if np.max(np.abs(res.x - prev) / std) <= BJ_TOL:
                 break
     x = res.x
@@ -528,21 +530,30 @@ def gauss_newton_covariance(
     return model.names, cov, sigma2
 
 
-def _gauss_newton(J: np.ndarray, r: np.ndarray, *, uniform: bool = True):
-    """(cov, σ̂², cond, AR model or None): σ̂²(JᵀJ)⁻¹ (columns equilibrated), σ̂² = ‖r‖²/(N − p),
-    cond(JᵀJ) equilibrated; on residuals the whiteness test rejects, the coloured-noise
-    sandwich (JᵀJ)⁻¹ Jᵀ Cov(v) J (JᵀJ)⁻¹ instead, with the AR model it used."""
-    N, p = J.shape
+def equilibrated_inverse(J: np.ndarray):
+    """(J/norms, the column norms, (JnᵀJn)⁺, cond(JnᵀJn)) of a Jacobian J, its columns scaled
+    to unit norm first: the parts of every Gauss–Newton covariance here."""
     norms = column_norms(J)
     norms[norms == 0] = 1.0
     Jn = J / norms
     s = np.linalg.svd(Jn, compute_uv=False)
     cond = float(np.inf if s[-1] == 0 else (s[0] / s[-1]) ** 2)
+    return Jn, norms, np.linalg.pinv(Jn.T @ Jn), cond
+
+
+def _gauss_newton(J: np.ndarray, r: np.ndarray, *, uniform: bool = True, coloured: bool = True):
+    """(cov, σ̂², cond, AR model or None): σ̂²(JᵀJ)⁻¹ (columns equilibrated), σ̂² = ‖r‖²/(N − p),
+    cond(JᵀJ) equilibrated; on residuals the whiteness test rejects (``coloured``: tested),
+    the coloured-noise sandwich (JᵀJ)⁻¹ Jᵀ Cov(v) J (JᵀJ)⁻¹ instead, with the AR model it
+    used."""
+    N, p = J.shape
+    _, norms, inv, cond = equilibrated_inverse(J)
     sigma2 = float(r @ r / (N - p))
-    coloured, ar = coloured_covariance(J, J, r, uniform=uniform)
-    if coloured is not None:
-        return coloured, sigma2, cond, ar
-    return sigma2 * np.linalg.pinv(Jn.T @ Jn) / np.outer(norms, norms), sigma2, cond, None
+    if coloured:
+        cov, ar = coloured_covariance(J, J, r, uniform=uniform)
+        if cov is not None:
+            return cov, sigma2, cond, ar
+    return sigma2 * inv / np.outer(norms, norms), sigma2, cond, None
 
 
 def _less_levels(inputs, u0s) -> list:
