@@ -7,7 +7,7 @@ from pathlib import Path
 from ..errors import SpecError
 from ..types import Signals
 from ._mcap import load_mcap
-from ._signals import load_table
+from ._signals import input_columns, load_table
 
 __all__ = ["MCAP_OPTIONS", "TABLE_OPTIONS", "load", "with_reference"]
 
@@ -98,13 +98,10 @@ def load(
     given = {k: v for k, v in locals().items() if v is not None}
     if r is not None:  # the reference: read as a last input, then set apart
         given = {k: v for k, v in given.items() if k not in ("path", "r")}
-        if path.suffix.lower() == ".mcap":
-            us = [u] if isinstance(u, str) else list(u or [])
-            given["u"] = [*us, r] if us else None
-        else:
-            given["u_col"] = [*_columns(u_col or "u"), r]
-        if given.get("u") is None:
-            given.pop("u", None)
+        if path.suffix.lower() != ".mcap":
+            given["u_col"] = [*input_columns(u_col or "u", "--u-col"), r]
+        elif u is not None:  # (without u the check below says what is missing)
+            given["u"] = [*([u] if isinstance(u, str) else u), r]
         return with_reference(load(path, **given))
     if path.suffix.lower() == ".mcap":
         missing = [MCAP_OPTIONS[k] for k in ("u", "y") if k not in given]
@@ -141,13 +138,6 @@ def load(
         drop_nonfinite=drop_nonfinite,
         dt=dt,
     )
-
-
-def _columns(u_col) -> list[str]:
-    """The input columns of ``u_col`` (``"a,b"`` or a list)."""
-    from ._signals import input_columns
-
-    return list(input_columns(u_col, "--u-col"))
 
 
 def with_reference(s: Signals) -> Signals:

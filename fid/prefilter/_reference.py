@@ -19,6 +19,7 @@ the noise at O(K/N).
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -29,6 +30,7 @@ POLES = (0.0, 0.5, 0.8, 0.9, 0.95, 0.98, 0.99, 0.995, 0.998)
 TERMS = (1, 2, 4, 6, 8, 12, 16, 24)
 
 
+@dataclass(frozen=True)
 class ReferenceFit:
     """û = the fitted share of u from r, and how it was fitted (see the module docstring).
 
@@ -44,10 +46,10 @@ class ReferenceFit:
         The share of u's variance û explains, in [0, 1].
     """
 
-    __slots__ = ("u_hat", "pole", "terms", "explained")
-
-    def __init__(self, u_hat: np.ndarray, pole: float, terms: int, explained: float):
-        self.u_hat, self.pole, self.terms, self.explained = u_hat, pole, terms, explained
+    u_hat: np.ndarray
+    pole: float
+    terms: int
+    explained: float
 
     @property
     def label(self) -> str:
