@@ -109,10 +109,9 @@ def joint_study(seeds: int = 20) -> dict:
         result["rows"][name] = {"bias_pct": bias.tolist(), "rms_pct": rms.tolist(),
                                 "cover95": cover.tolist(), "wins": wins}  # fmt: skip
     pasts = [r["past"] for r in runs]
-    widths = [max(len(str(r[i])) for r in [header, *rows]) for i in range(len(header))]
-    print("  ".join(h.ljust(w) for h, w in zip(header, widths, strict=True)))
-    for r in rows:
-        print("  ".join(str(v).ljust(w) for v, w in zip(r, widths, strict=True)))
+    from accuracy import print_table
+
+    print_table("per fit", header, rows, left=1)
     print(
         f"past auto: T̂ = {np.mean(pasts):.2f} ± {np.std(pasts):.2f} s (true 15); its three joint "
         f"fits {np.median([r['auto_s'] for r in runs]):.1f} s a seed (median); cover95's binomial "

@@ -159,10 +159,9 @@ def noise_study(seeds: int = 20) -> dict:
         result["cases"][cname] = case_res
         for s, e in failed.items():
             print(f"  {cname}: seed {s} failed: {e}")
-    widths = [max(len(str(r[i])) for r in [header, *rows]) for i in range(len(header))]
-    print("  ".join(h.ljust(w) for h, w in zip(header, widths, strict=True)))
-    for r in rows:
-        print("  ".join(str(v).ljust(w) for v, w in zip(r, widths, strict=True)))
+    from accuracy import print_table
+
+    print_table("per case, method and parameter", header, rows, left=3)
     print(
         f"cover95 = share of seeds with |error| ≤ 1.96·SE (binomial SE ≈ "
         f"{100 * math.sqrt(0.95 * 0.05 / seeds):.0f} points at {seeds} seeds); CRB = the "

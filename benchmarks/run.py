@@ -103,11 +103,13 @@ def _paper_grid(N, noise_std=0.01):
 
 @section("noise")
 def bench_noise(quick):
-    """Coloured noise: srivc and oe with white noise (the sandwich covariance on coloured
-    residuals), RIVC and Box–Jenkins (--noise auto), against plain srivc in the same run."""
+    """Coloured noise: srivc on it (its extra iterations, and the whiteness test + AR sandwich
+    step by itself), RIVC and Box–Jenkins (--noise auto) against srivc and oe on the same data;
+    srivc on white noise beside it."""
     from scipy.signal import lfilter
 
     from fid.estimate import least_squares, output_error, srivc
+    from fid.estimate._noise import coloured_covariance
     from fid.prefilter import make_grid, prefilter
     from fid.types import FilterSpec, ModelStructure, Signals
 
@@ -127,41 +129,33 @@ def bench_noise(quick):
         ls = least_squares(prefilter(g, st, spec))
         lw = least_squares(prefilter(white, st, spec))
         box: dict = {}
+        Z = rng.standard_normal((N, st.n_params))  # the step's arrays: (N, p) like srivc's
 
-        def fits(box=box, g=g, white=white, ls=ls, lw=lw):
+        def fits(box=box, g=g, white=white, ls=ls, lw=lw, Z=Z):
             return {
                 "w": lambda: box.update(w=srivc(white, st, lw.a, lw.b)),
                 "c": lambda: box.update(c=srivc(g, st, ls.a, ls.b)),
+                "step": lambda: coloured_covariance(Z, Z, box["c"].residuals),
                 "r": lambda: box.update(r=srivc(g, st, ls.a, ls.b, noise="auto")),
                 "oe": lambda: output_error(g, st, box["c"].a, box["c"].b),
                 "bj": lambda: output_error(g, st, box["r"].a, box["r"].b, noise="auto"),
             }
 
-        t_w, t_c, t_r, t_oe, t_bj = (median_time(f, reps) for f in fits().values())
+        t_w, t_c, t_s, t_r, t_oe, t_bj = (median_time(f, reps) for f in fits().values())
         rows.append([
-            f"{N:.0e}", fmt_s(t_w), fmt_s(t_c), f"{t_c / t_w:.2f}", box["c"].covariance,
-            fmt_s(t_r), f"{t_r / t_w:.1f}", box["r"].covariance, fmt_s(t_oe), fmt_s(t_bj),
+            f"{N:.0e}", f"{fmt_s(t_w)} ({box['w'].n_iter})", f"{fmt_s(t_c)} ({box['c'].n_iter})",
+            box["c"].covariance, fmt_s(t_s), f"{100 * t_s / t_c:.1f} %", fmt_s(t_r),
+            f"{t_r / t_c:.1f}", box["r"].covariance, fmt_s(t_oe), fmt_s(t_bj),
             f"{t_bj / t_oe:.1f}",
         ])  # fmt: skip
     table(
-        "coloured noise (paper plant, white through 0.5/(s+0.5) at 25 dB): srivc on white noise "
-        "(the baseline), srivc on coloured (whiteness test + AR sandwich), RIVC and BJ "
-        "(--noise auto)",
-        [
-            "N",
-            "srivc white",
-            "srivc coloured",
-            "x",
-            "its covariance",
-            "RIVC",
-            "x srivc",
-            "RIVC covariance",
-            "oe",
-            "BJ",
-            "x oe",
-        ],
+        "coloured noise (paper plant, white through 0.5/(s+0.5) at 25 dB): srivc on white and "
+        "on coloured noise (iterations), the coloured-covariance step alone, RIVC and BJ "
+        "(--noise auto) against srivc and oe on the same coloured data",
+        ["N", "srivc white (it)", "srivc coloured (it)", "its covariance", "cov. step",
+         "of srivc", "RIVC", "x srivc", "RIVC covariance", "oe", "BJ", "x oe"],
         rows,
-    )
+    )  # fmt: skip
 
 
 @section("simulate")
