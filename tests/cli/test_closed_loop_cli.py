@@ -20,26 +20,22 @@ def write(c, path):
                header="t,r,u,y", comments="", fmt="%.17g")  # fmt: skip
 
 
-@pytest.mark.closed_loop
-def test_the_residual_test_says_closed_loop_on_a_closed_loop_log(fid, tmp_path):
-    write(case(6000, seed=2, noise="white", loop=True), tmp_path / "cl.csv")
-    r = fid("fit", tmp_path / "cl.csv", "-o", tmp_path / "run", "--method", "srivc,oe", *FIXED)
+@pytest.mark.parametrize(
+    "loop", [pytest.param(True, marks=pytest.mark.closed_loop, id="closed"),
+             pytest.param(False, id="open")],
+)  # fmt: skip
+def test_the_residual_test_says_closed_loop_on_a_closed_loop_log_only(fid, tmp_path, loop):
+    # the same plant and noise, the loop closed by a PI controller or open (u = r): the advice
+    # names feedback on the first (at lag 0: a PI loop, white noise), never on the second
+    write(case(6000, seed=2, noise="white", loop=loop), tmp_path / "log.csv")
+    r = fid("fit", tmp_path / "log.csv", "-o", tmp_path / "run", "--method", "srivc,oe", *FIXED)
     assert r.rc == 0, r.err
     doc = json.loads((tmp_path / "run" / "fit.json").read_text())
     for m in ("srivc", "oe"):
         t = doc["estimates"][m]["residual_test"]
-        assert t["feedback"] is True and t["feedback_lag"] == 0  # a PI loop, white noise
-        assert "looks closed-loop" in t["summary"] and "higher n/m" not in t["summary"]
-
-
-def test_an_open_loop_log_of_the_same_plant_gets_no_such_advice(fid, tmp_path):
-    write(case(6000, seed=2, noise="white", loop=False), tmp_path / "ol.csv")
-    r = fid("fit", tmp_path / "ol.csv", "-o", tmp_path / "run", "--method", "srivc,oe", *FIXED)
-    assert r.rc == 0, r.err
-    doc = json.loads((tmp_path / "run" / "fit.json").read_text())
-    for m in ("srivc", "oe"):
-        t = doc["estimates"][m]["residual_test"]
-        assert t["feedback"] is False and "closed-loop" not in t["summary"]
+        assert t["feedback"] is loop and ("looks closed-loop" in t["summary"]) is loop
+        if loop:
+            assert t["feedback_lag"] == 0 and "higher n/m" not in t["summary"]
 
 
 @pytest.mark.closed_loop
