@@ -245,10 +245,15 @@ def inspect_cmd(
 @app.command()
 @with_settings("fit")
 def fit(
-    data: Annotated[
-        Path, typer.Argument(help="Log to fit: .csv/.parquet with t, u, y, or .mcap (--u, --y).")
-    ],
     out: Annotated[Path, typer.Option("-o", "--out", help="Run directory to write.")],
+    data: Annotated[
+        list[Path] | None,
+        typer.Argument(
+            help="Log to fit: .csv/.parquet with t, u, y, or .mcap (--u, --y); several: one "
+            "model fitted to all of them jointly (docs/joint.md) [default: the pipeline "
+            "file's logs]."
+        ),
+    ] = None,
     pipeline: Annotated[
         Path | None,
         typer.Option(help="pipelines/NAME.toml with any of these settings; flags override it."),
@@ -277,21 +282,28 @@ def fit(
     flags = setting_values("fit", options)
     spec = build_spec(pipeline, **flags)
     explicit = {k for k, v in flags.items() if v is not None}
+    logs: list = list(data or [])
+    if not logs and spec.logs and pipeline is not None:  # the pipeline file's, relative to it
+        logs = [Path(pipeline).parent / p for p in spec.logs]
     failure = None
     with stage_progress(quiet=quiet) as bar:
         try:
-            record, doc = fit_to_dir(data, out, spec, force=force, explicit=explicit, progress=bar)
+            record, doc = fit_to_dir(logs, out, spec, force=force, explicit=explicit, progress=bar)
         except NoModelError as exc:  # written, but no model: the tables first, then the error
             failure = exc
             record, doc = exc.record, exc.doc
     if not quiet:
         if record.order_search is not None:
             print(record.order_search.format(), file=sys.stderr)
-        for w in record.warnings:  # also in fit.json's warnings
+        for w in doc.warnings:  # fit.json's warnings (a joint run's: every log's too)
             print(f"fid: warning: {printable(w)}", file=sys.stderr)
     if json_out:
         print(json.dumps(doc.to_json(), indent=2))
     elif not quiet and failure is None:
+        if doc.joint:
+            from .report import print_logs_table
+
+            print_logs_table(doc, sys.stderr)
         print(fit_summary_line(doc, out), file=sys.stderr)
     if failure is not None:
         raise failure

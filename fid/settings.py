@@ -17,6 +17,7 @@ does not run) is :class:`~fid.spec.PipelineSpec`'s.
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -147,6 +148,84 @@ def choice(*options: str) -> Rule:
 def parsed(expected: str, schema: Mapping[str, Any]) -> Rule:
     """A value with a grammar of its own, checked where it is parsed (fid.spec, fid.inputs)."""
     return Rule(expected, schema)
+
+
+def past_input() -> Rule:
+    """``--past``: none, auto or a positive number of seconds (a string of one on the command
+    line), kept as "none", "auto" or the float."""
+    positive = r"0*[1-9][0-9]*(\.[0-9]*)?|0*\.[0-9]*[1-9][0-9]*"
+
+    def value(v):
+        if v in ("none", "auto"):
+            return v
+        if isinstance(v, bool) or (isinstance(v, str) and not re.fullmatch(positive, v)):
+            return None
+        try:
+            x = float(v)
+        except (TypeError, ValueError):
+            return None
+        return x if math.isfinite(x) and x > 0 else None
+
+    # a string: none, auto or a positive decimal (the command line's text of one)
+    schema = {"type": ["number", "string"], "exclusiveMinimum": 0,
+              "pattern": f"^(none|auto|{positive})$"}  # fmt: skip
+    return Rule("none, auto or a positive number of seconds", schema,
+                lambda v: value(v) is not None, value)  # fmt: skip
+
+
+def windows() -> Rule:
+    """``--window START:END`` (repeatable): seconds from the log's first sample, START < END,
+    kept as a tuple of (START, END) pairs."""
+
+    def pair(v):
+        if isinstance(v, str):
+            parts = v.split(":")
+            if len(parts) != 2:
+                return None
+            v = parts
+        if not isinstance(v, list | tuple) or len(v) != 2 or any(isinstance(x, bool) for x in v):
+            return None
+        try:
+            a, b = float(v[0]), float(v[1])
+        except (TypeError, ValueError):
+            return None
+        return (a, b) if math.isfinite(a) and math.isfinite(b) and 0 <= a < b else None
+
+    def value(v):
+        items = [v] if isinstance(v, str) else v
+        if not isinstance(items, list | tuple) or not items:
+            return None
+        pairs = [pair(x) for x in items]
+        return None if any(p is None for p in pairs) else tuple(pairs)
+
+    num = r"\s*([0-9]+\.?[0-9]*|\.[0-9]+)([eE][-+]?[0-9]+)?\s*"
+    one = {"type": ["string", "array"], "pattern": f"^{num}:{num}$", "minItems": 2,
+            "maxItems": 2, "items": {"type": "number", "minimum": 0}}  # fmt: skip
+    schema = {"type": ["string", "array"], "pattern": f"^{num}:{num}$", "items": one}
+    return Rule("START:END in seconds from the log's start, 0 ≤ START < END (repeatable)",
+                schema, lambda v: v is None or value(v) is not None,
+                lambda v: None if v is None else value(v))  # fmt: skip
+
+
+def paths() -> Rule:
+    """A list of file paths (a pipeline file's ``logs``), kept as a tuple."""
+    from .limits import MAX_TEXT
+
+    def test(v) -> bool:
+        if v is None:
+            return True
+        items = [v] if isinstance(v, str) else v
+        return isinstance(items, list | tuple) and all(
+            isinstance(x, str) and 0 < len(x) <= MAX_TEXT for x in items
+        )
+
+    def convert(v):
+        if v is None:
+            return None
+        return (v,) if isinstance(v, str) else tuple(v)
+
+    return Rule("a list of file paths", {"type": ["string", "array"], "items": {"type": "string"}},
+                test, convert)  # fmt: skip
 
 
 def noise_model() -> Rule:
@@ -331,6 +410,21 @@ def _settings() -> tuple[Setting, ...]:
         S("v0", 0.0, number(), "RLS v̂(t1)", "rls", "--v0", float),
         S("forgetting", 1.0, number(FORGETTING_MIN, 1), "RLS forgetting factor λ",
           "rls", "--forgetting", float),
+        # --- several logs: one model (docs/joint.md) -------------------------------------------
+        S("logs", None, paths(),
+          "The logs to fit when the command line names none, relative to the pipeline file; "
+          "several: one model fitted to all of them jointly", "joint"),
+        S("window", None, windows(),
+          "Fit the window START:END (s from the log's start) of each log; repeat it for "
+          "several windows, fitted jointly as one model", "joint", "--window", list,
+          metavar="START:END"),
+        S("split_gaps", False, flag(),
+          "Split each log at its gaps in time (an interval over 10 median intervals) and fit "
+          "the pieces jointly as one model", "joint", "--split-gaps", bool),
+        S("past", "none", past_input(),
+          "A log that starts while the plant moves: the unknown input before t0 held at a "
+          "constant for SECONDS (auto: searched), estimated with the model, instead of x(0) "
+          "(one-input models)", "joint", "--past", metavar="none|auto|SECONDS"),
         # --- validation ----------------------------------------------------------------------
         S("validate", None, number(0, 1, open_lo=True, open_hi=True, optional=True,
                                    words="the fraction of the record held out, in (0, 1)"),
@@ -434,6 +528,7 @@ _GROUPS = {
     "levels": "rest levels and x(0)",
     "estimators": "the estimators",
     "rls": "rls",
+    "joint": "several logs, windows and a start not at rest",
     "validation": "validation",
     "data": "reading a table",
     "mcap": "reading an MCAP log",

@@ -89,6 +89,17 @@ class PipelineSpec:
         every input), or estimated (docs/delay.md).
     max_delay : float or None
         The largest τ ``delay = "auto"`` tries [default: a quarter of the record].
+    logs : tuple of str or None
+        A pipeline file's logs, fitted when the command line names none (relative to the
+        file; several: one model fitted jointly, docs/joint.md).
+    window : tuple of (float, float) or None
+        ``--window START:END`` (repeatable): the windows of each log fitted, jointly when
+        several.
+    split_gaps : bool
+        Split each log at its gaps in time and fit the pieces jointly.
+    past : float or str
+        ``none``, ``auto`` or seconds: the held past input of a log that does not start at rest
+        (a joint fit's alternative to x(0)).
     scheduler : str or None
         ``fid batch``: the Dask scheduler ``tcp://HOST:PORT`` (not part of a fit).
     description : str
@@ -135,6 +146,11 @@ class PipelineSpec:
     r: str | None = _D["r"]
     delay: float | str | tuple[float, ...] = _D["delay"]  # or "auto", or one per input
     max_delay: float | None = _D["max_delay"]
+    # several logs, windows of one, a start that is not at rest (fid.pipeline.joint)
+    logs: tuple[str, ...] | None = _D["logs"]
+    window: tuple[tuple[float, float], ...] | None = _D["window"]
+    split_gaps: bool = _D["split_gaps"]
+    past: float | str = _D["past"]
     scheduler: str | None = _D["scheduler"]
     description: str = _D["description"]
     source: str | None = field(default=None, compare=False)

@@ -8,7 +8,7 @@ types is read-only.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, TypeGuard
 
 import numpy as np
@@ -203,6 +203,34 @@ def _each_input(given) -> tuple:
     return (given,)
 
 
+# Relative spread of the sample intervals below which a grid counts as uniform.
+UNIFORM_RTOL = 1e-6
+
+
+def uniform_dt(t: np.ndarray) -> float | None:
+    """The sample interval when t is uniform to ``UNIFORM_RTOL``, else None.
+
+    Parameters
+    ----------
+    t : numpy.ndarray
+        Sample times, strictly increasing, shape (N,).
+
+    Returns
+    -------
+    float or None
+        (t_end − t_0)/(N − 1) when every interval is within ``UNIFORM_RTOL`` (1e-6) of it,
+        else None (also for a single sample).
+    """
+    d = np.diff(t)
+    if d.size == 0:
+        return None
+    # spacing from the end points: exact for t = t0 + k·dt, robust to per-sample rounding
+    dt = float((t[-1] - t[0]) / (t.size - 1))
+    if np.max(np.abs(d - dt)) <= UNIFORM_RTOL * dt:
+        return dt
+    return None
+
+
 @dataclass(frozen=True, init=False)
 class Signals:
     """Sampled input/output data.
@@ -287,6 +315,56 @@ class Signals:
     def n_inputs(self) -> int:
         """The number of inputs."""
         return len(self.inputs)
+
+    def window(self, start: float, end: float) -> Signals:
+        """The samples with ``start ≤ t ≤ end`` (s from the first sample) as a log of their own:
+        its time from its first sample, ``t0`` moved with it, the window in its source's
+        ``selection`` (``window``: [start, end]) and its notes.
+
+        Parameters
+        ----------
+        start, end : float
+            The window, in seconds from this log's first sample.
+
+        Returns
+        -------
+        Signals
+
+        Raises
+        ------
+        DataError
+            The window holds fewer than two samples (it names the log's span).
+        """
+        from .errors import DataError
+
+        t = np.asarray(self.t)
+        keep = np.flatnonzero((t >= start - 1e-9 * max(abs(start), 1.0))
+                              & (t <= end + 1e-9 * max(abs(end), 1.0)))  # fmt: skip
+        if keep.size < 2:
+            raise DataError(
+                f"window {start:g}:{end:g} s holds {keep.size} sample(s); the log spans "
+                f"0 … {float(t[-1]):g} s ({t.size} samples)"
+            )
+        i0, i1 = int(keep[0]), int(keep[-1]) + 1
+        cut = slice(i0, i1)
+        src = self.source
+        if src is not None:
+            src = replace(src, selection={**src.selection, "window": [float(start), float(end)]})
+        note = f"window {start:g}:{end:g} s: samples {i0 + 1} … {i1} of {t.size}"
+        tt = t[cut] - t[i0]
+        return Signals(
+            tt,
+            inputs=tuple(np.asarray(v)[cut] for v in self.inputs),
+            y=None if self.y is None else np.asarray(self.y)[cut],
+            names=self.names,
+            source=src,
+            dt=self.dt if self.dt is not None else uniform_dt(tt),  # a piece between gaps
+            t0=self.t0 + float(t[i0]),
+            notes=(*self.notes, note),
+            truth=self.truth,
+            input_names=self.input_names,
+            reference=None if self.reference is None else np.asarray(self.reference)[cut],
+        )
 
 
 @dataclass(frozen=True, init=False)

@@ -12,14 +12,15 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from ..errors import DataError, NoModelError
+from ..errors import DataError, NoModelError, SpecError
 from ..pipeline.clock import Progress
-from ..pipeline.fit import fit_run
 from ..pipeline.record import RunRecord
+from ..pipeline.run import fit_run
 from ..pipeline.simulate import SimulationRun, simulate_run
 from ..types import Signals
 
 if TYPE_CHECKING:
+    from ..pipeline.joint import JointRunRecord
     from ..record import FitRecord, RunEntry
     from ..spec import PipelineSpec
 
@@ -90,13 +91,13 @@ def fit_to_dir(
     force: bool = False,
     explicit: Collection[str] = (),
     progress: Progress | None = None,
-) -> tuple[RunRecord, FitRecord]:
+) -> tuple[RunRecord | JointRunRecord, FitRecord]:
     """``fid fit``: load the log (and the validation log), fit it, write the run directory.
 
     Parameters
     ----------
-    data : str or Path
-        The log.
+    data : str or Path, or a list of them
+        The log, or several: one model fitted to all of them jointly (docs/joint.md).
     out : str or Path
         The run directory to write (fit.json, signals.parquet).
     spec : PipelineSpec
@@ -129,16 +130,25 @@ def fit_to_dir(
     from .._version import __version__
     from ..report import check_writable_target, write_run
 
+    paths = list(data) if isinstance(data, list | tuple) else [data]
+    if not paths:
+        raise SpecError(
+            "fid fit needs a log: name it (or several) on the command line, or list them as "
+            "logs = [...] in the pipeline file"
+        )
     check_writable_target(
         Path(out),
         force=force,
         kind="run directory",
-        inputs=[data, spec.validate_data, spec.source],  # -o may not destroy what is read
+        inputs=[*paths, spec.validate_data, spec.source],  # -o may not destroy what is read
         run_dir=True,
     )
     started = time.perf_counter()
-    signals = load_signals(data, spec, explicit=explicit)
-    _check_memory(signals, spec)
+    logs = []
+    for path in paths:
+        logs.append(load_signals(path, spec, explicit=explicit))
+        _check_memory(logs[-1], spec)
+    signals: Signals | list[Signals] = logs[0] if len(logs) == 1 else logs
     validation = None
     if spec.validate_data is not None:
         validation = load_signals(spec.validate_data, spec, explicit=explicit, reference=False)
@@ -154,7 +164,7 @@ def fit_to_dir(
     record = replace(record, timings={"load": loaded, **record.timings})
     relay("write", total[0], total[0])
     doc = write_run(Path(out), record, force=force, version=__version__, started=started)
-    if record.selected is None:  # written (the reasons are in it), but no model: a failure
+    if isinstance(record, RunRecord) and record.selected is None:  # written, but no model
         err = NoModelError(str(out), no_model_reasons(record))
         err.record, err.doc = record, doc  # the CLI still shows the tables and warnings
         raise err

@@ -120,12 +120,15 @@ class JointEstimate:
         The covariance of the whole stacked parameter vector (``names``' order).
     names : tuple of str
         [a…; b…; (alpha); then each log's own, suffixed ``@k`` (k from 1)].
+    theta : ndarray
+        The whole stacked parameter vector, in ``names``' order.
     """
 
     estimate: Estimate
     logs: tuple[LogPart, ...]
     cov: np.ndarray
     names: tuple[str, ...]
+    theta: np.ndarray
 
 
 def _per_log(value, k: int, what: str) -> tuple:
@@ -452,7 +455,7 @@ def _joint(grids, structure, a0, b0, *, ic, y0, u0, past, alpha_free, max_nfev):
         logs.append(LogPart(x0, sx0, y0v, sy0, tuple(lv), tuple(sv), r[row : row + nk], parts[k],
                             pasts[k], pv, sp))  # fmt: skip
         row += nk
-    return JointEstimate(est, tuple(logs), cov, tuple(names))
+    return JointEstimate(est, tuple(logs), cov, tuple(names), x)
 
 
 def _joint_covariance(J, r, grids, N, p):

@@ -4,7 +4,7 @@
 Keywords: ``type`` (one or a list; a bool is not a number or an integer, as in JSON Schema),
 ``const``, ``enum``, ``minimum``, ``exclusiveMinimum``, ``maximum``, ``exclusiveMaximum``,
 ``required``, ``properties``, ``additionalProperties`` (a schema, or false), ``items``,
-``minItems``, ``maxItems``, ``maxLength``, ``pattern`` and local ``$ref`` (``#/$defs/NAME``).
+``minItems``, ``maxItems``, ``maxLength``, ``pattern`` and local ``$ref`` (``#/$defs/NAME``, ``#``).
 Written here
 rather than depending on ``jsonschema`` (and its three dependencies) for two documents: the
 subset is small, and an error names the path of the first value that does not fit, e.g.
@@ -40,6 +40,8 @@ def first_violation(value, schema: dict, root: dict | None = None, where: str = 
     """None when ``value`` fits ``schema``, else one line naming the first value that does not."""
     root = schema if root is None else root
     if "$ref" in schema:
+        if schema["$ref"] == "#":  # the whole document again (a joint run's logs)
+            return first_violation(value, root, root, where)
         name = schema["$ref"].removeprefix("#/$defs/")
         return first_violation(value, root["$defs"][name], root, where)
     at = where or "the document"

@@ -8,37 +8,10 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import DataError, SpecError, describe_value
-from ..types import Signals, SimulatedTruth, Source
+from ..types import Signals, SimulatedTruth, Source, uniform_dt
 from ._tables import TABLE_READERS, check_input_file, file_sha256, read_columns, read_metadata
 
 __all__ = ["load_input", "load_table", "uniform_dt"]
-
-# Relative spread of the sample intervals below which a grid counts as uniform.
-UNIFORM_RTOL = 1e-6
-
-
-def uniform_dt(t: np.ndarray) -> float | None:
-    """The sample interval when t is uniform to ``UNIFORM_RTOL``, else None.
-
-    Parameters
-    ----------
-    t : numpy.ndarray
-        Sample times, strictly increasing, shape (N,).
-
-    Returns
-    -------
-    float or None
-        (t_end − t_0)/(N − 1) when every interval is within ``UNIFORM_RTOL`` (1e-6) of it,
-        else None (also for a single sample).
-    """
-    d = np.diff(t)
-    if d.size == 0:
-        return None
-    # spacing from the end points: exact for t = t0 + k·dt, robust to per-sample rounding
-    dt = float((t[-1] - t[0]) / (t.size - 1))
-    if np.max(np.abs(d - dt)) <= UNIFORM_RTOL * dt:
-        return dt
-    return None
 
 
 def _check_time(t: np.ndarray, name: str, path: Path) -> None:

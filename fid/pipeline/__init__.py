@@ -1,7 +1,8 @@
 """The only package that knows the order of the stages.
 
 ``fit_run`` takes one record through io → prefilter → estimate → observe as a short list of
-named steps (:mod:`.fit`); :mod:`fid.methods` is the one table of what each estimator can do;
+named steps (:mod:`.fit`), or several as one model (:mod:`.joint`); :mod:`fid.methods` is the
+one table of what each estimator can do;
 the searches (α, order, dead time) are :mod:`fid.search`'s; ``simulate_run`` makes ``fid
 simulate``'s record.
 What each ``fid`` command does, files in and out, is :mod:`fid.app` (above this package).
@@ -20,7 +21,10 @@ _EXPORTS = {
     "predict_output": "fid.predict",
     "estimate_initial_state": "fid.predict",
     "expected_stages": "fit",
-    "fit_run": "fit",
+    "fit_run": "run",
+    "fit_with_plan": "fit",
+    "fit_joint": "joint",
+    "JointRunRecord": "joint",
     "prefilter_step": "fit",
     "METHODS": "fid.methods",
     "METHOD_NAMES": "fid.methods",

@@ -1,4 +1,5 @@
-"""``fit_run``: one record through io → prefilter → estimate → observe, as named steps.
+"""One log's run: the record through io → prefilter → estimate → observe, as named steps
+(``fit_run`` of one log; several: :mod:`.joint`).
 
 Each step is a function of its own module that returns a typed result with its warnings:
 
@@ -36,47 +37,38 @@ from .structure import resolve_structure
 if TYPE_CHECKING:
     from ..spec import PipelineSpec
 
-__all__ = ["Prefiltered", "expected_stages", "fit_run", "prefilter_step"]
+__all__ = ["Prefiltered", "expected_stages", "fit_with_plan", "prefilter_step"]
 
 # search steps a progress total counts per α search and per order-search structure (an α
 # search takes ~20 srivc fits; the exact number is known only at its end)
 ALPHA_SEARCH_STEPS = 20
 
 
-def fit_run(
+def fit_with_plan(
     signals: Signals,
     spec: PipelineSpec,
     *,
     validation: Signals | None = None,
     progress: Progress | None = None,
-) -> RunRecord:
-    """Identify the model of one record (``fid fit`` without the writing).
+) -> tuple[RunRecord, RunPlan]:
+    """One log's run (:func:`fid.pipeline.run.fit_run` of one log), and the plan its methods
+    ran on (the estimated dead times, the x(0) decision and the rest levels applied): what a
+    joint fit of several logs starts from.
 
     Parameters
     ----------
     signals : Signals
-        The log, e.g. from :func:`fid.load`.
+        The log.
     spec : PipelineSpec
-        The settings, e.g. from :func:`fid.build_spec`.
+        The settings.
     validation : Signals, optional
-        A separate record to validate on (``--validate-data``); ``spec.validate`` holds out
-        the end of ``signals`` instead.
+        A separate record to validate on.
     progress : callable, optional
-        ``progress(stage, done, total)``, called as each stage and search step starts.
+        ``progress(stage, done, total)``.
 
     Returns
     -------
-    RunRecord
-        Everything the report writers need.
-
-    Raises
-    ------
-    IdentifiabilityError
-        The data cannot determine the model (constant input, too few samples, every method
-        failed, a search found no stable model).
-    SpecError
-        A setting does not fit this log (methods that need uniform sampling on a non-uniform
-        log, a validation part too short, ``ao`` of the wrong length).
+    RunRecord, RunPlan
     """
     plan = plan_run(signals, spec, validation)
     clock = StageClock(expected_stages(plan, spec), progress)
@@ -99,7 +91,7 @@ def fit_run(
     obs = run_observers(plan, fits.results, chosen.selected, choice.structure, spec, clock)
     clock.finish()
     return _record(spec, plan, choice, start, (filter_spec, filter_note), fits, chosen, freq,
-                   obs, clock)  # fmt: skip
+                   obs, clock), plan  # fmt: skip
 
 
 def _structure_and_start(plan: RunPlan, spec: PipelineSpec, scorer: Scorer, clock: StageClock):

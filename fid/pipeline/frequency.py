@@ -1,4 +1,4 @@
-"""The frequency-response step of :func:`~fid.pipeline.fit.fit_run` (after selection).
+"""The frequency-response step of :func:`~fid.pipeline.run.fit_run` (after selection).
 
 Every stable estimate's G(jω) with its delta-method 95 % band, the data's own Welch estimate
 with its coherence (on the estimation part, hold-corrected), and the truth when the log records

@@ -163,6 +163,9 @@ def plan_run(signals: Signals, spec: PipelineSpec, validation: Signals | None = 
             raise IdentifiabilityError(f"input {name!r} is constant: it does not excite the model")
     warnings: list[str] = list(op.warnings)
     grid = make_grid(op.deviations(signals), spec.intersample)
+    gap = _gap_warning(signals)
+    if gap:
+        warnings.append(gap)
     if spec.delay == "auto" and signals.n_inputs > 1 and "auto" in (spec.alpha, spec.n, spec.m):
         raise SpecError(
             "--delay auto with several inputs needs α, n and m given (not auto), or give the "
@@ -326,6 +329,26 @@ def _multi_input_only(methods: list[str], k: int) -> tuple[list[str], list[str]]
         f"it fits a single input and this log has {k} ({_listed('multi_input', True)} fit "
         "several)",
     )  # fmt: skip
+
+
+def _gap_warning(signals: Signals) -> str | None:
+    """A log with gaps in time, fitted whole: its input is held across them, which is right
+    only if the plant ran on with it (else ``--split-gaps``)."""
+    from ..prefilter import GAP_FACTOR, gap_windows
+
+    if signals.dt is not None:
+        return None
+    pieces = gap_windows(signals)
+    if len(pieces) < 2:
+        return None
+    t = np.asarray(signals.t)
+    d = np.diff(t)
+    k = int(np.argmax(d))
+    return (
+        f"the log has {len(pieces) - 1} gap(s) in time (over {GAP_FACTOR} median intervals; "
+        f"the longest {d[k]:.4g} s after t = {t[k]:.6g} s): u is held across them, right only "
+        "if the plant ran on so; --split-gaps fits the pieces as experiments of one model"
+    )
 
 
 def _split(signals: Signals, spec: PipelineSpec) -> tuple[int, Validation | None]:

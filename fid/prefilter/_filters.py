@@ -199,6 +199,38 @@ GRID_OVERSAMPLE = 10
 GRID_MAX_RATIO = 50
 
 
+#: ``--split-gaps``: an interval longer than this many median intervals is a gap
+GAP_FACTOR = 10
+
+
+def gap_windows(signals: Signals) -> tuple[tuple[float, float], ...]:
+    """The pieces of a log between its gaps in time (``--split-gaps``): (start, end) in s
+    from its first sample, one piece for a log without a gap.
+
+    A gap is an interval longer than :data:`GAP_FACTOR` median intervals: the plant ran on
+    while nothing was logged, so what follows starts from an unknown state — another
+    experiment of the same plant, fitted jointly (docs/joint.md).
+
+    Parameters
+    ----------
+    signals : Signals
+        The log.
+
+    Returns
+    -------
+    tuple of (float, float)
+    """
+    t = np.asarray(signals.t, dtype=float)
+    if t.size < 3:
+        return ((float(t[0]), float(t[-1])),)
+    d = np.diff(t)
+    cuts = np.flatnonzero(d > GAP_FACTOR * float(np.median(d)))
+    bounds = np.concatenate([[0], cuts + 1, [t.size]])
+    return tuple(
+        (float(t[i]), float(t[j - 1])) for i, j in zip(bounds[:-1], bounds[1:], strict=True)
+    )
+
+
 def make_grid(signals: Signals, intersample: str = "zoh") -> Grid:
     """The grid the exact filters run on (see :class:`~fid.types.Grid`).
 
@@ -245,9 +277,9 @@ def make_grid(signals: Signals, intersample: str = "zoh") -> Grid:
         raise DataError(
             f"sampling is too uneven for an exact fit: the longest gap is {d.max():.6g} s against "
             f"a median interval of {np.median(d):.6g} s, so the filter grid would need {K} points "
-            f"for {t.size} samples; split the log at the gap (after t = {t[gap]:.6g} s): the "
-            "two pieces are two experiments of one plant, which fid.estimate."
-            "joint_output_error fits as one model (docs/joint.md)"
+            f"for {t.size} samples; pass --split-gaps to fit the pieces on either side of "
+            f"the gap (after t = {t[gap]:.6g} s) as experiments of one plant, jointly as one "
+            "model, or --window START:END to fit one of them (docs/joint.md)"
             + (", or pass --resample DT" if mcap else "")
         )
     if np.any(np.diff(rows) == 0):

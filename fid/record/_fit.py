@@ -45,8 +45,9 @@ class FitRecord(Record):
 
     Each attribute is the section of the same name (``estimates`` by method, in the order they
     ran; ``truth`` the simulated model's a_i, b_j, x0 when the log says so; ``pipeline`` the
-    settings; ``timings_s`` the seconds per stage). A section an older fid did not write reads
-    as None (or empty).
+    settings; ``timings_s`` the seconds per stage; ``logs``, in a joint fit of several logs,
+    each log's own record, whose ``estimates["joint"]`` is the common model on it). A section
+    an older fid did not write reads as None (or empty).
     """
 
     schema: str = SCHEMA
@@ -74,6 +75,7 @@ class FitRecord(Record):
     pipeline: Mapping[str, Any] = empty()
     warnings: tuple[str, ...] = ()
     timings_s: Mapping[str, float] = empty()
+    logs: tuple[FitRecord, ...] = ()
 
     @classmethod
     def from_json(cls, doc: Mapping[str, Any]) -> FitRecord:
@@ -86,6 +88,11 @@ class FitRecord(Record):
             A value has the wrong type: one line naming its path.
         """
         return from_json(cls, doc)
+
+    @property
+    def joint(self) -> bool:
+        """Whether this is a joint fit of several logs (its ``logs`` each a log's record)."""
+        return bool(self.logs)
 
     @property
     def estimate(self) -> EstimateRecord | None:

@@ -210,7 +210,8 @@ class ICCandidate(Record):
 
 @record
 class InitialStateRecord(Record):
-    """``initial_state``: how x(0) was decided (``--ic``)."""
+    """``initial_state``: how x(0) was decided (``--ic``), or (mode ``past``) the held past input
+    that stands for it in a joint fit (``--past``)."""
 
     mode: str
     estimated: bool
@@ -219,6 +220,9 @@ class InitialStateRecord(Record):
     bic_without_x0: Num = None
     note: str = ""
     candidates: tuple[ICCandidate, ...] = ()
+    past_s: Num = None  # mode "past" (a joint fit's --past): the held past input's length, s
+    past_level: Num = None  # its level relative to the rest level, and its standard error
+    std_past_level: Num = None
 
 
 @record

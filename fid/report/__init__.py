@@ -7,10 +7,11 @@ from ._fleet import write_fleet_report
 from ._mcap_signals import write_signals_mcap as write_signals_mcap
 from ._progress import report_progress, stage_progress
 from ._reports import default_report_paths, write_reports
-from ._run import SCHEMA, fit_json, fit_summary_line, signals_columns, write_run
+from ._run import SCHEMA, fit_json, fit_summary_line, signals_columns
 from ._simulation import SIMULATION_FORMATS, check_simulation_target, write_simulation
-from ._summary import print_summary, summary_markdown
+from ._summary import print_logs_table, print_summary, summary_markdown
 from ._tables import TABLE_FORMATS, table_format, write_table
+from ._write import write_run
 
 __all__ = [
     "write_fleet_report",
@@ -22,6 +23,7 @@ __all__ = [
     "fit_summary_line",
     "write_simulation",
     "default_report_paths",
+    "print_logs_table",
     "print_summary",
     "report_progress",
     "stage_progress",

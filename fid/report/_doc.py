@@ -333,6 +333,8 @@ def initial_state_text(doc: FitRecord) -> str | None:
     ic = doc.initial_state
     if not ic:
         return None
+    if ic.mode == "past":  # a joint fit's --past: the held input before t0 stands for x(0)
+        return f"x(0) not estimated: {ic.note} (--past)"
     txt = f"x(0) {'estimated' if ic.estimated else 'not estimated'} (--ic {ic.mode}"
     txt += f": {ic.note.split(': ', 1)[-1]})" if ic.mode == "auto" else ")"
     op = doc.operating_point

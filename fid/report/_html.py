@@ -175,6 +175,8 @@ def _m_text(doc: FitRecord) -> str:
 def _observer_line(doc: FitRecord) -> str:
     """The observer's mode, a_o and innovation RMS, or why none ran."""
     obs = doc.observer
+    if not obs and doc.joint:
+        return "<p><b>Observer</b> each log's own, in its section</p>"
     if not obs:
         several = doc.model is not None and len(doc.model.inputs) > 1
         why = " (the observers are single-input)" if several else ""
@@ -292,6 +294,98 @@ def _order_section(doc: FitRecord) -> str:
     )
 
 
+def _input_line(doc: FitRecord) -> str:
+    """The log fitted (a joint run: how many, and their samples)."""
+    sha = f"sha256 <code>{doc.input.sha256[:16]}…</code>"
+    if doc.joint:
+        return (
+            f"<p><b>Input</b> {len(doc.logs)} logs (<a href='#logs'>below</a>), "
+            f"{doc.input.n_samples} samples in all; {sha} of the set</p>"
+        )
+    return (
+        f"<p><b>Input</b> <code>{html.escape(doc.input.path)}</code> — "
+        f"{doc.input.n_samples} samples, dt = {doc.input.dt} s, {sha}</p>"
+    )
+
+
+def _logs_table(doc: FitRecord) -> str:
+    """A joint run's logs: one row each, linked to its section."""
+    if not doc.joint:
+        return ""
+    from ._joint_text import LOG_HEADS, log_rows
+
+    head = "".join(f"<th>{html.escape(h)}</th>" for h in LOG_HEADS)
+    body = []
+    for k, row in enumerate(log_rows(doc), start=1):
+        cells = [f"<td><a href='#log-{k}'>{html.escape(row[0])}</a></td>"]
+        for h, c in zip(LOG_HEADS[1:], row[1:], strict=True):
+            cls = ""
+            if h == "resid.":
+                cls = " class='pass'" if c == "pass" else " class='fail'" if c != "—" else ""
+            cells.append(f"<td{cls}>{html.escape(c)}</td>")
+        body.append("<tr>" + "".join(cells) + "</tr>")
+    return (
+        f"<h2 id='logs'>The {len(doc.logs)} logs</h2><p>One model fitted to every log "
+        "jointly; each log keeps its own rest levels, start (x(0), or a held past input before "
+        "t0), dead time and noise level (docs/joint.md). <i>alone</i>: the log's own best fit "
+        "by itself.</p><div class='wide'><table class='estimates'><tr>"
+        + head
+        + "</tr>"
+        + "".join(body)
+        + "</table></div>"
+    )
+
+
+def _joint_validation(doc: FitRecord) -> str:
+    mt = doc.metrics or MetricsRecord()
+    rt = mt.residual_test
+    parts = ["<h2 id='validation'>Residuals</h2>"]
+    if rt is not None:
+        ok = bool(rt.passed)
+        parts.append(
+            f"<p class='{'pass' if ok else 'fail'}'><b>Residual test "
+            f"{'PASSED' if ok else 'FAILED'}</b> (the common model on each log's data): "
+            f"{html.escape(rt.summary)}</p>"
+        )
+    parts.append(
+        "<p>No data was held out: validate the common model on another log with "
+        "<code>fid predict RUN LOG</code>.</p>"
+    )
+    return "\n".join(parts)
+
+
+def _log_sections(doc: FitRecord, cols: dict, zoom) -> str:
+    """Each log's section: how it starts, its warnings and its time panels (the common model
+    and the log's own fits on its data)."""
+    from ._joint_run import log_columns
+    from ._joint_text import log_labels_of, log_rows
+
+    out = []
+    for k, (label, d, row) in enumerate(zip(log_labels_of(doc), doc.logs, log_rows(doc),
+                                            strict=True), start=1):  # fmt: skip
+        part = log_columns(cols, k)
+        win = None
+        if zoom is not None:
+            import numpy as np
+
+            t = np.asarray(part["t"], dtype=float)
+            win = zoom if t[0] <= zoom[0] < zoom[1] <= t[-1] else None
+        panels = time_panels(d, part, zoom=win)
+        warn = "".join(f"<li>{html.escape(w)}</li>" for w in d.warnings)
+        out.append(
+            f"<h2 id='log-{k}'>Log {k}: {html.escape(label)}</h2>"
+            f"<p><code>{html.escape(d.input.path)}</code> — {d.input.n_samples} samples; "
+            f"start: {html.escape(row[4])}; fit {html.escape(row[5])} %; residual test "
+            f"{html.escape(row[7])}</p>"
+            + (f"<ul class='warn'>{warn}</ul>" if warn else "")
+            + "".join(
+                f"<h3>{html.escape(title)}</h3>{_img(f'{label}: {title}', png)}"
+                for title, png in panels
+            )  # fmt: skip
+        )
+    return "".join(out)
+
+
 def write_html(
     path: Path,
     doc: FitRecord,
@@ -308,12 +402,16 @@ def write_html(
     tick = progress or (lambda done, total: None)
     st = doc.structure
     warn = "".join(f"<li>{html.escape(w)}</li>" for w in doc.warnings)
-    panels = time_panels(doc, cols, zoom=zoom)
-    figs = "".join(f"<h2>{html.escape(title)}</h2>{_img(title, png)}" for title, png in panels)
-    tick(3, 4)
-    import numpy as np
+    if doc.joint:  # several logs: a section each, after the common model
+        figs = _log_sections(doc, cols, zoom)
+        win = None
+    else:
+        panels = time_panels(doc, cols, zoom=zoom)
+        figs = "".join(f"<h2>{html.escape(title)}</h2>{_img(title, png)}" for title, png in panels)
+        import numpy as np
 
-    win = zoom_window(doc, np.asarray(cols["t"], dtype=float), zoom)
+        win = zoom_window(doc, np.asarray(cols["t"], dtype=float), zoom)
+    tick(3, 4)
     if win is not None:
         why = "set by --zoom" if zoom is not None else "the last 25 time constants of the model"
         figs = (
@@ -379,9 +477,7 @@ table.order td:last-child {{ text-align: left; }}
 ul.others {{ font-size: 0.9em; color: #444; }}
 </style></head><body>
 <h1>fid report</h1>
-<p><b>Input</b> <code>{html.escape(doc.input.path)}</code> —
-{doc.input.n_samples} samples, dt = {doc.input.dt} s, sha256
-<code>{doc.input.sha256[:16]}…</code></p>
+{_input_line(doc)}
 {_source(doc)}
 {sampling}
 <p><b>Structure</b> α = {st.alpha:g}{alpha_mode}, n = {st.n}, m = {_m_text(doc)}{order_note};
@@ -390,10 +486,11 @@ linear; selected <b>{html.escape(str(doc.selected))}</b>
 ({html.escape(doc.selection_rule)})</p>
 {model_txt}
 {_table(doc)}
+{_logs_table(doc)}
 {_initial_state(doc)}
 {_observer_line(doc)}
 {"<h2>Warnings</h2><ul class='warn'>" + warn + "</ul>" if warn else ""}
-{_validation_section(doc)}
+{_joint_validation(doc) if doc.joint else _validation_section(doc)}
 {_alpha_section(doc)}
 {_alpha_section(doc, "delay")}
 {_order_section(doc)}

@@ -86,9 +86,14 @@ def write_reports(
         def tick(done, total, kind=kind):
             step(kind, done, total)
 
+        data = cols
+        if doc.joint and kind != "html":  # the recordings: the logs one after another in time
+            from ._joint_text import joined_columns
+
+            data = joined_columns(cols)
         in_run = run_writer(run_dir) if inside else contextlib.nullcontext()
         with in_run, _quiet_rust() if kind == "rrd" else contextlib.nullcontext():
-            written[kind] = writer(path, doc, cols, force=force or inside, progress=tick, **kw)
+            written[kind] = writer(path, doc, data, force=force or inside, progress=tick, **kw)
         tick(1, 1)
     return written
 

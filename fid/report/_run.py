@@ -1,17 +1,13 @@
-"""The run directory: fit.json (schema in docs/formats.md) and signals.parquet, written
-atomically."""
+"""What a run directory holds: fit.json's document (schema in docs/formats.md) and
+signals.parquet's columns (:mod:`._write` writes them)."""
 
 from __future__ import annotations
 
-import json
-import time
-from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..record import SCHEMA, FitRecord, MetricsRecord
-from ._atomic import atomic_dir
 from ._bode import frequency_json
 from ._json import estimate_inputs, model_inputs
 from ._json import json_num as _num
@@ -20,7 +16,7 @@ if TYPE_CHECKING:
     from ..pipeline.record import RunRecord
     from ..record import FitRecord
 
-__all__ = ["SCHEMA", "column_name", "fit_json", "fit_summary_line", "signals_columns", "write_run"]
+__all__ = ["SCHEMA", "column_name", "fit_json", "fit_summary_line", "signals_columns"]
 
 
 def column_name(method: str) -> str:
@@ -264,74 +260,6 @@ def signals_columns(rec) -> dict:
     return cols
 
 
-def write_run(
-    run_dir,
-    rec: RunRecord,
-    *,
-    force: bool = False,
-    version: str | None = None,
-    started: float | None = None,
-) -> FitRecord:
-    """Write RUN_DIR/fit.json and RUN_DIR/signals.parquet atomically.
-
-    Parameters
-    ----------
-    run_dir : str or Path
-        The run directory (its parent must exist).
-    rec : RunRecord
-        The run, from :func:`fid.fit_run`.
-    force : bool
-        Replace an existing run directory written by fid.
-    version : str, optional
-        The fid version recorded in fit.json [default: this fid's].
-    started : float, optional
-        ``time.perf_counter()`` when the command began: fit.json's ``timings_s`` then has
-        ``write`` (signals.parquet) and ``total`` (the whole command) too.
-
-    Returns
-    -------
-    FitRecord
-        The run's record, as fit.json holds it.
-
-    Raises
-    ------
-    OutputError
-        ``run_dir`` exists (without ``force``) or cannot be written.
-    """
-    import pyarrow as pa
-    import pyarrow.parquet as pq
-
-    if version is None:
-        from .._version import __version__
-
-        version = __version__
-    t_write = time.perf_counter()
-    doc = fit_json(rec, version=version)
-    with atomic_dir(Path(run_dir), force=force) as tmp:
-        table = pa.table(signals_columns(rec))
-        table = table.replace_schema_metadata({"fid": json.dumps({"schema": SCHEMA})})
-        # float columns split by byte plane before zstd (Parquet's BYTE_STREAM_SPLIT, read by
-        # pyarrow, polars, duckdb, Spark): at 1e6 samples 17 % smaller, 2× faster to write and
-        # 4× to read than dictionary-encoded doubles, which noisy signals defeat anyway
-        floats = [f.name for f in table.schema if pa.types.is_floating(f.type)]
-        pq.write_table(
-            table,
-            tmp / "signals.parquet",
-            compression="zstd",
-            use_dictionary=[f.name for f in table.schema if f.name not in floats],
-            column_encoding={k: "BYTE_STREAM_SPLIT" for k in floats},
-        )
-        if started is not None:  # the write and the whole command, fit.json being last
-            now = time.perf_counter()
-            doc["timings_s"] = {**doc["timings_s"], "write": round(now - t_write, 4),
-                                "total": round(now - started, 4)}  # fmt: skip
-        record = FitRecord.from_json(doc)
-        (tmp / "fit.json").write_text(
-            json.dumps(record.to_json(), indent=2, allow_nan=False) + "\n"
-        )
-    return record
-
-
 def fit_summary_line(doc: FitRecord, run_dir) -> str:
     """The line ``fid fit`` ends with: what was written, the selected method, its fit and the
     residual test's verdict.
@@ -351,6 +279,8 @@ def fit_summary_line(doc: FitRecord, run_dir) -> str:
     mt = doc.metrics or MetricsRecord()
     fp, vfp = mt.fit_percent, mt.validation_fit_percent
     rt = mt.residual_test
+    if doc.joint:
+        sel = f"{sel}, one model of {len(doc.logs)} logs,"
     return (
         f"wrote {run_dir}/fit.json and signals.parquet; selected {sel}"
         + (f" (fit {fp:.2f} %" if fp is not None else "")

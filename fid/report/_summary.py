@@ -104,7 +104,9 @@ def summary_markdown(doc: FitRecord) -> str:
     lines = [
         "# fid run",
         "",
-        f"**Input** {md_code(doc.input.path)} — {doc.input.n_samples} samples, "
+        f"**Input** {len(doc.logs)} logs, {doc.input.n_samples} samples in all"
+        if doc.joint
+        else f"**Input** {md_code(doc.input.path)} — {doc.input.n_samples} samples, "
         f"dt = {_fmt(doc.input.dt)} s",
         "",
         f"**Structure** α = {st.alpha:g}, n = {st.n}, m = {m_text(doc)}; prefilter "
@@ -129,6 +131,19 @@ def summary_markdown(doc: FitRecord) -> str:
                 "",
             ]
     lines += _estimate_tables(doc)
+    if doc.joint:  # several logs: one row each
+        from ._joint_text import LOG_HEADS, log_rows
+
+        lines += [
+            "",
+            f"**The {len(doc.logs)} logs**",
+            "",
+            "| " + " | ".join(LOG_HEADS) + " |",
+            "|" + "---|" * len(LOG_HEADS),
+        ]
+        lines += ["| " + " | ".join(md_text(c) for c in row) + " |" for row in log_rows(doc)]
+        lines += ["", "*On the time axis the logs follow one another, each after a short "
+                  "break.*"]  # fmt: skip
     if doc.selection_reason:
         lines += ["", f"**Selection** {md_text(doc.selection_reason)}"]
     mt = doc.metrics or MetricsRecord()
@@ -192,6 +207,25 @@ def summary_markdown(doc: FitRecord) -> str:
     return "\n".join(lines) + "\n"
 
 
+def print_logs_table(doc: FitRecord, file=None, *, console=None) -> None:
+    """A joint run's logs on the terminal: one row each (the common model on it)."""
+    from rich.console import Console
+    from rich.markup import escape
+    from rich.table import Table
+
+    from ._joint_text import LOG_HEADS, log_rows
+
+    console = console or Console(file=file)
+    lt = Table(title=f"the {len(doc.logs)} logs (the common model on each)",
+               title_justify="left")  # fmt: skip
+    for h in LOG_HEADS:
+        lt.add_column(h, justify="left" if h in ("log", "start", "alone", "resid.")
+                      else "right", overflow="fold")  # fmt: skip
+    for row in log_rows(doc, compact=True):
+        lt.add_row(*(escape(c) for c in row))
+    console.print(lt)
+
+
 def print_summary(doc: FitRecord, file=None, *, width: int | None = None) -> None:
     """A rich table of the estimates on the terminal, then the selection, the validation and
     residual test of the selected estimate, the α search and the order search."""
@@ -229,9 +263,11 @@ def print_summary(doc: FitRecord, file=None, *, width: int | None = None) -> Non
                 texts.append(c)
             table.add_row(*texts, style="bold" if r in selected else None)
         console.print(table)
+    if doc.joint:
+        print_logs_table(doc, console=console)
     if doc.selection_reason:
         console.print(f"selected {escape(doc.selection_reason)}")
-    if knows_validation(doc):
+    if knows_validation(doc) and not doc.joint:
         console.print(f"validation: {escape(validation_text(doc))}")
     rs = residual_summary(doc)
     if rs:

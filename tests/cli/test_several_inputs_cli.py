@@ -211,7 +211,7 @@ def test_to_control_is_one_by_k(fid, logs, tmp_path):
 
 def test_batch_fleet_parameters_include_every_input(logs, tmp_path):
     from fid.batch._tasks import selected_estimate
-    from fid.pipeline.fit import fit_run
+    from fid.pipeline import fit_run
     from fid.spec import build_spec
 
     sig = fidlib.load(logs / "two.parquet", u_col="u1,u2")

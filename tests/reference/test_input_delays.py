@@ -11,7 +11,7 @@ shift) and 0.234 s, 0.517 s (between samples: every filter's kernels on the shif
 import numpy as np
 import pytest
 
-from fid.pipeline.fit import fit_run
+from fid.pipeline import fit_run
 from fid.spec import build_spec
 from tests.reference.logs import (
     TWO_INPUT_ALPHA,

@@ -14,7 +14,7 @@ y0 = −1.2 against y of order 1).
 import numpy as np
 import pytest
 
-from fid.pipeline.fit import fit_run
+from fid.pipeline import fit_run
 from fid.report._json import model_inputs
 from fid.spec import build_spec
 from tests.reference.logs import (

@@ -19,7 +19,7 @@ import pytest
 
 from fid.errors import IdentifiabilityError
 from fid.estimate import check_levels
-from fid.pipeline.fit import fit_run
+from fid.pipeline import fit_run
 from fid.spec import build_spec
 from fid.types import ModelStructure, Signals
 from tests.reference.logs import TWO_INPUT_ALPHA, TWO_INPUT_TRUTH, theta_all, two_input_log

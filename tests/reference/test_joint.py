@@ -126,5 +126,5 @@ def test_a_gap_is_refused_with_a_way_forward_for_the_kind_of_log(fmt):
     with pytest.raises(DataError) as info:
         make_grid(s, "zoh")
     msg = str(info.value)
-    assert "split the log at the gap (after t = 0.99 s)" in msg and "joint_output_error" in msg
+    assert "gap (after t = 0.99 s)" in msg and "--split-gaps" in msg and "--window" in msg
     assert ("--resample DT" in msg) is (fmt == "mcap")

@@ -14,7 +14,7 @@ test_input_delays_levels.py's setting), so its tolerance is 5e-3 on θ and 1e-3 
 import numpy as np
 import pytest
 
-from fid.pipeline.fit import fit_run
+from fid.pipeline import fit_run
 from fid.spec import build_spec
 from fid.types import Signals
 from tests.reference.logs import (

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from fid.fractional import CommensurateTF, simulate
-from fid.pipeline.fit import fit_run
+from fid.pipeline import fit_run
 from fid.search.alpha_order import XATOL
 from fid.spec import build_spec
 from tests.reference.logs import (

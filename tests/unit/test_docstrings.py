@@ -38,6 +38,8 @@ DOCUMENTED = [
     "fid.pipeline.plan",
     "fid.pipeline.structure",
     "fid.pipeline.fit",
+    "fid.pipeline.run",
+    "fid.pipeline.joint",
     "fid.pipeline.estimators",
     "fid.pipeline.score",
     "fid.pipeline.selection",

@@ -1,7 +1,7 @@
-"""The pipeline stays readable: ``fit_run`` is a short list of named steps (≤ 60 lines, its
-signature and docstring included) and no function of ``fid/pipeline/`` or ``fid/search/`` has
-more than 80 lines of code (its docstring not counted: documentation is not complexity). Read
-with :mod:`ast`."""
+"""The pipeline stays readable: ``fit_run`` and a log's run (``fit_with_plan``) are short lists
+of named steps (≤ 60 lines, signature and docstring included) and no function of
+``fid/pipeline/`` or ``fid/search/`` has more than 80 lines of code (its docstring not
+counted: documentation is not complexity). Read with :mod:`ast`."""
 
 import ast
 from pathlib import Path
@@ -33,8 +33,10 @@ def _functions():
 
 
 def test_fit_run_is_a_short_list_of_steps():
-    (total,) = [t for f, name, t, _ in _functions() if (f, name) == ("fit.py", "fit_run")]
-    assert total <= FIT_RUN_LINES, total
+    # fit_run dispatches (run.py); a log's run is fit_with_plan's list of steps (fit.py)
+    for where in (("run.py", "fit_run"), ("fit.py", "fit_with_plan")):
+        (total,) = [t for f, name, t, _ in _functions() if (f, name) == where]
+        assert total <= FIT_RUN_LINES, (where, total)
 
 
 def test_no_pipeline_function_is_long():
