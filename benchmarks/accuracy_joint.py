@@ -7,7 +7,9 @@ a PRBS at rest (y0 21.5, dt 0.01), and held random steps beginning 15 s after th
 stepped to 0.8 from rest (y0 19.2, dt 0.05: not at rest). Per seed: each log alone (ls →
 srivc → oe, its own y0; log 3 with x(0)), the three single fits pooled by inverse covariance,
 and the joint fit (``fid.estimate.joint_output_error``) with log 3's start taken by x(0), by a
-held past input of the true 15 s, and with the past's length searched (``past="auto"``).
+held past input of the true 15 s, and with the past's length searched (``past="auto"``); then
+the same logs through ``fid fit a b c`` (fid.fit_run: each log's own decisions, with and
+without ``--past auto``) and the logs concatenated and re-stamped as one log.
 Per row: bias and rms error of a1, a2, b1 in %, coverage of ±1.96·SE, and for the joint fits
 the share of seeds on which their largest relative error is at most the best single log's.
 
@@ -29,7 +31,10 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 ROWS = ("log 1 alone", "log 2 alone", "log 3 alone (x(0))", "pooled by inverse covariance",
-        "joint, log 3 by x(0)", "joint, log 3 past 15 s", "joint, log 3 past auto")  # fmt: skip
+        "joint, log 3 by x(0)", "joint, log 3 past 15 s", "joint, log 3 past auto",
+        "fid fit a b c --past auto", "fid fit a b c", "concatenated, re-stamped")  # fmt: skip
+#: the rows that are a joint fit (their "≤ best single" column is filled)
+JOINT_ROWS = ROWS[4:8]
 
 
 def _single(g, st, ic):
@@ -67,6 +72,40 @@ def _seed(seed: int) -> dict:
         if name == ROWS[6]:
             out["past"] = j.logs[2].past
     out["auto_s"] = time.perf_counter() - t0
+    out.update(_pipeline(seed))
+    return out
+
+
+def _pipeline(seed: int) -> dict:
+    """The same logs through ``fid fit`` (fid.fit_run, every default but α, n, m and the
+    methods): the three logs jointly with ``--past auto`` and without (each log's start as its
+    own run decides: x(0) or not), and what a user does without a joint fit — the logs
+    concatenated and re-stamped at dt 0.02 as one log."""
+    import fid
+    from fid.types import Signals, Source
+    from tests.reference.test_joint import three_arrays
+
+    arrays = three_arrays(seed, noise_db=30.0)
+    names = {"t": "t", "u": "u", "y": "y"}
+    logs = [Signals(t, u, y, names, Source(f"{k}.csv", "0" * 64, "csv"), dt)
+            for k, (t, u, y, dt) in zip("abc", arrays, strict=True)]  # fmt: skip
+    out: dict = {}
+    base = dict(alpha=0.6, n=2, m=1, methods="srivc,oe")
+    for name, kw in ((ROWS[7], dict(past="auto")), (ROWS[8], {})):
+        t0 = time.perf_counter()
+        run = fid.fit_run(logs, fid.build_spec(**base, **kw))
+        e = run.joint.estimate
+        out[name] = (e.theta, np.sqrt(np.diag(e.cov)))
+        out[f"{name} s"] = time.perf_counter() - t0
+    u = np.concatenate([a[1] for a in arrays])
+    y = np.concatenate([a[2] for a in arrays])
+    one = Signals(0.02 * np.arange(u.size), u, y, names, Source("abc.csv", "0" * 64, "csv"), 0.02)
+    try:
+        rec = fid.fit_run(one, fid.build_spec(**base))
+        e = rec.results[rec.selected].estimate
+        out[ROWS[9]] = (e.theta[:3], np.sqrt(np.diag(e.cov)[:3]))
+    except fid.FidError:  # no model: counted as a miss at its start
+        out[ROWS[9]] = (np.full(3, np.nan), np.full(3, np.nan))
     return out
 
 
@@ -97,11 +136,11 @@ def joint_study(seeds: int = 20) -> dict:
         th = np.array([r[name][0] for r in runs])
         se = np.array([r[name][1] for r in runs])
         err = (th - TRUTH) / TRUTH * 100
-        bias, rms = err.mean(axis=0), np.sqrt(np.mean(err**2, axis=0))
+        bias, rms = np.nanmean(err, axis=0), np.sqrt(np.nanmean(err**2, axis=0))
         cover = np.mean(np.abs(th - TRUTH) <= 1.96 * se, axis=0) * 100
         wins = (
             f"{sum(worst(r[name][0]) <= b for r, b in zip(runs, best_single, strict=True))}/{seeds}"
-            if name.startswith("joint")
+            if name in JOINT_ROWS
             else ""
         )
         rows.append([name, "/".join(f"{v:+.2f}" for v in bias), "/".join(f"{v:.2f}" for v in rms),
@@ -118,4 +157,9 @@ def joint_study(seeds: int = 20) -> dict:
         f"SE ≈ {100 * math.sqrt(0.95 * 0.05 / seeds):.0f} points; wall {wall:.0f} s"
     )
     result["past"] = {"mean": float(np.mean(pasts)), "std": float(np.std(pasts))}
+    secs = {n: float(np.median([r[f"{n} s"] for r in runs])) for n in ROWS[7:9]}
+    failed = sum(bool(np.isnan(r[ROWS[9]][0]).any()) for r in runs)
+    print("fid fit, median s a seed: " + ", ".join(f"{n}: {v:.1f}" for n, v in secs.items())
+          + f"; the re-stamped log gave no model on {failed}/{seeds} seeds")  # fmt: skip
+    result["pipeline_s"] = secs
     return result

@@ -158,6 +158,40 @@ def bench_noise(quick):
     )  # fmt: skip
 
 
+@section("joint")
+def bench_joint(quick):
+    """One model from three logs (fid fit LOG LOG LOG, docs/joint.md) against the three logs
+    fitted alone in the same run (its baseline: a joint run fits each log alone first), the
+    joint step by itself, and its growth per decade of N."""
+    from fid.pipeline import fit_run
+    from fid.spec import build_spec
+    from fid.types import Signals
+
+    spec = build_spec(alpha=0.6, n=2, m=2, methods="srivc,oe")
+    rows, prev = [], None
+    for N in [10**3, 10**4] if quick else [10**3, 10**4, 10**5]:
+        logs = []
+        for k, level in enumerate((0.0, 1.5, -0.7)):  # three runs, three rest levels of y
+            s = _paper_signals(N, noise_std=0.01 * (k + 1))
+            logs.append(Signals(s.t, s.u, np.asarray(s.y) + level, s.names, s.source, s.dt))
+        reps = 3 if N <= 10**4 else 1
+        alone = median_time(lambda logs=logs: [fit_run(s, spec) for s in logs], reps)
+        box: dict = {}
+        both = median_time(lambda logs=logs, box=box: box.update(r=fit_run(logs, spec)), reps)
+        step = box["r"].timings["joint"]
+        growth = f"{both / prev:.1f}" if prev else "-"
+        rows.append([f"{N:.0e}", fmt_s(alone), fmt_s(both), f"{both / alone:.2f}", fmt_s(step),
+                     f"{100 * step / both:.0f} %", growth])  # fmt: skip
+        prev = both
+    table(
+        "joint fit: three logs of the paper plant (N samples each, three levels and noise "
+        f"levels), α, n, m given, srivc and oe; {load_note()}",
+        ["N per log", "3 logs alone", "joint run", "x alone", "joint step", "of the run",
+         "x per decade"],
+        rows,
+    )  # fmt: skip
+
+
 @section("simulate")
 def bench_simulate(quick):
     """Exact simulation (ML kernels + FFT) vs full-memory Grünwald–Letnikov, the paper's plant."""

@@ -269,7 +269,8 @@ def fit(
     **options,
 ) -> None:
     """Identify the model from a log: prefilter, estimate (ls, nc-ls, rls, srivc, oe), validate,
-    adaptive observer (the methods are listed with --method).
+    adaptive observer (the methods are listed with --method). Several logs, --window or
+    --split-gaps: one model of them all, each log with its own levels and start (docs/joint.md).
 
     Writes RUN_DIR/fit.json and RUN_DIR/signals.parquet (schemas in docs/formats.md).
     """
@@ -437,6 +438,14 @@ def batch(
             "write).",
         ),
     ] = False,
+    joint: Annotated[
+        bool,
+        typer.Option(
+            "--joint",
+            help="Also fit one model to each unit's logs (--unit-pattern; else to all logs) "
+            "jointly, into OUT/joint/UNIT/ (docs/joint.md).",
+        ),
+    ] = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar or line.")] = False,
     json_out: Annotated[
         bool, typer.Option("--json", help="Print the batch summary (JSON).")
@@ -473,6 +482,7 @@ def batch(
             summary=summary_out,
             fleet=fleet,
             progress=bar,
+            joint=joint,
         )
     if json_out:
         print(json.dumps(result, indent=2, default=str))
@@ -484,6 +494,16 @@ def batch(
             f"drifting series -> {result['summary']}",
             file=sys.stderr,
         )
+        for note in result["joint_notes"]:
+            print(f"fid: joint: {printable(note)}", file=sys.stderr)
+        for r in result["joint"]:
+            n = len(r["log"]) if isinstance(r["log"], list) else 1
+            what = (f"fit {r['fit_percent']:.2f} %" if r["status"] == "ok" and r["fit_percent"]
+                    is not None else printable(str(r["error"])))  # fmt: skip
+            what += "" if r["fitted"] else ", unchanged"
+            print(f"joint {printable(r['name'])}: one model of {n} logs, {r['status']} ({what}) "
+                  f"-> {printable(str(Path(result['out']) / 'joint' / r['name']))}",
+                  file=sys.stderr)  # fmt: skip
 
 
 @app.command()

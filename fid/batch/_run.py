@@ -13,6 +13,7 @@ from pathlib import Path
 from ..errors import FidError, SpecError
 from ._cluster import WORKER_TIMEOUT, check_scheduler_address, connect, resolve_scheduler
 from ._discover import discover_logs
+from ._joint import JOINT_DIR, joint_groups
 from ._tasks import pipeline_hash, run_log
 
 __all__ = ["BatchProgress", "resolve_scheduler", "run_batch"]
@@ -118,6 +119,7 @@ def run_batch(
     summary=None,
     fleet: dict | None = None,
     progress: BatchProgress | None = None,
+    joint: bool = False,
 ) -> dict:
     """Fit and report every log as a Dask task, then write the fleet summary.
 
@@ -150,11 +152,17 @@ def run_batch(
         false-alarm rate, ``html``, ``rrd``).
     progress : callable, optional
         :data:`BatchProgress`.
+    joint : bool
+        Also fit one model per group of logs (a unit of ``fleet["unit_pattern"]``, else all
+        the logs) jointly into ``OUT/joint/<group>/`` (:func:`fid.batch.joint_groups`), after
+        the per-log runs; redone when a member log or the pipeline changed.
 
     Returns
     -------
     dict
         ``logs``, ``ok``, ``failed``, ``fitted`` (attempted this run), ``unchanged``,
+        ``joint`` (with ``joint``: per group its task's result dict, and ``joint_notes``, what
+        was not pooled),
         ``workers``, ``scheduler``, ``summary`` (path), ``outliers``, ``drifting``,
         ``seconds`` (``startup``, ``tasks``, ``summary``, ``total``) and ``runs``: per log the
         task's small result dict.
@@ -185,7 +193,9 @@ def run_batch(
     own += [(Path(fleet[k]), "fleet report") for k in ("html", "rrd") if fleet.get(k) is not None]
     # with OUT = LOGS an earlier batch's summary.csv is among the logs: it is not one
     mine = [summary_path] if summary is None and _is_summary(summary_path) else []
-    found = discover_logs(logs, exclude=mine, reserved=_reserved(out, [p for p, _ in own]))
+    reserved = _reserved(out, [p for p, _ in own]) | ({JOINT_DIR} if joint else set())
+    found = discover_logs(logs, exclude=mine, reserved=reserved)
+    groups, joint_notes = joint_groups(found, fleet.get("unit_pattern")) if joint else ([], [])
     # the summary and fleet reports inside OUT are fid batch's own and are replaced on every
     # batch; one elsewhere only with --force; none may be a log (checked before any work)
     inputs = [lg.path for lg in found]
@@ -206,6 +216,17 @@ def run_batch(
         results = _run_tasks(
             client, cluster, found, out, spec, phash, reports, refit, force, progress
         )
+        joint_results: dict[str, dict] = {}
+        if groups:  # one model per group, once every log's own run is done
+            out_j = out / JOINT_DIR
+            try:
+                out_j.mkdir(exist_ok=True)
+            except OSError as exc:
+                raise OutputError(f"cannot make {str(out_j)!r}: {exc.strerror}") from None
+            _clean_temporaries(out_j, [g.name for g in groups])
+            joint_results = _run_tasks(
+                client, cluster, groups, out_j, spec, phash, reports, refit, force, progress
+            )
         t_tasks = time.perf_counter()
     finally:
         client.close()
@@ -240,6 +261,8 @@ def run_batch(
             "total": t_end - t0,
         },
         "runs": runs,
+        "joint": [joint_results[g.name] for g in groups],
+        "joint_notes": joint_notes,
     }
 
 

@@ -41,8 +41,11 @@ def selected_estimate(record) -> dict | None:
     full covariance, for the fleet statistics (fit.json keeps only standard errors)."""
     import numpy as np
 
+    from ..pipeline.joint import JointRunRecord
     from ..types import numerator_names
 
+    if isinstance(record, JointRunRecord):  # the common model (its first log's view)
+        record = record.logs[0]
     res = record.results.get(record.selected) if record.selected else None
     if res is None:
         return None
@@ -72,7 +75,7 @@ def selected_estimate(record) -> dict | None:
 
 
 def run_log(
-    path: str,
+    path: str | tuple[str, ...],
     name: str,
     out: str,
     spec,
@@ -86,8 +89,8 @@ def run_log(
 
     Parameters
     ----------
-    path : str
-        The log (absolute).
+    path : str or tuple of str
+        The log (absolute), or a group's logs (``fid batch --joint``: one model of them).
     name : str
         Its run name.
     out : str
@@ -129,12 +132,17 @@ def _run_log(path, name, out, spec, pipeline_sha256, reports, refit, force) -> d
 
     t_start = time.perf_counter()
     final = Path(out) / name
+    paths = list(path) if isinstance(path, list | tuple) else [path]  # a joint run: several
+    if len(paths) > 1:
+        path = paths
     base = {"name": name, "log": path, "fitted": False, "error": None, "exit_code": 0}
     try:
-        content = file_sha256(Path(path))
+        digests = [file_sha256(Path(p)) for p in paths]
+        content = digests[0] if len(digests) == 1 else hashlib.sha256(
+            "\n".join(digests).encode()).hexdigest()  # fmt: skip
     except OSError as exc:
         content = None
-        read_error = f"log {path!r} cannot be read: {exc.strerror or exc}"
+        read_error = f"log {exc.filename!r} cannot be read: {exc.strerror or exc}"
     prev = read_batch_record(final)
     if (
         not refit

@@ -180,13 +180,14 @@ def with_grid_delays(est: Estimate, grid: Grid) -> Estimate:
 
 def _reads_filtered(rest, done: dict[str, Estimate]) -> bool:
     """Whether any of the methods ``rest`` reads the prefiltered regression, itself or through
-    a start not yet in ``done`` (which it would fit first)."""
+    a start not yet in ``done`` (which it would fit first) — anywhere down its chain of starts,
+    not only its first: oe, when srivc's start leads nowhere stable, starts again from ls."""
     for name in rest:
         row = method(name)
         while True:
-            if row.reads_filtered:
+            if row.reads_filtered and row.name not in done:
                 return True
-            if row.starts_from is None or row.starts_from in done:
+            if row.starts_from is None:
                 break
             row = method(row.starts_from)
     return False

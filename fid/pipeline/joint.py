@@ -57,6 +57,8 @@ __all__ = [
 
 #: the method name of the common model in a joint run's records and columns
 JOINT = "joint"
+#: what a joint fit of one candidate (a structure, a reading of a log's start) may fail with
+_FAILURES: tuple[type[BaseException], ...] = (*CANDIDATE_ERRORS, ValueError)
 #: how the joint order search chooses
 JOINT_ORDER_RULE = (
     "joint BIC: Σ_k N_k·ln σ̂_k² + p·ln N over every log (p counting each log's own levels, "
@@ -219,8 +221,8 @@ def fit_joint(
             "output error with each log's noise level its own (its standard errors are the "
             "coloured-noise ones where a log's residuals are not white)"
         )
+    kw = _nuisance(plans, spec)  # (re-plans a log given a held past with u0 estimated)
     grids = [p.estimation_grid for p in plans]
-    kw = _nuisance(plans, spec)
     alpha_free = bool(kw["alpha_free"])
     order_search = None
     if spec.n == "auto" or spec.m == "auto":
@@ -234,9 +236,10 @@ def fit_joint(
                 "fit from: see each log's fit (fid fit LOG)"
             )
         joint, start = _fit_from(starts, grids, kw, joint_output_error)
+    joint, kw, readings = _joint_starts(plans, spec, kw, joint, joint_output_error)
     structure = joint.estimate.structure
     logs = tuple(
-        _with_joint(rec, plan, joint, k, structure, K, labels)
+        _with_joint(rec, plan, joint, k, structure, K, labels, readings.get(k))
         for k, (rec, plan) in enumerate(zip(records, plans, strict=True))
     )
     warnings.extend(joint.estimate.notes)
@@ -291,9 +294,19 @@ def _each_alone(signals, spec, labels, timings, progress):
     return records, plans
 
 
-def _nuisance(plans, spec: PipelineSpec) -> dict:
+def _nuisance(plans: list[RunPlan], spec: PipelineSpec) -> dict:
     """What each log fits of its own in the joint fit, as its own run settled it: x(0) (or,
-    with ``--past``, a held past input where its run estimated x(0)), its rest levels."""
+    with ``--past``, a held past input where its run estimated x(0)), its rest levels.
+
+    A log given a held past has the plant at rest at u0 before it: where ``--u0 auto`` found
+    no rest at the log's start and read u0 as the input's mean (a centring, not a rest), that
+    log is planned again with u0 estimated — the level the plant rested at before the past is
+    unknown, and a fractional plant still remembers it at t0 (``plans`` is updated in
+    place)."""
+    from dataclasses import replace as replaced
+
+    from .plan import plan_run
+
     K = len(plans)
     ics = [p.ic and any(_estimates_x0(m) for m in p.methods) for p in plans]
     pasts: list[float | str | None] = [None] * K
@@ -301,6 +314,12 @@ def _nuisance(plans, spec: PipelineSpec) -> dict:
     if past is not None:  # a held past input instead of x(0) where the log does not start at rest
         pasts = [past if ic else None for ic in ics]
         ics = [False] * K
+        for k, p in enumerate(plans):
+            op = p.operating_point
+            if pasts[k] is not None and dict(op.auto).get("u0") == "mean":
+                y0 = "estimate" if op.fit_y0 else spec.y0
+                again = plan_run(p.signals, replaced(spec, u0="estimate", y0=y0, ic="off"))
+                plans[k] = again.with_delay(p.estimation_grid.delays)
     return dict(
         ic=ics,
         y0=[p.operating_point.fit_y0 for p in plans],
@@ -478,6 +497,94 @@ def _joint_order_search(records, grids, kw, joint_output_error):
     return search, *fits[chosen]
 
 
+def _joint_bic(grids, joint: JointEstimate) -> float:
+    """Σ_k N_k·ln σ̂_k² + p·ln N: the joint fit's BIC, p counting every log's own parameters."""
+    N = sum(g.n_samples for g in grids)
+    ll = sum(g.n_samples * math.log(max(float(np.mean(part.residuals**2)), 1e-300))
+             for g, part in zip(grids, joint.logs, strict=True))  # fmt: skip
+    return ll + len(joint.names) * math.log(N)
+
+
+def _joint_starts(plans: list[RunPlan], spec: PipelineSpec, kw: dict, joint, joint_output_error):
+    """Each log's reading of its start, decided again on the joint cost.
+
+    A log's own run chose how it starts — at rest (its levels read off a steady window, or
+    estimated), or moving (x(0), with u0 read as the input's mean) — by its own BIC, with its
+    own θ̂. The readings are often within a few units of each other (a multisine from rest at
+    0 starts away from 0, so no rest window is seen; a slow fractional tail looks steady over a
+    short window), and the wrong one biases the common model: a fractional plant's memory of a
+    wrong level is not an x(0). With θ pinned by every log the joint BIC tells them apart. For
+    each log in turn (the others as they are, a searched past at the length found) the other
+    readings are fitted jointly — at rest with u0 and y0 estimated; moving, with x(0) and y0
+    estimated, or with ``--past`` a held past input with u0 and y0 estimated — and the one with
+    the lowest joint BIC is kept. Only where ``--u0``, ``--y0`` and ``--ic`` are ``auto`` (a
+    given reading is the user's), for one-input logs. ``plans`` is updated in place.
+
+    Returns
+    -------
+    JointEstimate, dict, dict of int to str
+        The joint fit, its settings, and per log whose reading changed what was decided.
+    """
+    if not (spec.u0 == "auto" and spec.y0 in ("auto", "estimate") and spec.ic == "auto"):
+        return joint, kw, {}
+    if plans[0].signals.n_inputs > 1:  # one input's level: the general reading is its run's
+        return joint, kw, {}
+    grids = [p.estimation_grid for p in plans]
+    best = _joint_bic(grids, joint)
+    readings: dict[int, str] = {}
+    for k in range(len(plans)):
+        fixed = [part.past for part in joint.logs]  # a searched past at the length found
+        now = (kw["ic"][k], kw["past"][k] is not None, kw["u0"][k], kw["y0"][k])
+        for label, plan, ic, past in _readings(plans[k], spec):
+            op = plan.operating_point
+            if (ic, past is not None, op.u0_flags, op.fit_y0) == now:
+                continue
+            trial_kw = dict(kw)
+            for key, v in (("ic", ic), ("past", past), ("y0", op.fit_y0), ("u0", op.u0_flags)):
+                base = fixed if key == "past" else kw[key]
+                trial_kw[key] = [*base[:k], v, *base[k + 1 :]]
+            trial_grids = [*grids[:k], plan.estimation_grid, *grids[k + 1 :]]
+            e = joint.estimate
+            try:
+                trial = joint_output_error(trial_grids, e.structure, e.a, e.b_all, **trial_kw)
+            except _FAILURES:
+                continue
+            bic = _joint_bic(trial_grids, trial)
+            if bic < best:
+                readings[k] = f"{label}: the joint BIC {bic:.1f} against {best:.1f}"
+                best, joint, kw, grids, plans[k] = bic, trial, trial_kw, trial_grids, plan
+                now = (ic, past is not None, op.u0_flags, op.fit_y0)
+    return joint, kw, readings
+
+
+def _readings(plan: RunPlan, spec: PipelineSpec):
+    """The readings of a log's start a joint fit may try: (label, plan, ic, past)."""
+    from dataclasses import replace as replaced
+
+    from .plan import plan_run
+
+    delays = plan.estimation_grid.delays
+    past = _past_setting(spec)
+    out: list[tuple[str, RunPlan, bool, float | str | None]] = []
+    try:
+        rest = plan_run(plan.signals, replaced(spec, u0="estimate", y0="estimate", ic="off"))
+    except FidError:
+        rest = None
+    if rest is not None:
+        rest = rest.with_delay(delays)
+        out.append(("at rest, u0 and y0 estimated", rest, False, None))
+        if past is not None:
+            out.append(("a held past input, u0 and y0 estimated", rest, False, past))
+    if past is None:
+        try:
+            moving = plan_run(plan.signals, replaced(spec, y0="estimate", ic="on"))
+        except FidError:
+            moving = None
+        if moving is not None:
+            out.append(("moving: x(0) and y0 estimated", moving.with_delay(delays), True, None))
+    return out
+
+
 def _fit_all(grids, joint) -> float:
     """The fit % of every log together: 100·(1 − ‖r‖/‖y − ȳ_k‖), each log about its own mean."""
     r2 = sum(float(part.residuals @ part.residuals) for part in joint.logs)
@@ -526,8 +633,11 @@ def log_estimate(joint: JointEstimate, k: int, grid, op) -> Estimate:
     return op.complete(est)
 
 
-def _with_joint(rec: RunRecord, plan: RunPlan, joint, k: int, st, K: int, labels) -> RunRecord:
-    """Log k's record with the common model's result on it (``joint``), selected."""
+def _with_joint(
+    rec: RunRecord, plan: RunPlan, joint, k: int, st, K: int, labels, reading: str | None = None
+) -> RunRecord:
+    """Log k's record with the common model's result on it (``joint``), selected;
+    ``reading``: how the joint fit read its start where it differs from its own run's."""
     from ..validation import fit_percent
 
     part = joint.logs[k]
@@ -549,6 +659,14 @@ def _with_joint(rec: RunRecord, plan: RunPlan, joint, k: int, st, K: int, labels
             "past_s": part.past,
             "past_level": part.past_level,
             "std_past_level": part.std_past_level,
+        }
+        initial = from_json(InitialStateRecord, doc)
+    elif reading is not None:
+        doc = {
+            "mode": "auto",
+            "estimated": False,
+            "rule": "the joint BIC (each log's reading of its start decided again jointly)",
+            "note": f"x(0) not estimated — {reading}",
         }
         initial = from_json(InitialStateRecord, doc)
     results = {JOINT: res, **rec.results}

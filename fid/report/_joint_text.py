@@ -72,7 +72,7 @@ def log_rows(doc: FitRecord, *, compact: bool = False) -> list[list[str]]:
             _start(d, compact),
             "—" if e is None else _fmt(e.fit_percent, 4),
             "—" if e is None else _fmt(e.residual_rms, 3),
-            residual_verdict(e),
+            residual_verdict(e).split(" (")[0] if compact else residual_verdict(e),
             _alone(d),
         ])  # fmt: skip
     return rows

@@ -91,3 +91,42 @@ def test_an_existing_fleet_report_outside_out_needs_force(fid, tmp_path, logs):
             tmp_path / "fleet.html")  # fmt: skip
     r.assert_clean_error(5, "fleet report", "exists; pass --force")
     assert (tmp_path / "fleet.html").read_text() == "mine" and not (tmp_path / "out").exists()
+
+
+@pytest.mark.slow  # worker processes, 6 fits and 2 joint ones
+def test_batch_joint_fits_one_model_per_unit_then_skips_it(fid, tmp_path):
+    # --joint --unit-pattern: unit A's two logs fitted jointly into OUT/joint/A; unit B has
+    # one log (not pooled, said); a log named "joint" keeps its own run; a second batch finds
+    # the joint run current, a changed member log refits it
+    d = tmp_path / "logs"
+    d.mkdir()
+    good_log(d / "unitA_1.csv", seed=1)
+    good_log(d / "unitA_2.csv", seed=2)
+    good_log(d / "unitB_1.csv", seed=3)
+    good_log(d / "joint.csv", seed=4)
+    pipe = write_pipeline(tmp_path)
+    out = tmp_path / "out"
+    args = ["batch", d, "-o", out, "--pipeline", pipe, "--workers", "1", "--reports", "none",
+            "--joint", "--unit-pattern", r"unit(?P<unit>[A-Z])", "--json"]  # fmt: skip
+    r = fid(*args)
+    assert r.rc == 0, r.err
+    res = json.loads(r.out)
+    assert res["ok"] == 4 and [j["name"] for j in res["joint"]] == ["A"]
+    (ja,) = res["joint"]
+    assert ja["status"] == "ok" and ja["fitted"] and len(ja["log"]) == 2
+    assert any("unit B: one log" in n for n in res["joint_notes"])
+    assert any(n.startswith("joint-") and "matches no unit" in n for n in res["joint_notes"])
+    doc = json.loads((out / "joint" / "A" / "fit.json").read_text())
+    assert doc["selected"] == "joint" and len(doc["logs"]) == 2
+    rec = json.loads((out / "joint" / "A" / "batch.json").read_text())
+    assert rec["status"] == "ok" and len(rec["content_sha256"]) == 64
+    assert rec["estimate"]["names"] == ["a1", "a2", "b1", "b2"]
+    names = sorted(x["name"] for x in res["runs"])
+    assert names[0].startswith("joint-") and (out / names[0] / "fit.json").is_file()
+    with open(out / "summary.csv", newline="") as f:  # the joint run is not a row
+        assert sorted(row["log"] for row in csv.DictReader(f)) == names
+    again = json.loads(fid(*args).out)
+    assert not again["joint"][0]["fitted"] and again["joint"][0]["status"] == "ok"
+    good_log(d / "unitA_2.csv", seed=5)
+    third = json.loads(fid(*args).out)
+    assert third["joint"][0]["fitted"]

@@ -27,13 +27,17 @@ def grid(u, y, dt):
 
 
 def three_logs(seed=0, noise_db=None, past=15.0, level=0.8):
-    """The issue's case: a multisine at rest (y0 20, dt 0.02), a PRBS at rest (y0 21.5,
-    dt 0.01) and held random steps starting ``past`` s after the plant was stepped to
-    ``level`` (y0 19.2, dt 0.05)."""
+    """The issue's case on the filters' grids (:func:`three_arrays`)."""
+    return [grid(u, y, dt) for _, u, y, dt in three_arrays(seed, noise_db, past, level)]
+
+
+def three_arrays(seed=0, noise_db=None, past=15.0, level=0.8, N=3000):
+    """The issue's case, (t, u, y, dt) per log: a multisine at rest (y0 20, dt 0.02), a PRBS
+    at rest (y0 21.5, dt 0.01) and held random steps starting ``past`` s after the plant was
+    stepped to ``level`` (y0 19.2, dt 0.05)."""
     rng = np.random.default_rng(seed)
     out = []
     for dt, y0, kind in ((0.02, 20.0, "ms"), (0.01, 21.5, "prbs"), (0.05, 19.2, "steps")):
-        N = 3000
         if kind == "ms":
             u = multisine(N, dt, seed=seed)
         elif kind == "prbs":
@@ -45,7 +49,7 @@ def three_logs(seed=0, noise_db=None, past=15.0, level=0.8):
         y = held_response(full, dt)[pre:] + y0
         if noise_db is not None:
             y = y + rng.standard_normal(N) * np.std(y) / 10 ** (noise_db / 20)
-        out.append(grid(u, y, dt))
+        out.append((dt * np.arange(N), u, y, dt))
     return out
 
 

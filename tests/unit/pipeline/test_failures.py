@@ -125,3 +125,22 @@ def test_a_run_without_a_stable_model_is_written_and_exits_7(fid, tmp_path, monk
     doc = json.loads((out / "fit.json").read_text())
     assert doc["selected"] is None and "ls" in doc["estimates"]
     assert str(out) in line
+
+
+def test_oe_can_start_again_from_ls_when_ls_was_not_asked_for():
+    # --method srivc,oe on issue 23's three logs concatenated and re-stamped (what a user does
+    # without a joint fit): oe's start from srivc leads nowhere stable and oe starts again from
+    # ls, which only the prefiltered regression gives. It was let go once srivc was done
+    # (AttributeError: 'NoneType' object has no attribute 'structure'); it is kept while a
+    # method left may still fall back to ls
+    import fid
+    from fid.types import Signals, Source
+    from tests.reference.test_joint import three_arrays
+
+    arrays = three_arrays(0, noise_db=30.0)
+    u = np.concatenate([a[1] for a in arrays])
+    y = np.concatenate([a[2] for a in arrays])
+    s = Signals(0.02 * np.arange(u.size), u, y, {"t": "t", "u": "u", "y": "y"},
+                Source("abc.csv", "0" * 64, "csv"), 0.02)  # fmt: skip
+    rec = fid.fit_run(s, fid.build_spec(alpha=0.6, n=2, m=1, methods="srivc,oe"))
+    assert "oe" in rec.results and rec.selected is not None

@@ -24,7 +24,10 @@ DONE = {"ls": object(), "srivc": object()}  # only the keys are read
         (("srivc",), {}, True),  # it would fit its start, ls, first
         (("srivc", "oe"), {"ls": DONE["ls"]}, False),
         (("oe",), {}, True),  # oe ← srivc ← ls
-        (("oe",), {"srivc": DONE["srivc"]}, False),
+        # srivc done, ls not: oe may still start again from ls (when srivc's start leads
+        # nowhere stable), which reads them
+        (("oe",), {"srivc": DONE["srivc"]}, True),
+        (("oe",), DONE, False),
     ],
 )
 def test_which_methods_still_read_the_filtered_columns(rest, done, reads):
