@@ -9,11 +9,13 @@
 3. the joint fit (:func:`fid.estimate.joint_output_error`): one G for every log, each log
    with its own grid, rest levels, x(0) or held past input (``--past``), dead times and noise
    level;
-4. each log's view of the common model: simulated on it, scored, its residuals tested — the
+4. each log's reading of its start (at rest with its levels estimated, or moving with x(0) or
+   a held past) decided again on the joint BIC, θ pinned by every log (:func:`_joint_starts`);
+5. each log's view of the common model: simulated on it, scored, its residuals tested — the
    ``joint`` result of that log's record, beside its own fits.
 
-Every log's x(0) decision, dead times and level modes are those its own run settled; what the
-joint fit shares is G alone.
+Every log's dead times are those its own run settled, and its levels and start those its run
+read unless the joint BIC reads them otherwise; what the joint fit shares is G alone.
 """
 
 from __future__ import annotations
@@ -28,7 +30,7 @@ import numpy as np
 
 from ..errors import CANDIDATE_ERRORS, FidError, IdentifiabilityError, SpecError, failure_reason
 from ..methods import METHOD_NAMES
-from ..record import InitialStateRecord
+from ..record import InitialStateRecord, OperatingPointRecord
 from ..record._convert import from_json
 from ..search_results import OrderSearch
 from ..types import Estimate, MethodResult, ModelStructure, Score, Signals
@@ -679,9 +681,11 @@ def _with_joint(
         f"the common model of {K} logs (joint output error, each log's levels, start and noise "
         f"its own); this log's own fits are listed beside it"
     )
+    op = from_json(OperatingPointRecord, plan.operating_point.to_dict())  # what the joint used
     return replace(
         rec,
         structure=st,
+        operating_point=op,
         results=results,
         selected=JOINT,
         frequency=freq,
