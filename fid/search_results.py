@@ -98,7 +98,7 @@ class OrderSearch:
                 return format(v, fmt) if isinstance(v, (int, float)) and v is not None else "—"
 
             lines.append(
-                f"{r['n']:>2} {r['m']:>2} {f(r['alpha'], '7.4f'):>7} {r['p']:>3} "
+                f"{r['n']:>2} {r['m']:>2} {f(r['alpha'], '7.4f'):>7} {f(r['p'], 'd'):>3} "
                 f"{f(r['fit_percent'], '8.2f'):>8} {f(r['validation_fit_percent'], '9.2f'):>9} "
                 f"{f(r['aic'], '11.1f'):>11} {f(r['bic'], '11.1f'):>11}  {r['note']}{mark}"
             )

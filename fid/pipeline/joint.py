@@ -649,6 +649,15 @@ def _with_joint(
     margin = float(est.tf().stability_margin())
     sc = Score(fit_percent(y, y_hat), None, float(np.mean(part.residuals**2)), y_hat, None, ())
     test, notes = _residual_test(est, sc, plan)
+    u = np.asarray(plan.signals.u, dtype=float)
+    for name, std, x in (("y0", est.std_y0, y), ("u0", est.std_u0, u)):
+        span = float(np.ptp(x)) if x.size else 0.0
+        if std is not None and span > 0 and std > span:  # a level x(0) trades with
+            notes.append(
+                f"joint: this log's {name} is not determined (± {std:.3g}; the log's "
+                f"{name[0]} spans {span:.3g}): its level and x(0) trade off (a slow, "
+                "near-integrating model); predict a new log with fid predict --ic"
+            )
     res = MethodResult(est, y_hat, sc.fit_percent, float(np.sqrt(sc.sigma2)), margin, None, test)
     initial = rec.initial_state
     if part.past is not None:  # the held past instead of x(0): the record says which
@@ -664,11 +673,12 @@ def _with_joint(
         }
         initial = from_json(InitialStateRecord, doc)
     elif reading is not None:
+        x0 = part.x0 is not None
         doc = {
             "mode": "auto",
-            "estimated": False,
+            "estimated": x0,
             "rule": "the joint BIC (each log's reading of its start decided again jointly)",
-            "note": f"x(0) not estimated — {reading}",
+            "note": f"x(0) {'estimated' if x0 else 'not estimated'} — {reading}",
         }
         initial = from_json(InitialStateRecord, doc)
     results = {JOINT: res, **rec.results}

@@ -99,13 +99,15 @@ def recursive_method(doc: FitRecord) -> str | None:
 
 def param_rows(doc: FitRecord) -> list[dict]:
     """One row per (method, parameter): estimate, std, truth when known."""
-    st = doc.structure
-    names = [f"a{i + 1}" for i in range(st.n)] + [f"b{j + 1}" for j in range(st.m)]
     truth = doc.truth or {}
     rows = []
     for method, est in doc.estimates.items():
+        # each estimate's own n and m: a log of a joint run holds its own fits beside the
+        # common model, each of its own order search's structure
+        n, m = len(est.a), len(est.b)
+        names = [f"a{i + 1}" for i in range(n)] + [f"b{j + 1}" for j in range(m)]
         vals = est.a + est.b
-        stds = (est.std_a or (None,) * st.n) + (est.std_b or (None,) * st.m)
+        stds = (est.std_a or (None,) * n) + (est.std_b or (None,) * m)
         for name, v, s in zip(names, vals, stds, strict=True):
             rows.append(
                 {"method": method, "name": name, "value": v, "std": s, "truth": truth.get(name)}

@@ -240,11 +240,12 @@ def signals_columns(rec) -> dict:
             a = np.asarray(a)
             return np.concatenate([a, np.repeat(a[-1:], N - a.shape[0], axis=0)])
 
-        names = rec.structure.param_names()
+        st = e.final.structure  # its own (a log of a joint run: its own order search's)
+        names = st.param_names()
         for i, name in enumerate(names):
             cols[f"theta_{name}"] = held(e.trajectory_ab[:, i])
         if e.trajectory_c is not None:
-            for i in range(rec.structure.n):
+            for i in range(st.n):
                 cols[f"theta_c{i + 1}"] = held(e.trajectory_c[:, i])
         cols["v_hat"] = np.concatenate([e.v_hat, np.zeros(N - e.v_hat.size)])
     obs = rec.observer or rec.observer_fixed

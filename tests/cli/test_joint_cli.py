@@ -241,3 +241,41 @@ def test_the_recordings_put_the_logs_one_after_another(fid, noisy, tmp_path):
         stamps = [m.log_time for _, ch, m in make_reader(f).iter_messages()
                   if ch.topic == "/fid/signals"]  # fmt: skip
     assert len(stamps) == 3001 and stamps == sorted(stamps)
+
+
+def test_the_order_search_runs_on_the_joint_cost(fid, noisy, tmp_path):
+    # --n auto: every structure the logs' own searches tried, fitted jointly, the least joint
+    # BIC chosen (the truth: n = 2, m = 1); each log keeps its own fits of its own structure
+    # beside the common model, and every report and table reads them (a log's estimates of
+    # other n, m than the run's)
+    out = tmp_path / "run"
+    r = fid("fit", *noisy[:2], "-o", out, "--alpha", "0.6", "--n", "auto", "--max-order", "2",
+            "--method", "ls,rls,srivc,oe")  # fmt: skip
+    assert r.rc == 0, r.err
+    assert " 2  1 " in r.err and "←" in r.err  # the table on stderr, the chosen row marked
+    doc = json.loads((out / "fit.json").read_text())
+    search = doc["structure_search"]
+    assert search["rule"].startswith("joint BIC") and search["chosen"] == {"n": 2, "m": 1}
+    assert len(search["table"]) >= 3 and (doc["structure"]["n"], doc["structure"]["m"]) == (2, 1)
+    r = fid("report", out, "--quiet")
+    assert r.rc == 0, r.err
+    r = fid("report", out, "--only", "html")
+    assert r.rc == 0 and "order search: chose n = 2, m = 1" in r.out + r.err
+
+
+def test_a_failed_structure_is_a_row_of_the_table():
+    from fid.search_results import OrderSearch
+
+    row = {
+        "n": 3,
+        "m": 3,
+        "alpha": None,
+        "p": None,
+        "fit_percent": None,
+        "validation_fit_percent": None,
+        "aic": None,
+        "bic": None,
+        "note": "no stable start",
+    }
+    s = OrderSearch(rows=(row,), chosen=(2, 1), alpha=0.6, alpha_searches={}, estimates={})
+    assert "no stable start" in s.format() and " — " in s.format()
