@@ -61,7 +61,8 @@ def test_noise_free_logs_give_the_plant_exactly_through_the_pipeline():
 
 def test_fid_fit_of_three_logs_writes_one_model_and_every_log(fid, noisy, tmp_path):
     out = tmp_path / "run"
-    r = fid("fit", *noisy, "-o", out, *FIXED[:-1], "--past", "auto")
+    # (the past's length given: its search is the kernel's test and the bench's; here 24 s)
+    r = fid("fit", *noisy, "-o", out, *FIXED[:-1], "--past", "15")
     assert r.rc == 0, r.err
     assert "the 3 logs" in r.err and "one model of 3 logs" in r.err.splitlines()[-1]
     doc = json.loads((out / "fit.json").read_text())
@@ -73,7 +74,7 @@ def test_fid_fit_of_three_logs_writes_one_model_and_every_log(fid, noisy, tmp_pa
     std = np.array([*e["std_a"], *e["std_b"]])
     assert np.all(np.abs(theta - TRUTH) < 4 * std), (theta, std)
     c = doc["logs"][2]
-    assert c["initial_state"]["mode"] == "past" and c["initial_state"]["past_s"] > 5
+    assert c["initial_state"]["mode"] == "past" and c["initial_state"]["past_s"] == 15
     # the PRBS log starts at rest: its level is its own; the others' starts are not at rest
     # and their y0 trades with the held past (u0 estimated with it), so only their fit counts
     assert round(doc["logs"][1]["estimates"]["joint"]["y0"], 1) == 21.5
