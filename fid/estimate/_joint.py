@@ -233,20 +233,41 @@ def _search_past(grids, structure, a0, b0, pasts, **kw) -> JointEstimate:
             raise ValueError(f"past must be a number of seconds, None or auto, got {T!r}")
         g = grids[k]
         lo, hi = PAST_MIN_STEPS * g.dt, PAST_SPAN * g.dt * (g.n_grid - 1)
-        cache: dict[float, JointEstimate | None] = {}
+        grid_t = np.linspace(np.log(lo), np.log(hi), PAST_POINTS)
 
-        def cost(logT, k=k, cache=cache):
+        def with_past(T, k=k):
+            return tuple(current[:k]) + (T,) + tuple(current[k + 1 :])
+
+        # the profile's points at fixed weights, those of a whole fit at the profile's middle:
+        # one solve each and no covariance (the weights barely move with T; the chosen T is
+        # fitted whole at the end)
+        weights = None
+        try:
+            mid = _joint(
+                grids,
+                structure,
+                a0,
+                b0,
+                past=with_past(float(np.exp(grid_t[PAST_POINTS // 2]))),
+                **kw,
+            )
+            floor = [NOISE_FREE * (np.std(gk.y_samples) + 1e-300) for gk in grids]
+            sd = np.maximum([np.sqrt(np.mean(p.residuals**2)) for p in mid.logs], floor)
+            weights = (1 / sd) / np.exp(np.mean(np.log(1 / sd)))
+        except (IdentifiabilityError, ValueError):
+            pass
+        cache: dict[float, float] = {}
+
+        def cost(logT, cache=cache, weights=weights, with_past=with_past):
             T = float(np.exp(logT))
             if T not in cache:
                 try:
-                    cache[T] = _joint(grids, structure, a0, b0, past=tuple(current[:k]) + (T,)
-                                      + tuple(current[k + 1 :]), **kw)  # fmt: skip
+                    cache[T] = _joint(grids, structure, a0, b0, past=with_past(T), **kw,
+                                      weights=weights, cost_only=True)  # fmt: skip
                 except (IdentifiabilityError, ValueError):
-                    cache[T] = None
-            e = cache[T]
-            return np.inf if e is None else float(e.estimate.residuals @ e.estimate.residuals)
+                    cache[T] = np.inf
+            return cache[T]
 
-        grid_t = np.linspace(np.log(lo), np.log(hi), PAST_POINTS)
         costs = [cost(v) for v in grid_t]
         i = int(np.argmin(costs))
         if not np.isfinite(costs[i]):
@@ -255,16 +276,18 @@ def _search_past(grids, structure, a0, b0, pasts, **kw) -> JointEstimate:
         if b > a:
             minimize_scalar(cost, bounds=(a, b), method="bounded",
                             options={"xatol": PAST_RTOL})  # fmt: skip
-        fitted = [t for t in cache if cache[t] is not None]
-        T_best = fitted[int(np.argmin([cost(np.log(t)) for t in fitted]))]
+        T_best = min(cache, key=lambda t: cache[t])
         current[k] = T_best
-        best = cache[T_best]
+        best = _joint(grids, structure, a0, b0, past=tuple(current), **kw)
     assert best is not None
     return best
 
 
-def _joint(grids, structure, a0, b0, *, ic, y0, u0, past, alpha_free, max_nfev):
-    """:func:`joint_output_error` with every log's past a number or None."""
+def _joint(grids, structure, a0, b0, *, ic, y0, u0, past, alpha_free, max_nfev, weights=None,
+           cost_only=False):  # fmt: skip
+    """:func:`joint_output_error` with every log's past a number or None; ``weights`` (1/σ_k,
+    one per log) fixed instead of re-estimated, one solve; ``cost_only``: Σ_k ‖y_k − ŷ_k‖²
+    alone (a profile's point: no covariance, no estimate)."""
     from scipy.optimize import least_squares
 
     K = len(grids)
@@ -332,7 +355,9 @@ def _joint(grids, structure, a0, b0, *, ic, y0, u0, past, alpha_free, max_nfev):
     def alpha_of(x) -> float:
         return float(x[k_ab]) if alpha_free else structure.alpha
 
-    weights = np.ones(K)  # 1/σ_k, each log's noise its own (weighted least squares)
+    fixed = weights is not None
+    weights = np.ones(K) if weights is None else np.asarray(weights, dtype=float)
+    # 1/σ_k: each log's noise its own (weighted least squares)
 
     def fun(x):
         if not stable(x):
@@ -386,6 +411,8 @@ def _joint(grids, structure, a0, b0, *, ic, y0, u0, past, alpha_free, max_nfev):
         res = least_squares(fun, x, jac=jac, bounds=(lo, hi), method="trf", x_scale="jac",
                             ftol=1e-12, xtol=1e-12, gtol=1e-12, max_nfev=max_nfev)  # fmt: skip
         x, nfev = res.x, nfev + int(res.nfev)
+        if fixed:
+            break
         raw = np.split(res.fun, np.cumsum(sizes)[:-1])
         sd = np.array([np.sqrt(np.mean((rk / wk) ** 2)) for rk, wk in
                        zip(raw, weights, strict=True)])  # fmt: skip
@@ -406,6 +433,8 @@ def _joint(grids, structure, a0, b0, *, ic, y0, u0, past, alpha_free, max_nfev):
     rw = res.fun  # weighted: one variance for all logs
     parts_w = np.split(rw, np.cumsum(sizes)[:-1])
     r = np.concatenate([rk / wk for rk, wk in zip(parts_w, weights, strict=True)])
+    if cost_only:
+        return float(r @ r)
     cov, sigma2, cond, parts = _joint_covariance(J, rw, grids, N, p)
     sigma2 = float(r @ r / (N - p))
     if not np.isfinite(cond) or cond > 1e14:
