@@ -249,6 +249,8 @@ def fit(
     data: Annotated[
         list[Path] | None,
         typer.Argument(
+            metavar="LOG...",
+            show_default=False,
             help="Log to fit: .csv/.parquet with t, u, y, or .mcap (--u, --y); several: one "
             "model fitted to all of them jointly (docs/joint.md) [default: the pipeline "
             "file's logs]."
