@@ -97,7 +97,6 @@ def joined_columns(cols: dict) -> dict:
     ``GAP_SHARE`` of the longest log after the previous one) and a NaN row between two logs
     so that no line joins them: what the recordings (report.rrd, report.mcap) plot."""
     logs = np.asarray(cols["log"]).astype(int)
-    t = np.asarray(cols["t"], dtype=float)
     parts: dict[str, list[np.ndarray]] = {c: [] for c in cols}
     for i, (k, at) in enumerate(log_starts(cols)):
         rows = logs == k
@@ -109,5 +108,4 @@ def joined_columns(cols: dict) -> dict:
                 head = at - 1e-9 * max(abs(at), 1.0) if c == "t" else (k if c == "log" else np.nan)
                 part = np.concatenate([[head], part])
             parts[c].append(part)
-    del t
     return {c: np.concatenate(v) for c, v in parts.items()}
