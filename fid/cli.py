@@ -253,7 +253,7 @@ def fit(
             show_default=False,
             help="Log to fit: .csv/.parquet with t, u, y, or .mcap (--u, --y); several: one "
             "model fitted to all of them jointly (docs/joint.md) [default: the pipeline "
-            "file's logs]."
+            "file's logs].",
         ),
     ] = None,
     pipeline: Annotated[
