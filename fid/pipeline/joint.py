@@ -29,7 +29,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..errors import CANDIDATE_ERRORS, FidError, IdentifiabilityError, SpecError, failure_reason
-from ..methods import METHOD_NAMES
+from ..methods import METHOD_NAMES, names_where
 from ..record import InitialStateRecord, OperatingPointRecord
 from ..record._convert import from_json
 from ..search_results import OrderSearch
@@ -50,6 +50,7 @@ __all__ = [
     "JOINT_ORDER_RULE",
     "JointRunRecord",
     "experiments",
+    "fit_all",
     "fit_joint",
     "is_joint",
     "log_estimate",
@@ -95,6 +96,8 @@ class JointRunRecord:
         The joint fit's own warnings (each log's are in its record).
     timings : dict of str to float
         Seconds: each log alone (``log K``) and the joint fit.
+    fit_percent : float
+        The common model's fit % over every log together (:func:`fit_all`).
     """
 
     spec: PipelineSpec
@@ -107,6 +110,7 @@ class JointRunRecord:
     order_search: OrderSearch | None
     warnings: tuple[str, ...]
     timings: dict[str, float]
+    fit_percent: float = math.nan
 
     @property
     def selected(self) -> str:
@@ -259,6 +263,7 @@ def fit_joint(
         order_search=order_search,
         warnings=tuple(warnings),
         timings=timings,
+        fit_percent=fit_all([p.estimation_grid for p in plans], joint),
     )
 
 
@@ -305,12 +310,8 @@ def _nuisance(plans: list[RunPlan], spec: PipelineSpec) -> dict:
     log is planned again with u0 estimated — the level the plant rested at before the past is
     unknown, and a fractional plant still remembers it at t0 (``plans`` is updated in
     place)."""
-    from dataclasses import replace as replaced
-
-    from .plan import plan_run
-
     K = len(plans)
-    ics = [p.ic and any(_estimates_x0(m) for m in p.methods) for p in plans]
+    ics = [p.ic and bool(names_where(p.methods, "estimates_x0")) for p in plans]
     pasts: list[float | str | None] = [None] * K
     past = _past_setting(spec)
     if past is not None:  # a held past input instead of x(0) where the log does not start at rest
@@ -320,8 +321,7 @@ def _nuisance(plans: list[RunPlan], spec: PipelineSpec) -> dict:
             op = p.operating_point
             if pasts[k] is not None and dict(op.auto).get("u0") == "mean":
                 y0 = "estimate" if op.fit_y0 else spec.y0
-                again = plan_run(p.signals, replaced(spec, u0="estimate", y0=y0, ic="off"))
-                plans[k] = again.with_delay(p.estimation_grid.delays)
+                plans[k] = _replan(p, spec, u0="estimate", y0=y0, ic="off")
     return dict(
         ic=ics,
         y0=[p.operating_point.fit_y0 for p in plans],
@@ -389,17 +389,16 @@ def is_joint(parts: Sequence[Signals], spec: PipelineSpec) -> bool:
 
 
 def _past_setting(spec: PipelineSpec) -> float | str | None:
-    """``--past``: None (none), "auto" or the length in seconds."""
-    v = spec.past
-    if v in (None, "none"):
-        return None
-    return v if v == "auto" else float(v)
+    """``--past``: None (none), "auto" or the length in seconds (fid.settings converted it)."""
+    return None if spec.past == "none" else spec.past
 
 
-def _estimates_x0(name: str) -> bool:
-    from ..methods import method
+def _replan(plan: RunPlan, spec: PipelineSpec, **settings) -> RunPlan:
+    """``plan``'s log planned again with other level and x(0) settings, its dead times kept
+    (estimated by its own run)."""
+    from .plan import plan_run
 
-    return method(name).estimates_x0
+    return plan_run(plan.signals, replace(spec, **settings)).with_delay(plan.estimation_grid.delays)
 
 
 def _relative_spread(e: Estimate) -> float:
@@ -475,10 +474,8 @@ def _joint_order_search(records, grids, kw, joint_output_error):
             row["note"] = failure_reason(exc)
             rows.append(row)
             continue
-        p = len(joint.names)
-        ll = sum(g.n_samples * math.log(max(float(np.mean(part.residuals**2)), 1e-300))
-                 for g, part in zip(grids, joint.logs, strict=True))  # fmt: skip
-        row.update(alpha=joint.estimate.structure.alpha, p=p, fit_percent=_fit_all(grids, joint),
+        p, ll = len(joint.names), _log_likelihood(joint)
+        row.update(alpha=joint.estimate.structure.alpha, p=p, fit_percent=fit_all(grids, joint),
                    aic=ll + 2 * p, bic=ll + p * math.log(N))  # fmt: skip
         rows.append(row)
         fits[(n, m)], bics[(n, m)] = (joint, k), row["bic"]
@@ -499,12 +496,16 @@ def _joint_order_search(records, grids, kw, joint_output_error):
     return search, *fits[chosen]
 
 
-def _joint_bic(grids, joint: JointEstimate) -> float:
+def _log_likelihood(joint: JointEstimate) -> float:
+    """Σ_k N_k·ln σ̂_k²: −2 ln L of the joint fit up to a constant, one variance per log."""
+    return sum(part.residuals.size * math.log(max(float(np.mean(part.residuals**2)), 1e-300))
+               for part in joint.logs)  # fmt: skip
+
+
+def _joint_bic(joint: JointEstimate) -> float:
     """Σ_k N_k·ln σ̂_k² + p·ln N: the joint fit's BIC, p counting every log's own parameters."""
-    N = sum(g.n_samples for g in grids)
-    ll = sum(g.n_samples * math.log(max(float(np.mean(part.residuals**2)), 1e-300))
-             for g, part in zip(grids, joint.logs, strict=True))  # fmt: skip
-    return ll + len(joint.names) * math.log(N)
+    N = sum(part.residuals.size for part in joint.logs)
+    return _log_likelihood(joint) + len(joint.names) * math.log(N)
 
 
 def _joint_starts(plans: list[RunPlan], spec: PipelineSpec, kw: dict, joint, joint_output_error):
@@ -532,7 +533,7 @@ def _joint_starts(plans: list[RunPlan], spec: PipelineSpec, kw: dict, joint, joi
     if plans[0].signals.n_inputs > 1:  # one input's level: the general reading is its run's
         return joint, kw, {}
     grids = [p.estimation_grid for p in plans]
-    best = _joint_bic(grids, joint)
+    best = _joint_bic(joint)
     readings: dict[int, str] = {}
     for k in range(len(plans)):
         fixed = [part.past for part in joint.logs]  # a searched past at the length found
@@ -551,7 +552,7 @@ def _joint_starts(plans: list[RunPlan], spec: PipelineSpec, kw: dict, joint, joi
                 trial = joint_output_error(trial_grids, e.structure, e.a, e.b_all, **trial_kw)
             except _FAILURES:
                 continue
-            bic = _joint_bic(trial_grids, trial)
+            bic = _joint_bic(trial)
             if bic < best:
                 readings[k] = f"{label}: the joint BIC {bic:.1f} against {best:.1f}"
                 best, joint, kw, grids, plans[k] = bic, trial, trial_kw, trial_grids, plan
@@ -561,34 +562,41 @@ def _joint_starts(plans: list[RunPlan], spec: PipelineSpec, kw: dict, joint, joi
 
 def _readings(plan: RunPlan, spec: PipelineSpec):
     """The readings of a log's start a joint fit may try: (label, plan, ic, past)."""
-    from dataclasses import replace as replaced
-
-    from .plan import plan_run
-
-    delays = plan.estimation_grid.delays
     past = _past_setting(spec)
     out: list[tuple[str, RunPlan, bool, float | str | None]] = []
     try:
-        rest = plan_run(plan.signals, replaced(spec, u0="estimate", y0="estimate", ic="off"))
+        rest: RunPlan | None = _replan(plan, spec, u0="estimate", y0="estimate", ic="off")
     except FidError:
         rest = None
     if rest is not None:
-        rest = rest.with_delay(delays)
         out.append(("at rest, u0 and y0 estimated", rest, False, None))
         if past is not None:
             out.append(("a held past input, u0 and y0 estimated", rest, False, past))
     if past is None:
         try:
-            moving = plan_run(plan.signals, replaced(spec, y0="estimate", ic="on"))
+            moving: RunPlan | None = _replan(plan, spec, y0="estimate", ic="on")
         except FidError:
             moving = None
         if moving is not None:
-            out.append(("moving: x(0) and y0 estimated", moving.with_delay(delays), True, None))
+            out.append(("moving: x(0) and y0 estimated", moving, True, None))
     return out
 
 
-def _fit_all(grids, joint) -> float:
-    """The fit % of every log together: 100·(1 − ‖r‖/‖y − ȳ_k‖), each log about its own mean."""
+def fit_all(grids, joint: JointEstimate) -> float:
+    """The fit % of every log together, 100·(1 − ‖r‖/‖y − ȳ_k‖), each log about its own mean
+    (fit.json's top ``metrics.fit_percent``).
+
+    Parameters
+    ----------
+    grids : sequence of Grid
+        The logs' estimation grids (their y less the known levels: the same deviations).
+    joint : JointEstimate
+        The joint fit.
+
+    Returns
+    -------
+    float
+    """
     r2 = sum(float(part.residuals @ part.residuals) for part in joint.logs)
     d2 = sum(float(np.sum((g.y_samples - np.mean(g.y_samples)) ** 2)) for g in grids)
     return 100.0 * (1.0 - math.sqrt(r2 / d2)) if d2 > 0 else math.nan

@@ -59,9 +59,7 @@ def joint_fit_json(rec: JointRunRecord, *, version: str) -> dict:
     rts = [r.results["joint"].residual_test for r in rec.logs]
     passed = [t is not None and t.passed for t in rts]
     r2 = sum(float(p.residuals @ p.residuals) for p in rec.joint.logs)
-    ys = [np.asarray(s.y, dtype=float) for s in sig]
-    d2 = sum(float(np.sum((y - y.mean()) ** 2)) for y in ys)
-    N = sum(y.size for y in ys)
+    N = rec.n_samples
     labels = rec.labels
     warnings = list(rec.warnings) + [
         f"log {k + 1} ({labels[k]}): {w}" for k, r in enumerate(rec.logs) for w in r.warnings
@@ -108,7 +106,7 @@ def joint_fit_json(rec: JointRunRecord, *, version: str) -> dict:
         "rest levels shown with it are the first log's, each log's own are in its row",
         "model": first["model"],
         "metrics": {
-            "fit_percent": _num(100.0 * (1.0 - math.sqrt(r2 / d2)) if d2 > 0 else None),
+            "fit_percent": _num(rec.fit_percent),
             "residual_rms": _num(math.sqrt(r2 / N)),
             "validation_fit_percent": None,
             "residual_test": {
