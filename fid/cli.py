@@ -285,9 +285,7 @@ def fit(
     flags = setting_values("fit", options)
     spec = build_spec(pipeline, **flags)
     explicit = {k for k, v in flags.items() if v is not None}
-    logs: list = list(data or [])
-    if not logs and spec.logs and pipeline is not None:  # the pipeline file's, relative to it
-        logs = [Path(pipeline).parent / p for p in spec.logs]
+    logs: list = list(data or [])  # none: the pipeline file's (fit_to_dir)
     failure = None
     with stage_progress(quiet=quiet) as bar:
         try:

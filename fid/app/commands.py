@@ -97,7 +97,8 @@ def fit_to_dir(
     Parameters
     ----------
     data : str or Path, or a list of them
-        The log, or several: one model fitted to all of them jointly (docs/joint.md).
+        The log, or several: one model fitted to all of them jointly (docs/joint.md); an
+        empty list: ``spec.logs``, relative to its pipeline file (``spec.source``).
     out : str or Path
         The run directory to write (fit.json, signals.parquet).
     spec : PipelineSpec
@@ -131,6 +132,9 @@ def fit_to_dir(
     from ..report import check_writable_target, write_run
 
     paths = list(data) if isinstance(data, list | tuple) else [data]
+    if not paths and spec.logs:  # the pipeline file's logs, relative to the file
+        base = Path(spec.source).parent if spec.source else Path()
+        paths = [base / p for p in spec.logs]
     if not paths:
         raise SpecError(
             "fid fit needs a log: name it (or several) on the command line, or list them as "

@@ -67,6 +67,11 @@ def write_reports(
     ]
     logs = list(inputs)
     written = {}
+    series = cols  # what the recordings plot: a joint run's logs one after another in time
+    if doc.joint and (rrd is not None or mcap is not None):
+        from ._joint_text import joined_columns
+
+        series = joined_columns(cols)
     # a stable recording id per run: the same run directory content gives the same id
     rid = "fid-" + hashlib.sha256((doc.input.sha256 + repr(doc.pipeline)).encode()).hexdigest()[:16]
     for kind, path, writer in (
@@ -86,11 +91,7 @@ def write_reports(
         def tick(done, total, kind=kind):
             step(kind, done, total)
 
-        data = cols
-        if doc.joint and kind != "html":  # the recordings: the logs one after another in time
-            from ._joint_text import joined_columns
-
-            data = joined_columns(cols)
+        data = cols if kind == "html" else series
         in_run = run_writer(run_dir) if inside else contextlib.nullcontext()
         with in_run, _quiet_rust() if kind == "rrd" else contextlib.nullcontext():
             written[kind] = writer(path, doc, data, force=force or inside, progress=tick, **kw)
