@@ -4,9 +4,9 @@ from several logs through the pipeline, the run folder and every reader of it.
 The logs are issue 23's case from the exact generator (tests/reference/closed_loop.py, via
 tests/reference/test_joint.py): G(s) = 2/(s^1.2 + 1.5 s^0.6 + 1) at three dt and levels, the
 third log starting 15 s after the plant was stepped to 0.8. Noise-free, the pipeline's joint
-fit is exact to the generator's accuracy (its kernel's test: 6e-14); the bound here, 1e-7
-relative, leaves room for each log's own searches and decisions, which choose what each log
-fits of its own.
+fit is exact to the generator's accuracy (its kernel's test: 6e-14; here 1.2e-13 relative);
+the bound, 1e-9, is the generator's (Talbot ≤ 1e-11) and the filters' (~1e-10) error with
+room for the solver's stopping tolerances.
 """
 
 import json
@@ -49,11 +49,11 @@ def test_noise_free_logs_give_the_plant_exactly_through_the_pipeline():
     spec = fid.build_spec(alpha=0.6, n=2, m=1, methods="srivc,oe", past=15.0)
     run = fid.fit_run(logs, spec)
     assert run.selected == "joint" and run.labels == ("a", "b", "c")
-    assert np.allclose(run.joint.estimate.theta, TRUTH, rtol=1e-7, atol=0)
+    assert np.allclose(run.joint.estimate.theta, TRUTH, rtol=1e-9, atol=0)  # measured 1.2e-13
     y0 = [r.results["joint"].estimate.y0 for r in run.logs]
-    assert np.allclose(y0, [20.0, 21.5, 19.2], rtol=0, atol=1e-7)
+    assert np.allclose(y0, [20.0, 21.5, 19.2], rtol=0, atol=1e-9)
     part = run.joint.logs[2]
-    assert part.past == 15.0 and abs(part.past_level - 0.8) < 1e-7
+    assert part.past == 15.0 and abs(part.past_level - 0.8) < 1e-9
     assert run.logs[2].initial_state.mode == "past"
     for r in run.logs:  # the common model on each log reproduces it to round-off
         assert r.results["joint"].fit_percent > 100 - 1e-5
@@ -182,14 +182,21 @@ def test_joint_settings_that_do_not_fit_are_one_line(fid, noisy, tmp_path, extra
     assert not (tmp_path / "run").exists()
 
 
-def test_logs_with_other_inputs_and_no_log_at_all_are_refused(fid, noisy, tmp_path):
-    t, u, y, _ = three_arrays(N=400)[0]
-    two = tmp_path / "two.csv"
-    np.savetxt(two, np.column_stack([t, u, -u, y]), delimiter=",", header="t,u,v,y",
-               comments="")  # fmt: skip
-    r = fid("fit", noisy[0], two, "-o", tmp_path / "run", "--alpha", "0.6", "--n", "2",
-            "--m", "1", "--u-col", "u", "--quiet")  # fmt: skip
-    assert r.rc == 0, r.err  # the same column of both: one input each
+def test_logs_with_other_inputs_and_no_log_at_all_are_refused(fid, tmp_path):
+    # one log of one input beside one of two: refused in one line, naming each log's count
+    # (the command line reads every log with the same --u-col, so it is the library's case);
+    # and fid fit with no log and no pipeline logs
+    from fid import build_spec, fit_run
+    from fid.errors import SpecError
+
+    t, u, y, dt = three_arrays(N=400)[0]
+    one = signals(t, u, y, dt, "one")
+    names = {"t": "t", "u": "u", "y": "y"}
+    two = Signals(t, inputs=(u, -u), y=y, names=names, source=Source("two.csv", "0" * 64, "csv"),
+                  dt=dt, input_names=("u", "v"))  # fmt: skip
+    spec = build_spec(alpha=0.6, n=2, m=1, methods="srivc,oe")
+    with pytest.raises(SpecError, match=r"the same inputs; inputs per log: one: 1, two: 2"):
+        fit_run([one, two], spec)
     r = fid("fit", "-o", tmp_path / "none", *FIXED)
     r.assert_clean_error(3, "fid fit needs a log")
 
